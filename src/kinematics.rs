@@ -1,0 +1,284 @@
+//! Poses and the structure matrix A (n×m).
+//!
+//! Column i of A is the wrench cable i applies per unit tension: spatial `[u_i; (R b_i) × u_i]`,
+//! planar `[u_i; ((R b_i) × u_i)_z]`, point kinds `u_i`, with `u_i` the unit vector from the
+//! platform attachment to the frame anchor and moments about the platform frame origin. The
+//! paper's Jacobian is `J = -Aᵀ`.
+//!
+//! The *scaled* structure matrix uses the unnormalized `d_i = anchor - attachment` instead of
+//! `u_i`; it has the same minors' signs, and at fixed orientation its minors are polynomials in
+//! the position (see [`crate::minors`]).
+
+use crate::robot::{Robot, RobotKind};
+use nalgebra::{DMatrix, Matrix3, Vector3};
+
+/// Errors raised when evaluating kinematics at a pose.
+#[derive(Debug, thiserror::Error)]
+pub enum KinematicsError {
+    /// A cable has zero length at the pose (attachment on its anchor): its direction is undefined.
+    #[error("cable {cable} has zero length at this pose: its direction is undefined")]
+    ZeroLength {
+        /// 1-based cable number.
+        cable: usize,
+    },
+    /// A coordinate is NaN or infinite.
+    #[error("pose {field} = {value} is not a finite number")]
+    NotFinite {
+        /// `position` or `orientation`.
+        field: &'static str,
+        /// The value.
+        value: f64,
+    },
+}
+
+/// A platform pose: position of the platform frame origin and orientation.
+///
+/// Spatial: `R = Rz(g)·Ry(b)·Rx(a)` with `orientation_deg = [a, b, g]`. Planar: `R = Rz(phi)` with
+/// `orientation_deg = [0, 0, phi]`. Point kinds ignore the orientation.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Pose {
+    /// Position, metres (z = 0 for planar kinds).
+    pub position: [f64; 3],
+    /// Angles in degrees, `[a, b, g]` (planar: only g = phi is used).
+    pub orientation_deg: [f64; 3],
+}
+
+impl Pose {
+    /// A pose at `position` with zero rotation.
+    pub fn at(position: [f64; 3]) -> Pose {
+        Pose {
+            position,
+            orientation_deg: [0.0; 3],
+        }
+    }
+
+    /// The rotation matrix `Rz(g)·Ry(b)·Rx(a)`.
+    pub fn rotation(&self) -> Matrix3<f64> {
+        rotation_matrix(self.orientation_deg)
+    }
+}
+
+/// `Rz(g)·Ry(b)·Rx(a)` for angles `[a, b, g]` in degrees.
+pub fn rotation_matrix(deg: [f64; 3]) -> Matrix3<f64> {
+    let [a, b, g] = deg.map(f64::to_radians);
+    let (sa, ca) = a.sin_cos();
+    let (sb, cb) = b.sin_cos();
+    let (sg, cg) = g.sin_cos();
+    let rx = Matrix3::new(1.0, 0.0, 0.0, 0.0, ca, -sa, 0.0, sa, ca);
+    let ry = Matrix3::new(cb, 0.0, sb, 0.0, 1.0, 0.0, -sb, 0.0, cb);
+    let rz = Matrix3::new(cg, -sg, 0.0, sg, cg, 0.0, 0.0, 0.0, 1.0);
+    rz * ry * rx
+}
+
+/// The orientation actually used by a kind: planar kinds keep only phi, point kinds none.
+pub fn effective_orientation(kind: RobotKind, deg: [f64; 3]) -> [f64; 3] {
+    match kind {
+        RobotKind::Spatial => deg,
+        RobotKind::Planar => [0.0, 0.0, deg[2]],
+        RobotKind::PointSpatial | RobotKind::PointPlanar => [0.0; 3],
+    }
+}
+
+/// Per-cable data at a fixed orientation: the rotated attachment `R b_i` and the anchor `a_i`.
+///
+/// Precomputing this makes repeated evaluation at many positions (slices) cheap.
+#[derive(Debug, Clone)]
+pub struct Frame {
+    kind: RobotKind,
+    anchors: Vec<Vector3<f64>>,
+    attach: Vec<Vector3<f64>>,
+}
+
+impl Frame {
+    /// Rotates the attachments of `robot` by the orientation `deg` (see [`Pose`]).
+    pub fn new(robot: &Robot, deg: [f64; 3]) -> Frame {
+        let r = rotation_matrix(effective_orientation(robot.kind, deg));
+        Frame {
+            kind: robot.kind,
+            anchors: robot.cables.iter().map(|c| Vector3::from(c.base)).collect(),
+            attach: robot
+                .cables
+                .iter()
+                .map(|c| r * Vector3::from(c.platform))
+                .collect(),
+        }
+    }
+
+    /// Number of rows n.
+    pub fn dof(&self) -> usize {
+        self.kind.dof()
+    }
+
+    /// Number of cables m.
+    pub fn cables(&self) -> usize {
+        self.anchors.len()
+    }
+
+    /// Writes column i of the scaled structure matrix at `p` into `col` (length n):
+    /// `d = a_i - p - R b_i` and its moment `(R b_i) × d`. Returns `|d|`.
+    #[inline]
+    pub fn scaled_column(&self, i: usize, p: &[f64; 3], col: &mut [f64]) -> f64 {
+        let rb = self.attach[i];
+        let a = self.anchors[i];
+        let d = Vector3::new(a.x - p[0] - rb.x, a.y - p[1] - rb.y, a.z - p[2] - rb.z);
+        match self.kind {
+            RobotKind::Spatial => {
+                let mo = rb.cross(&d);
+                col[..6].copy_from_slice(&[d.x, d.y, d.z, mo.x, mo.y, mo.z]);
+                d.norm()
+            }
+            RobotKind::Planar => {
+                col[0] = d.x;
+                col[1] = d.y;
+                col[2] = rb.x * d.y - rb.y * d.x;
+                (d.x * d.x + d.y * d.y).sqrt()
+            }
+            RobotKind::PointSpatial => {
+                col[..3].copy_from_slice(&[d.x, d.y, d.z]);
+                d.norm()
+            }
+            RobotKind::PointPlanar => {
+                col[0] = d.x;
+                col[1] = d.y;
+                (d.x * d.x + d.y * d.y).sqrt()
+            }
+        }
+    }
+
+    /// The scaled structure matrix (columns not normalized) at position `p`, column-major n×m
+    /// into `out` (length n·m); returns the column lengths' minimum.
+    pub fn scaled_matrix_into(&self, p: &[f64; 3], out: &mut [f64]) -> f64 {
+        let n = self.dof();
+        let mut min_len = f64::INFINITY;
+        for i in 0..self.cables() {
+            let l = self.scaled_column(i, p, &mut out[i * n..(i + 1) * n]);
+            min_len = min_len.min(l);
+        }
+        min_len
+    }
+
+    /// The structure matrix (unit cable directions) at position `p`.
+    pub fn structure_matrix(&self, p: &[f64; 3]) -> Result<DMatrix<f64>, KinematicsError> {
+        let n = self.dof();
+        let m = self.cables();
+        let mut a = DMatrix::zeros(n, m);
+        let mut col = [0.0; 6];
+        for i in 0..m {
+            let l = self.scaled_column(i, p, &mut col);
+            if !(l > 0.0) {
+                return Err(KinematicsError::ZeroLength { cable: i + 1 });
+            }
+            for r in 0..n {
+                a[(r, i)] = col[r] / l;
+            }
+        }
+        Ok(a)
+    }
+}
+
+/// The structure matrix A (n×m) of `robot` at `pose`.
+pub fn structure_matrix(robot: &Robot, pose: &Pose) -> Result<DMatrix<f64>, KinematicsError> {
+    check_pose(pose)?;
+    Frame::new(robot, pose.orientation_deg).structure_matrix(&planar_position(robot.kind, pose))
+}
+
+/// Refuses NaN or infinite coordinates.
+pub fn check_pose(pose: &Pose) -> Result<(), KinematicsError> {
+    for &v in &pose.position {
+        if !v.is_finite() {
+            return Err(KinematicsError::NotFinite {
+                field: "position",
+                value: v,
+            });
+        }
+    }
+    for &v in &pose.orientation_deg {
+        if !v.is_finite() {
+            return Err(KinematicsError::NotFinite {
+                field: "orientation",
+                value: v,
+            });
+        }
+    }
+    Ok(())
+}
+
+fn planar_position(kind: RobotKind, pose: &Pose) -> [f64; 3] {
+    let mut p = pose.position;
+    if kind.dim() == 2 {
+        p[2] = 0.0;
+    }
+    p
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::robot::builtin;
+
+    fn close(a: f64, b: f64) -> bool {
+        (a - b).abs() < 1e-12
+    }
+
+    #[test]
+    fn point_planar_columns_are_unit_directions() {
+        let r = builtin("point-triangle").unwrap();
+        let a = structure_matrix(&r, &Pose::at([0.25, 0.25, 0.0])).unwrap();
+        // anchor (0,0): direction (-1,-1)/sqrt2; (1,0): (0.75,-0.25)/|.|; (0,1): (-0.25,0.75)/|.|
+        let s = 0.5f64.sqrt();
+        assert!(close(a[(0, 0)], -s) && close(a[(1, 0)], -s));
+        let l = (0.75f64 * 0.75 + 0.25 * 0.25).sqrt();
+        assert!(close(a[(0, 1)], 0.75 / l) && close(a[(1, 1)], -0.25 / l));
+        assert!(close(a[(0, 2)], -0.25 / l) && close(a[(1, 2)], 0.75 / l));
+    }
+
+    #[test]
+    fn planar_moment_is_cross_product_z() {
+        let r = builtin("kntu-planar").unwrap();
+        // At the origin, phi = 90 deg: R b_1 = Rz(90)(-0.15, 0) = (0, -0.15).
+        let pose = Pose {
+            position: [0.0, 0.0, 0.0],
+            orientation_deg: [0.0, 0.0, 90.0],
+        };
+        let a = structure_matrix(&r, &pose).unwrap();
+        // cable 1: anchor (-1.12, -1.05), attachment (0, -0.15): d = (-1.12, -0.9)
+        let d = (-1.12f64, -0.9f64);
+        let l = (d.0 * d.0 + d.1 * d.1).sqrt();
+        assert!(close(a[(0, 0)], d.0 / l) && close(a[(1, 0)], d.1 / l));
+        let mz = (0.0 * d.1 - (-0.15) * d.0) / l;
+        assert!(close(a[(2, 0)], mz), "{} vs {mz}", a[(2, 0)]);
+    }
+
+    #[test]
+    fn spatial_columns_hand_computed() {
+        let r = builtin("kntu8").unwrap();
+        let a = structure_matrix(&r, &Pose::at([0.0, 0.0, -0.05])).unwrap();
+        // cable 1: anchor (0.5,0.5,0.5), b = (0.1,-0.1,0.05): d = (0.4, 0.6, 0.5)
+        let d = Vector3::new(0.4, 0.6, 0.5);
+        let u = d / d.norm();
+        let mo = Vector3::new(0.1, -0.1, 0.05).cross(&u);
+        for k in 0..3 {
+            assert!(close(a[(k, 0)], u[k]));
+            assert!(close(a[(k + 3, 0)], mo[k]));
+        }
+    }
+
+    #[test]
+    fn rotation_convention_is_zyx() {
+        let r = rotation_matrix([90.0, 0.0, 0.0]);
+        // Rx(90) maps y to z.
+        let v = r * Vector3::new(0.0, 1.0, 0.0);
+        assert!(close(v.z, 1.0));
+        let r = rotation_matrix([90.0, 0.0, 90.0]);
+        // Rz(90)·Rx(90): y -> z -> z; x -> x -> y
+        let v = r * Vector3::new(1.0, 0.0, 0.0);
+        assert!(close(v.y, 1.0));
+    }
+
+    #[test]
+    fn zero_length_is_an_error() {
+        let r = builtin("point-triangle").unwrap();
+        let e = structure_matrix(&r, &Pose::at([1.0, 0.0, 0.0])).unwrap_err();
+        assert!(matches!(e, KinematicsError::ZeroLength { cable: 2 }));
+    }
+}

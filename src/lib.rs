@@ -1,0 +1,7 @@
+//! cdpr-boundary: exact controllable (wrench-closure) workspaces of cable-driven parallel robots.
+#![warn(missing_docs)]
+
+pub mod robot;
+pub mod kinematics;
+pub mod minors;
+pub mod closure;

@@ -1,0 +1,607 @@
+//! The n×n minors Δ_K of the structure matrix, the (n+1)-cable sub-robots, and each minor as an
+//! exact polynomial on a planar slice.
+//!
+//! With columns scaled by cable length, the position-dependent part of every column is
+//! `[-p; -a_i × p]` (moments about the world origin, a row operation away from moments about the
+//! platform), and any four such vectors are linearly dependent; so every minor is a polynomial in
+//! the position of degree ≤ 3 (spatial), ≤ 2 (planar), ≤ 1 (point masses). On a slice it is a
+//! bivariate polynomial of that degree, recovered here *exactly up to rounding* by interpolation
+//! at a unisolvent set of nodes in normalized coordinates.
+//!
+//! Guaranteed: minors are numbered in lexicographic order of their (sorted, 0-based) cable sets;
+//! sub-robot `S = {c_0 < … < c_n}` has Cramer null vector `f_j = (-1)^j Δ_{S∖c_j}`.
+
+use crate::kinematics::Frame;
+use nalgebra::DMatrix;
+use std::collections::HashMap;
+
+/// Errors raised while building minors.
+#[derive(Debug, thiserror::Error)]
+pub enum MinorsError {
+    /// Too many minors to enumerate.
+    #[error("{m} cables and {n} DOF give {count} minors, above the limit of {limit}")]
+    TooMany {
+        /// Cables.
+        m: usize,
+        /// DOF.
+        n: usize,
+        /// C(m, n).
+        count: u128,
+        /// The limit.
+        limit: usize,
+    },
+}
+
+/// The most minors a robot may have (C(m, n)); beyond it the arrangement would not be useful.
+pub const MAX_MINORS: usize = 20_000;
+
+/// All k-subsets of 0..m in lexicographic order.
+pub fn combinations(m: usize, k: usize) -> Vec<Vec<usize>> {
+    let mut out = Vec::new();
+    if k > m {
+        return out;
+    }
+    let mut c: Vec<usize> = (0..k).collect();
+    loop {
+        out.push(c.clone());
+        // The rightmost position that can still grow.
+        let mut i = k;
+        while i > 0 && c[i - 1] == m - k + i - 1 {
+            i -= 1;
+        }
+        if i == 0 {
+            return out;
+        }
+        c[i - 1] += 1;
+        for j in i..k {
+            c[j] = c[j - 1] + 1;
+        }
+    }
+}
+
+fn binomial(m: usize, k: usize) -> u128 {
+    let mut r: u128 = 1;
+    for i in 0..k.min(m) {
+        r = r * (m - i) as u128 / (i + 1) as u128;
+    }
+    r
+}
+
+/// An (n+1)-cable sub-robot and its Cramer null vector in terms of minors.
+#[derive(Debug, Clone, PartialEq)]
+pub struct SubRobot {
+    /// Its cables, sorted, 0-based.
+    pub cables: Vec<usize>,
+    /// `(minor index, sign)`: `f_j = sign · Δ_minor` for j = 0..=n.
+    pub terms: Vec<(usize, f64)>,
+}
+
+impl SubRobot {
+    /// Whether the null vector has one strict sign, given each minor's sign (-1, 0 or 1).
+    #[inline]
+    pub fn closed_by_signs(&self, sign: impl Fn(usize) -> i8) -> bool {
+        let mut first = 0i8;
+        for &(k, s) in &self.terms {
+            let v = sign(k) * if s > 0.0 { 1 } else { -1 };
+            if v == 0 {
+                return false;
+            }
+            if first == 0 {
+                first = v;
+            } else if v != first {
+                return false;
+            }
+        }
+        true
+    }
+
+    /// The cables removed from the full robot to get this sub-robot (0-based).
+    pub fn removed(&self, m: usize) -> Vec<usize> {
+        (0..m).filter(|c| !self.cables.contains(c)).collect()
+    }
+}
+
+/// The minors and sub-robots of an m-cable, n-DOF robot.
+#[derive(Debug, Clone)]
+pub struct MinorSet {
+    /// DOF.
+    pub n: usize,
+    /// Cables.
+    pub m: usize,
+    /// Each minor's cables (sorted, 0-based).
+    pub minors: Vec<Vec<usize>>,
+    /// The C(m, n+1) sub-robots.
+    pub sub_robots: Vec<SubRobot>,
+    /// For each minor, the sub-robots whose null vector uses it.
+    pub minor_sub_robots: Vec<Vec<usize>>,
+}
+
+impl MinorSet {
+    /// Enumerates minors and sub-robots.
+    pub fn new(m: usize, n: usize) -> Result<MinorSet, MinorsError> {
+        let count = binomial(m, n);
+        if count > MAX_MINORS as u128 || binomial(m, n + 1) > 4 * MAX_MINORS as u128 {
+            return Err(MinorsError::TooMany {
+                m,
+                n,
+                count,
+                limit: MAX_MINORS,
+            });
+        }
+        let minors = combinations(m, n);
+        let index: HashMap<Vec<usize>, usize> = minors
+            .iter()
+            .enumerate()
+            .map(|(i, k)| (k.clone(), i))
+            .collect();
+        let mut minor_sub_robots = vec![Vec::new(); minors.len()];
+        let sub_robots: Vec<SubRobot> = combinations(m, n + 1)
+            .into_iter()
+            .enumerate()
+            .map(|(si, s)| {
+                let terms = (0..=n)
+                    .map(|j| {
+                        let k: Vec<usize> = s
+                            .iter()
+                            .enumerate()
+                            .filter(|&(i, _)| i != j)
+                            .map(|(_, &c)| c)
+                            .collect();
+                        let id = index[&k];
+                        minor_sub_robots[id].push(si);
+                        (id, if j % 2 == 0 { 1.0 } else { -1.0 })
+                    })
+                    .collect();
+                SubRobot { cables: s, terms }
+            })
+            .collect();
+        Ok(MinorSet {
+            n,
+            m,
+            minors,
+            sub_robots,
+            minor_sub_robots,
+        })
+    }
+
+    /// All minors of a column-major n×m matrix `a` (length n·m).
+    pub fn evaluate(&self, a: &[f64], out: &mut Vec<f64>) {
+        out.clear();
+        out.extend(self.minors.iter().map(|k| det_columns(a, self.n, k)));
+    }
+
+    /// Index of the first sub-robot whose null vector has one strict sign, given minor values.
+    pub fn closing_sub_robot(&self, minor_values: &[f64]) -> Option<usize> {
+        self.sub_robots
+            .iter()
+            .position(|s| s.closed_by_signs(|k| sign_of(minor_values[k])))
+    }
+}
+
+/// -1, 0 or 1.
+#[inline]
+pub fn sign_of(x: f64) -> i8 {
+    if x > 0.0 {
+        1
+    } else if x < 0.0 {
+        -1
+    } else {
+        0
+    }
+}
+
+/// Determinant of the n×n matrix formed by columns `cols` of the column-major n-row matrix `a`,
+/// by Gaussian elimination with partial pivoting (n ≤ 6).
+#[inline]
+pub fn det_columns(a: &[f64], n: usize, cols: &[usize]) -> f64 {
+    let mut m = [[0.0f64; 6]; 6];
+    for (j, &c) in cols.iter().enumerate() {
+        for i in 0..n {
+            m[i][j] = a[c * n + i];
+        }
+    }
+    det_in_place(&mut m, n)
+}
+
+/// Determinant of the leading n×n block of `m`, destroying it.
+#[inline]
+pub fn det_in_place(m: &mut [[f64; 6]; 6], n: usize) -> f64 {
+    let mut det = 1.0;
+    for k in 0..n {
+        let mut p = k;
+        let mut best = m[k][k].abs();
+        for (i, row) in m.iter().enumerate().take(n).skip(k + 1) {
+            if row[k].abs() > best {
+                best = row[k].abs();
+                p = i;
+            }
+        }
+        if best == 0.0 {
+            return 0.0;
+        }
+        if p != k {
+            m.swap(p, k);
+            det = -det;
+        }
+        let piv = m[k][k];
+        det *= piv;
+        let pivot_row = m[k];
+        for row in m.iter_mut().take(n).skip(k + 1) {
+            let f = row[k] / piv;
+            if f != 0.0 {
+                for j in k + 1..n {
+                    row[j] -= f * pivot_row[j];
+                }
+            }
+        }
+    }
+    det
+}
+
+/// Number of coefficients of a bivariate polynomial of total degree ≤ d.
+pub const fn coefficient_count(d: usize) -> usize {
+    (d + 1) * (d + 2) / 2
+}
+
+/// Exponents `(a, b)` of the monomials `u^a v^b`, total degree ≤ 3, in storage order.
+pub const MONOMIALS: [(u8, u8); 10] = [
+    (0, 0),
+    (1, 0),
+    (0, 1),
+    (2, 0),
+    (1, 1),
+    (0, 2),
+    (3, 0),
+    (2, 1),
+    (1, 2),
+    (0, 3),
+];
+
+/// A bivariate polynomial of total degree ≤ 3 in normalized slice coordinates (u, v).
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Poly2 {
+    /// Coefficients in [`MONOMIALS`] order (unused ones zero).
+    pub c: [f64; 10],
+}
+
+/// Value, gradient and Hessian of a [`Poly2`] at a point.
+#[derive(Debug, Clone, Copy)]
+pub struct Jet {
+    /// F.
+    pub f: f64,
+    /// ∂F/∂u.
+    pub fu: f64,
+    /// ∂F/∂v.
+    pub fv: f64,
+    /// ∂²F/∂u².
+    pub fuu: f64,
+    /// ∂²F/∂u∂v.
+    pub fuv: f64,
+    /// ∂²F/∂v².
+    pub fvv: f64,
+}
+
+impl Jet {
+    /// |∇F|.
+    #[inline]
+    pub fn grad_norm(&self) -> f64 {
+        self.fu.hypot(self.fv)
+    }
+
+    /// Curvature of the level curve through the point.
+    #[inline]
+    pub fn curvature(&self) -> f64 {
+        let g2 = self.fu * self.fu + self.fv * self.fv;
+        if g2 == 0.0 {
+            return f64::INFINITY;
+        }
+        let num = self.fvv * self.fu * self.fu - 2.0 * self.fuv * self.fu * self.fv
+            + self.fuu * self.fv * self.fv;
+        num.abs() / (g2 * g2.sqrt())
+    }
+}
+
+impl Poly2 {
+    /// F(u, v).
+    #[inline]
+    pub fn eval(&self, u: f64, v: f64) -> f64 {
+        let c = &self.c;
+        c[0] + u * (c[1] + u * (c[3] + u * c[6]) + v * (c[4] + v * c[8]))
+            + v * (c[2] + v * (c[5] + v * c[9]) + u * u * c[7])
+    }
+
+    /// F and ∇F.
+    #[inline]
+    pub fn grad(&self, u: f64, v: f64) -> (f64, f64, f64) {
+        let c = &self.c;
+        let f = self.eval(u, v);
+        let fu = c[1]
+            + 2.0 * c[3] * u
+            + c[4] * v
+            + 3.0 * c[6] * u * u
+            + 2.0 * c[7] * u * v
+            + c[8] * v * v;
+        let fv = c[2]
+            + c[4] * u
+            + 2.0 * c[5] * v
+            + c[7] * u * u
+            + 2.0 * c[8] * u * v
+            + 3.0 * c[9] * v * v;
+        (f, fu, fv)
+    }
+
+    /// Value, gradient and Hessian.
+    #[inline]
+    pub fn jet(&self, u: f64, v: f64) -> Jet {
+        let c = &self.c;
+        let (f, fu, fv) = self.grad(u, v);
+        Jet {
+            f,
+            fu,
+            fv,
+            fuu: 2.0 * c[3] + 6.0 * c[6] * u + 2.0 * c[7] * v,
+            fuv: c[4] + 2.0 * c[7] * u + 2.0 * c[8] * v,
+            fvv: 2.0 * c[5] + 2.0 * c[8] * u + 6.0 * c[9] * v,
+        }
+    }
+
+    /// The largest coefficient magnitude.
+    pub fn max_coefficient(&self) -> f64 {
+        self.c.iter().fold(0.0, |a, &b| a.max(b.abs()))
+    }
+
+    /// Highest total degree with a coefficient above `eps · max_coefficient`.
+    pub fn degree(&self, eps: f64) -> usize {
+        let t = eps * self.max_coefficient();
+        MONOMIALS
+            .iter()
+            .zip(self.c.iter())
+            .filter(|(_, c)| c.abs() > t)
+            .map(|((a, b), _)| (*a + *b) as usize)
+            .max()
+            .unwrap_or(0)
+    }
+
+    /// The restriction to the line `p + s·d` as a cubic in s: coefficients `[c0, c1, c2, c3]`.
+    pub fn on_line(&self, p: [f64; 2], d: [f64; 2]) -> [f64; 4] {
+        // Exact for degree ≤ 3: evaluate at 4 points and interpolate (Newton form on -1,0,1,2).
+        let f = |s: f64| self.eval(p[0] + s * d[0], p[1] + s * d[1]);
+        let (fm, f0, f1, f2) = (f(-1.0), f(0.0), f(1.0), f(2.0));
+        // Solve the Vandermonde system for nodes -1, 0, 1, 2.
+        let c0 = f0;
+        let c2 = (fm + f1) / 2.0 - f0;
+        // f1 - fm = 2 c1 + 2 c3 ; f2 = c0 + 2c1 + 4c2 + 8c3
+        let a = (f1 - fm) / 2.0; // c1 + c3
+        let b = (f2 - c0 - 4.0 * c2) / 2.0; // c1 + 4 c3
+        let c3 = (b - a) / 3.0;
+        let c1 = a - c3;
+        [c0, c1, c2, c3]
+    }
+
+    /// Coefficients of F as a polynomial in u whose coefficients are cubics in v:
+    /// `F = Σ_a P_a(v) u^a`, `P_a` given as `[v^0, v^1, v^2, v^3]`.
+    pub fn in_u(&self) -> [[f64; 4]; 4] {
+        let mut out = [[0.0; 4]; 4];
+        for (k, &(a, b)) in MONOMIALS.iter().enumerate() {
+            out[a as usize][b as usize] += self.c[k];
+        }
+        out
+    }
+}
+
+/// The slice plane: world coordinates of normalized (u, v).
+///
+/// `world[free[0]] = center[0] + scale·u`, `world[free[1]] = center[1] + scale·v`,
+/// `world[fixed] = fixed_value`. One scale for both axes keeps distances isotropic.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct PlaneMap {
+    /// The two free axes (0 = x, 1 = y, 2 = z), in drawing order.
+    pub free: [usize; 2],
+    /// The fixed axis.
+    pub fixed: usize,
+    /// Its value, metres.
+    pub fixed_value: f64,
+    /// World coordinates of (u, v) = (0, 0).
+    pub center: [f64; 2],
+    /// Metres per normalized unit.
+    pub scale: f64,
+}
+
+impl PlaneMap {
+    /// The 3-D point of normalized (u, v).
+    #[inline]
+    pub fn world3(&self, u: f64, v: f64) -> [f64; 3] {
+        let mut p = [0.0; 3];
+        p[self.free[0]] = self.center[0] + self.scale * u;
+        p[self.free[1]] = self.center[1] + self.scale * v;
+        p[self.fixed] = self.fixed_value;
+        p
+    }
+
+    /// The world (free-axis) coordinates of normalized (u, v).
+    #[inline]
+    pub fn world2(&self, q: [f64; 2]) -> [f64; 2] {
+        [
+            self.center[0] + self.scale * q[0],
+            self.center[1] + self.scale * q[1],
+        ]
+    }
+
+    /// Normalized coordinates of world (free-axis) coordinates.
+    #[inline]
+    pub fn normalized(&self, w: [f64; 2]) -> [f64; 2] {
+        [
+            (w[0] - self.center[0]) / self.scale,
+            (w[1] - self.center[1]) / self.scale,
+        ]
+    }
+}
+
+/// Every minor of a robot as a polynomial on one slice.
+#[derive(Debug, Clone)]
+pub struct SlicePolys {
+    /// The polynomials, indexed like [`MinorSet::minors`], in normalized coordinates.
+    pub polys: Vec<Poly2>,
+    /// Per minor, the largest Hadamard bound (product of scaled column norms) over the nodes:
+    /// the magnitude a non-degenerate minor has on this slice.
+    pub magnitude: Vec<f64>,
+    /// The degree bound used for interpolation.
+    pub degree: usize,
+}
+
+/// Interpolation nodes for total degree d: the triangular grid on [-1, 1]², unisolvent.
+fn nodes(d: usize) -> Vec<[f64; 2]> {
+    let mut out = Vec::new();
+    for i in 0..=d {
+        for j in 0..=(d - i) {
+            let t = |k: usize| {
+                if d == 0 {
+                    0.0
+                } else {
+                    -1.0 + 2.0 * k as f64 / d as f64
+                }
+            };
+            out.push([t(i), t(j)]);
+        }
+    }
+    out
+}
+
+impl SlicePolys {
+    /// Interpolates every minor of `set` on the slice `map` at the rotation captured by `frame`.
+    pub fn new(frame: &Frame, set: &MinorSet, map: &PlaneMap, degree: usize) -> SlicePolys {
+        let nc = coefficient_count(degree);
+        let pts = nodes(degree);
+        let vand = DMatrix::from_fn(nc, nc, |r, k| {
+            let (a, b) = MONOMIALS[k];
+            pts[r][0].powi(a as i32) * pts[r][1].powi(b as i32)
+        });
+        // The node set is unisolvent, so the inverse exists; fall back to zero if not.
+        let inv = vand.try_inverse().unwrap_or_else(|| DMatrix::zeros(nc, nc));
+        let n = set.n;
+        let m = set.m;
+        let mut values = vec![0.0; nc * set.minors.len()];
+        let mut magnitude = vec![0.0f64; set.minors.len()];
+        let mut a = vec![0.0; n * m];
+        let mut norms = vec![0.0; m];
+        for (r, q) in pts.iter().enumerate() {
+            let p = map.world3(q[0], q[1]);
+            frame.scaled_matrix_into(&p, &mut a);
+            for (i, nm) in norms.iter_mut().enumerate() {
+                *nm = a[i * n..(i + 1) * n].iter().map(|x| x * x).sum::<f64>().sqrt();
+            }
+            for (k, cols) in set.minors.iter().enumerate() {
+                values[k * nc + r] = det_columns(&a, n, cols);
+                let h: f64 = cols.iter().map(|&c| norms[c]).product();
+                magnitude[k] = magnitude[k].max(h);
+            }
+        }
+        let polys = (0..set.minors.len())
+            .map(|k| {
+                let mut c = [0.0; 10];
+                for (i, ci) in c.iter_mut().enumerate().take(nc) {
+                    *ci = (0..nc).map(|r| inv[(i, r)] * values[k * nc + r]).sum();
+                }
+                Poly2 { c }
+            })
+            .collect();
+        SlicePolys {
+            polys,
+            magnitude,
+            degree,
+        }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::robot::builtin;
+
+    #[test]
+    fn combinations_lexicographic() {
+        let c = combinations(4, 2);
+        assert_eq!(
+            c,
+            vec![
+                vec![0, 1],
+                vec![0, 2],
+                vec![0, 3],
+                vec![1, 2],
+                vec![1, 3],
+                vec![2, 3]
+            ]
+        );
+        assert_eq!(combinations(8, 6).len(), 28);
+        assert_eq!(combinations(3, 3), vec![vec![0, 1, 2]]);
+    }
+
+    #[test]
+    fn det_matches_nalgebra() {
+        let a: Vec<f64> = (0..36).map(|i| ((i * 7919) % 97) as f64 / 13.0 - 3.0).collect();
+        let d = det_columns(&a, 6, &[0, 1, 2, 3, 4, 5]);
+        let m = DMatrix::from_column_slice(6, 6, &a);
+        assert!((d - m.determinant()).abs() < 1e-9 * d.abs().max(1.0));
+    }
+
+    #[test]
+    fn cramer_null_vector_is_in_kernel() {
+        let set = MinorSet::new(4, 3).unwrap();
+        let a: Vec<f64> = (0..12).map(|i| ((i * 31) % 11) as f64 - 5.0).collect();
+        let mut mv = Vec::new();
+        set.evaluate(&a, &mut mv);
+        let s = &set.sub_robots[0];
+        let f: Vec<f64> = s.terms.iter().map(|&(k, sg)| sg * mv[k]).collect();
+        for r in 0..3 {
+            let dot: f64 = s.cables.iter().zip(&f).map(|(&c, fj)| a[c * 3 + r] * fj).sum();
+            assert!(dot.abs() < 1e-9, "{dot}");
+        }
+    }
+
+    #[test]
+    fn minors_are_polynomials_of_the_stated_degree() {
+        for name in ["kntu8", "ipanema1", "kntu-planar", "point-tetra"] {
+            let r = builtin(name).unwrap();
+            let frame = Frame::new(&r, [10.0, -20.0, 30.0]);
+            let set = MinorSet::new(r.cable_count(), r.dof()).unwrap();
+            let map = PlaneMap {
+                free: [0, 1],
+                fixed: 2,
+                fixed_value: if r.kind.dim() == 3 { 0.1 } else { 0.0 },
+                center: [0.05, -0.02],
+                scale: 0.6,
+            };
+            let sp = SlicePolys::new(&frame, &set, &map, r.kind.minor_degree());
+            let mut a = vec![0.0; set.n * set.m];
+            for q in [[0.3, -0.7], [-0.91, 0.55], [0.01, 0.99]] {
+                frame.scaled_matrix_into(&map.world3(q[0], q[1]), &mut a);
+                for (k, cols) in set.minors.iter().enumerate() {
+                    let d = det_columns(&a, set.n, cols);
+                    let p = sp.polys[k].eval(q[0], q[1]);
+                    assert!(
+                        (d - p).abs() <= 1e-12 * sp.magnitude[k],
+                        "{name} minor {k}: {d} vs {p}"
+                    );
+                }
+            }
+        }
+    }
+
+    #[test]
+    fn on_line_and_in_u_agree_with_eval() {
+        let p = Poly2 {
+            c: [0.3, -1.0, 2.0, 0.5, -0.25, 1.5, 0.7, -0.3, 0.2, -0.9],
+        };
+        let l = p.on_line([0.1, -0.2], [0.3, 0.4]);
+        let s = 0.77;
+        let direct = p.eval(0.1 + 0.3 * s, -0.2 + 0.4 * s);
+        let via = l[0] + s * (l[1] + s * (l[2] + s * l[3]));
+        assert!((direct - via).abs() < 1e-13);
+        let q = p.in_u();
+        let (u, v) = (0.37f64, -0.61f64);
+        let via: f64 = (0..4)
+            .map(|a| u.powi(a as i32) * (0..4).map(|b| q[a][b] * v.powi(b as i32)).sum::<f64>())
+            .sum();
+        assert!((p.eval(u, v) - via).abs() < 1e-13);
+    }
+}

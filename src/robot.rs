@@ -1,0 +1,579 @@
+//! Robot models: the file format (TOML or JSON), validation and the built-in robots.
+//!
+//! A [`Robot`] is a list of cables, each a frame anchor (`base`, world frame) and, for rigid
+//! platforms, an attachment point (`platform`, platform frame). Cables are numbered 1..m in file
+//! order in every output; internally they are indexed from 0.
+//!
+//! Guaranteed: a [`Robot`] that this module returns has finite coordinates, at least n+1 cables
+//! (n the degrees of freedom), no two identical cables, consistent force limits and a non-empty
+//! box if `[bounds]` is given. Not checked: that the robot can reach wrench closure anywhere
+//! (a suspended robot whose cables all pull upward is a valid model with an empty workspace).
+
+use serde::{Deserialize, Serialize};
+use std::fmt;
+use std::path::Path;
+
+/// Errors raised while reading or validating a robot model.
+#[derive(Debug, thiserror::Error)]
+pub enum RobotError {
+    /// The file could not be read.
+    #[error("{file}: cannot read: {source}")]
+    Io {
+        /// The file.
+        file: String,
+        /// The cause.
+        #[source]
+        source: std::io::Error,
+    },
+    /// The file is not valid TOML or JSON, or a field has the wrong type.
+    #[error("{file}: {message}")]
+    Syntax {
+        /// The file.
+        file: String,
+        /// The parser's message (it names the field or line).
+        message: String,
+    },
+    /// A field has a value the model cannot accept.
+    #[error("{file}: field `{field}` = {value}: {reason}")]
+    Invalid {
+        /// The file (or built-in name).
+        file: String,
+        /// The field, e.g. `cables[3].base`.
+        field: String,
+        /// The offending value as written.
+        value: String,
+        /// Why it is refused.
+        reason: String,
+    },
+    /// Neither a built-in name nor an existing file.
+    #[error("robot `{0}`: no such built-in robot (see `cdpr-boundary robots`) and no such file")]
+    Unknown(String),
+}
+
+/// The kind of robot, which fixes the degrees of freedom and the structure matrix's rows.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "kebab-case")]
+pub enum RobotKind {
+    /// Rigid platform in space: 6 DOF (x, y, z and three angles).
+    Spatial,
+    /// Rigid platform in the plane: 3 DOF (x, y, phi).
+    Planar,
+    /// Point mass in space: 3 DOF.
+    PointSpatial,
+    /// Point mass in the plane: 2 DOF.
+    PointPlanar,
+}
+
+impl RobotKind {
+    /// All kinds, in documentation order.
+    pub const ALL: [RobotKind; 4] = [
+        RobotKind::Spatial,
+        RobotKind::Planar,
+        RobotKind::PointSpatial,
+        RobotKind::PointPlanar,
+    ];
+
+    /// Degrees of freedom n (rows of the structure matrix).
+    pub fn dof(self) -> usize {
+        match self {
+            RobotKind::Spatial => 6,
+            RobotKind::Planar => 3,
+            RobotKind::PointSpatial => 3,
+            RobotKind::PointPlanar => 2,
+        }
+    }
+
+    /// Number of coordinates of a point (3 in space, 2 in the plane).
+    pub fn dim(self) -> usize {
+        match self {
+            RobotKind::Spatial | RobotKind::PointSpatial => 3,
+            RobotKind::Planar | RobotKind::PointPlanar => 2,
+        }
+    }
+
+    /// Whether the platform is a rigid body with attachment points (not a point mass).
+    pub fn rigid(self) -> bool {
+        matches!(self, RobotKind::Spatial | RobotKind::Planar)
+    }
+
+    /// Upper bound on the degree of every n×n minor as a polynomial in position at fixed
+    /// orientation (columns scaled by cable length): 3 spatial, 2 planar, 1 point masses.
+    pub fn minor_degree(self) -> usize {
+        match self {
+            RobotKind::Spatial => 3,
+            RobotKind::Planar => 2,
+            RobotKind::PointSpatial | RobotKind::PointPlanar => 1,
+        }
+    }
+
+    /// The name used in files.
+    pub fn as_str(self) -> &'static str {
+        match self {
+            RobotKind::Spatial => "spatial",
+            RobotKind::Planar => "planar",
+            RobotKind::PointSpatial => "point-spatial",
+            RobotKind::PointPlanar => "point-planar",
+        }
+    }
+
+    /// Parses the name used in files.
+    pub fn parse(s: &str) -> Option<RobotKind> {
+        RobotKind::ALL.into_iter().find(|k| k.as_str() == s)
+    }
+}
+
+impl fmt::Display for RobotKind {
+    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+        f.write_str(self.as_str())
+    }
+}
+
+/// One cable: a frame anchor and a platform attachment, plus optional tension limits.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Cable {
+    /// Frame anchor in the world frame, metres (z = 0 for planar kinds).
+    pub base: [f64; 3],
+    /// Attachment in the platform frame, metres (zero for point kinds; z = 0 for planar).
+    pub platform: [f64; 3],
+    /// Least tension, newtons, if given.
+    pub force_min: Option<f64>,
+    /// Greatest tension, newtons, if given.
+    pub force_max: Option<f64>,
+}
+
+/// An axis-aligned analysis box, metres.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Bounds {
+    /// x range.
+    pub x: [f64; 2],
+    /// y range.
+    pub y: [f64; 2],
+    /// z range (spatial kinds only).
+    pub z: Option<[f64; 2]>,
+}
+
+impl Bounds {
+    /// The range of coordinate `axis` (0 = x, 1 = y, 2 = z).
+    pub fn axis(&self, axis: usize) -> Option<[f64; 2]> {
+        match axis {
+            0 => Some(self.x),
+            1 => Some(self.y),
+            _ => self.z,
+        }
+    }
+}
+
+/// A validated cable robot.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Robot {
+    /// Short name, used in output file names.
+    pub name: String,
+    /// The kind of robot.
+    pub kind: RobotKind,
+    /// Free text.
+    pub description: String,
+    /// Default analysis box, if the file gives one.
+    pub bounds: Option<Bounds>,
+    /// The cables, in file order.
+    pub cables: Vec<Cable>,
+}
+
+/// The file's fields, before validation. Public so that other formats can produce it.
+#[derive(Debug, Clone, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct RobotFile {
+    /// Short name.
+    pub name: String,
+    /// `spatial`, `planar`, `point-spatial` or `point-planar`.
+    pub kind: String,
+    /// Free text.
+    #[serde(default, skip_serializing_if = "String::is_empty")]
+    pub description: String,
+    /// Optional default box.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub bounds: Option<BoundsFile>,
+    /// The cables.
+    pub cables: Vec<CableFile>,
+}
+
+/// `[bounds]` as written.
+#[derive(Debug, Clone, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct BoundsFile {
+    /// x range.
+    pub x: Vec<f64>,
+    /// y range.
+    pub y: Vec<f64>,
+    /// z range.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub z: Option<Vec<f64>>,
+}
+
+/// `[[cables]]` as written.
+#[derive(Debug, Clone, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct CableFile {
+    /// Frame anchor.
+    pub base: Vec<f64>,
+    /// Platform attachment.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub platform: Option<Vec<f64>>,
+    /// Least tension.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub force_min: Option<f64>,
+    /// Greatest tension.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub force_max: Option<f64>,
+}
+
+fn fmt_list(v: &[f64]) -> String {
+    let items: Vec<String> = v.iter().map(|x| format!("{x}")).collect();
+    format!("[{}]", items.join(", "))
+}
+
+impl RobotFile {
+    /// Validates the fields into a [`Robot`]; `file` names the source in error messages.
+    pub fn validate(&self, file: &str) -> Result<Robot, RobotError> {
+        let invalid = |field: String, value: String, reason: String| RobotError::Invalid {
+            file: file.to_string(),
+            field,
+            value,
+            reason,
+        };
+        let kind = RobotKind::parse(&self.kind).ok_or_else(|| {
+            invalid(
+                "kind".into(),
+                format!("{:?}", self.kind),
+                "unknown kind; expected spatial, planar, point-spatial or point-planar".into(),
+            )
+        })?;
+        if self.name.trim().is_empty() {
+            return Err(invalid(
+                "name".into(),
+                "\"\"".into(),
+                "must not be empty".into(),
+            ));
+        }
+        let dim = kind.dim();
+        let point = |field: String, v: &[f64]| -> Result<[f64; 3], RobotError> {
+            if v.len() != dim {
+                return Err(invalid(
+                    field,
+                    fmt_list(v),
+                    format!("expected {dim} coordinates for kind {kind}, got {}", v.len()),
+                ));
+            }
+            if let Some(x) = v.iter().find(|x| !x.is_finite()) {
+                return Err(invalid(
+                    field,
+                    fmt_list(v),
+                    format!("coordinate {x} is not a finite number"),
+                ));
+            }
+            let mut p = [0.0; 3];
+            p[..dim].copy_from_slice(v);
+            Ok(p)
+        };
+        let mut cables = Vec::with_capacity(self.cables.len());
+        for (i, c) in self.cables.iter().enumerate() {
+            let base = point(format!("cables[{}].base", i + 1), &c.base)?;
+            let platform = match (&c.platform, kind.rigid()) {
+                (Some(p), true) => point(format!("cables[{}].platform", i + 1), p)?,
+                (None, true) => {
+                    return Err(invalid(
+                        format!("cables[{}].platform", i + 1),
+                        "(missing)".into(),
+                        format!("kind {kind} needs a platform attachment for every cable"),
+                    ))
+                }
+                (Some(p), false) => {
+                    return Err(invalid(
+                        format!("cables[{}].platform", i + 1),
+                        fmt_list(p),
+                        format!("kind {kind} is a point mass: omit `platform`"),
+                    ))
+                }
+                (None, false) => [0.0; 3],
+            };
+            for (name, v) in [("force_min", c.force_min), ("force_max", c.force_max)] {
+                if let Some(x) = v {
+                    if !x.is_finite() || x < 0.0 {
+                        return Err(invalid(
+                            format!("cables[{}].{name}", i + 1),
+                            format!("{x}"),
+                            "must be a finite number >= 0".into(),
+                        ));
+                    }
+                }
+            }
+            if let (Some(lo), Some(hi)) = (c.force_min, c.force_max) {
+                if lo > hi {
+                    return Err(invalid(
+                        format!("cables[{}].force_max", i + 1),
+                        format!("{hi}"),
+                        format!("is below force_min = {lo}"),
+                    ));
+                }
+            }
+            cables.push(Cable {
+                base,
+                platform,
+                force_min: c.force_min,
+                force_max: c.force_max,
+            });
+        }
+        let n = kind.dof();
+        if cables.len() < n + 1 {
+            return Err(invalid(
+                "cables".into(),
+                format!("{} cables", cables.len()),
+                format!(
+                    "a {kind} robot has {n} DOF and needs at least {} cables: with m <= n cables no pose can be wrench-closed",
+                    n + 1
+                ),
+            ));
+        }
+        for i in 0..cables.len() {
+            for j in 0..i {
+                if cables[i].base == cables[j].base && cables[i].platform == cables[j].platform {
+                    return Err(invalid(
+                        format!("cables[{}]", i + 1),
+                        format!(
+                            "base {} platform {}",
+                            fmt_list(&cables[i].base[..dim]),
+                            fmt_list(&cables[i].platform[..dim])
+                        ),
+                        format!("is identical to cable {}", j + 1),
+                    ));
+                }
+            }
+        }
+        let bounds = match &self.bounds {
+            None => None,
+            Some(b) => {
+                let range = |name: &str, v: &[f64]| -> Result<[f64; 2], RobotError> {
+                    let field = format!("bounds.{name}");
+                    if v.len() != 2 {
+                        return Err(invalid(
+                            field,
+                            fmt_list(v),
+                            "expected [min, max]".into(),
+                        ));
+                    }
+                    if !(v[0].is_finite() && v[1].is_finite() && v[0] < v[1]) {
+                        return Err(invalid(
+                            field,
+                            fmt_list(v),
+                            "expected finite numbers with min < max".into(),
+                        ));
+                    }
+                    Ok([v[0], v[1]])
+                };
+                let z = match (&b.z, dim) {
+                    (Some(z), 3) => Some(range("z", z)?),
+                    (Some(z), _) => {
+                        return Err(invalid(
+                            "bounds.z".into(),
+                            fmt_list(z),
+                            format!("kind {kind} is planar: omit bounds.z"),
+                        ))
+                    }
+                    (None, _) => None,
+                };
+                Some(Bounds {
+                    x: range("x", &b.x)?,
+                    y: range("y", &b.y)?,
+                    z,
+                })
+            }
+        };
+        Ok(Robot {
+            name: self.name.clone(),
+            kind,
+            description: self.description.clone(),
+            bounds,
+            cables,
+        })
+    }
+}
+
+impl Robot {
+    /// Parses a robot from TOML text (`file` names it in error messages).
+    pub fn from_toml_str(text: &str, file: &str) -> Result<Robot, RobotError> {
+        let raw: RobotFile = toml::from_str(text).map_err(|e| RobotError::Syntax {
+            file: file.to_string(),
+            message: one_line(&e.to_string()),
+        })?;
+        raw.validate(file)
+    }
+
+    /// Parses a robot from JSON text with the same fields as the TOML format.
+    pub fn from_json_str(text: &str, file: &str) -> Result<Robot, RobotError> {
+        let raw: RobotFile = serde_json::from_str(text).map_err(|e| RobotError::Syntax {
+            file: file.to_string(),
+            message: one_line(&e.to_string()),
+        })?;
+        raw.validate(file)
+    }
+
+    /// Reads a robot file: JSON if the name ends in `.json` (or the text starts with `{`), else TOML.
+    pub fn from_file(path: &Path) -> Result<Robot, RobotError> {
+        let file = path.display().to_string();
+        let text = std::fs::read_to_string(path).map_err(|source| RobotError::Io {
+            file: file.clone(),
+            source,
+        })?;
+        let is_json = path.extension().is_some_and(|e| e.eq_ignore_ascii_case("json"))
+            || text.trim_start().starts_with('{');
+        if is_json {
+            Robot::from_json_str(&text, &file)
+        } else {
+            Robot::from_toml_str(&text, &file)
+        }
+    }
+
+    /// A built-in robot by name, or else a file at that path.
+    pub fn load(name_or_path: &str) -> Result<Robot, RobotError> {
+        if let Some(r) = builtin(name_or_path) {
+            return Ok(r);
+        }
+        let path = Path::new(name_or_path);
+        if path.exists() {
+            Robot::from_file(path)
+        } else {
+            Err(RobotError::Unknown(name_or_path.to_string()))
+        }
+    }
+
+    /// Degrees of freedom n.
+    pub fn dof(&self) -> usize {
+        self.kind.dof()
+    }
+
+    /// Number of cables m.
+    pub fn cable_count(&self) -> usize {
+        self.cables.len()
+    }
+
+    /// The file form of this robot (for writing it back as TOML or JSON).
+    pub fn to_file(&self) -> RobotFile {
+        let dim = self.kind.dim();
+        RobotFile {
+            name: self.name.clone(),
+            kind: self.kind.as_str().to_string(),
+            description: self.description.clone(),
+            bounds: self.bounds.map(|b| BoundsFile {
+                x: b.x.to_vec(),
+                y: b.y.to_vec(),
+                z: b.z.map(|z| z.to_vec()),
+            }),
+            cables: self
+                .cables
+                .iter()
+                .map(|c| CableFile {
+                    base: c.base[..dim].to_vec(),
+                    platform: self.kind.rigid().then(|| c.platform[..dim].to_vec()),
+                    force_min: c.force_min,
+                    force_max: c.force_max,
+                })
+                .collect(),
+        }
+    }
+
+    /// This robot as TOML text (the file format).
+    pub fn to_toml(&self) -> String {
+        // Serializing plain strings, numbers and arrays cannot fail.
+        toml::to_string(&self.to_file()).unwrap_or_default()
+    }
+
+    /// The bounding box of the frame anchors, per axis.
+    pub fn anchor_box(&self) -> [[f64; 2]; 3] {
+        let mut b = [[f64::INFINITY, f64::NEG_INFINITY]; 3];
+        for c in &self.cables {
+            for (k, bk) in b.iter_mut().enumerate() {
+                bk[0] = bk[0].min(c.base[k]);
+                bk[1] = bk[1].max(c.base[k]);
+            }
+        }
+        b
+    }
+}
+
+fn one_line(s: &str) -> String {
+    s.split_whitespace().collect::<Vec<_>>().join(" ")
+}
+
+/// The name of the default robot.
+pub const DEFAULT_ROBOT: &str = "kntu8";
+
+/// The names of the built-in robots.
+pub const BUILTIN_NAMES: [&str; 7] = [
+    "kntu8",
+    "ipanema1",
+    "kntu-planar",
+    "point-triangle",
+    "point-square",
+    "point-tetra",
+    "point-cube",
+];
+
+/// The TOML text of a built-in robot (the same text as `examples/robots/<name>.toml`).
+pub fn builtin_toml(name: &str) -> Option<&'static str> {
+    Some(match name {
+        "kntu8" => include_str!("../examples/robots/kntu8.toml"),
+        "ipanema1" => include_str!("../examples/robots/ipanema1.toml"),
+        "kntu-planar" => include_str!("../examples/robots/kntu-planar.toml"),
+        "point-triangle" => include_str!("../examples/robots/point-triangle.toml"),
+        "point-square" => include_str!("../examples/robots/point-square.toml"),
+        "point-tetra" => include_str!("../examples/robots/point-tetra.toml"),
+        "point-cube" => include_str!("../examples/robots/point-cube.toml"),
+        _ => return None,
+    })
+}
+
+/// A built-in robot by name.
+pub fn builtin(name: &str) -> Option<Robot> {
+    let text = builtin_toml(name)?;
+    // The built-in files are checked by the tests, so this cannot fail on a release.
+    Robot::from_toml_str(text, name).ok()
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn every_builtin_parses() {
+        for name in BUILTIN_NAMES {
+            let text = builtin_toml(name).expect("listed");
+            let r = Robot::from_toml_str(text, name).expect("valid");
+            assert_eq!(r.name, name);
+            assert!(r.cables.len() > r.dof());
+        }
+    }
+
+    #[test]
+    fn toml_round_trip() {
+        for name in BUILTIN_NAMES {
+            let r = builtin(name).unwrap();
+            let back = Robot::from_toml_str(&r.to_toml(), "x").unwrap();
+            assert_eq!(r, back);
+            let json = serde_json::to_string(&r.to_file()).unwrap();
+            assert_eq!(Robot::from_json_str(&json, "x").unwrap(), r);
+        }
+    }
+
+    #[test]
+    fn wrong_coordinate_count_names_field() {
+        let t = "name='a'\nkind='point-planar'\n[[cables]]\nbase=[0,0]\n[[cables]]\nbase=[1,0]\n[[cables]]\nbase=[0,1,2]\n";
+        let e = Robot::from_toml_str(t, "f.toml").unwrap_err().to_string();
+        assert!(e.contains("f.toml") && e.contains("cables[3].base") && e.contains("[0, 1, 2]"), "{e}");
+    }
+
+    #[test]
+    fn too_few_cables() {
+        let t = "name='a'\nkind='point-planar'\n[[cables]]\nbase=[0,0]\n[[cables]]\nbase=[1,0]\n";
+        let e = Robot::from_toml_str(t, "f.toml").unwrap_err().to_string();
+        assert!(e.contains("at least 3 cables"), "{e}");
+    }
+}
