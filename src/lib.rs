@@ -5,3 +5,7 @@ pub mod robot;
 pub mod kinematics;
 pub mod minors;
 pub mod closure;
+pub mod trace;
+pub mod arrangement;
+pub mod slice;
+pub mod verify;

@@ -1,0 +1,899 @@
+//! The arrangement of traced minor curves in a slice, and the union of the sub-robots' regions.
+//!
+//! Curves are intersected pairwise (segment tests on the polylines, refined by Newton's method on
+//! the pair to full precision) and split at the intersections into arcs. Each arc is classified
+//! **exactly from signs**: at a vertex of the arc (on its curve) every other minor's sign is its
+//! value's sign, and every minor vanishing there (the arc's own and any that share the curve) has
+//! the sign of its gradient along the normal on either side. The closure test on those signs says
+//! whether each side lies in each sub-robot's region and in the union, with no offset point and
+//! no tolerance. Arcs with the region on exactly one side are its boundary; they are oriented with
+//! the region on the left and chained into loops at shared vertices, turning as sharply clockwise
+//! as possible so that touching regions stay separate loops.
+//!
+//! Guaranteed: every intersection point lies on both curves to [`crate::trace::ON_CURVE`]; loops
+//! are closed, outer loops counter-clockwise and holes clockwise. Not guaranteed: intersections
+//! closer together than the tolerance (near-tangencies) may be missed or merged.
+
+use crate::minors::{sign_of, MinorSet, Poly2};
+use crate::trace::{curve_distance, project, Branch, Rect, ON_CURVE};
+
+/// Two points closer than this (normalized units) are one vertex: far below the tolerance and far
+/// above the accuracy (about 1e-15) of refined intersections, so triple points merge.
+pub const MERGE_EPS: f64 = 1e-9;
+
+/// A minor whose first-order distance to a point is below this (normalized) vanishes there.
+pub const ON_EPS: f64 = 1e-9;
+
+/// Segments per chunk in the intersection sweep.
+const CHUNK: usize = 8;
+
+/// A side of the slice box, in the slice's free axes (first axis horizontal).
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Hash, PartialOrd, Ord)]
+pub enum BoxSide {
+    /// Bottom (second axis at its minimum).
+    YMin,
+    /// Right (first axis at its maximum).
+    XMax,
+    /// Top.
+    YMax,
+    /// Left.
+    XMin,
+}
+
+impl BoxSide {
+    /// Counter-clockwise order, matching [`Rect::edges`].
+    pub const CCW: [BoxSide; 4] = [BoxSide::YMin, BoxSide::XMax, BoxSide::YMax, BoxSide::XMin];
+
+    /// `xmin`, `xmax`, `ymin` or `ymax`.
+    pub fn as_str(self) -> &'static str {
+        match self {
+            BoxSide::XMin => "xmin",
+            BoxSide::XMax => "xmax",
+            BoxSide::YMin => "ymin",
+            BoxSide::YMax => "ymax",
+        }
+    }
+}
+
+/// What an arc lies on.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Hash)]
+pub enum ArcLabel {
+    /// The zero set of a minor (index into [`MinorSet::minors`]).
+    Minor(usize),
+    /// A side of the box.
+    Box(BoxSide),
+}
+
+/// A piece of a region's boundary.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Arc {
+    /// What it lies on.
+    pub label: ArcLabel,
+    /// Vertices in boundary order (region on the left).
+    pub points: Vec<[f64; 2]>,
+}
+
+/// A connected region: one outer loop and its holes.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Region {
+    /// Counter-clockwise outer boundary.
+    pub outer: Vec<Arc>,
+    /// Clockwise holes.
+    pub holes: Vec<Vec<Arc>>,
+    /// Area (outer minus holes), with curved arcs integrated to fourth order.
+    pub area: f64,
+}
+
+/// An intersection of two minor curves.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Intersection {
+    /// The two minors, lower index first.
+    pub minors: [usize; 2],
+    /// The point.
+    pub point: [f64; 2],
+    /// A vertex of the union's boundary.
+    pub active: bool,
+    /// Vertex id (shared by coincident intersections).
+    pub vertex: usize,
+}
+
+/// The regions of one owner (the union or one sub-robot).
+#[derive(Debug, Clone, PartialEq, Default)]
+pub struct Regions {
+    /// The regions.
+    pub regions: Vec<Region>,
+    /// Total area.
+    pub area: f64,
+    /// Vertices of the boundary where two different minors' arcs meet, with the two minors.
+    pub corners: Vec<([f64; 2], [usize; 2])>,
+}
+
+/// The arrangement's results.
+#[derive(Debug, Clone)]
+pub struct Arrangement {
+    /// All pairwise intersections in the box.
+    pub intersections: Vec<Intersection>,
+    /// The union of the sub-robots' regions.
+    pub workspace: Regions,
+    /// Per sub-robot, its region.
+    pub sub_robots: Vec<Regions>,
+    /// Branches dropped because they coincide with a lower minor's: `(minor, branch, kept minor)`.
+    pub coincident: Vec<(usize, usize, usize)>,
+}
+
+struct RawArc {
+    label: ArcLabel,
+    from: usize,
+    to: usize,
+    points: Vec<[f64; 2]>,
+    /// For each owner kind: `Some(true)` region on the left of the stored direction, `Some(false)`
+    /// on the right, `None` not a boundary. Index 0 = union, 1 + s = sub-robot s.
+    sides: Vec<(usize, bool)>,
+}
+
+struct Vertices {
+    pts: Vec<[f64; 2]>,
+}
+
+impl Vertices {
+    fn add(&mut self, p: [f64; 2]) -> usize {
+        self.pts.push(p);
+        self.pts.len() - 1
+    }
+}
+
+fn dist(a: [f64; 2], b: [f64; 2]) -> f64 {
+    (a[0] - b[0]).hypot(a[1] - b[1])
+}
+
+/// Newton's method on the pair `F = G = 0` from `x`.
+fn refine_pair(f: &Poly2, g: &Poly2, x: [f64; 2], reach: f64) -> Option<[f64; 2]> {
+    let mut y = x;
+    for _ in 0..30 {
+        let (a, au, av) = f.grad(y[0], y[1]);
+        let (b, bu, bv) = g.grad(y[0], y[1]);
+        let det = au * bv - av * bu;
+        let na = au.hypot(av);
+        let nb = bu.hypot(bv);
+        if !(det.abs() > 1e-14 * na * nb) {
+            return None;
+        }
+        let du = (a * bv - b * av) / det;
+        let dv = (au * b - bu * a) / det;
+        y = [y[0] - du, y[1] - dv];
+        if !(y[0].is_finite() && y[1].is_finite()) || dist(y, x) > reach {
+            return None;
+        }
+        if du.abs().max(dv.abs()) <= 1e-16 * (1.0 + y[0].abs().max(y[1].abs())) {
+            break;
+        }
+    }
+    (curve_distance(f, y) <= ON_CURVE && curve_distance(g, y) <= ON_CURVE).then_some(y)
+}
+
+fn seg_intersect(a: [f64; 2], b: [f64; 2], c: [f64; 2], d: [f64; 2]) -> Option<[f64; 2]> {
+    let r = [b[0] - a[0], b[1] - a[1]];
+    let s = [d[0] - c[0], d[1] - c[1]];
+    let den = r[0] * s[1] - r[1] * s[0];
+    if den == 0.0 {
+        return None;
+    }
+    let q = [c[0] - a[0], c[1] - a[1]];
+    let t = (q[0] * s[1] - q[1] * s[0]) / den;
+    let u = (q[0] * r[1] - q[1] * r[0]) / den;
+    let e = 1e-9;
+    ((-e..=1.0 + e).contains(&t) && (-e..=1.0 + e).contains(&u))
+        .then(|| [a[0] + t * r[0], a[1] + t * r[1]])
+}
+
+fn seg_seg_distance(a: [f64; 2], b: [f64; 2], c: [f64; 2], d: [f64; 2]) -> f64 {
+    let psd = |p: [f64; 2], s0: [f64; 2], s1: [f64; 2]| {
+        let v = [s1[0] - s0[0], s1[1] - s0[1]];
+        let l2 = v[0] * v[0] + v[1] * v[1];
+        let t = if l2 > 0.0 {
+            (((p[0] - s0[0]) * v[0] + (p[1] - s0[1]) * v[1]) / l2).clamp(0.0, 1.0)
+        } else {
+            0.0
+        };
+        dist(p, [s0[0] + t * v[0], s0[1] + t * v[1]])
+    };
+    psd(a, c, d).min(psd(b, c, d)).min(psd(c, a, b)).min(psd(d, a, b))
+}
+
+#[derive(Clone, Copy)]
+struct Chunk {
+    minor: usize,
+    branch: usize,
+    first: usize,
+    last: usize,
+    lo: [f64; 2],
+    hi: [f64; 2],
+}
+
+/// Position of a split along a branch: segment index and parameter.
+#[derive(Clone, Copy)]
+struct Split {
+    seg: usize,
+    t: f64,
+    vertex: usize,
+}
+
+fn locate(points: &[[f64; 2]], seg: usize, p: [f64; 2]) -> (usize, f64) {
+    // Search the segment found and its neighbours for the closest point.
+    let lo = seg.saturating_sub(1);
+    let hi = (seg + 2).min(points.len() - 1);
+    let mut best = (f64::INFINITY, seg, 0.0);
+    for k in lo..hi {
+        let (a, b) = (points[k], points[k + 1]);
+        let v = [b[0] - a[0], b[1] - a[1]];
+        let l2 = v[0] * v[0] + v[1] * v[1];
+        let t = if l2 > 0.0 {
+            (((p[0] - a[0]) * v[0] + (p[1] - a[1]) * v[1]) / l2).clamp(0.0, 1.0)
+        } else {
+            0.0
+        };
+        let d = dist(p, [a[0] + t * v[0], a[1] + t * v[1]]);
+        if d < best.0 {
+            best = (d, k, t);
+        }
+    }
+    (best.1, best.2)
+}
+
+/// Builds the arrangement and the regions.
+///
+/// `polys[k]` is minor k on the slice (any positive scaling), `branches[k]` its traced branches
+/// (empty for minors identically zero on the slice), all in normalized coordinates.
+pub fn build(
+    set: &MinorSet,
+    polys: &[Poly2],
+    branches: &[Vec<Branch>],
+    rect: &Rect,
+    tol: f64,
+) -> Arrangement {
+    let nm = polys.len();
+    // Normalize for thresholds that compare values.
+    let polys: Vec<Poly2> = polys
+        .iter()
+        .map(|p| {
+            let s = p.max_coefficient();
+            let mut q = *p;
+            if s > 0.0 {
+                q.c.iter_mut().for_each(|c| *c /= s);
+            }
+            q
+        })
+        .collect();
+
+    // 1. Branches that coincide with a lower minor's curve are dropped.
+    let mut keep: Vec<Vec<bool>> = branches.iter().map(|b| vec![true; b.len()]).collect();
+    let mut coincident = Vec::new();
+    for l in 0..nm {
+        for (bi, b) in branches[l].iter().enumerate() {
+            let n = b.points.len();
+            let samples: Vec<[f64; 2]> = (0..5).map(|i| b.points[(i * (n - 1)) / 4]).collect();
+            for k in 0..l {
+                if polys[k].max_coefficient() == 0.0 {
+                    continue;
+                }
+                if samples.iter().all(|&q| curve_distance(&polys[k], q) <= ON_EPS)
+                    && branches[k].iter().any(|bk| !bk.points.is_empty())
+                {
+                    keep[l][bi] = false;
+                    coincident.push((l, bi, k));
+                    break;
+                }
+            }
+        }
+    }
+
+    // 2. Intersections by a sweep over chunk boxes.
+    let pad = 2.0 * tol;
+    let mut chunks = Vec::new();
+    for (k, bs) in branches.iter().enumerate() {
+        for (bi, b) in bs.iter().enumerate() {
+            if !keep[k][bi] {
+                continue;
+            }
+            let nseg = b.points.len() - 1;
+            let mut first = 0;
+            while first < nseg {
+                let last = (first + CHUNK).min(nseg);
+                let mut lo = [f64::INFINITY; 2];
+                let mut hi = [f64::NEG_INFINITY; 2];
+                for p in &b.points[first..=last] {
+                    for a in 0..2 {
+                        lo[a] = lo[a].min(p[a]);
+                        hi[a] = hi[a].max(p[a]);
+                    }
+                }
+                chunks.push(Chunk {
+                    minor: k,
+                    branch: bi,
+                    first,
+                    last,
+                    lo: [lo[0] - pad, lo[1] - pad],
+                    hi: [hi[0] + pad, hi[1] + pad],
+                });
+                first = last;
+            }
+        }
+    }
+    chunks.sort_by(|a, b| a.lo[0].total_cmp(&b.lo[0]));
+    // (minor a, minor b, point, (branch a, seg a), (branch b, seg b))
+    type Hit = (usize, usize, [f64; 2], (usize, usize), (usize, usize));
+    let mut hits: Vec<Hit> = Vec::new();
+    for i in 0..chunks.len() {
+        let ci = chunks[i];
+        for cj in chunks[i + 1..].iter() {
+            if cj.lo[0] > ci.hi[0] {
+                break;
+            }
+            if cj.minor == ci.minor || cj.lo[1] > ci.hi[1] || cj.hi[1] < ci.lo[1] {
+                continue;
+            }
+            let (ca, cb) = if ci.minor < cj.minor { (ci, *cj) } else { (*cj, ci) };
+            let pa = &branches[ca.minor][ca.branch].points;
+            let pb = &branches[cb.minor][cb.branch].points;
+            for sa in ca.first..ca.last {
+                for sb in cb.first..cb.last {
+                    let (a0, a1, b0, b1) = (pa[sa], pa[sa + 1], pb[sb], pb[sb + 1]);
+                    let guess = match seg_intersect(a0, a1, b0, b1) {
+                        Some(x) => x,
+                        None => {
+                            if seg_seg_distance(a0, a1, b0, b1) > pad {
+                                continue;
+                            }
+                            [(a0[0] + a1[0] + b0[0] + b1[0]) / 4.0, (a0[1] + a1[1] + b0[1] + b1[1]) / 4.0]
+                        }
+                    };
+                    let reach = 4.0 * (dist(a0, a1) + dist(b0, b1)) + pad;
+                    let Some(x) = refine_pair(&polys[ca.minor], &polys[cb.minor], guess, reach) else {
+                        continue;
+                    };
+                    if !rect.contains(x, 1e-12) {
+                        continue;
+                    }
+                    let dup = hits.iter().any(|h| {
+                        h.0 == ca.minor && h.1 == cb.minor && dist(h.2, x) <= MERGE_EPS
+                    });
+                    if !dup {
+                        hits.push((ca.minor, cb.minor, x, (ca.branch, sa), (cb.branch, sb)));
+                    }
+                }
+            }
+        }
+    }
+
+    // 3. Vertices: intersections, branch ends, box corners; merged when within MERGE_EPS.
+    let mut verts = Vertices { pts: Vec::new() };
+    let mut splits: Vec<Vec<Vec<Split>>> = branches.iter().map(|b| vec![Vec::new(); b.len()]).collect();
+    let mut intersections = Vec::with_capacity(hits.len());
+    for h in &hits {
+        let v = verts.add(h.2);
+        intersections.push(Intersection {
+            minors: [h.0, h.1],
+            point: h.2,
+            active: false,
+            vertex: v,
+        });
+        for (k, (bi, seg)) in [(h.0, h.3), (h.1, h.4)] {
+            let (s, t) = locate(&branches[k][bi].points, seg, h.2);
+            splits[k][bi].push(Split { seg: s, t, vertex: v });
+        }
+    }
+    for (k, bs) in branches.iter().enumerate() {
+        for (bi, b) in bs.iter().enumerate() {
+            if !keep[k][bi] {
+                continue;
+            }
+            let n = b.points.len();
+            if !b.closed {
+                let v0 = verts.add(b.points[0]);
+                let v1 = verts.add(b.points[n - 1]);
+                splits[k][bi].push(Split { seg: 0, t: 0.0, vertex: v0 });
+                splits[k][bi].push(Split { seg: n - 2, t: 1.0, vertex: v1 });
+            } else if splits[k][bi].is_empty() {
+                let v0 = verts.add(b.points[0]);
+                splits[k][bi].push(Split { seg: 0, t: 0.0, vertex: v0 });
+            }
+        }
+    }
+    let corners: Vec<usize> = rect.edges().iter().map(|e| verts.add(e.0)).collect();
+    // Merge: union-find over points sorted by u.
+    let np = verts.pts.len();
+    let mut parent: Vec<usize> = (0..np).collect();
+    fn find(p: &mut [usize], mut i: usize) -> usize {
+        while p[i] != i {
+            p[i] = p[p[i]];
+            i = p[i];
+        }
+        i
+    }
+    let mut order: Vec<usize> = (0..np).collect();
+    order.sort_by(|&a, &b| verts.pts[a][0].total_cmp(&verts.pts[b][0]));
+    for (oi, &i) in order.iter().enumerate() {
+        for &j in &order[oi + 1..] {
+            if verts.pts[j][0] - verts.pts[i][0] > MERGE_EPS {
+                break;
+            }
+            if dist(verts.pts[i], verts.pts[j]) <= MERGE_EPS {
+                let (ri, rj) = (find(&mut parent, i), find(&mut parent, j));
+                if ri != rj {
+                    parent[ri.max(rj)] = ri.min(rj);
+                }
+            }
+        }
+    }
+    // Branch ends that stopped at a singular point (not on the box) join the nearest vertex.
+    let on_box = |p: [f64; 2]| {
+        (p[0] - rect.lo[0]).abs() <= 1e-12
+            || (p[0] - rect.hi[0]).abs() <= 1e-12
+            || (p[1] - rect.lo[1]).abs() <= 1e-12
+            || (p[1] - rect.hi[1]).abs() <= 1e-12
+    };
+    let rep: Vec<usize> = (0..np).map(|i| find(&mut parent, i)).collect();
+    let mut rep = rep;
+    for bs in splits.iter() {
+        for ss in bs.iter() {
+            for s in ss {
+                let p = verts.pts[s.vertex];
+                if on_box(p) || rep[s.vertex] != s.vertex {
+                    continue;
+                }
+                // A lone end: attach to the nearest other vertex within 10·tol.
+                let mut best = (10.0 * tol, None);
+                for j in 0..np {
+                    if rep[j] == j && j != s.vertex {
+                        let d = dist(p, verts.pts[j]);
+                        if d < best.0 {
+                            best = (d, Some(j));
+                        }
+                    }
+                }
+                if let Some(j) = best.1 {
+                    rep[s.vertex] = j;
+                }
+            }
+        }
+    }
+    for it in intersections.iter_mut() {
+        it.vertex = rep[it.vertex];
+    }
+    let vpos = |v: usize| verts.pts[rep[v]];
+
+    // 4. Arcs of curves.
+    let mut arcs: Vec<RawArc> = Vec::new();
+    for (k, bs) in branches.iter().enumerate() {
+        for (bi, b) in bs.iter().enumerate() {
+            if !keep[k][bi] {
+                continue;
+            }
+            let mut ss = splits[k][bi].clone();
+            ss.sort_by(|a, b| (a.seg, a.t).partial_cmp(&(b.seg, b.t)).unwrap_or(std::cmp::Ordering::Equal));
+            let pts = &b.points;
+            let piece = |s0: &Split, s1: &Split, wrap: bool| -> Vec<[f64; 2]> {
+                let mut out = vec![vpos(s0.vertex)];
+                let push = |q: [f64; 2], out: &mut Vec<[f64; 2]>| {
+                    if out.last().is_none_or(|l: &[f64; 2]| dist(*l, q) > 1e-13) {
+                        out.push(q);
+                    }
+                };
+                if !wrap {
+                    for q in &pts[s0.seg + 1..=s1.seg] {
+                        push(*q, &mut out);
+                    }
+                } else {
+                    let n = pts.len();
+                    for q in &pts[s0.seg + 1..n - 1] {
+                        push(*q, &mut out);
+                    }
+                    for q in &pts[0..=s1.seg] {
+                        push(*q, &mut out);
+                    }
+                }
+                let end = vpos(s1.vertex);
+                if out.len() > 1 && dist(*out.last().unwrap_or(&end), end) <= 1e-13 {
+                    out.pop();
+                }
+                out.push(end);
+                out
+            };
+            let add = |s0: &Split, s1: &Split, wrap: bool, arcs: &mut Vec<RawArc>| {
+                let p = piece(s0, s1, wrap);
+                let len: f64 = p.windows(2).map(|w| dist(w[0], w[1])).sum();
+                if len > 1e-12 {
+                    arcs.push(RawArc {
+                        label: ArcLabel::Minor(k),
+                        from: rep[s0.vertex],
+                        to: rep[s1.vertex],
+                        points: p,
+                        sides: Vec::new(),
+                    });
+                }
+            };
+            if b.closed {
+                let n = ss.len();
+                for i in 0..n {
+                    let (s0, s1) = (&ss[i], &ss[(i + 1) % n]);
+                    let wrap = i + 1 == n;
+                    add(s0, s1, wrap, &mut arcs);
+                }
+            } else {
+                for w in ss.windows(2) {
+                    add(&w[0], &w[1], false, &mut arcs);
+                }
+            }
+        }
+    }
+    // Box arcs, counter-clockwise.
+    for (e, (a, b)) in rect.edges().iter().enumerate() {
+        let axis = if e % 2 == 0 { 1 } else { 0 };
+        let bound = a[axis];
+        let along = 1 - axis;
+        let sign = b[along] - a[along];
+        let mut on: Vec<usize> = (0..np)
+            .filter(|&i| rep[i] == i && (verts.pts[i][axis] - bound).abs() <= 1e-12)
+            .collect();
+        on.push(rep[corners[e]]);
+        on.push(rep[corners[(e + 1) % 4]]);
+        on.sort_by(|&i, &j| (sign * verts.pts[i][along]).total_cmp(&(sign * verts.pts[j][along])));
+        on.dedup();
+        for w in on.windows(2) {
+            let (p0, p1) = (verts.pts[w[0]], verts.pts[w[1]]);
+            if dist(p0, p1) > 1e-13 {
+                arcs.push(RawArc {
+                    label: ArcLabel::Box(BoxSide::CCW[e]),
+                    from: w[0],
+                    to: w[1],
+                    points: vec![p0, p1],
+                    sides: Vec::new(),
+                });
+            }
+        }
+    }
+
+    // 5. Classification from signs.
+    let nsub = set.sub_robots.len();
+    let mut signs_p = vec![0i8; nm];
+    let mut signs_m = vec![0i8; nm];
+    for arc in arcs.iter_mut() {
+        let n = arc.points.len();
+        let (probe, normal, left) = match arc.label {
+            ArcLabel::Minor(k) => {
+                let q = if n >= 3 {
+                    arc.points[n / 2]
+                } else {
+                    let m = [(arc.points[0][0] + arc.points[1][0]) / 2.0, (arc.points[0][1] + arc.points[1][1]) / 2.0];
+                    project(&polys[k], m, 1.0).unwrap_or(m)
+                };
+                let (_, fu, fv) = polys[k].grad(q[0], q[1]);
+                let g = fu.hypot(fv).max(f64::MIN_POSITIVE);
+                let i = if n >= 3 { n / 2 } else { 1 };
+                let t = [arc.points[i][0] - arc.points[i - 1][0], arc.points[i][1] - arc.points[i - 1][1]];
+                // + side is along ∇F; is it the left of the stored direction?
+                let left_dot = -t[1] * fu + t[0] * fv;
+                (q, Some([fu / g, fv / g]), left_dot > 0.0)
+            }
+            ArcLabel::Box(_) => {
+                let m = [(arc.points[0][0] + arc.points[1][0]) / 2.0, (arc.points[0][1] + arc.points[1][1]) / 2.0];
+                (m, None, true)
+            }
+        };
+        for j in 0..nm {
+            let (f, fu, fv) = polys[j].grad(probe[0], probe[1]);
+            let g = fu.hypot(fv);
+            let on = match normal {
+                Some(_) => g > 0.0 && f.abs() <= ON_EPS * g || (g == 0.0 && f == 0.0),
+                None => false,
+            };
+            if on {
+                let nrm = normal.unwrap_or([0.0, 0.0]);
+                let s = sign_of(fu * nrm[0] + fv * nrm[1]);
+                signs_p[j] = s;
+                signs_m[j] = -s;
+            } else {
+                signs_p[j] = sign_of(f);
+                signs_m[j] = signs_p[j];
+            }
+        }
+        let closed: Vec<(bool, bool)> = set
+            .sub_robots
+            .iter()
+            .map(|s| {
+                (
+                    s.closed_by_signs(|k| signs_p[k]),
+                    s.closed_by_signs(|k| signs_m[k]),
+                )
+            })
+            .collect();
+        let w_p = closed.iter().any(|c| c.0);
+        let w_m = closed.iter().any(|c| c.1);
+        let mut sides = Vec::new();
+        match normal {
+            Some(_) => {
+                // Owner on the + side: region on the left iff + is left.
+                if w_p != w_m {
+                    sides.push((0, if w_p { left } else { !left }));
+                }
+                for (s, c) in closed.iter().enumerate() {
+                    if c.0 != c.1 {
+                        sides.push((1 + s, if c.0 { left } else { !left }));
+                    }
+                }
+            }
+            None => {
+                if w_p {
+                    sides.push((0, true));
+                }
+                for (s, c) in closed.iter().enumerate() {
+                    if c.0 {
+                        sides.push((1 + s, true));
+                    }
+                }
+            }
+        }
+        arc.sides = sides;
+    }
+
+    // 6. Loops per owner.
+    let mut owners: Vec<Vec<(usize, bool)>> = vec![Vec::new(); 1 + nsub];
+    for (ai, a) in arcs.iter().enumerate() {
+        for &(o, fwd) in &a.sides {
+            owners[o].push((ai, fwd));
+        }
+    }
+    let mut results: Vec<Regions> = owners
+        .iter()
+        .map(|dirs| chain(&arcs, dirs, &polys))
+        .collect();
+    let workspace = results.remove(0);
+    // Active intersections: corners of the union's boundary.
+    for it in intersections.iter_mut() {
+        let p = it.point;
+        it.active = workspace
+            .corners
+            .iter()
+            .any(|&(c, pair)| pair == it.minors && dist(c, p) <= MERGE_EPS);
+    }
+    Arrangement {
+        intersections,
+        workspace,
+        sub_robots: results,
+        coincident,
+    }
+}
+
+fn angle(d: [f64; 2]) -> f64 {
+    d[1].atan2(d[0])
+}
+
+/// Chains directed boundary arcs into loops and loops into regions.
+fn chain(arcs: &[RawArc], dirs: &[(usize, bool)], polys: &[Poly2]) -> Regions {
+    use std::collections::HashMap;
+    let tau = std::f64::consts::TAU;
+    let dpts = |d: &(usize, bool)| -> Vec<[f64; 2]> {
+        let a = &arcs[d.0];
+        if d.1 {
+            a.points.clone()
+        } else {
+            a.points.iter().rev().copied().collect()
+        }
+    };
+    let ends = |d: &(usize, bool)| -> (usize, usize) {
+        let a = &arcs[d.0];
+        if d.1 {
+            (a.from, a.to)
+        } else {
+            (a.to, a.from)
+        }
+    };
+    let mut out_of: HashMap<usize, Vec<usize>> = HashMap::new();
+    for (i, d) in dirs.iter().enumerate() {
+        out_of.entry(ends(d).0).or_default().push(i);
+    }
+    let mut used = vec![false; dirs.len()];
+    let mut loops: Vec<Vec<usize>> = Vec::new();
+    for start in 0..dirs.len() {
+        if used[start] {
+            continue;
+        }
+        let mut lp = vec![start];
+        used[start] = true;
+        let mut cur = start;
+        let mut ok = false;
+        for _ in 0..=dirs.len() {
+            let p = dpts(&dirs[cur]);
+            let n = p.len();
+            let arrive = [p[n - 1][0] - p[n - 2][0], p[n - 1][1] - p[n - 2][1]];
+            let r = angle([-arrive[0], -arrive[1]]);
+            let v = ends(&dirs[cur]).1;
+            let mut best: Option<(f64, usize)> = None;
+            for &o in out_of.get(&v).map(|x| x.as_slice()).unwrap_or(&[]) {
+                if used[o] && o != start {
+                    continue;
+                }
+                let q = dpts(&dirs[o]);
+                let dep = [q[1][0] - q[0][0], q[1][1] - q[0][1]];
+                let mut cw = (r - angle(dep)).rem_euclid(tau);
+                if cw <= 1e-12 {
+                    cw += tau;
+                }
+                if best.is_none_or(|b| cw < b.0) {
+                    best = Some((cw, o));
+                }
+            }
+            let Some((_, nxt)) = best else { break };
+            if nxt == start {
+                ok = true;
+                break;
+            }
+            used[nxt] = true;
+            lp.push(nxt);
+            cur = nxt;
+        }
+        if ok {
+            loops.push(lp);
+        }
+    }
+    // Loops to arcs with merged labels, areas.
+    struct Loop {
+        arcs: Vec<Arc>,
+        area: f64,
+        corners: Vec<([f64; 2], [usize; 2])>,
+    }
+    let mut built: Vec<Loop> = Vec::new();
+    for lp in loops {
+        let mut la: Vec<Arc> = Vec::new();
+        for d in &lp {
+            let pts = dpts(&dirs[*d]);
+            let label = arcs[dirs[*d].0].label;
+            match la.last_mut() {
+                Some(last) if last.label == label => {
+                    last.points.extend_from_slice(&pts[1..]);
+                }
+                _ => la.push(Arc { label, points: pts }),
+            }
+        }
+        if la.len() > 1 && la[0].label == la[la.len() - 1].label {
+            let last = la.pop().unwrap_or_else(|| unreachable!());
+            let mut pts = last.points;
+            pts.extend_from_slice(&la[0].points[1..]);
+            la[0].points = pts;
+        }
+        let mut corners = Vec::new();
+        for i in 0..la.len() {
+            let j = (i + 1) % la.len();
+            if la.len() > 1 {
+                if let (ArcLabel::Minor(a), ArcLabel::Minor(b)) = (la[i].label, la[j].label) {
+                    if a != b {
+                        corners.push((la[j].points[0], [a.min(b), a.max(b)]));
+                    }
+                }
+            }
+        }
+        let area = loop_area(&la, polys);
+        if area.abs() > 1e-14 {
+            built.push(Loop { arcs: la, area, corners });
+        }
+    }
+    let mut outers: Vec<Loop> = Vec::new();
+    let mut holes: Vec<Loop> = Vec::new();
+    for l in built {
+        if l.area > 0.0 {
+            outers.push(l);
+        } else {
+            holes.push(l);
+        }
+    }
+    let mut regions: Vec<Region> = outers
+        .iter()
+        .map(|o| Region {
+            outer: o.arcs.clone(),
+            holes: Vec::new(),
+            area: o.area,
+        })
+        .collect();
+    let mut corners: Vec<([f64; 2], [usize; 2])> = outers.iter().flat_map(|o| o.corners.clone()).collect();
+    for h in holes {
+        let probe = h.arcs[0].points[h.arcs[0].points.len() / 2];
+        let mut best: Option<(f64, usize)> = None;
+        for (i, o) in outers.iter().enumerate() {
+            if o.area > -h.area && point_in_loop(&o.arcs, probe) && best.is_none_or(|b| o.area < b.0) {
+                best = Some((o.area, i));
+            }
+        }
+        corners.extend(h.corners.iter().copied());
+        if let Some((_, i)) = best {
+            regions[i].area += h.area;
+            regions[i].holes.push(h.arcs);
+        }
+    }
+    // Deterministic order: by leftmost-lowest vertex of the outer loop.
+    regions.sort_by(|a, b| {
+        let k = |r: &Region| {
+            r.outer
+                .iter()
+                .flat_map(|a| a.points.iter())
+                .fold([f64::INFINITY; 2], |m, p| if (p[0], p[1]) < (m[0], m[1]) { *p } else { m })
+        };
+        let (ka, kb) = (k(a), k(b));
+        (ka[0], ka[1]).partial_cmp(&(kb[0], kb[1])).unwrap_or(std::cmp::Ordering::Equal)
+    });
+    let area = regions.iter().map(|r| r.area).sum();
+    Regions {
+        regions,
+        area,
+        corners,
+    }
+}
+
+/// Signed area of a loop: the polygon's area plus, for curved arcs, the area between each chord
+/// and the curve (Simpson: 2/3 · chord · sagitta), so the error is O(h^5) per segment.
+fn loop_area(arcs: &[Arc], polys: &[Poly2]) -> f64 {
+    let mut a = 0.0;
+    for arc in arcs {
+        for w in arc.points.windows(2) {
+            a += w[0][0] * w[1][1] - w[1][0] * w[0][1];
+        }
+    }
+    a *= 0.5;
+    for arc in arcs {
+        if let ArcLabel::Minor(k) = arc.label {
+            for w in arc.points.windows(2) {
+                let d = [w[1][0] - w[0][0], w[1][1] - w[0][1]];
+                let c = d[0].hypot(d[1]);
+                if c == 0.0 {
+                    continue;
+                }
+                let m = [(w[0][0] + w[1][0]) / 2.0, (w[0][1] + w[1][1]) / 2.0];
+                if let Some(q) = project(&polys[k], m, c) {
+                    // Right normal of the travel direction: the region is on the left.
+                    let nr = [d[1] / c, -d[0] / c];
+                    let s = (q[0] - m[0]) * nr[0] + (q[1] - m[1]) * nr[1];
+                    a += 2.0 / 3.0 * c * s;
+                }
+            }
+        }
+    }
+    a
+}
+
+/// Even-odd point-in-polygon for a loop of arcs.
+pub fn point_in_loop(arcs: &[Arc], p: [f64; 2]) -> bool {
+    let mut inside = false;
+    for arc in arcs {
+        for w in arc.points.windows(2) {
+            let (a, b) = (w[0], w[1]);
+            if (a[1] > p[1]) != (b[1] > p[1]) {
+                let x = a[0] + (p[1] - a[1]) / (b[1] - a[1]) * (b[0] - a[0]);
+                if x > p[0] {
+                    inside = !inside;
+                }
+            }
+        }
+    }
+    inside
+}
+
+/// Whether `p` lies in one of the regions (outer minus holes), by the polygons.
+pub fn regions_contain(regions: &[Region], p: [f64; 2]) -> bool {
+    regions
+        .iter()
+        .any(|r| point_in_loop(&r.outer, p) && !r.holes.iter().any(|h| point_in_loop(h, p)))
+}
+
+/// Distance from `p` to the nearest boundary polyline of the regions.
+pub fn boundary_distance(regions: &[Region], p: [f64; 2]) -> f64 {
+    let mut best = f64::INFINITY;
+    for r in regions {
+        for lp in std::iter::once(&r.outer).chain(r.holes.iter()) {
+            for arc in lp {
+                for w in arc.points.windows(2) {
+                    best = best.min(seg_seg_distance(w[0], w[1], p, p));
+                }
+            }
+        }
+    }
+    best
+}

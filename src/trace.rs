@@ -1,0 +1,707 @@
+//! Tracing the real zero set of one slice polynomial `F(u, v) = 0` (degree ≤ 3) inside a box, by
+//! predictor–corrector continuation.
+//!
+//! **Seeding is complete by construction.** Every branch that meets the box either crosses its
+//! boundary, where it is found as a real root of F restricted to an edge, or is a closed loop
+//! inside, which has a topmost point where `F = ∂F/∂u = 0`; those points are the real roots of the
+//! resultant `Res_u(F, F_u)(v)` (degree ≤ 6), found by isolating real roots between the
+//! resultant's critical points. Where that resultant vanishes identically (F independent of u, or
+//! a repeated factor), the roles of u and v are swapped.
+//!
+//! **Tracing.** From each seed not yet on a traced branch: tangent predictor, Newton corrector
+//! (orthogonal projection), step from curvature so that the chord error is at most the
+//! tolerance, verified after the step by the distance of the chord's midpoint to the curve. A
+//! step is refused (and halved) when the corrector moves more than a fraction of the step or the
+//! tangent turns by more than [`MAX_TURN_COS`]: this keeps the corrector from jumping to a
+//! nearby branch. Near a singular point (a crossing), the tracer steps over it along the tangent.
+//!
+//! Guaranteed: every emitted vertex satisfies `|F|/|∇F| ≤` [`ON_CURVE`] (normalized units), every
+//! open branch starts and ends on the box boundary or at a singular point. Not guaranteed: two
+//! branches closer to each other than the tolerance may be traced as one; isolated real points
+//! (zero-dimensional components) are not reported, as they bound no region.
+
+use crate::minors::Poly2;
+
+/// Errors raised while tracing.
+#[derive(Debug, thiserror::Error)]
+pub enum TraceError {
+    /// The tolerance is not a positive number.
+    #[error("tolerance {0} must be a positive number")]
+    Tolerance(f64),
+    /// The polyline would exceed the vertex limit.
+    #[error("a branch exceeds {0} vertices: raise the tolerance")]
+    TooManyPoints(usize),
+}
+
+/// An emitted vertex is accepted when its first-order distance to the curve, `|F|/|∇F|`, is at
+/// most this (normalized units, where the box spans about 2): Newton converges to about 1e-15,
+/// so this leaves room for rounding near nearly singular points.
+pub const ON_CURVE: f64 = 1e-12;
+
+/// A step is refused when the tangent turns by more than acos(0.8) ≈ 37°: a sign that the corrector
+/// landed on another branch or the step straddles a singular point.
+pub const MAX_TURN_COS: f64 = 0.8;
+
+/// Largest step, as a fraction of the box's larger side: keeps straight and gently curved branches
+/// finely enough sampled for drawing and for finding intersections by segment tests.
+pub const MAX_STEP_FRACTION: f64 = 1.0 / 32.0;
+
+/// Smallest step, normalized units, before the tracer tries to step over a singular point.
+pub const MIN_STEP: f64 = 1e-9;
+
+/// Newton iterations allowed per projection.
+const NEWTON_ITERS: usize = 12;
+
+/// Default vertex limit per branch.
+pub const MAX_POINTS: usize = 2_000_000;
+
+/// A closed box in normalized coordinates.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Rect {
+    /// Lower corner.
+    pub lo: [f64; 2],
+    /// Upper corner.
+    pub hi: [f64; 2],
+}
+
+impl Rect {
+    /// Whether `p` lies in the box enlarged by `slack`.
+    #[inline]
+    pub fn contains(&self, p: [f64; 2], slack: f64) -> bool {
+        p[0] >= self.lo[0] - slack
+            && p[0] <= self.hi[0] + slack
+            && p[1] >= self.lo[1] - slack
+            && p[1] <= self.hi[1] + slack
+    }
+
+    /// The longer side.
+    pub fn size(&self) -> f64 {
+        (self.hi[0] - self.lo[0]).max(self.hi[1] - self.lo[1])
+    }
+
+    /// The four edges, counter-clockwise from the bottom: `(start, end)`.
+    pub fn edges(&self) -> [([f64; 2], [f64; 2]); 4] {
+        let (a, b) = (self.lo, self.hi);
+        [
+            ([a[0], a[1]], [b[0], a[1]]),
+            ([b[0], a[1]], [b[0], b[1]]),
+            ([b[0], b[1]], [a[0], b[1]]),
+            ([a[0], b[1]], [a[0], a[1]]),
+        ]
+    }
+}
+
+/// One traced branch: a polyline whose vertices lie on the curve.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Branch {
+    /// Vertices in order; for a closed branch the last equals the first.
+    pub points: Vec<[f64; 2]>,
+    /// A closed loop inside the box.
+    pub closed: bool,
+}
+
+/// Options for [`trace_curve`].
+#[derive(Debug, Clone, Copy)]
+pub struct TraceOptions {
+    /// Largest distance between the polyline and the curve, normalized units.
+    pub tolerance: f64,
+    /// Vertex limit per branch.
+    pub max_points: usize,
+}
+
+/// Real roots of `Σ c[k] x^k` in `[a, b]`, sorted, double roots included (as the critical point
+/// where |p| is within rounding of zero). Identically zero polynomials give no roots.
+pub fn real_roots_in(c: &[f64], a: f64, b: f64) -> Vec<f64> {
+    let scale = c.iter().fold(0.0f64, |m, x| m.max(x.abs()));
+    if scale == 0.0 {
+        return Vec::new();
+    }
+    let mut deg = c.len() - 1;
+    while deg > 0 && c[deg].abs() <= 1e-14 * scale {
+        deg -= 1;
+    }
+    let c = &c[..=deg];
+    let eval = |x: f64| c.iter().rev().fold(0.0, |acc, &k| acc * x + k);
+    let bound = |x: f64| c.iter().rev().fold(0.0, |acc, &k| acc * x.abs() + k.abs());
+    if deg == 0 {
+        return Vec::new();
+    }
+    if deg == 1 {
+        let r = -c[0] / c[1];
+        return if (a..=b).contains(&r) { vec![r] } else { Vec::new() };
+    }
+    let dc: Vec<f64> = (1..=deg).map(|k| k as f64 * c[k]).collect();
+    let crit = real_roots_in(&dc, a, b);
+    let mut pts = Vec::with_capacity(crit.len() + 2);
+    pts.push(a);
+    pts.extend(crit.iter().copied().filter(|&x| x > a && x < b));
+    pts.push(b);
+    let mut roots = Vec::new();
+    for w in pts.windows(2) {
+        let (x0, x1) = (w[0], w[1]);
+        let (f0, f1) = (eval(x0), eval(x1));
+        if f0 == 0.0 {
+            roots.push(x0);
+        } else if f0 * f1 < 0.0 {
+            let mut conv = Converge;
+            if let Ok(r) = roots::find_root_brent(x0, x1, eval, &mut conv) {
+                roots.push(r);
+            }
+        }
+    }
+    if eval(b) == 0.0 {
+        roots.push(b);
+    }
+    // Double roots: critical points where the value is within rounding of zero.
+    for &x in &crit {
+        if eval(x).abs() <= 64.0 * f64::EPSILON * bound(x) {
+            roots.push(x);
+        }
+    }
+    roots.sort_by(f64::total_cmp);
+    roots.dedup_by(|p, q| (*p - *q).abs() <= 1e-14 * (1.0 + q.abs()));
+    roots
+}
+
+struct Converge;
+
+impl roots::Convergency<f64> for Converge {
+    fn is_root_found(&mut self, y: f64) -> bool {
+        y == 0.0
+    }
+    fn is_converged(&mut self, x1: f64, x2: f64) -> bool {
+        (x1 - x2).abs() <= 2.0 * f64::EPSILON * x1.abs().max(x2.abs()) + f64::MIN_POSITIVE
+    }
+    fn is_iteration_limit_reached(&mut self, iter: usize) -> bool {
+        iter >= 200
+    }
+}
+
+/// Projects `x` onto `F = 0` by Newton's method along the gradient. `None` if it does not
+/// converge or lands farther than `reach` away.
+#[inline]
+pub fn project(p: &Poly2, x: [f64; 2], reach: f64) -> Option<[f64; 2]> {
+    let mut y = x;
+    for _ in 0..NEWTON_ITERS {
+        let (f, fu, fv) = p.grad(y[0], y[1]);
+        let g2 = fu * fu + fv * fv;
+        if !(g2 > 0.0) || !f.is_finite() {
+            return None;
+        }
+        let k = f / g2;
+        let d = [k * fu, k * fv];
+        y = [y[0] - d[0], y[1] - d[1]];
+        if d[0].abs().max(d[1].abs()) <= 1e-16 * (1.0 + y[0].abs() + y[1].abs())
+            || (f.abs() / g2.sqrt()) <= 1e-17
+        {
+            break;
+        }
+    }
+    let (f, fu, fv) = p.grad(y[0], y[1]);
+    let g = fu.hypot(fv);
+    let dist = ((y[0] - x[0]).powi(2) + (y[1] - x[1]).powi(2)).sqrt();
+    (g > 0.0 && f.abs() / g <= ON_CURVE && dist <= reach).then_some(y)
+}
+
+/// Distance from the curve estimated to first order.
+#[inline]
+pub fn curve_distance(p: &Poly2, x: [f64; 2]) -> f64 {
+    let (f, fu, fv) = p.grad(x[0], x[1]);
+    let g = fu.hypot(fv);
+    if g > 0.0 {
+        f.abs() / g
+    } else if f == 0.0 {
+        0.0
+    } else {
+        f64::INFINITY
+    }
+}
+
+fn unit_tangent(p: &Poly2, x: [f64; 2]) -> Option<[f64; 2]> {
+    let (_, fu, fv) = p.grad(x[0], x[1]);
+    let g = fu.hypot(fv);
+    (g > 0.0).then(|| [-fv / g, fu / g])
+}
+
+fn seg_point_distance(a: [f64; 2], b: [f64; 2], p: [f64; 2]) -> f64 {
+    let d = [b[0] - a[0], b[1] - a[1]];
+    let l2 = d[0] * d[0] + d[1] * d[1];
+    let t = if l2 > 0.0 {
+        (((p[0] - a[0]) * d[0] + (p[1] - a[1]) * d[1]) / l2).clamp(0.0, 1.0)
+    } else {
+        0.0
+    };
+    ((a[0] + t * d[0] - p[0]).powi(2) + (a[1] + t * d[1] - p[1]).powi(2)).sqrt()
+}
+
+/// How a single continuation run ended.
+enum End {
+    Boundary,
+    Closed,
+    Stuck,
+}
+
+struct Tracer<'a> {
+    p: &'a Poly2,
+    rect: Rect,
+    tol: f64,
+    h_max: f64,
+    max_points: usize,
+}
+
+impl Tracer<'_> {
+    fn step_for(&self, x: [f64; 2]) -> f64 {
+        let k = self.p.jet(x[0], x[1]).curvature();
+        let h = if k > 0.0 {
+            (8.0 * self.tol / k).sqrt()
+        } else {
+            self.h_max
+        };
+        h.clamp(MIN_STEP, self.h_max)
+    }
+
+    /// The point where the segment `x → y` (x inside, y outside) leaves the box, on the curve.
+    fn exit_point(&self, x: [f64; 2], y: [f64; 2]) -> [f64; 2] {
+        let r = &self.rect;
+        let mut best_t = 1.0;
+        let mut best = None;
+        for (axis, bound) in [
+            (0, r.lo[0]),
+            (0, r.hi[0]),
+            (1, r.lo[1]),
+            (1, r.hi[1]),
+        ] {
+            let dx = y[axis] - x[axis];
+            if dx == 0.0 {
+                continue;
+            }
+            let t = (bound - x[axis]) / dx;
+            if (0.0..=best_t).contains(&t) {
+                best_t = t;
+                best = Some((axis, bound));
+            }
+        }
+        let Some((axis, bound)) = best else { return y };
+        // Newton along the edge line from the crossing of the segment.
+        let other = 1 - axis;
+        let mut s = x[other] + best_t * (y[other] - x[other]);
+        for _ in 0..NEWTON_ITERS {
+            let mut q = [0.0; 2];
+            q[axis] = bound;
+            q[other] = s;
+            let (f, fu, fv) = self.p.grad(q[0], q[1]);
+            let df = if other == 0 { fu } else { fv };
+            if df == 0.0 {
+                break;
+            }
+            let ds = f / df;
+            s -= ds;
+            if ds.abs() <= 1e-16 * (1.0 + s.abs()) {
+                break;
+            }
+        }
+        let lo = self.rect.lo[other];
+        let hi = self.rect.hi[other];
+        let mut q = [0.0; 2];
+        q[axis] = bound;
+        q[other] = s.clamp(lo, hi);
+        q
+    }
+
+    /// Continues from `start` along `t0` until the box boundary, the start (if `closing`), or a
+    /// singular end. Appends vertices after `start` to `out`.
+    fn run(
+        &self,
+        start: [f64; 2],
+        t0: [f64; 2],
+        closing: bool,
+        out: &mut Vec<[f64; 2]>,
+    ) -> Result<End, TraceError> {
+        let mut x = start;
+        let mut t = t0;
+        let mut h = self.step_for(x);
+        let mut travelled = 0.0;
+        loop {
+            if out.len() >= self.max_points {
+                return Err(TraceError::TooManyPoints(self.max_points));
+            }
+            let mut accepted = None;
+            while h >= MIN_STEP {
+                if let Some(step) = self.try_step(x, t, h, 0.5) {
+                    accepted = Some(step);
+                    break;
+                }
+                h *= 0.5;
+            }
+            if accepted.is_none() {
+                // Step over a singular point along the tangent.
+                let base = self.step_for(x).max(1e3 * MIN_STEP);
+                for mult in [1.0, 2.0, 4.0, 8.0, 16.0] {
+                    if let Some(step) = self.try_step(x, t, base * mult * 0.25, 0.35) {
+                        accepted = Some(step);
+                        break;
+                    }
+                }
+            }
+            let Some((y, ty)) = accepted else {
+                return Ok(End::Stuck);
+            };
+            let seg = ((y[0] - x[0]).powi(2) + (y[1] - x[1]).powi(2)).sqrt();
+            if !self.rect.contains(y, 0.0) {
+                out.push(self.exit_point(x, y));
+                return Ok(End::Boundary);
+            }
+            if closing && travelled > 2.0 * seg && seg_point_distance(x, y, start) <= 2.0 * self.tol + 1e-12
+            {
+                let ahead = (start[0] - x[0]) * t[0] + (start[1] - x[1]) * t[1];
+                if ahead >= 0.0 {
+                    out.push(start);
+                    return Ok(End::Closed);
+                }
+            }
+            travelled += seg;
+            out.push(y);
+            x = y;
+            t = ty;
+            h = self.step_for(x).min(2.0 * h.max(MIN_STEP));
+        }
+    }
+
+    /// One predictor–corrector step of length about `h`; `None` if refused.
+    fn try_step(&self, x: [f64; 2], t: [f64; 2], h: f64, reach: f64) -> Option<([f64; 2], [f64; 2])> {
+        let pred = [x[0] + h * t[0], x[1] + h * t[1]];
+        let y = project(self.p, pred, reach * h)?;
+        let mut ty = unit_tangent(self.p, y)?;
+        let dot = ty[0] * t[0] + ty[1] * t[1];
+        if dot < 0.0 {
+            ty = [-ty[0], -ty[1]];
+        }
+        if dot.abs() < MAX_TURN_COS {
+            return None;
+        }
+        let adv = (y[0] - x[0]) * t[0] + (y[1] - x[1]) * t[1];
+        if adv <= 0.5 * h {
+            return None;
+        }
+        let mid = [(x[0] + y[0]) / 2.0, (x[1] + y[1]) / 2.0];
+        if curve_distance(self.p, mid) > self.tol && h > 4.0 * MIN_STEP {
+            return None;
+        }
+        Some((y, ty))
+    }
+}
+
+/// Points where `F = 0` and `∂F/∂u = 0` inside the box (candidates, projected onto the curve);
+/// `None` when the resultant vanishes identically.
+fn horizontal_tangent_points(p: &Poly2, rect: &Rect) -> Option<Vec<[f64; 2]>> {
+    let q = p.in_u();
+    let scale = p.max_coefficient();
+    let du = (0..4)
+        .rev()
+        .find(|&a| q[a].iter().any(|c| c.abs() > 1e-13 * scale))
+        .unwrap_or(0);
+    if du == 0 {
+        return Some(Vec::new());
+    }
+    let (v0, v1) = (rect.lo[1], rect.hi[1]);
+    let (vm, vh) = ((v0 + v1) / 2.0, (v1 - v0) / 2.0);
+    let coeffs_at = |v: f64| -> ([f64; 4], [f64; 3]) {
+        let mut f = [0.0; 4];
+        for a in 0..=du {
+            f[a] = q[a][0] + v * (q[a][1] + v * (q[a][2] + v * q[a][3]));
+        }
+        let mut g = [0.0; 3];
+        for a in 1..=du {
+            g[a - 1] = a as f64 * f[a];
+        }
+        (f, g)
+    };
+    // Resultant by Sylvester determinant at 7 Chebyshev nodes; degree ≤ 6 in v.
+    const K: usize = 7;
+    let ts: Vec<f64> = (0..K)
+        .map(|i| (std::f64::consts::PI * (2 * i + 1) as f64 / (2 * K) as f64).cos())
+        .collect();
+    let mut vals = [0.0; K];
+    let mut mag = 0.0f64;
+    for (i, &t) in ts.iter().enumerate() {
+        let (f, g) = coeffs_at(vm + vh * t);
+        let (r, b) = sylvester(&f[..=du], &g[..du]);
+        vals[i] = r;
+        mag = mag.max(b);
+    }
+    if vals.iter().all(|v| v.abs() <= 1e-11 * mag) {
+        return None;
+    }
+    // Monomial coefficients in t by solving the Vandermonde system.
+    let vand = nalgebra::SMatrix::<f64, K, K>::from_fn(|r, k| ts[r].powi(k as i32));
+    let rhs = nalgebra::SVector::<f64, K>::from_column_slice(&vals);
+    let coef = vand.lu().solve(&rhs)?;
+    let mut cands: Vec<f64> = real_roots_in(coef.as_slice(), -1.0, 1.0);
+    // Near-double roots whose value is small but above rounding: add the critical points too.
+    let dc: Vec<f64> = (1..K).map(|k| k as f64 * coef[k]).collect();
+    let cmax = coef.iter().fold(0.0f64, |m, c| m.max(c.abs()));
+    for t in real_roots_in(&dc, -1.0, 1.0) {
+        let val = coef.iter().rev().fold(0.0, |acc, &k| acc * t + k);
+        if val.abs() <= 1e-6 * cmax {
+            cands.push(t);
+        }
+    }
+    let mut out = Vec::new();
+    for t in cands {
+        let v = vm + vh * t;
+        let (_, g) = coeffs_at(v);
+        for u in real_roots_in(&g[..du], rect.lo[0], rect.hi[0]) {
+            if let Some(s) = project(p, [u, v], 1e-3 * rect.size().max(1e-300)) {
+                if rect.contains(s, 0.0) {
+                    out.push(s);
+                }
+            }
+        }
+    }
+    Some(out)
+}
+
+/// Sylvester resultant of polynomials f (degree df) and g (degree df - 1) given low-to-high, and a
+/// magnitude for it (product of the coefficient vectors' norms to the right powers).
+fn sylvester(f: &[f64], g: &[f64]) -> (f64, f64) {
+    let df = f.len() - 1;
+    let dg = g.len() - 1;
+    let n = df + dg;
+    if n == 0 {
+        return (1.0, 1.0);
+    }
+    let mut m = nalgebra::DMatrix::<f64>::zeros(n, n);
+    for r in 0..dg {
+        for k in 0..=df {
+            m[(r, r + k)] = f[df - k];
+        }
+    }
+    for r in 0..df {
+        for k in 0..=dg {
+            m[(dg + r, r + k)] = g[dg - k];
+        }
+    }
+    let nf = f.iter().map(|x| x * x).sum::<f64>().sqrt();
+    let ng = g.iter().map(|x| x * x).sum::<f64>().sqrt();
+    (m.determinant(), nf.powi(dg as i32) * ng.powi(df as i32))
+}
+
+fn swap(p: &Poly2) -> Poly2 {
+    // Monomial order: 1, u, v, u², uv, v², u³, u²v, uv², v³.
+    let c = p.c;
+    Poly2 {
+        c: [c[0], c[2], c[1], c[5], c[4], c[3], c[9], c[8], c[7], c[6]],
+    }
+}
+
+/// Seeds inside the box that lie on every closed loop.
+fn interior_seeds(p: &Poly2, rect: &Rect) -> Vec<[f64; 2]> {
+    if let Some(s) = horizontal_tangent_points(p, rect) {
+        return s;
+    }
+    let sp = swap(p);
+    let sr = Rect {
+        lo: [rect.lo[1], rect.lo[0]],
+        hi: [rect.hi[1], rect.hi[0]],
+    };
+    if let Some(s) = horizontal_tangent_points(&sp, &sr) {
+        return s.into_iter().map(|q| [q[1], q[0]]).collect();
+    }
+    // Repeated factor in both directions: such a curve does not change sign and bounds nothing.
+    Vec::new()
+}
+
+/// Seeds on the box boundary: `(point, inward unit tangent)`.
+fn edge_seeds(p: &Poly2, rect: &Rect) -> Vec<([f64; 2], [f64; 2])> {
+    let mut out: Vec<([f64; 2], [f64; 2])> = Vec::new();
+    let inward = [[0.0, 1.0], [-1.0, 0.0], [0.0, -1.0], [1.0, 0.0]];
+    for (e, (a, b)) in rect.edges().iter().enumerate() {
+        let d = [b[0] - a[0], b[1] - a[1]];
+        let c = p.on_line(*a, d);
+        for s in real_roots_in(&c, 0.0, 1.0) {
+            let mut q = [a[0] + s * d[0], a[1] + s * d[1]];
+            // Snap the fixed coordinate exactly onto the edge.
+            if e % 2 == 0 {
+                q[1] = a[1];
+            } else {
+                q[0] = a[0];
+            }
+            if out.iter().any(|(o, _)| (o[0] - q[0]).abs() + (o[1] - q[1]).abs() <= 1e-14) {
+                continue;
+            }
+            let Some(t) = unit_tangent(p, q) else { continue };
+            let n = inward[e];
+            let dot = t[0] * n[0] + t[1] * n[1];
+            if dot.abs() < 1e-9 {
+                continue;
+            }
+            let t = if dot > 0.0 { t } else { [-t[0], -t[1]] };
+            out.push((q, t));
+        }
+    }
+    out
+}
+
+/// Traces every branch of `F = 0` in `rect` (normalized coordinates).
+pub fn trace_curve(p: &Poly2, rect: &Rect, opts: &TraceOptions) -> Result<Vec<Branch>, TraceError> {
+    if !(opts.tolerance > 0.0) || !opts.tolerance.is_finite() {
+        return Err(TraceError::Tolerance(opts.tolerance));
+    }
+    let scale = p.max_coefficient();
+    if scale == 0.0 {
+        return Ok(Vec::new());
+    }
+    let mut pn = *p;
+    for c in pn.c.iter_mut() {
+        *c /= scale;
+    }
+    let tr = Tracer {
+        p: &pn,
+        rect: *rect,
+        tol: opts.tolerance,
+        h_max: rect.size() * MAX_STEP_FRACTION,
+        max_points: opts.max_points,
+    };
+    let near = |branches: &[Branch], q: [f64; 2]| {
+        branches.iter().any(|b| {
+            b.points
+                .windows(2)
+                .any(|w| seg_point_distance(w[0], w[1], q) <= 1.5 * opts.tolerance + 1e-12)
+        })
+    };
+    let mut branches: Vec<Branch> = Vec::new();
+    for (q, t) in edge_seeds(&pn, rect) {
+        if near(&branches, q) {
+            continue;
+        }
+        let mut pts = vec![q];
+        match tr.run(q, t, false, &mut pts)? {
+            End::Boundary | End::Closed => {}
+            End::Stuck => {}
+        }
+        if pts.len() >= 2 {
+            branches.push(Branch {
+                points: pts,
+                closed: false,
+            });
+        }
+    }
+    for q in interior_seeds(&pn, rect) {
+        if near(&branches, q) {
+            continue;
+        }
+        let Some(t) = unit_tangent(&pn, q) else { continue };
+        let (_, fu, fv) = pn.grad(q[0], q[1]);
+        if fu.hypot(fv) < 1e-8 {
+            continue; // singular point: traced from a regular seed, or isolated
+        }
+        let mut fwd = vec![q];
+        match tr.run(q, t, true, &mut fwd)? {
+            End::Closed => branches.push(Branch {
+                points: fwd,
+                closed: true,
+            }),
+            End::Boundary | End::Stuck => {
+                let mut back = vec![q];
+                tr.run(q, [-t[0], -t[1]], false, &mut back)?;
+                back.reverse();
+                back.pop();
+                back.extend(fwd);
+                if back.len() >= 2 {
+                    branches.push(Branch {
+                        points: back,
+                        closed: false,
+                    });
+                }
+            }
+        }
+    }
+    Ok(branches)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn unit_rect() -> Rect {
+        Rect {
+            lo: [-1.0, -1.0],
+            hi: [1.0, 1.0],
+        }
+    }
+
+    fn opts() -> TraceOptions {
+        TraceOptions {
+            tolerance: 1e-5,
+            max_points: MAX_POINTS,
+        }
+    }
+
+    #[test]
+    fn roots_in_interval() {
+        // (x - 0.5)(x + 0.25)(x - 2) = x^3 - 2.25x^2 + 0.375x + 0.25
+        let r = real_roots_in(&[0.25, 0.375, -2.25, 1.0], -1.0, 1.0);
+        assert_eq!(r.len(), 2);
+        assert!((r[0] + 0.25).abs() < 1e-15 && (r[1] - 0.5).abs() < 1e-15);
+        // double root
+        let r = real_roots_in(&[0.09, -0.6, 1.0], -1.0, 1.0);
+        assert_eq!(r.len(), 1);
+        assert!((r[0] - 0.3).abs() < 1e-8);
+    }
+
+    #[test]
+    fn small_circle_inside_is_found() {
+        // (u - 0.3)^2 + (v + 0.2)^2 - 0.01^2
+        let (a, b, r) = (0.3, -0.2, 0.01);
+        let p = Poly2 {
+            c: [a * a + b * b - r * r, -2.0 * a, -2.0 * b, 1.0, 0.0, 1.0, 0.0, 0.0, 0.0, 0.0],
+        };
+        let br = trace_curve(&p, &unit_rect(), &opts()).unwrap();
+        assert_eq!(br.len(), 1);
+        assert!(br[0].closed);
+        let len: f64 = br[0]
+            .points
+            .windows(2)
+            .map(|w| ((w[1][0] - w[0][0]).powi(2) + (w[1][1] - w[0][1]).powi(2)).sqrt())
+            .sum();
+        assert!((len - 2.0 * std::f64::consts::PI * r).abs() < 1e-4, "{len}");
+        for q in &br[0].points {
+            assert!(curve_distance(&p, *q) < 1e-14);
+        }
+    }
+
+    #[test]
+    fn node_of_a_cubic_is_passed_straight() {
+        // Nodal cubic v^2 = u^2 (u + 0.5): a loop through the node at the origin plus two arms.
+        let p = Poly2 {
+            c: [0.0, 0.0, 0.0, 0.5, 0.0, -1.0, 1.0, 0.0, 0.0, 0.0],
+        };
+        let br = trace_curve(&p, &unit_rect(), &opts()).unwrap();
+        // One branch from the edge, through the node, around the loop, through the node, out.
+        let pts: usize = br.iter().map(|b| b.points.len()).sum();
+        assert!(!br.is_empty() && pts > 50);
+        // Every point of the loop (u in (-0.5, 0)) is covered: check the leftmost point.
+        let min_u = br.iter().flat_map(|b| b.points.iter()).map(|q| q[0]).fold(1.0, f64::min);
+        assert!((min_u + 0.5).abs() < 1e-3, "{min_u}");
+        for b in &br {
+            for q in &b.points {
+                assert!(curve_distance(&p, *q) < 1e-12);
+            }
+        }
+    }
+
+    #[test]
+    fn chord_error_within_tolerance() {
+        let p = Poly2 {
+            c: [-0.5, 0.0, 0.0, 1.0, 0.0, 1.0, 0.0, 0.0, 0.0, 0.0],
+        };
+        let br = trace_curve(&p, &unit_rect(), &opts()).unwrap();
+        assert_eq!(br.len(), 1);
+        let r = 0.5f64.sqrt();
+        for w in br[0].points.windows(2) {
+            let m = [(w[0][0] + w[1][0]) / 2.0, (w[0][1] + w[1][1]) / 2.0];
+            let d = r - m[0].hypot(m[1]);
+            assert!(d <= 1.01e-5, "{d}");
+        }
+    }
+}

@@ -1,0 +1,184 @@
+//! Independent verification of a traced slice: random points classified by the closure linear
+//! program (which never looks at minors) and by the traced result (point in polygon).
+//!
+//! A disagreement is acceptable when the point lies within 2× the tolerance of the traced
+//! boundary (the polyline is only within the tolerance of the true curve). The report also
+//! estimates the area by Monte Carlo, with its standard error, beside the traced area.
+//!
+//! The classifier is a trait, so that a 3-D mesh can later be verified the same way.
+
+use crate::closure::{lp_closed, ClosureError};
+use crate::kinematics::{Frame, KinematicsError};
+use crate::robot::Robot;
+use crate::slice::SliceResult;
+
+/// Default number of random points.
+pub const DEFAULT_SAMPLES: usize = 10_000;
+
+/// Disagreements closer than this many tolerances to the traced boundary are accepted: the
+/// polyline may lie up to one tolerance from the curve, and the LP's own accuracy adds a little.
+pub const ACCEPT_TOLERANCES: f64 = 2.0;
+
+/// A traced result that can say whether a point is inside and how far it is from the boundary.
+pub trait Classifier {
+    /// Dimension of the points (2 for slices, 3 for meshes).
+    fn dim(&self) -> usize;
+    /// The sampling box, per coordinate.
+    fn sample_box(&self) -> Vec<[f64; 2]>;
+    /// Whether the point is inside the traced workspace.
+    fn inside(&self, p: &[f64]) -> bool;
+    /// Distance to the traced boundary.
+    fn boundary_distance(&self, p: &[f64]) -> f64;
+    /// The robot pose position of a sample point.
+    fn position(&self, p: &[f64]) -> [f64; 3];
+    /// The tolerance of the traced result.
+    fn tolerance(&self) -> f64;
+    /// Traced measure (area or volume).
+    fn measure(&self) -> f64;
+}
+
+impl Classifier for SliceResult {
+    fn dim(&self) -> usize {
+        2
+    }
+    fn sample_box(&self) -> Vec<[f64; 2]> {
+        self.bounds.to_vec()
+    }
+    fn inside(&self, p: &[f64]) -> bool {
+        self.contains([p[0], p[1]])
+    }
+    fn boundary_distance(&self, p: &[f64]) -> f64 {
+        SliceResult::boundary_distance(self, [p[0], p[1]])
+    }
+    fn position(&self, p: &[f64]) -> [f64; 3] {
+        SliceResult::position(self, [p[0], p[1]])
+    }
+    fn tolerance(&self) -> f64 {
+        self.tolerance
+    }
+    fn measure(&self) -> f64 {
+        self.workspace.area
+    }
+}
+
+/// One point where the LP and the traced result disagree.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Disagreement {
+    /// The point (free-axis coordinates).
+    pub point: Vec<f64>,
+    /// The LP's verdict.
+    pub lp: bool,
+    /// The traced result's verdict.
+    pub traced: bool,
+    /// Distance to the traced boundary.
+    pub distance: f64,
+}
+
+/// The outcome of [`verify`].
+#[derive(Debug, Clone, PartialEq)]
+pub struct VerifyReport {
+    /// Points drawn.
+    pub samples: usize,
+    /// Points skipped because a cable has zero length there.
+    pub skipped: usize,
+    /// Points where both agree.
+    pub agree: usize,
+    /// Every disagreement.
+    pub disagreements: Vec<Disagreement>,
+    /// Largest accepted distance (ACCEPT_TOLERANCES × tolerance).
+    pub accept_distance: f64,
+    /// Monte Carlo estimate of the measure from the LP verdicts.
+    pub estimate: f64,
+    /// Its standard error.
+    pub std_error: f64,
+    /// The traced measure.
+    pub traced: f64,
+}
+
+impl VerifyReport {
+    /// Every disagreement lies within the accepted distance of the boundary.
+    pub fn passed(&self) -> bool {
+        self.disagreements.iter().all(|d| d.distance <= self.accept_distance)
+    }
+}
+
+/// A small deterministic generator (SplitMix64), so that `--seed` reproduces a run exactly.
+#[derive(Debug, Clone)]
+pub struct SplitMix64(pub u64);
+
+impl SplitMix64 {
+    /// The next 64 random bits.
+    pub fn next_u64(&mut self) -> u64 {
+        self.0 = self.0.wrapping_add(0x9E37_79B9_7F4A_7C15);
+        let mut z = self.0;
+        z = (z ^ (z >> 30)).wrapping_mul(0xBF58_476D_1CE4_E5B9);
+        z = (z ^ (z >> 27)).wrapping_mul(0x94D0_49BB_1331_11EB);
+        z ^ (z >> 31)
+    }
+
+    /// Uniform in [0, 1).
+    pub fn next_f64(&mut self) -> f64 {
+        (self.next_u64() >> 11) as f64 / (1u64 << 53) as f64
+    }
+}
+
+/// Classifies `samples` uniform random points of the classifier's box with the closure LP and
+/// with the classifier.
+pub fn verify(
+    robot: &Robot,
+    orientation_deg: [f64; 3],
+    traced: &dyn Classifier,
+    samples: usize,
+    seed: u64,
+) -> Result<VerifyReport, ClosureError> {
+    let frame = Frame::new(robot, orientation_deg);
+    let bx = traced.sample_box();
+    let volume: f64 = bx.iter().map(|b| b[1] - b[0]).product();
+    let mut rng = SplitMix64(seed);
+    let mut agree = 0;
+    let mut skipped = 0;
+    let mut inside_lp = 0usize;
+    let mut disagreements = Vec::new();
+    let mut p = vec![0.0; traced.dim()];
+    for _ in 0..samples {
+        for (k, b) in bx.iter().enumerate() {
+            p[k] = b[0] + (b[1] - b[0]) * rng.next_f64();
+        }
+        let pos = traced.position(&p);
+        let a = match frame.structure_matrix(&pos) {
+            Ok(a) => a,
+            Err(KinematicsError::ZeroLength { .. }) => {
+                skipped += 1;
+                continue;
+            }
+            Err(e) => return Err(e.into()),
+        };
+        let lp = lp_closed(&a)?;
+        let tr = traced.inside(&p);
+        if lp {
+            inside_lp += 1;
+        }
+        if lp == tr {
+            agree += 1;
+        } else {
+            disagreements.push(Disagreement {
+                point: p.clone(),
+                lp,
+                traced: tr,
+                distance: traced.boundary_distance(&p),
+            });
+        }
+    }
+    let used = (samples - skipped).max(1) as f64;
+    let frac = inside_lp as f64 / used;
+    Ok(VerifyReport {
+        samples,
+        skipped,
+        agree,
+        disagreements,
+        accept_distance: ACCEPT_TOLERANCES * traced.tolerance(),
+        estimate: frac * volume,
+        std_error: (frac * (1.0 - frac) / used).sqrt() * volume,
+        traced: traced.measure(),
+    })
+}
