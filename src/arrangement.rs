@@ -14,6 +14,7 @@
 //! are closed, outer loops counter-clockwise and holes clockwise. Not guaranteed: intersections
 //! closer together than the tolerance (near-tangencies) may be missed or merged.
 
+use crate::minors::norm2;
 use crate::minors::{sign_of, MinorSet, Poly2};
 use crate::trace::{curve_distance, project, Branch, Rect, ON_CURVE};
 
@@ -23,9 +24,6 @@ pub const MERGE_EPS: f64 = 1e-9;
 
 /// A minor whose first-order distance to a point is below this (normalized) vanishes there.
 pub const ON_EPS: f64 = 1e-9;
-
-/// Segments per chunk in the intersection sweep.
-const CHUNK: usize = 8;
 
 /// A side of the slice box, in the slice's free axes (first axis horizontal).
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Hash, PartialOrd, Ord)]
@@ -119,6 +117,10 @@ pub struct Arrangement {
     pub sub_robots: Vec<Regions>,
     /// Branches dropped because they coincide with a lower minor's: `(minor, branch, kept minor)`.
     pub coincident: Vec<(usize, usize, usize)>,
+    /// Faces of the arrangement (when asked for): outer loop, how many sub-robots contain the face,
+    /// and the loop's area. Nested faces have smaller area, so painting in the given order
+    /// (decreasing area) draws each face correctly.
+    pub faces: Vec<(Vec<Arc>, usize, f64)>,
 }
 
 struct RawArc {
@@ -129,6 +131,8 @@ struct RawArc {
     /// For each owner kind: `Some(true)` region on the left of the stored direction, `Some(false)`
     /// on the right, `None` not a boundary. Index 0 = union, 1 + s = sub-robot s.
     sides: Vec<(usize, bool)>,
+    /// Number of sub-robots containing the left and the right side of the stored direction.
+    counts: [usize; 2],
 }
 
 struct Vertices {
@@ -143,7 +147,7 @@ impl Vertices {
 }
 
 fn dist(a: [f64; 2], b: [f64; 2]) -> f64 {
-    (a[0] - b[0]).hypot(a[1] - b[1])
+    norm2(a[0] - b[0], a[1] - b[1])
 }
 
 /// Newton's method on the pair `F = G = 0` from `x`.
@@ -153,8 +157,8 @@ fn refine_pair(f: &Poly2, g: &Poly2, x: [f64; 2], reach: f64) -> Option<[f64; 2]
         let (a, au, av) = f.grad(y[0], y[1]);
         let (b, bu, bv) = g.grad(y[0], y[1]);
         let det = au * bv - av * bu;
-        let na = au.hypot(av);
-        let nb = bu.hypot(bv);
+        let na = norm2(au, av);
+        let nb = norm2(bu, bv);
         if !(det.abs() > 1e-14 * na * nb) {
             return None;
         }
@@ -200,14 +204,56 @@ fn seg_seg_distance(a: [f64; 2], b: [f64; 2], c: [f64; 2], d: [f64; 2]) -> f64 {
     psd(a, c, d).min(psd(b, c, d)).min(psd(c, a, b)).min(psd(d, a, b))
 }
 
-#[derive(Clone, Copy)]
-struct Chunk {
+struct Seg {
     minor: usize,
     branch: usize,
-    first: usize,
-    last: usize,
+    seg: usize,
     lo: [f64; 2],
     hi: [f64; 2],
+}
+
+/// A uniform grid over the box for hashing segments.
+struct Grid {
+    lo: [f64; 2],
+    inv: f64,
+    n: usize,
+}
+
+impl Grid {
+    /// About two segments per cell, between 4 and 256 cells a side.
+    fn new(rect: &Rect, nseg: usize) -> Grid {
+        let n = ((nseg as f64 / 2.0).sqrt().ceil() as usize).clamp(4, 256);
+        Grid {
+            lo: rect.lo,
+            inv: n as f64 / rect.size().max(f64::MIN_POSITIVE),
+            n,
+        }
+    }
+
+    fn index(&self, x: f64, axis: usize) -> usize {
+        let c = ((x - self.lo[axis]) * self.inv).floor();
+        if c <= 0.0 {
+            0
+        } else {
+            (c as usize).min(self.n - 1)
+        }
+    }
+
+    fn cell_of(&self, p: [f64; 2]) -> usize {
+        self.index(p[1], 1) * self.n + self.index(p[0], 0)
+    }
+
+    fn bucket(&self, segs: &[Seg]) -> Vec<Vec<usize>> {
+        let mut cells = vec![Vec::new(); self.n * self.n];
+        for (i, s) in segs.iter().enumerate() {
+            for cy in self.index(s.lo[1], 1)..=self.index(s.hi[1], 1) {
+                for cx in self.index(s.lo[0], 0)..=self.index(s.hi[0], 0) {
+                    cells[cy * self.n + cx].push(i);
+                }
+            }
+        }
+        cells
+    }
 }
 
 /// Position of a split along a branch: segment index and parameter.
@@ -216,6 +262,8 @@ struct Split {
     seg: usize,
     t: f64,
     vertex: usize,
+    /// An end of an open branch (not an intersection).
+    end: bool,
 }
 
 fn locate(points: &[[f64; 2]], seg: usize, p: [f64; 2]) -> (usize, f64) {
@@ -250,6 +298,7 @@ pub fn build(
     branches: &[Vec<Branch>],
     rect: &Rect,
     tol: f64,
+    want_faces: bool,
 ) -> Arrangement {
     let nm = polys.len();
     // Normalize for thresholds that compare values.
@@ -287,83 +336,92 @@ pub fn build(
         }
     }
 
-    // 2. Intersections by a sweep over chunk boxes.
+    // 2. Intersections: segments hashed into a uniform grid; each pair of segments of different
+    // minors whose padded boxes overlap is tested once, in the cell holding the lower-left
+    // corner of the boxes' overlap.
     let pad = 2.0 * tol;
-    let mut chunks = Vec::new();
+    let mut segs: Vec<Seg> = Vec::new();
     for (k, bs) in branches.iter().enumerate() {
         for (bi, b) in bs.iter().enumerate() {
             if !keep[k][bi] {
                 continue;
             }
-            let nseg = b.points.len() - 1;
-            let mut first = 0;
-            while first < nseg {
-                let last = (first + CHUNK).min(nseg);
-                let mut lo = [f64::INFINITY; 2];
-                let mut hi = [f64::NEG_INFINITY; 2];
-                for p in &b.points[first..=last] {
-                    for a in 0..2 {
-                        lo[a] = lo[a].min(p[a]);
-                        hi[a] = hi[a].max(p[a]);
-                    }
-                }
-                chunks.push(Chunk {
+            for (si, w) in b.points.windows(2).enumerate() {
+                segs.push(Seg {
                     minor: k,
                     branch: bi,
-                    first,
-                    last,
-                    lo: [lo[0] - pad, lo[1] - pad],
-                    hi: [hi[0] + pad, hi[1] + pad],
+                    seg: si,
+                    lo: [w[0][0].min(w[1][0]) - pad, w[0][1].min(w[1][1]) - pad],
+                    hi: [w[0][0].max(w[1][0]) + pad, w[0][1].max(w[1][1]) + pad],
                 });
-                first = last;
             }
         }
     }
-    chunks.sort_by(|a, b| a.lo[0].total_cmp(&b.lo[0]));
+    let grid = Grid::new(rect, segs.len());
+    let cells = grid.bucket(&segs);
     // (minor a, minor b, point, (branch a, seg a), (branch b, seg b))
     type Hit = (usize, usize, [f64; 2], (usize, usize), (usize, usize));
     let mut hits: Vec<Hit> = Vec::new();
-    for i in 0..chunks.len() {
-        let ci = chunks[i];
-        for cj in chunks[i + 1..].iter() {
-            if cj.lo[0] > ci.hi[0] {
-                break;
-            }
-            if cj.minor == ci.minor || cj.lo[1] > ci.hi[1] || cj.hi[1] < ci.lo[1] {
-                continue;
-            }
-            let (ca, cb) = if ci.minor < cj.minor { (ci, *cj) } else { (*cj, ci) };
-            let pa = &branches[ca.minor][ca.branch].points;
-            let pb = &branches[cb.minor][cb.branch].points;
-            for sa in ca.first..ca.last {
-                for sb in cb.first..cb.last {
-                    let (a0, a1, b0, b1) = (pa[sa], pa[sa + 1], pb[sb], pb[sb + 1]);
-                    let guess = match seg_intersect(a0, a1, b0, b1) {
-                        Some(x) => x,
-                        None => {
-                            if seg_seg_distance(a0, a1, b0, b1) > pad {
-                                continue;
-                            }
-                            [(a0[0] + a1[0] + b0[0] + b1[0]) / 4.0, (a0[1] + a1[1] + b0[1] + b1[1]) / 4.0]
-                        }
-                    };
-                    let reach = 4.0 * (dist(a0, a1) + dist(b0, b1)) + pad;
-                    let Some(x) = refine_pair(&polys[ca.minor], &polys[cb.minor], guess, reach) else {
-                        continue;
-                    };
-                    if !rect.contains(x, 1e-12) {
-                        continue;
-                    }
-                    let dup = hits.iter().any(|h| {
-                        h.0 == ca.minor && h.1 == cb.minor && dist(h.2, x) <= MERGE_EPS
-                    });
-                    if !dup {
-                        hits.push((ca.minor, cb.minor, x, (ca.branch, sa), (cb.branch, sb)));
-                    }
+    let mut found: std::collections::HashMap<(usize, usize), Vec<[f64; 2]>> = Default::default();
+    for (cell, members) in cells.iter().enumerate() {
+        for (x, &i) in members.iter().enumerate() {
+            for &j in &members[x + 1..] {
+                let (si, sj) = (&segs[i], &segs[j]);
+                if si.minor == sj.minor
+                    || si.lo[0] > sj.hi[0]
+                    || sj.lo[0] > si.hi[0]
+                    || si.lo[1] > sj.hi[1]
+                    || sj.lo[1] > si.hi[1]
+                {
+                    continue;
                 }
+                let corner = [si.lo[0].max(sj.lo[0]), si.lo[1].max(sj.lo[1])];
+                if grid.cell_of(corner) != cell {
+                    continue;
+                }
+                let (sa, sb) = if si.minor < sj.minor { (si, sj) } else { (sj, si) };
+                let pa = &branches[sa.minor][sa.branch].points;
+                let pb = &branches[sb.minor][sb.branch].points;
+                let (a0, a1, b0, b1) = (pa[sa.seg], pa[sa.seg + 1], pb[sb.seg], pb[sb.seg + 1]);
+                let crossing = seg_intersect(a0, a1, b0, b1);
+                let reach = 4.0 * (dist(a0, a1) + dist(b0, b1)) + pad;
+                let known = found.entry((sa.minor, sb.minor)).or_default();
+                let guess = match crossing {
+                    Some(x) => x,
+                    None => {
+                        if seg_seg_distance(a0, a1, b0, b1) > pad {
+                            continue;
+                        }
+                        let g = [
+                            (a0[0] + a1[0] + b0[0] + b1[0]) / 4.0,
+                            (a0[1] + a1[1] + b0[1] + b1[1]) / 4.0,
+                        ];
+                        g
+                    }
+                };
+                let Some(x) = refine_pair(&polys[sa.minor], &polys[sb.minor], guess, reach) else {
+                    continue;
+                };
+                if !rect.contains(x, 1e-12) || known.iter().any(|&p| dist(p, x) <= MERGE_EPS) {
+                    continue;
+                }
+                known.push(x);
+                hits.push((
+                    sa.minor,
+                    sb.minor,
+                    x,
+                    (sa.branch, sa.seg),
+                    (sb.branch, sb.seg),
+                ));
             }
         }
     }
+    // Deterministic order, independent of hashing: by minors, then position.
+    hits.sort_by(|a, b| {
+        (a.0, a.1, a.2[0], a.2[1])
+            .partial_cmp(&(b.0, b.1, b.2[0], b.2[1]))
+            .unwrap_or(std::cmp::Ordering::Equal)
+    });
 
     // 3. Vertices: intersections, branch ends, box corners; merged when within MERGE_EPS.
     let mut verts = Vertices { pts: Vec::new() };
@@ -379,7 +437,12 @@ pub fn build(
         });
         for (k, (bi, seg)) in [(h.0, h.3), (h.1, h.4)] {
             let (s, t) = locate(&branches[k][bi].points, seg, h.2);
-            splits[k][bi].push(Split { seg: s, t, vertex: v });
+            splits[k][bi].push(Split {
+                seg: s,
+                t,
+                vertex: v,
+                end: false,
+            });
         }
     }
     for (k, bs) in branches.iter().enumerate() {
@@ -391,11 +454,26 @@ pub fn build(
             if !b.closed {
                 let v0 = verts.add(b.points[0]);
                 let v1 = verts.add(b.points[n - 1]);
-                splits[k][bi].push(Split { seg: 0, t: 0.0, vertex: v0 });
-                splits[k][bi].push(Split { seg: n - 2, t: 1.0, vertex: v1 });
+                splits[k][bi].push(Split {
+                    seg: 0,
+                    t: 0.0,
+                    vertex: v0,
+                    end: true,
+                });
+                splits[k][bi].push(Split {
+                    seg: n - 2,
+                    t: 1.0,
+                    vertex: v1,
+                    end: true,
+                });
             } else if splits[k][bi].is_empty() {
                 let v0 = verts.add(b.points[0]);
-                splits[k][bi].push(Split { seg: 0, t: 0.0, vertex: v0 });
+                splits[k][bi].push(Split {
+                    seg: 0,
+                    t: 0.0,
+                    vertex: v0,
+                    end: false,
+                });
             }
         }
     }
@@ -438,7 +516,7 @@ pub fn build(
         for ss in bs.iter() {
             for s in ss {
                 let p = verts.pts[s.vertex];
-                if on_box(p) || rep[s.vertex] != s.vertex {
+                if !s.end || on_box(p) || rep[s.vertex] != s.vertex {
                     continue;
                 }
                 // A lone end: attach to the nearest other vertex within 10·tol.
@@ -509,6 +587,7 @@ pub fn build(
                         to: rep[s1.vertex],
                         points: p,
                         sides: Vec::new(),
+                        counts: [0, 0],
                     });
                 }
             };
@@ -548,6 +627,7 @@ pub fn build(
                     to: w[1],
                     points: vec![p0, p1],
                     sides: Vec::new(),
+                    counts: [0, 0],
                 });
             }
         }
@@ -568,7 +648,7 @@ pub fn build(
                     project(&polys[k], m, 1.0).unwrap_or(m)
                 };
                 let (_, fu, fv) = polys[k].grad(q[0], q[1]);
-                let g = fu.hypot(fv).max(f64::MIN_POSITIVE);
+                let g = norm2(fu, fv).max(f64::MIN_POSITIVE);
                 let i = if n >= 3 { n / 2 } else { 1 };
                 let t = [arc.points[i][0] - arc.points[i - 1][0], arc.points[i][1] - arc.points[i - 1][1]];
                 // + side is along ∇F; is it the left of the stored direction?
@@ -582,7 +662,7 @@ pub fn build(
         };
         for j in 0..nm {
             let (f, fu, fv) = polys[j].grad(probe[0], probe[1]);
-            let g = fu.hypot(fv);
+            let g = norm2(fu, fv);
             let on = match normal {
                 Some(_) => g > 0.0 && f.abs() <= ON_EPS * g || (g == 0.0 && f == 0.0),
                 None => false,
@@ -634,6 +714,13 @@ pub fn build(
             }
         }
         arc.sides = sides;
+        let cp = closed.iter().filter(|c| c.0).count();
+        let cm = closed.iter().filter(|c| c.1).count();
+        arc.counts = match normal {
+            Some(_) if left => [cp, cm],
+            Some(_) => [cm, cp],
+            None => [cp, 0],
+        };
     }
 
     // 6. Loops per owner.
@@ -648,6 +735,35 @@ pub fn build(
         .map(|dirs| chain(&arcs, dirs, &polys))
         .collect();
     let workspace = results.remove(0);
+    let mut faces = Vec::new();
+    if want_faces {
+        let mut dirs = Vec::new();
+        for (ai, a) in arcs.iter().enumerate() {
+            dirs.push((ai, true));
+            if matches!(a.label, ArcLabel::Minor(_)) {
+                dirs.push((ai, false));
+            }
+        }
+        for (lp, area) in loops_of(&arcs, &dirs, &polys) {
+            if area > 0.0 {
+                let (ai, fwd) = lp[0];
+                let count = arcs[ai].counts[if fwd { 0 } else { 1 }];
+                let pts: Vec<Arc> = lp
+                    .iter()
+                    .map(|&(ai, fwd)| Arc {
+                        label: arcs[ai].label,
+                        points: if fwd {
+                            arcs[ai].points.clone()
+                        } else {
+                            arcs[ai].points.iter().rev().copied().collect()
+                        },
+                    })
+                    .collect();
+                faces.push((pts, count, area));
+            }
+        }
+        faces.sort_by(|a, b| b.2.total_cmp(&a.2));
+    }
     // Active intersections: corners of the union's boundary.
     for it in intersections.iter_mut() {
         let p = it.point;
@@ -661,6 +777,7 @@ pub fn build(
         workspace,
         sub_robots: results,
         coincident,
+        faces,
     }
 }
 
@@ -668,8 +785,9 @@ fn angle(d: [f64; 2]) -> f64 {
     d[1].atan2(d[0])
 }
 
-/// Chains directed boundary arcs into loops and loops into regions.
-fn chain(arcs: &[RawArc], dirs: &[(usize, bool)], polys: &[Poly2]) -> Regions {
+/// Follows directed arcs into closed loops (indices into `dirs`), turning as sharply clockwise as
+/// possible at each vertex, so that the region on the left of each arc is one face.
+fn trace_loops(arcs: &[RawArc], dirs: &[(usize, bool)]) -> Vec<Vec<usize>> {
     use std::collections::HashMap;
     let tau = std::f64::consts::TAU;
     let dpts = |d: &(usize, bool)| -> Vec<[f64; 2]> {
@@ -736,6 +854,39 @@ fn chain(arcs: &[RawArc], dirs: &[(usize, bool)], polys: &[Poly2]) -> Regions {
             loops.push(lp);
         }
     }
+    loops
+}
+
+fn directed_points(arcs: &[RawArc], d: (usize, bool)) -> Vec<[f64; 2]> {
+    let a = &arcs[d.0];
+    if d.1 {
+        a.points.clone()
+    } else {
+        a.points.iter().rev().copied().collect()
+    }
+}
+
+/// Every loop of the directed arcs with its signed area.
+fn loops_of(arcs: &[RawArc], dirs: &[(usize, bool)], polys: &[Poly2]) -> Vec<(Vec<(usize, bool)>, f64)> {
+    trace_loops(arcs, dirs)
+        .into_iter()
+        .map(|lp| {
+            let la: Vec<Arc> = lp
+                .iter()
+                .map(|&d| Arc {
+                    label: arcs[dirs[d].0].label,
+                    points: directed_points(arcs, dirs[d]),
+                })
+                .collect();
+            (lp.iter().map(|&d| dirs[d]).collect(), loop_area(&la, polys))
+        })
+        .collect()
+}
+
+/// Chains directed boundary arcs into loops and loops into regions.
+fn chain(arcs: &[RawArc], dirs: &[(usize, bool)], polys: &[Poly2]) -> Regions {
+    let loops = trace_loops(arcs, dirs);
+    let dpts = |d: &(usize, bool)| directed_points(arcs, *d);
     // Loops to arcs with merged labels, areas.
     struct Loop {
         arcs: Vec<Arc>,
@@ -842,7 +993,7 @@ fn loop_area(arcs: &[Arc], polys: &[Poly2]) -> f64 {
         if let ArcLabel::Minor(k) = arc.label {
             for w in arc.points.windows(2) {
                 let d = [w[1][0] - w[0][0], w[1][1] - w[0][1]];
-                let c = d[0].hypot(d[1]);
+                let c = norm2(d[0], d[1]);
                 if c == 0.0 {
                     continue;
                 }

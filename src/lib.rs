@@ -1,4 +1,37 @@
-//! cdpr-boundary: exact controllable (wrench-closure) workspaces of cable-driven parallel robots.
+//! # cdpr-boundary
+//!
+//! Exact controllable (wrench-closure) workspaces of cable-driven parallel robots.
+//!
+//! A robot with m cables and n degrees of freedom is wrench-closed at a pose when its structure
+//! matrix A (n×m) has rank n and some strictly positive tension vector f has `A f = 0`. The
+//! boundary of that set lies on the zero sets of the n×n minors of A, which at fixed orientation
+//! are polynomials in position (degree ≤ 3 spatial, ≤ 2 planar, ≤ 1 point masses). This crate
+//! traces those curves in a planar slice by continuation, intersects them, classifies every arc
+//! exactly from minor signs and assembles the union of the (n+1)-cable sub-robots' regions.
+//!
+//! The modules follow the data flow, each using only those before it:
+//! [`robot`] → [`kinematics`] → [`minors`] → [`closure`] → [`trace`] → [`arrangement`] →
+//! [`slice`] → [`verify`] → [`export`].
+//!
+//! ```
+//! use cdpr_boundary::{builtin, compute_slice, SliceSpec};
+//!
+//! let robot = builtin("point-triangle").unwrap();
+//! let slice = compute_slice(&robot, &SliceSpec::planar()).unwrap();
+//! assert!((slice.workspace.area - 0.5).abs() < 1e-12);
+//! assert!(slice.contains([0.2, 0.2]) && !slice.contains([0.6, 0.6]));
+//! ```
+//!
+//! At one pose:
+//!
+//! ```
+//! use cdpr_boundary::{analyze_pose, builtin, Pose};
+//!
+//! let robot = builtin("kntu8").unwrap();
+//! let report = analyze_pose(&robot, &Pose::at([0.05, 0.02, -0.05]), None).unwrap();
+//! assert!(report.wrench_closure && report.sign_test);
+//! assert!(report.fundamental.unbalanced.is_empty());
+//! ```
 #![warn(missing_docs)]
 
 pub mod robot;
@@ -9,3 +42,23 @@ pub mod trace;
 pub mod arrangement;
 pub mod slice;
 pub mod verify;
+pub mod export;
+
+pub use arrangement::{Arc, ArcLabel, BoxSide, Region, Regions};
+pub use closure::{
+    analyze_pose, closure_margin, fundamental_analysis, lp_closed, rank, sign_test,
+    tension_distribution, ClosureError, PoseReport, SignTest, Tension,
+};
+pub use export::{
+    write_atomic, write_pose_json, write_slice_json, write_slice_svg, ExportError, JsonOptions,
+    SvgOptions, SLICE_SCHEMA,
+};
+pub use kinematics::{structure_matrix, Frame, KinematicsError, Pose};
+pub use minors::{MinorSet, MinorsError, PlaneMap, Poly2, SlicePolys, SubRobot};
+pub use robot::{builtin, Bounds, Cable, Robot, RobotError, RobotKind, BUILTIN_NAMES, DEFAULT_ROBOT};
+pub use slice::{
+    compute_slice, MinorCurve, SliceError, SliceIntersection, SliceResult, SliceSpec, SliceStats,
+    SubRobotRegion, AXIS_NAMES, DEFAULT_TOLERANCE_FRACTION,
+};
+pub use trace::{trace_curve, Branch, Rect, TraceError, TraceOptions};
+pub use verify::{verify, Classifier, Disagreement, VerifyReport, DEFAULT_SAMPLES};

@@ -1,1 +1,491 @@
-fn main(){}
+//! The `cdpr-boundary` command line: parses, calls the library, prints.
+
+use anyhow::{bail, Result};
+use cdpr_boundary::{
+    analyze_pose, compute_slice, verify, write_atomic, write_pose_json, write_slice_json,
+    write_slice_svg, JsonOptions, Pose, Robot, RobotError, RobotKind, SliceError, SliceResult,
+    SliceSpec, SvgOptions, AXIS_NAMES, BUILTIN_NAMES, DEFAULT_ROBOT, DEFAULT_SAMPLES,
+};
+use clap::{Args, Parser, Subcommand};
+use std::path::PathBuf;
+use std::process::ExitCode;
+
+#[derive(Parser)]
+#[command(
+    name = "cdpr-boundary",
+    version,
+    about = "Exact wrench-closure workspace boundaries of cable-driven parallel robots",
+    long_about = "Computes the exact controllable (wrench-closure) workspace of cable-driven parallel \
+robots: at a pose (`pose`), or as an exact planar slice traced by continuation (`slice`), and checks \
+the slice against an independent linear program (`verify`).",
+    after_help = "Examples:\n  cdpr-boundary slice --z -0.05\n  cdpr-boundary slice --robot ipanema1 --z 1 --count\n  \
+cdpr-boundary pose --at 0,0,-0.05 --json\n  cdpr-boundary verify --z -0.05\n  cdpr-boundary robots --show kntu8"
+)]
+struct Cli {
+    #[command(subcommand)]
+    command: Command,
+}
+
+#[derive(Subcommand)]
+enum Command {
+    /// Wrench closure, closure margin, fundamental wrenches and tensions at one pose.
+    #[command(after_help = "Examples:\n  cdpr-boundary pose --at 0,0,-0.05\n  \
+cdpr-boundary pose --robot ipanema1 --at 0,0,1 --wrench 0,0,-98.1,0,0,0 --json\n  \
+cdpr-boundary pose --robot kntu-planar --at 0.1,0 --orientation 10")]
+    Pose(PoseArgs),
+    /// An exact workspace slice as SVG and JSON.
+    #[command(after_help = "Examples:\n  cdpr-boundary slice --z -0.05\n  \
+cdpr-boundary slice --robot ipanema1 --z 1 -o figs/ipanema.svg\n  \
+cdpr-boundary slice --robot kntu-planar --orientation 15 --count\n  \
+cdpr-boundary slice --robot my_robot.toml --x 0.1 --bounds -1,1,0,2 --tolerance 1e-6")]
+    Slice(SliceArgs),
+    /// Checks a slice against the closure LP at random points.
+    #[command(after_help = "Exit status: 0 when every disagreement lies within 2x the tolerance of the \
+traced boundary, 1 otherwise, 2 on bad input.\n\nExamples:\n  cdpr-boundary verify --z -0.05\n  \
+cdpr-boundary verify --robot ipanema1 --z 1 --samples 100000 --seed 7")]
+    Verify(VerifyArgs),
+    /// Lists the built-in robots, or prints one as TOML.
+    Robots {
+        /// Print this robot's file.
+        #[arg(long, value_name = "NAME")]
+        show: Option<String>,
+    },
+}
+
+#[derive(Args)]
+struct RobotArg {
+    /// A built-in robot name (see `robots`) or a robot file (TOML or JSON).
+    #[arg(long, default_value = DEFAULT_ROBOT, value_name = "NAME|FILE")]
+    robot: String,
+}
+
+#[derive(Args)]
+struct PoseArgs {
+    #[command(flatten)]
+    robot: RobotArg,
+    /// Position of the platform frame origin, metres: x,y,z (planar kinds: x,y).
+    #[arg(long, allow_hyphen_values = true, value_name = "X,Y[,Z]")]
+    at: String,
+    /// Orientation in degrees: a,b,g with R = Rz(g)·Ry(b)·Rx(a) (planar: phi).
+    #[arg(long, allow_hyphen_values = true, value_name = "A,B,G|PHI")]
+    orientation: Option<String>,
+    /// External wrench to balance: fx,fy,fz,mx,my,mz (planar: fx,fy,mz; point kinds: forces).
+    #[arg(long, allow_hyphen_values = true, value_name = "W,...")]
+    wrench: Option<String>,
+    /// Print one JSON object instead of a table.
+    #[arg(long)]
+    json: bool,
+}
+
+#[derive(Args)]
+struct SliceCommon {
+    #[command(flatten)]
+    robot: RobotArg,
+    /// Slice at this x (spatial kinds).
+    #[arg(long, allow_hyphen_values = true, conflicts_with_all = ["y", "z"])]
+    x: Option<f64>,
+    /// Slice at this y (spatial kinds).
+    #[arg(long, allow_hyphen_values = true, conflicts_with_all = ["x", "z"])]
+    y: Option<f64>,
+    /// Slice at this z (spatial kinds).
+    #[arg(long, allow_hyphen_values = true, conflicts_with_all = ["x", "y"])]
+    z: Option<f64>,
+    /// Orientation in degrees: a,b,g (planar: phi). Default 0.
+    #[arg(long, allow_hyphen_values = true, value_name = "A,B,G|PHI")]
+    orientation: Option<String>,
+    /// Box in the two free axes: min0,max0,min1,max1 (default: the robot's bounds).
+    #[arg(long, allow_hyphen_values = true, value_name = "MIN0,MAX0,MIN1,MAX1")]
+    bounds: Option<String>,
+    /// Largest distance between drawn polylines and the true curves, metres
+    /// (default 1e-5 × box diagonal).
+    #[arg(long)]
+    tolerance: Option<f64>,
+}
+
+#[derive(Args)]
+struct SliceArgs {
+    #[command(flatten)]
+    common: SliceCommon,
+    /// Colour each face by how many sub-robots contain it (the paper's Fig. 4).
+    #[arg(long)]
+    count: bool,
+    /// Output SVG path (the JSON goes beside it); default out/<robot>-<axis><value>.svg.
+    #[arg(short = 'o', long, value_name = "PATH")]
+    output: Option<PathBuf>,
+    /// Write `stats.elapsed_ms` as null, so that the JSON is byte-for-byte reproducible.
+    #[arg(long)]
+    no_timing: bool,
+}
+
+#[derive(Args)]
+struct VerifyArgs {
+    #[command(flatten)]
+    common: SliceCommon,
+    /// Number of random points.
+    #[arg(long, default_value_t = DEFAULT_SAMPLES)]
+    samples: usize,
+    /// Random seed.
+    #[arg(long, default_value_t = 1)]
+    seed: u64,
+}
+
+/// Bad input: reported in one line, exit code 2.
+#[derive(Debug, thiserror::Error)]
+#[error("{0}")]
+struct Usage(String);
+
+fn parse_list(what: &str, s: &str, counts: &[usize]) -> Result<Vec<f64>> {
+    let vals: Result<Vec<f64>, _> = s.split(',').map(|t| t.trim().parse::<f64>()).collect();
+    let vals = vals.map_err(|_| Usage(format!("--{what} {s:?}: expected comma-separated numbers")))?;
+    if !counts.contains(&vals.len()) {
+        let want: Vec<String> = counts.iter().map(|c| c.to_string()).collect();
+        bail!(Usage(format!(
+            "--{what} {s:?}: expected {} numbers, got {}",
+            want.join(" or "),
+            vals.len()
+        )));
+    }
+    if let Some(v) = vals.iter().find(|v| !v.is_finite()) {
+        bail!(Usage(format!("--{what} {s:?}: {v} is not a finite number")));
+    }
+    Ok(vals)
+}
+
+fn orientation(robot: &Robot, s: Option<&str>) -> Result<[f64; 3]> {
+    let Some(s) = s else { return Ok([0.0; 3]) };
+    match robot.kind {
+        RobotKind::Spatial => {
+            let v = parse_list("orientation", s, &[3])?;
+            Ok([v[0], v[1], v[2]])
+        }
+        RobotKind::Planar => {
+            let v = parse_list("orientation", s, &[1])?;
+            Ok([0.0, 0.0, v[0]])
+        }
+        _ => bail!(Usage(format!(
+            "--orientation {s:?}: robot `{}` is a point mass ({}) and has no orientation",
+            robot.name, robot.kind
+        ))),
+    }
+}
+
+fn load(arg: &RobotArg) -> Result<Robot> {
+    Ok(Robot::load(&arg.robot)?)
+}
+
+fn spec(robot: &Robot, c: &SliceCommon, faces: bool) -> Result<SliceSpec> {
+    let fixed = match (c.x, c.y, c.z) {
+        (Some(v), _, _) => Some((0, v)),
+        (_, Some(v), _) => Some((1, v)),
+        (_, _, Some(v)) => Some((2, v)),
+        _ => None,
+    };
+    if let Some((a, v)) = fixed {
+        if !v.is_finite() {
+            bail!(Usage(format!("--{} {v}: not a finite number", AXIS_NAMES[a])));
+        }
+    }
+    let bounds = match &c.bounds {
+        Some(b) => {
+            let v = parse_list("bounds", b, &[4])?;
+            Some([v[0], v[1], v[2], v[3]])
+        }
+        None => None,
+    };
+    Ok(SliceSpec {
+        fixed,
+        orientation_deg: orientation(robot, c.orientation.as_deref())?,
+        bounds,
+        tolerance: c.tolerance,
+        faces,
+    })
+}
+
+fn default_stem(r: &SliceResult) -> String {
+    match r.fixed {
+        Some((a, v)) => format!("{}-{}{}", r.robot, AXIS_NAMES[a], v),
+        None => match r.orientation_deg.first() {
+            Some(phi) => format!("{}-phi{}", r.robot, phi),
+            None => r.robot.clone(),
+        },
+    }
+}
+
+fn summary(r: &SliceResult) {
+    let plane = match r.fixed {
+        Some((a, v)) => format!("slice {} = {v} m", AXIS_NAMES[a]),
+        None => "(x, y) plane".into(),
+    };
+    let orient = match r.orientation_deg.len() {
+        3 => format!(
+            ", orientation ({}, {}, {}) deg",
+            r.orientation_deg[0], r.orientation_deg[1], r.orientation_deg[2]
+        ),
+        1 => format!(", phi = {} deg", r.orientation_deg[0]),
+        _ => String::new(),
+    };
+    let [a0, a1] = r.axes;
+    println!(
+        "{}: {plane}{orient}; box {} [{}, {}], {} [{}, {}]; tolerance {:.3e} m",
+        r.robot,
+        AXIS_NAMES[a0],
+        r.bounds[0][0],
+        r.bounds[0][1],
+        AXIS_NAMES[a1],
+        r.bounds[1][0],
+        r.bounds[1][1],
+        r.tolerance
+    );
+    let holes: usize = r.workspace.regions.iter().map(|g| g.holes.len()).sum();
+    println!(
+        "workspace area {:.9} m^2 in {} region(s), {} hole(s)",
+        r.workspace.area,
+        r.workspace.regions.len(),
+        holes
+    );
+    let zero = r.minors.iter().filter(|m| m.identically_zero).count();
+    println!(
+        "{} of {} minors have curves in the box ({} branches traced{}); {} intersections ({} active); {} boundary vertices; {:.2} ms",
+        r.stats.curves,
+        r.minors.len(),
+        r.stats.branches,
+        if zero > 0 {
+            format!(", {zero} minors identically zero on this slice")
+        } else {
+            String::new()
+        },
+        r.stats.intersections,
+        r.stats.active_intersections,
+        r.stats.vertices,
+        r.stats.elapsed_ms
+    );
+}
+
+fn run_slice(a: &SliceArgs) -> Result<()> {
+    let robot = load(&a.common.robot)?;
+    let sp = spec(&robot, &a.common, a.count)?;
+    let r = compute_slice(&robot, &sp)?;
+    let svg_path = match &a.output {
+        Some(p) if p.extension().is_some_and(|e| e == "json") => p.with_extension("svg"),
+        Some(p) if p.extension().is_some_and(|e| e == "svg") => p.clone(),
+        Some(p) => {
+            let mut s = p.as_os_str().to_owned();
+            s.push(".svg");
+            PathBuf::from(s)
+        }
+        None => PathBuf::from("out").join(format!("{}.svg", default_stem(&r))),
+    };
+    let json_path = svg_path.with_extension("json");
+    summary(&r);
+    let opts = JsonOptions {
+        timing: !a.no_timing,
+        method: "trace",
+    };
+    write_atomic(&svg_path, |w| write_slice_svg(&r, w, SvgOptions { count: a.count }))?;
+    write_atomic(&json_path, |w| write_slice_json(&r, w, opts))?;
+    println!("wrote {}", svg_path.display());
+    println!("wrote {}", json_path.display());
+    Ok(())
+}
+
+fn run_verify(a: &VerifyArgs) -> Result<bool> {
+    let robot = load(&a.common.robot)?;
+    let sp = spec(&robot, &a.common, false)?;
+    if a.samples == 0 {
+        bail!(Usage("--samples 0: need at least one point".into()));
+    }
+    let r = compute_slice(&robot, &sp)?;
+    summary(&r);
+    let rep = verify(&robot, sp.orientation_deg, &r, a.samples, a.seed)?;
+    println!(
+        "LP vs traced at {} random points (seed {}): {} agree, {} disagree{}",
+        rep.samples,
+        a.seed,
+        rep.agree,
+        rep.disagreements.len(),
+        if rep.skipped > 0 {
+            format!(", {} skipped (a cable of zero length)", rep.skipped)
+        } else {
+            String::new()
+        }
+    );
+    for d in &rep.disagreements {
+        println!(
+            "  at ({:.9}, {:.9}): LP {} traced {}, {:.3e} m from the traced boundary{}",
+            d.point[0],
+            d.point[1],
+            if d.lp { "inside" } else { "outside" },
+            if d.traced { "inside" } else { "outside" },
+            d.distance,
+            if d.distance <= rep.accept_distance {
+                ""
+            } else {
+                "  <-- beyond 2x tolerance"
+            }
+        );
+    }
+    println!(
+        "area: traced {:.9} m^2, LP Monte Carlo {:.6} ± {:.6} m^2 (difference {:.2} standard errors)",
+        rep.traced,
+        rep.estimate,
+        rep.std_error,
+        if rep.std_error > 0.0 {
+            (rep.traced - rep.estimate).abs() / rep.std_error
+        } else {
+            0.0
+        }
+    );
+    let ok = rep.passed();
+    println!(
+        "{}",
+        if ok {
+            format!(
+                "PASS: every disagreement lies within {:.3e} m (2x tolerance) of the boundary",
+                rep.accept_distance
+            )
+        } else {
+            "FAIL: some disagreement lies farther than 2x tolerance from the boundary".to_string()
+        }
+    );
+    Ok(ok)
+}
+
+fn run_pose(a: &PoseArgs) -> Result<()> {
+    let robot = load(&a.robot)?;
+    let dim = robot.kind.dim();
+    let at = parse_list("at", &a.at, &[dim])?;
+    let mut position = [0.0; 3];
+    position[..dim].copy_from_slice(&at);
+    let pose = Pose {
+        position,
+        orientation_deg: orientation(&robot, a.orientation.as_deref())?,
+    };
+    let n = robot.dof();
+    let wrench = match &a.wrench {
+        Some(w) => Some(parse_list("wrench", w, &[n])?),
+        None => None,
+    };
+    let rep = analyze_pose(&robot, &pose, wrench.as_deref())?;
+    if a.json {
+        write_pose_json(&rep, std::io::stdout().lock())?;
+        return Ok(());
+    }
+    let m = robot.cable_count();
+    println!(
+        "{} ({}, {} cables, {} DOF) at position {:?}, orientation {:?} deg",
+        rep.robot, rep.kind, m, n, rep.pose.position, rep.pose.orientation_deg
+    );
+    println!(
+        "rank {} of {n}; wrench closure: {} (LP margin {}); sign test: {}{}",
+        rep.rank,
+        if rep.wrench_closure { "YES" } else { "no" },
+        rep.closure_margin
+            .map(|t| format!("{t:.6}"))
+            .unwrap_or_else(|| "infeasible".into()),
+        if rep.sign_test { "closed" } else { "not closed" },
+        rep.closing_sub_robot
+            .as_ref()
+            .map(|c| format!(" by sub-robot {c:?}"))
+            .unwrap_or_default()
+    );
+    println!("smallest relative minor {:.3e}", rep.min_relative_minor);
+    println!("structure matrix A (rows: wrench components; columns: cables 1..{m}):");
+    for row in &rep.structure_matrix {
+        let cells: Vec<String> = row.iter().map(|v| format!("{v:>9.4}")).collect();
+        println!("  {}", cells.join(" "));
+    }
+    println!("fundamental wrenches: T* (column i balances w_i = A_i; '-' where none exists):");
+    for row in &rep.fundamental.t_star {
+        let cells: Vec<String> = row
+            .iter()
+            .map(|v| v.map(|x| format!("{x:>9.4}")).unwrap_or_else(|| format!("{:>9}", "-")))
+            .collect();
+        println!("  {}", cells.join(" "));
+    }
+    if rep.fundamental.unbalanced.is_empty() {
+        println!("every fundamental wrench is balanced by the other cables");
+    } else {
+        println!(
+            "no antagonist for the fundamental wrench of cable(s) {:?}",
+            rep.fundamental.unbalanced
+        );
+    }
+    if let Some(t) = &rep.tension {
+        let f: Vec<String> = t.forces.iter().map(|v| format!("{v:.4}")).collect();
+        if t.feasible {
+            println!("tensions balancing the wrench (least norm): [{}] N", f.join(", "));
+        } else {
+            println!(
+                "the wrench cannot be balanced within the tension limits; least residual {:.6} with tensions [{}] N",
+                t.residual,
+                f.join(", ")
+            );
+        }
+    }
+    Ok(())
+}
+
+fn run_robots(show: &Option<String>) -> Result<()> {
+    match show {
+        Some(name) => {
+            let r = Robot::load(name)?;
+            print!("{}", r.to_toml());
+        }
+        None => {
+            for name in BUILTIN_NAMES {
+                let r = Robot::load(name)?;
+                println!(
+                    "{:<15} {:<13} {:>2} cables  {}",
+                    name,
+                    r.kind.as_str(),
+                    r.cable_count(),
+                    r.description
+                );
+            }
+        }
+    }
+    Ok(())
+}
+
+fn is_usage(e: &anyhow::Error) -> bool {
+    e.chain().any(|c| {
+        c.is::<Usage>()
+            || c.is::<RobotError>()
+            || matches!(c.downcast_ref::<SliceError>(), Some(SliceError::Spec(_) | SliceError::Minors(_)))
+            || c.is::<cdpr_boundary::KinematicsError>()
+            || matches!(
+                c.downcast_ref::<cdpr_boundary::ClosureError>(),
+                Some(cdpr_boundary::ClosureError::Wrench { .. } | cdpr_boundary::ClosureError::Kinematics(_))
+            )
+    })
+}
+
+fn main() -> ExitCode {
+    let cli = Cli::parse();
+    let result = match &cli.command {
+        Command::Pose(a) => run_pose(a).map(|_| true),
+        Command::Slice(a) => run_slice(a).map(|_| true),
+        Command::Verify(a) => run_verify(a),
+        Command::Robots { show } => run_robots(show).map(|_| true),
+    };
+    match result {
+        Ok(true) => ExitCode::SUCCESS,
+        Ok(false) => ExitCode::from(1),
+        Err(e) => {
+            let chain: Vec<String> = e.chain().map(|c| c.to_string()).collect();
+            let mut msg = chain[0].clone();
+            for c in &chain[1..] {
+                if !msg.contains(c.as_str()) {
+                    msg.push_str(": ");
+                    msg.push_str(c);
+                }
+            }
+            eprintln!("error: {msg}");
+            if is_usage(&e) {
+                ExitCode::from(2)
+            } else {
+                ExitCode::from(1)
+            }
+        }
+    }
+}

@@ -178,6 +178,13 @@ impl MinorSet {
     }
 }
 
+/// `sqrt(a² + b²)` without `hypot`'s overflow guard: our coordinates are of order one, and
+/// `hypot` costs several times more in the tracing loop.
+#[inline]
+pub fn norm2(a: f64, b: f64) -> f64 {
+    (a * a + b * b).sqrt()
+}
+
 /// -1, 0 or 1.
 #[inline]
 pub fn sign_of(x: f64) -> i8 {
@@ -285,7 +292,7 @@ impl Jet {
     /// |∇F|.
     #[inline]
     pub fn grad_norm(&self) -> f64 {
-        self.fu.hypot(self.fv)
+        norm2(self.fu, self.fv)
     }
 
     /// Curvature of the level curve through the point.

@@ -11,6 +11,7 @@
 //! decided exactly from minor signs. Not guaranteed: features smaller than `tol` (a loop of
 //! diameter below the tolerance, two intersections closer than it) may be simplified.
 
+use crate::minors::norm2;
 use crate::arrangement::{self, Arc, ArcLabel, Region, Regions};
 use crate::kinematics::{effective_orientation, Frame};
 use crate::minors::{MinorSet, MinorsError, PlaneMap, Poly2, SlicePolys};
@@ -59,6 +60,8 @@ pub struct SliceSpec {
     pub bounds: Option<[f64; 4]>,
     /// Tolerance, metres; default [`DEFAULT_TOLERANCE_FRACTION`] × box diagonal.
     pub tolerance: Option<f64>,
+    /// Also compute the arrangement's faces with their sub-robot counts (for `--count`).
+    pub faces: bool,
 }
 
 impl SliceSpec {
@@ -69,6 +72,7 @@ impl SliceSpec {
             orientation_deg: [0.0; 3],
             bounds: None,
             tolerance: None,
+            faces: false,
         }
     }
 
@@ -79,6 +83,7 @@ impl SliceSpec {
             orientation_deg: [0.0; 3],
             bounds: None,
             tolerance: None,
+            faces: false,
         }
     }
 }
@@ -162,6 +167,8 @@ pub struct SliceResult {
     pub sub_robots: Vec<SubRobotRegion>,
     /// The union.
     pub workspace: Regions,
+    /// The arrangement's faces with their sub-robot counts, largest first (if asked for).
+    pub faces: Vec<(Vec<Arc>, usize, f64)>,
     /// Counts and time.
     pub stats: SliceStats,
     /// Normalized ↔ world map.
@@ -196,7 +203,7 @@ impl SliceResult {
 
     /// Length of the box diagonal, metres.
     pub fn diagonal(&self) -> f64 {
-        (self.bounds[0][1] - self.bounds[0][0]).hypot(self.bounds[1][1] - self.bounds[1][0])
+        norm2(self.bounds[0][1] - self.bounds[0][0], self.bounds[1][1] - self.bounds[1][0])
     }
 }
 
@@ -280,7 +287,7 @@ pub fn compute_slice(robot: &Robot, spec: &SliceSpec) -> Result<SliceResult, Sli
         return Err(SliceError::Spec(format!("orientation {v} is not a finite number")));
     }
     let (axes, bounds) = plane_of(robot, spec)?;
-    let diag = (bounds[0][1] - bounds[0][0]).hypot(bounds[1][1] - bounds[1][0]);
+    let diag = norm2(bounds[0][1] - bounds[0][0], bounds[1][1] - bounds[1][0]);
     let tol = spec.tolerance.unwrap_or(DEFAULT_TOLERANCE_FRACTION * diag);
     if !(tol.is_finite() && tol > 0.0) || tol < MIN_TOLERANCE_FRACTION * diag {
         return Err(SliceError::Spec(format!(
@@ -338,7 +345,7 @@ pub fn compute_slice(robot: &Robot, spec: &SliceSpec) -> Result<SliceResult, Sli
         .zip(&minors)
         .map(|(p, m)| if m.identically_zero { Poly2 { c: [0.0; 10] } } else { *p })
         .collect();
-    let arr = arrangement::build(&set, &polys, &nbranches, &rect, opts.tolerance);
+    let arr = arrangement::build(&set, &polys, &nbranches, &rect, opts.tolerance, spec.faces);
     for (m, bs) in minors.iter_mut().zip(nbranches) {
         m.branches = bs
             .into_iter()
@@ -400,6 +407,20 @@ pub fn compute_slice(robot: &Robot, spec: &SliceSpec) -> Result<SliceResult, Sli
         intersections,
         sub_robots,
         workspace,
+        faces: arr
+            .faces
+            .into_iter()
+            .map(|(arcs, c, a)| {
+                let arcs = arcs
+                    .into_iter()
+                    .map(|x| Arc {
+                        label: x.label,
+                        points: x.points.into_iter().map(|q| map.world2(q)).collect(),
+                    })
+                    .collect();
+                (arcs, c, a * map.scale * map.scale)
+            })
+            .collect(),
         stats,
         map,
         polys,

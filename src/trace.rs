@@ -20,6 +20,7 @@
 //! branches closer to each other than the tolerance may be traced as one; isolated real points
 //! (zero-dimensional components) are not reported, as they bound no region.
 
+use crate::minors::norm2;
 use crate::minors::Poly2;
 
 /// Errors raised while tracing.
@@ -198,7 +199,7 @@ pub fn project(p: &Poly2, x: [f64; 2], reach: f64) -> Option<[f64; 2]> {
         }
     }
     let (f, fu, fv) = p.grad(y[0], y[1]);
-    let g = fu.hypot(fv);
+    let g = norm2(fu, fv);
     let dist = ((y[0] - x[0]).powi(2) + (y[1] - x[1]).powi(2)).sqrt();
     (g > 0.0 && f.abs() / g <= ON_CURVE && dist <= reach).then_some(y)
 }
@@ -207,7 +208,7 @@ pub fn project(p: &Poly2, x: [f64; 2], reach: f64) -> Option<[f64; 2]> {
 #[inline]
 pub fn curve_distance(p: &Poly2, x: [f64; 2]) -> f64 {
     let (f, fu, fv) = p.grad(x[0], x[1]);
-    let g = fu.hypot(fv);
+    let g = norm2(fu, fv);
     if g > 0.0 {
         f.abs() / g
     } else if f == 0.0 {
@@ -219,7 +220,7 @@ pub fn curve_distance(p: &Poly2, x: [f64; 2]) -> f64 {
 
 fn unit_tangent(p: &Poly2, x: [f64; 2]) -> Option<[f64; 2]> {
     let (_, fu, fv) = p.grad(x[0], x[1]);
-    let g = fu.hypot(fv);
+    let g = norm2(fu, fv);
     (g > 0.0).then(|| [-fv / g, fu / g])
 }
 
@@ -592,7 +593,7 @@ pub fn trace_curve(p: &Poly2, rect: &Rect, opts: &TraceOptions) -> Result<Vec<Br
         }
         let Some(t) = unit_tangent(&pn, q) else { continue };
         let (_, fu, fv) = pn.grad(q[0], q[1]);
-        if fu.hypot(fv) < 1e-8 {
+        if norm2(fu, fv) < 1e-8 {
             continue; // singular point: traced from a regular seed, or isolated
         }
         let mut fwd = vec![q];
@@ -700,7 +701,7 @@ mod tests {
         let r = 0.5f64.sqrt();
         for w in br[0].points.windows(2) {
             let m = [(w[0][0] + w[1][0]) / 2.0, (w[0][1] + w[1][1]) / 2.0];
-            let d = r - m[0].hypot(m[1]);
+            let d = r - norm2(m[0], m[1]);
             assert!(d <= 1.01e-5, "{d}");
         }
     }

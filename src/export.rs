@@ -1,0 +1,633 @@
+//! Writers: slice JSON (`cdpr-boundary/slice/1`), slice SVG (the paper's Fig. 3 layout), pose
+//! JSON, and atomic file writes.
+//!
+//! Every writer takes `impl Write` and is deterministic: the same result gives the same bytes
+//! (the JSON's `stats.elapsed_ms` is the one measured field; [`JsonOptions::timing`] turns it off).
+
+use crate::arrangement::{Arc, ArcLabel, Region, Regions};
+use crate::closure::PoseReport;
+use crate::slice::{SliceResult, AXIS_NAMES};
+use serde::Serialize;
+use std::collections::BTreeMap;
+use std::io::{self, Write};
+use std::path::{Path, PathBuf};
+use svg::node::element::{Circle, Group, Line, Path as SvgPath, Rectangle, Text};
+use svg::Document;
+
+/// Errors raised while writing.
+#[derive(Debug, thiserror::Error)]
+pub enum ExportError {
+    /// Writing failed.
+    #[error("{path}: cannot write: {source}")]
+    Io {
+        /// The file.
+        path: String,
+        /// The cause.
+        #[source]
+        source: io::Error,
+    },
+}
+
+/// The slice JSON schema identifier.
+pub const SLICE_SCHEMA: &str = "cdpr-boundary/slice/1";
+
+/// Options for [`write_slice_json`].
+#[derive(Debug, Clone, Copy)]
+pub struct JsonOptions {
+    /// Write `stats.elapsed_ms` (otherwise `null`, for byte-reproducible files).
+    pub timing: bool,
+    /// The method that produced the result (`trace`, `grid`, `rays`).
+    pub method: &'static str,
+}
+
+impl Default for JsonOptions {
+    fn default() -> Self {
+        JsonOptions {
+            timing: true,
+            method: "trace",
+        }
+    }
+}
+
+#[derive(Serialize)]
+struct ArcJson {
+    #[serde(skip_serializing_if = "Option::is_none")]
+    minor: Option<usize>,
+    #[serde(rename = "box", skip_serializing_if = "Option::is_none")]
+    side: Option<&'static str>,
+    points: Vec<[f64; 2]>,
+}
+
+#[derive(Serialize)]
+struct RegionJson {
+    area: f64,
+    outer: Vec<ArcJson>,
+    holes: Vec<Vec<ArcJson>>,
+}
+
+#[derive(Serialize)]
+struct BranchJson<'a> {
+    closed: bool,
+    points: &'a [[f64; 2]],
+}
+
+#[derive(Serialize)]
+struct MinorJson<'a> {
+    id: usize,
+    cables: &'a [usize],
+    degree: usize,
+    identically_zero: bool,
+    branches: Vec<BranchJson<'a>>,
+}
+
+#[derive(Serialize)]
+struct IntersectionJson {
+    minors: [usize; 2],
+    point: [f64; 2],
+    active: bool,
+}
+
+#[derive(Serialize)]
+struct SubRobotJson<'a> {
+    cables: &'a [usize],
+    removed: &'a [usize],
+    area: f64,
+    regions: Vec<RegionJson>,
+    active_points: Vec<[f64; 2]>,
+}
+
+#[derive(Serialize)]
+struct WorkspaceJson {
+    area: f64,
+    regions: Vec<RegionJson>,
+}
+
+#[derive(Serialize)]
+struct PlaneJson {
+    axes: [&'static str; 2],
+    fixed: BTreeMap<&'static str, f64>,
+    orientation_deg: Vec<f64>,
+}
+
+#[derive(Serialize)]
+struct StatsJson {
+    curves: usize,
+    branches: usize,
+    intersections: usize,
+    active_intersections: usize,
+    vertices: usize,
+    elapsed_ms: Option<f64>,
+}
+
+#[derive(Serialize)]
+struct SliceJson<'a> {
+    schema: &'static str,
+    method: &'static str,
+    robot: &'a str,
+    kind: &'static str,
+    plane: PlaneJson,
+    bounds: BTreeMap<&'static str, [f64; 2]>,
+    tolerance: f64,
+    minors: Vec<MinorJson<'a>>,
+    intersections: Vec<IntersectionJson>,
+    sub_robots: Vec<SubRobotJson<'a>>,
+    workspace: WorkspaceJson,
+    stats: StatsJson,
+}
+
+fn arc_json(a: &Arc) -> ArcJson {
+    let (minor, side) = match a.label {
+        ArcLabel::Minor(k) => (Some(k), None),
+        ArcLabel::Box(s) => (None, Some(s.as_str())),
+    };
+    ArcJson {
+        minor,
+        side,
+        points: a.points.clone(),
+    }
+}
+
+fn region_json(r: &Region) -> RegionJson {
+    RegionJson {
+        area: r.area,
+        outer: r.outer.iter().map(arc_json).collect(),
+        holes: r.holes.iter().map(|h| h.iter().map(arc_json).collect()).collect(),
+    }
+}
+
+/// Writes a slice as JSON (schema [`SLICE_SCHEMA`], documented in the README).
+pub fn write_slice_json(s: &SliceResult, mut w: impl Write, opts: JsonOptions) -> io::Result<()> {
+    let axes = [AXIS_NAMES[s.axes[0]], AXIS_NAMES[s.axes[1]]];
+    let mut fixed = BTreeMap::new();
+    if let Some((a, v)) = s.fixed {
+        fixed.insert(AXIS_NAMES[a], v);
+    }
+    let mut bounds = BTreeMap::new();
+    bounds.insert(axes[0], s.bounds[0]);
+    bounds.insert(axes[1], s.bounds[1]);
+    let doc = SliceJson {
+        schema: SLICE_SCHEMA,
+        method: opts.method,
+        robot: &s.robot,
+        kind: s.kind.as_str(),
+        plane: PlaneJson {
+            axes,
+            fixed,
+            orientation_deg: s.orientation_deg.clone(),
+        },
+        bounds,
+        tolerance: s.tolerance,
+        minors: s
+            .minors
+            .iter()
+            .map(|m| MinorJson {
+                id: m.id,
+                cables: &m.cables,
+                degree: m.degree,
+                identically_zero: m.identically_zero,
+                branches: m
+                    .branches
+                    .iter()
+                    .map(|b| BranchJson {
+                        closed: b.closed,
+                        points: &b.points,
+                    })
+                    .collect(),
+            })
+            .collect(),
+        intersections: s
+            .intersections
+            .iter()
+            .map(|i| IntersectionJson {
+                minors: i.minors,
+                point: i.point,
+                active: i.active,
+            })
+            .collect(),
+        sub_robots: s
+            .sub_robots
+            .iter()
+            .map(|r| SubRobotJson {
+                cables: &r.cables,
+                removed: &r.removed,
+                area: r.regions.area,
+                regions: r.regions.regions.iter().map(region_json).collect(),
+                active_points: r.regions.corners.iter().map(|c| c.0).collect(),
+            })
+            .collect(),
+        workspace: WorkspaceJson {
+            area: s.workspace.area,
+            regions: s.workspace.regions.iter().map(region_json).collect(),
+        },
+        stats: StatsJson {
+            curves: s.stats.curves,
+            branches: s.stats.branches,
+            intersections: s.stats.intersections,
+            active_intersections: s.stats.active_intersections,
+            vertices: s.stats.vertices,
+            elapsed_ms: opts.timing.then_some(s.stats.elapsed_ms),
+        },
+    };
+    serde_json::to_writer(&mut w, &doc)?;
+    w.write_all(b"\n")
+}
+
+/// Writes a pose report as pretty JSON.
+pub fn write_pose_json(r: &PoseReport, mut w: impl Write) -> io::Result<()> {
+    serde_json::to_writer_pretty(&mut w, r)?;
+    w.write_all(b"\n")
+}
+
+/// Options for [`write_slice_svg`].
+#[derive(Debug, Clone, Copy, Default)]
+pub struct SvgOptions {
+    /// Colour each face of the arrangement by how many sub-robots contain it (needs the slice
+    /// computed with `faces`).
+    pub count: bool,
+}
+
+/// Colour of sub-robot i of n: a fixed ten-colour palette, then evenly spaced hues.
+pub fn palette(i: usize, n: usize) -> String {
+    const TAB10: [&str; 10] = [
+        "#1f77b4", "#ff7f0e", "#2ca02c", "#d62728", "#9467bd", "#8c564b", "#e377c2", "#7f7f7f",
+        "#bcbd22", "#17becf",
+    ];
+    if n <= TAB10.len() {
+        TAB10[i].to_string()
+    } else {
+        let h = (i as f64 * 360.0 / n as f64).round() as i64;
+        format!("hsl({h},65%,45%)")
+    }
+}
+
+/// Sequential colour for a count 0..=max (white to dark blue).
+fn count_colour(c: usize, max: usize) -> String {
+    let t = if max == 0 { 0.0 } else { c as f64 / max as f64 };
+    let lerp = |a: f64, b: f64| (a + (b - a) * t).round() as u8;
+    format!("#{:02x}{:02x}{:02x}", lerp(255.0, 8.0), lerp(255.0, 48.0), lerp(255.0, 107.0))
+}
+
+struct Panel {
+    x0: f64,
+    y0: f64,
+    k: f64,
+    b: [[f64; 2]; 2],
+}
+
+impl Panel {
+    fn px(&self, p: [f64; 2]) -> (f64, f64) {
+        (
+            r2(self.x0 + (p[0] - self.b[0][0]) * self.k),
+            r2(self.y0 + (self.b[1][1] - p[1]) * self.k),
+        )
+    }
+
+    fn width(&self) -> f64 {
+        (self.b[0][1] - self.b[0][0]) * self.k
+    }
+
+    fn height(&self) -> f64 {
+        (self.b[1][1] - self.b[1][0]) * self.k
+    }
+}
+
+/// Rounds pixel coordinates to 0.01 px: smaller files, same picture.
+fn r2(x: f64) -> f64 {
+    (x * 100.0).round() / 100.0
+}
+
+fn polyline_d(pn: &Panel, pts: &[[f64; 2]], close: bool) -> String {
+    let mut d = String::new();
+    for (i, p) in pts.iter().enumerate() {
+        let (x, y) = pn.px(*p);
+        d.push_str(&format!("{}{x} {y}", if i == 0 { "M" } else { "L" }));
+    }
+    if close {
+        d.push('Z');
+    }
+    d
+}
+
+fn loop_d(pn: &Panel, arcs: &[Arc]) -> String {
+    let pts: Vec<[f64; 2]> = arcs.iter().flat_map(|a| a.points.iter().copied()).collect();
+    polyline_d(pn, &pts, true)
+}
+
+fn regions_d(pn: &Panel, r: &Regions) -> String {
+    let mut d = String::new();
+    for g in &r.regions {
+        d.push_str(&loop_d(pn, &g.outer));
+        for h in &g.holes {
+            d.push_str(&loop_d(pn, h));
+        }
+    }
+    d
+}
+
+fn nice_step(span: f64) -> f64 {
+    let raw = span / 5.0;
+    let mag = 10f64.powf(raw.log10().floor());
+    let f = raw / mag;
+    let m = if f < 1.5 {
+        1.0
+    } else if f < 3.5 {
+        2.0
+    } else if f < 7.5 {
+        5.0
+    } else {
+        10.0
+    };
+    m * mag
+}
+
+fn fmt_tick(v: f64, step: f64) -> String {
+    let dec = (-step.log10().floor()).max(0.0) as usize;
+    let s = format!("{:.*}", dec, v);
+    if s.starts_with("-0") && s.trim_start_matches(['-', '0', '.']).is_empty() {
+        s[1..].to_string()
+    } else {
+        s
+    }
+}
+
+fn axes(pn: &Panel, names: [&str; 2]) -> Group {
+    let mut g = Group::new()
+        .set("font-family", "sans-serif")
+        .set("font-size", 11)
+        .set("fill", "#222");
+    g = g.add(
+        Rectangle::new()
+            .set("x", r2(pn.x0))
+            .set("y", r2(pn.y0))
+            .set("width", r2(pn.width()))
+            .set("height", r2(pn.height()))
+            .set("fill", "none")
+            .set("stroke", "#333")
+            .set("stroke-width", 1),
+    );
+    for ax in 0..2 {
+        let (lo, hi) = (pn.b[ax][0], pn.b[ax][1]);
+        let step = nice_step(hi - lo);
+        let mut v = (lo / step).ceil() * step;
+        while v <= hi + 1e-9 * step {
+            let (x, y, x2, y2, tx, ty, anchor) = if ax == 0 {
+                let (x, y) = pn.px([v, pn.b[1][0]]);
+                (x, y, x, y + 5.0, x, y + 18.0, "middle")
+            } else {
+                let (x, y) = pn.px([pn.b[0][0], v]);
+                (x, y, x - 5.0, y, x - 8.0, y + 4.0, "end")
+            };
+            g = g.add(
+                Line::new()
+                    .set("x1", x)
+                    .set("y1", y)
+                    .set("x2", x2)
+                    .set("y2", y2)
+                    .set("stroke", "#333"),
+            );
+            g = g.add(
+                Text::new(fmt_tick(v, step))
+                    .set("x", r2(tx))
+                    .set("y", r2(ty))
+                    .set("text-anchor", anchor),
+            );
+            v += step;
+        }
+    }
+    let (cx, by) = (pn.x0 + pn.width() / 2.0, pn.y0 + pn.height() + 34.0);
+    g = g.add(
+        Text::new(format!("{} (m)", names[0]))
+            .set("x", r2(cx))
+            .set("y", r2(by))
+            .set("text-anchor", "middle"),
+    );
+    let (lx, ly) = (pn.x0 - 44.0, pn.y0 + pn.height() / 2.0);
+    g.add(
+        Text::new(format!("{} (m)", names[1]))
+            .set("x", r2(lx))
+            .set("y", r2(ly))
+            .set("text-anchor", "middle")
+            .set("transform", format!("rotate(-90 {} {})", r2(lx), r2(ly))),
+    )
+}
+
+/// Writes the slice as SVG: (a) each sub-robot's region in its colour with its curves and active
+/// points, (b) the union filled with its boundary and active intersection points (or, with
+/// `count`, every face coloured by how many sub-robots contain it).
+pub fn write_slice_svg(s: &SliceResult, mut w: impl Write, opts: SvgOptions) -> io::Result<()> {
+    let names = [AXIS_NAMES[s.axes[0]], AXIS_NAMES[s.axes[1]]];
+    let span = [s.bounds[0][1] - s.bounds[0][0], s.bounds[1][1] - s.bounds[1][0]];
+    let side = 420.0;
+    let k = side / span[0].max(span[1]);
+    let (pw, ph) = (span[0] * k, span[1] * k);
+    let (ml, mt, gap) = (70.0, 60.0, 90.0);
+    let nsub = s.sub_robots.len();
+    let legend_rows = nsub.div_ceil(4);
+    let width = ml + pw + gap + pw + 30.0;
+    let height = mt + ph + 50.0 + 18.0 * legend_rows as f64 + 20.0;
+    let pa = Panel {
+        x0: ml,
+        y0: mt,
+        k,
+        b: s.bounds,
+    };
+    let pb = Panel {
+        x0: ml + pw + gap,
+        y0: mt,
+        k,
+        b: s.bounds,
+    };
+    let mut doc = Document::new()
+        .set("width", r2(width))
+        .set("height", r2(height))
+        .set("viewBox", (0, 0, r2(width), r2(height)))
+        .add(
+            Rectangle::new()
+                .set("width", "100%")
+                .set("height", "100%")
+                .set("fill", "white"),
+        );
+    let fixed = match s.fixed {
+        Some((a, v)) => format!("slice {} = {} m", AXIS_NAMES[a], v),
+        None => "the (x, y) plane".to_string(),
+    };
+    let orient = match s.orientation_deg.len() {
+        3 => format!(
+            ", orientation ({}°, {}°, {}°)",
+            s.orientation_deg[0], s.orientation_deg[1], s.orientation_deg[2]
+        ),
+        1 => format!(", phi = {}°", s.orientation_deg[0]),
+        _ => String::new(),
+    };
+    doc = doc.add(
+        Text::new(format!("{} — {}{}", s.robot, fixed, orient))
+            .set("x", r2(width / 2.0))
+            .set("y", 24)
+            .set("text-anchor", "middle")
+            .set("font-family", "sans-serif")
+            .set("font-size", 16)
+            .set("font-weight", "bold"),
+    );
+    for (pn, t) in [
+        (&pa, "(a) sub-robots and candidate curves"),
+        (
+            &pb,
+            if opts.count {
+                "(b) faces by number of sub-robots"
+            } else {
+                "(b) workspace (union)"
+            },
+        ),
+    ] {
+        doc = doc.add(
+            Text::new(t)
+                .set("x", r2(pn.x0 + pn.width() / 2.0))
+                .set("y", r2(mt - 10.0))
+                .set("text-anchor", "middle")
+                .set("font-family", "sans-serif")
+                .set("font-size", 12),
+        );
+    }
+    // (a) background curves, then each sub-robot's region and boundary.
+    let mut bg = Group::new()
+        .set("fill", "none")
+        .set("stroke", "#bbb")
+        .set("stroke-width", 0.6);
+    for m in &s.minors {
+        for b in &m.branches {
+            bg = bg.add(SvgPath::new().set("d", polyline_d(&pa, &b.points, false)));
+        }
+    }
+    doc = doc.add(bg);
+    for (i, r) in s.sub_robots.iter().enumerate() {
+        let c = palette(i, nsub);
+        let d = regions_d(&pa, &r.regions);
+        if d.is_empty() {
+            continue;
+        }
+        doc = doc.add(
+            SvgPath::new()
+                .set("d", d)
+                .set("fill", c.clone())
+                .set("fill-opacity", 0.12)
+                .set("fill-rule", "evenodd")
+                .set("stroke", c.clone())
+                .set("stroke-width", 1.4),
+        );
+        let mut dots = Group::new().set("fill", c);
+        for &(p, _) in &r.regions.corners {
+            let (x, y) = pa.px(p);
+            dots = dots.add(Circle::new().set("cx", x).set("cy", y).set("r", 2.6));
+        }
+        doc = doc.add(dots);
+    }
+    // (b)
+    if opts.count {
+        let max = s.faces.iter().map(|f| f.1).max().unwrap_or(0);
+        let mut g = Group::new().set("stroke", "#999").set("stroke-width", 0.4);
+        for (arcs, c, _) in &s.faces {
+            g = g.add(
+                SvgPath::new()
+                    .set("d", loop_d(&pb, arcs))
+                    .set("fill", count_colour(*c, max)),
+            );
+        }
+        doc = doc.add(g);
+        // Count legend.
+        let mut lg = Group::new().set("font-family", "sans-serif").set("font-size", 11);
+        for c in 0..=max {
+            let x = pb.x0 + c as f64 * 34.0;
+            let y = pb.y0 + ph + 44.0;
+            lg = lg
+                .add(
+                    Rectangle::new()
+                        .set("x", r2(x))
+                        .set("y", r2(y))
+                        .set("width", 12)
+                        .set("height", 12)
+                        .set("fill", count_colour(c, max))
+                        .set("stroke", "#666"),
+                )
+                .add(Text::new(format!("{c}")).set("x", r2(x + 16.0)).set("y", r2(y + 10.0)));
+        }
+        doc = doc.add(lg);
+    } else {
+        let d = regions_d(&pb, &s.workspace);
+        if !d.is_empty() {
+            doc = doc.add(
+                SvgPath::new()
+                    .set("d", d)
+                    .set("fill", "#4a90d9")
+                    .set("fill-opacity", 0.35)
+                    .set("fill-rule", "evenodd")
+                    .set("stroke", "#1a3d6d")
+                    .set("stroke-width", 1.6),
+            );
+        }
+    }
+    let mut dots = Group::new().set("fill", "#000");
+    for i in s.intersections.iter().filter(|i| i.active) {
+        let (x, y) = pb.px(i.point);
+        dots = dots.add(Circle::new().set("cx", x).set("cy", y).set("r", 2.8));
+    }
+    doc = doc.add(dots);
+    doc = doc.add(axes(&pa, names)).add(axes(&pb, names));
+    // Legend of sub-robots.
+    let mut lg = Group::new().set("font-family", "sans-serif").set("font-size", 11);
+    for (i, r) in s.sub_robots.iter().enumerate() {
+        let (row, col) = (i / 4, i % 4);
+        let x = pa.x0 + col as f64 * 120.0;
+        let y = mt + ph + 44.0 + row as f64 * 18.0;
+        let removed: Vec<String> = r.removed.iter().map(|c| c.to_string()).collect();
+        let label = if r.removed.is_empty() {
+            "all cables".to_string()
+        } else if r.removed.len() == 1 {
+            format!("without cable {}", removed[0])
+        } else {
+            format!("without {}", removed.join(","))
+        };
+        lg = lg
+            .add(
+                Line::new()
+                    .set("x1", r2(x))
+                    .set("y1", r2(y + 6.0))
+                    .set("x2", r2(x + 16.0))
+                    .set("y2", r2(y + 6.0))
+                    .set("stroke", palette(i, nsub))
+                    .set("stroke-width", 3),
+            )
+            .add(Text::new(label).set("x", r2(x + 20.0)).set("y", r2(y + 10.0)));
+    }
+    doc = doc.add(lg);
+    svg::write(&mut w, &doc)?;
+    w.write_all(b"\n")
+}
+
+/// Writes a file atomically: into a temporary file beside it, then renamed over it, so that a
+/// failed run never leaves a partial file. Creates the parent folder if needed.
+pub fn write_atomic(
+    path: &Path,
+    write: impl FnOnce(&mut dyn Write) -> io::Result<()>,
+) -> Result<(), ExportError> {
+    let err = |source| ExportError::Io {
+        path: path.display().to_string(),
+        source,
+    };
+    if let Some(dir) = path.parent().filter(|d| !d.as_os_str().is_empty()) {
+        std::fs::create_dir_all(dir).map_err(err)?;
+    }
+    let name = path.file_name().map(|n| n.to_string_lossy().to_string()).unwrap_or_default();
+    let tmp: PathBuf = path.with_file_name(format!(".{name}.tmp{}", std::process::id()));
+    let result = (|| {
+        let f = std::fs::File::create(&tmp)?;
+        let mut bw = io::BufWriter::new(f);
+        write(&mut bw)?;
+        bw.flush()?;
+        bw.into_inner().map_err(|e| e.into_error())?.sync_all()?;
+        std::fs::rename(&tmp, path)
+    })();
+    if result.is_err() {
+        let _ = std::fs::remove_file(&tmp);
+    }
+    result.map_err(err)
+}
