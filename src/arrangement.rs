@@ -175,6 +175,31 @@ fn refine_pair(f: &Poly2, g: &Poly2, x: [f64; 2], reach: f64) -> Option<[f64; 2]
     (curve_distance(f, y) <= ON_CURVE && curve_distance(g, y) <= ON_CURVE).then_some(y)
 }
 
+/// A node (self-crossing) of `F = 0`: Newton's method on `∇F = 0` from `x`, accepted where F
+/// vanishes to rounding (F normalized to unit largest coefficient).
+fn refine_node(f: &Poly2, x: [f64; 2], reach: f64) -> Option<[f64; 2]> {
+    let mut y = x;
+    for _ in 0..30 {
+        let j = f.jet(y[0], y[1]);
+        let det = j.fuu * j.fvv - j.fuv * j.fuv;
+        // An ordinary node has a Hessian of full rank; a repeated factor (every point of a line
+        // critical) has rank one, and is no node.
+        if !(det.abs() > 1e-10 * (j.fuu.abs() + j.fvv.abs() + j.fuv.abs()).powi(2)) {
+            return None;
+        }
+        let du = (j.fu * j.fvv - j.fv * j.fuv) / det;
+        let dv = (j.fuu * j.fv - j.fuv * j.fu) / det;
+        y = [y[0] - du, y[1] - dv];
+        if !(y[0].is_finite() && y[1].is_finite()) || dist(y, x) > reach {
+            return None;
+        }
+        if du.abs().max(dv.abs()) <= 1e-16 * (1.0 + y[0].abs().max(y[1].abs())) {
+            break;
+        }
+    }
+    (f.eval(y[0], y[1]).abs() <= 1e-13).then_some(y)
+}
+
 fn seg_intersect(a: [f64; 2], b: [f64; 2], c: [f64; 2], d: [f64; 2]) -> Option<[f64; 2]> {
     let r = [b[0] - a[0], b[1] - a[1]];
     let s = [d[0] - c[0], d[1] - c[1]];
@@ -208,6 +233,8 @@ struct Seg {
     minor: usize,
     branch: usize,
     seg: usize,
+    nseg: usize,
+    closed: bool,
     lo: [f64; 2],
     hi: [f64; 2],
 }
@@ -266,10 +293,26 @@ struct Split {
     end: bool,
 }
 
+/// Five points of a branch away from its ends, on the curve.
+fn interior_samples(points: &[[f64; 2]], p: &Poly2, tol: f64) -> Vec<[f64; 2]> {
+    let n = points.len();
+    if n >= 7 {
+        return (1..=5).map(|i| points[i * (n - 1) / 6]).collect();
+    }
+    points
+        .windows(2)
+        .map(|w| {
+            let m = [(w[0][0] + w[1][0]) / 2.0, (w[0][1] + w[1][1]) / 2.0];
+            project(p, m, 2.0 * tol + 1e-12).unwrap_or(m)
+        })
+        .collect()
+}
+
 fn locate(points: &[[f64; 2]], seg: usize, p: [f64; 2]) -> (usize, f64) {
-    // Search the segment found and its neighbours for the closest point.
-    let lo = seg.saturating_sub(1);
-    let hi = (seg + 2).min(points.len() - 1);
+    // The refined point may have moved a few segments from the pair that found it: search the
+    // whole branch for the closest segment.
+    let lo = 0;
+    let hi = points.len() - 1;
     let mut best = (f64::INFINITY, seg, 0.0);
     for k in lo..hi {
         let (a, b) = (points[k], points[k + 1]);
@@ -319,8 +362,8 @@ pub fn build(
     let mut coincident = Vec::new();
     for l in 0..nm {
         for (bi, b) in branches[l].iter().enumerate() {
-            let n = b.points.len();
-            let samples: Vec<[f64; 2]> = (0..5).map(|i| b.points[(i * (n - 1)) / 4]).collect();
+            // Interior samples: the ends may sit on singular points (box corners, nodes).
+            let samples = interior_samples(&b.points, &polys[l], tol);
             for k in 0..l {
                 if polys[k].max_coefficient() == 0.0 {
                     continue;
@@ -351,6 +394,8 @@ pub fn build(
                     minor: k,
                     branch: bi,
                     seg: si,
+                    nseg: b.points.len() - 1,
+                    closed: b.closed,
                     lo: [w[0][0].min(w[1][0]) - pad, w[0][1].min(w[1][1]) - pad],
                     hi: [w[0][0].max(w[1][0]) + pad, w[0][1].max(w[1][1]) + pad],
                 });
@@ -367,7 +412,11 @@ pub fn build(
         for (x, &i) in members.iter().enumerate() {
             for &j in &members[x + 1..] {
                 let (si, sj) = (&segs[i], &segs[j]);
-                if si.minor == sj.minor
+                let adjacent = si.minor == sj.minor
+                    && si.branch == sj.branch
+                    && (si.seg.abs_diff(sj.seg) <= 1
+                        || (si.closed && si.seg.abs_diff(sj.seg) + 1 == si.nseg));
+                if adjacent
                     || si.lo[0] > sj.hi[0]
                     || sj.lo[0] > si.hi[0]
                     || si.lo[1] > sj.hi[1]
@@ -379,7 +428,11 @@ pub fn build(
                 if grid.cell_of(corner) != cell {
                     continue;
                 }
-                let (sa, sb) = if si.minor < sj.minor { (si, sj) } else { (sj, si) };
+                let (sa, sb) = if (si.minor, si.branch, si.seg) < (sj.minor, sj.branch, sj.seg) {
+                    (si, sj)
+                } else {
+                    (sj, si)
+                };
                 let pa = &branches[sa.minor][sa.branch].points;
                 let pb = &branches[sb.minor][sb.branch].points;
                 let (a0, a1, b0, b1) = (pa[sa.seg], pa[sa.seg + 1], pb[sb.seg], pb[sb.seg + 1]);
@@ -399,7 +452,20 @@ pub fn build(
                         g
                     }
                 };
-                let Some(x) = refine_pair(&polys[sa.minor], &polys[sb.minor], guess, reach) else {
+                let refined = if sa.minor == sb.minor {
+                    refine_node(&polys[sa.minor], guess, reach)
+                } else {
+                    let (fa, fb) = (&polys[sa.minor], &polys[sb.minor]);
+                    refine_pair(fa, fb, guess, reach).or_else(|| {
+                        // At a singular point of one curve the pair's Jacobian is singular:
+                        // find the node and check that the other curve passes through it.
+                        [(fa, fb), (fb, fa)].into_iter().find_map(|(f, g)| {
+                            refine_node(f, guess, reach)
+                                .filter(|&x| g.eval(x[0], x[1]).abs() <= 1e-13 || curve_distance(g, x) <= ON_CURVE)
+                        })
+                    })
+                };
+                let Some(x) = refined else {
                     continue;
                 };
                 if !rect.contains(x, 1e-12) || known.iter().any(|&p| dist(p, x) <= MERGE_EPS) {
@@ -639,6 +705,7 @@ pub fn build(
     let mut signs_m = vec![0i8; nm];
     for arc in arcs.iter_mut() {
         let n = arc.points.len();
+        let mut inward = [0.0, 0.0];
         let (probe, normal, left) = match arc.label {
             ArcLabel::Minor(k) => {
                 let q = if n >= 3 {
@@ -655,20 +722,20 @@ pub fn build(
                 let left_dot = -t[1] * fu + t[0] * fv;
                 (q, Some([fu / g, fv / g]), left_dot > 0.0)
             }
-            ArcLabel::Box(_) => {
+            ArcLabel::Box(side) => {
                 let m = [(arc.points[0][0] + arc.points[1][0]) / 2.0, (arc.points[0][1] + arc.points[1][1]) / 2.0];
+                inward = side_inward(side);
                 (m, None, true)
             }
         };
         for j in 0..nm {
             let (f, fu, fv) = polys[j].grad(probe[0], probe[1]);
             let g = norm2(fu, fv);
-            let on = match normal {
-                Some(_) => g > 0.0 && f.abs() <= ON_EPS * g || (g == 0.0 && f == 0.0),
-                None => false,
-            };
+            let on = g > 0.0 && f.abs() <= ON_EPS * g || (g == 0.0 && f == 0.0);
             if on {
-                let nrm = normal.unwrap_or([0.0, 0.0]);
+                // On the arc (its own minor, or one sharing the curve or the box edge): the sign
+                // on either side is that of the gradient along the normal (box: inward).
+                let nrm = normal.unwrap_or(inward);
                 let s = sign_of(fu * nrm[0] + fv * nrm[1]);
                 signs_p[j] = s;
                 signs_m[j] = -s;
@@ -778,6 +845,16 @@ pub fn build(
         sub_robots: results,
         coincident,
         faces,
+    }
+}
+
+/// The unit normal into the box at a side.
+fn side_inward(side: BoxSide) -> [f64; 2] {
+    match side {
+        BoxSide::YMin => [0.0, 1.0],
+        BoxSide::XMax => [-1.0, 0.0],
+        BoxSide::YMax => [0.0, -1.0],
+        BoxSide::XMin => [1.0, 0.0],
     }
 }
 

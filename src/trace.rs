@@ -50,6 +50,18 @@ pub const MAX_STEP_FRACTION: f64 = 1.0 / 32.0;
 /// Smallest step, normalized units, before the tracer tries to step over a singular point.
 pub const MIN_STEP: f64 = 1e-9;
 
+/// A polynomial normalized to unit largest coefficient whose restriction to a box edge has all
+/// coefficients below this contains the edge (rounding leaves about 1e-16).
+pub const EDGE_ZERO: f64 = 1e-13;
+
+/// A point this close (normalized) to a box edge is on it: rounding of exact edge crossings.
+pub const BOUNDARY_EPS: f64 = 1e-13;
+
+/// Seeds where |∇F| (F normalized to unit largest coefficient) is below this are singular
+/// points or lie on a repeated factor; a repeated factor never changes the minor's sign, so it
+/// bounds nothing, and crossings are traced from regular seeds.
+pub const SINGULAR_GRAD: f64 = 1e-9;
+
 /// Newton iterations allowed per projection.
 const NEWTON_ITERS: usize = 12;
 
@@ -251,6 +263,14 @@ struct Tracer<'a> {
 }
 
 impl Tracer<'_> {
+    fn on_boundary(&self, q: [f64; 2]) -> bool {
+        let r = &self.rect;
+        (q[0] - r.lo[0]).abs() <= BOUNDARY_EPS
+            || (q[0] - r.hi[0]).abs() <= BOUNDARY_EPS
+            || (q[1] - r.lo[1]).abs() <= BOUNDARY_EPS
+            || (q[1] - r.hi[1]).abs() <= BOUNDARY_EPS
+    }
+
     fn step_for(&self, x: [f64; 2]) -> f64 {
         let k = self.p.jet(x[0], x[1]).curvature();
         let h = if k > 0.0 {
@@ -285,7 +305,19 @@ impl Tracer<'_> {
         let Some((axis, bound)) = best else { return y };
         // Newton along the edge line from the crossing of the segment.
         let other = 1 - axis;
-        let mut s = x[other] + best_t * (y[other] - x[other]);
+        let s0 = x[other] + best_t * (y[other] - x[other]);
+        let mut origin = [0.0; 2];
+        origin[axis] = bound;
+        let mut dir = [0.0; 2];
+        dir[other] = 1.0;
+        let c = self.p.on_line(origin, dir);
+        if c.iter().all(|v| v.abs() <= EDGE_ZERO) {
+            // The curve contains this edge: every point of it is on the curve.
+            let mut q = origin;
+            q[other] = s0;
+            return q;
+        }
+        let mut s = s0;
         for _ in 0..NEWTON_ITERS {
             let mut q = [0.0; 2];
             q[axis] = bound;
@@ -300,6 +332,14 @@ impl Tracer<'_> {
             if ds.abs() <= 1e-16 * (1.0 + s.abs()) {
                 break;
             }
+        }
+        let seg = norm2(y[0] - x[0], y[1] - x[1]);
+        if !((s - s0).abs() <= seg) {
+            // Newton left the neighbourhood: take the root of the edge polynomial nearest s0.
+            s = real_roots_in(&c, s0 - seg, s0 + seg)
+                .into_iter()
+                .min_by(|a, b| (a - s0).abs().total_cmp(&(b - s0).abs()))
+                .unwrap_or(s0);
         }
         let lo = self.rect.lo[other];
         let hi = self.rect.hi[other];
@@ -359,6 +399,12 @@ impl Tracer<'_> {
                     out.push(start);
                     return Ok(End::Closed);
                 }
+            }
+            if self.on_boundary(y) {
+                // A branch ends where it first touches the box boundary (a node on an edge, or a
+                // curve running into an edge that it contains).
+                out.push(y);
+                return Ok(End::Boundary);
             }
             travelled += seg;
             out.push(y);
@@ -519,6 +565,9 @@ fn edge_seeds(p: &Poly2, rect: &Rect) -> Vec<([f64; 2], [f64; 2])> {
     for (e, (a, b)) in rect.edges().iter().enumerate() {
         let d = [b[0] - a[0], b[1] - a[1]];
         let c = p.on_line(*a, d);
+        if c.iter().all(|x| x.abs() <= EDGE_ZERO) {
+            continue; // the curve contains this edge: the box edge itself stands for it
+        }
         for s in real_roots_in(&c, 0.0, 1.0) {
             let mut q = [a[0] + s * d[0], a[1] + s * d[1]];
             // Snap the fixed coordinate exactly onto the edge.
@@ -528,6 +577,10 @@ fn edge_seeds(p: &Poly2, rect: &Rect) -> Vec<([f64; 2], [f64; 2])> {
                 q[0] = a[0];
             }
             if out.iter().any(|(o, _)| (o[0] - q[0]).abs() + (o[1] - q[1]).abs() <= 1e-14) {
+                continue;
+            }
+            let (_, fu, fv) = p.grad(q[0], q[1]);
+            if norm2(fu, fv) < SINGULAR_GRAD {
                 continue;
             }
             let Some(t) = unit_tangent(p, q) else { continue };
@@ -593,7 +646,7 @@ pub fn trace_curve(p: &Poly2, rect: &Rect, opts: &TraceOptions) -> Result<Vec<Br
         }
         let Some(t) = unit_tangent(&pn, q) else { continue };
         let (_, fu, fv) = pn.grad(q[0], q[1]);
-        if norm2(fu, fv) < 1e-8 {
+        if norm2(fu, fv) < SINGULAR_GRAD || !rect.contains(q, -BOUNDARY_EPS) {
             continue; // singular point: traced from a regular seed, or isolated
         }
         let mut fwd = vec![q];
@@ -617,6 +670,17 @@ pub fn trace_curve(p: &Poly2, rect: &Rect, opts: &TraceOptions) -> Result<Vec<Br
             }
         }
     }
+    // A curve that contains a box edge is represented by the edge: drop pieces traced along it.
+    let on_edge = |q: [f64; 2]| {
+        (q[0] - rect.lo[0]).abs() <= 1e-12
+            || (q[0] - rect.hi[0]).abs() <= 1e-12
+            || (q[1] - rect.lo[1]).abs() <= 1e-12
+            || (q[1] - rect.hi[1]).abs() <= 1e-12
+    };
+    branches.retain(|b| {
+        let mid = |w: &[[f64; 2]]| [(w[0][0] + w[1][0]) / 2.0, (w[0][1] + w[1][1]) / 2.0];
+        !b.points.windows(2).all(|w| on_edge(w[0]) && on_edge(mid(w)))
+    });
     Ok(branches)
 }
 

@@ -1,0 +1,114 @@
+//! Shared helpers for the integration tests: random robots and independent checks.
+#![allow(dead_code)]
+
+use cdpr_boundary::minors::det_columns;
+use cdpr_boundary::{Frame, Robot, SliceResult};
+
+/// SplitMix64, for reproducible random robots without extra dependencies.
+pub struct Rng(pub u64);
+
+impl Rng {
+    pub fn next(&mut self) -> f64 {
+        self.0 = self.0.wrapping_add(0x9E37_79B9_7F4A_7C15);
+        let mut z = self.0;
+        z = (z ^ (z >> 30)).wrapping_mul(0xBF58_476D_1CE4_E5B9);
+        z = (z ^ (z >> 27)).wrapping_mul(0x94D0_49BB_1331_11EB);
+        ((z ^ (z >> 31)) >> 11) as f64 / (1u64 << 53) as f64
+    }
+    pub fn range(&mut self, a: f64, b: f64) -> f64 {
+        a + (b - a) * self.next()
+    }
+}
+
+fn fmt(v: &[f64]) -> String {
+    let s: Vec<String> = v.iter().map(|x| format!("{x:?}")).collect();
+    format!("[{}]", s.join(", "))
+}
+
+/// A random spatial robot: anchors near the corners of a unit-half cube (plus extra anchors on the
+/// faces), platform points within ±0.15.
+pub fn random_spatial(rng: &mut Rng, m: usize) -> Robot {
+    let mut corners: Vec<[f64; 3]> = Vec::new();
+    for i in 0..8 {
+        corners.push([
+            if i & 1 == 0 { -0.5 } else { 0.5 },
+            if i & 2 == 0 { -0.5 } else { 0.5 },
+            if i & 4 == 0 { -0.5 } else { 0.5 },
+        ]);
+    }
+    let mut text = String::from("name = \"random\"\nkind = \"spatial\"\n[bounds]\nx = [-0.5, 0.5]\ny = [-0.5, 0.5]\nz = [-0.5, 0.5]\n");
+    for i in 0..m {
+        let base: Vec<f64> = if i < 8 {
+            corners[(i * 3) % 8].iter().map(|c| c + rng.range(-0.08, 0.08)).collect()
+        } else {
+            vec![rng.range(-0.5, 0.5), rng.range(-0.5, 0.5), if rng.next() < 0.5 { -0.5 } else { 0.5 }]
+        };
+        let plat: Vec<f64> = (0..3).map(|_| rng.range(-0.15, 0.15)).collect();
+        text.push_str(&format!("[[cables]]\nbase = {}\nplatform = {}\n", fmt(&base), fmt(&plat)));
+    }
+    Robot::from_toml_str(&text, "random").expect("valid random robot")
+}
+
+/// A random planar robot: anchors near the corners of [-1,1]² (plus mid-edge anchors), platform
+/// points within ±0.2.
+pub fn random_planar(rng: &mut Rng, m: usize) -> Robot {
+    let corners = [[-1.0, -1.0], [1.0, -1.0], [1.0, 1.0], [-1.0, 1.0], [0.0, 1.0], [0.0, -1.0]];
+    let mut text = String::from("name = \"random-planar\"\nkind = \"planar\"\n[bounds]\nx = [-1.0, 1.0]\ny = [-1.0, 1.0]\n");
+    for i in 0..m {
+        let c = corners[i % corners.len()];
+        let base = [c[0] + rng.range(-0.1, 0.1), c[1] + rng.range(-0.1, 0.1)];
+        let plat = [rng.range(-0.2, 0.2), rng.range(-0.2, 0.2)];
+        text.push_str(&format!("[[cables]]\nbase = {}\nplatform = {}\n", fmt(&base), fmt(&plat)));
+    }
+    Robot::from_toml_str(&text, "random").expect("valid random robot")
+}
+
+/// The minor `cols` evaluated directly (a determinant of the scaled structure matrix), with its
+/// gradient in the two free axes by central differences: `|Δ| / |∇Δ|` in metres.
+pub fn direct_residual(robot: &Robot, s: &SliceResult, cols: &[usize], p: [f64; 2]) -> f64 {
+    let frame = Frame::new(robot, orientation3(robot, s));
+    let n = robot.dof();
+    let m = robot.cable_count();
+    let mut a = vec![0.0; n * m];
+    let mut det = |q: [f64; 2]| {
+        frame.scaled_matrix_into(&s.position(q), &mut a);
+        det_columns(&a, n, cols)
+    };
+    let h = 1e-6 * s.diagonal();
+    let v = det(p);
+    let gx = (det([p[0] + h, p[1]]) - det([p[0] - h, p[1]])) / (2.0 * h);
+    let gy = (det([p[0], p[1] + h]) - det([p[0], p[1] - h])) / (2.0 * h);
+    v.abs() / (gx * gx + gy * gy).sqrt()
+}
+
+pub fn orientation3(robot: &Robot, s: &SliceResult) -> [f64; 3] {
+    match robot.kind.dim() {
+        3 if s.orientation_deg.len() == 3 => [s.orientation_deg[0], s.orientation_deg[1], s.orientation_deg[2]],
+        _ if s.orientation_deg.len() == 1 => [0.0, 0.0, s.orientation_deg[0]],
+        _ => [0.0; 3],
+    }
+}
+
+/// Checks every curve vertex and intersection point against the direct determinants.
+pub fn assert_residuals(robot: &Robot, s: &SliceResult) {
+    let limit = 1e-10 * s.diagonal();
+    for mc in &s.minors {
+        let cols: Vec<usize> = mc.cables.iter().map(|c| c - 1).collect();
+        for b in &mc.branches {
+            for (i, &p) in b.points.iter().enumerate() {
+                if i % 7 != 0 && i + 1 != b.points.len() {
+                    continue; // a sample keeps the test fast; every 7th vertex and the ends
+                }
+                let r = direct_residual(robot, s, &cols, p);
+                assert!(r <= limit, "{}: minor {} vertex {p:?}: residual {r:e} > {limit:e}", s.robot, mc.id);
+            }
+        }
+    }
+    for it in &s.intersections {
+        for &k in &it.minors {
+            let cols: Vec<usize> = s.minors[k].cables.iter().map(|c| c - 1).collect();
+            let r = direct_residual(robot, s, &cols, it.point);
+            assert!(r <= limit, "{}: intersection {:?} on minor {k}: residual {r:e}", s.robot, it.point);
+        }
+    }
+}

@@ -1,0 +1,188 @@
+//! Exact slices: analytic point-mass cases, LP agreement on the built-ins, vertex residuals
+//! against direct determinants, and a small closed loop strictly inside the box.
+
+mod common;
+
+use cdpr_boundary::{builtin, compute_slice, verify, ArcLabel, Robot, SliceSpec};
+use common::assert_residuals;
+
+fn slice(name: &str, spec: SliceSpec) -> (Robot, cdpr_boundary::SliceResult) {
+    let r = builtin(name).unwrap();
+    let s = compute_slice(&r, &spec).unwrap();
+    (r, s)
+}
+
+fn planar() -> SliceSpec {
+    SliceSpec::planar()
+}
+
+#[test]
+fn point_triangle_is_the_triangle() {
+    let (r, s) = slice("point-triangle", planar());
+    assert_eq!(s.workspace.regions.len(), 1);
+    assert!((s.workspace.area - 0.5).abs() < 1e-12, "{}", s.workspace.area);
+    let outer = &s.workspace.regions[0].outer;
+    assert_eq!(outer.len(), 3);
+    assert!(s.workspace.regions[0].holes.is_empty());
+    // The three corners are the anchors, and they are the active intersections.
+    let active: Vec<_> = s.intersections.iter().filter(|i| i.active).collect();
+    assert_eq!(active.len(), 3);
+    for a in &outer[..] {
+        let p = a.points[0];
+        let near = [[0.0, 0.0], [1.0, 0.0], [0.0, 1.0]]
+            .iter()
+            .any(|q| (p[0] - q[0]).abs() < 1e-14 && (p[1] - q[1]).abs() < 1e-14);
+        assert!(near, "corner {p:?}");
+    }
+    assert_residuals(&r, &s);
+}
+
+#[test]
+fn point_square_has_no_diagonal_in_its_boundary() {
+    let (r, s) = slice("point-square", planar());
+    assert_eq!(s.workspace.regions.len(), 1);
+    assert!((s.workspace.area - 4.0).abs() < 1e-12, "{}", s.workspace.area);
+    // Minors are pairs of cables; the diagonals are cables {1,3} and {2,4}.
+    for a in &s.workspace.regions[0].outer {
+        let ArcLabel::Minor(k) = a.label else { panic!("box edge in the boundary") };
+        let c = &s.minors[k].cables;
+        assert!(c != &vec![1, 3] && c != &vec![2, 4], "diagonal {c:?} in the boundary");
+    }
+    assert_eq!(s.workspace.regions[0].outer.len(), 4);
+    assert_residuals(&r, &s);
+}
+
+#[test]
+fn point_tetra_slices_have_area_one_minus_z_squared_over_two() {
+    for z in [0.25, -0.1, 0.0, 0.5, 0.9] {
+        let (r, s) = slice("point-tetra", SliceSpec::z(z));
+        let want = if z < 0.0 { 0.0 } else { (1.0 - z) * (1.0 - z) / 2.0 };
+        assert!((s.workspace.area - want).abs() < 1e-12, "z = {z}: {} vs {want}", s.workspace.area);
+        assert_residuals(&r, &s);
+    }
+    let (_, s) = slice("point-tetra", SliceSpec::z(0.25));
+    assert!((s.workspace.area - 0.28125).abs() < 1e-12);
+}
+
+#[test]
+fn point_cube_is_the_square_despite_coincident_minors() {
+    for (axis, v) in [(2usize, 0.0), (2, 0.3), (0, -0.2), (1, 0.45)] {
+        let mut spec = SliceSpec::z(v);
+        spec.fixed = Some((axis, v));
+        let (r, s) = slice("point-cube", spec);
+        assert_eq!(s.workspace.regions.len(), 1);
+        assert!((s.workspace.area - 1.0).abs() < 1e-12, "{}", s.workspace.area);
+        assert_eq!(s.workspace.regions[0].outer.len(), 4);
+        assert_residuals(&r, &s);
+    }
+    let mut spec = SliceSpec::z(0.6);
+    spec.fixed = Some((2, 0.6));
+    let (_, s) = slice("point-cube", spec);
+    assert!(s.workspace.area.abs() < 1e-12);
+}
+
+fn lp_agreement(name: &str, spec: SliceSpec, samples: usize) {
+    let (r, s) = slice(name, spec.clone());
+    let rep = verify(&r, spec.orientation_deg, &s, samples, 42).unwrap();
+    assert!(
+        rep.passed(),
+        "{name}: {} disagreements, farthest {:e} m from the boundary (limit {:e})",
+        rep.disagreements.len(),
+        rep.disagreements.iter().map(|d| d.distance).fold(0.0, f64::max),
+        rep.accept_distance
+    );
+    // The Monte Carlo area agrees within 5 standard errors.
+    assert!(
+        (rep.estimate - rep.traced).abs() <= 5.0 * rep.std_error + 1e-9,
+        "{name}: area {} vs LP estimate {} ± {}",
+        rep.traced,
+        rep.estimate,
+        rep.std_error
+    );
+    assert_residuals(&r, &s);
+}
+
+#[test]
+fn kntu_planar_agrees_with_the_lp() {
+    lp_agreement("kntu-planar", planar(), 10_000);
+    let mut spec = planar();
+    spec.orientation_deg = [0.0, 0.0, 20.0];
+    lp_agreement("kntu-planar", spec, 2_000);
+}
+
+#[test]
+fn kntu8_agrees_with_the_lp() {
+    lp_agreement("kntu8", SliceSpec::z(-0.05), 10_000);
+}
+
+#[test]
+fn kntu8_rotated_agrees_with_the_lp() {
+    let mut spec = SliceSpec::z(0.1);
+    spec.orientation_deg = [10.0, -5.0, 20.0];
+    lp_agreement("kntu8", spec, 2_000);
+}
+
+#[test]
+fn ipanema1_agrees_with_the_lp() {
+    lp_agreement("ipanema1", SliceSpec::z(1.0), 10_000);
+}
+
+#[test]
+fn ipanema1_vertical_slice_agrees_with_the_lp() {
+    let mut spec = SliceSpec::z(0.0);
+    spec.fixed = Some((1, 0.3));
+    lp_agreement("ipanema1", spec, 2_000);
+}
+
+/// A planar robot whose minor {1,2,3} is an ellipse well inside the box: cables 1-3 attach at
+/// the same platform point, so that minor is the circle through... (see `small_loop_robot`).
+fn small_loop_robot() -> Robot {
+    // Three cables whose platform attachments are spread make the 3x3 minor a conic; this
+    // geometry (found by search, kept as a regression case) gives an ellipse of diameter about
+    // 4 % of the box, strictly inside.
+    let text = r#"
+name = "loop"
+kind = "planar"
+[bounds]
+x = [-1.0, 1.0]
+y = [-1.0, 1.0]
+[[cables]]
+base = [-1.0, -1.0]
+platform = [0.2, 0.0]
+[[cables]]
+base = [1.0, -1.0]
+platform = [0.0, 0.2]
+[[cables]]
+base = [0.0, 1.0]
+platform = [-0.2, 0.0]
+[[cables]]
+base = [1.0, 1.0]
+platform = [0.0, -0.2]
+"#;
+    Robot::from_toml_str(text, "loop").unwrap()
+}
+
+#[test]
+fn closed_loops_strictly_inside_the_box_are_found() {
+    let r = small_loop_robot();
+    let mut found = 0;
+    for phi in [0.0, 30.0, 60.0, 90.0, 120.0, 150.0] {
+        let mut spec = planar();
+        spec.orientation_deg = [0.0, 0.0, phi];
+        let s = compute_slice(&r, &spec).unwrap();
+        for m in &s.minors {
+            for b in &m.branches {
+                if b.closed {
+                    found += 1;
+                    let inside = b.points.iter().all(|p| p[0].abs() < 1.0 && p[1].abs() < 1.0);
+                    assert!(inside);
+                    assert_eq!(b.points.first(), b.points.last());
+                }
+            }
+        }
+        assert_residuals(&r, &s);
+        let rep = verify(&r, spec.orientation_deg, &s, 1000, 3).unwrap();
+        assert!(rep.passed());
+    }
+    assert!(found > 0, "no closed loop found");
+}
