@@ -1,24 +1,27 @@
 use cdpr_boundary::*;
-use cdpr_boundary::minors::*;
-use cdpr_boundary::trace::*;
 fn main() {
-    let r = builtin("kntu8").unwrap();
-    let spec = SliceSpec::z(-0.05);
-    let t = std::time::Instant::now();
-    for _ in 0..20 { compute_slice(&r, &spec).unwrap(); }
-    println!("full {:.3} ms", t.elapsed().as_secs_f64()*1e3/20.0);
-    let s = compute_slice(&r, &spec).unwrap();
-    let frame = Frame::new(&r, [0.0;3]);
-    let set = MinorSet::new(8,6).unwrap();
-    let t = std::time::Instant::now();
-    let mut sp = None;
-    for _ in 0..20 { sp = Some(SlicePolys::new(&frame, &set, &s.map, 3)); }
-    println!("polys {:.3} ms", t.elapsed().as_secs_f64()*1e3/20.0);
-    let sp = sp.unwrap();
-    let rect = Rect { lo: [-1.0,-1.0], hi: [1.0,1.0] };
-    let opts = TraceOptions { tolerance: s.tolerance / s.map.scale, max_points: 1000000 };
-    let t = std::time::Instant::now();
-    let mut npts = 0;
-    for _ in 0..20 { npts = 0; for p in &sp.polys { let b = trace_curve(p, &rect, &opts).unwrap(); npts += b.iter().map(|b| b.points.len()).sum::<usize>(); } }
-    println!("trace {:.3} ms, {} points", t.elapsed().as_secs_f64()*1e3/20.0, npts);
+    let r = Robot::from_file(std::path::Path::new("/tmp/loop.toml")).unwrap();
+    let s = compute_slice(&r, &SliceSpec::planar()).unwrap();
+    for (k, m) in s.minors.iter().enumerate() {
+        let mut worst: f64 = 0.0; let mut wp = [0.0,0.0];
+        for j in 0..400 {
+            let y = -1.0 + 2.0 * (j as f64 + 0.5) / 400.0;
+            let mut prev = None;
+            for i in 0..=4000 {
+                let x = -1.0 + 2.0 * i as f64 / 4000.0;
+                let q = s.map.normalized([x, y]);
+                let v = s.polys[k].eval(q[0], q[1]);
+                if let Some((px, pv)) = prev { if (v > 0.0) != (pv > 0.0) {
+                    let cx: f64 = (px + x) / 2.0;
+                    let d = m.branches.iter().flat_map(|b| b.points.windows(2)).map(|w| {
+                        let (a, b) = (w[0], w[1]); let dx=[b[0]-a[0], b[1]-a[1]]; let l2 = dx[0]*dx[0]+dx[1]*dx[1];
+                        let t = (((cx-a[0])*dx[0]+(y-a[1])*dx[1])/l2).clamp(0.0,1.0);
+                        ((a[0]+t*dx[0]-cx).powi(2)+(a[1]+t*dx[1]-y).powi(2)).sqrt() }).fold(f64::INFINITY, f64::min);
+                    if d > worst { worst = d; wp = [cx, y]; }
+                }}
+                prev = Some((x, v));
+            }
+        }
+        println!("minor {k}: worst crossing distance from polyline {worst:.3e} at {wp:?}");
+    }
 }

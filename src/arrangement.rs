@@ -18,6 +18,10 @@ use crate::minors::norm2;
 use crate::minors::{sign_of, MinorSet, Poly2};
 use crate::trace::{curve_distance, project, Branch, Rect, ON_CURVE};
 
+/// Two curves cross transversally when the sine of the angle between their gradients exceeds
+/// this; below it the pair's Newton system is too ill-conditioned to place the point exactly.
+pub const TRANSVERSAL: f64 = 1e-7;
+
 /// Two points closer than this (normalized units) are one vertex: far below the tolerance and far
 /// above the accuracy (about 1e-15) of refined intersections, so triple points merge.
 pub const MERGE_EPS: f64 = 1e-9;
@@ -172,7 +176,12 @@ fn refine_pair(f: &Poly2, g: &Poly2, x: [f64; 2], reach: f64) -> Option<[f64; 2]
             break;
         }
     }
-    (curve_distance(f, y) <= ON_CURVE && curve_distance(g, y) <= ON_CURVE).then_some(y)
+    // Gradients (nearly) parallel at the solution: a tangency, or a point of a shared factor
+    // (every point of which "solves" the pair); the caller then looks for a node instead.
+    let (_, au, av) = f.grad(y[0], y[1]);
+    let (_, bu, bv) = g.grad(y[0], y[1]);
+    let transversal = (au * bv - av * bu).abs() > TRANSVERSAL * norm2(au, av) * norm2(bu, bv);
+    (transversal && curve_distance(f, y) <= ON_CURVE && curve_distance(g, y) <= ON_CURVE).then_some(y)
 }
 
 /// A node (self-crossing) of `F = 0`: Newton's method on `∇F = 0` from `x`, accepted where F

@@ -162,8 +162,11 @@ pub fn real_roots_in(c: &[f64], a: f64, b: f64) -> Vec<f64> {
             }
         }
     }
-    if eval(b) == 0.0 {
-        roots.push(b);
+    // Roots at the interval's ends (box corners) within rounding: a sign test cannot see them.
+    for x in [a, b] {
+        if eval(x).abs() <= 64.0 * f64::EPSILON * bound(x) {
+            roots.push(x);
+        }
     }
     // Double roots: critical points where the value is within rounding of zero.
     for &x in &crit {

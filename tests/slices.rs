@@ -56,7 +56,8 @@ fn point_square_has_no_diagonal_in_its_boundary() {
 fn point_tetra_slices_have_area_one_minus_z_squared_over_two() {
     for z in [0.25, -0.1, 0.0, 0.5, 0.9] {
         let (r, s) = slice("point-tetra", SliceSpec::z(z));
-        let want = if z < 0.0 { 0.0 } else { (1.0 - z) * (1.0 - z) / 2.0 };
+        // The open tetrahedron: no points at z <= 0 (the face z = 0 itself is not closed).
+        let want = if z <= 0.0 { 0.0 } else { (1.0 - z) * (1.0 - z) / 2.0 };
         assert!((s.workspace.area - want).abs() < 1e-12, "z = {z}: {} vs {want}", s.workspace.area);
         assert_residuals(&r, &s);
     }

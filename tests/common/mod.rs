@@ -63,22 +63,42 @@ pub fn random_planar(rng: &mut Rng, m: usize) -> Robot {
     Robot::from_toml_str(&text, "random").expect("valid random robot")
 }
 
-/// The minor `cols` evaluated directly (a determinant of the scaled structure matrix), with its
-/// gradient in the two free axes by central differences: `|Δ| / |∇Δ|` in metres.
-pub fn direct_residual(robot: &Robot, s: &SliceResult, cols: &[usize], p: [f64; 2]) -> f64 {
+/// The minor `cols` evaluated directly (a determinant of the scaled structure matrix, not the
+/// traced polynomial), with derivatives in the two free axes by central differences. Returns
+/// `(first, node)`: the first-order distance `|Δ| / |∇Δ|` in metres, and, for singular points of
+/// the curve (nodes, where ∇Δ = 0 and the first-order distance means nothing), the distance to the
+/// critical point `|∇Δ| / ‖H‖` if Δ vanishes there to rounding (else infinity).
+pub fn direct_residual(robot: &Robot, s: &SliceResult, cols: &[usize], p: [f64; 2]) -> (f64, f64) {
     let frame = Frame::new(robot, orientation3(robot, s));
     let n = robot.dof();
     let m = robot.cable_count();
     let mut a = vec![0.0; n * m];
+    let mut hadamard = 0.0f64;
     let mut det = |q: [f64; 2]| {
         frame.scaled_matrix_into(&s.position(q), &mut a);
+        let h: f64 = cols
+            .iter()
+            .map(|&c| a[c * n..(c + 1) * n].iter().map(|x| x * x).sum::<f64>().sqrt())
+            .product();
+        hadamard = hadamard.max(h);
         det_columns(&a, n, cols)
     };
-    let h = 1e-6 * s.diagonal();
+    let h = 1e-4 * s.diagonal();
     let v = det(p);
-    let gx = (det([p[0] + h, p[1]]) - det([p[0] - h, p[1]])) / (2.0 * h);
-    let gy = (det([p[0], p[1] + h]) - det([p[0], p[1] - h])) / (2.0 * h);
-    v.abs() / (gx * gx + gy * gy).sqrt()
+    let (xp, xm) = (det([p[0] + h, p[1]]), det([p[0] - h, p[1]]));
+    let (yp, ym) = (det([p[0], p[1] + h]), det([p[0], p[1] - h]));
+    let (pp, pm) = (det([p[0] + h, p[1] + h]), det([p[0] + h, p[1] - h]));
+    let (mp, mm) = (det([p[0] - h, p[1] + h]), det([p[0] - h, p[1] - h]));
+    let gx = (xp - xm) / (2.0 * h);
+    let gy = (yp - ym) / (2.0 * h);
+    let hxx = (xp - 2.0 * v + xm) / (h * h);
+    let hyy = (yp - 2.0 * v + ym) / (h * h);
+    let hxy = (pp - pm - mp + mm) / (4.0 * h * h);
+    let g = (gx * gx + gy * gy).sqrt();
+    let hn = (hxx * hxx + 2.0 * hxy * hxy + hyy * hyy).sqrt();
+    let first = v.abs() / g;
+    let node = if v.abs() <= 1e-13 * hadamard && hn > 0.0 { g / hn } else { f64::INFINITY };
+    (first, node)
 }
 
 pub fn orientation3(robot: &Robot, s: &SliceResult) -> [f64; 3] {
@@ -99,16 +119,26 @@ pub fn assert_residuals(robot: &Robot, s: &SliceResult) {
                 if i % 7 != 0 && i + 1 != b.points.len() {
                     continue; // a sample keeps the test fast; every 7th vertex and the ends
                 }
-                let r = direct_residual(robot, s, &cols, p);
-                assert!(r <= limit, "{}: minor {} vertex {p:?}: residual {r:e} > {limit:e}", s.robot, mc.id);
+                let (r, node) = direct_residual(robot, s, &cols, p);
+                assert!(
+                    r <= limit || node <= limit,
+                    "{}: minor {} vertex {p:?}: residual {r:e} (node {node:e}) > {limit:e}",
+                    s.robot,
+                    mc.id
+                );
             }
         }
     }
     for it in &s.intersections {
         for &k in &it.minors {
             let cols: Vec<usize> = s.minors[k].cables.iter().map(|c| c - 1).collect();
-            let r = direct_residual(robot, s, &cols, it.point);
-            assert!(r <= limit, "{}: intersection {:?} on minor {k}: residual {r:e}", s.robot, it.point);
+            let (r, node) = direct_residual(robot, s, &cols, it.point);
+            assert!(
+                r <= limit || node <= limit,
+                "{}: intersection {:?} on minor {k}: residual {r:e} (node {node:e})",
+                s.robot,
+                it.point
+            );
         }
     }
 }
