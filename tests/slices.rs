@@ -135,55 +135,43 @@ fn ipanema1_vertical_slice_agrees_with_the_lp() {
     lp_agreement("ipanema1", spec, 2_000);
 }
 
-/// A planar robot whose minor {1,2,3} is an ellipse well inside the box: cables 1-3 attach at
-/// the same platform point, so that minor is the circle through... (see `small_loop_robot`).
-fn small_loop_robot() -> Robot {
-    // Three cables whose platform attachments are spread make the 3x3 minor a conic; this
-    // geometry (found by search, kept as a regression case) gives an ellipse of diameter about
-    // 4 % of the box, strictly inside.
-    let text = r#"
-name = "loop"
-kind = "planar"
-[bounds]
-x = [-1.0, 1.0]
-y = [-1.0, 1.0]
-[[cables]]
-base = [-1.0, -1.0]
-platform = [0.2, 0.0]
-[[cables]]
-base = [1.0, -1.0]
-platform = [0.0, 0.2]
-[[cables]]
-base = [0.0, 1.0]
-platform = [-0.2, 0.0]
-[[cables]]
-base = [1.0, 1.0]
-platform = [0.0, -0.2]
-"#;
-    Robot::from_toml_str(text, "loop").unwrap()
+/// A 7-cable robot (found by a random search, kept as a file) whose minors 2 and 4 have closed
+/// ovals of about 0.1 m inside the box near z = -0.736.
+fn oval_robot() -> Robot {
+    Robot::from_file(std::path::Path::new(concat!(env!("CARGO_MANIFEST_DIR"), "/tests/data/oval7.toml"))).unwrap()
 }
 
 #[test]
 fn closed_loops_strictly_inside_the_box_are_found() {
-    let r = small_loop_robot();
-    let mut found = 0;
-    for phi in [0.0, 30.0, 60.0, 90.0, 120.0, 150.0] {
-        let mut spec = planar();
-        spec.orientation_deg = [0.0, 0.0, phi];
+    let r = oval_robot();
+    // The default box (2 m) and a 20 m box, where the oval is 0.5 % of the box.
+    for half in [1.0, 10.0] {
+        let mut spec = SliceSpec::z(-0.736);
+        spec.bounds = Some([-half, half, -half, half]);
         let s = compute_slice(&r, &spec).unwrap();
+        let mut ovals = Vec::new();
         for m in &s.minors {
             for b in &m.branches {
                 if b.closed {
-                    found += 1;
-                    let inside = b.points.iter().all(|p| p[0].abs() < 1.0 && p[1].abs() < 1.0);
-                    assert!(inside);
                     assert_eq!(b.points.first(), b.points.last());
+                    let inside = b.points.iter().all(|p| p[0].abs() < half && p[1].abs() < half);
+                    assert!(inside);
+                    let (mut lo, mut hi) = ([f64::INFINITY; 2], [f64::NEG_INFINITY; 2]);
+                    for p in &b.points {
+                        for k in 0..2 {
+                            lo[k] = lo[k].min(p[k]);
+                            hi[k] = hi[k].max(p[k]);
+                        }
+                    }
+                    ovals.push((m.id, (hi[0] - lo[0]).max(hi[1] - lo[1])));
                 }
             }
         }
+        let small: Vec<_> = ovals.iter().filter(|o| o.1 < 0.15).map(|o| o.0).collect();
+        assert!(small.contains(&2) && small.contains(&4), "box ±{half}: closed branches {ovals:?}");
         assert_residuals(&r, &s);
-        let rep = verify(&r, spec.orientation_deg, &s, 1000, 3).unwrap();
-        assert!(rep.passed());
     }
-    assert!(found > 0, "no closed loop found");
+    let s = compute_slice(&r, &SliceSpec::z(-0.736)).unwrap();
+    let rep = verify(&r, [0.0; 3], &s, 3000, 5).unwrap();
+    assert!(rep.passed());
 }
