@@ -16,7 +16,7 @@
 
 use crate::minors::norm2;
 use crate::minors::{sign_of, MinorSet, Poly2};
-use crate::trace::{curve_distance, project, Branch, Rect, ON_CURVE};
+use crate::trace::{curve_distance, find_node, project, Branch, Rect, EDGE_ZERO, ON_CURVE};
 
 /// Two curves cross transversally when the sine of the angle between their gradients exceeds
 /// this; below it the pair's Newton system is too ill-conditioned to place the point exactly.
@@ -182,31 +182,6 @@ fn refine_pair(f: &Poly2, g: &Poly2, x: [f64; 2], reach: f64) -> Option<[f64; 2]
     let (_, bu, bv) = g.grad(y[0], y[1]);
     let transversal = (au * bv - av * bu).abs() > TRANSVERSAL * norm2(au, av) * norm2(bu, bv);
     (transversal && curve_distance(f, y) <= ON_CURVE && curve_distance(g, y) <= ON_CURVE).then_some(y)
-}
-
-/// A node (self-crossing) of `F = 0`: Newton's method on `∇F = 0` from `x`, accepted where F
-/// vanishes to rounding (F normalized to unit largest coefficient).
-fn refine_node(f: &Poly2, x: [f64; 2], reach: f64) -> Option<[f64; 2]> {
-    let mut y = x;
-    for _ in 0..30 {
-        let j = f.jet(y[0], y[1]);
-        let det = j.fuu * j.fvv - j.fuv * j.fuv;
-        // An ordinary node has a Hessian of full rank; a repeated factor (every point of a line
-        // critical) has rank one, and is no node.
-        if !(det.abs() > 1e-10 * (j.fuu.abs() + j.fvv.abs() + j.fuv.abs()).powi(2)) {
-            return None;
-        }
-        let du = (j.fu * j.fvv - j.fv * j.fuv) / det;
-        let dv = (j.fuu * j.fv - j.fuv * j.fu) / det;
-        y = [y[0] - du, y[1] - dv];
-        if !(y[0].is_finite() && y[1].is_finite()) || dist(y, x) > reach {
-            return None;
-        }
-        if du.abs().max(dv.abs()) <= 1e-16 * (1.0 + y[0].abs().max(y[1].abs())) {
-            break;
-        }
-    }
-    (f.eval(y[0], y[1]).abs() <= 1e-13).then_some(y)
 }
 
 fn seg_intersect(a: [f64; 2], b: [f64; 2], c: [f64; 2], d: [f64; 2]) -> Option<[f64; 2]> {
@@ -416,7 +391,8 @@ pub fn build(
     // (minor a, minor b, point, (branch a, seg a), (branch b, seg b))
     type Hit = (usize, usize, [f64; 2], (usize, usize), (usize, usize));
     let mut hits: Vec<Hit> = Vec::new();
-    let mut found: std::collections::HashMap<(usize, usize), Vec<[f64; 2]>> = Default::default();
+    type BranchPair = (usize, usize, usize, usize);
+    let mut found: std::collections::HashMap<BranchPair, Vec<[f64; 2]>> = Default::default();
     for (cell, members) in cells.iter().enumerate() {
         for (x, &i) in members.iter().enumerate() {
             for &j in &members[x + 1..] {
@@ -447,7 +423,11 @@ pub fn build(
                 let (a0, a1, b0, b1) = (pa[sa.seg], pa[sa.seg + 1], pb[sb.seg], pb[sb.seg + 1]);
                 let crossing = seg_intersect(a0, a1, b0, b1);
                 let reach = 4.0 * (dist(a0, a1) + dist(b0, b1)) + pad;
-                let known = found.entry((sa.minor, sb.minor)).or_default();
+                // Per pair of branches: two branches of one minor may cross another curve at
+                // the same point (a node), and each needs its split.
+                let known = found
+                    .entry((sa.minor, sa.branch, sb.minor, sb.branch))
+                    .or_default();
                 let guess = match crossing {
                     Some(x) => x,
                     None => {
@@ -462,20 +442,27 @@ pub fn build(
                     }
                 };
                 let refined = if sa.minor == sb.minor {
-                    refine_node(&polys[sa.minor], guess, reach)
+                    find_node(&polys[sa.minor], guess, reach)
                 } else {
                     let (fa, fb) = (&polys[sa.minor], &polys[sb.minor]);
                     refine_pair(fa, fb, guess, reach).or_else(|| {
                         // At a singular point of one curve the pair's Jacobian is singular:
                         // find the node and check that the other curve passes through it.
                         [(fa, fb), (fb, fa)].into_iter().find_map(|(f, g)| {
-                            refine_node(f, guess, reach)
+                            find_node(f, guess, reach)
                                 .filter(|&x| g.eval(x[0], x[1]).abs() <= 1e-13 || curve_distance(g, x) <= ON_CURVE)
                         })
                     })
                 };
                 let Some(x) = refined else {
                     continue;
+                };
+                // Two curves that both contain a box edge "meet" all along it; their true
+                // crossings there are nodes of one of them (where branches end).
+                let x = match shared_edge_node(rect, &polys[sa.minor], &polys[sb.minor], x) {
+                    Some(Some(n)) => n,
+                    Some(None) => continue,
+                    None => x,
                 };
                 if !rect.contains(x, 1e-12) || known.iter().any(|&p| dist(p, x) <= MERGE_EPS) {
                     continue;
@@ -504,12 +491,18 @@ pub fn build(
     let mut intersections = Vec::with_capacity(hits.len());
     for h in &hits {
         let v = verts.add(h.2);
-        intersections.push(Intersection {
-            minors: [h.0, h.1],
-            point: h.2,
-            active: false,
-            vertex: v,
-        });
+        // One reported intersection per pair of minors and point.
+        let reported = intersections
+            .iter()
+            .any(|i: &Intersection| i.minors == [h.0, h.1] && dist(i.point, h.2) <= MERGE_EPS);
+        if !reported {
+            intersections.push(Intersection {
+                minors: [h.0, h.1],
+                point: h.2,
+                active: false,
+                vertex: v,
+            });
+        }
         for (k, (bi, seg)) in [(h.0, h.3), (h.1, h.4)] {
             let (s, t) = locate(&branches[k][bi].points, seg, h.2);
             splits[k][bi].push(Split {
@@ -680,6 +673,9 @@ pub fn build(
             }
         }
     }
+    // Two traced branches of one minor may overlap between two vertices (the tracer can leave a
+    // node along the other branch): keep one arc of each such pair.
+    dedupe_arcs(&mut arcs, tol);
     // Box arcs, counter-clockwise.
     for (e, (a, b)) in rect.edges().iter().enumerate() {
         let axis = if e % 2 == 0 { 1 } else { 0 };
@@ -855,6 +851,62 @@ pub fn build(
         coincident,
         faces,
     }
+}
+
+/// Drops an arc that joins the same two vertices as an earlier arc of the same label and runs
+/// along it (its middle vertex within the tolerance of the earlier arc's polyline).
+fn dedupe_arcs(arcs: &mut Vec<RawArc>, tol: f64) {
+    let mut keep = vec![true; arcs.len()];
+    let mut by_ends: std::collections::HashMap<(usize, usize), Vec<usize>> = Default::default();
+    for (i, a) in arcs.iter().enumerate() {
+        let key = (a.from.min(a.to), a.from.max(a.to));
+        let probe = a.points[a.points.len() / 2];
+        let dup = by_ends.get(&key).is_some_and(|others| {
+            others.iter().any(|&j| {
+                arcs[j].label == a.label
+                    && arcs[j]
+                        .points
+                        .windows(2)
+                        .any(|w| seg_seg_distance(w[0], w[1], probe, probe) <= 2.0 * tol + 1e-12)
+            })
+        });
+        if dup {
+            keep[i] = false;
+        } else {
+            by_ends.entry(key).or_default().push(i);
+        }
+    }
+    let mut i = 0;
+    arcs.retain(|_| {
+        i += 1;
+        keep[i - 1]
+    });
+}
+
+/// For a point near a box edge contained in both curves: `Some(Some(node))` if a node of either
+/// curve lies there (snapped onto the edge), `Some(None)` if none does (a spurious solution along
+/// the shared edge); `None` if the point is not in that situation.
+fn shared_edge_node(rect: &Rect, f: &Poly2, g: &Poly2, x: [f64; 2]) -> Option<Option<[f64; 2]>> {
+    const NEAR: f64 = 1e-6;
+    for (e, (a, b)) in rect.edges().iter().enumerate() {
+        let axis = if e % 2 == 0 { 1 } else { 0 };
+        if (x[axis] - a[axis]).abs() > NEAR {
+            continue;
+        }
+        let d = [b[0] - a[0], b[1] - a[1]];
+        let contains = |p: &Poly2| p.on_line(*a, d).iter().all(|c| c.abs() <= EDGE_ZERO);
+        if !(contains(f) && contains(g)) {
+            continue;
+        }
+        let node = [f, g].into_iter().find_map(|p| {
+            find_node(p, x, 1e3 * NEAR).filter(|n| (n[axis] - a[axis]).abs() <= 1e-9)
+        });
+        return Some(node.map(|mut n| {
+            n[axis] = a[axis];
+            n
+        }));
+    }
+    None
 }
 
 /// The unit normal into the box at a side.

@@ -43,6 +43,23 @@ pub const ON_CURVE: f64 = 1e-12;
 /// landed on another branch or the step straddles a singular point.
 pub const MAX_TURN_COS: f64 = 0.8;
 
+/// A critical point where |F| (normalized to unit largest coefficient) is at most this is a node:
+/// F vanishes there to rounding. A larger value is a saddle near the curve, where the two
+/// branches of a hyperbola pass without crossing, and the tracer must follow the turn.
+pub const NODE_VALUE: f64 = 1e-13;
+
+/// A point whose gradient is below this fraction of the branch's recent gradient is near a
+/// singular point (a node or a cusp).
+pub const NEAR_SINGULAR: f64 = 0.05;
+
+/// Per-step decay of the branch's reference gradient, so that slow legitimate changes of |∇F|
+/// along a long branch never look singular.
+const GRAD_DECAY: f64 = 0.8;
+
+/// Turn (radians) and corrector move (fraction of the step) allowed beyond what the curvature
+/// explains: rounding and the change of curvature along one step.
+pub const TURN_SLACK: f64 = 0.05;
+
 /// Largest step, as a fraction of the box's larger side: keeps straight and gently curved branches
 /// finely enough sampled for drawing and for finding intersections by segment tests.
 pub const MAX_STEP_FRACTION: f64 = 1.0 / 32.0;
@@ -219,6 +236,61 @@ pub fn project(p: &Poly2, x: [f64; 2], reach: f64) -> Option<[f64; 2]> {
     (g > 0.0 && f.abs() / g <= ON_CURVE && dist <= reach).then_some(y)
 }
 
+/// A node (self-crossing) of `F = 0` near `x`: Newton's method on `∇F = 0`, accepted where the
+/// Hessian has full rank (not a repeated factor), F vanishes to rounding (F normalized to unit
+/// largest coefficient) and the point stays within `reach`.
+pub fn find_node(f: &Poly2, x: [f64; 2], reach: f64) -> Option<[f64; 2]> {
+    critical_point(f, x, reach).filter(|y| f.eval(y[0], y[1]).abs() <= NODE_VALUE)
+}
+
+/// A nondegenerate critical point of F (∇F = 0, Hessian of full rank) within `reach` of `x`, by
+/// Newton's method on ∇F.
+pub fn critical_point(f: &Poly2, x: [f64; 2], reach: f64) -> Option<[f64; 2]> {
+    let mut y = x;
+    for _ in 0..30 {
+        let j = f.jet(y[0], y[1]);
+        let det = j.fuu * j.fvv - j.fuv * j.fuv;
+        if !(det.abs() > 1e-10 * (j.fuu.abs() + j.fvv.abs() + j.fuv.abs()).powi(2)) {
+            return None;
+        }
+        let du = (j.fu * j.fvv - j.fv * j.fuv) / det;
+        let dv = (j.fuu * j.fv - j.fuv * j.fu) / det;
+        y = [y[0] - du, y[1] - dv];
+        if !(y[0].is_finite() && y[1].is_finite()) || norm2(y[0] - x[0], y[1] - x[1]) > reach {
+            return None;
+        }
+        if du.abs().max(dv.abs()) <= 1e-16 * (1.0 + y[0].abs().max(y[1].abs())) {
+            break;
+        }
+    }
+    Some(y)
+}
+
+/// Whether the chord `x → y` jumps between the two branches of the curve that pass a saddle
+/// point of F near the chord without crossing (|F| at the saddle above rounding). Near the saddle
+/// `c` the curve is the hyperbola `λ₁a² + λ₂b² = -2F(c)` in the Hessian's eigen-coordinates, and
+/// its two branches lie on either side of the axis that the curve never meets.
+pub fn crosses_saddle_gap(p: &Poly2, x: [f64; 2], y: [f64; 2], h: f64) -> bool {
+    let m = [(x[0] + y[0]) / 2.0, (x[1] + y[1]) / 2.0];
+    let Some(c) = critical_point(p, m, 2.0 * h) else { return false };
+    let eps = p.eval(c[0], c[1]);
+    if eps.abs() <= NODE_VALUE {
+        return false; // a true node: crossing straight is right
+    }
+    let j = p.jet(c[0], c[1]);
+    if j.fuu * j.fvv - j.fuv * j.fuv >= 0.0 {
+        return false; // an extremum, not a saddle
+    }
+    let th = 0.5 * (2.0 * j.fuv).atan2(j.fuu - j.fvv);
+    let (sn, cs) = th.sin_cos();
+    let l1 = j.fuu * cs * cs + 2.0 * j.fuv * cs * sn + j.fvv * sn * sn;
+    let coord = |q: [f64; 2], e: [f64; 2]| (q[0] - c[0]) * e[0] + (q[1] - c[1]) * e[1];
+    // On the curve a = 0 needs λ₂b² = -2ε; if λ₁ has the sign of -ε then λ₂ has the other one
+    // and the curve never meets a = 0, so a = 0 separates the branches; otherwise b = 0 does.
+    let e = if l1 * -eps > 0.0 { [cs, sn] } else { [-sn, cs] };
+    coord(x, e) * coord(y, e) < 0.0
+}
+
 /// Distance from the curve estimated to first order.
 #[inline]
 pub fn curve_distance(p: &Poly2, x: [f64; 2]) -> f64 {
@@ -315,9 +387,16 @@ impl Tracer<'_> {
         dir[other] = 1.0;
         let c = self.p.on_line(origin, dir);
         if c.iter().all(|v| v.abs() <= EDGE_ZERO) {
-            // The curve contains this edge: every point of it is on the curve.
+            // The curve contains this edge: the branch meets it at a node of F (the branch's own
+            // factor crossing the edge's); without one, every point of the edge is on the curve.
             let mut q = origin;
             q[other] = s0;
+            let seg = norm2(y[0] - x[0], y[1] - x[1]);
+            if let Some(n) = find_node(self.p, q, seg) {
+                if (n[axis] - bound).abs() <= 1e-9 {
+                    q[other] = n[other];
+                }
+            }
             return q;
         }
         let mut s = s0;
@@ -365,23 +444,60 @@ impl Tracer<'_> {
         let mut t = t0;
         let mut h = self.step_for(x);
         let mut travelled = 0.0;
+        // Reference gradient (a running maximum that decays along the branch), and the step and
+        // curvature at the last regular point: near a singular point the gradient collapses and
+        // the level-set curvature explodes, so the tracer jumps across along the tangent with
+        // the regular step and checks the landing against the regular curvature.
+        let mut g_ref = 0.0f64;
+        let mut h_reg = h;
+        let mut kappa_reg = self.p.jet(x[0], x[1]).curvature();
         loop {
             if out.len() >= self.max_points {
                 return Err(TraceError::TooManyPoints(self.max_points));
             }
             let mut accepted = None;
-            while h >= MIN_STEP {
-                if let Some(step) = self.try_step(x, t, h, 0.5) {
+            let jet = self.p.jet(x[0], x[1]);
+            let kappa = jet.curvature();
+            let g_here = jet.grad_norm();
+            g_ref = g_here.max(g_ref * GRAD_DECAY);
+            if g_here >= NEAR_SINGULAR * g_ref {
+                h_reg = h;
+                kappa_reg = kappa;
+            } else if let Some(node) = find_node(self.p, x, 4.0 * h_reg) {
+                // A true node ahead: cross it along the tangent with the regular step, keeping the
+                // node itself as a vertex (other curves through it meet the branch there).
+                for mult in [1.0, 2.0, 4.0, 8.0] {
+                    let hh = h_reg * mult;
+                    if let Some((y, ty)) = self.try_step(x, t, hh, 0.35, kappa_reg) {
+                        let (_, fu, fv) = self.p.grad(y[0], y[1]);
+                        if norm2(fu, fv) >= NEAR_SINGULAR * g_ref {
+                            let apart = |q: [f64; 2]| norm2(q[0] - node[0], q[1] - node[1]) > 1e-12;
+                            if self.rect.contains(node, -BOUNDARY_EPS)
+                                && self.rect.contains(y, -BOUNDARY_EPS)
+                                && apart(x)
+                                && apart(y)
+                                && seg_point_distance(x, y, node) <= 0.25 * hh
+                            {
+                                out.push(node);
+                            }
+                            accepted = Some((y, ty));
+                            break;
+                        }
+                    }
+                }
+            }
+            while accepted.is_none() && h >= MIN_STEP {
+                if let Some(step) = self.try_step(x, t, h, 0.5, kappa) {
                     accepted = Some(step);
                     break;
                 }
                 h *= 0.5;
             }
             if accepted.is_none() {
-                // Step over a singular point along the tangent.
+                // Last resort: step over a singular point along the tangent.
                 let base = self.step_for(x).max(1e3 * MIN_STEP);
                 for mult in [1.0, 2.0, 4.0, 8.0, 16.0] {
-                    if let Some(step) = self.try_step(x, t, base * mult * 0.25, 0.35) {
+                    if let Some(step) = self.try_step(x, t, base * mult * 0.25, 0.35, kappa) {
                         accepted = Some(step);
                         break;
                     }
@@ -418,7 +534,17 @@ impl Tracer<'_> {
     }
 
     /// One predictor–corrector step of length about `h`; `None` if refused.
-    fn try_step(&self, x: [f64; 2], t: [f64; 2], h: f64, reach: f64) -> Option<([f64; 2], [f64; 2])> {
+    /// `kappa` is the curvature at `x`: the tangent may turn by about κh and the corrector move
+    /// by about κh²/2 along one branch; a jump to another branch through a nearby crossing turns
+    /// the tangent by the crossing angle and moves the corrector by h·sin(angle).
+    fn try_step(
+        &self,
+        x: [f64; 2],
+        t: [f64; 2],
+        h: f64,
+        reach: f64,
+        kappa: f64,
+    ) -> Option<([f64; 2], [f64; 2])> {
         let pred = [x[0] + h * t[0], x[1] + h * t[1]];
         let y = project(self.p, pred, reach * h)?;
         let mut ty = unit_tangent(self.p, y)?;
@@ -429,12 +555,20 @@ impl Tracer<'_> {
         if dot.abs() < MAX_TURN_COS {
             return None;
         }
+        let turn = dot.abs().min(1.0).acos();
+        let moved = norm2(y[0] - pred[0], y[1] - pred[1]);
+        if turn > 4.0 * kappa * h + TURN_SLACK || moved > 2.0 * kappa * h * h + TURN_SLACK * h {
+            return None;
+        }
         let adv = (y[0] - x[0]) * t[0] + (y[1] - x[1]) * t[1];
         if adv <= 0.5 * h {
             return None;
         }
         let mid = [(x[0] + y[0]) / 2.0, (x[1] + y[1]) / 2.0];
         if curve_distance(self.p, mid) > self.tol && h > 4.0 * MIN_STEP {
+            return None;
+        }
+        if crosses_saddle_gap(self.p, x, y, h) {
             return None;
         }
         Some((y, ty))

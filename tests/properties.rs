@@ -1,0 +1,129 @@
+//! Property tests over random robots, checked against the closure LP (independent of minors).
+
+mod common;
+
+use cdpr_boundary::{
+    builtin, compute_slice, fundamental_analysis, lp_closed, rank, sign_test, structure_matrix,
+    verify, MinorSet, Pose, Robot, SliceSpec, BUILTIN_NAMES,
+};
+use common::{assert_residuals, random_planar, random_spatial, Rng};
+use proptest::prelude::*;
+
+/// Minors within this (relative) of zero may make the sign test and the LP disagree: the pose is
+/// on (or within rounding of) a boundary candidate.
+const NEAR_ZERO: f64 = 1e-9;
+
+fn random_pose(robot: &Robot, rng: &mut Rng) -> Pose {
+    let b = robot.bounds.expect("test robots have bounds");
+    let mut p = [rng.range(b.x[0], b.x[1]), rng.range(b.y[0], b.y[1]), 0.0];
+    if let Some(z) = b.z {
+        p[2] = rng.range(z[0], z[1]);
+    }
+    let o = if robot.kind.rigid() {
+        [rng.range(-20.0, 20.0), rng.range(-20.0, 20.0), rng.range(-30.0, 30.0)]
+    } else {
+        [0.0; 3]
+    };
+    Pose { position: p, orientation_deg: o }
+}
+
+/// Returns (poses compared, poses skipped near a minor zero set).
+fn sign_vs_lp(robot: &Robot, poses: usize, rng: &mut Rng) -> (usize, usize) {
+    let set = MinorSet::new(robot.cable_count(), robot.dof()).unwrap();
+    let (mut compared, mut skipped) = (0, 0);
+    for _ in 0..poses {
+        let pose = random_pose(robot, rng);
+        let Ok(a) = structure_matrix(robot, &pose) else { continue };
+        let st = sign_test(&a, &set);
+        if st.min_relative_minor < NEAR_ZERO {
+            skipped += 1;
+            continue;
+        }
+        let lp = lp_closed(&a).unwrap();
+        assert_eq!(st.closed, lp, "{}: sign test {} vs LP {lp} at {pose:?}", robot.name, st.closed);
+        compared += 1;
+    }
+    (compared, skipped)
+}
+
+#[test]
+fn sign_test_agrees_with_lp_on_10000_poses() {
+    let mut rng = Rng(2024);
+    let mut compared = 0;
+    for name in BUILTIN_NAMES {
+        let r = builtin(name).unwrap();
+        compared += sign_vs_lp(&r, 700, &mut rng).0;
+    }
+    for i in 0..20 {
+        let r = if i % 2 == 0 {
+            random_spatial(&mut rng, 7 + i % 3)
+        } else {
+            random_planar(&mut rng, 4 + i % 2)
+        };
+        compared += sign_vs_lp(&r, 300, &mut rng).0;
+    }
+    assert!(compared >= 10_000, "only {compared} poses compared");
+}
+
+proptest! {
+    #![proptest_config(ProptestConfig::with_cases(48))]
+
+    /// For m > n+1 the union of the sub-robots' sign tests equals the full robot's LP verdict
+    /// away from minor zero sets (Carathéodory).
+    #[test]
+    fn union_of_sub_robots_is_the_full_workspace(seed in any::<u64>(), m in 8usize..=10, planar in any::<bool>()) {
+        let mut rng = Rng(seed);
+        let r = if planar { random_planar(&mut rng, m - 3) } else { random_spatial(&mut rng, m) };
+        sign_vs_lp(&r, 40, &mut rng);
+    }
+
+    /// Lemma I (τ_ii = 0 at the optimum) and the theorem (every fundamental wrench balanced iff
+    /// wrench-closed), against the LP.
+    #[test]
+    fn fundamental_wrenches_decide_closure(seed in any::<u64>(), which in 0usize..4) {
+        let mut rng = Rng(seed);
+        let r = match which {
+            0 => builtin("kntu8").unwrap(),
+            1 => builtin("ipanema1").unwrap(),
+            2 => random_spatial(&mut rng, 8),
+            _ => random_planar(&mut rng, 4),
+        };
+        let set = MinorSet::new(r.cable_count(), r.dof()).unwrap();
+        let pose = random_pose(&r, &mut rng);
+        let Ok(a) = structure_matrix(&r, &pose) else { return Ok(()) };
+        if sign_test(&a, &set).min_relative_minor < 1e-6 {
+            return Ok(()); // too close to the boundary for the solvers' tolerances
+        }
+        let cols = fundamental_analysis(&a).unwrap();
+        for (i, c) in cols.iter().enumerate() {
+            if let Some(tau) = c {
+                prop_assert!(tau[i].abs() < 1e-5, "tau_{}{} = {}", i, i, tau[i]);
+            }
+        }
+        let theorem = rank(&a) == a.nrows() && cols.iter().all(|c| c.is_some());
+        prop_assert_eq!(theorem, lp_closed(&a).unwrap());
+    }
+
+    /// Random spatial (7, 8, 9 cables) and planar (4, 5 cables) robots: the traced slice agrees
+    /// with the LP (disagreements only within 2× tolerance of the boundary) and every vertex lies
+    /// on its curve.
+    #[test]
+    fn random_slices_agree_with_lp(seed in any::<u64>(), config in 0usize..5) {
+        let mut rng = Rng(seed);
+        let (r, mut spec) = match config {
+            0..=2 => (random_spatial(&mut rng, 7 + config), SliceSpec::z(rng.range(-0.3, 0.3))),
+            _ => (random_planar(&mut rng, config + 1), SliceSpec::planar()),
+        };
+        spec.orientation_deg = if r.kind.dim() == 3 {
+            [rng.range(-10.0, 10.0), rng.range(-10.0, 10.0), rng.range(-20.0, 20.0)]
+        } else {
+            [0.0, 0.0, rng.range(-30.0, 30.0)]
+        };
+        let s = compute_slice(&r, &spec).unwrap();
+        let rep = verify(&r, spec.orientation_deg, &s, 300, seed).unwrap();
+        prop_assert!(rep.passed(), "{} disagreements; worst {:e} m (seed {})",
+            rep.disagreements.len(),
+            rep.disagreements.iter().map(|d| d.distance).fold(0.0, f64::max), seed);
+        assert_residuals(&r, &s);
+    }
+}
