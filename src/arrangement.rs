@@ -292,11 +292,19 @@ fn interior_samples(points: &[[f64; 2]], p: &Poly2, tol: f64) -> Vec<[f64; 2]> {
         .collect()
 }
 
-fn locate(points: &[[f64; 2]], seg: usize, p: [f64; 2]) -> (usize, f64) {
-    // The refined point may have moved a few segments from the pair that found it: search the
-    // whole branch for the closest segment.
-    let lo = 0;
-    let hi = points.len() - 1;
+fn locate(points: &[[f64; 2]], seg: usize, p: [f64; 2], tol: f64) -> (usize, f64) {
+    // The refined point may have moved a few segments from the pair that found it: search a
+    // window around it, and the whole branch if the point is not on the window's polyline.
+    let near = locate_in(points, seg.saturating_sub(16), (seg + 17).min(points.len() - 1), p);
+    if near.0 <= 2.0 * tol + 1e-12 {
+        return (near.1, near.2);
+    }
+    let all = locate_in(points, 0, points.len() - 1, p);
+    (all.1, all.2)
+}
+
+fn locate_in(points: &[[f64; 2]], lo: usize, hi: usize, p: [f64; 2]) -> (f64, usize, f64) {
+    let seg = lo;
     let mut best = (f64::INFINITY, seg, 0.0);
     for k in lo..hi {
         let (a, b) = (points[k], points[k + 1]);
@@ -312,7 +320,7 @@ fn locate(points: &[[f64; 2]], seg: usize, p: [f64; 2]) -> (usize, f64) {
             best = (d, k, t);
         }
     }
-    (best.1, best.2)
+    best
 }
 
 /// Builds the arrangement and the regions.
@@ -488,14 +496,17 @@ pub fn build(
     // 3. Vertices: intersections, branch ends, box corners; merged when within MERGE_EPS.
     let mut verts = Vertices { pts: Vec::new() };
     let mut splits: Vec<Vec<Vec<Split>>> = branches.iter().map(|b| vec![Vec::new(); b.len()]).collect();
-    let mut intersections = Vec::with_capacity(hits.len());
+    let mut intersections: Vec<Intersection> = Vec::with_capacity(hits.len());
+    let mut reported: std::collections::HashMap<(usize, usize), Vec<usize>> = Default::default();
     for h in &hits {
         let v = verts.add(h.2);
         // One reported intersection per pair of minors and point.
-        let reported = intersections
+        let same_pair = reported.entry((h.0, h.1)).or_default();
+        if !same_pair
             .iter()
-            .any(|i: &Intersection| i.minors == [h.0, h.1] && dist(i.point, h.2) <= MERGE_EPS);
-        if !reported {
+            .any(|&i: &usize| dist(intersections[i].point, h.2) <= MERGE_EPS)
+        {
+            same_pair.push(intersections.len());
             intersections.push(Intersection {
                 minors: [h.0, h.1],
                 point: h.2,
@@ -504,7 +515,7 @@ pub fn build(
             });
         }
         for (k, (bi, seg)) in [(h.0, h.3), (h.1, h.4)] {
-            let (s, t) = locate(&branches[k][bi].points, seg, h.2);
+            let (s, t) = locate(&branches[k][bi].points, seg, h.2, tol);
             splits[k][bi].push(Split {
                 seg: s,
                 t,
@@ -708,6 +719,9 @@ pub fn build(
     let nsub = set.sub_robots.len();
     let mut signs_p = vec![0i8; nm];
     let mut signs_m = vec![0i8; nm];
+    let mut on_list: Vec<usize> = Vec::new();
+    let mut mark = vec![0usize; nsub];
+    let mut stamp = 0usize;
     for arc in arcs.iter_mut() {
         let n = arc.points.len();
         let mut inward = [0.0, 0.0];
@@ -733,7 +747,16 @@ pub fn build(
                 (m, None, true)
             }
         };
+        on_list.clear();
         for j in 0..nm {
+            let f = polys[j].eval(probe[0], probe[1]);
+            // |∇F| ≤ 30 for a cubic normalized to unit coefficients on the unit box, so a value
+            // above this is never within ON_EPS of its curve.
+            if f.abs() > 30.0 * ON_EPS {
+                signs_p[j] = sign_of(f);
+                signs_m[j] = signs_p[j];
+                continue;
+            }
             let (f, fu, fv) = polys[j].grad(probe[0], probe[1]);
             let g = norm2(fu, fv);
             let on = g > 0.0 && f.abs() <= ON_EPS * g || (g == 0.0 && f == 0.0);
@@ -744,55 +767,59 @@ pub fn build(
                 let s = sign_of(fu * nrm[0] + fv * nrm[1]);
                 signs_p[j] = s;
                 signs_m[j] = -s;
+                on_list.push(j);
             } else {
                 signs_p[j] = sign_of(f);
                 signs_m[j] = signs_p[j];
             }
         }
-        let closed: Vec<(bool, bool)> = set
-            .sub_robots
-            .iter()
-            .map(|s| {
-                (
-                    s.closed_by_signs(|k| signs_p[k]),
-                    s.closed_by_signs(|k| signs_m[k]),
-                )
-            })
-            .collect();
-        let w_p = closed.iter().any(|c| c.0);
-        let w_m = closed.iter().any(|c| c.1);
+        stamp += 1;
         let mut sides = Vec::new();
+        let closed_p = |s: usize| set.sub_robots[s].closed_by_signs(|k| signs_p[k]);
+        let closed_m = |s: usize| set.sub_robots[s].closed_by_signs(|k| signs_m[k]);
         match normal {
             Some(_) => {
-                // Owner on the + side: region on the left iff + is left.
-                if w_p != w_m {
-                    sides.push((0, if w_p { left } else { !left }));
-                }
-                for (s, c) in closed.iter().enumerate() {
-                    if c.0 != c.1 {
-                        sides.push((1 + s, if c.0 { left } else { !left }));
+                // Only sub-robots using a minor that vanishes on the arc can differ across it.
+                let (mut any_p, mut any_m) = (false, false);
+                for &j in &on_list {
+                    for &sr in &set.minor_sub_robots[j] {
+                        if mark[sr] == stamp {
+                            continue;
+                        }
+                        mark[sr] = stamp;
+                        let (cp, cm) = (closed_p(sr), closed_m(sr));
+                        any_p |= cp;
+                        any_m |= cm;
+                        if cp != cm {
+                            sides.push((1 + sr, if cp { left } else { !left }));
+                        }
                     }
+                }
+                // The union: the other sub-robots are the same on both sides.
+                if !(any_p && any_m) {
+                    let common = (0..nsub).any(|sr| mark[sr] != stamp && closed_p(sr));
+                    let (w_p, w_m) = (any_p || common, any_m || common);
+                    if w_p != w_m {
+                        sides.push((0, if w_p { left } else { !left }));
+                    }
+                }
+                if want_faces {
+                    let cp = (0..nsub).filter(|&sr| closed_p(sr)).count();
+                    let cm = (0..nsub).filter(|&sr| closed_m(sr)).count();
+                    arc.counts = if left { [cp, cm] } else { [cm, cp] };
                 }
             }
             None => {
-                if w_p {
+                let inside: Vec<usize> = (0..nsub).filter(|&sr| closed_p(sr)).collect();
+                if !inside.is_empty() {
                     sides.push((0, true));
                 }
-                for (s, c) in closed.iter().enumerate() {
-                    if c.0 {
-                        sides.push((1 + s, true));
-                    }
-                }
+                sides.extend(inside.iter().map(|&sr| (1 + sr, true)));
+                arc.counts = [inside.len(), 0];
             }
         }
+        sides.sort_unstable();
         arc.sides = sides;
-        let cp = closed.iter().filter(|c| c.0).count();
-        let cm = closed.iter().filter(|c| c.1).count();
-        arc.counts = match normal {
-            Some(_) if left => [cp, cm],
-            Some(_) => [cm, cp],
-            None => [cp, 0],
-        };
     }
 
     // 6. Loops per owner.

@@ -98,7 +98,7 @@ struct SliceCommon {
     bounds: Option<String>,
     /// Largest distance between drawn polylines and the true curves, metres
     /// (default 1e-5 × box diagonal).
-    #[arg(long)]
+    #[arg(long, allow_hyphen_values = true)]
     tolerance: Option<f64>,
 }
 
@@ -461,7 +461,22 @@ fn is_usage(e: &anyhow::Error) -> bool {
 }
 
 fn main() -> ExitCode {
-    let cli = Cli::parse();
+    let cli = match Cli::try_parse() {
+        Ok(c) => c,
+        Err(e) => {
+            use clap::error::ErrorKind;
+            if matches!(e.kind(), ErrorKind::DisplayHelp | ErrorKind::DisplayVersion)
+                || matches!(e.kind(), ErrorKind::DisplayHelpOnMissingArgumentOrSubcommand)
+            {
+                e.exit();
+            }
+            // One line: clap's message without the usage block.
+            let text = e.render().to_string();
+            let first = text.lines().next().unwrap_or("invalid arguments").trim();
+            eprintln!("{first} (see --help)");
+            return ExitCode::from(2);
+        }
+    };
     let result = match &cli.command {
         Command::Pose(a) => run_pose(a).map(|_| true),
         Command::Slice(a) => run_slice(a).map(|_| true),

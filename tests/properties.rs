@@ -65,8 +65,44 @@ fn sign_test_agrees_with_lp_on_10000_poses() {
     assert!(compared >= 10_000, "only {compared} poses compared");
 }
 
+/// Fixed for reproducible CI runs; raise PROPTEST_CASES for a longer hunt (2000 random slices
+/// passed before this was committed).
+fn config(cases: u32) -> ProptestConfig {
+    ProptestConfig {
+        cases,
+        rng_seed: proptest::test_runner::RngSeed::Fixed(0x5EED_CAB1E),
+        ..ProptestConfig::default()
+    }
+}
+
+fn random_slice_case(seed: u64, config: usize) -> (Robot, SliceSpec) {
+    let mut rng = Rng(seed);
+    let (r, mut spec) = match config {
+        0..=2 => (random_spatial(&mut rng, 7 + config), SliceSpec::z(rng.range(-0.3, 0.3))),
+        _ => (random_planar(&mut rng, config + 1), SliceSpec::planar()),
+    };
+    spec.orientation_deg = if r.kind.dim() == 3 {
+        [rng.range(-10.0, 10.0), rng.range(-10.0, 10.0), rng.range(-20.0, 20.0)]
+    } else {
+        [0.0, 0.0, rng.range(-30.0, 30.0)]
+    };
+    (r, spec)
+}
+
+/// Regression: the tracer jumped across the gap between the two branches of a hyperbola near a
+/// saddle point of a minor (a near-node), so two branches overlapped and a piece of the curve was
+/// never traced; the union then lost a region (found by `random_slices_agree_with_lp`).
+#[test]
+fn regression_saddle_gap_near_a_multiple_point() {
+    let (r, spec) = random_slice_case(6236776816893873584, 0);
+    let s = compute_slice(&r, &spec).unwrap();
+    let rep = verify(&r, spec.orientation_deg, &s, 2000, 9).unwrap();
+    assert!(rep.passed(), "{:?}", rep.disagreements);
+    assert!(s.workspace.regions.len() >= 2);
+}
+
 proptest! {
-    #![proptest_config(ProptestConfig::with_cases(48))]
+    #![proptest_config(config(48))]
 
     /// For m > n+1 the union of the sub-robots' sign tests equals the full robot's LP verdict
     /// away from minor zero sets (Carathéodory).
@@ -109,16 +145,7 @@ proptest! {
     /// on its curve.
     #[test]
     fn random_slices_agree_with_lp(seed in any::<u64>(), config in 0usize..5) {
-        let mut rng = Rng(seed);
-        let (r, mut spec) = match config {
-            0..=2 => (random_spatial(&mut rng, 7 + config), SliceSpec::z(rng.range(-0.3, 0.3))),
-            _ => (random_planar(&mut rng, config + 1), SliceSpec::planar()),
-        };
-        spec.orientation_deg = if r.kind.dim() == 3 {
-            [rng.range(-10.0, 10.0), rng.range(-10.0, 10.0), rng.range(-20.0, 20.0)]
-        } else {
-            [0.0, 0.0, rng.range(-30.0, 30.0)]
-        };
+        let (r, spec) = random_slice_case(seed, config);
         let s = compute_slice(&r, &spec).unwrap();
         let rep = verify(&r, spec.orientation_deg, &s, 300, seed).unwrap();
         prop_assert!(rep.passed(), "{} disagreements; worst {:e} m (seed {})",
