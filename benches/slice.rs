@@ -4,17 +4,32 @@ use criterion::{criterion_group, criterion_main, Criterion};
 use std::hint::black_box;
 
 fn bench(c: &mut Criterion) {
-    let cube10 = Robot::from_toml_str(include_str!("../examples/robots/cube10.toml"), "cube10").unwrap();
+    let cube10 =
+        Robot::from_toml_str(include_str!("../examples/robots/cube10.toml"), "cube10").unwrap();
     let cases = [
-        ("kntu8 z=-0.05", builtin("kntu8").unwrap(), SliceSpec::z(-0.05)),
-        ("ipanema1 z=1", builtin("ipanema1").unwrap(), SliceSpec::z(1.0)),
-        ("kntu-planar", builtin("kntu-planar").unwrap(), SliceSpec::planar()),
+        (
+            "kntu8 z=-0.05",
+            builtin("kntu8").unwrap(),
+            SliceSpec::z(-0.05),
+        ),
+        (
+            "ipanema1 z=1",
+            builtin("ipanema1").unwrap(),
+            SliceSpec::z(1.0),
+        ),
+        (
+            "kntu-planar",
+            builtin("kntu-planar").unwrap(),
+            SliceSpec::planar(),
+        ),
         ("cube10 z=-0.05 (210 minors)", cube10, SliceSpec::z(-0.05)),
     ];
     let mut g = c.benchmark_group("slice");
     g.sample_size(30);
     for (name, robot, spec) in &cases {
-        g.bench_function(*name, |b| b.iter(|| compute_slice(black_box(robot), spec).unwrap()));
+        g.bench_function(*name, |b| {
+            b.iter(|| compute_slice(black_box(robot), spec).unwrap())
+        });
     }
     g.finish();
 }

@@ -181,7 +181,8 @@ fn refine_pair(f: &Poly2, g: &Poly2, x: [f64; 2], reach: f64) -> Option<[f64; 2]
     let (_, au, av) = f.grad(y[0], y[1]);
     let (_, bu, bv) = g.grad(y[0], y[1]);
     let transversal = (au * bv - av * bu).abs() > TRANSVERSAL * norm2(au, av) * norm2(bu, bv);
-    (transversal && curve_distance(f, y) <= ON_CURVE && curve_distance(g, y) <= ON_CURVE).then_some(y)
+    (transversal && curve_distance(f, y) <= ON_CURVE && curve_distance(g, y) <= ON_CURVE)
+        .then_some(y)
 }
 
 fn seg_intersect(a: [f64; 2], b: [f64; 2], c: [f64; 2], d: [f64; 2]) -> Option<[f64; 2]> {
@@ -210,7 +211,10 @@ fn seg_seg_distance(a: [f64; 2], b: [f64; 2], c: [f64; 2], d: [f64; 2]) -> f64 {
         };
         dist(p, [s0[0] + t * v[0], s0[1] + t * v[1]])
     };
-    psd(a, c, d).min(psd(b, c, d)).min(psd(c, a, b)).min(psd(d, a, b))
+    psd(a, c, d)
+        .min(psd(b, c, d))
+        .min(psd(c, a, b))
+        .min(psd(d, a, b))
 }
 
 struct Seg {
@@ -295,7 +299,12 @@ fn interior_samples(points: &[[f64; 2]], p: &Poly2, tol: f64) -> Vec<[f64; 2]> {
 fn locate(points: &[[f64; 2]], seg: usize, p: [f64; 2], tol: f64) -> (usize, f64) {
     // The refined point may have moved a few segments from the pair that found it: search a
     // window around it, and the whole branch if the point is not on the window's polyline.
-    let near = locate_in(points, seg.saturating_sub(16), (seg + 17).min(points.len() - 1), p);
+    let near = locate_in(
+        points,
+        seg.saturating_sub(16),
+        (seg + 17).min(points.len() - 1),
+        p,
+    );
     if near.0 <= 2.0 * tol + 1e-12 {
         return (near.1, near.2);
     }
@@ -360,7 +369,9 @@ pub fn build(
                 if polys[k].max_coefficient() == 0.0 {
                     continue;
                 }
-                if samples.iter().all(|&q| curve_distance(&polys[k], q) <= ON_EPS)
+                if samples
+                    .iter()
+                    .all(|&q| curve_distance(&polys[k], q) <= ON_EPS)
                     && branches[k].iter().any(|bk| !bk.points.is_empty())
                 {
                     keep[l][bi] = false;
@@ -442,11 +453,10 @@ pub fn build(
                         if seg_seg_distance(a0, a1, b0, b1) > pad {
                             continue;
                         }
-                        let g = [
+                        [
                             (a0[0] + a1[0] + b0[0] + b1[0]) / 4.0,
                             (a0[1] + a1[1] + b0[1] + b1[1]) / 4.0,
-                        ];
-                        g
+                        ]
                     }
                 };
                 let refined = if sa.minor == sb.minor {
@@ -457,8 +467,10 @@ pub fn build(
                         // At a singular point of one curve the pair's Jacobian is singular:
                         // find the node and check that the other curve passes through it.
                         [(fa, fb), (fb, fa)].into_iter().find_map(|(f, g)| {
-                            find_node(f, guess, reach)
-                                .filter(|&x| g.eval(x[0], x[1]).abs() <= 1e-13 || curve_distance(g, x) <= ON_CURVE)
+                            find_node(f, guess, reach).filter(|&x| {
+                                g.eval(x[0], x[1]).abs() <= 1e-13
+                                    || curve_distance(g, x) <= ON_CURVE
+                            })
                         })
                     })
                 };
@@ -495,7 +507,8 @@ pub fn build(
 
     // 3. Vertices: intersections, branch ends, box corners; merged when within MERGE_EPS.
     let mut verts = Vertices { pts: Vec::new() };
-    let mut splits: Vec<Vec<Vec<Split>>> = branches.iter().map(|b| vec![Vec::new(); b.len()]).collect();
+    let mut splits: Vec<Vec<Vec<Split>>> =
+        branches.iter().map(|b| vec![Vec::new(); b.len()]).collect();
     let mut intersections: Vec<Intersection> = Vec::with_capacity(hits.len());
     let mut reported: std::collections::HashMap<(usize, usize), Vec<usize>> = Default::default();
     for h in &hits {
@@ -600,8 +613,8 @@ pub fn build(
                 }
                 // A lone end: attach to the nearest other vertex within 10·tol.
                 let mut best = (10.0 * tol, None);
-                for j in 0..np {
-                    if rep[j] == j && j != s.vertex {
+                for (j, &r) in rep.iter().enumerate() {
+                    if r == j && j != s.vertex {
                         let d = dist(p, verts.pts[j]);
                         if d < best.0 {
                             best = (d, Some(j));
@@ -627,7 +640,11 @@ pub fn build(
                 continue;
             }
             let mut ss = splits[k][bi].clone();
-            ss.sort_by(|a, b| (a.seg, a.t).partial_cmp(&(b.seg, b.t)).unwrap_or(std::cmp::Ordering::Equal));
+            ss.sort_by(|a, b| {
+                (a.seg, a.t)
+                    .partial_cmp(&(b.seg, b.t))
+                    .unwrap_or(std::cmp::Ordering::Equal)
+            });
             let pts = &b.points;
             let piece = |s0: &Split, s1: &Split, wrap: bool| -> Vec<[f64; 2]> {
                 let mut out = vec![vpos(s0.vertex)];
@@ -730,19 +747,28 @@ pub fn build(
                 let q = if n >= 3 {
                     arc.points[n / 2]
                 } else {
-                    let m = [(arc.points[0][0] + arc.points[1][0]) / 2.0, (arc.points[0][1] + arc.points[1][1]) / 2.0];
+                    let m = [
+                        (arc.points[0][0] + arc.points[1][0]) / 2.0,
+                        (arc.points[0][1] + arc.points[1][1]) / 2.0,
+                    ];
                     project(&polys[k], m, 1.0).unwrap_or(m)
                 };
                 let (_, fu, fv) = polys[k].grad(q[0], q[1]);
                 let g = norm2(fu, fv).max(f64::MIN_POSITIVE);
                 let i = if n >= 3 { n / 2 } else { 1 };
-                let t = [arc.points[i][0] - arc.points[i - 1][0], arc.points[i][1] - arc.points[i - 1][1]];
+                let t = [
+                    arc.points[i][0] - arc.points[i - 1][0],
+                    arc.points[i][1] - arc.points[i - 1][1],
+                ];
                 // + side is along ∇F; is it the left of the stored direction?
                 let left_dot = -t[1] * fu + t[0] * fv;
                 (q, Some([fu / g, fv / g]), left_dot > 0.0)
             }
             ArcLabel::Box(side) => {
-                let m = [(arc.points[0][0] + arc.points[1][0]) / 2.0, (arc.points[0][1] + arc.points[1][1]) / 2.0];
+                let m = [
+                    (arc.points[0][0] + arc.points[1][0]) / 2.0,
+                    (arc.points[0][1] + arc.points[1][1]) / 2.0,
+                ];
                 inward = side_inward(side);
                 (m, None, true)
             }
@@ -1032,7 +1058,11 @@ fn directed_points(arcs: &[RawArc], d: (usize, bool)) -> Vec<[f64; 2]> {
 }
 
 /// Every loop of the directed arcs with its signed area.
-fn loops_of(arcs: &[RawArc], dirs: &[(usize, bool)], polys: &[Poly2]) -> Vec<(Vec<(usize, bool)>, f64)> {
+fn loops_of(
+    arcs: &[RawArc],
+    dirs: &[(usize, bool)],
+    polys: &[Poly2],
+) -> Vec<(Vec<(usize, bool)>, f64)> {
     trace_loops(arcs, dirs)
         .into_iter()
         .map(|lp| {
@@ -1090,7 +1120,11 @@ fn chain(arcs: &[RawArc], dirs: &[(usize, bool)], polys: &[Poly2]) -> Regions {
         }
         let area = loop_area(&la, polys);
         if area.abs() > 1e-14 {
-            built.push(Loop { arcs: la, area, corners });
+            built.push(Loop {
+                arcs: la,
+                area,
+                corners,
+            });
         }
     }
     let mut outers: Vec<Loop> = Vec::new();
@@ -1110,12 +1144,16 @@ fn chain(arcs: &[RawArc], dirs: &[(usize, bool)], polys: &[Poly2]) -> Regions {
             area: o.area,
         })
         .collect();
-    let mut corners: Vec<([f64; 2], [usize; 2])> = outers.iter().flat_map(|o| o.corners.clone()).collect();
+    let mut corners: Vec<([f64; 2], [usize; 2])> =
+        outers.iter().flat_map(|o| o.corners.clone()).collect();
     for h in holes {
         let probe = h.arcs[0].points[h.arcs[0].points.len() / 2];
         let mut best: Option<(f64, usize)> = None;
         for (i, o) in outers.iter().enumerate() {
-            if o.area > -h.area && point_in_loop(&o.arcs, probe) && best.is_none_or(|b| o.area < b.0) {
+            if o.area > -h.area
+                && point_in_loop(&o.arcs, probe)
+                && best.is_none_or(|b| o.area < b.0)
+            {
                 best = Some((o.area, i));
             }
         }
@@ -1131,10 +1169,18 @@ fn chain(arcs: &[RawArc], dirs: &[(usize, bool)], polys: &[Poly2]) -> Regions {
             r.outer
                 .iter()
                 .flat_map(|a| a.points.iter())
-                .fold([f64::INFINITY; 2], |m, p| if (p[0], p[1]) < (m[0], m[1]) { *p } else { m })
+                .fold([f64::INFINITY; 2], |m, p| {
+                    if (p[0], p[1]) < (m[0], m[1]) {
+                        *p
+                    } else {
+                        m
+                    }
+                })
         };
         let (ka, kb) = (k(a), k(b));
-        (ka[0], ka[1]).partial_cmp(&(kb[0], kb[1])).unwrap_or(std::cmp::Ordering::Equal)
+        (ka[0], ka[1])
+            .partial_cmp(&(kb[0], kb[1]))
+            .unwrap_or(std::cmp::Ordering::Equal)
     });
     let area = regions.iter().map(|r| r.area).sum();
     Regions {

@@ -83,7 +83,13 @@ pub fn sign_test(a: &DMatrix<f64>, set: &MinorSet) -> SignTest {
         .minors
         .iter()
         .zip(&values)
-        .map(|(k, v)| v.abs() / k.iter().map(|&c| norms[c]).product::<f64>().max(f64::MIN_POSITIVE))
+        .map(|(k, v)| {
+            v.abs()
+                / k.iter()
+                    .map(|&c| norms[c])
+                    .product::<f64>()
+                    .max(f64::MIN_POSITIVE)
+        })
         .fold(f64::INFINITY, f64::min);
     debug_assert_eq!(n, set.n);
     let sub_robot = set.closing_sub_robot(&values);
@@ -439,7 +445,9 @@ pub fn analyze_pose(
             .sub_robot
             .map(|s| set.sub_robots[s].cables.iter().map(|c| c + 1).collect()),
         min_relative_minor: st.min_relative_minor,
-        structure_matrix: (0..n).map(|r| (0..m).map(|j| a[(r, j)]).collect()).collect(),
+        structure_matrix: (0..n)
+            .map(|r| (0..m).map(|j| a[(r, j)]).collect())
+            .collect(),
         fundamental: Fundamental {
             t_star,
             all_balanced: unbalanced.is_empty() && rk == n,
@@ -483,11 +491,18 @@ mod tests {
     fn tension_balances_gravity_at_ipanema_centre() {
         let r = builtin("ipanema1").unwrap();
         let a = structure_matrix(&r, &Pose::at([0.0, 0.0, 1.0])).unwrap();
-        let limits: Vec<_> = r.cables.iter().map(|c| (c.force_min.unwrap_or(0.0), c.force_max)).collect();
+        let limits: Vec<_> = r
+            .cables
+            .iter()
+            .map(|c| (c.force_min.unwrap_or(0.0), c.force_max))
+            .collect();
         let t = tension_distribution(&a, &[0.0, 0.0, -98.1, 0.0, 0.0, 0.0], &limits).unwrap();
         assert!(t.feasible, "{t:?}");
         assert!(t.residual < 1e-5);
-        assert!(t.forces.iter().all(|&f| (-1e-6..=720.0 + 1e-6).contains(&f)));
+        assert!(t
+            .forces
+            .iter()
+            .all(|&f| (-1e-6..=720.0 + 1e-6).contains(&f)));
         let t = tension_distribution(&a, &[0.0, 0.0, -1e6, 0.0, 0.0, 0.0], &limits).unwrap();
         assert!(!t.feasible && t.residual > 1.0);
     }

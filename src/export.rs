@@ -151,7 +151,11 @@ fn region_json(r: &Region) -> RegionJson {
     RegionJson {
         area: r.area,
         outer: r.outer.iter().map(arc_json).collect(),
-        holes: r.holes.iter().map(|h| h.iter().map(arc_json).collect()).collect(),
+        holes: r
+            .holes
+            .iter()
+            .map(|h| h.iter().map(arc_json).collect())
+            .collect(),
     }
 }
 
@@ -264,7 +268,12 @@ pub fn palette(i: usize, n: usize) -> String {
 fn count_colour(c: usize, max: usize) -> String {
     let t = if max == 0 { 0.0 } else { c as f64 / max as f64 };
     let lerp = |a: f64, b: f64| (a + (b - a) * t).round() as u8;
-    format!("#{:02x}{:02x}{:02x}", lerp(255.0, 8.0), lerp(255.0, 48.0), lerp(255.0, 107.0))
+    format!(
+        "#{:02x}{:02x}{:02x}",
+        lerp(255.0, 8.0),
+        lerp(255.0, 48.0),
+        lerp(255.0, 107.0)
+    )
 }
 
 struct Panel {
@@ -416,7 +425,10 @@ fn axes(pn: &Panel, names: [&str; 2]) -> Group {
 /// `count`, every face coloured by how many sub-robots contain it).
 pub fn write_slice_svg(s: &SliceResult, mut w: impl Write, opts: SvgOptions) -> io::Result<()> {
     let names = [AXIS_NAMES[s.axes[0]], AXIS_NAMES[s.axes[1]]];
-    let span = [s.bounds[0][1] - s.bounds[0][0], s.bounds[1][1] - s.bounds[1][0]];
+    let span = [
+        s.bounds[0][1] - s.bounds[0][0],
+        s.bounds[1][1] - s.bounds[1][0],
+    ];
     let side = 420.0;
     let k = side / span[0].max(span[1]);
     let (pw, ph) = (span[0] * k, span[1] * k);
@@ -534,7 +546,9 @@ pub fn write_slice_svg(s: &SliceResult, mut w: impl Write, opts: SvgOptions) -> 
         }
         doc = doc.add(g);
         // Count legend.
-        let mut lg = Group::new().set("font-family", "sans-serif").set("font-size", 11);
+        let mut lg = Group::new()
+            .set("font-family", "sans-serif")
+            .set("font-size", 11);
         for c in 0..=max {
             let x = pb.x0 + c as f64 * 34.0;
             let y = pb.y0 + ph + 44.0;
@@ -548,7 +562,11 @@ pub fn write_slice_svg(s: &SliceResult, mut w: impl Write, opts: SvgOptions) -> 
                         .set("fill", count_colour(c, max))
                         .set("stroke", "#666"),
                 )
-                .add(Text::new(format!("{c}")).set("x", r2(x + 16.0)).set("y", r2(y + 10.0)));
+                .add(
+                    Text::new(format!("{c}"))
+                        .set("x", r2(x + 16.0))
+                        .set("y", r2(y + 10.0)),
+                );
         }
         doc = doc.add(lg);
     } else {
@@ -573,7 +591,9 @@ pub fn write_slice_svg(s: &SliceResult, mut w: impl Write, opts: SvgOptions) -> 
     doc = doc.add(dots);
     doc = doc.add(axes(&pa, names)).add(axes(&pb, names));
     // Legend of sub-robots.
-    let mut lg = Group::new().set("font-family", "sans-serif").set("font-size", 11);
+    let mut lg = Group::new()
+        .set("font-family", "sans-serif")
+        .set("font-size", 11);
     for (i, r) in s.sub_robots.iter().enumerate() {
         let (row, col) = (i / 4, i % 4);
         let x = pa.x0 + col as f64 * 120.0;
@@ -596,7 +616,11 @@ pub fn write_slice_svg(s: &SliceResult, mut w: impl Write, opts: SvgOptions) -> 
                     .set("stroke", palette(i, nsub))
                     .set("stroke-width", 3),
             )
-            .add(Text::new(label).set("x", r2(x + 20.0)).set("y", r2(y + 10.0)));
+            .add(
+                Text::new(label)
+                    .set("x", r2(x + 20.0))
+                    .set("y", r2(y + 10.0)),
+            );
     }
     doc = doc.add(lg);
     svg::write(&mut w, &doc)?;
@@ -616,7 +640,10 @@ pub fn write_atomic(
     if let Some(dir) = path.parent().filter(|d| !d.as_os_str().is_empty()) {
         std::fs::create_dir_all(dir).map_err(err)?;
     }
-    let name = path.file_name().map(|n| n.to_string_lossy().to_string()).unwrap_or_default();
+    let name = path
+        .file_name()
+        .map(|n| n.to_string_lossy().to_string())
+        .unwrap_or_default();
     let tmp: PathBuf = path.with_file_name(format!(".{name}.tmp{}", std::process::id()));
     let result = (|| {
         let f = std::fs::File::create(&tmp)?;

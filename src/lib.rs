@@ -33,16 +33,18 @@
 //! assert!(report.fundamental.unbalanced.is_empty());
 //! ```
 #![warn(missing_docs)]
+// `!(x > 0.0)` is deliberate throughout: it is true for NaN as well, which must be refused too.
+#![allow(clippy::neg_cmp_op_on_partial_ord)]
 
-pub mod robot;
+pub mod arrangement;
+pub mod closure;
+pub mod export;
 pub mod kinematics;
 pub mod minors;
-pub mod closure;
-pub mod trace;
-pub mod arrangement;
+pub mod robot;
 pub mod slice;
+pub mod trace;
 pub mod verify;
-pub mod export;
 
 pub use arrangement::{Arc, ArcLabel, BoxSide, Region, Regions};
 pub use closure::{
@@ -55,7 +57,9 @@ pub use export::{
 };
 pub use kinematics::{structure_matrix, Frame, KinematicsError, Pose};
 pub use minors::{MinorSet, MinorsError, PlaneMap, Poly2, SlicePolys, SubRobot};
-pub use robot::{builtin, Bounds, Cable, Robot, RobotError, RobotKind, BUILTIN_NAMES, DEFAULT_ROBOT};
+pub use robot::{
+    builtin, Bounds, Cable, Robot, RobotError, RobotKind, BUILTIN_NAMES, DEFAULT_ROBOT,
+};
 pub use slice::{
     compute_slice, MinorCurve, SliceError, SliceIntersection, SliceResult, SliceSpec, SliceStats,
     SubRobotRegion, AXIS_NAMES, DEFAULT_TOLERANCE_FRACTION,

@@ -40,9 +40,11 @@ cdpr-boundary slice --robot kntu-planar --orientation 15 --count\n  \
 cdpr-boundary slice --robot my_robot.toml --x 0.1 --bounds -1,1,0,2 --tolerance 1e-6")]
     Slice(SliceArgs),
     /// Checks a slice against the closure LP at random points.
-    #[command(after_help = "Exit status: 0 when every disagreement lies within 2x the tolerance of the \
+    #[command(
+        after_help = "Exit status: 0 when every disagreement lies within 2x the tolerance of the \
 traced boundary, 1 otherwise, 2 on bad input.\n\nExamples:\n  cdpr-boundary verify --z -0.05\n  \
-cdpr-boundary verify --robot ipanema1 --z 1 --samples 100000 --seed 7")]
+cdpr-boundary verify --robot ipanema1 --z 1 --samples 100000 --seed 7"
+    )]
     Verify(VerifyArgs),
     /// Lists the built-in robots, or prints one as TOML.
     Robots {
@@ -136,7 +138,8 @@ struct Usage(String);
 
 fn parse_list(what: &str, s: &str, counts: &[usize]) -> Result<Vec<f64>> {
     let vals: Result<Vec<f64>, _> = s.split(',').map(|t| t.trim().parse::<f64>()).collect();
-    let vals = vals.map_err(|_| Usage(format!("--{what} {s:?}: expected comma-separated numbers")))?;
+    let vals =
+        vals.map_err(|_| Usage(format!("--{what} {s:?}: expected comma-separated numbers")))?;
     if !counts.contains(&vals.len()) {
         let want: Vec<String> = counts.iter().map(|c| c.to_string()).collect();
         bail!(Usage(format!(
@@ -182,7 +185,10 @@ fn spec(robot: &Robot, c: &SliceCommon, faces: bool) -> Result<SliceSpec> {
     };
     if let Some((a, v)) = fixed {
         if !v.is_finite() {
-            bail!(Usage(format!("--{} {v}: not a finite number", AXIS_NAMES[a])));
+            bail!(Usage(format!(
+                "--{} {v}: not a finite number",
+                AXIS_NAMES[a]
+            )));
         }
     }
     let bounds = match &c.bounds {
@@ -281,7 +287,9 @@ fn run_slice(a: &SliceArgs) -> Result<()> {
         timing: !a.no_timing,
         method: "trace",
     };
-    write_atomic(&svg_path, |w| write_slice_svg(&r, w, SvgOptions { count: a.count }))?;
+    write_atomic(&svg_path, |w| {
+        write_slice_svg(&r, w, SvgOptions { count: a.count })
+    })?;
     write_atomic(&json_path, |w| write_slice_json(&r, w, opts))?;
     println!("wrote {}", svg_path.display());
     println!("wrote {}", json_path.display());
@@ -382,7 +390,11 @@ fn run_pose(a: &PoseArgs) -> Result<()> {
         rep.closure_margin
             .map(|t| format!("{t:.6}"))
             .unwrap_or_else(|| "infeasible".into()),
-        if rep.sign_test { "closed" } else { "not closed" },
+        if rep.sign_test {
+            "closed"
+        } else {
+            "not closed"
+        },
         rep.closing_sub_robot
             .as_ref()
             .map(|c| format!(" by sub-robot {c:?}"))
@@ -398,7 +410,10 @@ fn run_pose(a: &PoseArgs) -> Result<()> {
     for row in &rep.fundamental.t_star {
         let cells: Vec<String> = row
             .iter()
-            .map(|v| v.map(|x| format!("{x:>9.4}")).unwrap_or_else(|| format!("{:>9}", "-")))
+            .map(|v| {
+                v.map(|x| format!("{x:>9.4}"))
+                    .unwrap_or_else(|| format!("{:>9}", "-"))
+            })
             .collect();
         println!("  {}", cells.join(" "));
     }
@@ -413,7 +428,10 @@ fn run_pose(a: &PoseArgs) -> Result<()> {
     if let Some(t) = &rep.tension {
         let f: Vec<String> = t.forces.iter().map(|v| format!("{v:.4}")).collect();
         if t.feasible {
-            println!("tensions balancing the wrench (least norm): [{}] N", f.join(", "));
+            println!(
+                "tensions balancing the wrench (least norm): [{}] N",
+                f.join(", ")
+            );
         } else {
             println!(
                 "the wrench cannot be balanced within the tension limits; least residual {:.6} with tensions [{}] N",
@@ -451,11 +469,17 @@ fn is_usage(e: &anyhow::Error) -> bool {
     e.chain().any(|c| {
         c.is::<Usage>()
             || c.is::<RobotError>()
-            || matches!(c.downcast_ref::<SliceError>(), Some(SliceError::Spec(_) | SliceError::Minors(_)))
+            || matches!(
+                c.downcast_ref::<SliceError>(),
+                Some(SliceError::Spec(_) | SliceError::Minors(_))
+            )
             || c.is::<cdpr_boundary::KinematicsError>()
             || matches!(
                 c.downcast_ref::<cdpr_boundary::ClosureError>(),
-                Some(cdpr_boundary::ClosureError::Wrench { .. } | cdpr_boundary::ClosureError::Kinematics(_))
+                Some(
+                    cdpr_boundary::ClosureError::Wrench { .. }
+                        | cdpr_boundary::ClosureError::Kinematics(_)
+                )
             )
     })
 }
@@ -466,7 +490,10 @@ fn main() -> ExitCode {
         Err(e) => {
             use clap::error::ErrorKind;
             if matches!(e.kind(), ErrorKind::DisplayHelp | ErrorKind::DisplayVersion)
-                || matches!(e.kind(), ErrorKind::DisplayHelpOnMissingArgumentOrSubcommand)
+                || matches!(
+                    e.kind(),
+                    ErrorKind::DisplayHelpOnMissingArgumentOrSubcommand
+                )
             {
                 e.exit();
             }

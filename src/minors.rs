@@ -495,7 +495,11 @@ impl SlicePolys {
             let p = map.world3(q[0], q[1]);
             frame.scaled_matrix_into(&p, &mut a);
             for (i, nm) in norms.iter_mut().enumerate() {
-                *nm = a[i * n..(i + 1) * n].iter().map(|x| x * x).sum::<f64>().sqrt();
+                *nm = a[i * n..(i + 1) * n]
+                    .iter()
+                    .map(|x| x * x)
+                    .sum::<f64>()
+                    .sqrt();
             }
             for (k, cols) in set.minors.iter().enumerate() {
                 values[k * nc + r] = det_columns(&a, n, cols);
@@ -545,7 +549,9 @@ mod tests {
 
     #[test]
     fn det_matches_nalgebra() {
-        let a: Vec<f64> = (0..36).map(|i| ((i * 7919) % 97) as f64 / 13.0 - 3.0).collect();
+        let a: Vec<f64> = (0..36)
+            .map(|i| ((i * 7919) % 97) as f64 / 13.0 - 3.0)
+            .collect();
         let d = det_columns(&a, 6, &[0, 1, 2, 3, 4, 5]);
         let m = DMatrix::from_column_slice(6, 6, &a);
         assert!((d - m.determinant()).abs() < 1e-9 * d.abs().max(1.0));
@@ -560,7 +566,12 @@ mod tests {
         let s = &set.sub_robots[0];
         let f: Vec<f64> = s.terms.iter().map(|&(k, sg)| sg * mv[k]).collect();
         for r in 0..3 {
-            let dot: f64 = s.cables.iter().zip(&f).map(|(&c, fj)| a[c * 3 + r] * fj).sum();
+            let dot: f64 = s
+                .cables
+                .iter()
+                .zip(&f)
+                .map(|(&c, fj)| a[c * 3 + r] * fj)
+                .sum();
             assert!(dot.abs() < 1e-9, "{dot}");
         }
     }

@@ -260,7 +260,10 @@ impl RobotFile {
                 return Err(invalid(
                     field,
                     fmt_list(v),
-                    format!("expected {dim} coordinates for kind {kind}, got {}", v.len()),
+                    format!(
+                        "expected {dim} coordinates for kind {kind}, got {}",
+                        v.len()
+                    ),
                 ));
             }
             if let Some(x) = v.iter().find(|x| !x.is_finite()) {
@@ -354,11 +357,7 @@ impl RobotFile {
                 let range = |name: &str, v: &[f64]| -> Result<[f64; 2], RobotError> {
                     let field = format!("bounds.{name}");
                     if v.len() != 2 {
-                        return Err(invalid(
-                            field,
-                            fmt_list(v),
-                            "expected [min, max]".into(),
-                        ));
+                        return Err(invalid(field, fmt_list(v), "expected [min, max]".into()));
                     }
                     if !(v[0].is_finite() && v[1].is_finite() && v[0] < v[1]) {
                         return Err(invalid(
@@ -423,7 +422,9 @@ impl Robot {
             file: file.clone(),
             source,
         })?;
-        let is_json = path.extension().is_some_and(|e| e.eq_ignore_ascii_case("json"))
+        let is_json = path
+            .extension()
+            .is_some_and(|e| e.eq_ignore_ascii_case("json"))
             || text.trim_start().starts_with('{');
         if is_json {
             Robot::from_json_str(&text, &file)
@@ -567,7 +568,10 @@ mod tests {
     fn wrong_coordinate_count_names_field() {
         let t = "name='a'\nkind='point-planar'\n[[cables]]\nbase=[0,0]\n[[cables]]\nbase=[1,0]\n[[cables]]\nbase=[0,1,2]\n";
         let e = Robot::from_toml_str(t, "f.toml").unwrap_err().to_string();
-        assert!(e.contains("f.toml") && e.contains("cables[3].base") && e.contains("[0, 1, 2]"), "{e}");
+        assert!(
+            e.contains("f.toml") && e.contains("cables[3].base") && e.contains("[0, 1, 2]"),
+            "{e}"
+        );
     }
 
     #[test]

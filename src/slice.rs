@@ -11,9 +11,9 @@
 //! decided exactly from minor signs. Not guaranteed: features smaller than `tol` (a loop of
 //! diameter below the tolerance, two intersections closer than it) may be simplified.
 
-use crate::minors::norm2;
 use crate::arrangement::{self, Arc, ArcLabel, Region, Regions};
 use crate::kinematics::{effective_orientation, Frame};
+use crate::minors::norm2;
 use crate::minors::{MinorSet, MinorsError, PlaneMap, Poly2, SlicePolys};
 use crate::robot::{Robot, RobotKind};
 use crate::trace::{trace_curve, Branch, Rect, TraceError, TraceOptions, MAX_POINTS};
@@ -203,7 +203,10 @@ impl SliceResult {
 
     /// Length of the box diagonal, metres.
     pub fn diagonal(&self) -> f64 {
-        norm2(self.bounds[0][1] - self.bounds[0][0], self.bounds[1][1] - self.bounds[1][0])
+        norm2(
+            self.bounds[0][1] - self.bounds[0][0],
+            self.bounds[1][1] - self.bounds[1][0],
+        )
     }
 }
 
@@ -251,7 +254,9 @@ fn plane_of(robot: &Robot, spec: &SliceSpec) -> Result<([usize; 2], [[f64; 2]; 2
         }
         (_, Some((a, v))) => {
             if a > 2 || !v.is_finite() {
-                return Err(SliceError::Spec(format!("slice value {v} is not a finite number")));
+                return Err(SliceError::Spec(format!(
+                    "slice value {v} is not a finite number"
+                )));
             }
             match a {
                 0 => [1, 2],
@@ -270,7 +275,7 @@ fn plane_of(robot: &Robot, spec: &SliceSpec) -> Result<([usize; 2], [[f64; 2]; 2
         }
     };
     for (i, b) in bounds.iter().enumerate() {
-        if !(b[0].is_finite() && b[1].is_finite()) || !(b[1] > b[0]) {
+        if !(b[0].is_finite() && b[1].is_finite() && b[1] > b[0]) {
             return Err(SliceError::Spec(format!(
                 "bounds: {} range [{}, {}] must be finite with min < max (a box of zero size has no area)",
                 AXIS_NAMES[axes[i]], b[0], b[1]
@@ -284,7 +289,9 @@ fn plane_of(robot: &Robot, spec: &SliceSpec) -> Result<([usize; 2], [[f64; 2]; 2
 pub fn compute_slice(robot: &Robot, spec: &SliceSpec) -> Result<SliceResult, SliceError> {
     let t0 = Instant::now();
     if let Some(v) = spec.orientation_deg.iter().find(|v| !v.is_finite()) {
-        return Err(SliceError::Spec(format!("orientation {v} is not a finite number")));
+        return Err(SliceError::Spec(format!(
+            "orientation {v} is not a finite number"
+        )));
     }
     let (axes, bounds) = plane_of(robot, spec)?;
     let diag = norm2(bounds[0][1] - bounds[0][0], bounds[1][1] - bounds[1][0]);
@@ -343,7 +350,13 @@ pub fn compute_slice(robot: &Robot, spec: &SliceSpec) -> Result<SliceResult, Sli
         .polys
         .iter()
         .zip(&minors)
-        .map(|(p, m)| if m.identically_zero { Poly2 { c: [0.0; 10] } } else { *p })
+        .map(|(p, m)| {
+            if m.identically_zero {
+                Poly2 { c: [0.0; 10] }
+            } else {
+                *p
+            }
+        })
         .collect();
     let arr = arrangement::build(&set, &polys, &nbranches, &rect, opts.tolerance, spec.faces);
     for (m, bs) in minors.iter_mut().zip(nbranches) {

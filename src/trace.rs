@@ -158,7 +158,11 @@ pub fn real_roots_in(c: &[f64], a: f64, b: f64) -> Vec<f64> {
     }
     if deg == 1 {
         let r = -c[0] / c[1];
-        return if (a..=b).contains(&r) { vec![r] } else { Vec::new() };
+        return if (a..=b).contains(&r) {
+            vec![r]
+        } else {
+            Vec::new()
+        };
     }
     let dc: Vec<f64> = (1..=deg).map(|k| k as f64 * c[k]).collect();
     let crit = real_roots_in(&dc, a, b);
@@ -272,7 +276,9 @@ pub fn critical_point(f: &Poly2, x: [f64; 2], reach: f64) -> Option<[f64; 2]> {
 /// its two branches lie on either side of the axis that the curve never meets.
 pub fn crosses_saddle_gap(p: &Poly2, x: [f64; 2], y: [f64; 2], h: f64) -> bool {
     let m = [(x[0] + y[0]) / 2.0, (x[1] + y[1]) / 2.0];
-    let Some(c) = critical_point(p, m, 2.0 * h) else { return false };
+    let Some(c) = critical_point(p, m, 2.0 * h) else {
+        return false;
+    };
     let eps = p.eval(c[0], c[1]);
     if eps.abs() <= NODE_VALUE {
         return false; // a true node: crossing straight is right
@@ -361,12 +367,7 @@ impl Tracer<'_> {
         let r = &self.rect;
         let mut best_t = 1.0;
         let mut best = None;
-        for (axis, bound) in [
-            (0, r.lo[0]),
-            (0, r.hi[0]),
-            (1, r.lo[1]),
-            (1, r.hi[1]),
-        ] {
+        for (axis, bound) in [(0, r.lo[0]), (0, r.hi[0]), (1, r.lo[1]), (1, r.hi[1])] {
             let dx = y[axis] - x[axis];
             if dx == 0.0 {
                 continue;
@@ -511,7 +512,9 @@ impl Tracer<'_> {
                 out.push(self.exit_point(x, y));
                 return Ok(End::Boundary);
             }
-            if closing && travelled > 2.0 * seg && seg_point_distance(x, y, start) <= 2.0 * self.tol + 1e-12
+            if closing
+                && travelled > 2.0 * seg
+                && seg_point_distance(x, y, start) <= 2.0 * self.tol + 1e-12
             {
                 let ahead = (start[0] - x[0]) * t[0] + (start[1] - x[1]) * t[1];
                 if ahead >= 0.0 {
@@ -713,14 +716,19 @@ fn edge_seeds(p: &Poly2, rect: &Rect) -> Vec<([f64; 2], [f64; 2])> {
             } else {
                 q[0] = a[0];
             }
-            if out.iter().any(|(o, _)| (o[0] - q[0]).abs() + (o[1] - q[1]).abs() <= 1e-14) {
+            if out
+                .iter()
+                .any(|(o, _)| (o[0] - q[0]).abs() + (o[1] - q[1]).abs() <= 1e-14)
+            {
                 continue;
             }
             let (_, fu, fv) = p.grad(q[0], q[1]);
             if norm2(fu, fv) < SINGULAR_GRAD {
                 continue;
             }
-            let Some(t) = unit_tangent(p, q) else { continue };
+            let Some(t) = unit_tangent(p, q) else {
+                continue;
+            };
             let n = inward[e];
             let dot = t[0] * n[0] + t[1] * n[1];
             if dot.abs() < 1e-9 {
@@ -781,7 +789,9 @@ pub fn trace_curve(p: &Poly2, rect: &Rect, opts: &TraceOptions) -> Result<Vec<Br
         if near(&branches, q) {
             continue;
         }
-        let Some(t) = unit_tangent(&pn, q) else { continue };
+        let Some(t) = unit_tangent(&pn, q) else {
+            continue;
+        };
         let (_, fu, fv) = pn.grad(q[0], q[1]);
         if norm2(fu, fv) < SINGULAR_GRAD || !rect.contains(q, -BOUNDARY_EPS) {
             continue; // singular point: traced from a regular seed, or isolated
@@ -816,7 +826,9 @@ pub fn trace_curve(p: &Poly2, rect: &Rect, opts: &TraceOptions) -> Result<Vec<Br
     };
     branches.retain(|b| {
         let mid = |w: &[[f64; 2]]| [(w[0][0] + w[1][0]) / 2.0, (w[0][1] + w[1][1]) / 2.0];
-        !b.points.windows(2).all(|w| on_edge(w[0]) && on_edge(mid(w)))
+        !b.points
+            .windows(2)
+            .all(|w| on_edge(w[0]) && on_edge(mid(w)))
     });
     Ok(branches)
 }
@@ -856,7 +868,18 @@ mod tests {
         // (u - 0.3)^2 + (v + 0.2)^2 - 0.01^2
         let (a, b, r) = (0.3, -0.2, 0.01);
         let p = Poly2 {
-            c: [a * a + b * b - r * r, -2.0 * a, -2.0 * b, 1.0, 0.0, 1.0, 0.0, 0.0, 0.0, 0.0],
+            c: [
+                a * a + b * b - r * r,
+                -2.0 * a,
+                -2.0 * b,
+                1.0,
+                0.0,
+                1.0,
+                0.0,
+                0.0,
+                0.0,
+                0.0,
+            ],
         };
         let br = trace_curve(&p, &unit_rect(), &opts()).unwrap();
         assert_eq!(br.len(), 1);
@@ -883,7 +906,11 @@ mod tests {
         let pts: usize = br.iter().map(|b| b.points.len()).sum();
         assert!(!br.is_empty() && pts > 50);
         // Every point of the loop (u in (-0.5, 0)) is covered: check the leftmost point.
-        let min_u = br.iter().flat_map(|b| b.points.iter()).map(|q| q[0]).fold(1.0, f64::min);
+        let min_u = br
+            .iter()
+            .flat_map(|b| b.points.iter())
+            .map(|q| q[0])
+            .fold(1.0, f64::min);
         assert!((min_u + 0.5).abs() < 1e-3, "{min_u}");
         for b in &br {
             for q in &b.points {

@@ -98,7 +98,9 @@ pub struct VerifyReport {
 impl VerifyReport {
     /// Every disagreement lies within the accepted distance of the boundary.
     pub fn passed(&self) -> bool {
-        self.disagreements.iter().all(|d| d.distance <= self.accept_distance)
+        self.disagreements
+            .iter()
+            .all(|d| d.distance <= self.accept_distance)
     }
 }
 

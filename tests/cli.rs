@@ -38,7 +38,8 @@ fn default_slice_writes_svg_and_json_for_kntu8() {
     let svg = std::fs::read_to_string(d.join("out/kntu8-z-0.05.svg")).unwrap();
     assert!(svg.starts_with("<svg") && svg.contains("kntu8") && svg.trim_end().ends_with("</svg>"));
     let json: serde_json::Value =
-        serde_json::from_str(&std::fs::read_to_string(d.join("out/kntu8-z-0.05.json")).unwrap()).unwrap();
+        serde_json::from_str(&std::fs::read_to_string(d.join("out/kntu8-z-0.05.json")).unwrap())
+            .unwrap();
     assert_eq!(json["schema"], "cdpr-boundary/slice/1");
     assert_eq!(json["robot"], "kntu8");
     assert_eq!(json["plane"]["fixed"]["z"], -0.05);
@@ -46,7 +47,14 @@ fn default_slice_writes_svg_and_json_for_kntu8() {
     assert_eq!(json["sub_robots"].as_array().unwrap().len(), 8);
     let area = json["workspace"]["area"].as_f64().unwrap();
     assert!(area > 0.3 && area < 0.4, "{area}");
-    for key in ["curves", "branches", "intersections", "active_intersections", "vertices", "elapsed_ms"] {
+    for key in [
+        "curves",
+        "branches",
+        "intersections",
+        "active_intersections",
+        "vertices",
+        "elapsed_ms",
+    ] {
         assert!(json["stats"].get(key).is_some(), "stats.{key}");
     }
     // Every loop's arcs chain: each arc starts where the last ended.
@@ -64,7 +72,19 @@ fn default_slice_writes_svg_and_json_for_kntu8() {
 fn output_is_deterministic() {
     let d = tmpdir("det");
     for o in ["a", "b"] {
-        let r = run(&d, &["slice", "--robot", "ipanema1", "--z", "1", "--no-timing", "-o", &format!("{o}.svg")]);
+        let r = run(
+            &d,
+            &[
+                "slice",
+                "--robot",
+                "ipanema1",
+                "--z",
+                "1",
+                "--no-timing",
+                "-o",
+                &format!("{o}.svg"),
+            ],
+        );
         assert!(r.status.success(), "{}", stderr(&r));
     }
     for ext in ["svg", "json"] {
@@ -77,7 +97,19 @@ fn output_is_deterministic() {
 #[test]
 fn count_mode_and_output_path() {
     let d = tmpdir("count");
-    let o = run(&d, &["slice", "--robot", "kntu-planar", "--orientation", "10", "--count", "-o", "figs/kp.svg"]);
+    let o = run(
+        &d,
+        &[
+            "slice",
+            "--robot",
+            "kntu-planar",
+            "--orientation",
+            "10",
+            "--count",
+            "-o",
+            "figs/kp.svg",
+        ],
+    );
     assert!(o.status.success(), "{}", stderr(&o));
     assert!(d.join("figs/kp.svg").exists() && d.join("figs/kp.json").exists());
     let svg = std::fs::read_to_string(d.join("figs/kp.svg")).unwrap();
@@ -87,13 +119,19 @@ fn count_mode_and_output_path() {
 #[test]
 fn pose_json_has_the_documented_fields() {
     let d = tmpdir("pose");
-    let o = run(&d, &["pose", "--robot", "kntu8", "--at", "0,0,-0.05", "--json"]);
+    let o = run(
+        &d,
+        &["pose", "--robot", "kntu8", "--at", "0,0,-0.05", "--json"],
+    );
     assert!(o.status.success(), "{}", stderr(&o));
     let v: serde_json::Value = serde_json::from_str(&stdout(&o)).unwrap();
     assert_eq!(v["robot"], "kntu8");
     assert_eq!(v["kind"], "spatial");
     assert_eq!(v["pose"]["position"], serde_json::json!([0.0, 0.0, -0.05]));
-    assert_eq!(v["pose"]["orientation_deg"], serde_json::json!([0.0, 0.0, 0.0]));
+    assert_eq!(
+        v["pose"]["orientation_deg"],
+        serde_json::json!([0.0, 0.0, 0.0])
+    );
     assert_eq!(v["rank"], 6);
     assert_eq!(v["wrench_closure"], true);
     assert!(v["closure_margin"].as_f64().unwrap() > 0.0);
@@ -102,17 +140,42 @@ fn pose_json_has_the_documented_fields() {
     assert!(t.iter().all(|r| r.as_array().unwrap().len() == 8));
     assert_eq!(v["fundamental"]["unbalanced"], serde_json::json!([]));
     assert!(v.get("tension").is_none());
-    let o = run(&d, &["pose", "--robot", "ipanema1", "--at", "0,0,1", "--wrench", "0,0,-98.1,0,0,0", "--json"]);
+    let o = run(
+        &d,
+        &[
+            "pose",
+            "--robot",
+            "ipanema1",
+            "--at",
+            "0,0,1",
+            "--wrench",
+            "0,0,-98.1,0,0,0",
+            "--json",
+        ],
+    );
     let v: serde_json::Value = serde_json::from_str(&stdout(&o)).unwrap();
     assert_eq!(v["tension"]["feasible"], true);
     // A table by default.
     let o = run(&d, &["pose", "--at", "0.05,0.02,-0.05"]);
     assert!(stdout(&o).contains("wrench closure: YES"), "{}", stdout(&o));
     // Outside: the fundamental analysis names the unbalanced cables.
-    let o = run(&d, &["pose", "--robot", "point-triangle", "--at", "0.8,0.8", "--json"]);
+    let o = run(
+        &d,
+        &[
+            "pose",
+            "--robot",
+            "point-triangle",
+            "--at",
+            "0.8,0.8",
+            "--json",
+        ],
+    );
     let v: serde_json::Value = serde_json::from_str(&stdout(&o)).unwrap();
     assert_eq!(v["wrench_closure"], false);
-    assert!(!v["fundamental"]["unbalanced"].as_array().unwrap().is_empty());
+    assert!(!v["fundamental"]["unbalanced"]
+        .as_array()
+        .unwrap()
+        .is_empty());
 }
 
 #[test]
@@ -120,13 +183,31 @@ fn robot_accepts_a_file_path_and_robots_lists_builtins() {
     let d = tmpdir("robots");
     let o = run(&d, &["robots"]);
     let out = stdout(&o);
-    for n in ["kntu8", "ipanema1", "kntu-planar", "point-triangle", "point-square", "point-tetra", "point-cube"] {
+    for n in [
+        "kntu8",
+        "ipanema1",
+        "kntu-planar",
+        "point-triangle",
+        "point-square",
+        "point-tetra",
+        "point-cube",
+    ] {
         assert!(out.contains(n), "{n} missing");
     }
     let o = run(&d, &["robots", "--show", "kntu8"]);
     assert!(o.status.success());
     std::fs::write(d.join("k.toml"), stdout(&o)).unwrap();
-    let o = run(&d, &["pose", "--robot", "k.toml", "--at", "0.05,0.02,-0.05", "--json"]);
+    let o = run(
+        &d,
+        &[
+            "pose",
+            "--robot",
+            "k.toml",
+            "--at",
+            "0.05,0.02,-0.05",
+            "--json",
+        ],
+    );
     assert!(o.status.success(), "{}", stderr(&o));
     let v: serde_json::Value = serde_json::from_str(&stdout(&o)).unwrap();
     assert_eq!(v["wrench_closure"], true);
@@ -147,49 +228,164 @@ fn bad(name: &str, file: Option<(&str, &str)>, args: &[&str], needles: &[&str]) 
     }
     let o = run(&d, args);
     let err = stderr(&o);
-    assert_eq!(o.status.code(), Some(2), "{name}: exit {:?}, stderr {err}", o.status.code());
-    assert_eq!(err.trim_end().lines().count(), 1, "{name}: not one line: {err}");
+    assert_eq!(
+        o.status.code(),
+        Some(2),
+        "{name}: exit {:?}, stderr {err}",
+        o.status.code()
+    );
+    assert_eq!(
+        err.trim_end().lines().count(),
+        1,
+        "{name}: not one line: {err}"
+    );
     for n in needles {
         assert!(err.contains(n), "{name}: {err:?} lacks {n:?}");
     }
     assert!(!d.join("out").exists(), "{name}: output written");
 }
 
-const GOOD_CABLES: &str = "[[cables]]\nbase = [0.0, 0.0]\n[[cables]]\nbase = [1.0, 0.0]\n[[cables]]\nbase = [0.0, 1.0]\n";
+const GOOD_CABLES: &str =
+    "[[cables]]\nbase = [0.0, 0.0]\n[[cables]]\nbase = [1.0, 0.0]\n[[cables]]\nbase = [0.0, 1.0]\n";
 
 #[test]
 fn bad_robot_files() {
-    bad("toml", Some(("r.toml", "name = \n")), &["slice", "--robot", "r.toml"], &["r.toml"]);
-    bad("json", Some(("r.json", "{\"name\": \"a\", ")), &["slice", "--robot", "r.json"], &["r.json"]);
+    bad(
+        "toml",
+        Some(("r.toml", "name = \n")),
+        &["slice", "--robot", "r.toml"],
+        &["r.toml"],
+    );
+    bad(
+        "json",
+        Some(("r.json", "{\"name\": \"a\", ")),
+        &["slice", "--robot", "r.json"],
+        &["r.json"],
+    );
     let unknown_kind = format!("name = \"a\"\nkind = \"hexapod\"\n{GOOD_CABLES}");
-    bad("kind", Some(("r.toml", &unknown_kind)), &["slice", "--robot", "r.toml"], &["r.toml", "kind", "hexapod"]);
+    bad(
+        "kind",
+        Some(("r.toml", &unknown_kind)),
+        &["slice", "--robot", "r.toml"],
+        &["r.toml", "kind", "hexapod"],
+    );
     let coords = "name = \"a\"\nkind = \"point-planar\"\n[[cables]]\nbase = [0.0, 0.0]\n[[cables]]\nbase = [1.0, 0.0]\n[[cables]]\nbase = [0.0, 1.0, 2.0]\n";
-    bad("coords", Some(("r.toml", coords)), &["slice", "--robot", "r.toml"], &["r.toml", "cables[3].base", "[0, 1, 2]", "expected 2"]);
+    bad(
+        "coords",
+        Some(("r.toml", coords)),
+        &["slice", "--robot", "r.toml"],
+        &["r.toml", "cables[3].base", "[0, 1, 2]", "expected 2"],
+    );
     let nan = "name = \"a\"\nkind = \"point-planar\"\n[[cables]]\nbase = [nan, 0.0]\n[[cables]]\nbase = [1.0, 0.0]\n[[cables]]\nbase = [0.0, 1.0]\n";
-    bad("nan", Some(("r.toml", nan)), &["slice", "--robot", "r.toml"], &["r.toml", "cables[1].base", "NaN", "finite"]);
+    bad(
+        "nan",
+        Some(("r.toml", nan)),
+        &["slice", "--robot", "r.toml"],
+        &["r.toml", "cables[1].base", "NaN", "finite"],
+    );
     let inf = "name = \"a\"\nkind = \"point-planar\"\n[[cables]]\nbase = [inf, 0.0]\n[[cables]]\nbase = [1.0, 0.0]\n[[cables]]\nbase = [0.0, 1.0]\n";
-    bad("inf", Some(("r.toml", inf)), &["pose", "--robot", "r.toml", "--at", "0,0"], &["cables[1].base", "inf"]);
+    bad(
+        "inf",
+        Some(("r.toml", inf)),
+        &["pose", "--robot", "r.toml", "--at", "0,0"],
+        &["cables[1].base", "inf"],
+    );
     let few = "name = \"a\"\nkind = \"point-planar\"\n[[cables]]\nbase = [0.0, 0.0]\n[[cables]]\nbase = [1.0, 0.0]\n";
-    bad("few", Some(("r.toml", few)), &["slice", "--robot", "r.toml"], &["r.toml", "cables", "at least 3 cables"]);
+    bad(
+        "few",
+        Some(("r.toml", few)),
+        &["slice", "--robot", "r.toml"],
+        &["r.toml", "cables", "at least 3 cables"],
+    );
     let same = "name = \"a\"\nkind = \"point-planar\"\n[[cables]]\nbase = [0.0, 0.0]\n[[cables]]\nbase = [1.0, 0.0]\n[[cables]]\nbase = [1.0, 0.0]\n";
-    bad("same", Some(("r.toml", same)), &["slice", "--robot", "r.toml"], &["r.toml", "cables[3]", "identical to cable 2"]);
+    bad(
+        "same",
+        Some(("r.toml", same)),
+        &["slice", "--robot", "r.toml"],
+        &["r.toml", "cables[3]", "identical to cable 2"],
+    );
     let noplat = "name = \"a\"\nkind = \"planar\"\n[[cables]]\nbase = [0.0, 0.0]\n[[cables]]\nbase = [1.0, 0.0]\n[[cables]]\nbase = [0.0, 1.0]\n[[cables]]\nbase = [1.0, 1.0]\n";
-    bad("noplat", Some(("r.toml", noplat)), &["slice", "--robot", "r.toml"], &["cables[1].platform", "missing"]);
-    bad("missing", None, &["slice", "--robot", "nosuch.toml"], &["nosuch.toml"]);
+    bad(
+        "noplat",
+        Some(("r.toml", noplat)),
+        &["slice", "--robot", "r.toml"],
+        &["cables[1].platform", "missing"],
+    );
+    bad(
+        "missing",
+        None,
+        &["slice", "--robot", "nosuch.toml"],
+        &["nosuch.toml"],
+    );
 }
 
 #[test]
 fn bad_arguments() {
-    bad("at-count", None, &["pose", "--at", "1,2"], &["--at", "expected 3 numbers, got 2"]);
-    bad("at-text", None, &["pose", "--at", "a,b,c"], &["--at", "numbers"]);
-    bad("at-nan", None, &["pose", "--at", "NaN,0,0"], &["--at", "finite"]);
-    bad("orient", None, &["pose", "--at", "0,0,0", "--orientation", "1,2"], &["--orientation", "expected 3"]);
-    bad("wrench", None, &["pose", "--at", "0,0,0", "--wrench", "1,2"], &["--wrench", "expected 6"]);
-    bad("zero-length", None, &["pose", "--robot", "point-triangle", "--at", "1,0"], &["cable 2", "zero length"]);
-    bad("box", None, &["slice", "--z", "0", "--bounds", "0,0,0,1"], &["bounds", "zero size"]);
-    bad("tol", None, &["slice", "--z", "0", "--tolerance", "-1"], &["tolerance"]);
-    bad("tol-small", None, &["slice", "--z", "0", "--tolerance", "1e-20"], &["tolerance"]);
-    bad("planar-z", None, &["slice", "--robot", "kntu-planar", "--z", "0"], &["kntu-planar", "--z"]);
+    bad(
+        "at-count",
+        None,
+        &["pose", "--at", "1,2"],
+        &["--at", "expected 3 numbers, got 2"],
+    );
+    bad(
+        "at-text",
+        None,
+        &["pose", "--at", "a,b,c"],
+        &["--at", "numbers"],
+    );
+    bad(
+        "at-nan",
+        None,
+        &["pose", "--at", "NaN,0,0"],
+        &["--at", "finite"],
+    );
+    bad(
+        "orient",
+        None,
+        &["pose", "--at", "0,0,0", "--orientation", "1,2"],
+        &["--orientation", "expected 3"],
+    );
+    bad(
+        "wrench",
+        None,
+        &["pose", "--at", "0,0,0", "--wrench", "1,2"],
+        &["--wrench", "expected 6"],
+    );
+    bad(
+        "zero-length",
+        None,
+        &["pose", "--robot", "point-triangle", "--at", "1,0"],
+        &["cable 2", "zero length"],
+    );
+    bad(
+        "box",
+        None,
+        &["slice", "--z", "0", "--bounds", "0,0,0,1"],
+        &["bounds", "zero size"],
+    );
+    bad(
+        "tol",
+        None,
+        &["slice", "--z", "0", "--tolerance", "-1"],
+        &["tolerance"],
+    );
+    bad(
+        "tol-small",
+        None,
+        &["slice", "--z", "0", "--tolerance", "1e-20"],
+        &["tolerance"],
+    );
+    bad(
+        "planar-z",
+        None,
+        &["slice", "--robot", "kntu-planar", "--z", "0"],
+        &["kntu-planar", "--z"],
+    );
     bad("spatial-none", None, &["slice"], &["--x, --y, --z"]);
-    bad("point-orient", None, &["slice", "--robot", "point-square", "--orientation", "5"], &["no orientation"]);
+    bad(
+        "point-orient",
+        None,
+        &["slice", "--robot", "point-square", "--orientation", "5"],
+        &["no orientation"],
+    );
 }

@@ -20,11 +20,18 @@ fn random_pose(robot: &Robot, rng: &mut Rng) -> Pose {
         p[2] = rng.range(z[0], z[1]);
     }
     let o = if robot.kind.rigid() {
-        [rng.range(-20.0, 20.0), rng.range(-20.0, 20.0), rng.range(-30.0, 30.0)]
+        [
+            rng.range(-20.0, 20.0),
+            rng.range(-20.0, 20.0),
+            rng.range(-30.0, 30.0),
+        ]
     } else {
         [0.0; 3]
     };
-    Pose { position: p, orientation_deg: o }
+    Pose {
+        position: p,
+        orientation_deg: o,
+    }
 }
 
 /// Returns (poses compared, poses skipped near a minor zero set).
@@ -33,14 +40,20 @@ fn sign_vs_lp(robot: &Robot, poses: usize, rng: &mut Rng) -> (usize, usize) {
     let (mut compared, mut skipped) = (0, 0);
     for _ in 0..poses {
         let pose = random_pose(robot, rng);
-        let Ok(a) = structure_matrix(robot, &pose) else { continue };
+        let Ok(a) = structure_matrix(robot, &pose) else {
+            continue;
+        };
         let st = sign_test(&a, &set);
         if st.min_relative_minor < NEAR_ZERO {
             skipped += 1;
             continue;
         }
         let lp = lp_closed(&a).unwrap();
-        assert_eq!(st.closed, lp, "{}: sign test {} vs LP {lp} at {pose:?}", robot.name, st.closed);
+        assert_eq!(
+            st.closed, lp,
+            "{}: sign test {} vs LP {lp} at {pose:?}",
+            robot.name, st.closed
+        );
         compared += 1;
     }
     (compared, skipped)
@@ -78,11 +91,18 @@ fn config(cases: u32) -> ProptestConfig {
 fn random_slice_case(seed: u64, config: usize) -> (Robot, SliceSpec) {
     let mut rng = Rng(seed);
     let (r, mut spec) = match config {
-        0..=2 => (random_spatial(&mut rng, 7 + config), SliceSpec::z(rng.range(-0.3, 0.3))),
+        0..=2 => (
+            random_spatial(&mut rng, 7 + config),
+            SliceSpec::z(rng.range(-0.3, 0.3)),
+        ),
         _ => (random_planar(&mut rng, config + 1), SliceSpec::planar()),
     };
     spec.orientation_deg = if r.kind.dim() == 3 {
-        [rng.range(-10.0, 10.0), rng.range(-10.0, 10.0), rng.range(-20.0, 20.0)]
+        [
+            rng.range(-10.0, 10.0),
+            rng.range(-10.0, 10.0),
+            rng.range(-20.0, 20.0),
+        ]
     } else {
         [0.0, 0.0, rng.range(-30.0, 30.0)]
     };

@@ -20,7 +20,11 @@ fn planar() -> SliceSpec {
 fn point_triangle_is_the_triangle() {
     let (r, s) = slice("point-triangle", planar());
     assert_eq!(s.workspace.regions.len(), 1);
-    assert!((s.workspace.area - 0.5).abs() < 1e-12, "{}", s.workspace.area);
+    assert!(
+        (s.workspace.area - 0.5).abs() < 1e-12,
+        "{}",
+        s.workspace.area
+    );
     let outer = &s.workspace.regions[0].outer;
     assert_eq!(outer.len(), 3);
     assert!(s.workspace.regions[0].holes.is_empty());
@@ -41,12 +45,21 @@ fn point_triangle_is_the_triangle() {
 fn point_square_has_no_diagonal_in_its_boundary() {
     let (r, s) = slice("point-square", planar());
     assert_eq!(s.workspace.regions.len(), 1);
-    assert!((s.workspace.area - 4.0).abs() < 1e-12, "{}", s.workspace.area);
+    assert!(
+        (s.workspace.area - 4.0).abs() < 1e-12,
+        "{}",
+        s.workspace.area
+    );
     // Minors are pairs of cables; the diagonals are cables {1,3} and {2,4}.
     for a in &s.workspace.regions[0].outer {
-        let ArcLabel::Minor(k) = a.label else { panic!("box edge in the boundary") };
+        let ArcLabel::Minor(k) = a.label else {
+            panic!("box edge in the boundary")
+        };
         let c = &s.minors[k].cables;
-        assert!(c != &vec![1, 3] && c != &vec![2, 4], "diagonal {c:?} in the boundary");
+        assert!(
+            c != &vec![1, 3] && c != &vec![2, 4],
+            "diagonal {c:?} in the boundary"
+        );
     }
     assert_eq!(s.workspace.regions[0].outer.len(), 4);
     assert_residuals(&r, &s);
@@ -57,8 +70,16 @@ fn point_tetra_slices_have_area_one_minus_z_squared_over_two() {
     for z in [0.25, -0.1, 0.0, 0.5, 0.9] {
         let (r, s) = slice("point-tetra", SliceSpec::z(z));
         // The open tetrahedron: no points at z <= 0 (the face z = 0 itself is not closed).
-        let want = if z <= 0.0 { 0.0 } else { (1.0 - z) * (1.0 - z) / 2.0 };
-        assert!((s.workspace.area - want).abs() < 1e-12, "z = {z}: {} vs {want}", s.workspace.area);
+        let want = if z <= 0.0 {
+            0.0
+        } else {
+            (1.0 - z) * (1.0 - z) / 2.0
+        };
+        assert!(
+            (s.workspace.area - want).abs() < 1e-12,
+            "z = {z}: {} vs {want}",
+            s.workspace.area
+        );
         assert_residuals(&r, &s);
     }
     let (_, s) = slice("point-tetra", SliceSpec::z(0.25));
@@ -72,7 +93,11 @@ fn point_cube_is_the_square_despite_coincident_minors() {
         spec.fixed = Some((axis, v));
         let (r, s) = slice("point-cube", spec);
         assert_eq!(s.workspace.regions.len(), 1);
-        assert!((s.workspace.area - 1.0).abs() < 1e-12, "{}", s.workspace.area);
+        assert!(
+            (s.workspace.area - 1.0).abs() < 1e-12,
+            "{}",
+            s.workspace.area
+        );
         assert_eq!(s.workspace.regions[0].outer.len(), 4);
         assert_residuals(&r, &s);
     }
@@ -89,7 +114,10 @@ fn lp_agreement(name: &str, spec: SliceSpec, samples: usize) {
         rep.passed(),
         "{name}: {} disagreements, farthest {:e} m from the boundary (limit {:e})",
         rep.disagreements.len(),
-        rep.disagreements.iter().map(|d| d.distance).fold(0.0, f64::max),
+        rep.disagreements
+            .iter()
+            .map(|d| d.distance)
+            .fold(0.0, f64::max),
         rep.accept_distance
     );
     // The Monte Carlo area agrees within 5 standard errors.
@@ -138,7 +166,11 @@ fn ipanema1_vertical_slice_agrees_with_the_lp() {
 /// A 7-cable robot (found by a random search, kept as a file) whose minors 2 and 4 have closed
 /// ovals of about 0.1 m inside the box near z = -0.736.
 fn oval_robot() -> Robot {
-    Robot::from_file(std::path::Path::new(concat!(env!("CARGO_MANIFEST_DIR"), "/tests/data/oval7.toml"))).unwrap()
+    Robot::from_file(std::path::Path::new(concat!(
+        env!("CARGO_MANIFEST_DIR"),
+        "/tests/data/oval7.toml"
+    )))
+    .unwrap()
 }
 
 #[test]
@@ -154,7 +186,10 @@ fn closed_loops_strictly_inside_the_box_are_found() {
             for b in &m.branches {
                 if b.closed {
                     assert_eq!(b.points.first(), b.points.last());
-                    let inside = b.points.iter().all(|p| p[0].abs() < half && p[1].abs() < half);
+                    let inside = b
+                        .points
+                        .iter()
+                        .all(|p| p[0].abs() < half && p[1].abs() < half);
                     assert!(inside);
                     let (mut lo, mut hi) = ([f64::INFINITY; 2], [f64::NEG_INFINITY; 2]);
                     for p in &b.points {
@@ -168,7 +203,10 @@ fn closed_loops_strictly_inside_the_box_are_found() {
             }
         }
         let small: Vec<_> = ovals.iter().filter(|o| o.1 < 0.15).map(|o| o.0).collect();
-        assert!(small.contains(&2) && small.contains(&4), "box ±{half}: closed branches {ovals:?}");
+        assert!(
+            small.contains(&2) && small.contains(&4),
+            "box ±{half}: closed branches {ovals:?}"
+        );
         assert_residuals(&r, &s);
     }
     let s = compute_slice(&r, &SliceSpec::z(-0.736)).unwrap();

@@ -39,12 +39,23 @@ pub fn random_spatial(rng: &mut Rng, m: usize) -> Robot {
     let mut text = String::from("name = \"random\"\nkind = \"spatial\"\n[bounds]\nx = [-0.5, 0.5]\ny = [-0.5, 0.5]\nz = [-0.5, 0.5]\n");
     for i in 0..m {
         let base: Vec<f64> = if i < 8 {
-            corners[(i * 3) % 8].iter().map(|c| c + rng.range(-0.08, 0.08)).collect()
+            corners[(i * 3) % 8]
+                .iter()
+                .map(|c| c + rng.range(-0.08, 0.08))
+                .collect()
         } else {
-            vec![rng.range(-0.5, 0.5), rng.range(-0.5, 0.5), if rng.next() < 0.5 { -0.5 } else { 0.5 }]
+            vec![
+                rng.range(-0.5, 0.5),
+                rng.range(-0.5, 0.5),
+                if rng.next() < 0.5 { -0.5 } else { 0.5 },
+            ]
         };
         let plat: Vec<f64> = (0..3).map(|_| rng.range(-0.15, 0.15)).collect();
-        text.push_str(&format!("[[cables]]\nbase = {}\nplatform = {}\n", fmt(&base), fmt(&plat)));
+        text.push_str(&format!(
+            "[[cables]]\nbase = {}\nplatform = {}\n",
+            fmt(&base),
+            fmt(&plat)
+        ));
     }
     Robot::from_toml_str(&text, "random").expect("valid random robot")
 }
@@ -52,13 +63,26 @@ pub fn random_spatial(rng: &mut Rng, m: usize) -> Robot {
 /// A random planar robot: anchors near the corners of [-1,1]² (plus mid-edge anchors), platform
 /// points within ±0.2.
 pub fn random_planar(rng: &mut Rng, m: usize) -> Robot {
-    let corners = [[-1.0, -1.0], [1.0, -1.0], [1.0, 1.0], [-1.0, 1.0], [0.0, 1.0], [0.0, -1.0]];
-    let mut text = String::from("name = \"random-planar\"\nkind = \"planar\"\n[bounds]\nx = [-1.0, 1.0]\ny = [-1.0, 1.0]\n");
+    let corners = [
+        [-1.0, -1.0],
+        [1.0, -1.0],
+        [1.0, 1.0],
+        [-1.0, 1.0],
+        [0.0, 1.0],
+        [0.0, -1.0],
+    ];
+    let mut text = String::from(
+        "name = \"random-planar\"\nkind = \"planar\"\n[bounds]\nx = [-1.0, 1.0]\ny = [-1.0, 1.0]\n",
+    );
     for i in 0..m {
         let c = corners[i % corners.len()];
         let base = [c[0] + rng.range(-0.1, 0.1), c[1] + rng.range(-0.1, 0.1)];
         let plat = [rng.range(-0.2, 0.2), rng.range(-0.2, 0.2)];
-        text.push_str(&format!("[[cables]]\nbase = {}\nplatform = {}\n", fmt(&base), fmt(&plat)));
+        text.push_str(&format!(
+            "[[cables]]\nbase = {}\nplatform = {}\n",
+            fmt(&base),
+            fmt(&plat)
+        ));
     }
     Robot::from_toml_str(&text, "random").expect("valid random robot")
 }
@@ -78,7 +102,13 @@ pub fn direct_residual(robot: &Robot, s: &SliceResult, cols: &[usize], p: [f64; 
         frame.scaled_matrix_into(&s.position(q), &mut a);
         let h: f64 = cols
             .iter()
-            .map(|&c| a[c * n..(c + 1) * n].iter().map(|x| x * x).sum::<f64>().sqrt())
+            .map(|&c| {
+                a[c * n..(c + 1) * n]
+                    .iter()
+                    .map(|x| x * x)
+                    .sum::<f64>()
+                    .sqrt()
+            })
             .product();
         hadamard = hadamard.max(h);
         det_columns(&a, n, cols)
@@ -97,13 +127,21 @@ pub fn direct_residual(robot: &Robot, s: &SliceResult, cols: &[usize], p: [f64; 
     let g = (gx * gx + gy * gy).sqrt();
     let hn = (hxx * hxx + 2.0 * hxy * hxy + hyy * hyy).sqrt();
     let first = v.abs() / g;
-    let node = if v.abs() <= 1e-13 * hadamard && hn > 0.0 { g / hn } else { f64::INFINITY };
+    let node = if v.abs() <= 1e-13 * hadamard && hn > 0.0 {
+        g / hn
+    } else {
+        f64::INFINITY
+    };
     (first, node)
 }
 
 pub fn orientation3(robot: &Robot, s: &SliceResult) -> [f64; 3] {
     match robot.kind.dim() {
-        3 if s.orientation_deg.len() == 3 => [s.orientation_deg[0], s.orientation_deg[1], s.orientation_deg[2]],
+        3 if s.orientation_deg.len() == 3 => [
+            s.orientation_deg[0],
+            s.orientation_deg[1],
+            s.orientation_deg[2],
+        ],
         _ if s.orientation_deg.len() == 1 => [0.0, 0.0, s.orientation_deg[0]],
         _ => [0.0; 3],
     }
