@@ -137,6 +137,9 @@ struct RawArc {
     sides: Vec<(usize, bool)>,
     /// Number of sub-robots containing the left and the right side of the stored direction.
     counts: [usize; 2],
+    /// The branch `(minor, branch)` the arc was cut from, and its segments (inclusive ranges).
+    branch: Option<(usize, usize)>,
+    segs: Vec<(usize, usize)>,
 }
 
 struct Vertices {
@@ -332,59 +335,14 @@ fn locate_in(points: &[[f64; 2]], lo: usize, hi: usize, p: [f64; 2]) -> (f64, us
     best
 }
 
-/// Builds the arrangement and the regions.
-///
-/// `polys[k]` is minor k on the slice (any positive scaling), `branches[k]` its traced branches
-/// (empty for minors identically zero on the slice), all in normalized coordinates.
-pub fn build(
-    set: &MinorSet,
-    polys: &[Poly2],
+/// The kept branches' segments, padded by twice the tolerance; with `only`, just the segments
+/// listed there (per minor and branch, inclusive segment ranges).
+fn segments(
     branches: &[Vec<Branch>],
-    rect: &Rect,
+    keep: &[Vec<bool>],
+    only: Option<&std::collections::HashMap<(usize, usize), Vec<(usize, usize)>>>,
     tol: f64,
-    want_faces: bool,
-) -> Arrangement {
-    let nm = polys.len();
-    // Normalize for thresholds that compare values.
-    let polys: Vec<Poly2> = polys
-        .iter()
-        .map(|p| {
-            let s = p.max_coefficient();
-            let mut q = *p;
-            if s > 0.0 {
-                q.c.iter_mut().for_each(|c| *c /= s);
-            }
-            q
-        })
-        .collect();
-
-    // 1. Branches that coincide with a lower minor's curve are dropped.
-    let mut keep: Vec<Vec<bool>> = branches.iter().map(|b| vec![true; b.len()]).collect();
-    let mut coincident = Vec::new();
-    for l in 0..nm {
-        for (bi, b) in branches[l].iter().enumerate() {
-            // Interior samples: the ends may sit on singular points (box corners, nodes).
-            let samples = interior_samples(&b.points, &polys[l], tol);
-            for k in 0..l {
-                if polys[k].max_coefficient() == 0.0 {
-                    continue;
-                }
-                if samples
-                    .iter()
-                    .all(|&q| curve_distance(&polys[k], q) <= ON_EPS)
-                    && branches[k].iter().any(|bk| !bk.points.is_empty())
-                {
-                    keep[l][bi] = false;
-                    coincident.push((l, bi, k));
-                    break;
-                }
-            }
-        }
-    }
-
-    // 2. Intersections: segments hashed into a uniform grid; each pair of segments of different
-    // minors whose padded boxes overlap is tested once, in the cell holding the lower-left
-    // corner of the boxes' overlap.
+) -> Vec<Seg> {
     let pad = 2.0 * tol;
     let mut segs: Vec<Seg> = Vec::new();
     for (k, bs) in branches.iter().enumerate() {
@@ -392,7 +350,16 @@ pub fn build(
             if !keep[k][bi] {
                 continue;
             }
+            let ranges = only.map(|o| o.get(&(k, bi)));
+            if ranges == Some(None) {
+                continue;
+            }
             for (si, w) in b.points.windows(2).enumerate() {
+                if let Some(Some(rs)) = ranges {
+                    if !rs.iter().any(|&(lo, hi)| (lo..=hi).contains(&si)) {
+                        continue;
+                    }
+                }
                 segs.push(Seg {
                     minor: k,
                     branch: bi,
@@ -405,10 +372,26 @@ pub fn build(
             }
         }
     }
+    segs
+}
+
+/// An intersection found: (minor a, minor b, point, (branch a, seg a), (branch b, seg b)).
+type Hit = (usize, usize, [f64; 2], (usize, usize), (usize, usize));
+
+/// Intersections of the segments' curves, for the pairs of minors `pair_ok` accepts: segments are
+/// hashed into a uniform grid; each pair whose padded boxes overlap is tested once, in the cell
+/// holding the lower-left corner of the boxes' overlap, and refined by Newton's method.
+fn find_hits(
+    segs: &[Seg],
+    branches: &[Vec<Branch>],
+    polys: &[Poly2],
+    rect: &Rect,
+    tol: f64,
+    pair_ok: impl Fn(usize, usize) -> bool,
+) -> Vec<Hit> {
+    let pad = 2.0 * tol;
     let grid = Grid::new(rect, segs.len());
-    let cells = grid.bucket(&segs);
-    // (minor a, minor b, point, (branch a, seg a), (branch b, seg b))
-    type Hit = (usize, usize, [f64; 2], (usize, usize), (usize, usize));
+    let cells = grid.bucket(segs);
     let mut hits: Vec<Hit> = Vec::new();
     type BranchPair = (usize, usize, usize, usize);
     let mut found: std::collections::HashMap<BranchPair, Vec<[f64; 2]>> = Default::default();
@@ -421,6 +404,7 @@ pub fn build(
                     && (si.seg.abs_diff(sj.seg) <= 1
                         || (si.closed && si.seg.abs_diff(sj.seg) + 1 == si.nseg));
                 if adjacent
+                    || !pair_ok(si.minor, sj.minor)
                     || si.lo[0] > sj.hi[0]
                     || sj.lo[0] > si.hi[0]
                     || si.lo[1] > sj.hi[1]
@@ -504,14 +488,37 @@ pub fn build(
             .partial_cmp(&(b.0, b.1, b.2[0], b.2[1]))
             .unwrap_or(std::cmp::Ordering::Equal)
     });
+    hits
+}
 
+/// Arcs classified from signs, with the vertices and reported intersections they came from.
+struct Assembled {
+    arcs: Vec<RawArc>,
+    intersections: Vec<Intersection>,
+}
+
+/// Splits the kept branches at `hits`, adds the box arcs and classifies every arc: for every
+/// sub-robot, and for the union too when `union` is set.
+#[allow(clippy::too_many_arguments)]
+fn assemble(
+    set: &MinorSet,
+    polys: &[Poly2],
+    branches: &[Vec<Branch>],
+    keep: &[Vec<bool>],
+    rect: &Rect,
+    tol: f64,
+    hits: &[Hit],
+    union: bool,
+    want_faces: bool,
+) -> Assembled {
+    let nm = polys.len();
     // 3. Vertices: intersections, branch ends, box corners; merged when within MERGE_EPS.
     let mut verts = Vertices { pts: Vec::new() };
     let mut splits: Vec<Vec<Vec<Split>>> =
         branches.iter().map(|b| vec![Vec::new(); b.len()]).collect();
     let mut intersections: Vec<Intersection> = Vec::with_capacity(hits.len());
     let mut reported: std::collections::HashMap<(usize, usize), Vec<usize>> = Default::default();
-    for h in &hits {
+    for h in hits {
         let v = verts.add(h.2);
         // One reported intersection per pair of minors and point.
         let same_pair = reported.entry((h.0, h.1)).or_default();
@@ -677,6 +684,12 @@ pub fn build(
                 let p = piece(s0, s1, wrap);
                 let len: f64 = p.windows(2).map(|w| dist(w[0], w[1])).sum();
                 if len > 1e-12 {
+                    let nseg = pts.len() - 1;
+                    let segs = if wrap {
+                        vec![(s0.seg, nseg - 1), (0, s1.seg)]
+                    } else {
+                        vec![(s0.seg, s1.seg)]
+                    };
                     arcs.push(RawArc {
                         label: ArcLabel::Minor(k),
                         from: rep[s0.vertex],
@@ -684,6 +697,8 @@ pub fn build(
                         points: p,
                         sides: Vec::new(),
                         counts: [0, 0],
+                        branch: Some((k, bi)),
+                        segs,
                     });
                 }
             };
@@ -727,6 +742,8 @@ pub fn build(
                     points: vec![p0, p1],
                     sides: Vec::new(),
                     counts: [0, 0],
+                    branch: None,
+                    segs: Vec::new(),
                 });
             }
         }
@@ -822,7 +839,7 @@ pub fn build(
                     }
                 }
                 // The union: the other sub-robots are the same on both sides.
-                if !(any_p && any_m) {
+                if union && !(any_p && any_m) {
                     let common = (0..nsub).any(|sr| mark[sr] != stamp && closed_p(sr));
                     let (w_p, w_m) = (any_p || common, any_m || common);
                     if w_p != w_m {
@@ -837,7 +854,7 @@ pub fn build(
             }
             None => {
                 let inside: Vec<usize> = (0..nsub).filter(|&sr| closed_p(sr)).collect();
-                if !inside.is_empty() {
+                if union && !inside.is_empty() {
                     sides.push((0, true));
                 }
                 sides.extend(inside.iter().map(|&sr| (1 + sr, true)));
@@ -847,6 +864,100 @@ pub fn build(
         sides.sort_unstable();
         arc.sides = sides;
     }
+    Assembled {
+        arcs,
+        intersections,
+    }
+}
+
+/// Builds the arrangement and the regions.
+///
+/// `polys[k]` is minor k on the slice (any positive scaling), `branches[k]` its traced branches
+/// (empty for minors identically zero on the slice), all in normalized coordinates.
+pub fn build(
+    set: &MinorSet,
+    polys: &[Poly2],
+    branches: &[Vec<Branch>],
+    rect: &Rect,
+    tol: f64,
+    want_faces: bool,
+) -> Arrangement {
+    let nm = polys.len();
+    // Normalize for thresholds that compare values.
+    let polys: Vec<Poly2> = polys
+        .iter()
+        .map(|p| {
+            let s = p.max_coefficient();
+            let mut q = *p;
+            if s > 0.0 {
+                q.c.iter_mut().for_each(|c| *c /= s);
+            }
+            q
+        })
+        .collect();
+
+    // 1. Branches that coincide with a lower minor's curve are dropped.
+    let mut keep: Vec<Vec<bool>> = branches.iter().map(|b| vec![true; b.len()]).collect();
+    let mut coincident = Vec::new();
+    for l in 0..nm {
+        for (bi, b) in branches[l].iter().enumerate() {
+            // Interior samples: the ends may sit on singular points (box corners, nodes).
+            let samples = interior_samples(&b.points, &polys[l], tol);
+            for k in 0..l {
+                if polys[k].max_coefficient() == 0.0 {
+                    continue;
+                }
+                if samples
+                    .iter()
+                    .all(|&q| curve_distance(&polys[k], q) <= ON_EPS)
+                    && branches[k].iter().any(|bk| !bk.points.is_empty())
+                {
+                    keep[l][bi] = false;
+                    coincident.push((l, bi, k));
+                    break;
+                }
+            }
+        }
+    }
+
+    // 2. Intersections. Sub-robot regions need only crossings of minors that share a
+    // sub-robot (their cable sets differ in one cable); the union's boundary lies on the
+    // sub-robots' boundaries, so other pairs are intersected only along those arcs. With faces
+    // (every face of the full arrangement) all pairs are intersected.
+    let direct = |a: usize, b: usize| {
+        let (ka, kb) = (&set.minors[a], &set.minors[b]);
+        a == b || ka.iter().filter(|c| kb.contains(c)).count() + 1 == ka.len()
+    };
+    // A kept branch also stands for the minors whose coincident branches were dropped.
+    let mut aliases: Vec<Vec<usize>> = (0..nm).map(|k| vec![k]).collect();
+    for &(l, _, k) in &coincident {
+        if !aliases[k].contains(&l) {
+            aliases[k].push(l);
+        }
+    }
+    let neighbour = |a: usize, b: usize| {
+        aliases[a]
+            .iter()
+            .any(|&x| aliases[b].iter().any(|&y| direct(x, y)))
+    };
+    let all = segments(branches, &keep, None, tol);
+    let mut hits = find_hits(&all, branches, &polys, rect, tol, |a, b| want_faces || neighbour(a, b));
+    if !want_faces {
+        let first = assemble(set, &polys, branches, &keep, rect, tol, &hits, false, false);
+        let mut ranges: std::collections::HashMap<(usize, usize), Vec<(usize, usize)>> = Default::default();
+        for a in first.arcs.iter().filter(|a| !a.sides.is_empty()) {
+            if let Some((k, bi)) = a.branch {
+                ranges.entry((k, bi)).or_default().extend(a.segs.iter().copied());
+            }
+        }
+        let on_boundaries = segments(branches, &keep, Some(&ranges), tol);
+        hits.extend(find_hits(&on_boundaries, branches, &polys, rect, tol, |a, b| !neighbour(a, b)));
+    }
+    let Assembled {
+        arcs,
+        mut intersections,
+    } = assemble(set, &polys, branches, &keep, rect, tol, &hits, true, want_faces);
+    let nsub = set.sub_robots.len();
 
     // 6. Loops per owner.
     let mut owners: Vec<Vec<(usize, bool)>> = vec![Vec::new(); 1 + nsub];
