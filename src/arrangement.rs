@@ -261,16 +261,41 @@ impl Grid {
         self.index(p[1], 1) * self.n + self.index(p[0], 0)
     }
 
-    fn bucket(&self, segs: &[Seg]) -> Vec<Vec<usize>> {
-        let mut cells = vec![Vec::new(); self.n * self.n];
-        for (i, s) in segs.iter().enumerate() {
-            for cy in self.index(s.lo[1], 1)..=self.index(s.hi[1], 1) {
-                for cx in self.index(s.lo[0], 0)..=self.index(s.hi[0], 0) {
-                    cells[cy * self.n + cx].push(i);
+    /// Cell membership in compressed form: the members of cell c are
+    /// `members[start[c]..start[c + 1]]`.
+    fn bucket(&self, segs: &[Seg]) -> (Vec<usize>, Vec<usize>) {
+        let ncell = self.n * self.n;
+        let span = |s: &Seg| {
+            (
+                self.index(s.lo[0], 0)..=self.index(s.hi[0], 0),
+                self.index(s.lo[1], 1)..=self.index(s.hi[1], 1),
+            )
+        };
+        let mut start = vec![0usize; ncell + 1];
+        for s in segs {
+            let (xs, ys) = span(s);
+            for cy in ys {
+                for cx in xs.clone() {
+                    start[cy * self.n + cx + 1] += 1;
                 }
             }
         }
-        cells
+        for c in 0..ncell {
+            start[c + 1] += start[c];
+        }
+        let mut fill = start.clone();
+        let mut members = vec![0usize; start[ncell]];
+        for (i, s) in segs.iter().enumerate() {
+            let (xs, ys) = span(s);
+            for cy in ys {
+                for cx in xs.clone() {
+                    let c = cy * self.n + cx;
+                    members[fill[c]] = i;
+                    fill[c] += 1;
+                }
+            }
+        }
+        (start, members)
     }
 }
 
@@ -391,11 +416,12 @@ fn find_hits(
 ) -> Vec<Hit> {
     let pad = 2.0 * tol;
     let grid = Grid::new(rect, segs.len());
-    let cells = grid.bucket(segs);
+    let (start, flat) = grid.bucket(segs);
     let mut hits: Vec<Hit> = Vec::new();
     type BranchPair = (usize, usize, usize, usize);
     let mut found: std::collections::HashMap<BranchPair, Vec<[f64; 2]>> = Default::default();
-    for (cell, members) in cells.iter().enumerate() {
+    for cell in 0..start.len() - 1 {
+        let members = &flat[start[cell]..start[cell + 1]];
         for (x, &i) in members.iter().enumerate() {
             for &j in &members[x + 1..] {
                 let (si, sj) = (&segs[i], &segs[j]);
@@ -403,12 +429,12 @@ fn find_hits(
                     && si.branch == sj.branch
                     && (si.seg.abs_diff(sj.seg) <= 1
                         || (si.closed && si.seg.abs_diff(sj.seg) + 1 == si.nseg));
-                if adjacent
-                    || !pair_ok(si.minor, sj.minor)
-                    || si.lo[0] > sj.hi[0]
+                if si.lo[0] > sj.hi[0]
                     || sj.lo[0] > si.hi[0]
                     || si.lo[1] > sj.hi[1]
                     || sj.lo[1] > si.hi[1]
+                    || adjacent
+                    || !pair_ok(si.minor, sj.minor)
                 {
                     continue;
                 }
@@ -935,28 +961,49 @@ pub fn build(
             aliases[k].push(l);
         }
     }
-    let neighbour = |a: usize, b: usize| {
-        aliases[a]
-            .iter()
-            .any(|&x| aliases[b].iter().any(|&y| direct(x, y)))
-    };
+    let mut table = vec![false; nm * nm];
+    for a in 0..nm {
+        for b in a..nm {
+            let v = aliases[a]
+                .iter()
+                .any(|&x| aliases[b].iter().any(|&y| direct(x, y)));
+            table[a * nm + b] = v;
+            table[b * nm + a] = v;
+        }
+    }
+    let neighbour = |a: usize, b: usize| table[a * nm + b];
     let all = segments(branches, &keep, None, tol);
-    let mut hits = find_hits(&all, branches, &polys, rect, tol, |a, b| want_faces || neighbour(a, b));
+    let mut hits = find_hits(&all, branches, &polys, rect, tol, |a, b| {
+        want_faces || neighbour(a, b)
+    });
     if !want_faces {
         let first = assemble(set, &polys, branches, &keep, rect, tol, &hits, false, false);
-        let mut ranges: std::collections::HashMap<(usize, usize), Vec<(usize, usize)>> = Default::default();
+        let mut ranges: std::collections::HashMap<(usize, usize), Vec<(usize, usize)>> =
+            Default::default();
         for a in first.arcs.iter().filter(|a| !a.sides.is_empty()) {
             if let Some((k, bi)) = a.branch {
-                ranges.entry((k, bi)).or_default().extend(a.segs.iter().copied());
+                ranges
+                    .entry((k, bi))
+                    .or_default()
+                    .extend(a.segs.iter().copied());
             }
         }
         let on_boundaries = segments(branches, &keep, Some(&ranges), tol);
-        hits.extend(find_hits(&on_boundaries, branches, &polys, rect, tol, |a, b| !neighbour(a, b)));
+        hits.extend(find_hits(
+            &on_boundaries,
+            branches,
+            &polys,
+            rect,
+            tol,
+            |a, b| !neighbour(a, b),
+        ));
     }
     let Assembled {
         arcs,
         mut intersections,
-    } = assemble(set, &polys, branches, &keep, rect, tol, &hits, true, want_faces);
+    } = assemble(
+        set, &polys, branches, &keep, rect, tol, &hits, true, want_faces,
+    );
     let nsub = set.sub_robots.len();
 
     // 6. Loops per owner.

@@ -365,45 +365,66 @@ impl Tracer<'_> {
     /// The point where the segment `x → y` (x inside, y outside) leaves the box, on the curve.
     fn exit_point(&self, x: [f64; 2], y: [f64; 2]) -> [f64; 2] {
         let r = &self.rect;
-        let mut best_t = 1.0;
-        let mut best = None;
+        // Every side the segment crosses, nearest first: near a corner the curve may leave
+        // through the side the chord does not.
+        let mut crossings: Vec<(f64, usize, f64)> = Vec::with_capacity(2);
         for (axis, bound) in [(0, r.lo[0]), (0, r.hi[0]), (1, r.lo[1]), (1, r.hi[1])] {
             let dx = y[axis] - x[axis];
             if dx == 0.0 {
                 continue;
             }
             let t = (bound - x[axis]) / dx;
-            if (0.0..=best_t).contains(&t) {
-                best_t = t;
-                best = Some((axis, bound));
+            if (0.0..=1.0).contains(&t) {
+                crossings.push((t, axis, bound));
             }
         }
-        let Some((axis, bound)) = best else { return y };
-        // Newton along the edge line from the crossing of the segment.
+        crossings.sort_by(|a, b| a.0.total_cmp(&b.0));
+        let mut fallback = None;
+        for &(t, axis, bound) in &crossings {
+            let (q, inside) = self.edge_root(x, y, t, axis, bound);
+            if inside {
+                return q;
+            }
+            fallback.get_or_insert(q);
+        }
+        fallback.unwrap_or(y)
+    }
+
+    /// The curve's crossing of the side `world[axis] = bound` near where the segment `x → y`
+    /// meets it (at parameter `t`), and whether it lies within the side.
+    fn edge_root(
+        &self,
+        x: [f64; 2],
+        y: [f64; 2],
+        t: f64,
+        axis: usize,
+        bound: f64,
+    ) -> ([f64; 2], bool) {
         let other = 1 - axis;
-        let s0 = x[other] + best_t * (y[other] - x[other]);
+        let s0 = x[other] + t * (y[other] - x[other]);
+        let (lo, hi) = (self.rect.lo[other], self.rect.hi[other]);
         let mut origin = [0.0; 2];
         origin[axis] = bound;
         let mut dir = [0.0; 2];
         dir[other] = 1.0;
         let c = self.p.on_line(origin, dir);
+        let seg = norm2(y[0] - x[0], y[1] - x[1]);
+        let mut q = origin;
         if c.iter().all(|v| v.abs() <= EDGE_ZERO) {
-            // The curve contains this edge: the branch meets it at a node of F (the branch's own
-            // factor crossing the edge's); without one, every point of the edge is on the curve.
-            let mut q = origin;
+            // The curve contains this side: the branch meets it at a node of F (the branch's own
+            // factor crossing the side's); without one, every point of the side is on the curve.
             q[other] = s0;
-            let seg = norm2(y[0] - x[0], y[1] - x[1]);
             if let Some(n) = find_node(self.p, q, seg) {
                 if (n[axis] - bound).abs() <= 1e-9 {
                     q[other] = n[other];
                 }
             }
-            return q;
+            let inside = (lo..=hi).contains(&q[other]);
+            q[other] = q[other].clamp(lo, hi);
+            return (q, inside);
         }
         let mut s = s0;
         for _ in 0..NEWTON_ITERS {
-            let mut q = [0.0; 2];
-            q[axis] = bound;
             q[other] = s;
             let (f, fu, fv) = self.p.grad(q[0], q[1]);
             let df = if other == 0 { fu } else { fv };
@@ -416,20 +437,17 @@ impl Tracer<'_> {
                 break;
             }
         }
-        let seg = norm2(y[0] - x[0], y[1] - x[1]);
         if !((s - s0).abs() <= seg) {
-            // Newton left the neighbourhood: take the root of the edge polynomial nearest s0.
+            // Newton left the neighbourhood: take the root of the side's polynomial nearest s0.
             s = real_roots_in(&c, s0 - seg, s0 + seg)
                 .into_iter()
                 .min_by(|a, b| (a - s0).abs().total_cmp(&(b - s0).abs()))
                 .unwrap_or(s0);
         }
-        let lo = self.rect.lo[other];
-        let hi = self.rect.hi[other];
-        let mut q = [0.0; 2];
-        q[axis] = bound;
+        let slack = 1e-14 * (hi - lo);
+        let inside = s >= lo - slack && s <= hi + slack;
         q[other] = s.clamp(lo, hi);
-        q
+        (q, inside)
     }
 
     /// Continues from `start` along `t0` until the box boundary, the start (if `closing`), or a
@@ -558,9 +576,14 @@ impl Tracer<'_> {
         if dot.abs() < MAX_TURN_COS {
             return None;
         }
-        let turn = dot.abs().min(1.0).acos();
+        // sin(turn) = |t × ty|, compared with sin of the allowed turn (x - x³/6 ≤ sin x; the
+        // allowed turn is capped below π/2 by MAX_TURN_COS anyway).
+        let sin_turn = (t[0] * ty[1] - t[1] * ty[0]).abs();
+        let allowed = (4.0 * kappa * h + TURN_SLACK).min(1.0);
         let moved = norm2(y[0] - pred[0], y[1] - pred[1]);
-        if turn > 4.0 * kappa * h + TURN_SLACK || moved > 2.0 * kappa * h * h + TURN_SLACK * h {
+        if sin_turn > allowed - allowed * allowed * allowed / 6.0
+            || moved > 2.0 * kappa * h * h + TURN_SLACK * h
+        {
             return None;
         }
         let adv = (y[0] - x[0]) * t[0] + (y[1] - x[1]) * t[1];

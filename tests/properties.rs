@@ -121,6 +121,18 @@ fn regression_saddle_gap_near_a_multiple_point() {
     assert!(s.workspace.regions.len() >= 2);
 }
 
+/// Regression: a branch leaving the box near a corner through the side its last chord did not
+/// cross was clamped onto the corner, a vertex off the curve (found by `random_slices_agree_with_lp`).
+#[test]
+fn regression_exit_near_a_box_corner() {
+    let (r, spec) = random_slice_case(369433394908464319, 2);
+    let s = compute_slice(&r, &spec).unwrap();
+    assert_residuals(&r, &s);
+    assert!(verify(&r, spec.orientation_deg, &s, 1000, 4)
+        .unwrap()
+        .passed());
+}
+
 proptest! {
     #![proptest_config(config(48))]
 
