@@ -360,12 +360,15 @@ fn locate_in(points: &[[f64; 2]], lo: usize, hi: usize, p: [f64; 2]) -> (f64, us
     best
 }
 
+/// Per `(minor, branch)`, inclusive ranges of segment indices.
+type SegmentRanges = std::collections::HashMap<(usize, usize), Vec<(usize, usize)>>;
+
 /// The kept branches' segments, padded by twice the tolerance; with `only`, just the segments
 /// listed there (per minor and branch, inclusive segment ranges).
 fn segments(
     branches: &[Vec<Branch>],
     keep: &[Vec<bool>],
-    only: Option<&std::collections::HashMap<(usize, usize), Vec<(usize, usize)>>>,
+    only: Option<&SegmentRanges>,
     tol: f64,
 ) -> Vec<Seg> {
     let pad = 2.0 * tol;
