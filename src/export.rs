@@ -6,6 +6,7 @@
 
 use crate::arrangement::{Arc, ArcLabel, Region, Regions};
 use crate::closure::PoseReport;
+use crate::peers::SampledSlice;
 use crate::slice::{SliceResult, AXIS_NAMES};
 use serde::Serialize;
 use std::collections::BTreeMap;
@@ -657,4 +658,168 @@ pub fn write_atomic(
         let _ = std::fs::remove_file(&tmp);
     }
     result.map_err(err)
+}
+
+#[derive(Serialize)]
+struct RunJson {
+    at: f64,
+    intervals: Vec<[f64; 2]>,
+}
+
+#[derive(Serialize)]
+struct SampledWorkspaceJson<'a> {
+    area: f64,
+    boundary: &'a [Vec<[f64; 2]>],
+    boundary_points: &'a [[f64; 2]],
+}
+
+#[derive(Serialize)]
+struct SampledStatsJson {
+    samples: usize,
+    elapsed_ms: Option<f64>,
+}
+
+#[derive(Serialize)]
+struct SampledJson<'a> {
+    schema: &'static str,
+    method: &'static str,
+    robot: &'a str,
+    kind: &'static str,
+    plane: PlaneJson,
+    bounds: BTreeMap<&'static str, [f64; 2]>,
+    resolution: usize,
+    spacing: f64,
+    workspace: SampledWorkspaceJson<'a>,
+    runs: Vec<RunJson>,
+    stats: SampledStatsJson,
+}
+
+/// Writes a grid or ray slice as JSON: the same schema and plane fields as a traced slice, with
+/// `method`, `resolution`, the workspace's estimated `area`, its sampled `boundary` (grid:
+/// marching-squares polylines) and `boundary_points`, and `runs` (per row or ray, at the second
+/// coordinate `at`, the intervals of the first coordinate inside the workspace).
+pub fn write_sampled_json(s: &SampledSlice, mut w: impl Write, timing: bool) -> io::Result<()> {
+    let axes = [AXIS_NAMES[s.axes[0]], AXIS_NAMES[s.axes[1]]];
+    let mut fixed = BTreeMap::new();
+    if let Some((a, v)) = s.fixed {
+        fixed.insert(AXIS_NAMES[a], v);
+    }
+    let mut bounds = BTreeMap::new();
+    bounds.insert(axes[0], s.bounds[0]);
+    bounds.insert(axes[1], s.bounds[1]);
+    let doc = SampledJson {
+        schema: SLICE_SCHEMA,
+        method: s.method,
+        robot: &s.robot,
+        kind: s.kind.as_str(),
+        plane: PlaneJson {
+            axes,
+            fixed,
+            orientation_deg: s.orientation_deg.clone(),
+        },
+        bounds,
+        resolution: s.resolution,
+        spacing: s.spacing,
+        workspace: SampledWorkspaceJson {
+            area: s.area,
+            boundary: &s.boundary,
+            boundary_points: &s.boundary_points,
+        },
+        runs: s
+            .runs
+            .iter()
+            .map(|(at, iv)| RunJson {
+                at: *at,
+                intervals: iv.clone(),
+            })
+            .collect(),
+        stats: SampledStatsJson {
+            samples: s.samples,
+            elapsed_ms: timing.then_some(s.elapsed_ms),
+        },
+    };
+    serde_json::to_writer(&mut w, &doc)?;
+    w.write_all(b"\n")
+}
+
+/// Writes a grid or ray slice as SVG: the inside runs filled (rows of grid cells, or ray
+/// intervals), the sampled boundary on top, with the same axes and title as a traced slice.
+pub fn write_sampled_svg(s: &SampledSlice, mut w: impl Write) -> io::Result<()> {
+    let names = [AXIS_NAMES[s.axes[0]], AXIS_NAMES[s.axes[1]]];
+    let span = [
+        s.bounds[0][1] - s.bounds[0][0],
+        s.bounds[1][1] - s.bounds[1][0],
+    ];
+    let k = 420.0 / span[0].max(span[1]);
+    let (pw, ph) = (span[0] * k, span[1] * k);
+    let (ml, mt) = (70.0, 60.0);
+    let (width, height) = (ml + pw + 30.0, mt + ph + 60.0);
+    let pn = Panel {
+        x0: ml,
+        y0: mt,
+        k,
+        b: s.bounds,
+    };
+    let fixed = match s.fixed {
+        Some((a, v)) => format!("slice {} = {} m", AXIS_NAMES[a], v),
+        None => "the (x, y) plane".to_string(),
+    };
+    let mut doc = Document::new()
+        .set("width", r2(width))
+        .set("height", r2(height))
+        .set("viewBox", (0, 0, r2(width), r2(height)))
+        .add(
+            Rectangle::new()
+                .set("width", "100%")
+                .set("height", "100%")
+                .set("fill", "white"),
+        )
+        .add(
+            Text::new(format!(
+                "{} — {} — method {} ({})",
+                s.robot, fixed, s.method, s.resolution
+            ))
+            .set("x", r2(width / 2.0))
+            .set("y", 24)
+            .set("text-anchor", "middle")
+            .set("font-family", "sans-serif")
+            .set("font-size", 14)
+            .set("font-weight", "bold"),
+        );
+    let mut fill = String::new();
+    let half = s.spacing / 2.0;
+    for (at, ivs) in &s.runs {
+        for iv in ivs {
+            let (x0, y0) = pn.px([iv[0], at + half]);
+            let (x1, y1) = pn.px([iv[1], at - half]);
+            fill.push_str(&format!("M{x0} {y0}H{x1}V{y1}H{x0}Z"));
+        }
+    }
+    if !fill.is_empty() {
+        doc = doc.add(
+            SvgPath::new()
+                .set("d", fill)
+                .set("fill", "#4a90d9")
+                .set("fill-opacity", 0.35),
+        );
+    }
+    let mut g = Group::new()
+        .set("fill", "none")
+        .set("stroke", "#1a3d6d")
+        .set("stroke-width", 1.2);
+    for line in &s.boundary {
+        g = g.add(SvgPath::new().set("d", polyline_d(&pn, line, false)));
+    }
+    doc = doc.add(g);
+    if s.boundary.is_empty() && s.boundary_points.len() <= 20_000 {
+        let mut dots = Group::new().set("fill", "#1a3d6d");
+        for p in &s.boundary_points {
+            let (x, y) = pn.px(*p);
+            dots = dots.add(Circle::new().set("cx", x).set("cy", y).set("r", 1.2));
+        }
+        doc = doc.add(dots);
+    }
+    doc = doc.add(axes(&pn, names));
+    svg::write(&mut w, &doc)?;
+    w.write_all(b"\n")
 }

@@ -41,6 +41,7 @@ pub mod closure;
 pub mod export;
 pub mod kinematics;
 pub mod minors;
+pub mod peers;
 pub mod robot;
 pub mod slice;
 pub mod trace;
@@ -52,11 +53,12 @@ pub use closure::{
     tension_distribution, ClosureError, PoseReport, SignTest, Tension,
 };
 pub use export::{
-    write_atomic, write_pose_json, write_slice_json, write_slice_svg, ExportError, JsonOptions,
-    SvgOptions, SLICE_SCHEMA,
+    write_atomic, write_pose_json, write_sampled_json, write_sampled_svg, write_slice_json,
+    write_slice_svg, ExportError, JsonOptions, SvgOptions, SLICE_SCHEMA,
 };
 pub use kinematics::{structure_matrix, Frame, KinematicsError, Pose};
 pub use minors::{MinorSet, MinorsError, PlaneMap, Poly2, SlicePolys, SubRobot};
+pub use peers::{boundary_error, grid_slice, ray_slice, SampledSlice};
 pub use robot::{
     builtin, Bounds, Cable, Robot, RobotError, RobotKind, BUILTIN_NAMES, DEFAULT_ROBOT,
 };

@@ -2,9 +2,10 @@
 
 use anyhow::{bail, Result};
 use cdpr_boundary::{
-    analyze_pose, compute_slice, verify, write_atomic, write_pose_json, write_slice_json,
-    write_slice_svg, JsonOptions, Pose, Robot, RobotError, RobotKind, SliceError, SliceResult,
-    SliceSpec, SvgOptions, AXIS_NAMES, BUILTIN_NAMES, DEFAULT_ROBOT, DEFAULT_SAMPLES,
+    analyze_pose, compute_slice, grid_slice, ray_slice, verify, write_atomic, write_pose_json,
+    write_sampled_json, write_sampled_svg, write_slice_json, write_slice_svg, JsonOptions, Pose,
+    Robot, RobotError, RobotKind, SliceError, SliceResult, SliceSpec, SvgOptions, AXIS_NAMES,
+    BUILTIN_NAMES, DEFAULT_ROBOT, DEFAULT_SAMPLES,
 };
 use clap::{Args, Parser, Subcommand};
 use std::path::PathBuf;
@@ -37,7 +38,9 @@ cdpr-boundary pose --robot kntu-planar --at 0.1,0 --orientation 10")]
     #[command(after_help = "Examples:\n  cdpr-boundary slice --z -0.05\n  \
 cdpr-boundary slice --robot ipanema1 --z 1 -o figs/ipanema.svg\n  \
 cdpr-boundary slice --robot kntu-planar --orientation 15 --count\n  \
-cdpr-boundary slice --robot my_robot.toml --x 0.1 --bounds -1,1,0,2 --tolerance 1e-6")]
+cdpr-boundary slice --robot my_robot.toml --x 0.1 --bounds -1,1,0,2 --tolerance 1e-6\n  \
+cdpr-boundary slice --z -0.05 --method grid --resolution 300\n  \
+cdpr-boundary slice --z -0.05 --method rays --rays 2000")]
     Slice(SliceArgs),
     /// Checks a slice against the closure LP at random points.
     #[command(
@@ -104,10 +107,30 @@ struct SliceCommon {
     tolerance: Option<f64>,
 }
 
+/// How `slice` computes the workspace.
+#[derive(Clone, Copy, PartialEq, Eq, clap::ValueEnum)]
+enum Method {
+    /// Exact: trace every minor curve by continuation and classify the arrangement (default).
+    Trace,
+    /// The closure LP on an N×N grid, boundary by marching squares (CASPR's point workspace, cdpyr).
+    Grid,
+    /// CASPR's ray method: exact closure intervals along R parallel rays.
+    Rays,
+}
+
 #[derive(Args)]
 struct SliceArgs {
     #[command(flatten)]
     common: SliceCommon,
+    /// Method: trace (exact), grid or rays (the peers' methods, for comparison).
+    #[arg(long, value_enum, default_value = "trace")]
+    method: Method,
+    /// Grid points per side for --method grid.
+    #[arg(long, default_value_t = 200)]
+    resolution: usize,
+    /// Number of rays for --method rays.
+    #[arg(long, default_value_t = 1000)]
+    rays: usize,
     /// Colour each face by how many sub-robots contain it (the paper's Fig. 4).
     #[arg(long)]
     count: bool,
@@ -129,6 +152,21 @@ struct VerifyArgs {
     /// Random seed.
     #[arg(long, default_value_t = 1)]
     seed: u64,
+}
+
+/// Prints a line on stdout; a closed pipe (`| head`) ends the program quietly instead of panicking.
+fn emit(line: String) {
+    use std::io::Write;
+    let mut out = std::io::stdout().lock();
+    if writeln!(out, "{line}").is_err() {
+        std::process::exit(0);
+    }
+}
+
+macro_rules! say {
+    ($($t:tt)*) => {
+        emit(format!($($t)*))
+    };
 }
 
 /// Bad input: reported in one line, exit code 2.
@@ -208,13 +246,7 @@ fn spec(robot: &Robot, c: &SliceCommon, faces: bool) -> Result<SliceSpec> {
 }
 
 fn default_stem(r: &SliceResult) -> String {
-    match r.fixed {
-        Some((a, v)) => format!("{}-{}{}", r.robot, AXIS_NAMES[a], v),
-        None => match r.orientation_deg.first() {
-            Some(phi) => format!("{}-phi{}", r.robot, phi),
-            None => r.robot.clone(),
-        },
-    }
+    stem_of(&r.robot, r.fixed, &r.orientation_deg)
 }
 
 fn summary(r: &SliceResult) {
@@ -231,7 +263,7 @@ fn summary(r: &SliceResult) {
         _ => String::new(),
     };
     let [a0, a1] = r.axes;
-    println!(
+    say!(
         "{}: {plane}{orient}; box {} [{}, {}], {} [{}, {}]; tolerance {:.3e} m",
         r.robot,
         AXIS_NAMES[a0],
@@ -243,14 +275,14 @@ fn summary(r: &SliceResult) {
         r.tolerance
     );
     let holes: usize = r.workspace.regions.iter().map(|g| g.holes.len()).sum();
-    println!(
+    say!(
         "workspace area {:.9} m^2 in {} region(s), {} hole(s)",
         r.workspace.area,
         r.workspace.regions.len(),
         holes
     );
     let zero = r.minors.iter().filter(|m| m.identically_zero).count();
-    println!(
+    say!(
         "{} of {} minors have curves in the box ({} branches traced{}); {} intersections ({} active); {} boundary vertices; {:.2} ms",
         r.stats.curves,
         r.minors.len(),
@@ -267,11 +299,8 @@ fn summary(r: &SliceResult) {
     );
 }
 
-fn run_slice(a: &SliceArgs) -> Result<()> {
-    let robot = load(&a.common.robot)?;
-    let sp = spec(&robot, &a.common, a.count)?;
-    let r = compute_slice(&robot, &sp)?;
-    let svg_path = match &a.output {
+fn output_paths(output: &Option<PathBuf>, stem: &str) -> (PathBuf, PathBuf) {
+    let svg_path = match output {
         Some(p) if p.extension().is_some_and(|e| e == "json") => p.with_extension("svg"),
         Some(p) if p.extension().is_some_and(|e| e == "svg") => p.clone(),
         Some(p) => {
@@ -279,9 +308,62 @@ fn run_slice(a: &SliceArgs) -> Result<()> {
             s.push(".svg");
             PathBuf::from(s)
         }
-        None => PathBuf::from("out").join(format!("{}.svg", default_stem(&r))),
+        None => PathBuf::from("out").join(format!("{stem}.svg")),
     };
     let json_path = svg_path.with_extension("json");
+    (svg_path, json_path)
+}
+
+fn stem_of(robot: &str, fixed: Option<(usize, f64)>, orientation: &[f64]) -> String {
+    match fixed {
+        Some((a, v)) => format!("{robot}-{}{v}", AXIS_NAMES[a]),
+        None => match orientation.first() {
+            Some(phi) => format!("{robot}-phi{phi}"),
+            None => robot.to_string(),
+        },
+    }
+}
+
+fn run_sampled(a: &SliceArgs, robot: &Robot, sp: &SliceSpec) -> Result<()> {
+    let s = match a.method {
+        Method::Grid => grid_slice(robot, sp, a.resolution)?,
+        _ => ray_slice(robot, sp, a.rays)?,
+    };
+    let stem = format!(
+        "{}-{}",
+        stem_of(&s.robot, s.fixed, &s.orientation_deg),
+        s.method
+    );
+    let (svg_path, json_path) = output_paths(&a.output, &stem);
+    say!(
+        "{}: method {} ({} {}), {} closure tests; workspace area {:.9} m^2; {:.2} ms",
+        s.robot,
+        s.method,
+        s.resolution,
+        if s.method == "grid" {
+            "points per side"
+        } else {
+            "rays"
+        },
+        s.samples,
+        s.area,
+        s.elapsed_ms
+    );
+    write_atomic(&svg_path, |w| write_sampled_svg(&s, w))?;
+    write_atomic(&json_path, |w| write_sampled_json(&s, w, !a.no_timing))?;
+    say!("wrote {}", svg_path.display());
+    say!("wrote {}", json_path.display());
+    Ok(())
+}
+
+fn run_slice(a: &SliceArgs) -> Result<()> {
+    let robot = load(&a.common.robot)?;
+    let sp = spec(&robot, &a.common, a.count)?;
+    if a.method != Method::Trace {
+        return run_sampled(a, &robot, &sp);
+    }
+    let r = compute_slice(&robot, &sp)?;
+    let (svg_path, json_path) = output_paths(&a.output, &default_stem(&r));
     summary(&r);
     let opts = JsonOptions {
         timing: !a.no_timing,
@@ -291,8 +373,8 @@ fn run_slice(a: &SliceArgs) -> Result<()> {
         write_slice_svg(&r, w, SvgOptions { count: a.count })
     })?;
     write_atomic(&json_path, |w| write_slice_json(&r, w, opts))?;
-    println!("wrote {}", svg_path.display());
-    println!("wrote {}", json_path.display());
+    say!("wrote {}", svg_path.display());
+    say!("wrote {}", json_path.display());
     Ok(())
 }
 
@@ -305,7 +387,7 @@ fn run_verify(a: &VerifyArgs) -> Result<bool> {
     let r = compute_slice(&robot, &sp)?;
     summary(&r);
     let rep = verify(&robot, sp.orientation_deg, &r, a.samples, a.seed)?;
-    println!(
+    say!(
         "LP vs traced at {} random points (seed {}): {} agree, {} disagree{}",
         rep.samples,
         a.seed,
@@ -318,7 +400,7 @@ fn run_verify(a: &VerifyArgs) -> Result<bool> {
         }
     );
     for d in &rep.disagreements {
-        println!(
+        say!(
             "  at ({:.9}, {:.9}): LP {} traced {}, {:.3e} m from the traced boundary{}",
             d.point[0],
             d.point[1],
@@ -332,7 +414,7 @@ fn run_verify(a: &VerifyArgs) -> Result<bool> {
             }
         );
     }
-    println!(
+    say!(
         "area: traced {:.9} m^2, LP Monte Carlo {:.6} ± {:.6} m^2 (difference {:.2} standard errors)",
         rep.traced,
         rep.estimate,
@@ -344,7 +426,7 @@ fn run_verify(a: &VerifyArgs) -> Result<bool> {
         }
     );
     let ok = rep.passed();
-    println!(
+    say!(
         "{}",
         if ok {
             format!(
@@ -379,11 +461,16 @@ fn run_pose(a: &PoseArgs) -> Result<()> {
         return Ok(());
     }
     let m = robot.cable_count();
-    println!(
+    say!(
         "{} ({}, {} cables, {} DOF) at position {:?}, orientation {:?} deg",
-        rep.robot, rep.kind, m, n, rep.pose.position, rep.pose.orientation_deg
+        rep.robot,
+        rep.kind,
+        m,
+        n,
+        rep.pose.position,
+        rep.pose.orientation_deg
     );
-    println!(
+    say!(
         "rank {} of {n}; wrench closure: {} (LP margin {}); sign test: {}{}",
         rep.rank,
         if rep.wrench_closure { "YES" } else { "no" },
@@ -400,13 +487,13 @@ fn run_pose(a: &PoseArgs) -> Result<()> {
             .map(|c| format!(" by sub-robot {c:?}"))
             .unwrap_or_default()
     );
-    println!("smallest relative minor {:.3e}", rep.min_relative_minor);
-    println!("structure matrix A (rows: wrench components; columns: cables 1..{m}):");
+    say!("smallest relative minor {:.3e}", rep.min_relative_minor);
+    say!("structure matrix A (rows: wrench components; columns: cables 1..{m}):");
     for row in &rep.structure_matrix {
         let cells: Vec<String> = row.iter().map(|v| format!("{v:>9.4}")).collect();
-        println!("  {}", cells.join(" "));
+        say!("  {}", cells.join(" "));
     }
-    println!("fundamental wrenches: T* (column i balances w_i = A_i; '-' where none exists):");
+    say!("fundamental wrenches: T* (column i balances w_i = A_i; '-' where none exists):");
     for row in &rep.fundamental.t_star {
         let cells: Vec<String> = row
             .iter()
@@ -415,12 +502,12 @@ fn run_pose(a: &PoseArgs) -> Result<()> {
                     .unwrap_or_else(|| format!("{:>9}", "-"))
             })
             .collect();
-        println!("  {}", cells.join(" "));
+        say!("  {}", cells.join(" "));
     }
     if rep.fundamental.unbalanced.is_empty() {
-        println!("every fundamental wrench is balanced by the other cables");
+        say!("every fundamental wrench is balanced by the other cables");
     } else {
-        println!(
+        say!(
             "no antagonist for the fundamental wrench of cable(s) {:?}",
             rep.fundamental.unbalanced
         );
@@ -428,12 +515,12 @@ fn run_pose(a: &PoseArgs) -> Result<()> {
     if let Some(t) = &rep.tension {
         let f: Vec<String> = t.forces.iter().map(|v| format!("{v:.4}")).collect();
         if t.feasible {
-            println!(
+            say!(
                 "tensions balancing the wrench (least norm): [{}] N",
                 f.join(", ")
             );
         } else {
-            println!(
+            say!(
                 "the wrench cannot be balanced within the tension limits; least residual {:.6} with tensions [{}] N",
                 t.residual,
                 f.join(", ")
@@ -447,12 +534,12 @@ fn run_robots(show: &Option<String>) -> Result<()> {
     match show {
         Some(name) => {
             let r = Robot::load(name)?;
-            print!("{}", r.to_toml());
+            emit(r.to_toml().trim_end().to_string());
         }
         None => {
             for name in BUILTIN_NAMES {
                 let r = Robot::load(name)?;
-                println!(
+                say!(
                     "{:<15} {:<13} {:>2} cables  {}",
                     name,
                     r.kind.as_str(),

@@ -41,6 +41,9 @@ pub const DEFAULT_TOLERANCE_FRACTION: f64 = 1e-5;
 /// need more vertices than double precision can place distinctly along a curve.
 pub const MIN_TOLERANCE_FRACTION: f64 = 1e-12;
 
+/// The most polyline vertices a slice may emit: beyond it the files would be gigabytes.
+pub const MAX_VERTICES: usize = 10_000_000;
+
 /// A minor counts as identically zero on the slice when all its coefficients are below this
 /// fraction of its Hadamard bound: rounding in the interpolation is about 1e-15 of that bound.
 pub const IDENTICALLY_ZERO: f64 = 1e-11;
@@ -285,32 +288,47 @@ fn plane_of(robot: &Robot, spec: &SliceSpec) -> Result<([usize; 2], [[f64; 2]; 2
     Ok((axes, bounds))
 }
 
-/// Computes one slice.
-pub fn compute_slice(robot: &Robot, spec: &SliceSpec) -> Result<SliceResult, SliceError> {
-    let t0 = Instant::now();
+/// The geometry of a slice request: free axes, box, normalized map and orientation.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct SlicePlane {
+    /// The two free axes.
+    pub axes: [usize; 2],
+    /// The box in the free axes.
+    pub bounds: [[f64; 2]; 2],
+    /// Normalized ↔ world map.
+    pub map: PlaneMap,
+    /// The box in normalized coordinates.
+    pub rect: Rect,
+    /// The orientation the robot's kind uses.
+    pub orientation: [f64; 3],
+}
+
+impl SlicePlane {
+    /// The box diagonal, metres.
+    pub fn diagonal(&self) -> f64 {
+        norm2(
+            self.bounds[0][1] - self.bounds[0][0],
+            self.bounds[1][1] - self.bounds[1][0],
+        )
+    }
+}
+
+/// Checks a request and sets up its plane.
+pub fn slice_plane(robot: &Robot, spec: &SliceSpec) -> Result<SlicePlane, SliceError> {
     if let Some(v) = spec.orientation_deg.iter().find(|v| !v.is_finite()) {
         return Err(SliceError::Spec(format!(
             "orientation {v} is not a finite number"
         )));
     }
     let (axes, bounds) = plane_of(robot, spec)?;
-    let diag = norm2(bounds[0][1] - bounds[0][0], bounds[1][1] - bounds[1][0]);
-    let tol = spec.tolerance.unwrap_or(DEFAULT_TOLERANCE_FRACTION * diag);
-    if !(tol.is_finite() && tol > 0.0) || tol < MIN_TOLERANCE_FRACTION * diag {
-        return Err(SliceError::Spec(format!(
-            "tolerance {tol} m must be positive and at least {MIN_TOLERANCE_FRACTION:e} × the box diagonal ({} m)",
-            MIN_TOLERANCE_FRACTION * diag
-        )));
-    }
     let center = [
         (bounds[0][0] + bounds[0][1]) / 2.0,
         (bounds[1][0] + bounds[1][1]) / 2.0,
     ];
     let scale = ((bounds[0][1] - bounds[0][0]) / 2.0).max((bounds[1][1] - bounds[1][0]) / 2.0);
-    let fixed_axis = 3 - axes[0] - axes[1];
     let map = PlaneMap {
         free: axes,
-        fixed: fixed_axis,
+        fixed: 3 - axes[0] - axes[1],
         fixed_value: spec.fixed.map(|f| f.1).unwrap_or(0.0),
         center,
         scale,
@@ -319,7 +337,44 @@ pub fn compute_slice(robot: &Robot, spec: &SliceSpec) -> Result<SliceResult, Sli
         lo: map.normalized([bounds[0][0], bounds[1][0]]),
         hi: map.normalized([bounds[0][1], bounds[1][1]]),
     };
-    let orientation = effective_orientation(robot.kind, spec.orientation_deg);
+    Ok(SlicePlane {
+        axes,
+        bounds,
+        map,
+        rect,
+        orientation: effective_orientation(robot.kind, spec.orientation_deg),
+    })
+}
+
+/// The orientation as reported: `[a, b, g]` spatial, `[phi]` planar, `[]` point kinds.
+pub fn reported_orientation(kind: RobotKind, orientation: [f64; 3]) -> Vec<f64> {
+    match kind {
+        RobotKind::Spatial => orientation.to_vec(),
+        RobotKind::Planar => vec![orientation[2]],
+        _ => Vec::new(),
+    }
+}
+
+/// Computes one slice.
+pub fn compute_slice(robot: &Robot, spec: &SliceSpec) -> Result<SliceResult, SliceError> {
+    let t0 = Instant::now();
+    let plane = slice_plane(robot, spec)?;
+    let SlicePlane {
+        axes,
+        bounds,
+        map,
+        rect,
+        orientation,
+    } = plane;
+    let diag = plane.diagonal();
+    let tol = spec.tolerance.unwrap_or(DEFAULT_TOLERANCE_FRACTION * diag);
+    if !(tol.is_finite() && tol > 0.0) || tol < MIN_TOLERANCE_FRACTION * diag {
+        return Err(SliceError::Spec(format!(
+            "tolerance {tol} m must be positive and at least {MIN_TOLERANCE_FRACTION:e} × the box diagonal ({} m)",
+            MIN_TOLERANCE_FRACTION * diag
+        )));
+    }
+    let scale = map.scale;
     let frame = Frame::new(robot, orientation);
     let set = MinorSet::new(robot.cable_count(), robot.dof())?;
     let sp = SlicePolys::new(&frame, &set, &map, robot.kind.minor_degree());
@@ -327,6 +382,18 @@ pub fn compute_slice(robot: &Robot, spec: &SliceSpec) -> Result<SliceResult, Sli
         tolerance: tol / scale,
         max_points: MAX_POINTS,
     };
+    // Refuse before tracing when the tolerance asks for more vertices than MAX_VERTICES: a curve
+    // with curvature radius about the box needs steps of sqrt(8·tol·size).
+    let size = rect.size();
+    let step = (size * crate::trace::MAX_STEP_FRACTION).min((8.0 * opts.tolerance * size).sqrt());
+    let estimate = set.minors.len() as f64 * 2.0 * size / step;
+    if estimate > MAX_VERTICES as f64 {
+        return Err(SliceError::Spec(format!(
+            "tolerance {tol:e} m would need about {estimate:.1e} vertices for {} minors, above the limit of {MAX_VERTICES:e}: raise --tolerance",
+            set.minors.len()
+        )));
+    }
+    let mut total_points = 0usize;
     let mut minors = Vec::with_capacity(set.minors.len());
     let mut nbranches = Vec::with_capacity(set.minors.len());
     for (k, cols) in set.minors.iter().enumerate() {
@@ -337,6 +404,12 @@ pub fn compute_slice(robot: &Robot, spec: &SliceSpec) -> Result<SliceResult, Sli
         } else {
             trace_curve(p, &rect, &opts)?
         };
+        total_points += branches.iter().map(|b| b.points.len()).sum::<usize>();
+        if total_points > MAX_VERTICES {
+            return Err(SliceError::Spec(format!(
+                "the curves need more than {MAX_VERTICES:e} vertices at tolerance {tol:e} m: raise --tolerance"
+            )));
+        }
         minors.push(MinorCurve {
             id: k,
             cables: cols.iter().map(|c| c + 1).collect(),
@@ -403,11 +476,7 @@ pub fn compute_slice(robot: &Robot, spec: &SliceSpec) -> Result<SliceResult, Sli
         vertices,
         elapsed_ms: t0.elapsed().as_secs_f64() * 1e3,
     };
-    let orientation_deg = match robot.kind {
-        RobotKind::Spatial => orientation.to_vec(),
-        RobotKind::Planar => vec![orientation[2]],
-        _ => Vec::new(),
-    };
+    let orientation_deg = reported_orientation(robot.kind, orientation);
     Ok(SliceResult {
         robot: robot.name.clone(),
         kind: robot.kind,

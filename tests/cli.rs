@@ -389,3 +389,77 @@ fn bad_arguments() {
         &["no orientation"],
     );
 }
+
+#[test]
+fn absurd_requests_are_refused() {
+    bad(
+        "grid-huge",
+        None,
+        &[
+            "slice",
+            "--z",
+            "0",
+            "--method",
+            "grid",
+            "--resolution",
+            "20000",
+        ],
+        &["resolution", "at most"],
+    );
+    bad(
+        "rays-zero",
+        None,
+        &["slice", "--z", "0", "--method", "rays", "--rays", "0"],
+        &["--rays 0"],
+    );
+    bad(
+        "vertices",
+        None,
+        &["slice", "--z", "0", "--tolerance", "2e-12"],
+        &["vertices", "raise --tolerance"],
+    );
+}
+
+#[test]
+fn peers_methods_write_the_same_files() {
+    let d = tmpdir("peers");
+    for (m, flag, n) in [("grid", "--resolution", "40"), ("rays", "--rays", "200")] {
+        let o = run(&d, &["slice", "--z", "-0.05", "--method", m, flag, n]);
+        assert!(o.status.success(), "{}", stderr(&o));
+        let json: serde_json::Value = serde_json::from_str(
+            &std::fs::read_to_string(d.join(format!("out/kntu8-z-0.05-{m}.json"))).unwrap(),
+        )
+        .unwrap();
+        assert_eq!(json["schema"], "cdpr-boundary/slice/1");
+        assert_eq!(json["method"], m);
+        let area = json["workspace"]["area"].as_f64().unwrap();
+        assert!((area - 0.3506).abs() < 0.02, "{m}: {area}");
+        assert!(d.join(format!("out/kntu8-z-0.05-{m}.svg")).exists());
+    }
+}
+
+#[test]
+fn verify_passes_on_every_builtin() {
+    let d = tmpdir("verify");
+    for (name, args) in [
+        ("kntu8", vec!["--z", "-0.05"]),
+        ("ipanema1", vec!["--z", "1"]),
+        ("kntu-planar", vec![]),
+        ("point-triangle", vec![]),
+        ("point-square", vec![]),
+        ("point-tetra", vec!["--z", "0.25"]),
+        ("point-cube", vec!["--z", "0.1"]),
+    ] {
+        let mut a = vec!["verify", "--robot", name, "--samples", "2000"];
+        a.extend(args);
+        let o = run(&d, &a);
+        assert_eq!(
+            o.status.code(),
+            Some(0),
+            "{name}: {}{}",
+            stdout(&o),
+            stderr(&o)
+        );
+        assert!(stdout(&o).contains("PASS"));
+    }
+}

@@ -186,3 +186,26 @@ proptest! {
         assert_residuals(&r, &s);
     }
 }
+
+/// `verify` (LP against the traced polygons) passes on 20 random robots of every kind.
+#[test]
+fn verify_passes_on_20_random_robots() {
+    let mut rng = Rng(77);
+    for i in 0..20 {
+        let (r, spec) = match i % 4 {
+            0 => (
+                random_spatial(&mut rng, 8),
+                SliceSpec::z(rng.range(-0.3, 0.3)),
+            ),
+            1 => (
+                random_spatial(&mut rng, 10),
+                SliceSpec::z(rng.range(-0.3, 0.3)),
+            ),
+            2 => (random_planar(&mut rng, 5), SliceSpec::planar()),
+            _ => (random_planar(&mut rng, 4), SliceSpec::planar()),
+        };
+        let s = compute_slice(&r, &spec).unwrap();
+        let rep = verify(&r, spec.orientation_deg, &s, 500, i).unwrap();
+        assert!(rep.passed(), "robot {i}: {:?}", rep.disagreements);
+    }
+}
