@@ -16,7 +16,9 @@
 
 use crate::minors::norm2;
 use crate::minors::{sign_of, MinorSet, Poly2};
-use crate::trace::{curve_distance, find_node, project, Branch, Rect, EDGE_ZERO, ON_CURVE};
+use crate::trace::{
+    curve_distance, find_node, project, seg_point_distance, Branch, Rect, EDGE_ZERO, ON_CURVE,
+};
 
 /// Two curves cross transversally when the sine of the angle between their gradients exceeds
 /// this; below it the pair's Newton system is too ill-conditioned to place the point exactly.
@@ -204,20 +206,11 @@ fn seg_intersect(a: [f64; 2], b: [f64; 2], c: [f64; 2], d: [f64; 2]) -> Option<[
 }
 
 fn seg_seg_distance(a: [f64; 2], b: [f64; 2], c: [f64; 2], d: [f64; 2]) -> f64 {
-    let psd = |p: [f64; 2], s0: [f64; 2], s1: [f64; 2]| {
-        let v = [s1[0] - s0[0], s1[1] - s0[1]];
-        let l2 = v[0] * v[0] + v[1] * v[1];
-        let t = if l2 > 0.0 {
-            (((p[0] - s0[0]) * v[0] + (p[1] - s0[1]) * v[1]) / l2).clamp(0.0, 1.0)
-        } else {
-            0.0
-        };
-        dist(p, [s0[0] + t * v[0], s0[1] + t * v[1]])
-    };
-    psd(a, c, d)
-        .min(psd(b, c, d))
-        .min(psd(c, a, b))
-        .min(psd(d, a, b))
+    let psd = seg_point_distance;
+    psd(c, d, a)
+        .min(psd(c, d, b))
+        .min(psd(a, b, c))
+        .min(psd(a, b, d))
 }
 
 struct Seg {

@@ -136,6 +136,26 @@ struct SliceJson<'a> {
     stats: StatsJson,
 }
 
+/// The `plane` object and the `bounds` map shared by every slice file.
+fn plane_json(
+    axes: [usize; 2],
+    fixed: Option<(usize, f64)>,
+    orientation_deg: &[f64],
+    b: [[f64; 2]; 2],
+) -> (PlaneJson, BTreeMap<&'static str, [f64; 2]>) {
+    let names = [AXIS_NAMES[axes[0]], AXIS_NAMES[axes[1]]];
+    let fixed = fixed.map(|(a, v)| (AXIS_NAMES[a], v)).into_iter().collect();
+    let bounds = [(names[0], b[0]), (names[1], b[1])].into_iter().collect();
+    (
+        PlaneJson {
+            axes: names,
+            fixed,
+            orientation_deg: orientation_deg.to_vec(),
+        },
+        bounds,
+    )
+}
+
 fn arc_json(a: &Arc) -> ArcJson {
     let (minor, side) = match a.label {
         ArcLabel::Minor(k) => (Some(k), None),
@@ -162,24 +182,13 @@ fn region_json(r: &Region) -> RegionJson {
 
 /// Writes a slice as JSON (schema [`SLICE_SCHEMA`], documented in the README).
 pub fn write_slice_json(s: &SliceResult, mut w: impl Write, opts: JsonOptions) -> io::Result<()> {
-    let axes = [AXIS_NAMES[s.axes[0]], AXIS_NAMES[s.axes[1]]];
-    let mut fixed = BTreeMap::new();
-    if let Some((a, v)) = s.fixed {
-        fixed.insert(AXIS_NAMES[a], v);
-    }
-    let mut bounds = BTreeMap::new();
-    bounds.insert(axes[0], s.bounds[0]);
-    bounds.insert(axes[1], s.bounds[1]);
+    let (plane, bounds) = plane_json(s.axes, s.fixed, &s.orientation_deg, s.bounds);
     let doc = SliceJson {
         schema: SLICE_SCHEMA,
         method: opts.method,
         robot: &s.robot,
         kind: s.kind.as_str(),
-        plane: PlaneJson {
-            axes,
-            fixed,
-            orientation_deg: s.orientation_deg.clone(),
-        },
+        plane,
         bounds,
         tolerance: s.tolerance,
         minors: s
@@ -699,24 +708,13 @@ struct SampledJson<'a> {
 /// marching-squares polylines) and `boundary_points`, and `runs` (per row or ray, at the second
 /// coordinate `at`, the intervals of the first coordinate inside the workspace).
 pub fn write_sampled_json(s: &SampledSlice, mut w: impl Write, timing: bool) -> io::Result<()> {
-    let axes = [AXIS_NAMES[s.axes[0]], AXIS_NAMES[s.axes[1]]];
-    let mut fixed = BTreeMap::new();
-    if let Some((a, v)) = s.fixed {
-        fixed.insert(AXIS_NAMES[a], v);
-    }
-    let mut bounds = BTreeMap::new();
-    bounds.insert(axes[0], s.bounds[0]);
-    bounds.insert(axes[1], s.bounds[1]);
+    let (plane, bounds) = plane_json(s.axes, s.fixed, &s.orientation_deg, s.bounds);
     let doc = SampledJson {
         schema: SLICE_SCHEMA,
         method: s.method,
         robot: &s.robot,
         kind: s.kind.as_str(),
-        plane: PlaneJson {
-            axes,
-            fixed,
-            orientation_deg: s.orientation_deg.clone(),
-        },
+        plane,
         bounds,
         resolution: s.resolution,
         spacing: s.spacing,

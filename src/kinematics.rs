@@ -233,6 +233,25 @@ mod tests {
     }
 
     #[test]
+    fn point_spatial_columns_are_unit_directions() {
+        let r = builtin("point-tetra").unwrap();
+        let a = structure_matrix(&r, &Pose::at([0.1, 0.2, 0.3])).unwrap();
+        // anchor (0,0,1): d = (-0.1, -0.2, 0.7)
+        let d = Vector3::new(-0.1f64, -0.2, 0.7);
+        let u = d / d.norm();
+        assert_eq!(a.nrows(), 3);
+        for k in 0..3 {
+            assert!(close(a[(k, 3)], u[k]));
+        }
+        // anchor (0,0,0): d = (-0.1, -0.2, -0.3)
+        let d = Vector3::new(-0.1f64, -0.2, -0.3);
+        let u = d / d.norm();
+        for k in 0..3 {
+            assert!(close(a[(k, 0)], u[k]));
+        }
+    }
+
+    #[test]
     fn planar_moment_is_cross_product_z() {
         let r = builtin("kntu-planar").unwrap();
         // At the origin, phi = 90 deg: R b_1 = Rz(90)(-0.15, 0) = (0, -0.15).

@@ -122,14 +122,13 @@ pub fn grid_slice(robot: &Robot, spec: &SliceSpec, n: usize) -> Result<SampledSl
             };
         }
     }
+    // Beyond the grid, a point is as its nearest grid point: the box sides are exact in every
+    // method, so the contours should not run along them.
     let get = |i: isize, j: isize| -> bool {
-        i >= 0
-            && j >= 0
-            && (i as usize) < n
-            && (j as usize) < n
-            && inside[j as usize * n + i as usize]
+        let c = |k: isize| k.clamp(0, n as isize - 1) as usize;
+        inside[c(j) * n + c(i)]
     };
-    // Marching squares over the dual cells (corners at grid points), outside the grid = outside.
+    // Marching squares over the dual cells (corners at grid points).
     let mut segs: Vec<([f64; 2], [f64; 2])> = Vec::new();
     let mid = |i0: isize, j0: isize, i1: isize, j1: isize| {
         [
@@ -137,8 +136,8 @@ pub fn grid_slice(robot: &Robot, spec: &SliceSpec, n: usize) -> Result<SampledSl
             b[1][0] + ((j0 + j1) as f64 / 2.0 + 0.5) * dy,
         ]
     };
-    for j in -1..n as isize {
-        for i in -1..n as isize {
+    for j in 0..n as isize - 1 {
+        for i in 0..n as isize - 1 {
             let c = [get(i, j), get(i + 1, j), get(i + 1, j + 1), get(i, j + 1)];
             // Edge midpoints: bottom, right, top, left.
             let e = [
@@ -298,10 +297,23 @@ pub fn ray_slice(robot: &Robot, spec: &SliceSpec, rays: usize) -> Result<Sampled
                 }
             }
         }
-        if !world.is_empty() {
-            out.runs.push((y, world));
+        out.runs.push((y, world));
+    }
+    // The region the rays describe is a stack of strips one spacing high: where consecutive rays
+    // differ, its boundary runs between them; sample those horizontal edges too.
+    let gap = dv * plane.map.scale;
+    for w in out.runs.windows(2) {
+        let ((y0, a), (_, b2)) = (&w[0], &w[1]);
+        let y = y0 + gap / 2.0;
+        for (x0, x1) in symmetric_difference(a, b2) {
+            let steps = ((x1 - x0) / gap).ceil().max(1.0) as usize;
+            for k in 0..=steps {
+                out.boundary_points
+                    .push([x0 + (x1 - x0) * k as f64 / steps as f64, y]);
+            }
         }
     }
+    out.runs.retain(|r| !r.1.is_empty());
     out.area = area;
     out.spacing = dv * plane.map.scale;
     out.samples = samples;
@@ -309,13 +321,27 @@ pub fn ray_slice(robot: &Robot, spec: &SliceSpec, rays: usize) -> Result<Sampled
     Ok(out)
 }
 
-/// Hausdorff distance between a sampled boundary and the traced one, both restricted to points
-/// away from the box sides (the box is exact in every method): the larger of the farthest sampled
-/// boundary point from the traced boundary and the farthest traced vertex from the sampled
-/// boundary points.
+/// The parts of the line covered by exactly one of two sorted interval lists.
+fn symmetric_difference(a: &[[f64; 2]], b: &[[f64; 2]]) -> Vec<(f64, f64)> {
+    let mut cuts: Vec<f64> = a.iter().chain(b).flat_map(|iv| [iv[0], iv[1]]).collect();
+    cuts.sort_by(f64::total_cmp);
+    cuts.dedup();
+    let covers = |l: &[[f64; 2]], x: f64| l.iter().any(|iv| iv[0] < x && x < iv[1]);
+    cuts.windows(2)
+        .filter(|w| {
+            let m = (w[0] + w[1]) / 2.0;
+            covers(a, m) != covers(b, m)
+        })
+        .map(|w| (w[0], w[1]))
+        .collect()
+}
+
+/// Hausdorff distance between a sampled boundary and the traced one, leaving out the box sides
+/// (exact in every method): the larger of the farthest sampled boundary point from the traced
+/// boundary and the farthest traced vertex (of minor arcs) from the sampled boundary points.
 pub fn boundary_error(sampled: &SampledSlice, traced: &SliceResult) -> f64 {
     let b = traced.bounds;
-    let margin = 1.5 * sampled.spacing;
+    let margin = 1e-9 * traced.diagonal();
     let away = |p: &[f64; 2]| {
         p[0] > b[0][0] + margin
             && p[0] < b[0][1] - margin

@@ -317,7 +317,8 @@ fn unit_tangent(p: &Poly2, x: [f64; 2]) -> Option<[f64; 2]> {
     (g > 0.0).then(|| [-fv / g, fu / g])
 }
 
-fn seg_point_distance(a: [f64; 2], b: [f64; 2], p: [f64; 2]) -> f64 {
+/// Distance from `p` to the segment `a b`.
+pub fn seg_point_distance(a: [f64; 2], b: [f64; 2], p: [f64; 2]) -> f64 {
     let d = [b[0] - a[0], b[1] - a[1]];
     let l2 = d[0] * d[0] + d[1] * d[1];
     let t = if l2 > 0.0 {

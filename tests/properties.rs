@@ -209,3 +209,67 @@ fn verify_passes_on_20_random_robots() {
         assert!(rep.passed(), "robot {i}: {:?}", rep.disagreements);
     }
 }
+
+/// The analytic point-mass cases: the workspace is the open convex hull of the anchors, known in
+/// closed form; both the sign test and the LP say so at random points inside and outside.
+#[test]
+fn analytic_point_masses_exact_inside_and_outside() {
+    type Truth = fn([f64; 3]) -> (bool, f64);
+    let cases: [(&str, Truth); 4] = [
+        ("point-triangle", |p| {
+            let d = p[0].min(p[1]).min(1.0 - p[0] - p[1]);
+            (d > 0.0, d.abs())
+        }),
+        ("point-square", |p| {
+            let d = (1.0 - p[0].abs()).min(1.0 - p[1].abs());
+            (d > 0.0, d.abs())
+        }),
+        ("point-tetra", |p| {
+            let d = p[0].min(p[1]).min(p[2]).min(1.0 - p[0] - p[1] - p[2]);
+            (d > 0.0, d.abs())
+        }),
+        ("point-cube", |p| {
+            let d = (0.5 - p[0].abs())
+                .min(0.5 - p[1].abs())
+                .min(0.5 - p[2].abs());
+            (d > 0.0, d.abs())
+        }),
+    ];
+    let mut rng = Rng(5);
+    for (name, truth) in cases {
+        let r = builtin(name).unwrap();
+        let set = MinorSet::new(r.cable_count(), r.dof()).unwrap();
+        let (mut inside, mut outside) = (0, 0);
+        for _ in 0..2000 {
+            let pose = random_pose(&r, &mut rng);
+            let (want, margin) = truth(pose.position);
+            if margin < 1e-9 {
+                continue;
+            }
+            let Ok(a) = structure_matrix(&r, &pose) else {
+                continue;
+            };
+            assert_eq!(
+                sign_test(&a, &set).closed,
+                want,
+                "{name} sign test at {:?}",
+                pose.position
+            );
+            assert_eq!(
+                lp_closed(&a).unwrap(),
+                want,
+                "{name} LP at {:?}",
+                pose.position
+            );
+            if want {
+                inside += 1;
+            } else {
+                outside += 1;
+            }
+        }
+        assert!(
+            inside > 30 && outside > 30,
+            "{name}: {inside} inside, {outside} outside"
+        );
+    }
+}
