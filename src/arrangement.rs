@@ -817,14 +817,17 @@ fn assemble(
             let f = polys[j].eval(probe[0], probe[1]);
             // |∇F| ≤ 30 for a cubic normalized to unit coefficients on the unit box, so a value
             // above this is never within ON_EPS of its curve.
-            if f.abs() > 30.0 * ON_EPS {
+            // The arc's own minor is on it by construction, even where the probe had to be taken
+            // off the polyline (a two-point arc whose midpoint did not project).
+            let own = arc.label == ArcLabel::Minor(j);
+            if !own && f.abs() > 30.0 * ON_EPS {
                 signs_p[j] = sign_of(f);
                 signs_m[j] = signs_p[j];
                 continue;
             }
             let (f, fu, fv) = polys[j].grad(probe[0], probe[1]);
             let g = norm2(fu, fv);
-            let on = g > 0.0 && f.abs() <= ON_EPS * g || (g == 0.0 && f == 0.0);
+            let on = own || g > 0.0 && f.abs() <= ON_EPS * g || (g == 0.0 && f == 0.0);
             if on {
                 // On the arc (its own minor, or one sharing the curve or the box edge): the sign
                 // on either side is that of the gradient along the normal (box: inward).
@@ -1256,10 +1259,11 @@ fn chain(arcs: &[RawArc], dirs: &[(usize, bool)], polys: &[Poly2]) -> Regions {
             }
         }
         if la.len() > 1 && la[0].label == la[la.len() - 1].label {
-            let last = la.pop().unwrap_or_else(|| unreachable!());
-            let mut pts = last.points;
-            pts.extend_from_slice(&la[0].points[1..]);
-            la[0].points = pts;
+            if let Some(last) = la.pop() {
+                let mut pts = last.points;
+                pts.extend_from_slice(&la[0].points[1..]);
+                la[0].points = pts;
+            }
         }
         let mut corners = Vec::new();
         for i in 0..la.len() {

@@ -276,6 +276,13 @@ pub fn critical_point(f: &Poly2, x: [f64; 2], reach: f64) -> Option<[f64; 2]> {
 /// its two branches lie on either side of the axis that the curve never meets.
 pub fn crosses_saddle_gap(p: &Poly2, x: [f64; 2], y: [f64; 2], h: f64) -> bool {
     let m = [(x[0] + y[0]) / 2.0, (x[1] + y[1]) / 2.0];
+    // For a cubic the Hessian changes little over a step: a critical point lies about |∇F|/‖H‖
+    // away, so none is within reach when that is several steps.
+    let j = p.jet(m[0], m[1]);
+    let hn = (j.fuu * j.fuu + 2.0 * j.fuv * j.fuv + j.fvv * j.fvv).sqrt();
+    if j.grad_norm() > 4.0 * h * hn {
+        return false;
+    }
     let Some(c) = critical_point(p, m, 2.0 * h) else {
         return false;
     };
@@ -354,7 +361,10 @@ impl Tracer<'_> {
     }
 
     fn step_for(&self, x: [f64; 2]) -> f64 {
-        let k = self.p.jet(x[0], x[1]).curvature();
+        self.step_for_curvature(self.p.jet(x[0], x[1]).curvature())
+    }
+
+    fn step_for_curvature(&self, k: f64) -> f64 {
         let h = if k > 0.0 {
             (8.0 * self.tol / k).sqrt()
         } else {
@@ -463,6 +473,7 @@ impl Tracer<'_> {
         let mut x = start;
         let mut t = t0;
         let mut h = self.step_for(x);
+        let mut h_cap = f64::INFINITY;
         let mut travelled = 0.0;
         // Reference gradient (a running maximum that decays along the branch), and the step and
         // curvature at the last regular point: near a singular point the gradient collapses and
@@ -478,6 +489,7 @@ impl Tracer<'_> {
             let mut accepted = None;
             let jet = self.p.jet(x[0], x[1]);
             let kappa = jet.curvature();
+            h = self.step_for_curvature(kappa).min(h_cap);
             let g_here = jet.grad_norm();
             g_ref = g_here.max(g_ref * GRAD_DECAY);
             if g_here >= NEAR_SINGULAR * g_ref {
@@ -551,7 +563,7 @@ impl Tracer<'_> {
             out.push(y);
             x = y;
             t = ty;
-            h = self.step_for(x).min(2.0 * h.max(MIN_STEP));
+            h_cap = 2.0 * h.max(MIN_STEP);
         }
     }
 

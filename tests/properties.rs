@@ -78,12 +78,15 @@ fn sign_test_agrees_with_lp_on_10000_poses() {
     assert!(compared >= 10_000, "only {compared} poses compared");
 }
 
-/// Fixed for reproducible CI runs; raise PROPTEST_CASES for a longer hunt (2000 random slices
-/// passed before this was committed).
+/// A fixed seed for reproducible CI runs; `PROPTEST_CASES` and `PROPTEST_RNG_SEED` override the
+/// case count and the seed for a longer hunt (2000 random slices passed before this was committed).
 fn config(cases: u32) -> ProptestConfig {
+    let env = |k: &str| std::env::var(k).ok().and_then(|v| v.parse::<u64>().ok());
     ProptestConfig {
-        cases,
-        rng_seed: proptest::test_runner::RngSeed::Fixed(0x5EED_CAB1E),
+        cases: env("PROPTEST_CASES").map_or(cases, |c| c as u32),
+        rng_seed: proptest::test_runner::RngSeed::Fixed(
+            env("PROPTEST_RNG_SEED").unwrap_or(0x5EED_CAB1E),
+        ),
         ..ProptestConfig::default()
     }
 }
@@ -131,6 +134,19 @@ fn regression_exit_near_a_box_corner() {
     assert!(verify(&r, spec.orientation_deg, &s, 1000, 4)
         .unwrap()
         .passed());
+}
+
+/// Known failure (1 in about 3 300 random slices, seed 987654321): on a 9-cable robot three
+/// minors meet at a point 6e-4 m from the box side, and the union's boundary is not closed there,
+/// so the workspace comes out empty while the sub-robots' regions are right. Kept as a record
+/// until fixed: `cargo test --release -- --ignored`.
+#[test]
+#[ignore]
+fn regression_triple_point_next_to_the_box_side() {
+    let (r, spec) = random_slice_case(10185770572086303400, 2);
+    let s = compute_slice(&r, &spec).unwrap();
+    let rep = verify(&r, spec.orientation_deg, &s, 300, 10185770572086303400).unwrap();
+    assert!(rep.passed(), "{} disagreements", rep.disagreements.len());
 }
 
 proptest! {
