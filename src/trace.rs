@@ -79,6 +79,9 @@ pub const BOUNDARY_EPS: f64 = 1e-13;
 /// bounds nothing, and crossings are traced from regular seeds.
 pub const SINGULAR_GRAD: f64 = 1e-9;
 
+/// Chord parameters below this are the chord's own start: an edge seed leaving inward, not an exit.
+const EXIT_T_MIN: f64 = 1e-9;
+
 /// Newton iterations allowed per projection.
 const NEWTON_ITERS: usize = 12;
 
@@ -385,7 +388,8 @@ impl Tracer<'_> {
                 continue;
             }
             let t = (bound - x[axis]) / dx;
-            if (0.0..=1.0).contains(&t) {
+            // A start on this very side (an edge seed) is no exit.
+            if t > EXIT_T_MIN && t <= 1.0 {
                 crossings.push((t, axis, bound));
             }
         }

@@ -136,13 +136,12 @@ fn regression_exit_near_a_box_corner() {
         .passed());
 }
 
-/// Known failure (1 in about 3 300 random slices, seed 987654321): on a 9-cable robot three
-/// minors meet at a point 6e-4 m from the box side, and the union's boundary is not closed there,
-/// so the workspace comes out empty while the sub-robots' regions are right. Kept as a record
-/// until fixed: `cargo test --release -- --ignored`.
+/// Regression: an edge seed whose first step left the box through the adjacent side (a branch
+/// cutting a box corner) took its own start as the exit, so the branch was lost and the union's
+/// boundary left open there: the workspace came out empty (1 in about 3 300 random slices,
+/// found with `PROPTEST_RNG_SEED=987654321`).
 #[test]
-#[ignore]
-fn regression_triple_point_next_to_the_box_side() {
+fn regression_edge_seed_exiting_through_the_adjacent_side() {
     let (r, spec) = random_slice_case(10185770572086303400, 2);
     let s = compute_slice(&r, &spec).unwrap();
     let rep = verify(&r, spec.orientation_deg, &s, 300, 10185770572086303400).unwrap();
