@@ -11,7 +11,7 @@
 //!
 //! The modules follow the data flow, each using only those before it:
 //! [`robot`] → [`kinematics`] → [`minors`] → [`closure`] → [`trace`] → [`arrangement`] →
-//! [`slice`] → [`verify`] → [`export`].
+//! [`slice`] → [`peers`] → [`verify`] → [`export`].
 //!
 //! ```
 //! use cdpr_boundary::{builtin, compute_slice, SliceSpec};
