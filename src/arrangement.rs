@@ -242,11 +242,12 @@ impl Grid {
     }
 
     fn index(&self, x: f64, axis: usize) -> usize {
-        let c = ((x - self.lo[axis]) * self.inv).floor();
-        if c <= 0.0 {
-            0
-        } else {
+        // Truncation is floor for the non-negative values kept (and NaN maps to cell 0).
+        let c = (x - self.lo[axis]) * self.inv;
+        if c > 0.0 {
             (c as usize).min(self.n - 1)
+        } else {
+            0
         }
     }
 
@@ -971,11 +972,19 @@ pub fn build(
         }
     }
     let neighbour = |a: usize, b: usize| table[a * nm + b];
+    // When most pairs are neighbours anyway (few cables beyond n + 1), one pass over all pairs
+    // costs less than two.
+    let pairs = nm * nm.saturating_sub(1) / 2;
+    let neighbours = (0..nm)
+        .flat_map(|a| (a + 1..nm).map(move |b| (a, b)))
+        .filter(|&(a, b)| neighbour(a, b))
+        .count();
+    let full = want_faces || 3 * neighbours >= pairs;
     let all = segments(branches, &keep, None, tol);
     let mut hits = find_hits(&all, branches, &polys, rect, tol, |a, b| {
-        want_faces || neighbour(a, b)
+        full || neighbour(a, b)
     });
-    if !want_faces {
+    if !full {
         let first = assemble(set, &polys, branches, &keep, rect, tol, &hits, false, false);
         let mut ranges: std::collections::HashMap<(usize, usize), Vec<(usize, usize)>> =
             Default::default();

@@ -307,6 +307,21 @@ pub fn crosses_saddle_gap(p: &Poly2, x: [f64; 2], y: [f64; 2], h: f64) -> bool {
     coord(x, e) * coord(y, e) < 0.0
 }
 
+/// The curvature vector of the level curve through a point: `-(num/|∇F|⁴) ∇F`, pointing to the
+/// centre of curvature (zero where the gradient vanishes).
+fn curvature_vector(j: &crate::minors::Jet) -> [f64; 2] {
+    let g2 = j.fu * j.fu + j.fv * j.fv;
+    if !(g2 > 0.0) {
+        return [0.0, 0.0];
+    }
+    let num = j.fvv * j.fu * j.fu - 2.0 * j.fuv * j.fu * j.fv + j.fuu * j.fv * j.fv;
+    let k = -num / (g2 * g2);
+    if !k.is_finite() {
+        return [0.0, 0.0];
+    }
+    [k * j.fu, k * j.fv]
+}
+
 /// Distance from the curve estimated to first order.
 #[inline]
 pub fn curve_distance(p: &Poly2, x: [f64; 2]) -> f64 {
@@ -493,6 +508,7 @@ impl Tracer<'_> {
             let mut accepted = None;
             let jet = self.p.jet(x[0], x[1]);
             let kappa = jet.curvature();
+            let bend = curvature_vector(&jet);
             h = self.step_for_curvature(kappa).min(h_cap);
             let g_here = jet.grad_norm();
             g_ref = g_here.max(g_ref * GRAD_DECAY);
@@ -523,7 +539,7 @@ impl Tracer<'_> {
                 }
             }
             while accepted.is_none() && h >= MIN_STEP {
-                if let Some(step) = self.try_step(x, t, h, 0.5, kappa) {
+                if let Some(step) = self.try_step_curved(x, t, h, 0.5, kappa, bend) {
                     accepted = Some(step);
                     break;
                 }
@@ -583,7 +599,25 @@ impl Tracer<'_> {
         reach: f64,
         kappa: f64,
     ) -> Option<([f64; 2], [f64; 2])> {
-        let pred = [x[0] + h * t[0], x[1] + h * t[1]];
+        self.try_step_curved(x, t, h, reach, kappa, [0.0, 0.0])
+    }
+
+    /// [`Self::try_step`] with a second-order predictor `x + h t + h²/2 · bend`, `bend` the
+    /// curvature vector at `x`: the corrector then starts within O(h³) of the curve.
+    fn try_step_curved(
+        &self,
+        x: [f64; 2],
+        t: [f64; 2],
+        h: f64,
+        reach: f64,
+        kappa: f64,
+        bend: [f64; 2],
+    ) -> Option<([f64; 2], [f64; 2])> {
+        let hh = 0.5 * h * h;
+        let pred = [
+            x[0] + h * t[0] + hh * bend[0],
+            x[1] + h * t[1] + hh * bend[1],
+        ];
         let y = project(self.p, pred, reach * h)?;
         let mut ty = unit_tangent(self.p, y)?;
         let dot = ty[0] * t[0] + ty[1] * t[1];
