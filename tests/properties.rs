@@ -6,7 +6,7 @@ use cdpr_boundary::{
     builtin, compute_slice, fundamental_analysis, lp_closed, rank, sign_test, structure_matrix,
     verify, MinorSet, Pose, Robot, SliceSpec, BUILTIN_NAMES,
 };
-use common::{assert_residuals, random_planar, random_spatial, Rng};
+use common::{assert_residuals, assert_sub_robots_agree, random_planar, random_spatial, Rng};
 use proptest::prelude::*;
 
 /// Minors within this (relative) of zero may make the sign test and the LP disagree: the pose is
@@ -199,6 +199,7 @@ proptest! {
             rep.disagreements.len(),
             rep.disagreements.iter().map(|d| d.distance).fold(0.0, f64::max), seed);
         assert_residuals(&r, &s);
+        assert_sub_robots_agree(&r, &s, spec.orientation_deg, 20, seed);
     }
 }
 

@@ -213,3 +213,41 @@ fn closed_loops_strictly_inside_the_box_are_found() {
     let rep = verify(&r, [0.0; 3], &s, 3000, 5).unwrap();
     assert!(rep.passed());
 }
+
+/// Every sub-robot's region (panel (a), `sub_robots` in the JSON) against the LP on that
+/// sub-robot's own cables, at random points.
+#[test]
+fn sub_robot_regions_agree_with_their_lp() {
+    use cdpr_boundary::{lp_closed, structure_matrix, Pose};
+    for (name, spec) in [
+        ("kntu8", SliceSpec::z(-0.05)),
+        ("ipanema1", SliceSpec::z(1.0)),
+        ("kntu-planar", planar()),
+    ] {
+        let (r, s) = slice(name, spec.clone());
+        let mut rng = common::Rng(17);
+        for sr in &s.sub_robots {
+            let cols: Vec<usize> = sr.cables.iter().map(|c| c - 1).collect();
+            for _ in 0..400 {
+                let p = [
+                    rng.range(s.bounds[0][0], s.bounds[0][1]),
+                    rng.range(s.bounds[1][0], s.bounds[1][1]),
+                ];
+                let pose = Pose {
+                    position: s.position(p),
+                    orientation_deg: spec.orientation_deg,
+                };
+                let Ok(a) = structure_matrix(&r, &pose) else {
+                    continue;
+                };
+                let a_s = a.select_columns(&cols);
+                let lp = lp_closed(&a_s).unwrap();
+                let traced = cdpr_boundary::arrangement::regions_contain(&sr.regions.regions, p);
+                if lp != traced {
+                    let d = cdpr_boundary::arrangement::boundary_distance(&sr.regions.regions, p);
+                    assert!(d <= 2.0 * s.tolerance, "{name} sub-robot {:?} at {p:?}: LP {lp}, traced {traced}, {d:e} m from its boundary", sr.cables);
+                }
+            }
+        }
+    }
+}

@@ -180,3 +180,43 @@ pub fn assert_residuals(robot: &Robot, s: &SliceResult) {
         }
     }
 }
+
+/// Every sub-robot's traced region against the LP on that sub-robot's cables at `points` random
+/// points each: disagreements only within 2× tolerance of its boundary.
+pub fn assert_sub_robots_agree(
+    robot: &Robot,
+    s: &SliceResult,
+    orientation: [f64; 3],
+    points: usize,
+    seed: u64,
+) {
+    use cdpr_boundary::arrangement::{boundary_distance, regions_contain};
+    use cdpr_boundary::{lp_closed, structure_matrix, Pose};
+    let mut rng = Rng(seed);
+    for sr in &s.sub_robots {
+        let cols: Vec<usize> = sr.cables.iter().map(|c| c - 1).collect();
+        for _ in 0..points {
+            let p = [
+                rng.range(s.bounds[0][0], s.bounds[0][1]),
+                rng.range(s.bounds[1][0], s.bounds[1][1]),
+            ];
+            let pose = Pose {
+                position: s.position(p),
+                orientation_deg: orientation,
+            };
+            let Ok(a) = structure_matrix(robot, &pose) else {
+                continue;
+            };
+            let lp = lp_closed(&a.select_columns(&cols)).unwrap();
+            if lp != regions_contain(&sr.regions.regions, p) {
+                let d = boundary_distance(&sr.regions.regions, p);
+                assert!(
+                    d <= 2.0 * s.tolerance,
+                    "{}: sub-robot {:?} at {p:?}: LP {lp}, {d:e} m from its boundary",
+                    s.robot,
+                    sr.cables
+                );
+            }
+        }
+    }
+}
