@@ -24,9 +24,11 @@ use crate::trace::{
 /// this; below it the pair's Newton system is too ill-conditioned to place the point exactly.
 pub const TRANSVERSAL: f64 = 1e-7;
 
-/// Two points closer than this (normalized units) are one vertex: far below the tolerance and far
-/// above the accuracy (about 1e-15) of refined intersections, so triple points merge.
-pub const MERGE_EPS: f64 = 1e-9;
+/// Two points closer than this (normalized units) are one vertex: far below the tolerance, and
+/// above the spread of the pairwise intersections at a multiple point where curves cross at small
+/// angles (there the pairwise points scatter along the common tangent by rounding/sin(angle),
+/// about 1e-9, while staying within 1e-15 of each curve across it).
+pub const MERGE_EPS: f64 = 1e-8;
 
 /// A minor whose first-order distance to a point is below this (normalized) vanishes there.
 pub const ON_EPS: f64 = 1e-9;

@@ -148,6 +148,19 @@ fn regression_edge_seed_exiting_through_the_adjacent_side() {
     assert!(rep.passed(), "{} disagreements", rep.disagreements.len());
 }
 
+/// Regression: pairwise intersections at a multiple point of curves crossing at small angles
+/// scattered by 1.2e-9 along the common tangent, just beyond the vertex merge distance, so the
+/// union's boundary did not close and most of the workspace was lost (found with
+/// `PROPTEST_RNG_SEED=31415`).
+#[test]
+fn regression_scattered_intersections_at_a_multiple_point() {
+    let (r, spec) = random_slice_case(5179825972293006448, 2);
+    let s = compute_slice(&r, &spec).unwrap();
+    let rep = verify(&r, spec.orientation_deg, &s, 1000, 3).unwrap();
+    assert!(rep.passed(), "{} disagreements", rep.disagreements.len());
+    assert_residuals(&r, &s);
+}
+
 proptest! {
     #![proptest_config(config(48))]
 
