@@ -286,6 +286,20 @@ fn count_colour(c: usize, max: usize) -> String {
     )
 }
 
+/// An empty drawing with a white background.
+fn canvas(width: f64, height: f64) -> Document {
+    Document::new()
+        .set("width", r2(width))
+        .set("height", r2(height))
+        .set("viewBox", (0, 0, r2(width), r2(height)))
+        .add(
+            Rectangle::new()
+                .set("width", "100%")
+                .set("height", "100%")
+                .set("fill", "white"),
+        )
+}
+
 struct Panel {
     x0: f64,
     y0: f64,
@@ -459,16 +473,7 @@ pub fn write_slice_svg(s: &SliceResult, mut w: impl Write, opts: SvgOptions) -> 
         k,
         b: s.bounds,
     };
-    let mut doc = Document::new()
-        .set("width", r2(width))
-        .set("height", r2(height))
-        .set("viewBox", (0, 0, r2(width), r2(height)))
-        .add(
-            Rectangle::new()
-                .set("width", "100%")
-                .set("height", "100%")
-                .set("fill", "white"),
-        );
+    let mut doc = canvas(width, height);
     let fixed = match s.fixed {
         Some((a, v)) => format!("slice {} = {} m", AXIS_NAMES[a], v),
         None => "the (x, y) plane".to_string(),
@@ -762,28 +767,18 @@ pub fn write_sampled_svg(s: &SampledSlice, mut w: impl Write) -> io::Result<()> 
         Some((a, v)) => format!("slice {} = {} m", AXIS_NAMES[a], v),
         None => "the (x, y) plane".to_string(),
     };
-    let mut doc = Document::new()
-        .set("width", r2(width))
-        .set("height", r2(height))
-        .set("viewBox", (0, 0, r2(width), r2(height)))
-        .add(
-            Rectangle::new()
-                .set("width", "100%")
-                .set("height", "100%")
-                .set("fill", "white"),
-        )
-        .add(
-            Text::new(format!(
-                "{} — {} — method {} ({})",
-                s.robot, fixed, s.method, s.resolution
-            ))
-            .set("x", r2(width / 2.0))
-            .set("y", 24)
-            .set("text-anchor", "middle")
-            .set("font-family", "sans-serif")
-            .set("font-size", 14)
-            .set("font-weight", "bold"),
-        );
+    let mut doc = canvas(width, height).add(
+        Text::new(format!(
+            "{} — {} — method {} ({})",
+            s.robot, fixed, s.method, s.resolution
+        ))
+        .set("x", r2(width / 2.0))
+        .set("y", 24)
+        .set("text-anchor", "middle")
+        .set("font-family", "sans-serif")
+        .set("font-size", 14)
+        .set("font-weight", "bold"),
+    );
     let mut fill = String::new();
     let half = s.spacing / 2.0;
     for (at, ivs) in &s.runs {

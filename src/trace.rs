@@ -520,7 +520,7 @@ impl Tracer<'_> {
                 // node itself as a vertex (other curves through it meet the branch there).
                 for mult in [1.0, 2.0, 4.0, 8.0] {
                     let hh = h_reg * mult;
-                    if let Some((y, ty)) = self.try_step(x, t, hh, 0.35, kappa_reg) {
+                    if let Some((y, ty)) = self.try_step(x, t, hh, 0.35, kappa_reg, [0.0, 0.0]) {
                         let (_, fu, fv) = self.p.grad(y[0], y[1]);
                         if norm2(fu, fv) >= NEAR_SINGULAR * g_ref {
                             let apart = |q: [f64; 2]| norm2(q[0] - node[0], q[1] - node[1]) > 1e-12;
@@ -539,7 +539,7 @@ impl Tracer<'_> {
                 }
             }
             while accepted.is_none() && h >= MIN_STEP {
-                if let Some(step) = self.try_step_curved(x, t, h, 0.5, kappa, bend) {
+                if let Some(step) = self.try_step(x, t, h, 0.5, kappa, bend) {
                     accepted = Some(step);
                     break;
                 }
@@ -549,7 +549,9 @@ impl Tracer<'_> {
                 // Last resort: step over a singular point along the tangent.
                 let base = self.step_for(x).max(1e3 * MIN_STEP);
                 for mult in [1.0, 2.0, 4.0, 8.0, 16.0] {
-                    if let Some(step) = self.try_step(x, t, base * mult * 0.25, 0.35, kappa) {
+                    if let Some(step) =
+                        self.try_step(x, t, base * mult * 0.25, 0.35, kappa, [0.0, 0.0])
+                    {
                         accepted = Some(step);
                         break;
                     }
@@ -587,24 +589,13 @@ impl Tracer<'_> {
         }
     }
 
-    /// One predictor–corrector step of length about `h`; `None` if refused.
-    /// `kappa` is the curvature at `x`: the tangent may turn by about κh and the corrector move
-    /// by about κh²/2 along one branch; a jump to another branch through a nearby crossing turns
-    /// the tangent by the crossing angle and moves the corrector by h·sin(angle).
+    /// One predictor–corrector step of length about `h`; `None` if refused. The predictor is
+    /// `x + h t + h²/2 · bend`, `bend` the curvature vector at `x` (zero for a first-order
+    /// predictor), so the corrector starts within O(h³) of the curve. `kappa` is the curvature at
+    /// `x`: the tangent may turn by about κh and the corrector move by about κh²/2 along one
+    /// branch; a jump to another branch through a nearby crossing turns the tangent by the
+    /// crossing angle and moves the corrector by h·sin(angle).
     fn try_step(
-        &self,
-        x: [f64; 2],
-        t: [f64; 2],
-        h: f64,
-        reach: f64,
-        kappa: f64,
-    ) -> Option<([f64; 2], [f64; 2])> {
-        self.try_step_curved(x, t, h, reach, kappa, [0.0, 0.0])
-    }
-
-    /// [`Self::try_step`] with a second-order predictor `x + h t + h²/2 · bend`, `bend` the
-    /// curvature vector at `x`: the corrector then starts within O(h³) of the curve.
-    fn try_step_curved(
         &self,
         x: [f64; 2],
         t: [f64; 2],
