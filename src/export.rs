@@ -7,7 +7,7 @@
 use crate::arrangement::{Arc, ArcLabel, Region, Regions};
 use crate::closure::PoseReport;
 use crate::peers::SampledSlice;
-use crate::slice::{SliceResult, AXIS_NAMES};
+use crate::slice::{orientation_label, plane_label, SliceResult, AXIS_NAMES};
 use serde::Serialize;
 use std::collections::BTreeMap;
 use std::io::{self, Write};
@@ -474,18 +474,8 @@ pub fn write_slice_svg(s: &SliceResult, mut w: impl Write, opts: SvgOptions) -> 
         b: s.bounds,
     };
     let mut doc = canvas(width, height);
-    let fixed = match s.fixed {
-        Some((a, v)) => format!("slice {} = {} m", AXIS_NAMES[a], v),
-        None => "the (x, y) plane".to_string(),
-    };
-    let orient = match s.orientation_deg.len() {
-        3 => format!(
-            ", orientation ({}°, {}°, {}°)",
-            s.orientation_deg[0], s.orientation_deg[1], s.orientation_deg[2]
-        ),
-        1 => format!(", phi = {}°", s.orientation_deg[0]),
-        _ => String::new(),
-    };
+    let fixed = plane_label(s.fixed, "the (x, y) plane");
+    let orient = orientation_label(&s.orientation_deg, "°", "");
     doc = doc.add(
         Text::new(format!("{} — {}{}", s.robot, fixed, orient))
             .set("x", r2(width / 2.0))
@@ -763,10 +753,7 @@ pub fn write_sampled_svg(s: &SampledSlice, mut w: impl Write) -> io::Result<()> 
         k,
         b: s.bounds,
     };
-    let fixed = match s.fixed {
-        Some((a, v)) => format!("slice {} = {} m", AXIS_NAMES[a], v),
-        None => "the (x, y) plane".to_string(),
-    };
+    let fixed = plane_label(s.fixed, "the (x, y) plane");
     let mut doc = canvas(width, height).add(
         Text::new(format!(
             "{} — {} — method {} ({})",

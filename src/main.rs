@@ -1,6 +1,7 @@
 //! The `cdpr-boundary` command line: parses, calls the library, prints.
 
 use anyhow::{bail, Result};
+use cdpr_boundary::slice::{orientation_label, plane_label};
 use cdpr_boundary::{
     analyze_pose, compute_slice, grid_slice, ray_slice, verify, write_atomic, write_pose_json,
     write_sampled_json, write_sampled_svg, write_slice_json, write_slice_svg, JsonOptions, Pose,
@@ -250,18 +251,8 @@ fn default_stem(r: &SliceResult) -> String {
 }
 
 fn summary(r: &SliceResult) {
-    let plane = match r.fixed {
-        Some((a, v)) => format!("slice {} = {v} m", AXIS_NAMES[a]),
-        None => "(x, y) plane".into(),
-    };
-    let orient = match r.orientation_deg.len() {
-        3 => format!(
-            ", orientation ({}, {}, {}) deg",
-            r.orientation_deg[0], r.orientation_deg[1], r.orientation_deg[2]
-        ),
-        1 => format!(", phi = {} deg", r.orientation_deg[0]),
-        _ => String::new(),
-    };
+    let plane = plane_label(r.fixed, "(x, y) plane");
+    let orient = orientation_label(&r.orientation_deg, "", " deg");
     let [a0, a1] = r.axes;
     say!(
         "{}: {plane}{orient}; box {} [{}, {}], {} [{}, {}]; tolerance {:.3e} m",

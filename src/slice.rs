@@ -510,6 +510,25 @@ pub fn compute_slice(robot: &Robot, spec: &SliceSpec) -> Result<SliceResult, Sli
     })
 }
 
+/// The slice plane in words: `slice z = -0.05 m`, or `planar` for the robots without a fixed axis.
+pub fn plane_label(fixed: Option<(usize, f64)>, planar: &str) -> String {
+    match fixed {
+        Some((a, v)) => format!("slice {} = {v} m", AXIS_NAMES[a]),
+        None => planar.to_string(),
+    }
+}
+
+/// The orientation in words, each angle followed by `each` and the list by `after`:
+/// `, orientation (a°, b°, g°)` or `, orientation (a, b, g) deg`; `, phi = g°`; nothing for point
+/// masses.
+pub fn orientation_label(orientation_deg: &[f64], each: &str, after: &str) -> String {
+    match orientation_deg {
+        [a, b, g] => format!(", orientation ({a}{each}, {b}{each}, {g}{each}){after}"),
+        [phi] => format!(", phi = {phi}{each}{after}"),
+        _ => String::new(),
+    }
+}
+
 /// The label of an arc as text: `minor 12` or `box xmin`.
 pub fn label_text(l: &ArcLabel) -> String {
     match l {

@@ -2,18 +2,18 @@
 #![allow(dead_code)]
 
 use cdpr_boundary::minors::det_columns;
+use cdpr_boundary::verify::SplitMix64;
 use cdpr_boundary::{Frame, Robot, SliceResult};
 
-/// SplitMix64, for reproducible random robots without extra dependencies.
+/// Reproducible random numbers for random robots: the library's SplitMix64, seeded directly.
 pub struct Rng(pub u64);
 
 impl Rng {
     pub fn next(&mut self) -> f64 {
-        self.0 = self.0.wrapping_add(0x9E37_79B9_7F4A_7C15);
-        let mut z = self.0;
-        z = (z ^ (z >> 30)).wrapping_mul(0xBF58_476D_1CE4_E5B9);
-        z = (z ^ (z >> 27)).wrapping_mul(0x94D0_49BB_1331_11EB);
-        ((z ^ (z >> 31)) >> 11) as f64 / (1u64 << 53) as f64
+        let mut g = SplitMix64(self.0);
+        let x = g.next_f64();
+        self.0 = g.0;
+        x
     }
     pub fn range(&mut self, a: f64, b: f64) -> f64 {
         a + (b - a) * self.next()
