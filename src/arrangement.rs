@@ -17,7 +17,8 @@
 use crate::minors::norm2;
 use crate::minors::{sign_of, MinorSet, Poly2};
 use crate::trace::{
-    curve_distance, find_node, project, seg_point_distance, Branch, Rect, EDGE_ZERO, ON_CURVE,
+    curve_distance, find_node, on_curve, project, seg_point_distance, Branch, Rect, BOUNDARY_EPS,
+    EDGE_ZERO, NODE_VALUE,
 };
 
 /// Two curves cross transversally when the sine of the angle between their gradients exceeds
@@ -32,6 +33,22 @@ pub const MERGE_EPS: f64 = 1e-8;
 
 /// A minor whose first-order distance to a point is below this (normalized) vanishes there.
 pub const ON_EPS: f64 = 1e-9;
+
+/// A minor with a branch on another minor's curve (a shared factor, or nearly coincident
+/// cables) counts as vanishing on an arc of that curve when it stays within this fraction of the
+/// tolerance of the whole arc: nearly coincident curves (cables whose anchors are 1e-9 apart)
+/// are one curve for classification, as the sliver between them is far below the tolerance and
+/// their signs there are rounding.
+pub const ALIAS_FRACTION: f64 = 1e-2;
+
+/// A vertex this close (normalized) to a side of the box lies on it: branch ends and crossings
+/// on a side are computed on it to rounding.
+pub const ON_BOX: f64 = 1e-12;
+
+/// A minor (normalized to unit largest coefficient) whose value at a box side's midpoint is at
+/// most this is taken to vanish on the side (its line is a factor left in by rounding): a
+/// hundredfold the rounding of evaluating a unit cubic on the unit box.
+pub const BOX_ROUNDING: f64 = 1e-13;
 
 /// A side of the slice box, in the slice's free axes (first axis horizontal).
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Hash, PartialOrd, Ord)]
@@ -114,9 +131,27 @@ pub struct Regions {
     pub corners: Vec<([f64; 2], [usize; 2])>,
 }
 
+/// What the arrangement could not do cleanly; all zero on a correct run.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
+pub struct Anomalies {
+    /// Boundary chains (of the union or of a sub-robot) longer than the tolerance that did not
+    /// close into a loop.
+    pub open_chains: usize,
+    /// Chains shorter than the tolerance that did not close (slivers at multiple points, left
+    /// out of the loops).
+    pub short_open_chains: usize,
+    /// Holes that lie in no outer loop of their owner.
+    pub orphan_holes: usize,
+    /// Branch ends that stopped off the box and away from every vertex, joined to the nearest
+    /// vertex within ten tolerances.
+    pub joined_ends: usize,
+}
+
 /// The arrangement's results.
 #[derive(Debug, Clone)]
 pub struct Arrangement {
+    /// What could not be done cleanly.
+    pub anomalies: Anomalies,
     /// All pairwise intersections in the box.
     pub intersections: Vec<Intersection>,
     /// The union of the sub-robots' regions.
@@ -129,6 +164,17 @@ pub struct Arrangement {
     /// and the loop's area. Nested faces have smaller area, so painting in the given order
     /// (decreasing area) draws each face correctly.
     pub faces: Vec<(Vec<Arc>, usize, f64)>,
+}
+
+/// Which traced branches stand in the arrangement, and which minors share each kept curve.
+struct Kept {
+    /// Per minor and branch: kept (not a duplicate of a lower minor's curve).
+    keep: Vec<Vec<bool>>,
+    /// Per minor k: k and the minors with a branch lying on k's curve.
+    aliases: Vec<Vec<usize>>,
+    /// An alias closer than this (normalized) to every sampled point of an arc of the minor it
+    /// stands in for vanishes on that arc.
+    alias_reach: f64,
 }
 
 struct RawArc {
@@ -188,8 +234,7 @@ fn refine_pair(f: &Poly2, g: &Poly2, x: [f64; 2], reach: f64) -> Option<[f64; 2]
     let (_, au, av) = f.grad(y[0], y[1]);
     let (_, bu, bv) = g.grad(y[0], y[1]);
     let transversal = (au * bv - av * bu).abs() > TRANSVERSAL * norm2(au, av) * norm2(bu, bv);
-    (transversal && curve_distance(f, y) <= ON_CURVE && curve_distance(g, y) <= ON_CURVE)
-        .then_some(y)
+    (transversal && on_curve(f, y) && on_curve(g, y)).then_some(y)
 }
 
 fn seg_intersect(a: [f64; 2], b: [f64; 2], c: [f64; 2], d: [f64; 2]) -> Option<[f64; 2]> {
@@ -474,13 +519,17 @@ fn find_hits(
                     let (fa, fb) = (&polys[sa.minor], &polys[sb.minor]);
                     refine_pair(fa, fb, guess, reach).or_else(|| {
                         // At a singular point of one curve the pair's Jacobian is singular:
-                        // find the node and check that the other curve passes through it.
-                        [(fa, fb), (fb, fa)].into_iter().find_map(|(f, g)| {
-                            find_node(f, guess, reach).filter(|&x| {
-                                g.eval(x[0], x[1]).abs() <= 1e-13
-                                    || curve_distance(g, x) <= ON_CURVE
+                        // find the node and check that the other curve passes through it. When
+                        // the two minors share a factor, each may have a node on it: take the
+                        // one nearest the segments that found the pair.
+                        [(fa, fb), (fb, fa)]
+                            .into_iter()
+                            .filter_map(|(f, g)| {
+                                find_node(f, guess, reach).filter(|&x| {
+                                    g.eval(x[0], x[1]).abs() <= NODE_VALUE || on_curve(g, x)
+                                })
                             })
-                        })
+                            .min_by(|x, y| dist(*x, guess).total_cmp(&dist(*y, guess)))
                     })
                 };
                 let Some(x) = refined else {
@@ -520,6 +569,7 @@ fn find_hits(
 struct Assembled {
     arcs: Vec<RawArc>,
     intersections: Vec<Intersection>,
+    joined_ends: usize,
 }
 
 /// Splits the kept branches at `hits`, adds the box arcs and classifies every arc: for every
@@ -529,13 +579,14 @@ fn assemble(
     set: &MinorSet,
     polys: &[Poly2],
     branches: &[Vec<Branch>],
-    keep: &[Vec<bool>],
+    kept: &Kept,
     rect: &Rect,
     tol: f64,
     hits: &[Hit],
     union: bool,
     want_faces: bool,
 ) -> Assembled {
+    let keep = &kept.keep;
     let nm = polys.len();
     // 3. Vertices: intersections, branch ends, box corners; merged when within MERGE_EPS.
     let mut verts = Vertices { pts: Vec::new() };
@@ -543,7 +594,24 @@ fn assemble(
         branches.iter().map(|b| vec![Vec::new(); b.len()]).collect();
     let mut intersections: Vec<Intersection> = Vec::with_capacity(hits.len());
     let mut reported: std::collections::HashMap<(usize, usize), Vec<usize>> = Default::default();
+    let dbg_at: Option<[f64; 2]> = std::env::var("CDPR_DEBUG_AT").ok().and_then(|v| {
+        let xs: Vec<f64> = v.split(',').filter_map(|t| t.parse().ok()).collect();
+        (xs.len() == 2).then(|| [xs[0], xs[1]])
+    });
     for h in hits {
+        if let Some(at) = dbg_at {
+            if dist(at, h.2) < 1e-5 {
+                eprintln!(
+                    "hit {} {} at {:?} (d {:e}) branches {:?} {:?}",
+                    h.0,
+                    h.1,
+                    h.2,
+                    dist(at, h.2),
+                    h.3,
+                    h.4
+                );
+            }
+        }
         let v = verts.add(h.2);
         // One reported intersection per pair of minors and point.
         let same_pair = reported.entry((h.0, h.1)).or_default();
@@ -612,6 +680,13 @@ fn assemble(
         }
         i
     }
+    let side_mask = |p: [f64; 2]| -> u8 {
+        let near = |a: f64, b: f64| (a - b).abs() <= ON_BOX;
+        (near(p[1], rect.lo[1]) as u8)
+            | (near(p[0], rect.hi[0]) as u8) << 1
+            | (near(p[1], rect.hi[1]) as u8) << 2
+            | (near(p[0], rect.lo[0]) as u8) << 3
+    };
     let mut order: Vec<usize> = (0..np).collect();
     order.sort_by(|&a, &b| verts.pts[a][0].total_cmp(&verts.pts[b][0]));
     for (oi, &i) in order.iter().enumerate() {
@@ -619,7 +694,16 @@ fn assemble(
             if verts.pts[j][0] - verts.pts[i][0] > MERGE_EPS {
                 break;
             }
-            if dist(verts.pts[i], verts.pts[j]) <= MERGE_EPS {
+            // Vertices on different sets of box sides (a corner and a curve's end beside it, a
+            // curve's end on a side and a crossing just inside) stay apart unless they coincide
+            // to rounding: merging them would drag a box vertex off its side and collapse the
+            // sliver between a curve and the side.
+            let reach = if side_mask(verts.pts[i]) == side_mask(verts.pts[j]) {
+                MERGE_EPS
+            } else {
+                BOUNDARY_EPS
+            };
+            if dist(verts.pts[i], verts.pts[j]) <= reach {
                 let (ri, rj) = (find(&mut parent, i), find(&mut parent, j));
                 if ri != rj {
                     parent[ri.max(rj)] = ri.min(rj);
@@ -636,10 +720,17 @@ fn assemble(
     };
     let rep: Vec<usize> = (0..np).map(|i| find(&mut parent, i)).collect();
     let mut rep = rep;
+    let mut joined_ends = 0;
     for bs in splits.iter() {
         for ss in bs.iter() {
             for s in ss {
                 let p = verts.pts[s.vertex];
+                if std::env::var("CDPR_DEBUG").is_ok() && s.vertex >= 90 && s.vertex <= 93 {
+                    eprintln!(
+                        "split v{} end={} p={:?} rep={}",
+                        s.vertex, s.end, p, rep[s.vertex]
+                    );
+                }
                 if !s.end || on_box(p) || rep[s.vertex] != s.vertex {
                     continue;
                 }
@@ -655,6 +746,7 @@ fn assemble(
                 }
                 if let Some(j) = best.1 {
                     rep[s.vertex] = j;
+                    joined_ends += 1;
                 }
             }
         }
@@ -779,6 +871,7 @@ fn assemble(
     let mut signs_p = vec![0i8; nm];
     let mut signs_m = vec![0i8; nm];
     let mut on_list: Vec<usize> = Vec::new();
+    let mut samples: Vec<[f64; 2]> = Vec::new();
     let mut mark = vec![0usize; nsub];
     let mut stamp = 0usize;
     for arc in arcs.iter_mut() {
@@ -816,6 +909,15 @@ fn assemble(
             }
         };
         on_list.clear();
+        // Where an alias (a minor with a branch on this arc's curve) is tested: the probe and
+        // up to five interior vertices, so that a curve which only comes close near one end
+        // of the arc is not taken for the arc's own.
+        samples.clear();
+        samples.push(probe);
+        if n > 2 {
+            let step = ((n - 2) / 5).max(1);
+            samples.extend(arc.points[1..n - 1].iter().step_by(step).copied());
+        }
         for j in 0..nm {
             let f = polys[j].eval(probe[0], probe[1]);
             // |∇F| ≤ 30 for a cubic normalized to unit coefficients on the unit box, so a value
@@ -823,19 +925,39 @@ fn assemble(
             // The arc's own minor is on it by construction, even where the probe had to be taken
             // off the polyline (a two-point arc whose midpoint did not project).
             let own = arc.label == ArcLabel::Minor(j);
-            if !own && f.abs() > 30.0 * ON_EPS {
+            let alias = match arc.label {
+                ArcLabel::Minor(k) => k != j && kept.aliases[k].contains(&j),
+                ArcLabel::Box(_) => false,
+            };
+            if !own && !alias && f.abs() > 30.0 * ON_EPS {
                 signs_p[j] = sign_of(f);
                 signs_m[j] = signs_p[j];
                 continue;
             }
             let (f, fu, fv) = polys[j].grad(probe[0], probe[1]);
-            let g = norm2(fu, fv);
-            let on = own || g > 0.0 && f.abs() <= ON_EPS * g || (g == 0.0 && f == 0.0);
+            // Another minor counts as vanishing on a curve arc only where it shares the curve
+            // (one of its branches was found to lie on this minor's curve); a distinct curve
+            // that merely passes close (a tangency, a tiny lens) keeps the sign of its value.
+            // On a box side (whose lines were divided out of the minors), only a minor whose
+            // value is rounding there is taken to vanish on it.
+            let on = own
+                || match arc.label {
+                    ArcLabel::Minor(_) => {
+                        alias
+                            && samples
+                                .iter()
+                                .all(|&q| curve_distance(&polys[j], q) <= kept.alias_reach)
+                    }
+                    ArcLabel::Box(_) => f.abs() <= BOX_ROUNDING,
+                };
             if on {
                 // On the arc (its own minor, or one sharing the curve or the box edge): the sign
                 // on either side is that of the gradient along the normal (box: inward).
                 let nrm = normal.unwrap_or(inward);
                 let s = sign_of(fu * nrm[0] + fv * nrm[1]);
+                if std::env::var("CDPR_DEBUG").is_ok() {
+                    eprintln!("  probe {probe:?} j={j} f={f:e} grad=({fu:e},{fv:e}) nrm={nrm:?}");
+                }
                 signs_p[j] = s;
                 signs_m[j] = -s;
                 on_list.push(j);
@@ -890,11 +1012,26 @@ fn assemble(
             }
         }
         sides.sort_unstable();
+        if std::env::var("CDPR_DEBUG").is_ok() && union {
+            eprintln!("  pts {:?}", arc.points);
+            eprintln!(
+                "arc {:?} {:?}->{:?} n={} sides={:?} on={:?} sp={:?} sm={:?}",
+                arc.label,
+                arc.points[0],
+                arc.points[n - 1],
+                n,
+                sides,
+                on_list,
+                &signs_p,
+                &signs_m
+            );
+        }
         arc.sides = sides;
     }
     Assembled {
         arcs,
         intersections,
+        joined_ends,
     }
 }
 
@@ -983,11 +1120,16 @@ pub fn build(
         .count();
     let full = want_faces || 3 * neighbours >= pairs;
     let all = segments(branches, &keep, None, tol);
+    let kept = Kept {
+        keep: keep.clone(),
+        aliases: aliases.clone(),
+        alias_reach: ON_EPS.max(ALIAS_FRACTION * tol),
+    };
     let mut hits = find_hits(&all, branches, &polys, rect, tol, |a, b| {
         full || neighbour(a, b)
     });
     if !full {
-        let first = assemble(set, &polys, branches, &keep, rect, tol, &hits, false, false);
+        let first = assemble(set, &polys, branches, &kept, rect, tol, &hits, false, false);
         let mut ranges: std::collections::HashMap<(usize, usize), Vec<(usize, usize)>> =
             Default::default();
         for a in first.arcs.iter().filter(|a| !a.sides.is_empty()) {
@@ -1011,8 +1153,9 @@ pub fn build(
     let Assembled {
         arcs,
         mut intersections,
+        joined_ends,
     } = assemble(
-        set, &polys, branches, &keep, rect, tol, &hits, true, want_faces,
+        set, &polys, branches, &kept, rect, tol, &hits, true, want_faces,
     );
     let nsub = set.sub_robots.len();
 
@@ -1023,9 +1166,13 @@ pub fn build(
             owners[o].push((ai, fwd));
         }
     }
+    let mut anomalies = Anomalies {
+        joined_ends,
+        ..Anomalies::default()
+    };
     let mut results: Vec<Regions> = owners
         .iter()
-        .map(|dirs| chain(&arcs, dirs, &polys))
+        .map(|dirs| chain(&arcs, dirs, &polys, tol, &mut anomalies))
         .collect();
     let workspace = results.remove(0);
     let mut faces = Vec::new();
@@ -1071,6 +1218,7 @@ pub fn build(
         sub_robots: results,
         coincident,
         faces,
+        anomalies,
     }
 }
 
@@ -1146,7 +1294,12 @@ fn angle(d: [f64; 2]) -> f64 {
 
 /// Follows directed arcs into closed loops (indices into `dirs`), turning as sharply clockwise as
 /// possible at each vertex, so that the region on the left of each arc is one face.
-fn trace_loops(arcs: &[RawArc], dirs: &[(usize, bool)]) -> Vec<Vec<usize>> {
+fn trace_loops(
+    arcs: &[RawArc],
+    dirs: &[(usize, bool)],
+    tol: f64,
+    open: &mut (usize, usize),
+) -> Vec<Vec<usize>> {
     use std::collections::HashMap;
     let tau = std::f64::consts::TAU;
     let dpts = |d: &(usize, bool)| -> Vec<[f64; 2]> {
@@ -1211,6 +1364,39 @@ fn trace_loops(arcs: &[RawArc], dirs: &[(usize, bool)]) -> Vec<Vec<usize>> {
         }
         if ok {
             loops.push(lp);
+        } else {
+            // A chain that did not close: harmless when it is shorter than the tolerance (a
+            // sub-tolerance sliver at a multiple point, which the loops simply omit).
+            let len: f64 = lp
+                .iter()
+                .map(|&d| {
+                    arcs[dirs[d].0]
+                        .points
+                        .windows(2)
+                        .map(|w| dist(w[0], w[1]))
+                        .sum::<f64>()
+                })
+                .sum();
+            if std::env::var("CDPR_DEBUG").is_ok() {
+                eprintln!(
+                    "open chain len {len:e} {:?}",
+                    lp.iter()
+                        .map(|&d| (
+                            arcs[dirs[d].0].label,
+                            dirs[d].1,
+                            arcs[dirs[d].0].from,
+                            arcs[dirs[d].0].to,
+                            arcs[dirs[d].0].points[0],
+                            arcs[dirs[d].0].points[arcs[dirs[d].0].points.len() - 1]
+                        ))
+                        .collect::<Vec<_>>()
+                );
+            }
+            if len > tol {
+                open.0 += 1;
+            } else {
+                open.1 += 1;
+            }
         }
     }
     loops
@@ -1231,7 +1417,7 @@ fn loops_of(
     dirs: &[(usize, bool)],
     polys: &[Poly2],
 ) -> Vec<(Vec<(usize, bool)>, f64)> {
-    trace_loops(arcs, dirs)
+    trace_loops(arcs, dirs, 0.0, &mut (0, 0))
         .into_iter()
         .map(|lp| {
             let la: Vec<Arc> = lp
@@ -1246,9 +1432,19 @@ fn loops_of(
         .collect()
 }
 
-/// Chains directed boundary arcs into loops and loops into regions.
-fn chain(arcs: &[RawArc], dirs: &[(usize, bool)], polys: &[Poly2]) -> Regions {
-    let loops = trace_loops(arcs, dirs);
+/// Chains directed boundary arcs into loops and loops into regions; counts the chains that did
+/// not close and the holes that lie in no outer loop into `anomalies`.
+fn chain(
+    arcs: &[RawArc],
+    dirs: &[(usize, bool)],
+    polys: &[Poly2],
+    tol: f64,
+    anomalies: &mut Anomalies,
+) -> Regions {
+    let mut open = (0, 0);
+    let loops = trace_loops(arcs, dirs, tol, &mut open);
+    anomalies.open_chains += open.0;
+    anomalies.short_open_chains += open.1;
     let dpts = |d: &(usize, bool)| directed_points(arcs, *d);
     // Loops to arcs with merged labels, areas.
     struct Loop {
@@ -1330,6 +1526,18 @@ fn chain(arcs: &[RawArc], dirs: &[(usize, bool)], polys: &[Poly2]) -> Regions {
         if let Some((_, i)) = best {
             regions[i].area += h.area;
             regions[i].holes.push(h.arcs);
+        } else {
+            if std::env::var("CDPR_DEBUG").is_ok() {
+                eprintln!(
+                    "orphan hole area {:e} arcs {:?}",
+                    h.area,
+                    h.arcs
+                        .iter()
+                        .map(|a| (a.label, a.points.len(), a.points[0]))
+                        .collect::<Vec<_>>()
+                );
+            }
+            anomalies.orphan_holes += 1;
         }
     }
     // Deterministic order: by leftmost-lowest vertex of the outer loop.

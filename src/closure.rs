@@ -13,6 +13,7 @@
 //!
 //! The solvers' answers are accurate to their tolerances (about 1e-8), not to machine precision.
 
+use crate::error::ErrorClass;
 use crate::kinematics::{structure_matrix, KinematicsError, Pose};
 use crate::minors::{MinorSet, MinorsError};
 use crate::robot::Robot;
@@ -42,8 +43,20 @@ pub enum ClosureError {
         got: Vec<f64>,
     },
     /// The solver failed to set up (a malformed problem; a bug, reported rather than panicking).
-    #[error("solver setup failed: {0}")]
+    #[error("the LP solver failed to set up ({0}); this is a bug in cdpr-boundary, please report it with the robot file and the request")]
     Solver(String),
+}
+
+impl ClosureError {
+    /// What kind of failure this is.
+    pub fn class(&self) -> ErrorClass {
+        match self {
+            ClosureError::Kinematics(e) => e.class(),
+            ClosureError::Minors(e) => e.class(),
+            ClosureError::Wrench { .. } => ErrorClass::BadInput,
+            ClosureError::Solver(_) => ErrorClass::Solver,
+        }
+    }
 }
 
 /// Singular values below this fraction of the largest count as zero when computing rank.
@@ -195,12 +208,28 @@ pub fn closure_margin(a: &DMatrix<f64>) -> Result<Option<(f64, Vec<f64>)>, Closu
     }
 }
 
-/// LP verdict: rank n and margin above [`MARGIN_TOL`].
+/// `a` with every row scaled to unit largest magnitude. `A f = 0` and `D A f = 0` have the same
+/// solutions for any positive diagonal D, so closure and rank are unchanged; but a row of tiny
+/// entries (the moments of cables whose lines nearly meet in one point) is otherwise met only
+/// to the solver's absolute tolerance, which can make a pose look closed that is not.
+pub fn equilibrated(a: &DMatrix<f64>) -> DMatrix<f64> {
+    let mut b = a.clone();
+    for mut row in b.row_iter_mut() {
+        let m = row.iter().fold(0.0f64, |m, x| m.max(x.abs()));
+        if m > 0.0 {
+            row /= m;
+        }
+    }
+    b
+}
+
+/// LP verdict: rank n and margin above [`MARGIN_TOL`], on the row-equilibrated matrix.
 pub fn lp_closed(a: &DMatrix<f64>) -> Result<bool, ClosureError> {
-    if rank(a) < a.nrows() {
+    let a = equilibrated(a);
+    if rank(&a) < a.nrows() {
         return Ok(false);
     }
-    Ok(closure_margin(a)?.is_some_and(|(t, _)| t > MARGIN_TOL))
+    Ok(closure_margin(&a)?.is_some_and(|(t, _)| t > MARGIN_TOL))
 }
 
 /// The fundamental-wrench analysis: column i of T* (the least-norm nonnegative τ with
@@ -398,7 +427,7 @@ pub fn analyze_pose(
     let set = MinorSet::new(m, n)?;
     let rk = rank(&a);
     let st = sign_test(&a, &set);
-    let margin = closure_margin(&a)?;
+    let margin = closure_margin(&equilibrated(&a))?;
     let closed = rk == n && margin.as_ref().is_some_and(|(t, _)| *t > MARGIN_TOL);
     let cols = fundamental_analysis(&a)?;
     let mut t_star = vec![vec![None; m]; m];

@@ -29,6 +29,13 @@ pub enum ExportError {
     },
 }
 
+impl ExportError {
+    /// What kind of failure this is (always I/O).
+    pub fn class(&self) -> crate::error::ErrorClass {
+        crate::error::ErrorClass::Io
+    }
+}
+
 /// The slice JSON schema identifier.
 pub const SLICE_SCHEMA: &str = "cdpr-boundary/slice/1";
 

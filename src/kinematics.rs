@@ -9,6 +9,7 @@
 //! `u_i`; it has the same minors' signs, and at fixed orientation its minors are polynomials in
 //! the position (see [`crate::minors`]).
 
+use crate::error::ErrorClass;
 use crate::robot::{Robot, RobotKind};
 use nalgebra::{DMatrix, Matrix3, Vector3};
 
@@ -29,6 +30,13 @@ pub enum KinematicsError {
         /// The value.
         value: f64,
     },
+}
+
+impl KinematicsError {
+    /// What kind of failure this is (always bad input).
+    pub fn class(&self) -> ErrorClass {
+        ErrorClass::BadInput
+    }
 }
 
 /// A platform pose: position of the platform frame origin and orientation.
@@ -79,6 +87,19 @@ pub fn effective_orientation(kind: RobotKind, deg: [f64; 3]) -> [f64; 3] {
     }
 }
 
+/// The point about which the moments of a minor's columns are taken. Any fixed point gives
+/// the same minors (moving it adds multiples of the force rows to the moment rows); a point
+/// that several of the minor's cables pass through makes their moments exact zeros.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum MomentPoint {
+    /// The platform frame origin (the structure matrix's own convention).
+    Platform,
+    /// Cable k's frame anchor.
+    Anchor(usize),
+    /// Cable k's platform attachment point.
+    Attachment(usize),
+}
+
 /// Per-cable data at a fixed orientation: the rotated attachment `R b_i` and the anchor `a_i`.
 ///
 /// Precomputing this makes repeated evaluation at many positions (slices) cheap.
@@ -102,6 +123,36 @@ impl Frame {
                 .map(|c| r * Vector3::from(c.platform))
                 .collect(),
         }
+    }
+
+    /// The effective anchors `a_i - R b_i`: the platform origin's position at which cable i has
+    /// zero length. Every wrench-closed position lies in the open convex hull of these points
+    /// (force balance `Σ f_i/L_i (a_i - R b_i - p) = 0` with all weights positive).
+    pub fn effective_anchors(&self) -> Vec<[f64; 3]> {
+        self.anchors
+            .iter()
+            .zip(&self.attach)
+            .map(|(a, rb)| [a.x - rb.x, a.y - rb.y, a.z - rb.z])
+            .collect()
+    }
+
+    /// The largest attachment distance `|R b_i|` from the platform origin (zero for point
+    /// masses): the length that turns a moment row into a force row's units.
+    pub fn attachment_radius(&self) -> f64 {
+        match self.kind {
+            RobotKind::Spatial => self.attach.iter().map(|b| b.norm()).fold(0.0, f64::max),
+            RobotKind::Planar => self
+                .attach
+                .iter()
+                .map(|b| (b.x * b.x + b.y * b.y).sqrt())
+                .fold(0.0, f64::max),
+            _ => 0.0,
+        }
+    }
+
+    /// The kind of robot.
+    pub fn kind(&self) -> RobotKind {
+        self.kind
     }
 
     /// Number of rows n.
@@ -143,6 +194,88 @@ impl Frame {
                 (d.x * d.x + d.y * d.y).sqrt()
             }
         }
+    }
+
+    /// The lever `e_i` of cable i's moment about the point `r`: the moment is `e_i × d_i`
+    /// (`d_i` the scaled cable vector), `e_i` a point of the cable's line relative to `r`,
+    /// computed from the cables' data so that it is exact for shared points.
+    #[inline]
+    pub fn lever(&self, i: usize, r: MomentPoint) -> Vector3<f64> {
+        match r {
+            MomentPoint::Platform => self.attach[i],
+            MomentPoint::Anchor(k) => self.anchors[i] - self.anchors[k],
+            MomentPoint::Attachment(k) => self.attach[i] - self.attach[k],
+        }
+    }
+
+    /// Column i of the scaled structure matrix at `p` with moments about `r` (a row operation
+    /// away from [`Frame::scaled_column`], the same for every column of a minor, so every minor
+    /// keeps its value).
+    #[inline]
+    pub fn column_about(&self, i: usize, p: &[f64; 3], r: MomentPoint, col: &mut [f64]) {
+        let rb = self.attach[i];
+        let a = self.anchors[i];
+        let d = Vector3::new(a.x - p[0] - rb.x, a.y - p[1] - rb.y, a.z - p[2] - rb.z);
+        self.write(d, self.lever(i, r).cross(&d), col);
+    }
+
+    /// `column j − column i` at `p` with moments about `r`, computed from the differences of
+    /// the two cables' anchors and attachments rather than of the two columns: two nearly
+    /// coincident cables then give a small difference to full relative precision instead of the
+    /// rounding of two large columns.
+    #[inline]
+    pub fn difference_about(
+        &self,
+        i: usize,
+        j: usize,
+        p: &[f64; 3],
+        r: MomentPoint,
+        col: &mut [f64],
+    ) {
+        let (bi, bj) = (self.attach[i], self.attach[j]);
+        let dd = (self.anchors[j] - self.anchors[i]) - (bj - bi);
+        let a = self.anchors[j];
+        let dj = Vector3::new(a.x - p[0] - bj.x, a.y - p[1] - bj.y, a.z - p[2] - bj.z);
+        let de = match r {
+            MomentPoint::Anchor(_) => self.anchors[j] - self.anchors[i],
+            _ => bj - bi,
+        };
+        let mo = de.cross(&dj) + self.lever(i, r).cross(&dd);
+        self.write(dd, mo, col);
+    }
+
+    /// Writes a force and a moment as a column of this kind.
+    #[inline]
+    fn write(&self, f: Vector3<f64>, mo: Vector3<f64>, col: &mut [f64]) {
+        match self.kind {
+            RobotKind::Spatial => col[..6].copy_from_slice(&[f.x, f.y, f.z, mo.x, mo.y, mo.z]),
+            RobotKind::Planar => {
+                col[0] = f.x;
+                col[1] = f.y;
+                col[2] = mo.z;
+            }
+            RobotKind::PointSpatial => col[..3].copy_from_slice(&[f.x, f.y, f.z]),
+            RobotKind::PointPlanar => {
+                col[0] = f.x;
+                col[1] = f.y;
+            }
+        }
+    }
+
+    /// The distance between two cables' anchors.
+    pub fn anchor_distance(&self, i: usize, j: usize) -> f64 {
+        (self.anchors[j] - self.anchors[i]).norm()
+    }
+
+    /// The distance between two cables' (rotated) attachments.
+    pub fn attachment_distance(&self, i: usize, j: usize) -> f64 {
+        (self.attach[j] - self.attach[i]).norm()
+    }
+
+    /// A distance between two cables' geometry (anchors and attachments): small for nearly
+    /// coincident cables, whose columns are nearly equal everywhere.
+    pub fn cable_distance(&self, i: usize, j: usize) -> f64 {
+        (self.anchors[j] - self.anchors[i]).norm() + (self.attach[j] - self.attach[i]).norm()
     }
 
     /// The scaled structure matrix (columns not normalized) at position `p`, column-major n×m

@@ -36,6 +36,8 @@
 // `!(x > 0.0)` is deliberate throughout: it is true for NaN as well, which must be refused too.
 #![allow(clippy::neg_cmp_op_on_partial_ord)]
 
+pub mod error;
+
 pub mod arrangement;
 pub mod closure;
 pub mod export;
@@ -49,22 +51,51 @@ pub mod verify;
 
 pub use arrangement::{Arc, ArcLabel, BoxSide, Region, Regions};
 pub use closure::{
-    analyze_pose, closure_margin, fundamental_analysis, lp_closed, rank, sign_test,
+    analyze_pose, closure_margin, equilibrated, fundamental_analysis, lp_closed, rank, sign_test,
     tension_distribution, ClosureError, PoseReport, SignTest, Tension,
 };
+pub use error::ErrorClass;
 pub use export::{
     write_atomic, write_pose_json, write_sampled_json, write_sampled_svg, write_slice_json,
     write_slice_svg, ExportError, JsonOptions, SvgOptions, SLICE_SCHEMA,
 };
-pub use kinematics::{structure_matrix, Frame, KinematicsError, Pose};
+pub use kinematics::{structure_matrix, Frame, KinematicsError, MomentPoint, Pose};
 pub use minors::{MinorSet, MinorsError, PlaneMap, Poly2, SlicePolys, SubRobot};
 pub use peers::{boundary_error, grid_slice, ray_slice, SampledSlice};
 pub use robot::{
     builtin, Bounds, Cable, Robot, RobotError, RobotKind, BUILTIN_NAMES, DEFAULT_ROBOT,
 };
 pub use slice::{
-    compute_slice, MinorCurve, SliceError, SliceIntersection, SliceResult, SliceSpec, SliceStats,
-    SubRobotRegion, AXIS_NAMES, DEFAULT_TOLERANCE_FRACTION,
+    check_slice, compute_slice, Axis, Inconsistency, MinorCurve, SliceError, SliceIntersection,
+    SliceResult, SliceSpec, SliceStats, SubRobotRegion, AXIS_NAMES, DEFAULT_TOLERANCE_FRACTION,
 };
 pub use trace::{trace_curve, Branch, Rect, TraceError, TraceOptions};
-pub use verify::{verify, Classifier, Disagreement, VerifyReport, DEFAULT_SAMPLES};
+pub use verify::{
+    verify, Classifier, Disagreement, VerifyError, VerifyReport, DEFAULT_SAMPLES, MAX_SAMPLES,
+};
+
+/// The class of the first error of this crate in `e`'s chain of sources, if any: whether it is
+/// bad input, an I/O failure, or the tool catching itself wrong or a solver failing (bugs).
+pub fn error_class(e: &(dyn std::error::Error + 'static)) -> Option<ErrorClass> {
+    let mut cur: Option<&(dyn std::error::Error + 'static)> = Some(e);
+    while let Some(err) = cur {
+        let class = err
+            .downcast_ref::<RobotError>()
+            .map(RobotError::class)
+            .or_else(|| {
+                err.downcast_ref::<KinematicsError>()
+                    .map(KinematicsError::class)
+            })
+            .or_else(|| err.downcast_ref::<MinorsError>().map(MinorsError::class))
+            .or_else(|| err.downcast_ref::<ClosureError>().map(ClosureError::class))
+            .or_else(|| err.downcast_ref::<TraceError>().map(TraceError::class))
+            .or_else(|| err.downcast_ref::<SliceError>().map(SliceError::class))
+            .or_else(|| err.downcast_ref::<ExportError>().map(ExportError::class))
+            .or_else(|| err.downcast_ref::<VerifyError>().map(VerifyError::class));
+        if class.is_some() {
+            return class;
+        }
+        cur = err.source();
+    }
+    None
+}

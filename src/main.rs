@@ -4,9 +4,9 @@ use anyhow::{bail, Result};
 use cdpr_boundary::slice::{orientation_label, plane_label};
 use cdpr_boundary::{
     analyze_pose, compute_slice, grid_slice, ray_slice, verify, write_atomic, write_pose_json,
-    write_sampled_json, write_sampled_svg, write_slice_json, write_slice_svg, JsonOptions, Pose,
-    Robot, RobotError, RobotKind, SliceError, SliceResult, SliceSpec, SvgOptions, AXIS_NAMES,
-    BUILTIN_NAMES, DEFAULT_ROBOT, DEFAULT_SAMPLES,
+    write_sampled_json, write_sampled_svg, write_slice_json, write_slice_svg, ErrorClass,
+    JsonOptions, Pose, Robot, RobotKind, SliceResult, SliceSpec, SvgOptions, AXIS_NAMES,
+    BUILTIN_NAMES, DEFAULT_ROBOT, DEFAULT_SAMPLES, MAX_SAMPLES,
 };
 use clap::{Args, Parser, Subcommand};
 use std::path::PathBuf;
@@ -155,12 +155,17 @@ struct VerifyArgs {
     seed: u64,
 }
 
-/// Prints a line on stdout; a closed pipe (`| head`) ends the program quietly instead of panicking.
+/// Prints a line on stdout; a closed pipe (`| head`) ends the program quietly instead of
+/// panicking, and any other failure to write stdout is an I/O error (exit code 2).
 fn emit(line: String) {
     use std::io::Write;
     let mut out = std::io::stdout().lock();
-    if writeln!(out, "{line}").is_err() {
-        std::process::exit(0);
+    if let Err(e) = writeln!(out, "{line}") {
+        if e.kind() == std::io::ErrorKind::BrokenPipe {
+            std::process::exit(0);
+        }
+        eprintln!("error: stdout: cannot write: {e}");
+        std::process::exit(2);
     }
 }
 
@@ -372,8 +377,11 @@ fn run_slice(a: &SliceArgs) -> Result<()> {
 fn run_verify(a: &VerifyArgs) -> Result<bool> {
     let robot = load(&a.common.robot)?;
     let sp = spec(&robot, &a.common, false)?;
-    if a.samples == 0 {
-        bail!(Usage("--samples 0: need at least one point".into()));
+    if !(1..=MAX_SAMPLES).contains(&a.samples) {
+        bail!(Usage(format!(
+            "--samples {}: must be between 1 and {MAX_SAMPLES} (a million closure LPs take about a minute)",
+            a.samples
+        )));
     }
     let r = compute_slice(&robot, &sp)?;
     summary(&r);
@@ -543,23 +551,25 @@ fn run_robots(show: &Option<String>) -> Result<()> {
     Ok(())
 }
 
-fn is_usage(e: &anyhow::Error) -> bool {
-    e.chain().any(|c| {
-        c.is::<Usage>()
-            || c.is::<RobotError>()
-            || matches!(
-                c.downcast_ref::<SliceError>(),
-                Some(SliceError::Spec(_) | SliceError::Minors(_))
-            )
-            || c.is::<cdpr_boundary::KinematicsError>()
-            || matches!(
-                c.downcast_ref::<cdpr_boundary::ClosureError>(),
-                Some(
-                    cdpr_boundary::ClosureError::Wrench { .. }
-                        | cdpr_boundary::ClosureError::Kinematics(_)
-                )
-            )
-    })
+/// The one place that maps a failure to an exit code: 2 for bad input, usage or a file that
+/// cannot be read or written; 3 when the tool caught itself wrong or a solver failed (a bug,
+/// and the message asks for the robot file); 3 for anything unexpected too.
+fn exit_code(e: &anyhow::Error) -> u8 {
+    for c in e.chain() {
+        if c.is::<Usage>() {
+            return 2;
+        }
+        if c.downcast_ref::<std::io::Error>().is_some() {
+            return 2;
+        }
+        if let Some(class) = cdpr_boundary::error_class(c) {
+            return match class {
+                ErrorClass::BadInput | ErrorClass::Io => 2,
+                ErrorClass::Inconsistent | ErrorClass::Solver => 3,
+            };
+        }
+    }
+    3
 }
 
 fn main() -> ExitCode {
@@ -592,6 +602,14 @@ fn main() -> ExitCode {
         Ok(true) => ExitCode::SUCCESS,
         Ok(false) => ExitCode::from(1),
         Err(e) => {
+            // A closed pipe on stdout (`| head`) ends the program quietly.
+            let broken_pipe = e.chain().any(|c| {
+                c.downcast_ref::<std::io::Error>()
+                    .is_some_and(|io| io.kind() == std::io::ErrorKind::BrokenPipe)
+            });
+            if broken_pipe {
+                return ExitCode::SUCCESS;
+            }
             let chain: Vec<String> = e.chain().map(|c| c.to_string()).collect();
             let mut msg = chain[0].clone();
             for c in &chain[1..] {
@@ -601,11 +619,7 @@ fn main() -> ExitCode {
                 }
             }
             eprintln!("error: {msg}");
-            if is_usage(&e) {
-                ExitCode::from(2)
-            } else {
-                ExitCode::from(1)
-            }
+            ExitCode::from(exit_code(&e))
         }
     }
 }

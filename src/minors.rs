@@ -11,29 +11,40 @@
 //! Guaranteed: minors are numbered in lexicographic order of their (sorted, 0-based) cable sets;
 //! sub-robot `S = {c_0 < … < c_n}` has Cramer null vector `f_j = (-1)^j Δ_{S∖c_j}`.
 
-use crate::kinematics::Frame;
+use crate::error::ErrorClass;
+use crate::kinematics::{Frame, MomentPoint};
 use nalgebra::DMatrix;
 use std::collections::HashMap;
 
 /// Errors raised while building minors.
 #[derive(Debug, thiserror::Error)]
 pub enum MinorsError {
-    /// Too many minors to enumerate.
-    #[error("{m} cables and {n} DOF give {count} minors, above the limit of {limit}")]
+    /// Too many minors or sub-robots to enumerate.
+    #[error("{m} cables and {n} DOF give {minors} minors and {sub_robots} sub-robots, above the limits of {MAX_MINORS} minors and {MAX_SUB_ROBOTS} sub-robots")]
     TooMany {
         /// Cables.
         m: usize,
         /// DOF.
         n: usize,
         /// C(m, n).
-        count: u128,
-        /// The limit.
-        limit: usize,
+        minors: u128,
+        /// C(m, n + 1).
+        sub_robots: u128,
     },
+}
+
+impl MinorsError {
+    /// What kind of failure this is (always bad input).
+    pub fn class(&self) -> ErrorClass {
+        ErrorClass::BadInput
+    }
 }
 
 /// The most minors a robot may have (C(m, n)); beyond it the arrangement would not be useful.
 pub const MAX_MINORS: usize = 20_000;
+
+/// The most sub-robots a robot may have (C(m, n + 1)).
+pub const MAX_SUB_ROBOTS: usize = 4 * MAX_MINORS;
 
 /// All k-subsets of 0..m in lexicographic order.
 pub fn combinations(m: usize, k: usize) -> Vec<Vec<usize>> {
@@ -119,13 +130,13 @@ pub struct MinorSet {
 impl MinorSet {
     /// Enumerates minors and sub-robots.
     pub fn new(m: usize, n: usize) -> Result<MinorSet, MinorsError> {
-        let count = binomial(m, n);
-        if count > MAX_MINORS as u128 || binomial(m, n + 1) > 4 * MAX_MINORS as u128 {
+        let (minors, sub_robots) = (binomial(m, n), binomial(m, n + 1));
+        if minors > MAX_MINORS as u128 || sub_robots > MAX_SUB_ROBOTS as u128 {
             return Err(MinorsError::TooMany {
                 m,
                 n,
-                count,
-                limit: MAX_MINORS,
+                minors,
+                sub_robots,
             });
         }
         let minors = combinations(m, n);
@@ -352,6 +363,18 @@ impl Poly2 {
         }
     }
 
+    /// The sum of the terms' magnitudes at (u, v): evaluating F there rounds by about
+    /// `ε` times this.
+    #[inline]
+    pub fn eval_bound(&self, u: f64, v: f64) -> f64 {
+        let (au, av) = (u.abs(), v.abs());
+        MONOMIALS
+            .iter()
+            .zip(self.c.iter())
+            .map(|(&(a, b), c)| c.abs() * au.powi(a as i32) * av.powi(b as i32))
+            .sum()
+    }
+
     /// The largest coefficient magnitude.
     pub fn max_coefficient(&self) -> f64 {
         self.c.iter().fold(0.0, |a, &b| a.max(b.abs()))
@@ -367,6 +390,70 @@ impl Poly2 {
             .map(|((a, b), _)| (*a + *b) as usize)
             .max()
             .unwrap_or(0)
+    }
+
+    /// The coefficients as a dense table: `t[a][b]` multiplies `u^a v^b`.
+    pub fn dense(&self) -> [[f64; 4]; 4] {
+        let mut t = [[0.0; 4]; 4];
+        for (k, &(a, b)) in MONOMIALS.iter().enumerate() {
+            t[a as usize][b as usize] = self.c[k];
+        }
+        t
+    }
+
+    /// The polynomial with the dense coefficients `t` (terms above total degree 3 dropped).
+    pub fn from_dense(t: &[[f64; 4]; 4]) -> Poly2 {
+        let mut c = [0.0; 10];
+        for (k, &(a, b)) in MONOMIALS.iter().enumerate() {
+            c[k] = t[a as usize][b as usize];
+        }
+        Poly2 { c }
+    }
+
+    /// Divides by the line `x_axis - at` (axis 0 = u, 1 = v) when the polynomial vanishes on it
+    /// to within `eps` (every coefficient of the restriction to the line at most `eps`):
+    /// `F = (x_axis - at)·Q`, returns `Q`. `None` when the line is not a factor.
+    pub fn divide_line(&self, axis: usize, at: f64, eps: f64) -> Option<Poly2> {
+        let scale = self.max_coefficient();
+        if scale == 0.0 {
+            return None;
+        }
+        // Work with t[i][j], i the power of the axis variable, j of the other.
+        let d = self.dense();
+        let mut t = [[0.0; 4]; 4];
+        for (a, row) in d.iter().enumerate() {
+            for (b, &x) in row.iter().enumerate() {
+                if axis == 0 {
+                    t[a][b] = x;
+                } else {
+                    t[b][a] = x;
+                }
+            }
+        }
+        // Synthetic division in the axis variable, column by column of the other variable.
+        let mut q = [[0.0; 4]; 4];
+        for j in 0..4 {
+            let mut carry = 0.0;
+            for i in (1..4).rev() {
+                carry = t[i][j] + at * carry;
+                q[i - 1][j] = carry;
+            }
+            let remainder = t[0][j] + at * carry;
+            if !(remainder.abs() <= eps) {
+                return None;
+            }
+        }
+        let mut out = [[0.0; 4]; 4];
+        for (i, row) in q.iter().enumerate() {
+            for (j, &x) in row.iter().enumerate() {
+                if axis == 0 {
+                    out[i][j] = x;
+                } else {
+                    out[j][i] = x;
+                }
+            }
+        }
+        Some(Poly2::from_dense(&out))
     }
 
     /// The restriction to the line `p + s·d` as a cubic in s: coefficients `[c0, c1, c2, c3]`.
@@ -454,6 +541,125 @@ pub struct SlicePolys {
     pub magnitude: Vec<f64>,
     /// The degree bound used for interpolation.
     pub degree: usize,
+    /// Per minor, the positive factor between the polynomial and the minor of the structure
+    /// matrix with unit-free rows (the product of the row scalings used to evaluate it).
+    pub factor: Vec<f64>,
+}
+
+/// How one minor is evaluated accurately: as `sign · det[c_o0, c_o1 − c_o0, c_o2 − c_o1, …]`
+/// (the same determinant), its cables chained nearest first and the differences taken from the
+/// cables' geometry, with moments about a point that nearly coincident cables share, and rows
+/// scaled to be dimensionless. Shared or almost shared anchors and attachments then cost no
+/// precision: the minors of three cables through one anchor are exact zeros, and those of
+/// anchors 1e-9 apart are computed to full relative precision.
+struct MinorPlan {
+    order: Vec<usize>,
+    sign: f64,
+    about: MomentPoint,
+    rows: Vec<f64>,
+}
+
+/// Two points closer than this fraction of the geometry's size are "nearly shared": the moment
+/// point is put at one of them.
+pub const NEARLY_SHARED: f64 = 1e-3;
+
+/// Whether two cables have anchors (or attachments) nearly but not exactly shared: closer than
+/// [`NEARLY_SHARED`] of the robot's size (the platform's, for attachments).
+pub fn nearly_shared(frame: &Frame) -> bool {
+    let m = frame.cables();
+    let anchors = frame.effective_anchors();
+    let mut size = 0.0f64;
+    for a in &anchors {
+        for b in &anchors {
+            size = size.max(
+                ((a[0] - b[0]).powi(2) + (a[1] - b[1]).powi(2) + (a[2] - b[2]).powi(2)).sqrt(),
+            );
+        }
+    }
+    let radius = frame.attachment_radius();
+    (0..m).any(|i| {
+        (i + 1..m).any(|j| {
+            let da = frame.anchor_distance(i, j);
+            let db = frame.attachment_distance(i, j);
+            (da > 0.0 && da <= NEARLY_SHARED * size) || (db > 0.0 && db <= NEARLY_SHARED * radius)
+        })
+    })
+}
+
+impl MinorPlan {
+    fn new(frame: &Frame, cols: &[usize], length: f64) -> MinorPlan {
+        let dist =
+            |i: usize, j: usize| frame.anchor_distance(i, j) + frame.attachment_distance(i, j);
+        let mut rest: Vec<usize> = cols.to_vec();
+        let mut order = vec![rest.remove(0)];
+        while !rest.is_empty() {
+            let last = order[order.len() - 1];
+            let mut best = 0;
+            for (i, &c) in rest.iter().enumerate() {
+                if dist(last, c) < dist(last, rest[best]) {
+                    best = i;
+                }
+            }
+            order.push(rest.remove(best));
+        }
+        let pos: Vec<usize> = order
+            .iter()
+            .map(|c| cols.iter().position(|x| x == c).unwrap_or(0))
+            .collect();
+        let mut inversions = 0;
+        for i in 0..pos.len() {
+            for j in i + 1..pos.len() {
+                if pos[i] > pos[j] {
+                    inversions += 1;
+                }
+            }
+        }
+        // The closest pair of anchors and of attachments, relative to the robot's sizes.
+        let mut about = MomentPoint::Platform;
+        if frame.kind().rigid() {
+            let radius = frame.attachment_radius().max(f64::MIN_POSITIVE);
+            let (mut best_a, mut best_b) = ((f64::INFINITY, 0), (f64::INFINITY, 0));
+            for (x, &i) in cols.iter().enumerate() {
+                for &j in &cols[x + 1..] {
+                    let da = frame.anchor_distance(i, j) / length;
+                    let db = frame.attachment_distance(i, j) / radius;
+                    if da < best_a.0 {
+                        best_a = (da, i);
+                    }
+                    if db < best_b.0 {
+                        best_b = (db, i);
+                    }
+                }
+            }
+            if best_a.0 <= NEARLY_SHARED && best_a.0 <= best_b.0 {
+                about = MomentPoint::Anchor(best_a.1);
+            } else if best_b.0 <= NEARLY_SHARED {
+                about = MomentPoint::Attachment(best_b.1);
+            }
+        }
+        // Moment rows in units of the largest lever of this minor's cables.
+        let lever = cols
+            .iter()
+            .map(|&i| frame.lever(i, about).norm())
+            .fold(0.0, f64::max);
+        let forces = frame.kind().dim();
+        let moment_length = if lever > 0.0 { lever } else { length };
+        let rows = (0..frame.dof())
+            .map(|r| {
+                if r < forces {
+                    1.0 / length
+                } else {
+                    1.0 / (length * moment_length)
+                }
+            })
+            .collect();
+        MinorPlan {
+            order,
+            sign: if inversions % 2 == 0 { 1.0 } else { -1.0 },
+            about,
+            rows,
+        }
+    }
 }
 
 /// Interpolation nodes for total degree d: the triangular grid on [-1, 1]², unisolvent.
@@ -486,24 +692,38 @@ impl SlicePolys {
         // The node set is unisolvent, so the inverse exists; fall back to zero if not.
         let inv = vand.try_inverse().unwrap_or_else(|| DMatrix::zeros(nc, nc));
         let n = set.n;
-        let m = set.m;
         let mut values = vec![0.0; nc * set.minors.len()];
         let mut magnitude = vec![0.0f64; set.minors.len()];
-        let mut a = vec![0.0; n * m];
-        let mut norms = vec![0.0; m];
+        // Each minor is evaluated as det[c_o0, c_o1 − c_o0, c_o2 − c_o1, …] (the same
+        // determinant, up to the permutation's sign), its cables chained nearest first, with
+        // the differences taken from the cables' geometry: nearly coincident cables (shared or
+        // almost shared anchors) then cost no precision.
+        let plans: Vec<MinorPlan> = set
+            .minors
+            .iter()
+            .map(|cols| MinorPlan::new(frame, cols, map.scale))
+            .collect();
+        let mut mat = [[0.0f64; 6]; 6];
+        let mut col = [0.0f64; 6];
         for (r, q) in pts.iter().enumerate() {
             let p = map.world3(q[0], q[1]);
-            frame.scaled_matrix_into(&p, &mut a);
-            for (i, nm) in norms.iter_mut().enumerate() {
-                *nm = a[i * n..(i + 1) * n]
-                    .iter()
-                    .map(|x| x * x)
-                    .sum::<f64>()
-                    .sqrt();
-            }
-            for (k, cols) in set.minors.iter().enumerate() {
-                values[k * nc + r] = det_columns(&a, n, cols);
-                let h: f64 = cols.iter().map(|&c| norms[c]).product();
+            for (k, plan) in plans.iter().enumerate() {
+                let mut h = 1.0;
+                for (j, &c) in plan.order.iter().enumerate() {
+                    if j == 0 {
+                        frame.column_about(c, &p, plan.about, &mut col);
+                    } else {
+                        frame.difference_about(plan.order[j - 1], c, &p, plan.about, &mut col);
+                    }
+                    let mut nrm = 0.0;
+                    for (i, row) in mat.iter_mut().enumerate().take(n) {
+                        let x = col[i] * plan.rows[i];
+                        row[j] = x;
+                        nrm += x * x;
+                    }
+                    h *= nrm.sqrt();
+                }
+                values[k * nc + r] = plan.sign * det_in_place(&mut mat, n);
                 magnitude[k] = magnitude[k].max(h);
             }
         }
@@ -520,6 +740,7 @@ impl SlicePolys {
             polys,
             magnitude,
             degree,
+            factor: plans.iter().map(|p| p.rows.iter().product()).collect(),
         }
     }
 }
@@ -594,7 +815,7 @@ mod tests {
             for q in [[0.3, -0.7], [-0.91, 0.55], [0.01, 0.99]] {
                 frame.scaled_matrix_into(&map.world3(q[0], q[1]), &mut a);
                 for (k, cols) in set.minors.iter().enumerate() {
-                    let d = det_columns(&a, set.n, cols);
+                    let d = det_columns(&a, set.n, cols) * sp.factor[k];
                     let p = sp.polys[k].eval(q[0], q[1]);
                     assert!(
                         (d - p).abs() <= 1e-12 * sp.magnitude[k],
@@ -603,6 +824,31 @@ mod tests {
                 }
             }
         }
+    }
+
+    #[test]
+    fn dividing_out_a_line_factor() {
+        // F = (v - 0.75)·(u² + 2uv - 0.5) ; G = F + 1e-3 has no such factor.
+        let q = Poly2 {
+            c: [-0.5, 0.0, 0.0, 1.0, 2.0, 0.0, 0.0, 0.0, 0.0, 0.0],
+        };
+        let mut t = [[0.0; 4]; 4];
+        let d = q.dense();
+        for a in 0..3 {
+            for b in 0..3 {
+                t[a][b + 1] += d[a][b];
+                t[a][b] -= 0.75 * d[a][b];
+            }
+        }
+        let f = Poly2::from_dense(&t);
+        let back = f.divide_line(1, 0.75, 1e-14).unwrap();
+        for (x, y) in back.c.iter().zip(&q.c) {
+            assert!((x - y).abs() < 1e-15);
+        }
+        let mut g = f;
+        g.c[0] += 1e-3;
+        assert!(g.divide_line(1, 0.75, 1e-14).is_none());
+        assert!(f.divide_line(0, 0.75, 1e-14).is_none());
     }
 
     #[test]

@@ -21,11 +21,12 @@ use crate::slice::{
 use crate::trace::real_roots_in;
 use std::time::Instant;
 
-/// The largest grid accepted (points).
-pub const MAX_GRID_POINTS: usize = 100_000_000;
+/// The largest grid accepted, points per side: 1000×1000 closure LPs take about a minute (about
+/// 50 µs each); a finer grid would run for hours without a word.
+pub const MAX_GRID_SIDE: usize = 1000;
 
-/// The most rays accepted.
-pub const MAX_RAYS: usize = 10_000_000;
+/// The most rays accepted: a million rays take about ten seconds.
+pub const MAX_RAYS: usize = 1_000_000;
 
 /// A slice computed by sampling: a grid or rays.
 #[derive(Debug, Clone)]
@@ -92,10 +93,13 @@ fn header(
 /// The closure LP at every point of an `n`×`n` grid (cell centres), boundary by marching squares.
 pub fn grid_slice(robot: &Robot, spec: &SliceSpec, n: usize) -> Result<SampledSlice, SliceError> {
     let t0 = Instant::now();
-    if n < 2 || n.saturating_mul(n) > MAX_GRID_POINTS {
-        return Err(SliceError::Spec(format!(
-            "--resolution {n}: the grid must have at least 2 and at most {MAX_GRID_POINTS} points ({n}×{n} requested)"
-        )));
+    if !(2..=MAX_GRID_SIDE).contains(&n) {
+        return Err(SliceError::SampleCount {
+            what: "grid resolution (points per side)",
+            value: n,
+            min: 2,
+            max: MAX_GRID_SIDE,
+        });
     }
     let plane = slice_plane(robot, spec)?;
     let frame = Frame::new(robot, plane.orientation);
@@ -117,7 +121,7 @@ pub fn grid_slice(robot: &Robot, spec: &SliceSpec, n: usize) -> Result<SampledSl
             let q = plane.map.normalized(p);
             let pos = plane.map.world3(q[0], q[1]);
             inside[j * n + i] = match frame.structure_matrix(&pos) {
-                Ok(a) => lp_closed(&a).map_err(|e| SliceError::Spec(e.to_string()))?,
+                Ok(a) => lp_closed(&a)?,
                 Err(_) => false,
             };
         }
@@ -235,9 +239,12 @@ fn join_segments(segs: Vec<([f64; 2], [f64; 2])>) -> Vec<Vec<[f64; 2]>> {
 pub fn ray_slice(robot: &Robot, spec: &SliceSpec, rays: usize) -> Result<SampledSlice, SliceError> {
     let t0 = Instant::now();
     if rays == 0 || rays > MAX_RAYS {
-        return Err(SliceError::Spec(format!(
-            "--rays {rays}: need between 1 and {MAX_RAYS} rays"
-        )));
+        return Err(SliceError::SampleCount {
+            what: "ray count",
+            value: rays,
+            min: 1,
+            max: MAX_RAYS,
+        });
     }
     let plane = slice_plane(robot, spec)?;
     let frame = Frame::new(robot, plane.orientation);

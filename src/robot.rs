@@ -9,6 +9,7 @@
 //! box if `[bounds]` is given. Not checked: that the robot can reach wrench closure anywhere
 //! (a suspended robot whose cables all pull upward is a valid model with an empty workspace).
 
+use crate::error::ErrorClass;
 use serde::{Deserialize, Serialize};
 use std::fmt;
 use std::path::Path;
@@ -48,6 +49,16 @@ pub enum RobotError {
     /// Neither a built-in name nor an existing file.
     #[error("robot `{0}`: no such built-in robot (see `cdpr-boundary robots`) and no such file")]
     Unknown(String),
+}
+
+impl RobotError {
+    /// What kind of failure this is.
+    pub fn class(&self) -> ErrorClass {
+        match self {
+            RobotError::Io { .. } => ErrorClass::Io,
+            _ => ErrorClass::BadInput,
+        }
+    }
 }
 
 /// The kind of robot, which fixes the degrees of freedom and the structure matrix's rows.

@@ -12,25 +12,177 @@
 //! diameter below the tolerance, two intersections closer than it) may be simplified.
 
 use crate::arrangement::{self, Arc, ArcLabel, Region, Regions};
+use crate::error::ErrorClass;
 use crate::kinematics::{effective_orientation, Frame};
 use crate::minors::norm2;
 use crate::minors::{MinorSet, MinorsError, PlaneMap, Poly2, SlicePolys};
 use crate::robot::{Robot, RobotKind};
-use crate::trace::{trace_curve, Branch, Rect, TraceError, TraceOptions, MAX_POINTS};
+use crate::trace::{trace_curve_counted, Branch, Rect, TraceError, TraceOptions, MAX_POINTS};
 use std::time::Instant;
 
 /// Errors raised while computing a slice.
 #[derive(Debug, thiserror::Error)]
 pub enum SliceError {
-    /// The request does not fit the robot or is out of range.
-    #[error("{0}")]
-    Spec(String),
+    /// A planar kind was given a slice axis: its workspace is the (x, y) plane.
+    #[error("robot `{robot}` is {kind}: its workspace is the (x, y) plane, with no slice axis (got {axis})")]
+    AxisNotAllowed {
+        /// The robot.
+        robot: String,
+        /// Its kind.
+        kind: RobotKind,
+        /// The axis asked for.
+        axis: Axis,
+    },
+    /// A spatial kind was given no slice axis.
+    #[error("robot `{robot}` is {kind}: a slice needs a fixed axis (x, y or z) and its value")]
+    AxisMissing {
+        /// The robot.
+        robot: String,
+        /// Its kind.
+        kind: RobotKind,
+    },
+    /// A number of the request is NaN or infinite.
+    #[error("{what} {value} is not a finite number")]
+    NotFinite {
+        /// Which number (`slice value`, `orientation`).
+        what: &'static str,
+        /// The value.
+        value: f64,
+    },
+    /// A range of the box is empty or not finite.
+    #[error("bounds: {axis} range [{lo}, {hi}] must be finite with min < max (a box of zero size has no area)")]
+    EmptyBounds {
+        /// The axis.
+        axis: Axis,
+        /// Its lower end.
+        lo: f64,
+        /// Its upper end.
+        hi: f64,
+    },
+    /// The tolerance is not positive, or finer than double precision can place vertices.
+    #[error("tolerance {tolerance} m must be positive and at least {min:e} m ({MIN_TOLERANCE_FRACTION:e} × the analysed box's diagonal)")]
+    ToleranceTooSmall {
+        /// The tolerance asked for.
+        tolerance: f64,
+        /// The smallest accepted.
+        min: f64,
+    },
+    /// The tolerance is coarser than anything that describes the boundary.
+    #[error("tolerance {tolerance} m is above the largest accepted, {max:e} m ({MAX_TOLERANCE_FRACTION:e} × the box diagonal)")]
+    ToleranceTooLarge {
+        /// The tolerance asked for.
+        tolerance: f64,
+        /// The largest accepted.
+        max: f64,
+    },
+    /// The tolerance asks for more polyline vertices than [`MAX_VERTICES`].
+    #[error("tolerance {tolerance:e} m would need about {estimate:.1e} vertices for {minors} minors, above the limit of {MAX_VERTICES:e}: choose a larger tolerance")]
+    TooManyVertices {
+        /// The tolerance.
+        tolerance: f64,
+        /// Vertices estimated (or counted).
+        estimate: f64,
+        /// Minors.
+        minors: usize,
+    },
+    /// A sampled method's size is out of range.
+    #[error("{what} {value}: must be between {min} and {max}")]
+    SampleCount {
+        /// `grid resolution` or `ray count`.
+        what: &'static str,
+        /// The value asked for.
+        value: usize,
+        /// The least accepted.
+        min: usize,
+        /// The most accepted.
+        max: usize,
+    },
+    /// The closure LP failed.
+    #[error(transparent)]
+    Closure(#[from] crate::closure::ClosureError),
     /// Too many minors.
     #[error(transparent)]
     Minors(#[from] MinorsError),
     /// Tracing failed.
     #[error(transparent)]
     Trace(#[from] TraceError),
+    /// The result contradicts itself: a bug, caught before anything is written.
+    #[error("internal inconsistency: {0}; this is a bug in cdpr-boundary, please report it with the robot file and the request")]
+    Inconsistent(#[from] Inconsistency),
+}
+
+impl SliceError {
+    /// What kind of failure this is.
+    pub fn class(&self) -> ErrorClass {
+        match self {
+            SliceError::Minors(e) => e.class(),
+            SliceError::Trace(e) => e.class(),
+            SliceError::Closure(e) => e.class(),
+            SliceError::Inconsistent(_) => ErrorClass::Inconsistent,
+            _ => ErrorClass::BadInput,
+        }
+    }
+}
+
+/// A way a computed slice can contradict itself, found by [`check_slice`].
+#[derive(Debug, Clone, PartialEq, thiserror::Error)]
+pub enum Inconsistency {
+    /// A boundary chain did not close into a loop.
+    #[error("{count} boundary chain(s) did not close")]
+    OpenBoundary {
+        /// How many.
+        count: usize,
+    },
+    /// A hole lies in no outer loop.
+    #[error("{count} hole(s) lie in no region")]
+    OrphanHole {
+        /// How many.
+        count: usize,
+    },
+    /// The union is smaller than one of its parts.
+    #[error("the workspace area {union} m² is smaller than sub-robot {cables:?}'s {part} m²")]
+    UnionSmallerThanPart {
+        /// The sub-robot's cables, 1-based.
+        cables: Vec<usize>,
+        /// Its area.
+        part: f64,
+        /// The union's area.
+        union: f64,
+    },
+    /// A reported area is not the area of the emitted loops.
+    #[error("reported area {reported} m² but the emitted loops enclose {loops} m²")]
+    AreaMismatch {
+        /// The area reported.
+        reported: f64,
+        /// The polygons' area.
+        loops: f64,
+    },
+    /// Two boundary segments cross.
+    #[error("the boundary crosses itself near ({}, {})", .point[0], .point[1])]
+    SelfCrossing {
+        /// Near where.
+        point: [f64; 2],
+    },
+    /// A boundary vertex is off the curve it names.
+    #[error("a boundary vertex ({}, {}) lies {distance:e} m off {label}", .point[0], .point[1])]
+    OffCurve {
+        /// The vertex.
+        point: [f64; 2],
+        /// Its first-order distance to the curve.
+        distance: f64,
+        /// The curve (`minor 3`, `box xmin`).
+        label: String,
+    },
+    /// The direct sign test at a point far from the boundary disagrees with the regions.
+    #[error("at ({}, {}), {distance:e} m from the boundary, the sign test says {} but the regions say {}", .point[0], .point[1], if *.closed { "inside" } else { "outside" }, if *.closed { "outside" } else { "inside" })]
+    SignTest {
+        /// The point.
+        point: [f64; 2],
+        /// The sign test's verdict.
+        closed: bool,
+        /// Its distance to the traced boundary.
+        distance: f64,
+    },
 }
 
 /// Default tolerance, as a fraction of the box diagonal: 1e-5 gives curves indistinguishable from
@@ -47,6 +199,68 @@ pub const MAX_VERTICES: usize = 10_000_000;
 /// A minor counts as identically zero on the slice when all its coefficients are below this
 /// fraction of its Hadamard bound: rounding in the interpolation is about 1e-15 of that bound.
 pub const IDENTICALLY_ZERO: f64 = 1e-11;
+
+/// The analysis box is the request's box cut down to the bounding box of the effective anchors
+/// `a_i - R b_i`, enlarged on every side by this fraction of that bounding box's largest side.
+/// Every wrench-closed position lies in the open convex hull of those points, so nothing outside
+/// can be in the workspace; the margin keeps the workspace strictly inside the analysis box, away
+/// from its cut sides. Working in this box makes every relative threshold independent of how
+/// much larger than the robot the requested box is.
+pub const HULL_MARGIN: f64 = 1.0 / 8.0;
+
+/// The largest tolerance accepted, as a fraction of the box diagonal: a coarser polyline would
+/// no longer describe the boundary (at 1e-2 a 1 m box is drawn to 1.4 cm).
+pub const MAX_TOLERANCE_FRACTION: f64 = 1e-2;
+
+/// Curves are traced at no coarser than this fraction of the analysis box's diagonal, whatever
+/// the tolerance asked for: intersections are found by segment tests padded by the tolerance,
+/// and much coarser polylines would pass between nearby crossings. The result then still lies
+/// within the requested (larger) tolerance.
+pub const MAX_TRACE_FRACTION: f64 = 1e-3;
+
+/// A minor whose restriction to a box side has all coefficients below this many tolerances
+/// (times its largest coefficient) lies within a sliver far below the tolerance of that side
+/// along all of it, and the side is divided out of it: the sliver between the curve and the side
+/// can neither be drawn nor be resolved reliably from the minors' signs.
+pub const SIDE_SNAP: f64 = 1e-3;
+
+/// A coordinate axis.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Hash, PartialOrd, Ord)]
+pub enum Axis {
+    /// x.
+    X,
+    /// y.
+    Y,
+    /// z.
+    Z,
+}
+
+impl Axis {
+    /// The axis of index 0, 1 or 2 (anything larger is z).
+    pub fn from_index(i: usize) -> Axis {
+        match i {
+            0 => Axis::X,
+            1 => Axis::Y,
+            _ => Axis::Z,
+        }
+    }
+
+    /// Its index: 0, 1 or 2.
+    pub fn index(self) -> usize {
+        self as usize
+    }
+
+    /// `x`, `y` or `z`.
+    pub fn name(self) -> &'static str {
+        AXIS_NAMES[self.index()]
+    }
+}
+
+impl std::fmt::Display for Axis {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        f.write_str(self.name())
+    }
+}
 
 /// Names of the coordinate axes.
 pub const AXIS_NAMES: [&str; 3] = ["x", "y", "z"];
@@ -141,6 +355,14 @@ pub struct SliceStats {
     pub active_intersections: usize,
     /// Polyline vertices in the workspace boundary.
     pub vertices: usize,
+    /// Continuation runs that stopped short (neither the box, a singular point nor their start).
+    pub stuck_ends: usize,
+    /// Branch ends joined to a nearby vertex because they stopped at none.
+    pub joined_ends: usize,
+    /// Boundary chains (of the union or a sub-robot) that did not close and were left out:
+    /// slivers between curves closer than rounding can separate. The checks of
+    /// [`check_slice`] decide whether the result still holds.
+    pub open_chains: usize,
     /// Wall time, milliseconds.
     pub elapsed_ms: f64,
 }
@@ -160,6 +382,9 @@ pub struct SliceResult {
     pub orientation_deg: Vec<f64>,
     /// The box: `[[min0, max0], [min1, max1]]`.
     pub bounds: [[f64; 2]; 2],
+    /// The part of the box that was analysed (see [`analysis_bounds`]); `None` when the slice
+    /// misses the effective anchors' hull and the workspace is empty without computation.
+    pub analysis_bounds: Option<[[f64; 2]; 2]>,
     /// The tolerance, metres.
     pub tolerance: f64,
     /// Every minor.
@@ -244,22 +469,24 @@ fn plane_of(robot: &Robot, spec: &SliceSpec) -> Result<([usize; 2], [[f64; 2]; 2
     let axes = match (robot.kind.dim(), spec.fixed) {
         (2, None) => [0, 1],
         (2, Some((a, _))) => {
-            return Err(SliceError::Spec(format!(
-                "robot `{}` is {}: its workspace is the (x, y) plane; drop --{}",
-                robot.name, robot.kind, AXIS_NAMES[a]
-            )))
+            return Err(SliceError::AxisNotAllowed {
+                robot: robot.name.clone(),
+                kind: robot.kind,
+                axis: Axis::from_index(a),
+            })
         }
         (_, None) => {
-            return Err(SliceError::Spec(format!(
-                "robot `{}` is {}: choose the slice with one of --x, --y, --z",
-                robot.name, robot.kind
-            )))
+            return Err(SliceError::AxisMissing {
+                robot: robot.name.clone(),
+                kind: robot.kind,
+            })
         }
         (_, Some((a, v))) => {
-            if a > 2 || !v.is_finite() {
-                return Err(SliceError::Spec(format!(
-                    "slice value {v} is not a finite number"
-                )));
+            if !v.is_finite() {
+                return Err(SliceError::NotFinite {
+                    what: "slice value",
+                    value: v,
+                });
             }
             match a {
                 0 => [1, 2],
@@ -279,10 +506,11 @@ fn plane_of(robot: &Robot, spec: &SliceSpec) -> Result<([usize; 2], [[f64; 2]; 2
     };
     for (i, b) in bounds.iter().enumerate() {
         if !(b[0].is_finite() && b[1].is_finite() && b[1] > b[0]) {
-            return Err(SliceError::Spec(format!(
-                "bounds: {} range [{}, {}] must be finite with min < max (a box of zero size has no area)",
-                AXIS_NAMES[axes[i]], b[0], b[1]
-            )));
+            return Err(SliceError::EmptyBounds {
+                axis: Axis::from_index(axes[i]),
+                lo: b[0],
+                hi: b[1],
+            });
         }
     }
     Ok((axes, bounds))
@@ -313,12 +541,77 @@ impl SlicePlane {
     }
 }
 
+/// The part of the box `bounds` (free axes `axes`, fixed axis at `fixed_value`) that can hold
+/// wrench-closed positions: the box cut to the effective anchors' bounding box enlarged by
+/// [`HULL_MARGIN`]. `None` when nothing of the slice can be in the workspace.
+pub fn analysis_bounds(
+    frame: &Frame,
+    axes: [usize; 2],
+    bounds: [[f64; 2]; 2],
+    fixed_value: f64,
+) -> Option<[[f64; 2]; 2]> {
+    let pts = frame.effective_anchors();
+    let dim = frame.kind().dim();
+    let mut hull = [[f64::INFINITY, f64::NEG_INFINITY]; 3];
+    for p in &pts {
+        for k in 0..3 {
+            hull[k][0] = hull[k][0].min(p[k]);
+            hull[k][1] = hull[k][1].max(p[k]);
+        }
+    }
+    if dim == 3 {
+        let fixed = 3 - axes[0] - axes[1];
+        // The open hull meets the plane only strictly between the anchors' extremes.
+        if !(fixed_value > hull[fixed][0] && fixed_value < hull[fixed][1]) {
+            return None;
+        }
+    }
+    let extent = (0..dim)
+        .map(|k| hull[k][1] - hull[k][0])
+        .fold(0.0, f64::max);
+    if !(extent > 0.0) {
+        return None;
+    }
+    let margin = HULL_MARGIN * extent;
+    let mut out = bounds;
+    for (i, &a) in axes.iter().enumerate() {
+        out[i][0] = bounds[i][0].max(hull[a][0] - margin);
+        out[i][1] = bounds[i][1].min(hull[a][1] + margin);
+        if !(out[i][1] > out[i][0]) {
+            return None;
+        }
+    }
+    Some(out)
+}
+
+/// The normalized map and box of the analysis box `bounds`.
+fn normalized_plane(axes: [usize; 2], bounds: [[f64; 2]; 2], fixed_value: f64) -> (PlaneMap, Rect) {
+    let center = [
+        (bounds[0][0] + bounds[0][1]) / 2.0,
+        (bounds[1][0] + bounds[1][1]) / 2.0,
+    ];
+    let scale = ((bounds[0][1] - bounds[0][0]) / 2.0).max((bounds[1][1] - bounds[1][0]) / 2.0);
+    let map = PlaneMap {
+        free: axes,
+        fixed: 3 - axes[0] - axes[1],
+        fixed_value,
+        center,
+        scale,
+    };
+    let rect = Rect {
+        lo: map.normalized([bounds[0][0], bounds[1][0]]),
+        hi: map.normalized([bounds[0][1], bounds[1][1]]),
+    };
+    (map, rect)
+}
+
 /// Checks a request and sets up its plane.
 pub fn slice_plane(robot: &Robot, spec: &SliceSpec) -> Result<SlicePlane, SliceError> {
     if let Some(v) = spec.orientation_deg.iter().find(|v| !v.is_finite()) {
-        return Err(SliceError::Spec(format!(
-            "orientation {v} is not a finite number"
-        )));
+        return Err(SliceError::NotFinite {
+            what: "orientation",
+            value: *v,
+        });
     }
     let (axes, bounds) = plane_of(robot, spec)?;
     let center = [
@@ -355,6 +648,91 @@ pub fn reported_orientation(kind: RobotKind, orientation: [f64; 3]) -> Vec<f64> 
     }
 }
 
+/// Removes from `p` every factor that is a side of `rect` (the polynomial vanishes on the side's
+/// line to within `eps`), keeping the sign inside the box: a side's line has one strict sign
+/// in the open box, so the quotient (sign-corrected) has the sign of `p` there, and its curve is
+/// `p`'s curve without the side. Returns the polynomial and how many sides were removed.
+pub fn strip_box_sides(p: &Poly2, rect: &Rect, eps: f64) -> (Poly2, usize) {
+    let mut q = *p;
+    let mut removed = 0;
+    // (axis, value, sign of the line x_axis - value inside the box)
+    let sides = [
+        (0, rect.lo[0], 1.0),
+        (0, rect.hi[0], -1.0),
+        (1, rect.lo[1], 1.0),
+        (1, rect.hi[1], -1.0),
+    ];
+    'outer: while removed < 3 {
+        for &(axis, at, sign) in &sides {
+            if let Some(mut d) = q.divide_line(axis, at, eps) {
+                if sign < 0.0 {
+                    d.c.iter_mut().for_each(|c| *c = -*c);
+                }
+                q = d;
+                removed += 1;
+                continue 'outer;
+            }
+        }
+        break;
+    }
+    (q, removed)
+}
+
+/// A slice in which nothing can be wrench-closed (the plane misses the effective anchors' open
+/// hull): every minor listed, no curve, every region empty.
+fn empty_slice(
+    robot: &Robot,
+    spec: &SliceSpec,
+    set: MinorSet,
+    plane: &SlicePlane,
+    tol: f64,
+    t0: Instant,
+) -> SliceResult {
+    let minors = set
+        .minors
+        .iter()
+        .enumerate()
+        .map(|(k, cols)| MinorCurve {
+            id: k,
+            cables: cols.iter().map(|c| c + 1).collect(),
+            degree: 0,
+            identically_zero: false,
+            branches: Vec::new(),
+        })
+        .collect();
+    let sub_robots = set
+        .sub_robots
+        .iter()
+        .map(|s| SubRobotRegion {
+            cables: s.cables.iter().map(|c| c + 1).collect(),
+            removed: s.removed(set.m).iter().map(|c| c + 1).collect(),
+            regions: Regions::default(),
+        })
+        .collect();
+    SliceResult {
+        robot: robot.name.clone(),
+        kind: robot.kind,
+        axes: plane.axes,
+        fixed: spec.fixed.filter(|_| robot.kind.dim() == 3),
+        orientation_deg: reported_orientation(robot.kind, plane.orientation),
+        bounds: plane.bounds,
+        analysis_bounds: None,
+        tolerance: tol,
+        minors,
+        intersections: Vec::new(),
+        sub_robots,
+        workspace: Regions::default(),
+        faces: Vec::new(),
+        stats: SliceStats {
+            elapsed_ms: t0.elapsed().as_secs_f64() * 1e3,
+            ..SliceStats::default()
+        },
+        map: plane.map,
+        polys: vec![Poly2 { c: [0.0; 10] }; set.minors.len()],
+        minor_set: set,
+    }
+}
+
 /// Computes one slice.
 pub fn compute_slice(robot: &Robot, spec: &SliceSpec) -> Result<SliceResult, SliceError> {
     let t0 = Instant::now();
@@ -362,24 +740,40 @@ pub fn compute_slice(robot: &Robot, spec: &SliceSpec) -> Result<SliceResult, Sli
     let SlicePlane {
         axes,
         bounds,
-        map,
-        rect,
         orientation,
+        ..
     } = plane;
     let diag = plane.diagonal();
-    let tol = spec.tolerance.unwrap_or(DEFAULT_TOLERANCE_FRACTION * diag);
-    if !(tol.is_finite() && tol > 0.0) || tol < MIN_TOLERANCE_FRACTION * diag {
-        return Err(SliceError::Spec(format!(
-            "tolerance {tol} m must be positive and at least {MIN_TOLERANCE_FRACTION:e} × the box diagonal ({} m)",
-            MIN_TOLERANCE_FRACTION * diag
-        )));
-    }
-    let scale = map.scale;
     let frame = Frame::new(robot, orientation);
     let set = MinorSet::new(robot.cable_count(), robot.dof())?;
+    let fixed_value = plane.map.fixed_value;
+    let work = analysis_bounds(&frame, axes, bounds, fixed_value);
+    // The default tolerance is relative to the part of the box that can hold the workspace, so
+    // that a box much larger than the robot does not coarsen its boundary.
+    let work_diag = work.map_or(diag, |w| norm2(w[0][1] - w[0][0], w[1][1] - w[1][0]));
+    let tol = spec
+        .tolerance
+        .unwrap_or(DEFAULT_TOLERANCE_FRACTION * work_diag);
+    if !(tol.is_finite() && tol > 0.0) || tol < MIN_TOLERANCE_FRACTION * work_diag {
+        return Err(SliceError::ToleranceTooSmall {
+            tolerance: tol,
+            min: MIN_TOLERANCE_FRACTION * work_diag,
+        });
+    }
+    if tol > MAX_TOLERANCE_FRACTION * diag {
+        return Err(SliceError::ToleranceTooLarge {
+            tolerance: tol,
+            max: MAX_TOLERANCE_FRACTION * diag,
+        });
+    }
+    let Some(work) = work else {
+        return Ok(empty_slice(robot, spec, set, &plane, tol, t0));
+    };
+    let (map, rect) = normalized_plane(axes, work, fixed_value);
+    let scale = map.scale;
     let sp = SlicePolys::new(&frame, &set, &map, robot.kind.minor_degree());
     let opts = TraceOptions {
-        tolerance: tol / scale,
+        tolerance: tol.min(MAX_TRACE_FRACTION * work_diag) / scale,
         max_points: MAX_POINTS,
     };
     // Refuse before tracing when the tolerance asks for more vertices than MAX_VERTICES: a curve
@@ -388,49 +782,53 @@ pub fn compute_slice(robot: &Robot, spec: &SliceSpec) -> Result<SliceResult, Sli
     let step = (size * crate::trace::MAX_STEP_FRACTION).min((8.0 * opts.tolerance * size).sqrt());
     let estimate = set.minors.len() as f64 * 2.0 * size / step;
     if estimate > MAX_VERTICES as f64 {
-        return Err(SliceError::Spec(format!(
-            "tolerance {tol:e} m would need about {estimate:.1e} vertices for {} minors, above the limit of {MAX_VERTICES:e}: raise --tolerance",
-            set.minors.len()
-        )));
+        return Err(SliceError::TooManyVertices {
+            tolerance: tol,
+            estimate,
+            minors: set.minors.len(),
+        });
     }
     let mut total_points = 0usize;
+    let mut stuck_ends = 0usize;
     let mut minors = Vec::with_capacity(set.minors.len());
     let mut nbranches = Vec::with_capacity(set.minors.len());
+    let mut polys: Vec<Poly2> = Vec::with_capacity(set.minors.len());
     for (k, cols) in set.minors.iter().enumerate() {
-        let p = &sp.polys[k];
-        let zero = p.max_coefficient() <= IDENTICALLY_ZERO * sp.magnitude[k];
+        let noise = IDENTICALLY_ZERO * sp.magnitude[k];
+        let zero = sp.polys[k].max_coefficient() <= noise;
+        let p = if zero {
+            Poly2 { c: [0.0; 10] }
+        } else {
+            // A side is divided out when the minor vanishes on it to rounding, or lies within a
+            // sliver of SIDE_SNAP tolerances of it along the whole side.
+            let snap = SIDE_SNAP * opts.tolerance * sp.polys[k].max_coefficient();
+            strip_box_sides(&sp.polys[k], &rect, noise.max(snap)).0
+        };
         let branches = if zero {
             Vec::new()
         } else {
-            trace_curve(p, &rect, &opts)?
+            let (b, stuck) = trace_curve_counted(&p, &rect, &opts)?;
+            stuck_ends += stuck;
+            b
         };
         total_points += branches.iter().map(|b| b.points.len()).sum::<usize>();
         if total_points > MAX_VERTICES {
-            return Err(SliceError::Spec(format!(
-                "the curves need more than {MAX_VERTICES:e} vertices at tolerance {tol:e} m: raise --tolerance"
-            )));
+            return Err(SliceError::TooManyVertices {
+                tolerance: tol,
+                estimate: total_points as f64,
+                minors: set.minors.len(),
+            });
         }
         minors.push(MinorCurve {
             id: k,
             cables: cols.iter().map(|c| c + 1).collect(),
-            degree: if zero { 0 } else { p.degree(1e-9) },
+            degree: if zero { 0 } else { sp.polys[k].degree(1e-9) },
             identically_zero: zero,
             branches: Vec::new(),
         });
         nbranches.push(branches);
+        polys.push(p);
     }
-    let polys: Vec<Poly2> = sp
-        .polys
-        .iter()
-        .zip(&minors)
-        .map(|(p, m)| {
-            if m.identically_zero {
-                Poly2 { c: [0.0; 10] }
-            } else {
-                *p
-            }
-        })
-        .collect();
     let arr = arrangement::build(&set, &polys, &nbranches, &rect, opts.tolerance, spec.faces);
     for (m, bs) in minors.iter_mut().zip(nbranches) {
         m.branches = bs
@@ -474,16 +872,26 @@ pub fn compute_slice(robot: &Robot, spec: &SliceSpec) -> Result<SliceResult, Sli
         intersections: intersections.len(),
         active_intersections: intersections.iter().filter(|i| i.active).count(),
         vertices,
-        elapsed_ms: t0.elapsed().as_secs_f64() * 1e3,
+        stuck_ends,
+        joined_ends: arr.anomalies.joined_ends,
+        open_chains: arr.anomalies.open_chains + arr.anomalies.short_open_chains,
+        elapsed_ms: 0.0,
     };
+    if arr.anomalies.orphan_holes > 0 && std::env::var("CDPR_NO_CHECK").is_err() {
+        return Err(Inconsistency::OrphanHole {
+            count: arr.anomalies.orphan_holes,
+        }
+        .into());
+    }
     let orientation_deg = reported_orientation(robot.kind, orientation);
-    Ok(SliceResult {
+    let mut result = SliceResult {
         robot: robot.name.clone(),
         kind: robot.kind,
         axes,
         fixed: spec.fixed.filter(|_| robot.kind.dim() == 3),
         orientation_deg,
         bounds,
+        analysis_bounds: Some(work),
         tolerance: tol,
         minors,
         intersections,
@@ -507,7 +915,249 @@ pub fn compute_slice(robot: &Robot, spec: &SliceSpec) -> Result<SliceResult, Sli
         map,
         polys,
         minor_set: set,
-    })
+    };
+    if std::env::var("CDPR_NO_CHECK").is_err() {
+        check_slice(&result, &frame, opts.tolerance * scale)?;
+    }
+    result.stats.elapsed_ms = t0.elapsed().as_secs_f64() * 1e3;
+    Ok(result)
+}
+
+/// Points of the sign-test sample in [`check_slice`]: enough to catch a lost or spurious region
+/// of a tenth of the box at little cost (each is one sign test and one point-in-polygon).
+pub const CHECK_POINTS: usize = 24;
+
+/// Points of the sign-test sample when two cables nearly (not exactly) share an anchor or an
+/// attachment: such robots can have regions bounded by curves that nearly overlap.
+pub const CHECK_POINTS_NEARLY_SHARED: usize = 512;
+
+/// Sample points where some minor is below this fraction of its Hadamard bound are skipped: the
+/// direct determinant's sign is rounding there (about 1e-15 of the bound).
+pub const CHECK_SKIP: f64 = 1e-13;
+
+/// A boundary vertex farther than this from the curve it names (first-order distance, as a
+/// fraction of the analysis box's half side) is an error: a hundredfold the rounding seen at
+/// nearly singular points, far below any tolerance.
+pub const CHECK_ON_CURVE: f64 = 1e-8;
+
+/// The `i`-th point of the Halton sequence in base `b`, in [0, 1).
+fn halton(mut i: usize, b: usize) -> f64 {
+    let (mut f, mut r) = (1.0, 0.0);
+    while i > 0 {
+        f /= b as f64;
+        r += f * (i % b) as f64;
+        i /= b;
+    }
+    r
+}
+
+/// The loops of a set of regions as point lists.
+fn loops_of(regions: &Regions) -> Vec<Vec<[f64; 2]>> {
+    regions
+        .regions
+        .iter()
+        .flat_map(|r| std::iter::once(&r.outer).chain(r.holes.iter()))
+        .map(|lp| {
+            let mut pts: Vec<[f64; 2]> = Vec::new();
+            for a in lp {
+                for &q in &a.points {
+                    if pts.last() != Some(&q) {
+                        pts.push(q);
+                    }
+                }
+            }
+            pts
+        })
+        .collect()
+}
+
+/// Shoelace area and perimeter of closed point loops.
+fn polygon_area(loops: &[Vec<[f64; 2]>]) -> (f64, f64) {
+    let (mut area, mut perimeter) = (0.0, 0.0);
+    for lp in loops {
+        for i in 0..lp.len() {
+            let (a, b) = (lp[i], lp[(i + 1) % lp.len()]);
+            area += a[0] * b[1] - b[0] * a[1];
+            perimeter += norm2(b[0] - a[0], b[1] - a[1]);
+        }
+    }
+    (area / 2.0, perimeter)
+}
+
+/// A proper crossing of two segments of the loops (segments sharing an end point are allowed to
+/// touch there), found with a uniform grid.
+fn self_crossing(loops: &[Vec<[f64; 2]>]) -> Option<[f64; 2]> {
+    let segs: Vec<([f64; 2], [f64; 2])> = loops
+        .iter()
+        .flat_map(|lp| (0..lp.len()).map(move |i| (lp[i], lp[(i + 1) % lp.len()])))
+        .filter(|(a, b)| a != b)
+        .collect();
+    if segs.len() < 3 {
+        return None;
+    }
+    let (mut lo, mut hi) = ([f64::INFINITY; 2], [f64::NEG_INFINITY; 2]);
+    for (a, b) in &segs {
+        for q in [a, b] {
+            for k in 0..2 {
+                lo[k] = lo[k].min(q[k]);
+                hi[k] = hi[k].max(q[k]);
+            }
+        }
+    }
+    let n = ((segs.len() as f64).sqrt().ceil() as usize).clamp(1, 512);
+    let size = (hi[0] - lo[0]).max(hi[1] - lo[1]).max(f64::MIN_POSITIVE);
+    let cell = |x: f64, k: usize| (((x - lo[k]) / size * n as f64) as usize).min(n - 1);
+    let mut grid: Vec<Vec<usize>> = vec![Vec::new(); n * n];
+    for (i, (a, b)) in segs.iter().enumerate() {
+        for cy in cell(a[1].min(b[1]), 1)..=cell(a[1].max(b[1]), 1) {
+            for cx in cell(a[0].min(b[0]), 0)..=cell(a[0].max(b[0]), 0) {
+                grid[cy * n + cx].push(i);
+            }
+        }
+    }
+    let orient = |a: [f64; 2], b: [f64; 2], c: [f64; 2]| {
+        (b[0] - a[0]) * (c[1] - a[1]) - (b[1] - a[1]) * (c[0] - a[0])
+    };
+    for members in &grid {
+        for (x, &i) in members.iter().enumerate() {
+            for &j in &members[x + 1..] {
+                let ((a, b), (c, d)) = (segs[i], segs[j]);
+                if a == c || a == d || b == c || b == d {
+                    continue;
+                }
+                let eps = 1e-13 * size * size;
+                let (o1, o2) = (orient(a, b, c), orient(a, b, d));
+                let (o3, o4) = (orient(c, d, a), orient(c, d, b));
+                if ((o1 > eps && o2 < -eps) || (o1 < -eps && o2 > eps))
+                    && ((o3 > eps && o4 < -eps) || (o3 < -eps && o4 > eps))
+                {
+                    return Some(a);
+                }
+            }
+        }
+    }
+    None
+}
+
+/// Checks a computed slice against what must hold for any correct one, cheaply: every boundary
+/// vertex lies on the curve or box side it names; the workspace's loops do not cross and enclose
+/// the reported area (to the chords' curvature correction); the union is not smaller than any
+/// sub-robot; and the direct sign test (minors of the structure matrix, no arrangement) agrees
+/// with the regions at [`CHECK_POINTS`] points away from the boundary. `tol` is the tracing
+/// tolerance in metres.
+pub fn check_slice(r: &SliceResult, frame: &Frame, tol: f64) -> Result<(), Inconsistency> {
+    let map = &r.map;
+    let scale = map.scale;
+    let Some(work) = r.analysis_bounds else {
+        return Ok(());
+    };
+    let box_area = (work[0][1] - work[0][0]) * (work[1][1] - work[1][0]);
+    // Vertices on their curves.
+    let normalized: Vec<Poly2> = r
+        .polys
+        .iter()
+        .map(|p| {
+            let m = p.max_coefficient();
+            let mut q = *p;
+            if m > 0.0 {
+                q.c.iter_mut().for_each(|c| *c /= m);
+            }
+            q
+        })
+        .collect();
+    let lo = map.normalized([work[0][0], work[1][0]]);
+    let hi = map.normalized([work[0][1], work[1][1]]);
+    for region in &r.workspace.regions {
+        for lp in std::iter::once(&region.outer).chain(region.holes.iter()) {
+            for arc in lp {
+                for &w in &arc.points {
+                    let q = map.normalized(w);
+                    let d = match arc.label {
+                        ArcLabel::Minor(k) => {
+                            let p = &normalized[k];
+                            let (f, fu, fv) = p.grad(q[0], q[1]);
+                            let g = norm2(fu, fv);
+                            if f.abs() <= 1e-13 {
+                                0.0
+                            } else if g > 0.0 {
+                                f.abs() / g
+                            } else {
+                                f64::INFINITY
+                            }
+                        }
+                        ArcLabel::Box(side) => match side {
+                            crate::arrangement::BoxSide::XMin => (q[0] - lo[0]).abs(),
+                            crate::arrangement::BoxSide::XMax => (q[0] - hi[0]).abs(),
+                            crate::arrangement::BoxSide::YMin => (q[1] - lo[1]).abs(),
+                            crate::arrangement::BoxSide::YMax => (q[1] - hi[1]).abs(),
+                        },
+                    };
+                    if !(d <= CHECK_ON_CURVE) {
+                        return Err(Inconsistency::OffCurve {
+                            point: w,
+                            distance: d * scale,
+                            label: label_text(&arc.label),
+                        });
+                    }
+                }
+            }
+        }
+    }
+    // Areas.
+    let loops = loops_of(&r.workspace);
+    let (poly_area, perimeter) = polygon_area(&loops);
+    let slack = perimeter * tol + 1e-12 * box_area;
+    if !((r.workspace.area - poly_area).abs() <= slack) {
+        return Err(Inconsistency::AreaMismatch {
+            reported: r.workspace.area,
+            loops: poly_area,
+        });
+    }
+    if let Some(point) = self_crossing(&loops) {
+        return Err(Inconsistency::SelfCrossing { point });
+    }
+    for sr in &r.sub_robots {
+        let (_, per) = polygon_area(&loops_of(&sr.regions));
+        if sr.regions.area > r.workspace.area + per * tol + 1e-12 * box_area {
+            return Err(Inconsistency::UnionSmallerThanPart {
+                cables: sr.cables.clone(),
+                part: sr.regions.area,
+                union: r.workspace.area,
+            });
+        }
+    }
+    // The direct sign test at points of a Halton sequence; many more where two cables nearly
+    // share an anchor or attachment, whose minors nearly factor and whose curves nearly overlap.
+    let set = &r.minor_set;
+    let count = if crate::minors::nearly_shared(frame) {
+        CHECK_POINTS_NEARLY_SHARED
+    } else {
+        CHECK_POINTS
+    };
+    for i in 1..=count {
+        let w = [
+            work[0][0] + (work[0][1] - work[0][0]) * halton(i, 2),
+            work[1][0] + (work[1][1] - work[1][0]) * halton(i, 3),
+        ];
+        let Ok(a) = frame.structure_matrix(&r.position(w)) else {
+            continue;
+        };
+        let st = crate::closure::sign_test(&a, set);
+        if st.min_relative_minor < CHECK_SKIP {
+            continue; // within rounding of a curve
+        }
+        if st.closed != r.contains(w) {
+            let distance = r.boundary_distance(w);
+            if distance > 2.0 * tol {
+                return Err(Inconsistency::SignTest {
+                    point: w,
+                    closed: st.closed,
+                    distance,
+                });
+            }
+        }
+    }
+    Ok(())
 }
 
 /// The slice plane in words: `slice z = -0.05 m`, or `planar` for the robots without a fixed axis.

@@ -30,8 +30,15 @@ pub enum TraceError {
     #[error("tolerance {0} must be a positive number")]
     Tolerance(f64),
     /// The polyline would exceed the vertex limit.
-    #[error("a branch exceeds {0} vertices: raise the tolerance")]
+    #[error("a branch exceeds {0} vertices: choose a larger tolerance")]
     TooManyPoints(usize),
+}
+
+impl TraceError {
+    /// What kind of failure this is (always bad input: a tolerance out of range).
+    pub fn class(&self) -> crate::error::ErrorClass {
+        crate::error::ErrorClass::BadInput
+    }
 }
 
 /// An emitted vertex is accepted when its first-order distance to the curve, `|F|/|∇F|`, is at
@@ -161,11 +168,15 @@ pub fn real_roots_in(c: &[f64], a: f64, b: f64) -> Vec<f64> {
     }
     if deg == 1 {
         let r = -c[0] / c[1];
-        return if (a..=b).contains(&r) {
-            vec![r]
-        } else {
-            Vec::new()
-        };
+        if (a..=b).contains(&r) {
+            return vec![r];
+        }
+        // A root just outside by rounding (a line through a box corner): the end it rounds to.
+        return [a, b]
+            .into_iter()
+            .filter(|&x| eval(x).abs() <= 64.0 * f64::EPSILON * bound(x))
+            .take(1)
+            .collect();
     }
     let dc: Vec<f64> = (1..=deg).map(|k| k as f64 * c[k]).collect();
     let crit = real_roots_in(&dc, a, b);
@@ -217,6 +228,19 @@ impl roots::Convergency<f64> for Converge {
     }
 }
 
+/// Whether `y` lies on `F = 0` as closely as double precision can say: `|F|/|∇F| ≤`
+/// [`ON_CURVE`], or `|F|` within the rounding of evaluating F there (where the gradient is so
+/// small, next to a singular point, that no point is closer in the first-order sense).
+#[inline]
+pub fn on_curve(p: &Poly2, y: [f64; 2]) -> bool {
+    let (f, fu, fv) = p.grad(y[0], y[1]);
+    let g = norm2(fu, fv);
+    (g > 0.0 && f.abs() / g <= ON_CURVE) || f.abs() <= ROUNDING * p.eval_bound(y[0], y[1])
+}
+
+/// Rounding of evaluating a cubic, in units of ε times the sum of its terms' magnitudes.
+pub const ROUNDING: f64 = 16.0 * f64::EPSILON;
+
 /// Projects `x` onto `F = 0` by Newton's method along the gradient. `None` if it does not
 /// converge or lands farther than `reach` away.
 #[inline]
@@ -237,10 +261,8 @@ pub fn project(p: &Poly2, x: [f64; 2], reach: f64) -> Option<[f64; 2]> {
             break;
         }
     }
-    let (f, fu, fv) = p.grad(y[0], y[1]);
-    let g = norm2(fu, fv);
     let dist = ((y[0] - x[0]).powi(2) + (y[1] - x[1]).powi(2)).sqrt();
-    (g > 0.0 && f.abs() / g <= ON_CURVE && dist <= reach).then_some(y)
+    (on_curve(p, y) && dist <= reach).then_some(y)
 }
 
 /// A node (self-crossing) of `F = 0` near `x`: Newton's method on `∇F = 0`, accepted where the
@@ -524,10 +546,17 @@ impl Tracer<'_> {
                         let (_, fu, fv) = self.p.grad(y[0], y[1]);
                         if norm2(fu, fv) >= NEAR_SINGULAR * g_ref {
                             let apart = |q: [f64; 2]| norm2(q[0] - node[0], q[1] - node[1]) > 1e-12;
+                            // The node must lie between x and y along the step: one already
+                            // passed would make the polyline double back.
+                            let along = |a: [f64; 2], b: [f64; 2]| {
+                                (b[0] - a[0]) * (y[0] - x[0]) + (b[1] - a[1]) * (y[1] - x[1])
+                            };
                             if self.rect.contains(node, -BOUNDARY_EPS)
                                 && self.rect.contains(y, -BOUNDARY_EPS)
                                 && apart(x)
                                 && apart(y)
+                                && along(x, node) > 0.0
+                                && along(node, y) > 0.0
                                 && seg_point_distance(x, y, node) <= 0.25 * hh
                             {
                                 out.push(node);
@@ -558,6 +587,15 @@ impl Tracer<'_> {
                 }
             }
             let Some((y, ty)) = accepted else {
+                if std::env::var("CDPR_DEBUG").is_ok() {
+                    let j = self.p.jet(x[0], x[1]);
+                    eprintln!(
+                        "stuck at {x:?} t {t:?} grad {} curv {} h {h:e} g_ref {g_ref:e} f {:e}",
+                        j.grad_norm(),
+                        j.curvature(),
+                        j.f
+                    );
+                }
                 return Ok(End::Stuck);
             };
             let seg = ((y[0] - x[0]).powi(2) + (y[1] - x[1]).powi(2)).sqrt();
@@ -808,12 +846,23 @@ fn edge_seeds(p: &Poly2, rect: &Rect) -> Vec<([f64; 2], [f64; 2])> {
 
 /// Traces every branch of `F = 0` in `rect` (normalized coordinates).
 pub fn trace_curve(p: &Poly2, rect: &Rect, opts: &TraceOptions) -> Result<Vec<Branch>, TraceError> {
+    trace_curve_counted(p, rect, opts).map(|(b, _)| b)
+}
+
+/// [`trace_curve`], also returning how many continuation runs stopped before reaching the box
+/// boundary, a singular point or their start (zero on a clean run).
+pub fn trace_curve_counted(
+    p: &Poly2,
+    rect: &Rect,
+    opts: &TraceOptions,
+) -> Result<(Vec<Branch>, usize), TraceError> {
+    let mut stuck = 0usize;
     if !(opts.tolerance > 0.0) || !opts.tolerance.is_finite() {
         return Err(TraceError::Tolerance(opts.tolerance));
     }
     let scale = p.max_coefficient();
     if scale == 0.0 {
-        return Ok(Vec::new());
+        return Ok((Vec::new(), 0));
     }
     let mut pn = *p;
     for c in pn.c.iter_mut() {
@@ -839,9 +888,8 @@ pub fn trace_curve(p: &Poly2, rect: &Rect, opts: &TraceOptions) -> Result<Vec<Br
             continue;
         }
         let mut pts = vec![q];
-        match tr.run(q, t, false, &mut pts)? {
-            End::Boundary | End::Closed => {}
-            End::Stuck => {}
+        if let End::Stuck = tr.run(q, t, false, &mut pts)? {
+            stuck += 1;
         }
         if pts.len() >= 2 {
             branches.push(Branch {
@@ -867,9 +915,14 @@ pub fn trace_curve(p: &Poly2, rect: &Rect, opts: &TraceOptions) -> Result<Vec<Br
                 points: fwd,
                 closed: true,
             }),
-            End::Boundary | End::Stuck => {
+            ended => {
+                if let End::Stuck = ended {
+                    stuck += 1;
+                }
                 let mut back = vec![q];
-                tr.run(q, [-t[0], -t[1]], false, &mut back)?;
+                if let End::Stuck = tr.run(q, [-t[0], -t[1]], false, &mut back)? {
+                    stuck += 1;
+                }
                 back.reverse();
                 back.pop();
                 back.extend(fwd);
@@ -895,7 +948,7 @@ pub fn trace_curve(p: &Poly2, rect: &Rect, opts: &TraceOptions) -> Result<Vec<Br
             .windows(2)
             .all(|w| on_edge(w[0]) && on_edge(mid(w)))
     });
-    Ok(branches)
+    Ok((branches, stuck))
 }
 
 #[cfg(test)]
@@ -926,6 +979,27 @@ mod tests {
         let r = real_roots_in(&[0.09, -0.6, 1.0], -1.0, 1.0);
         assert_eq!(r.len(), 1);
         assert!((r[0] - 0.3).abs() < 1e-8);
+    }
+
+    /// Regression: a line through two box corners whose edge roots fell outside the edges by
+    /// rounding was lost (the workspace of a point mass with anchors on box corners came out
+    /// empty; `tests/data/corner-diagonal.toml`).
+    #[test]
+    fn regression_line_through_two_corners_by_rounding() {
+        // The restriction to the bottom edge has its root at 1 + 2e-16.
+        assert_eq!(
+            real_roots_in(&[-1.3333333333333335, 1.3333333333333333], 0.0, 1.0),
+            vec![1.0]
+        );
+        let p = Poly2 {
+            c: [0.0, 2.0 / 3.0, 1.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0],
+        };
+        let rect = Rect {
+            lo: [-1.0, -2.0 / 3.0],
+            hi: [1.0, 2.0 / 3.0],
+        };
+        let br = trace_curve(&p, &rect, &opts()).unwrap();
+        assert_eq!(br.len(), 1);
     }
 
     #[test]

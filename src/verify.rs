@@ -15,6 +15,10 @@ use crate::slice::SliceResult;
 /// Default number of random points.
 pub const DEFAULT_SAMPLES: usize = 10_000;
 
+/// The most random points accepted: a million closure LPs take about a minute (about 50 µs
+/// each); more would run for hours without a word.
+pub const MAX_SAMPLES: usize = 1_000_000;
+
 /// Disagreements closer than this many tolerances to the traced boundary are accepted: the
 /// polyline may lie up to one tolerance from the curve, and the LP's own accuracy adds a little.
 pub const ACCEPT_TOLERANCES: f64 = 2.0;
@@ -124,6 +128,30 @@ impl SplitMix64 {
     }
 }
 
+/// Errors raised by [`verify`].
+#[derive(Debug, thiserror::Error)]
+pub enum VerifyError {
+    /// The sample count is out of range.
+    #[error("{samples} random points: must be between 1 and {MAX_SAMPLES}")]
+    Samples {
+        /// The count asked for.
+        samples: usize,
+    },
+    /// The closure LP failed.
+    #[error(transparent)]
+    Closure(#[from] ClosureError),
+}
+
+impl VerifyError {
+    /// What kind of failure this is.
+    pub fn class(&self) -> crate::error::ErrorClass {
+        match self {
+            VerifyError::Samples { .. } => crate::error::ErrorClass::BadInput,
+            VerifyError::Closure(e) => e.class(),
+        }
+    }
+}
+
 /// Classifies `samples` uniform random points of the classifier's box with the closure LP and
 /// with the classifier.
 pub fn verify(
@@ -132,7 +160,10 @@ pub fn verify(
     traced: &dyn Classifier,
     samples: usize,
     seed: u64,
-) -> Result<VerifyReport, ClosureError> {
+) -> Result<VerifyReport, VerifyError> {
+    if !(1..=MAX_SAMPLES).contains(&samples) {
+        return Err(VerifyError::Samples { samples });
+    }
     let frame = Frame::new(robot, orientation_deg);
     let bx = traced.sample_box();
     let volume: f64 = bx.iter().map(|b| b[1] - b[0]).product();
@@ -153,7 +184,7 @@ pub fn verify(
                 skipped += 1;
                 continue;
             }
-            Err(e) => return Err(e.into()),
+            Err(e) => return Err(ClosureError::from(e).into()),
         };
         let lp = lp_closed(&a)?;
         let tr = traced.inside(&p);

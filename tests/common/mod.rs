@@ -1,6 +1,8 @@
 //! Shared helpers for the integration tests: random robots and independent checks.
 #![allow(dead_code)]
 
+pub mod degenerate;
+
 use cdpr_boundary::minors::det_columns;
 use cdpr_boundary::verify::SplitMix64;
 use cdpr_boundary::{Frame, Robot, SliceResult};
@@ -91,23 +93,34 @@ pub fn random_planar(rng: &mut Rng, m: usize) -> Robot {
 /// traced polynomial), with derivatives in the two free axes by central differences. Returns
 /// `(first, node)`: the first-order distance `|Δ| / |∇Δ|` in metres, and, for singular points of
 /// the curve (nodes, where ∇Δ = 0 and the first-order distance means nothing), the distance to the
-/// critical point `|∇Δ| / ‖H‖` if Δ vanishes there to rounding (else infinity).
+/// critical point `|∇Δ| / ‖H‖` if Δ vanishes there to rounding (else infinity). The first is net
+/// of the rounding bound of the determinant itself (`64 ε ∏‖A_j‖ / |∇Δ|`).
 pub fn direct_residual(robot: &Robot, s: &SliceResult, cols: &[usize], p: [f64; 2]) -> (f64, f64) {
     let frame = Frame::new(robot, orientation3(robot, s));
     let n = robot.dof();
     let m = robot.cable_count();
     let mut a = vec![0.0; n * m];
     let mut hadamard = 0.0f64;
+    // Each column's cable vector a - p - Rb is computed to ε·|p| absolutely: far from the
+    // origin that, not ε, is the relative rounding of a column.
+    let pos = s.position(p);
+    let far = pos.iter().map(|x| x * x).sum::<f64>().sqrt();
     let mut det = |q: [f64; 2]| {
         frame.scaled_matrix_into(&s.position(q), &mut a);
         let h: f64 = cols
             .iter()
             .map(|&c| {
-                a[c * n..(c + 1) * n]
+                let d = a[c * n..c * n + n.min(3)]
                     .iter()
                     .map(|x| x * x)
                     .sum::<f64>()
-                    .sqrt()
+                    .sqrt();
+                let norm = a[c * n..(c + 1) * n]
+                    .iter()
+                    .map(|x| x * x)
+                    .sum::<f64>()
+                    .sqrt();
+                norm * (1.0 + far / d.max(f64::MIN_POSITIVE))
             })
             .product();
         hadamard = hadamard.max(h);
@@ -126,14 +139,32 @@ pub fn direct_residual(robot: &Robot, s: &SliceResult, cols: &[usize], p: [f64; 
     let hxy = (pp - pm - mp + mm) / (4.0 * h * h);
     let g = (gx * gx + gy * gy).sqrt();
     let hn = (hxx * hxx + 2.0 * hxy * hxy + hyy * hyy).sqrt();
-    let first = v.abs() / g;
+    // What rounding alone allows: each determinant is computed to about 64·ε times the product
+    // of its columns' norms, so the zero set itself is only defined to that over |∇Δ| (the
+    // minors of nearly coincident cables are small differences of large products).
+    let noise = 64.0 * f64::EPSILON * hadamard / g;
+    let first = (v.abs() / g - noise).max(0.0);
     let node = if v.abs() <= 1e-13 * hadamard && hn > 0.0 {
         g / hn
     } else {
         f64::INFINITY
     };
-    (first, node)
+    // Next to a singular point of the curve (a node, or the near-node of two nearly coincident
+    // cables) the first-order distance means nothing: the second-order one, sqrt(2|Δ|/‖H‖).
+    let second = if hn > 0.0 {
+        (2.0 * v.abs() / hn).sqrt()
+    } else {
+        f64::INFINITY
+    };
+    (
+        first,
+        (node / NEAR_SINGULAR_RATIO).min(second / NEAR_SINGULAR_RATIO),
+    )
 }
+
+/// Vertices within this many regular bounds of a singular point are held to that distance
+/// (their first-order distance means nothing there): the README's guarantee next to nodes.
+pub const NEAR_SINGULAR_RATIO: f64 = 1e3;
 
 pub fn orientation3(robot: &Robot, s: &SliceResult) -> [f64; 3] {
     match robot.kind.dim() {
