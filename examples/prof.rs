@@ -9,7 +9,11 @@ fn main() {
         .map(Ok)
         .unwrap_or_else(|| Robot::from_file(std::path::Path::new(&name)))
         .expect("robot");
-    let spec = SliceSpec::z(z);
+    let spec = if robot.kind.dim() == 2 {
+        SliceSpec::planar()
+    } else {
+        SliceSpec::z(z)
+    };
     let t = std::time::Instant::now();
     for _ in 0..n {
         compute_slice(&robot, &spec).expect("slice");

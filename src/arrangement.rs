@@ -31,6 +31,10 @@ pub const TRANSVERSAL: f64 = 1e-7;
 /// about 1e-9, while staying within 1e-15 of each curve across it).
 pub const MERGE_EPS: f64 = 1e-8;
 
+/// Vertices closer than this fraction of the tolerance are one vertex (with [`MERGE_EPS`] as
+/// the floor): see `assemble`.
+pub const MERGE_FRACTION: f64 = 0.05;
+
 /// A minor whose first-order distance to a point is below this (normalized) vanishes there.
 pub const ON_EPS: f64 = 1e-9;
 
@@ -594,24 +598,7 @@ fn assemble(
         branches.iter().map(|b| vec![Vec::new(); b.len()]).collect();
     let mut intersections: Vec<Intersection> = Vec::with_capacity(hits.len());
     let mut reported: std::collections::HashMap<(usize, usize), Vec<usize>> = Default::default();
-    let dbg_at: Option<[f64; 2]> = std::env::var("CDPR_DEBUG_AT").ok().and_then(|v| {
-        let xs: Vec<f64> = v.split(',').filter_map(|t| t.parse().ok()).collect();
-        (xs.len() == 2).then(|| [xs[0], xs[1]])
-    });
     for h in hits {
-        if let Some(at) = dbg_at {
-            if dist(at, h.2) < 1e-5 {
-                eprintln!(
-                    "hit {} {} at {:?} (d {:e}) branches {:?} {:?}",
-                    h.0,
-                    h.1,
-                    h.2,
-                    dist(at, h.2),
-                    h.3,
-                    h.4
-                );
-            }
-        }
         let v = verts.add(h.2);
         // One reported intersection per pair of minors and point.
         let same_pair = reported.entry((h.0, h.1)).or_default();
@@ -689,9 +676,13 @@ fn assemble(
     };
     let mut order: Vec<usize> = (0..np).collect();
     order.sort_by(|&a, &b| verts.pts[a][0].total_cmp(&verts.pts[b][0]));
+    // Pairwise crossings at a multiple point of curves meeting at small angles scatter along
+    // the common tangent by rounding over the sine of the angle: a twentieth of the tolerance
+    // merges them, far below anything the tolerance can show.
+    let merge = MERGE_EPS.max(MERGE_FRACTION * tol);
     for (oi, &i) in order.iter().enumerate() {
         for &j in &order[oi + 1..] {
-            if verts.pts[j][0] - verts.pts[i][0] > MERGE_EPS {
+            if verts.pts[j][0] - verts.pts[i][0] > merge {
                 break;
             }
             // Vertices on different sets of box sides (a corner and a curve's end beside it, a
@@ -699,7 +690,7 @@ fn assemble(
             // to rounding: merging them would drag a box vertex off its side and collapse the
             // sliver between a curve and the side.
             let reach = if side_mask(verts.pts[i]) == side_mask(verts.pts[j]) {
-                MERGE_EPS
+                merge
             } else {
                 BOUNDARY_EPS
             };
@@ -725,12 +716,6 @@ fn assemble(
         for ss in bs.iter() {
             for s in ss {
                 let p = verts.pts[s.vertex];
-                if std::env::var("CDPR_DEBUG").is_ok() && s.vertex >= 90 && s.vertex <= 93 {
-                    eprintln!(
-                        "split v{} end={} p={:?} rep={}",
-                        s.vertex, s.end, p, rep[s.vertex]
-                    );
-                }
                 if !s.end || on_box(p) || rep[s.vertex] != s.vertex {
                     continue;
                 }
@@ -955,9 +940,6 @@ fn assemble(
                 // on either side is that of the gradient along the normal (box: inward).
                 let nrm = normal.unwrap_or(inward);
                 let s = sign_of(fu * nrm[0] + fv * nrm[1]);
-                if std::env::var("CDPR_DEBUG").is_ok() {
-                    eprintln!("  probe {probe:?} j={j} f={f:e} grad=({fu:e},{fv:e}) nrm={nrm:?}");
-                }
                 signs_p[j] = s;
                 signs_m[j] = -s;
                 on_list.push(j);
@@ -1012,20 +994,6 @@ fn assemble(
             }
         }
         sides.sort_unstable();
-        if std::env::var("CDPR_DEBUG").is_ok() && union {
-            eprintln!("  pts {:?}", arc.points);
-            eprintln!(
-                "arc {:?} {:?}->{:?} n={} sides={:?} on={:?} sp={:?} sm={:?}",
-                arc.label,
-                arc.points[0],
-                arc.points[n - 1],
-                n,
-                sides,
-                on_list,
-                &signs_p,
-                &signs_m
-            );
-        }
         arc.sides = sides;
     }
     Assembled {
@@ -1302,12 +1270,24 @@ fn trace_loops(
 ) -> Vec<Vec<usize>> {
     use std::collections::HashMap;
     let tau = std::f64::consts::TAU;
-    let dpts = |d: &(usize, bool)| -> Vec<[f64; 2]> {
-        let a = &arcs[d.0];
+    // The direction in which a directed arc leaves its start and arrives at its end, without
+    // copying its points.
+    let departure = |d: &(usize, bool)| -> [f64; 2] {
+        let p = &arcs[d.0].points;
+        let n = p.len();
         if d.1 {
-            a.points.clone()
+            [p[1][0] - p[0][0], p[1][1] - p[0][1]]
         } else {
-            a.points.iter().rev().copied().collect()
+            [p[n - 2][0] - p[n - 1][0], p[n - 2][1] - p[n - 1][1]]
+        }
+    };
+    let arrival = |d: &(usize, bool)| -> [f64; 2] {
+        let p = &arcs[d.0].points;
+        let n = p.len();
+        if d.1 {
+            [p[n - 1][0] - p[n - 2][0], p[n - 1][1] - p[n - 2][1]]
+        } else {
+            [p[0][0] - p[1][0], p[0][1] - p[1][1]]
         }
     };
     let ends = |d: &(usize, bool)| -> (usize, usize) {
@@ -1333,9 +1313,7 @@ fn trace_loops(
         let mut cur = start;
         let mut ok = false;
         for _ in 0..=dirs.len() {
-            let p = dpts(&dirs[cur]);
-            let n = p.len();
-            let arrive = [p[n - 1][0] - p[n - 2][0], p[n - 1][1] - p[n - 2][1]];
+            let arrive = arrival(&dirs[cur]);
             let r = angle([-arrive[0], -arrive[1]]);
             let v = ends(&dirs[cur]).1;
             let mut best: Option<(f64, usize)> = None;
@@ -1343,8 +1321,7 @@ fn trace_loops(
                 if used[o] && o != start {
                     continue;
                 }
-                let q = dpts(&dirs[o]);
-                let dep = [q[1][0] - q[0][0], q[1][1] - q[0][1]];
+                let dep = departure(&dirs[o]);
                 let mut cw = (r - angle(dep)).rem_euclid(tau);
                 if cw <= 1e-12 {
                     cw += tau;
@@ -1377,21 +1354,6 @@ fn trace_loops(
                         .sum::<f64>()
                 })
                 .sum();
-            if std::env::var("CDPR_DEBUG").is_ok() {
-                eprintln!(
-                    "open chain len {len:e} {:?}",
-                    lp.iter()
-                        .map(|&d| (
-                            arcs[dirs[d].0].label,
-                            dirs[d].1,
-                            arcs[dirs[d].0].from,
-                            arcs[dirs[d].0].to,
-                            arcs[dirs[d].0].points[0],
-                            arcs[dirs[d].0].points[arcs[dirs[d].0].points.len() - 1]
-                        ))
-                        .collect::<Vec<_>>()
-                );
-            }
             if len > tol {
                 open.0 += 1;
             } else {
@@ -1527,16 +1489,6 @@ fn chain(
             regions[i].area += h.area;
             regions[i].holes.push(h.arcs);
         } else {
-            if std::env::var("CDPR_DEBUG").is_ok() {
-                eprintln!(
-                    "orphan hole area {:e} arcs {:?}",
-                    h.area,
-                    h.arcs
-                        .iter()
-                        .map(|a| (a.label, a.points.len(), a.points[0]))
-                        .collect::<Vec<_>>()
-                );
-            }
             anomalies.orphan_holes += 1;
         }
     }

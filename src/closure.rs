@@ -281,13 +281,47 @@ pub fn tension_distribution(
     wrench: &[f64],
     limits: &[(f64, Option<f64>)],
 ) -> Result<Tension, ClosureError> {
-    let (n, m) = (a.nrows(), a.ncols());
+    let n = a.nrows();
     if wrench.len() != n || wrench.iter().any(|w| !w.is_finite()) {
         return Err(ClosureError::Wrench {
             expected: n,
             got: wrench.to_vec(),
         });
     }
+    // Solve in units of the problem's own force scale, so that the solvers' tolerances and the
+    // "balanced" test are relative to the wrench and the limits, not to one newton.
+    let scale = wrench
+        .iter()
+        .map(|w| w.abs())
+        .chain(
+            limits
+                .iter()
+                .flat_map(|l| [l.0.abs(), l.1.map_or(0.0, f64::abs)]),
+        )
+        .fold(0.0f64, f64::max);
+    if !(scale > 0.0) {
+        return tension_distribution_scaled(a, wrench, limits);
+    }
+    let w: Vec<f64> = wrench.iter().map(|x| x / scale).collect();
+    let l: Vec<(f64, Option<f64>)> = limits
+        .iter()
+        .map(|&(lo, hi)| (lo / scale, hi.map(|h| h / scale)))
+        .collect();
+    let t = tension_distribution_scaled(a, &w, &l)?;
+    Ok(Tension {
+        feasible: t.feasible,
+        residual: t.residual * scale,
+        forces: t.forces.iter().map(|f| f * scale).collect(),
+    })
+}
+
+/// [`tension_distribution`] for a wrench and limits of order one.
+fn tension_distribution_scaled(
+    a: &DMatrix<f64>,
+    wrench: &[f64],
+    limits: &[(f64, Option<f64>)],
+) -> Result<Tension, ClosureError> {
+    let (n, m) = (a.nrows(), a.ncols());
     let upper: Vec<(usize, f64)> = limits
         .iter()
         .enumerate()
@@ -357,9 +391,11 @@ pub fn tension_distribution(
     let cons = csc(nb, m, br);
     let s = solve(&p, &q, &cons, &bb, &[NonnegativeConeT(nb)])?;
     let forces = if s.x.len() == m { s.x } else { vec![0.0; m] };
+    let residual = residual_of(&forces);
     Ok(Tension {
-        feasible: false,
-        residual: residual_of(&forces),
+        feasible: residual
+            <= RESIDUAL_TOL * (1.0 + wrench.iter().map(|w| w.abs()).fold(0.0, f64::max)),
+        residual,
         forces,
     })
 }

@@ -36,6 +36,31 @@ impl ExportError {
     }
 }
 
+/// A file stem made from input text (a robot's name): letters, digits, `.`, `-`, `_` and `+`
+/// kept, anything else (path separators, spaces, control characters) replaced by `_`, no
+/// leading dot, at most 100 characters; `robot` if nothing is left. The result never names
+/// another folder.
+pub fn safe_file_stem(text: &str) -> String {
+    let mut out: String = text
+        .chars()
+        .map(|c| {
+            if c.is_ascii_alphanumeric() || matches!(c, '.' | '-' | '_' | '+') {
+                c
+            } else {
+                '_'
+            }
+        })
+        .take(100)
+        .collect();
+    while out.starts_with('.') {
+        out.remove(0);
+    }
+    if out.chars().all(|c| c == '_') {
+        out = "robot".to_string();
+    }
+    out
+}
+
 /// The slice JSON schema identifier.
 pub const SLICE_SCHEMA: &str = "cdpr-boundary/slice/1";
 
@@ -124,6 +149,10 @@ struct StatsJson {
     intersections: usize,
     active_intersections: usize,
     vertices: usize,
+    stuck_ends: usize,
+    joined_ends: usize,
+    open_chains: usize,
+    short_open_chains: usize,
     elapsed_ms: Option<f64>,
 }
 
@@ -246,6 +275,10 @@ pub fn write_slice_json(s: &SliceResult, mut w: impl Write, opts: JsonOptions) -
             intersections: s.stats.intersections,
             active_intersections: s.stats.active_intersections,
             vertices: s.stats.vertices,
+            stuck_ends: s.stats.stuck_ends,
+            joined_ends: s.stats.joined_ends,
+            open_chains: s.stats.open_chains,
+            short_open_chains: s.stats.short_open_chains,
             elapsed_ms: opts.timing.then_some(s.stats.elapsed_ms),
         },
     };
@@ -645,6 +678,55 @@ pub fn write_atomic(
     path: &Path,
     write: impl FnOnce(&mut dyn Write) -> io::Result<()>,
 ) -> Result<(), ExportError> {
+    let tmp = write_temporary(path, write)?;
+    std::fs::rename(&tmp, path).map_err(|source| {
+        let _ = std::fs::remove_file(&tmp);
+        ExportError::Io {
+            path: path.display().to_string(),
+            source,
+        }
+    })
+}
+
+/// Writes two files (a figure and its JSON) so that either both are there or neither is: both
+/// go to temporary files first, and a failure at any step removes what was written.
+pub fn write_atomic_pair(
+    first: &Path,
+    write_first: impl FnOnce(&mut dyn Write) -> io::Result<()>,
+    second: &Path,
+    write_second: impl FnOnce(&mut dyn Write) -> io::Result<()>,
+) -> Result<(), ExportError> {
+    let tmp1 = write_temporary(first, write_first)?;
+    let tmp2 = match write_temporary(second, write_second) {
+        Ok(t) => t,
+        Err(e) => {
+            let _ = std::fs::remove_file(&tmp1);
+            return Err(e);
+        }
+    };
+    let fail = |path: &Path, source| ExportError::Io {
+        path: path.display().to_string(),
+        source,
+    };
+    if let Err(source) = std::fs::rename(&tmp1, first) {
+        let _ = std::fs::remove_file(&tmp1);
+        let _ = std::fs::remove_file(&tmp2);
+        return Err(fail(first, source));
+    }
+    if let Err(source) = std::fs::rename(&tmp2, second) {
+        let _ = std::fs::remove_file(&tmp2);
+        let _ = std::fs::remove_file(first);
+        return Err(fail(second, source));
+    }
+    Ok(())
+}
+
+/// Writes `path`'s content to a temporary file beside it (creating the folder) and returns its
+/// path; nothing is left behind on failure.
+fn write_temporary(
+    path: &Path,
+    write: impl FnOnce(&mut dyn Write) -> io::Result<()>,
+) -> Result<PathBuf, ExportError> {
     let err = |source| ExportError::Io {
         path: path.display().to_string(),
         source,
@@ -662,13 +744,15 @@ pub fn write_atomic(
         let mut bw = io::BufWriter::new(f);
         write(&mut bw)?;
         bw.flush()?;
-        bw.into_inner().map_err(|e| e.into_error())?.sync_all()?;
-        std::fs::rename(&tmp, path)
+        bw.into_inner().map_err(|e| e.into_error())?.sync_all()
     })();
-    if result.is_err() {
-        let _ = std::fs::remove_file(&tmp);
+    match result {
+        Ok(()) => Ok(tmp),
+        Err(e) => {
+            let _ = std::fs::remove_file(&tmp);
+            Err(err(e))
+        }
     }
-    result.map_err(err)
 }
 
 #[derive(Serialize)]
@@ -809,4 +893,20 @@ pub fn write_sampled_svg(s: &SampledSlice, mut w: impl Write) -> io::Result<()> 
     doc = doc.add(axes(&pn, names));
     svg::write(&mut w, &doc)?;
     w.write_all(b"\n")
+}
+
+#[cfg(test)]
+mod stem_tests {
+    use super::safe_file_stem;
+
+    /// Regression: a robot named `../../escaped/x` wrote its figure outside `out/`.
+    #[test]
+    fn names_become_safe_file_stems() {
+        assert_eq!(safe_file_stem("../../escaped/x"), "_.._escaped_x");
+        assert_eq!(safe_file_stem("kntu8"), "kntu8");
+        assert_eq!(safe_file_stem("my robot\n"), "my_robot_");
+        assert_eq!(safe_file_stem("..."), "robot");
+        assert_eq!(safe_file_stem(""), "robot");
+        assert!(!safe_file_stem("/etc/passwd").contains('/'));
+    }
 }

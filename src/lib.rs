@@ -56,8 +56,9 @@ pub use closure::{
 };
 pub use error::ErrorClass;
 pub use export::{
-    write_atomic, write_pose_json, write_sampled_json, write_sampled_svg, write_slice_json,
-    write_slice_svg, ExportError, JsonOptions, SvgOptions, SLICE_SCHEMA,
+    safe_file_stem, write_atomic, write_atomic_pair, write_pose_json, write_sampled_json,
+    write_sampled_svg, write_slice_json, write_slice_svg, ExportError, JsonOptions, SvgOptions,
+    SLICE_SCHEMA,
 };
 pub use kinematics::{structure_matrix, Frame, KinematicsError, MomentPoint, Pose};
 pub use minors::{MinorSet, MinorsError, PlaneMap, Poly2, SlicePolys, SubRobot};

@@ -3,10 +3,10 @@
 use anyhow::{bail, Result};
 use cdpr_boundary::slice::{orientation_label, plane_label};
 use cdpr_boundary::{
-    analyze_pose, compute_slice, grid_slice, ray_slice, verify, write_atomic, write_pose_json,
-    write_sampled_json, write_sampled_svg, write_slice_json, write_slice_svg, ErrorClass,
-    JsonOptions, Pose, Robot, RobotKind, SliceResult, SliceSpec, SvgOptions, AXIS_NAMES,
-    BUILTIN_NAMES, DEFAULT_ROBOT, DEFAULT_SAMPLES, MAX_SAMPLES,
+    analyze_pose, compute_slice, grid_slice, ray_slice, safe_file_stem, verify, write_atomic_pair,
+    write_pose_json, write_sampled_json, write_sampled_svg, write_slice_json, write_slice_svg,
+    ErrorClass, JsonOptions, Pose, Robot, RobotKind, SliceResult, SliceSpec, SvgOptions,
+    AXIS_NAMES, BUILTIN_NAMES, DEFAULT_ROBOT, DEFAULT_SAMPLES, MAX_SAMPLES,
 };
 use clap::{Args, Parser, Subcommand};
 use std::path::PathBuf;
@@ -293,6 +293,12 @@ fn summary(r: &SliceResult) {
         r.stats.vertices,
         r.stats.elapsed_ms
     );
+    let (stuck, joined, open) = (r.stats.stuck_ends, r.stats.joined_ends, r.stats.open_chains);
+    if stuck + joined + open > 0 {
+        say!(
+            "note: {stuck} continuation run(s) stopped short, {joined} branch end(s) joined to a nearby vertex, {open} boundary chain(s) left open; the self-checks passed"
+        );
+    }
 }
 
 fn output_paths(output: &Option<PathBuf>, stem: &str) -> (PathBuf, PathBuf) {
@@ -311,6 +317,7 @@ fn output_paths(output: &Option<PathBuf>, stem: &str) -> (PathBuf, PathBuf) {
 }
 
 fn stem_of(robot: &str, fixed: Option<(usize, f64)>, orientation: &[f64]) -> String {
+    let robot = safe_file_stem(robot);
     match fixed {
         Some((a, v)) => format!("{robot}-{}{v}", AXIS_NAMES[a]),
         None => match orientation.first() {
@@ -345,8 +352,12 @@ fn run_sampled(a: &SliceArgs, robot: &Robot, sp: &SliceSpec) -> Result<()> {
         s.area,
         s.elapsed_ms
     );
-    write_atomic(&svg_path, |w| write_sampled_svg(&s, w))?;
-    write_atomic(&json_path, |w| write_sampled_json(&s, w, !a.no_timing))?;
+    write_atomic_pair(
+        &svg_path,
+        |w| write_sampled_svg(&s, w),
+        &json_path,
+        |w| write_sampled_json(&s, w, !a.no_timing),
+    )?;
     say!("wrote {}", svg_path.display());
     say!("wrote {}", json_path.display());
     Ok(())
@@ -365,10 +376,12 @@ fn run_slice(a: &SliceArgs) -> Result<()> {
         timing: !a.no_timing,
         method: "trace",
     };
-    write_atomic(&svg_path, |w| {
-        write_slice_svg(&r, w, SvgOptions { count: a.count })
-    })?;
-    write_atomic(&json_path, |w| write_slice_json(&r, w, opts))?;
+    write_atomic_pair(
+        &svg_path,
+        |w| write_slice_svg(&r, w, SvgOptions { count: a.count }),
+        &json_path,
+        |w| write_slice_json(&r, w, opts),
+    )?;
     say!("wrote {}", svg_path.display());
     say!("wrote {}", json_path.display());
     Ok(())

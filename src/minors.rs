@@ -557,6 +557,9 @@ struct MinorPlan {
     sign: f64,
     about: MomentPoint,
     rows: Vec<f64>,
+    /// Evaluated through [`Frame::column_about`] and [`Frame::difference_about`]; otherwise
+    /// from the plain, globally row-scaled columns.
+    accurate: bool,
 }
 
 /// Two points closer than this fraction of the geometry's size are "nearly shared": the moment
@@ -587,7 +590,44 @@ pub fn nearly_shared(frame: &Frame) -> bool {
 }
 
 impl MinorPlan {
-    fn new(frame: &Frame, cols: &[usize], length: f64) -> MinorPlan {
+    fn new(frame: &Frame, cols: &[usize], length: f64, radius: f64) -> MinorPlan {
+        // The closest pair of anchors and of attachments, relative to the robot's sizes.
+        let mut about = MomentPoint::Platform;
+        let rigid = frame.kind().rigid();
+        let (mut best_a, mut best_b) = ((f64::INFINITY, 0), (f64::INFINITY, 0));
+        for (x, &i) in cols.iter().enumerate() {
+            for &j in &cols[x + 1..] {
+                let da = frame.anchor_distance(i, j) / length;
+                if da < best_a.0 {
+                    best_a = (da, i);
+                }
+                if rigid {
+                    let db = frame.attachment_distance(i, j) / radius;
+                    if db < best_b.0 {
+                        best_b = (db, i);
+                    }
+                }
+            }
+        }
+        if rigid {
+            if best_a.0 <= NEARLY_SHARED && best_a.0 <= best_b.0 {
+                about = MomentPoint::Anchor(best_a.1);
+            } else if best_b.0 <= NEARLY_SHARED {
+                about = MomentPoint::Attachment(best_b.1);
+            }
+        }
+        // Point masses have no moments: nearly shared anchors call for the chained differences.
+        let near_points = !rigid && best_a.0 <= NEARLY_SHARED;
+        if about == MomentPoint::Platform && !near_points {
+            // Nothing nearly shared: the plain columns lose no precision.
+            return MinorPlan {
+                order: cols.to_vec(),
+                sign: 1.0,
+                about,
+                rows: row_scales(frame, MomentPoint::Platform, cols, length, true),
+                accurate: false,
+            };
+        }
         let dist =
             |i: usize, j: usize| frame.anchor_distance(i, j) + frame.attachment_distance(i, j);
         let mut rest: Vec<usize> = cols.to_vec();
@@ -614,52 +654,47 @@ impl MinorPlan {
                 }
             }
         }
-        // The closest pair of anchors and of attachments, relative to the robot's sizes.
-        let mut about = MomentPoint::Platform;
-        if frame.kind().rigid() {
-            let radius = frame.attachment_radius().max(f64::MIN_POSITIVE);
-            let (mut best_a, mut best_b) = ((f64::INFINITY, 0), (f64::INFINITY, 0));
-            for (x, &i) in cols.iter().enumerate() {
-                for &j in &cols[x + 1..] {
-                    let da = frame.anchor_distance(i, j) / length;
-                    let db = frame.attachment_distance(i, j) / radius;
-                    if da < best_a.0 {
-                        best_a = (da, i);
-                    }
-                    if db < best_b.0 {
-                        best_b = (db, i);
-                    }
-                }
-            }
-            if best_a.0 <= NEARLY_SHARED && best_a.0 <= best_b.0 {
-                about = MomentPoint::Anchor(best_a.1);
-            } else if best_b.0 <= NEARLY_SHARED {
-                about = MomentPoint::Attachment(best_b.1);
-            }
-        }
-        // Moment rows in units of the largest lever of this minor's cables.
-        let lever = cols
-            .iter()
-            .map(|&i| frame.lever(i, about).norm())
-            .fold(0.0, f64::max);
-        let forces = frame.kind().dim();
-        let moment_length = if lever > 0.0 { lever } else { length };
-        let rows = (0..frame.dof())
-            .map(|r| {
-                if r < forces {
-                    1.0 / length
-                } else {
-                    1.0 / (length * moment_length)
-                }
-            })
-            .collect();
         MinorPlan {
             order,
             sign: if inversions % 2 == 0 { 1.0 } else { -1.0 },
             about,
-            rows,
+            rows: row_scales(frame, about, cols, length, false),
+            accurate: true,
         }
     }
+}
+
+/// Positive row factors that make the structure matrix dimensionless: force rows (a length)
+/// divided by `length`, moment rows (a length squared) by `length` times a lever length, the
+/// platform's attachment radius (`global`, the same for every minor) or the largest lever of
+/// this minor's cables about its moment point. Positive row factors multiply a minor by a
+/// positive constant, so no sign changes, while magnitudes (and every relative threshold on
+/// them) no longer depend on the unit of length or on the platform's size.
+fn row_scales(
+    frame: &Frame,
+    about: MomentPoint,
+    cols: &[usize],
+    length: f64,
+    global: bool,
+) -> Vec<f64> {
+    let lever = if global {
+        frame.attachment_radius()
+    } else {
+        cols.iter()
+            .map(|&i| frame.lever(i, about).norm())
+            .fold(0.0, f64::max)
+    };
+    let forces = frame.kind().dim();
+    let moment_length = if lever > 0.0 { lever } else { length };
+    (0..frame.dof())
+        .map(|r| {
+            if r < forces {
+                1.0 / length
+            } else {
+                1.0 / (length * moment_length)
+            }
+        })
+        .collect()
 }
 
 /// Interpolation nodes for total degree d: the triangular grid on [-1, 1]², unisolvent.
@@ -698,16 +733,36 @@ impl SlicePolys {
         // determinant, up to the permutation's sign), its cables chained nearest first, with
         // the differences taken from the cables' geometry: nearly coincident cables (shared or
         // almost shared anchors) then cost no precision.
+        let radius = frame.attachment_radius().max(f64::MIN_POSITIVE);
         let plans: Vec<MinorPlan> = set
             .minors
             .iter()
-            .map(|cols| MinorPlan::new(frame, cols, map.scale))
+            .map(|cols| MinorPlan::new(frame, cols, map.scale, radius))
             .collect();
         let mut mat = [[0.0f64; 6]; 6];
         let mut col = [0.0f64; 6];
+        let m = set.m;
+        let global = row_scales(frame, MomentPoint::Platform, &[], map.scale, true);
+        let mut a = vec![0.0; n * m];
+        let mut norms = vec![0.0; m];
         for (r, q) in pts.iter().enumerate() {
             let p = map.world3(q[0], q[1]);
+            frame.scaled_matrix_into(&p, &mut a);
+            for (c, nrm) in a.chunks_exact_mut(n).zip(norms.iter_mut()) {
+                let mut s2 = 0.0;
+                for (x, f) in c.iter_mut().zip(&global) {
+                    *x *= f;
+                    s2 += *x * *x;
+                }
+                *nrm = s2.sqrt();
+            }
             for (k, plan) in plans.iter().enumerate() {
+                if !plan.accurate {
+                    values[k * nc + r] = det_columns(&a, n, &plan.order);
+                    let h: f64 = plan.order.iter().map(|&c| norms[c]).product();
+                    magnitude[k] = magnitude[k].max(h);
+                    continue;
+                }
                 let mut h = 1.0;
                 for (j, &c) in plan.order.iter().enumerate() {
                     if j == 0 {

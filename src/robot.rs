@@ -46,6 +46,16 @@ pub enum RobotError {
         /// Why it is refused.
         reason: String,
     },
+    /// The file is larger than any robot file needs to be.
+    #[error("{file}: {bytes} bytes, above the limit of {max} bytes for a robot file")]
+    TooLarge {
+        /// The file.
+        file: String,
+        /// Its size.
+        bytes: u64,
+        /// The limit.
+        max: u64,
+    },
     /// Neither a built-in name nor an existing file.
     #[error("robot `{0}`: no such built-in robot (see `cdpr-boundary robots`) and no such file")]
     Unknown(String),
@@ -60,6 +70,10 @@ impl RobotError {
         }
     }
 }
+
+/// The largest robot file read, bytes: far above any real robot (a thousand cables take about
+/// 100 kB) and far below what would make parsing use hundreds of megabytes.
+pub const MAX_FILE_BYTES: u64 = 4 << 20;
 
 /// The kind of robot, which fixes the degrees of freedom and the structure matrix's rows.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
@@ -419,20 +433,41 @@ impl Robot {
 
     /// Parses a robot from JSON text with the same fields as the TOML format.
     pub fn from_json_str(text: &str, file: &str) -> Result<Robot, RobotError> {
-        let raw: RobotFile = serde_json::from_str(text).map_err(|e| RobotError::Syntax {
+        let syntax = |e: serde_json::Error| RobotError::Syntax {
             file: file.to_string(),
             message: one_line(&e.to_string()),
-        })?;
+        };
+        let value: serde_json::Value = serde_json::from_str(text).map_err(syntax)?;
+        // serde_json's type errors give a line and column but no field: find the field.
+        if let Some((field, value, expected)) = json_type_error(&value) {
+            return Err(RobotError::Invalid {
+                file: file.to_string(),
+                field,
+                value,
+                reason: format!("expected {expected}"),
+            });
+        }
+        let raw: RobotFile = serde_json::from_value(value).map_err(syntax)?;
         raw.validate(file)
     }
 
     /// Reads a robot file: JSON if the name ends in `.json` (or the text starts with `{`), else TOML.
     pub fn from_file(path: &Path) -> Result<Robot, RobotError> {
         let file = path.display().to_string();
-        let text = std::fs::read_to_string(path).map_err(|source| RobotError::Io {
+        let io = |source| RobotError::Io {
             file: file.clone(),
             source,
-        })?;
+        };
+        // Refuse an oversized file before reading it: a robot of 20 000 cables is under 2 MB.
+        let bytes = std::fs::metadata(path).map_err(io)?.len();
+        if bytes > MAX_FILE_BYTES {
+            return Err(RobotError::TooLarge {
+                file,
+                bytes,
+                max: MAX_FILE_BYTES,
+            });
+        }
+        let text = std::fs::read_to_string(path).map_err(io)?;
         let is_json = path
             .extension()
             .is_some_and(|e| e.eq_ignore_ascii_case("json"))
@@ -509,6 +544,82 @@ impl Robot {
         }
         b
     }
+}
+
+/// The first field of a JSON robot file whose value has the wrong type: `(field, value,
+/// expected)`, e.g. `("cables[0].base", "\"a\"", "a list of numbers")`.
+fn json_type_error(v: &serde_json::Value) -> Option<(String, String, &'static str)> {
+    use serde_json::Value;
+    let numbers = |v: &Value| v.as_array().is_some_and(|a| a.iter().all(Value::is_number));
+    let show = |v: &Value| {
+        let t = v.to_string();
+        if t.len() > 60 {
+            format!(
+                "{}…",
+                &t[..t.char_indices().nth(57).map_or(t.len(), |c| c.0)]
+            )
+        } else {
+            t
+        }
+    };
+    let Some(top) = v.as_object() else {
+        return Some((
+            "(top level)".into(),
+            show(v),
+            "an object with the robot's fields",
+        ));
+    };
+    for (key, want) in [
+        ("name", "a string"),
+        ("kind", "a string"),
+        ("description", "a string"),
+    ] {
+        if let Some(x) = top.get(key) {
+            if !x.is_string() {
+                return Some((key.into(), show(x), want));
+            }
+        }
+    }
+    if let Some(b) = top.get("bounds") {
+        let Some(b) = b.as_object() else {
+            return Some(("bounds".into(), show(b), "a table with x, y (and z) ranges"));
+        };
+        for (k, x) in b {
+            if !numbers(x) {
+                return Some((format!("bounds.{k}"), show(x), "a list of two numbers"));
+            }
+        }
+    }
+    if let Some(c) = top.get("cables") {
+        let Some(list) = c.as_array() else {
+            return Some(("cables".into(), show(c), "a list of cables"));
+        };
+        for (i, cable) in list.iter().enumerate() {
+            let Some(obj) = cable.as_object() else {
+                return Some((
+                    format!("cables[{i}]"),
+                    show(cable),
+                    "a table with base, platform",
+                ));
+            };
+            for (k, x) in obj {
+                let ok = match k.as_str() {
+                    "base" | "platform" => numbers(x),
+                    "force_min" | "force_max" => x.is_number(),
+                    _ => true,
+                };
+                if !ok {
+                    let want = if k.starts_with("force") {
+                        "a number (newtons)"
+                    } else {
+                        "a list of numbers"
+                    };
+                    return Some((format!("cables[{i}].{k}"), show(x), want));
+                }
+            }
+        }
+    }
+    None
 }
 
 fn one_line(s: &str) -> String {

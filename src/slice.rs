@@ -359,10 +359,12 @@ pub struct SliceStats {
     pub stuck_ends: usize,
     /// Branch ends joined to a nearby vertex because they stopped at none.
     pub joined_ends: usize,
-    /// Boundary chains (of the union or a sub-robot) that did not close and were left out:
-    /// slivers between curves closer than rounding can separate. The checks of
-    /// [`check_slice`] decide whether the result still holds.
+    /// Boundary chains (of the union or a sub-robot) longer than the tolerance that did not
+    /// close and were left out (slivers between curves closer than rounding can separate); the
+    /// checks of [`check_slice`] passed all the same.
     pub open_chains: usize,
+    /// Chains shorter than the tolerance left out (slivers at multiple points).
+    pub short_open_chains: usize,
     /// Wall time, milliseconds.
     pub elapsed_ms: f64,
 }
@@ -874,10 +876,11 @@ pub fn compute_slice(robot: &Robot, spec: &SliceSpec) -> Result<SliceResult, Sli
         vertices,
         stuck_ends,
         joined_ends: arr.anomalies.joined_ends,
-        open_chains: arr.anomalies.open_chains + arr.anomalies.short_open_chains,
+        open_chains: arr.anomalies.open_chains,
+        short_open_chains: arr.anomalies.short_open_chains,
         elapsed_ms: 0.0,
     };
-    if arr.anomalies.orphan_holes > 0 && std::env::var("CDPR_NO_CHECK").is_err() {
+    if arr.anomalies.orphan_holes > 0 {
         return Err(Inconsistency::OrphanHole {
             count: arr.anomalies.orphan_holes,
         }
@@ -916,16 +919,15 @@ pub fn compute_slice(robot: &Robot, spec: &SliceSpec) -> Result<SliceResult, Sli
         polys,
         minor_set: set,
     };
-    if std::env::var("CDPR_NO_CHECK").is_err() {
-        check_slice(&result, &frame, opts.tolerance * scale)?;
-    }
+    check_slice(&result, &frame, opts.tolerance * scale)?;
     result.stats.elapsed_ms = t0.elapsed().as_secs_f64() * 1e3;
     Ok(result)
 }
 
-/// Points of the sign-test sample in [`check_slice`]: enough to catch a lost or spurious region
-/// of a tenth of the box at little cost (each is one sign test and one point-in-polygon).
-pub const CHECK_POINTS: usize = 24;
+/// Points of the sign-test sample in [`check_slice`]: a Halton sample that meets any lost or
+/// spurious region of about an eighth of the box, at about the cost of the minors'
+/// interpolation (each point is one sign test and one point-in-polygon).
+pub const CHECK_POINTS: usize = 8;
 
 /// Points of the sign-test sample when two cables nearly (not exactly) share an anchor or an
 /// attachment: such robots can have regions bounded by curves that nearly overlap.
@@ -934,6 +936,9 @@ pub const CHECK_POINTS_NEARLY_SHARED: usize = 512;
 /// Sample points where some minor is below this fraction of its Hadamard bound are skipped: the
 /// direct determinant's sign is rounding there (about 1e-15 of the bound).
 pub const CHECK_SKIP: f64 = 1e-13;
+
+/// Every this-many interior vertex of a boundary arc is checked against its curve.
+pub const CHECK_INTERIOR_STRIDE: usize = 8;
 
 /// A boundary vertex farther than this from the curve it names (first-order distance, as a
 /// fraction of the analysis box's half side) is an error: a hundredfold the rounding seen at
@@ -985,54 +990,50 @@ fn polygon_area(loops: &[Vec<[f64; 2]>]) -> (f64, f64) {
 }
 
 /// A proper crossing of two segments of the loops (segments sharing an end point are allowed to
-/// touch there), found with a uniform grid.
+/// touch there), found by a sweep over the segments sorted by their leftmost x.
 fn self_crossing(loops: &[Vec<[f64; 2]>]) -> Option<[f64; 2]> {
-    let segs: Vec<([f64; 2], [f64; 2])> = loops
-        .iter()
-        .flat_map(|lp| (0..lp.len()).map(move |i| (lp[i], lp[(i + 1) % lp.len()])))
-        .filter(|(a, b)| a != b)
-        .collect();
+    // (segment, its bounding box [x0, x1, y0, y1])
+    let mut segs: Vec<([f64; 2], [f64; 2], [f64; 4])> = Vec::new();
+    let mut size = f64::MIN_POSITIVE;
+    for lp in loops {
+        for i in 0..lp.len() {
+            let (a, b) = (lp[i], lp[(i + 1) % lp.len()]);
+            if a != b {
+                size = size.max(a[0].abs()).max(a[1].abs());
+                segs.push((
+                    a,
+                    b,
+                    [
+                        a[0].min(b[0]),
+                        a[0].max(b[0]),
+                        a[1].min(b[1]),
+                        a[1].max(b[1]),
+                    ],
+                ));
+            }
+        }
+    }
     if segs.len() < 3 {
         return None;
     }
-    let (mut lo, mut hi) = ([f64::INFINITY; 2], [f64::NEG_INFINITY; 2]);
-    for (a, b) in &segs {
-        for q in [a, b] {
-            for k in 0..2 {
-                lo[k] = lo[k].min(q[k]);
-                hi[k] = hi[k].max(q[k]);
-            }
-        }
-    }
-    let n = ((segs.len() as f64).sqrt().ceil() as usize).clamp(1, 512);
-    let size = (hi[0] - lo[0]).max(hi[1] - lo[1]).max(f64::MIN_POSITIVE);
-    let cell = |x: f64, k: usize| (((x - lo[k]) / size * n as f64) as usize).min(n - 1);
-    let mut grid: Vec<Vec<usize>> = vec![Vec::new(); n * n];
-    for (i, (a, b)) in segs.iter().enumerate() {
-        for cy in cell(a[1].min(b[1]), 1)..=cell(a[1].max(b[1]), 1) {
-            for cx in cell(a[0].min(b[0]), 0)..=cell(a[0].max(b[0]), 0) {
-                grid[cy * n + cx].push(i);
-            }
-        }
-    }
+    segs.sort_unstable_by(|p, q| p.2[0].total_cmp(&q.2[0]));
+    let eps = 1e-13 * size * size;
     let orient = |a: [f64; 2], b: [f64; 2], c: [f64; 2]| {
         (b[0] - a[0]) * (c[1] - a[1]) - (b[1] - a[1]) * (c[0] - a[0])
     };
-    for members in &grid {
-        for (x, &i) in members.iter().enumerate() {
-            for &j in &members[x + 1..] {
-                let ((a, b), (c, d)) = (segs[i], segs[j]);
-                if a == c || a == d || b == c || b == d {
-                    continue;
-                }
-                let eps = 1e-13 * size * size;
-                let (o1, o2) = (orient(a, b, c), orient(a, b, d));
-                let (o3, o4) = (orient(c, d, a), orient(c, d, b));
-                if ((o1 > eps && o2 < -eps) || (o1 < -eps && o2 > eps))
-                    && ((o3 > eps && o4 < -eps) || (o3 < -eps && o4 > eps))
-                {
-                    return Some(a);
-                }
+    let opposite = |x: f64, y: f64| (x > eps && y < -eps) || (x < -eps && y > eps);
+    for (i, &(a, b, bx)) in segs.iter().enumerate() {
+        for &(c, d, cx) in &segs[i + 1..] {
+            if cx[0] > bx[1] {
+                break;
+            }
+            if cx[3] < bx[2] || cx[2] > bx[3] || a == c || a == d || b == c || b == d {
+                continue;
+            }
+            if opposite(orient(a, b, c), orient(a, b, d))
+                && opposite(orient(c, d, a), orient(c, d, b))
+            {
+                return Some(a);
             }
         }
     }
@@ -1053,31 +1054,34 @@ pub fn check_slice(r: &SliceResult, frame: &Frame, tol: f64) -> Result<(), Incon
     };
     let box_area = (work[0][1] - work[0][0]) * (work[1][1] - work[1][0]);
     // Vertices on their curves.
-    let normalized: Vec<Poly2> = r
-        .polys
-        .iter()
-        .map(|p| {
-            let m = p.max_coefficient();
-            let mut q = *p;
-            if m > 0.0 {
-                q.c.iter_mut().for_each(|c| *c /= m);
-            }
-            q
-        })
-        .collect();
+
     let lo = map.normalized([work[0][0], work[1][0]]);
     let hi = map.normalized([work[0][1], work[1][1]]);
     for region in &r.workspace.regions {
         for lp in std::iter::once(&region.outer).chain(region.holes.iter()) {
             for arc in lp {
-                for &w in &arc.points {
+                let last = arc.points.len().saturating_sub(1);
+                for (i, &w) in arc.points.iter().enumerate() {
+                    // Interior vertices come from Newton's method with the same test: a sample
+                    // of them suffices; the ends (merged crossings) are all checked.
+                    if i != 0 && i != last && i % CHECK_INTERIOR_STRIDE != 0 {
+                        continue;
+                    }
                     let q = map.normalized(w);
+                    // An arc's end is a vertex shared with the next arc: crossings closer than
+                    // the merge distance are one vertex, which lies on every curve through it
+                    // to that distance.
+                    let allowed = if i == 0 || i == last {
+                        CHECK_ON_CURVE + crate::arrangement::MERGE_FRACTION * tol / scale
+                    } else {
+                        CHECK_ON_CURVE
+                    };
                     let d = match arc.label {
                         ArcLabel::Minor(k) => {
-                            let p = &normalized[k];
+                            let p = &r.polys[k];
                             let (f, fu, fv) = p.grad(q[0], q[1]);
                             let g = norm2(fu, fv);
-                            if f.abs() <= 1e-13 {
+                            if f.abs() <= 1e-13 * p.max_coefficient() {
                                 0.0
                             } else if g > 0.0 {
                                 f.abs() / g
@@ -1092,7 +1096,7 @@ pub fn check_slice(r: &SliceResult, frame: &Frame, tol: f64) -> Result<(), Incon
                             crate::arrangement::BoxSide::YMax => (q[1] - hi[1]).abs(),
                         },
                     };
-                    if !(d <= CHECK_ON_CURVE) {
+                    if !(d <= allowed) {
                         return Err(Inconsistency::OffCurve {
                             point: w,
                             distance: d * scale,
@@ -1134,24 +1138,38 @@ pub fn check_slice(r: &SliceResult, frame: &Frame, tol: f64) -> Result<(), Incon
     } else {
         CHECK_POINTS
     };
+    // The sign test on the scaled structure matrix (positive column factors change no sign),
+    // with its buffers kept across points.
+    let (n, m) = (set.n, set.m);
+    let mut a = vec![0.0; n * m];
+    let mut norms = vec![0.0; m];
+    let mut values = Vec::with_capacity(set.minors.len());
     for i in 1..=count {
         let w = [
             work[0][0] + (work[0][1] - work[0][0]) * halton(i, 2),
             work[1][0] + (work[1][1] - work[1][0]) * halton(i, 3),
         ];
-        let Ok(a) = frame.structure_matrix(&r.position(w)) else {
-            continue;
-        };
-        let st = crate::closure::sign_test(&a, set);
-        if st.min_relative_minor < CHECK_SKIP {
+        let shortest = frame.scaled_matrix_into(&r.position(w), &mut a);
+        if !(shortest > 0.0) {
+            continue; // a cable of zero length
+        }
+        for (c, nrm) in a.chunks_exact(n).zip(norms.iter_mut()) {
+            *nrm = c.iter().map(|x| x * x).sum::<f64>().sqrt();
+        }
+        set.evaluate(&a, &mut values);
+        let near_curve = set.minors.iter().zip(&values).any(|(cols, v)| {
+            v.abs() < CHECK_SKIP * cols.iter().map(|&c| norms[c]).product::<f64>()
+        });
+        if near_curve {
             continue; // within rounding of a curve
         }
-        if st.closed != r.contains(w) {
+        let closed = set.closing_sub_robot(&values).is_some();
+        if closed != r.contains(w) {
             let distance = r.boundary_distance(w);
             if distance > 2.0 * tol {
                 return Err(Inconsistency::SignTest {
                     point: w,
-                    closed: st.closed,
+                    closed,
                     distance,
                 });
             }

@@ -587,15 +587,6 @@ impl Tracer<'_> {
                 }
             }
             let Some((y, ty)) = accepted else {
-                if std::env::var("CDPR_DEBUG").is_ok() {
-                    let j = self.p.jet(x[0], x[1]);
-                    eprintln!(
-                        "stuck at {x:?} t {t:?} grad {} curv {} h {h:e} g_ref {g_ref:e} f {:e}",
-                        j.grad_norm(),
-                        j.curvature(),
-                        j.f
-                    );
-                }
                 return Ok(End::Stuck);
             };
             let seg = ((y[0] - x[0]).powi(2) + (y[1] - x[1]).powi(2)).sqrt();

@@ -379,9 +379,14 @@ fn bad_arguments() {
         "planar-z",
         None,
         &["slice", "--robot", "kntu-planar", "--z", "0"],
-        &["kntu-planar", "--z"],
+        &["kntu-planar", "no slice axis"],
     );
-    bad("spatial-none", None, &["slice"], &["--x, --y, --z"]);
+    bad(
+        "spatial-none",
+        None,
+        &["slice"],
+        &["fixed axis (x, y or z)"],
+    );
     bad(
         "point-orient",
         None,
@@ -404,20 +409,144 @@ fn absurd_requests_are_refused() {
             "--resolution",
             "20000",
         ],
-        &["resolution", "at most"],
+        &["resolution", "between 2 and 1000"],
     );
     bad(
         "rays-zero",
         None,
         &["slice", "--z", "0", "--method", "rays", "--rays", "0"],
-        &["--rays 0"],
+        &["ray count 0"],
     );
     bad(
         "vertices",
         None,
         &["slice", "--z", "0", "--tolerance", "2e-12"],
-        &["vertices", "raise --tolerance"],
+        &["vertices", "larger tolerance"],
     );
+    // A coarse tolerance is refused with the largest accepted, never a collapsed workspace.
+    for (name, t) in [("tol-coarse", "0.3"), ("tol-absurd", "1e300")] {
+        bad(
+            name,
+            None,
+            &["slice", "--z", "0", "--tolerance", t],
+            &["largest accepted", "1.414"],
+        );
+    }
+    bad(
+        "samples-huge",
+        None,
+        &["verify", "--z", "0", "--samples", "100000000"],
+        &["--samples", "between 1 and 1000000"],
+    );
+}
+
+/// Regression: a robot named `../../escaped/x` wrote its figure outside `out/`.
+#[test]
+fn robot_names_make_safe_file_names() {
+    let d = tmpdir("escape");
+    let text = format!("name = \"../../escaped/x\"\nkind = \"point-planar\"\n{GOOD_CABLES}");
+    std::fs::write(d.join("r.toml"), text).unwrap();
+    let o = run(&d, &["slice", "--robot", "r.toml"]);
+    assert_eq!(o.status.code(), Some(0), "{}", stderr(&o));
+    assert!(d.join("out/_.._escaped_x.svg").exists());
+    assert!(d.join("out/_.._escaped_x.json").exists());
+    assert!(!d.join("../escaped").exists() && !d.join("escaped").exists());
+}
+
+/// Regression: a JSON robot file with a wrong type named no field.
+#[test]
+fn json_type_errors_name_the_field() {
+    bad(
+        "json-type",
+        Some((
+            "r.json",
+            r#"{"name": "j", "kind": "point-planar", "cables": [{"base": "a"}]}"#,
+        )),
+        &["pose", "--robot", "r.json", "--at", "0,0"],
+        &["r.json", "cables[0].base", "\"a\"", "list of numbers"],
+    );
+}
+
+/// Regression: a 50 MB robot file took 640 MB of memory before it was refused.
+#[test]
+fn oversized_robot_files_are_refused_before_parsing() {
+    let d = tmpdir("huge-file");
+    let mut text = String::from("name = \"huge\"\nkind = \"point-planar\"\n");
+    while text.len() <= 5 << 20 {
+        text.push_str("[[cables]]\nbase = [0.25, 0.5]\n");
+    }
+    std::fs::write(d.join("r.toml"), &text).unwrap();
+    let o = run(&d, &["pose", "--robot", "r.toml", "--at", "0,0"]);
+    assert_eq!(o.status.code(), Some(2));
+    assert!(stderr(&o).contains("above the limit"), "{}", stderr(&o));
+}
+
+/// Regression: a wrench of 98 100 N was "not balanced, least residual 0.000000": feasibility
+/// must be judged relative to the wrench.
+#[test]
+fn large_wrenches_are_judged_relative_to_their_size() {
+    let d = tmpdir("big-wrench");
+    let o = run(
+        &d,
+        &[
+            "pose",
+            "--at",
+            "0,0,0",
+            "--wrench",
+            "0,0,-98100,0,0,0",
+            "--json",
+        ],
+    );
+    assert_eq!(o.status.code(), Some(0), "{}", stderr(&o));
+    let v: serde_json::Value = serde_json::from_slice(&o.stdout).unwrap();
+    assert_eq!(
+        v["tension"]["feasible"],
+        serde_json::Value::Bool(true),
+        "{v}"
+    );
+}
+
+/// Regression: when the JSON beside an SVG could not be written, the SVG was left behind.
+#[test]
+fn figure_and_json_are_written_together_or_not_at_all() {
+    let d = tmpdir("pair");
+    // A folder where the JSON should go: the JSON cannot be written.
+    std::fs::create_dir_all(d.join("fig.json")).unwrap();
+    std::fs::write(d.join("fig.json/keep"), "x").unwrap();
+    let o = run(&d, &["slice", "--z", "-0.05", "-o", "fig.svg"]);
+    assert_eq!(o.status.code(), Some(2), "{}", stderr(&o));
+    assert!(stderr(&o).contains("fig.json"), "{}", stderr(&o));
+    assert!(!d.join("fig.svg").exists(), "the SVG was left behind");
+}
+
+/// A slice the tool catches contradicting itself exits 3 with a message that says so and asks
+/// for the robot file; nothing is written.
+#[test]
+fn self_contradiction_exits_3() {
+    let d = tmpdir("caught");
+    let robot = format!(
+        "{}/tests/data/caught-near-shared.toml",
+        env!("CARGO_MANIFEST_DIR")
+    );
+    let args: Vec<String> = std::fs::read_to_string(format!(
+        "{}/tests/data/caught-near-shared.args",
+        env!("CARGO_MANIFEST_DIR")
+    ))
+    .unwrap()
+    .split_whitespace()
+    .map(String::from)
+    .collect();
+    let mut all = vec!["slice".to_string(), "--robot".into(), robot];
+    all.extend(args);
+    let refs: Vec<&str> = all.iter().map(String::as_str).collect();
+    let o = run(&d, &refs);
+    assert_eq!(o.status.code(), Some(3), "{}", stderr(&o));
+    let err = stderr(&o);
+    assert!(
+        err.contains("internal inconsistency") && err.contains("robot file"),
+        "{err}"
+    );
+    assert!(!d.join("out").exists());
 }
 
 #[test]

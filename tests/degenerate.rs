@@ -126,21 +126,200 @@ fn degenerate_designs_agree_with_the_lp() {
     );
 }
 
-/// The issue's reproductions.
+fn data(name: &str) -> Robot {
+    Robot::load(&format!("{}/tests/data/{name}", env!("CARGO_MANIFEST_DIR"))).unwrap()
+}
+
+/// The slice agrees with the LP (or, where the LP cannot resolve closure, the exact sign test)
+/// at `points` points of the analysed box, and every vertex lies on its curve.
+fn assert_agrees(r: &Robot, spec: &SliceSpec, points: usize) -> cdpr_boundary::SliceResult {
+    let s = compute_slice(r, spec).unwrap_or_else(|e| panic!("{}: {e}", r.name));
+    if let Some((p, lp, d)) = lp_disagreement(r, &s, points, 11) {
+        panic!(
+            "{}: LP says {lp} at {p:?}, {d:e} m from the boundary",
+            r.name
+        );
+    }
+    assert_residuals(r, &s);
+    assert_eq!(s.stats.stuck_ends, 0, "{}: stuck continuation ends", r.name);
+    s
+}
+
+fn planar(phi: f64) -> SliceSpec {
+    SliceSpec {
+        orientation_deg: [0.0, 0.0, phi],
+        ..SliceSpec::planar()
+    }
+}
+
+/// Regression (issue reproduction): `ipanema1` sliced at x = 0.1 (and 0, 1.0, ±1.8) was empty: its
+/// anchors lie on the box sides z = 0 and z = 2, which are factors of many minors; the sides are
+/// now divided out of every minor before tracing.
 #[test]
-fn shared_anchor_pairs_planar() {
-    let r = Robot::load("tests/data/shared4.toml").unwrap();
-    for (phi, area) in [(0.0, 0.1714), (20.0, 0.2108)] {
+fn regression_box_sides_through_the_anchors() {
+    let r = cdpr_boundary::builtin("ipanema1").unwrap();
+    for x in [0.1, 0.0, 1.0, 1.8, -1.8] {
         let spec = SliceSpec {
-            orientation_deg: [0.0, 0.0, phi],
-            ..SliceSpec::planar()
+            fixed: Some((0, x)),
+            ..SliceSpec::z(0.0)
         };
-        let s = compute_slice(&r, &spec).unwrap();
+        let s = assert_agrees(&r, &spec, 600);
+        assert!(s.workspace.area > 5.0, "x = {x}: area {}", s.workspace.area);
+    }
+}
+
+/// Regression (issue reproduction): `kntu8` in a ±300 m or ±1000 m box had minors flagged
+/// identically zero (a test relative to the far nodes' Hadamard bound) and an empty workspace; the
+/// analysis is now cut to the effective anchors' hull.
+#[test]
+fn regression_huge_boxes() {
+    let r = cdpr_boundary::builtin("kntu8").unwrap();
+    let small = compute_slice(&r, &SliceSpec::z(0.0)).unwrap();
+    for half in [300.0, 1000.0] {
+        let spec = SliceSpec {
+            bounds: Some([-half, half, -half, half]),
+            ..SliceSpec::z(0.0)
+        };
+        let s = assert_agrees(&r, &spec, 400);
+        assert!(s.minors.iter().all(|m| !m.identically_zero));
         assert!(
-            (s.workspace.area - area).abs() < 1e-3,
+            (s.workspace.area - small.workspace.area).abs() < 1e-6,
+            "{}",
+            s.workspace.area
+        );
+    }
+}
+
+/// Regression (issue reproduction): `kntu8` drawn in millimetres-of-metres (×1e-3) or ×1e5 had
+/// up to 28 of 28 minors flagged identically zero: the structure matrix's rows are now made
+/// unit-free, and the area scales exactly with the square of the unit.
+#[test]
+fn regression_other_units() {
+    let base = compute_slice(
+        &data("../../examples/robots/kntu8.toml"),
+        &SliceSpec::z(-0.05),
+    )
+    .unwrap()
+    .workspace
+    .area;
+    for (file, unit) in [("kntu8-mm.toml", 1e-3), ("kntu8-1e5.toml", 1e5)] {
+        let r = data(file);
+        let s = assert_agrees(&r, &SliceSpec::z(-0.05 * unit), 400);
+        assert!(s.minors.iter().all(|m| !m.identically_zero), "{file}");
+        let rel = (s.workspace.area / (unit * unit) - base).abs() / base;
+        assert!(
+            rel < 1e-9,
+            "{file}: area {} ({rel:e} off)",
+            s.workspace.area
+        );
+    }
+}
+
+/// Regression (issue reproduction): two pairs of cables sharing frame anchors. At phi = 0 the
+/// crossing of two minors that share a factor line was taken at the other minor's node on that
+/// line (the slice came out empty); at phi = 20 the tracer kept a node it had already passed, so
+/// the polyline doubled back and a sliver near (0, 0.88) fell out of the loops.
+#[test]
+fn regression_shared_anchor_pairs() {
+    let r = data("shared4.toml");
+    for (phi, area) in [(0.0, 0.17135), (20.0, 0.21082)] {
+        let s = assert_agrees(&r, &planar(phi), 3000);
+        assert!(
+            (s.workspace.area - area).abs() < 1e-4,
             "phi {phi}: {}",
             s.workspace.area
         );
-        assert!(lp_disagreement(&r, &s, 2000, 1).is_none());
     }
+}
+
+/// Regression: a box corner was merged with a curve's end 8e-9 beside it, which collapsed the
+/// sliver workspace between the curve and the side.
+#[test]
+fn regression_sliver_along_a_box_side() {
+    let r = data("sliver-on-box-side.toml");
+    let s = assert_agrees(&r, &SliceSpec::planar(), 500);
+    // The open triangle of the anchors, 1e-9 × 0.25 / 2, to within the tolerance times its
+    // perimeter (a sliver far below the tolerance may be drawn as the side itself).
+    assert!(
+        (s.workspace.area - 1.25e-10).abs() <= 0.6 * s.tolerance,
+        "{}",
+        s.workspace.area
+    );
+}
+
+/// Regression: a line through two box corners lost both edge roots to rounding (1 + 2e-16).
+#[test]
+fn regression_line_through_two_box_corners() {
+    let r = data("corner-diagonal.toml");
+    let s = assert_agrees(&r, &SliceSpec::planar(), 500);
+    assert!(
+        (s.workspace.area - 1.25e6).abs() < 1e-3,
+        "{}",
+        s.workspace.area
+    );
+}
+
+/// Regression: anchors 1e-9 apart: the minors were evaluated as small differences of large
+/// products; they are now evaluated from chained cable differences, exactly enough that every
+/// vertex is on its curve.
+#[test]
+fn regression_nearly_shared_anchors_cost_no_precision() {
+    let r = data("near-shared-point-anchors.toml");
+    let s = assert_agrees(&r, &SliceSpec::planar(), 500);
+    assert!(s.workspace.area >= 0.0);
+}
+
+/// Regression: the continuation stopped next to a near-node where no point met the first-order
+/// bound; points within the rounding of the polynomial's value now count as on the curve.
+#[test]
+fn regression_no_stuck_continuation_next_to_a_near_node() {
+    let r = data("stuck-near-singular.toml");
+    let spec = SliceSpec {
+        tolerance: Some(0.14283557051386045),
+        ..planar(-21.103434927469173)
+    };
+    assert_agrees(&r, &spec, 500);
+}
+
+/// Regression (test oracle): where the closure needs tension ratios of 1e-9, the LP cannot see
+/// the workspace; the exact sign test and the slice agree on it.
+#[test]
+fn regression_lp_blind_regions_are_decided_by_the_sign_test() {
+    let r = data("collinear-anchors-lp-blind.toml");
+    let spec = SliceSpec {
+        tolerance: Some(0.0003522783004671165),
+        ..planar(0.0)
+    };
+    let s = assert_agrees(&r, &spec, 1000);
+    assert!(s.workspace.area > 1e-3);
+    let r = data("nearly-concurrent-lp-blind.toml");
+    assert_agrees(&r, &planar(-2.360291530927192), 1000);
+}
+
+/// Known limit: where anchors 1e-9 apart make curves that overlap to within 1e-9 and cross,
+/// the arrangement cannot yet be resolved. The tool must say so (an inconsistency, exit code 3),
+/// never return a wrong workspace.
+#[test]
+fn known_limit_nearly_shared_anchors_are_caught_not_wrong() {
+    for (file, phi) in [
+        ("caught-near-shared.toml", 21.30383956118626),
+        ("near-concurrent-triple.toml", -14.74445693986999),
+    ] {
+        let r = data(file);
+        match compute_slice(&r, &planar(phi)) {
+            Ok(s) => assert!(lp_disagreement(&r, &s, 2000, 5).is_none(), "{file}: wrong"),
+            Err(e) => assert!(matches!(e, SliceError::Inconsistent(_)), "{file}: {e}"),
+        }
+    }
+}
+
+/// Regression: at the symmetric 10-cable robot's multiple points (±0.4, ±0.4) the pairwise
+/// crossings of curves meeting at small angles scattered by 1e-6, beyond the vertex merge
+/// distance, and three sub-robots lost their regions (found by checking every sub-robot of
+/// `cube10` against the LP). Vertices now merge within a twentieth of the tolerance.
+#[test]
+fn regression_scattered_crossings_at_symmetric_multiple_points() {
+    let r = data("../../examples/robots/cube10.toml");
+    let s = compute_slice(&r, &SliceSpec::z(-0.05)).unwrap();
+    common::assert_sub_robots_agree(&r, &s, [0.0; 3], 150, 3);
 }
