@@ -10,8 +10,11 @@
 //! exactly from minor signs and assembles the union of the (n+1)-cable sub-robots' regions.
 //!
 //! The modules follow the data flow, each using only those before it:
-//! [`robot`] → [`kinematics`] → [`minors`] → [`closure`] → [`trace`] → [`arrangement`] →
-//! [`slice`] → [`peers`] → [`verify`] → [`export`].
+//! [`error`] (error classes) → [`robot`] → [`kinematics`] → [`minors`] → [`closure`] → [`trace`] →
+//! [`arrangement`] → [`slice`](mod@slice) → [`peers`] → [`verify`](mod@verify) → [`export`].
+//!
+//! Errors: every error type has a `class()` ([`ErrorClass`]: bad input, I/O, the tool caught
+//! itself wrong, a solver failure), and [`error_class`] finds it anywhere in a chain of sources.
 //!
 //! ```
 //! use cdpr_boundary::{builtin, compute_slice, SliceSpec};

@@ -5,11 +5,18 @@
 //! is its (x, y) plane (planar robots at the orientation phi). The result keeps every label the 3-D
 //! mesher will need: arcs carry the minor they lie on, corners the pair of minors that meet there.
 //!
-//! Guaranteed (with the tolerance `tol` in metres): every emitted curve vertex and every
-//! intersection point lies on its curve(s) to `|Δ|/‖∇Δ‖ ≤ 1e-12 × scale` (scale = half the box's
-//! larger side), every polyline is within `tol` of its curve, and every region's membership is
-//! decided exactly from minor signs. Not guaranteed: features smaller than `tol` (a loop of
-//! diameter below the tolerance, two intersections closer than it) may be simplified.
+//! The slice is analysed in the requested box cut to the effective anchors' bounding box (see
+//! [`analysis_bounds`]); box sides that are factors of a minor are divided out of it
+//! ([`strip_box_sides`]).
+//!
+//! Guaranteed (with the tolerance `tol` in metres): every polyline vertex lies on its curve to
+//! `|Δ|/‖∇Δ‖ ≤ 1e-12 × scale` (scale = half the analysed box's larger side) or within the rounding
+//! of Δ there; crossings merged at a multiple point lie within a twentieth of `tol` of every curve
+//! through them; every polyline is within `tol` of its curve; every region's membership is decided
+//! exactly from minor signs; and the result passed [`check_slice`] (otherwise the error is
+//! [`SliceError::Inconsistent`]). Not guaranteed: features smaller than `tol` (a loop of diameter
+//! below the tolerance, two intersections closer than it, a sliver between a curve and a box side)
+//! may be simplified.
 
 use crate::arrangement::{self, Arc, ArcLabel, Region, Regions};
 use crate::error::ErrorClass;

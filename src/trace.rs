@@ -15,7 +15,8 @@
 //! tangent turns by more than [`MAX_TURN_COS`]: this keeps the corrector from jumping to a
 //! nearby branch. Near a singular point (a crossing), the tracer steps over it along the tangent.
 //!
-//! Guaranteed: every emitted vertex satisfies `|F|/|∇F| ≤` [`ON_CURVE`] (normalized units), every
+//! Guaranteed: every emitted vertex satisfies `|F|/|∇F| ≤` [`ON_CURVE`] (normalized units) or
+//! `|F|` within the rounding of evaluating F there (see [`on_curve`]), every
 //! open branch starts and ends on the box boundary or at a singular point. Not guaranteed: two
 //! branches closer to each other than the tolerance may be traced as one; isolated real points
 //! (zero-dimensional components) are not reported, as they bound no region.

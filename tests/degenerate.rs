@@ -323,3 +323,31 @@ fn regression_scattered_crossings_at_symmetric_multiple_points() {
     let s = compute_slice(&r, &SliceSpec::z(-0.05)).unwrap();
     common::assert_sub_robots_agree(&r, &s, [0.0; 3], 150, 3);
 }
+
+/// Four cables through one anchor (one 1e-9 m off): no moment capacity, so nowhere closed. The
+/// slice is empty; the minor of the three exactly concurrent cables is an exact zero (moments
+/// about the shared anchor), where plain double-precision determinants give noise.
+#[test]
+fn regression_four_concurrent_cables_are_nowhere_closed() {
+    let r = data("four-concurrent.toml");
+    let s = compute_slice(&r, &planar(-28.52119062724398)).unwrap();
+    assert_eq!(s.workspace.area, 0.0);
+    assert!(s.minors.iter().any(|m| m.identically_zero));
+}
+
+/// Known issue (open): a slice exactly through a plane of anchors in a box 100× the robot has two
+/// continuation runs that stop short. The result still agrees with the LP; the stops are counted
+/// in `stats.stuck_ends`.
+#[test]
+fn known_stuck_continuation_on_an_anchor_plane() {
+    let r = data("stuck-on-anchor-plane.toml");
+    let spec = SliceSpec {
+        fixed: Some((0, 0.5)),
+        orientation_deg: [0.0, 0.0, 22.990484843799237],
+        tolerance: Some(0.00014283556979968257),
+        ..SliceSpec::z(0.0)
+    };
+    let s = compute_slice(&r, &spec).unwrap();
+    assert!(lp_disagreement(&r, &s, 500, 2).is_none());
+    assert!(s.stats.stuck_ends <= 2, "{} stuck ends", s.stats.stuck_ends);
+}

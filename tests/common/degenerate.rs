@@ -334,6 +334,12 @@ pub fn lp_disagreement(
             let cond = sv.min() / sv.max();
             let lp_blind =
                 (margin <= LP_RESOLUTION || cond <= LP_RESOLUTION) && st.closed == traced;
+            // Where A is that close to rank-deficient and some minor is within 1e-9 of rounding,
+            // neither independent method decides in double precision: the point is skipped.
+            let undecidable = cond <= LP_RESOLUTION && st.min_relative_minor < 1e-9;
+            if undecidable {
+                continue;
+            }
             if d > 2.0 * s.tolerance && !lp_blind {
                 return Some((p, lp, d));
             }
