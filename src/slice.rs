@@ -67,7 +67,7 @@ pub enum SliceError {
         hi: f64,
     },
     /// The tolerance is not positive, or finer than double precision can place vertices.
-    #[error("tolerance {tolerance} m must be positive and at least {min:e} m ({MIN_TOLERANCE_FRACTION:e} × the analysed box's diagonal)")]
+    #[error("tolerance {tolerance} m must be positive and at least {min:.3e} m ({MIN_TOLERANCE_FRACTION:e} × the analysed box's diagonal)")]
     ToleranceTooSmall {
         /// The tolerance asked for.
         tolerance: f64,
@@ -75,7 +75,7 @@ pub enum SliceError {
         min: f64,
     },
     /// The tolerance is coarser than anything that describes the boundary.
-    #[error("tolerance {tolerance} m is above the largest accepted, {max:e} m ({MAX_TOLERANCE_FRACTION:e} × the box diagonal)")]
+    #[error("tolerance {tolerance} m is above the largest accepted, {max:.4e} m ({MAX_TOLERANCE_FRACTION:e} × the box diagonal)")]
     ToleranceTooLarge {
         /// The tolerance asked for.
         tolerance: f64,

@@ -2,14 +2,14 @@
 //! boxes, coarse and fine tolerances) against the closure LP, the tool's own invariants and, for
 //! point masses, the exact convex-hull section.
 //!
-//! `cargo test --release --test degenerate` runs a few hundred cases; `DEGENERATE_CASES=5000`
-//! (and `DEGENERATE_SEED`) run a longer hunt. Every failure found is kept as a robot file under
+//! `cargo test --release --test degenerate` runs 120 designs in four units and origins each;
+//! `DEGENERATE_CASES=2500` (designs) and `DEGENERATE_SEED` run a longer hunt. Every failure found is kept as a robot file under
 //! `tests/data/` with a test named after the bug.
 
 mod common;
 
 use cdpr_boundary::{compute_slice, Robot, SliceError, SliceSpec};
-use common::degenerate::{degenerate_case, lp_disagreement, point_mass_area, Case};
+use common::degenerate::{degenerate_case, lp_disagreement, point_mass_area, Case, VARIANTS};
 use common::{assert_residuals, Rng};
 
 fn env(k: &str) -> Option<u64> {
@@ -68,7 +68,8 @@ const CAUGHT_FRACTION: f64 = 0.06;
 
 #[test]
 fn degenerate_designs_agree_with_the_lp() {
-    let cases = env("DEGENERATE_CASES").unwrap_or(240);
+    // Designs; each is run in every unit and origin of VARIANTS.
+    let cases = env("DEGENERATE_CASES").unwrap_or(120);
     let mut rng = Rng(env("DEGENERATE_SEED").unwrap_or(0xDE9E_0E7A));
     let mut failures = Vec::new();
     let mut caught = Vec::new();
@@ -79,30 +80,36 @@ fn degenerate_designs_agree_with_the_lp() {
             let _ = std::fs::write(format!("{dir}/case-{i}.args"), case.args());
         }
     };
-    for i in 0..cases {
+    let mut n = 0u64;
+    for d in 0..cases {
         let seed = (rng.next() * 2f64.powi(53)) as u64;
-        let case = degenerate_case(seed, (i % 4) as usize);
-        let describe = |why: &str| {
-            format!(
-                "case {i} (seed {seed}, kind {}): {why}\n  features: {}\n  request: {}\n{}",
-                i % 4,
-                case.features.join("; "),
-                case.args(),
-                case.toml
-            )
-        };
-        match check(&case, seed) {
-            Ok(Outcome::Passed) => {}
-            Ok(Outcome::Caught(why)) => {
-                dump(i, &case);
-                caught.push(describe(&why));
-            }
-            Err(why) => {
-                dump(i, &case);
-                failures.push(describe(&why));
+        for variant in 0..VARIANTS.len() {
+            let i = n;
+            n += 1;
+            let case = degenerate_case(seed, (d % 4) as usize, variant);
+            let describe = |why: &str| {
+                format!(
+                    "case {i} (design {d}, seed {seed}, kind {}, variant {variant}): {why}\n  features: {}\n  request: {}\n{}",
+                    d % 4,
+                    case.features.join("; "),
+                    case.args(),
+                    case.toml
+                )
+            };
+            match check(&case, seed) {
+                Ok(Outcome::Passed) => {}
+                Ok(Outcome::Caught(why)) => {
+                    dump(i, &case);
+                    caught.push(describe(&why));
+                }
+                Err(why) => {
+                    dump(i, &case);
+                    failures.push(describe(&why));
+                }
             }
         }
     }
+    let cases = n;
     eprintln!(
         "{cases} degenerate cases: {} passed, {} caught by the tool's own checks (exit 3), {} failed",
         cases as usize - caught.len() - failures.len(),

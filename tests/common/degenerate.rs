@@ -63,9 +63,13 @@ fn pick<T: Copy>(rng: &mut Rng, xs: &[T]) -> T {
     xs[((rng.next() * xs.len() as f64) as usize).min(xs.len() - 1)]
 }
 
+/// The units and origins every design is also tried in: `(unit, shift)`, coordinates becoming
+/// `unit · (x + shift)`.
+pub const VARIANTS: [(f64, f64); 4] = [(1.0, 0.0), (1e-3, 0.0), (1e4, 0.0), (1.0, 100.0)];
+
 /// A random degenerate design and slice. `kind` chooses planar (0), spatial (1), point-planar
-/// (2) or point-spatial (3).
-pub fn degenerate_case(seed: u64, kind: usize) -> Case {
+/// (2) or point-spatial (3); `variant` picks the unit and origin from [`VARIANTS`].
+pub fn degenerate_case(seed: u64, kind: usize, variant: usize) -> Case {
     let mut rng = Rng(seed);
     let (kind, dim, n) = match kind {
         0 => (RobotKind::Planar, 2, 3),
@@ -218,8 +222,7 @@ pub fn degenerate_case(seed: u64, kind: usize) -> Case {
         }
     }
     // Units and origin.
-    let unit = pick(&mut rng, &[1.0, 1.0, 1e-3, 1e4]);
-    let shift = pick(&mut rng, &[0.0, 0.0, 100.0]);
+    let (unit, shift) = VARIANTS[variant % VARIANTS.len()];
     if unit != 1.0 {
         features.push(format!("scaled by {unit:e}"));
     }
