@@ -592,3 +592,30 @@ fn verify_passes_on_every_builtin() {
         assert!(stdout(&o).contains("PASS"));
     }
 }
+
+/// Regression: a 100-cable file exited 1 from `pose` but 2 from `slice`, with a message naming
+/// the wrong limit. Both are bad input now, and the message names both counts.
+#[test]
+fn too_many_cables_is_bad_input_everywhere() {
+    let mut text = String::from("name = \"many\"\nkind = \"point-spatial\"\n");
+    for i in 0..100 {
+        let t = i as f64 * 0.0628;
+        text.push_str(&format!(
+            "[[cables]]\nbase = [{:.4}, {:.4}, {:.4}]\n",
+            t.cos(),
+            t.sin(),
+            if i % 2 == 0 { 0.5 } else { -0.5 }
+        ));
+    }
+    for args in [
+        vec!["pose", "--robot", "r.toml", "--at", "0,0,0"],
+        vec!["slice", "--robot", "r.toml", "--z", "0"],
+    ] {
+        bad(
+            &format!("many-{}", args[0]),
+            Some(("r.toml", &text)),
+            &args,
+            &["100 cables", "sub-robots"],
+        );
+    }
+}

@@ -213,6 +213,10 @@ proptest! {
             rep.disagreements.iter().map(|d| d.distance).fold(0.0, f64::max), seed);
         assert_residuals(&r, &s);
         assert_sub_robots_agree(&r, &s, spec.orientation_deg, 20, seed);
+        // Nothing dropped silently on generic robots.
+        prop_assert_eq!(s.stats.stuck_ends, 0, "stuck continuation ends (seed {})", seed);
+        prop_assert_eq!(s.stats.joined_ends, 0, "joined branch ends (seed {})", seed);
+        prop_assert_eq!(s.stats.open_chains, 0, "open boundary chains (seed {})", seed);
     }
 }
 
