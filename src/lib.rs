@@ -67,7 +67,7 @@ pub use kinematics::{structure_matrix, Frame, KinematicsError, MomentPoint, Pose
 pub use minors::{MinorSet, MinorsError, PlaneMap, Poly2, SlicePolys, SubRobot};
 pub use peers::{boundary_error, grid_slice, ray_slice, SampledSlice};
 pub use robot::{
-    builtin, Bounds, Cable, Robot, RobotError, RobotKind, BUILTIN_NAMES, DEFAULT_ROBOT,
+    builtin, Bounds, Cable, LoadOptions, Robot, RobotError, RobotKind, BUILTIN_NAMES, DEFAULT_ROBOT,
 };
 pub use slice::{
     check_slice, compute_slice, Axis, Inconsistency, MinorCurve, SliceError, SliceIntersection,

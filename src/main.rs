@@ -5,8 +5,8 @@ use cdpr_boundary::slice::{orientation_label, plane_label};
 use cdpr_boundary::{
     analyze_pose, compute_slice, grid_slice, ray_slice, safe_file_stem, verify, write_atomic_pair,
     write_pose_json, write_sampled_json, write_sampled_svg, write_slice_json, write_slice_svg,
-    ErrorClass, JsonOptions, Pose, Robot, RobotKind, SliceResult, SliceSpec, SvgOptions,
-    AXIS_NAMES, BUILTIN_NAMES, DEFAULT_ROBOT, DEFAULT_SAMPLES, MAX_SAMPLES,
+    ErrorClass, JsonOptions, LoadOptions, Pose, Robot, RobotKind, SliceResult, SliceSpec,
+    SvgOptions, AXIS_NAMES, BUILTIN_NAMES, DEFAULT_ROBOT, DEFAULT_SAMPLES, MAX_SAMPLES,
 };
 use clap::{Args, Parser, Subcommand};
 use std::path::PathBuf;
@@ -60,9 +60,16 @@ cdpr-boundary verify --robot ipanema1 --z 1 --samples 100000 --seed 7"
 
 #[derive(Args)]
 struct RobotArg {
-    /// A built-in robot name (see `robots`) or a robot file (TOML or JSON).
+    /// A built-in robot name (see `robots`), a robot file (TOML or JSON), or a CASPR model's
+    /// NAME_cables.xml (its NAME_bodies.xml is read from beside it).
     #[arg(long, default_value = DEFAULT_ROBOT, value_name = "NAME|FILE")]
     robot: String,
+    /// CASPR models: the bodies file, if it is not NAME_bodies.xml beside the cables file.
+    #[arg(long, value_name = "PATH")]
+    bodies: Option<PathBuf>,
+    /// CASPR models: the cable set's id (default: the file's default_cable_set).
+    #[arg(long, value_name = "ID")]
+    cable_set: Option<String>,
 }
 
 #[derive(Args)]
@@ -217,7 +224,11 @@ fn orientation(robot: &Robot, s: Option<&str>) -> Result<[f64; 3]> {
 }
 
 fn load(arg: &RobotArg) -> Result<Robot> {
-    Ok(Robot::load(&arg.robot)?)
+    let opts = LoadOptions {
+        bodies: arg.bodies.clone(),
+        cable_set: arg.cable_set.clone(),
+    };
+    Ok(Robot::load_with(&arg.robot, &opts)?)
 }
 
 fn spec(robot: &Robot, c: &SliceCommon, faces: bool) -> Result<SliceSpec> {
@@ -271,12 +282,16 @@ fn summary(r: &SliceResult) {
         r.tolerance
     );
     let holes: usize = r.workspace.regions.iter().map(|g| g.holes.len()).sum();
-    say!(
-        "workspace area {:.9} m^2 in {} region(s), {} hole(s)",
-        r.workspace.area,
-        r.workspace.regions.len(),
-        holes
-    );
+    if r.workspace.regions.is_empty() {
+        say!("workspace: empty in this slice (no pose of it is wrench-closed)");
+    } else {
+        say!(
+            "workspace area {:.9} m^2 in {} region(s), {} hole(s)",
+            r.workspace.area,
+            r.workspace.regions.len(),
+            holes
+        );
+    }
     let zero = r.minors.iter().filter(|m| m.identically_zero).count();
     say!(
         "{} of {} minors have curves in the box ({} branches traced{}); {} intersections ({} active); {} boundary vertices; {:.2} ms",

@@ -10,6 +10,9 @@
 //! (a suspended robot whose cables all pull upward is a valid model with an empty workspace).
 
 use crate::error::ErrorClass;
+
+#[path = "caspr.rs"]
+pub mod caspr;
 use serde::{Deserialize, Serialize};
 use std::fmt;
 use std::path::Path;
@@ -69,6 +72,15 @@ impl RobotError {
             _ => ErrorClass::BadInput,
         }
     }
+}
+
+/// How to read a CASPR model (ignored for other files).
+#[derive(Debug, Clone, Default, PartialEq, Eq)]
+pub struct LoadOptions {
+    /// The bodies file (default: `NAME_bodies.xml` beside `NAME_cables.xml`).
+    pub bodies: Option<std::path::PathBuf>,
+    /// The cable set's id (default: the file's `default_cable_set`, or its only set).
+    pub cable_set: Option<String>,
 }
 
 /// The largest robot file read, bytes: far above any real robot (a thousand cables take about
@@ -479,16 +491,29 @@ impl Robot {
         }
     }
 
-    /// A built-in robot by name, or else a file at that path.
+    /// A built-in robot by name, or else a file at that path (TOML, JSON, or a CASPR
+    /// `NAME_cables.xml` with its bodies file beside it and its default cable set).
     pub fn load(name_or_path: &str) -> Result<Robot, RobotError> {
+        Robot::load_with(name_or_path, &LoadOptions::default())
+    }
+
+    /// [`Robot::load`] with the CASPR options.
+    pub fn load_with(name_or_path: &str, opts: &LoadOptions) -> Result<Robot, RobotError> {
         if let Some(r) = builtin(name_or_path) {
             return Ok(r);
         }
         let path = Path::new(name_or_path);
-        if path.exists() {
-            Robot::from_file(path)
+        if !path.exists() {
+            return Err(RobotError::Unknown(name_or_path.to_string()));
+        }
+        let xml = path
+            .extension()
+            .is_some_and(|e| e.eq_ignore_ascii_case("xml"));
+        if xml {
+            let file = path.display().to_string();
+            caspr::import(path, opts.bodies.as_deref(), opts.cable_set.as_deref())?.validate(&file)
         } else {
-            Err(RobotError::Unknown(name_or_path.to_string()))
+            Robot::from_file(path)
         }
     }
 

@@ -225,10 +225,9 @@ pub const MAX_TOLERANCE_FRACTION: f64 = 1e-2;
 /// within the requested (larger) tolerance.
 pub const MAX_TRACE_FRACTION: f64 = 1e-3;
 
-/// A minor whose restriction to a box side has all coefficients below this many tolerances
-/// (times its largest coefficient) lies within a sliver far below the tolerance of that side
-/// along all of it, and the side is divided out of it: the sliver between the curve and the side
-/// can neither be drawn nor be resolved reliably from the minors' signs.
+/// A minor whose curve lies within this many tolerances of a box side along all of it has the
+/// side divided out (see [`strip_box_sides`]): the sliver between the curve and the side can
+/// neither be drawn nor be resolved reliably from the minors' signs.
 pub const SIDE_SNAP: f64 = 1e-3;
 
 /// A coordinate axis.
@@ -657,11 +656,15 @@ pub fn reported_orientation(kind: RobotKind, orientation: [f64; 3]) -> Vec<f64> 
     }
 }
 
-/// Removes from `p` every factor that is a side of `rect` (the polynomial vanishes on the side's
-/// line to within `eps`), keeping the sign inside the box: a side's line has one strict sign
-/// in the open box, so the quotient (sign-corrected) has the sign of `p` there, and its curve is
-/// `p`'s curve without the side. Returns the polynomial and how many sides were removed.
-pub fn strip_box_sides(p: &Poly2, rect: &Rect, eps: f64) -> (Poly2, usize) {
+/// Removes from `p` every factor that is a side of `rect`, keeping the sign inside the box: a
+/// side's line has one strict sign in the open box, so the quotient (sign-corrected) has the sign
+/// of `p` there, and its curve is `p`'s curve without the side. A side is a factor when `p`
+/// vanishes on it to within `eps` (its rounding), or, when `snap > 0`, when `p`'s curve lies
+/// within `snap` (normalized distance) of the side all along it (`|p| ≤ snap·|∂p/∂n|` at
+/// [`SIDE_SAMPLES`] points): the sliver between such a curve and the side is below the
+/// tolerance and below what the minors' signs resolve. Returns the polynomial and how many sides
+/// were removed.
+pub fn strip_box_sides(p: &Poly2, rect: &Rect, eps: f64, snap: f64) -> (Poly2, usize) {
     let mut q = *p;
     let mut removed = 0;
     // (axis, value, sign of the line x_axis - value inside the box)
@@ -671,9 +674,24 @@ pub fn strip_box_sides(p: &Poly2, rect: &Rect, eps: f64) -> (Poly2, usize) {
         (1, rect.lo[1], 1.0),
         (1, rect.hi[1], -1.0),
     ];
+    let near_side = |q: &Poly2, axis: usize, at: f64| {
+        let (lo, hi) = (rect.lo[1 - axis], rect.hi[1 - axis]);
+        (0..=SIDE_SAMPLES).all(|i| {
+            let t = lo + (hi - lo) * i as f64 / SIDE_SAMPLES as f64;
+            let (u, v) = if axis == 0 { (at, t) } else { (t, at) };
+            let (f, fu, fv) = q.grad(u, v);
+            let normal = if axis == 0 { fu } else { fv };
+            f.abs() <= snap * normal.abs()
+        })
+    };
     'outer: while removed < 3 {
         for &(axis, at, sign) in &sides {
-            if let Some(mut d) = q.divide_line(axis, at, eps) {
+            let quotient = q.divide_line(axis, at, eps).or_else(|| {
+                (snap > 0.0 && near_side(&q, axis, at))
+                    .then(|| q.divide_line(axis, at, f64::INFINITY))
+                    .flatten()
+            });
+            if let Some(mut d) = quotient {
                 if sign < 0.0 {
                     d.c.iter_mut().for_each(|c| *c = -*c);
                 }
@@ -686,6 +704,9 @@ pub fn strip_box_sides(p: &Poly2, rect: &Rect, eps: f64) -> (Poly2, usize) {
     }
     (q, removed)
 }
+
+/// Points along a side at which [`strip_box_sides`] checks that a curve stays near the side.
+pub const SIDE_SAMPLES: usize = 16;
 
 /// A slice in which nothing can be wrench-closed (the plane misses the effective anchors' open
 /// hull): every minor listed, no curve, every region empty.
@@ -808,10 +829,9 @@ pub fn compute_slice(robot: &Robot, spec: &SliceSpec) -> Result<SliceResult, Sli
         let p = if zero {
             Poly2 { c: [0.0; 10] }
         } else {
-            // A side is divided out when the minor vanishes on it to rounding, or lies within a
-            // sliver of SIDE_SNAP tolerances of it along the whole side.
-            let snap = SIDE_SNAP * opts.tolerance * sp.polys[k].max_coefficient();
-            strip_box_sides(&sp.polys[k], &rect, noise.max(snap)).0
+            // A side is divided out when the minor vanishes on it to rounding, or its curve
+            // lies within a sliver of SIDE_SNAP tolerances of it along the whole side.
+            strip_box_sides(&sp.polys[k], &rect, noise, SIDE_SNAP * opts.tolerance).0
         };
         let branches = if zero {
             Vec::new()

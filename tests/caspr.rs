@@ -1,0 +1,155 @@
+//! CASPR model import, on the real files of the CASPR model library (copied under
+//! `tests/data/caspr/` with their BSD-3 licence).
+
+use cdpr_boundary::{
+    builtin, compute_slice, structure_matrix, LoadOptions, Pose, Robot, RobotError, SliceSpec,
+};
+use std::process::Command;
+
+fn path(name: &str) -> String {
+    format!("{}/tests/data/caspr/{name}", env!("CARGO_MANIFEST_DIR"))
+}
+
+fn load(name: &str) -> Result<Robot, RobotError> {
+    Robot::load(&path(name))
+}
+
+/// Same structure matrix at the same poses (positions in the box, orientations up to 30°).
+fn assert_same_robot(a: &Robot, b: &Robot) {
+    assert_eq!(a.kind, b.kind);
+    assert_eq!(a.cable_count(), b.cable_count());
+    let mut s = 0.37f64;
+    let mut next = || {
+        s = (s * 7919.0 + 0.1234).fract();
+        s - 0.5
+    };
+    for _ in 0..50 {
+        let pose = Pose {
+            position: [next(), next(), 1.0 + next()],
+            orientation_deg: if a.kind.rigid() {
+                [30.0 * next(), 30.0 * next(), 60.0 * next()]
+            } else {
+                [0.0; 3]
+            },
+        };
+        let (ma, mb) = (
+            structure_matrix(a, &pose).unwrap(),
+            structure_matrix(b, &pose).unwrap(),
+        );
+        assert!((ma - mb).abs().max() < 1e-12, "{} vs {}", a.name, b.name);
+    }
+}
+
+#[test]
+fn ipanema_1_equals_the_built_in() {
+    let r = load("IPAnema_1_cables.xml").unwrap();
+    assert_same_robot(&r, &builtin("ipanema1").unwrap());
+    assert_eq!(r.cables[0].force_max, Some(720.0));
+    // CASPR's joint limits become the default box.
+    let b = r.bounds.unwrap();
+    assert_eq!(
+        (b.x, b.y, b.z),
+        ([-4.5, 4.5], [-3.5, 3.5], Some([0.0, 3.5]))
+    );
+}
+
+#[test]
+fn kntu_planar_equals_the_built_in() {
+    let r = load("KNTU_planar_cables.xml").unwrap();
+    assert_same_robot(&r, &builtin("kntu-planar").unwrap());
+}
+
+#[test]
+fn another_cable_set_is_chosen_by_id() {
+    let opts = LoadOptions {
+        cable_set: Some("IROS_CASPR_2016".into()),
+        ..LoadOptions::default()
+    };
+    let r = Robot::load_with(&path("IPAnema_1_cables.xml"), &opts).unwrap();
+    assert_eq!(r.cable_count(), 8);
+    assert_ne!(r.cables, load("IPAnema_1_cables.xml").unwrap().cables);
+    let opts = LoadOptions {
+        cable_set: Some("nope".into()),
+        ..LoadOptions::default()
+    };
+    let e = Robot::load_with(&path("IPAnema_1_cables.xml"), &opts).unwrap_err();
+    assert!(e.to_string().contains("original, IROS_CASPR_2016"), "{e}");
+}
+
+/// A suspended robot: every cable pulls upward, so no pose is wrench-closed.
+#[test]
+fn cogiro_imports_and_its_workspace_is_empty() {
+    let r = load("CoGiRo_cables.xml").unwrap();
+    assert_eq!(r.cable_count(), 8);
+    for z in [0.5, 2.0, 4.0] {
+        let s = compute_slice(&r, &SliceSpec::z(z)).unwrap();
+        assert_eq!(s.workspace.area, 0.0, "z = {z}");
+        assert!(s.workspace.regions.is_empty());
+    }
+}
+
+#[test]
+fn robocrane_has_too_few_cables() {
+    let e = load("NIST_RoboCrane_cables.xml").unwrap_err();
+    let msg = e.to_string();
+    assert!(
+        msg.contains("6 cables") && msg.contains("at least 7"),
+        "{msg}"
+    );
+}
+
+#[test]
+fn spring_cables_are_refused_by_name() {
+    let e = load("Passive_springs_planar_cables.xml").unwrap_err();
+    let msg = e.to_string();
+    assert!(msg.contains("cable_passive_linear_spring"), "{msg}");
+    assert!(msg.contains("only <cable_ideal>"), "{msg}");
+}
+
+#[test]
+fn xml_that_is_not_caspr_says_so() {
+    let d = std::env::temp_dir().join(format!("cdpr-caspr-{}", std::process::id()));
+    std::fs::create_dir_all(&d).unwrap();
+    let f = d.join("drawing.xml");
+    std::fs::write(&f, "<?xml version=\"1.0\"?>\n<svg></svg>\n").unwrap();
+    let e = Robot::load(f.to_str().unwrap()).unwrap_err();
+    assert!(e.to_string().contains("not a CASPR cables file"), "{e}");
+    std::fs::write(&f, "<cables><oops></cables>").unwrap();
+    let e = Robot::load(f.to_str().unwrap()).unwrap_err();
+    assert!(e.to_string().contains("not well-formed XML"), "{e}");
+}
+
+/// The command line takes a CASPR file everywhere a robot is taken.
+#[test]
+fn pose_and_slice_run_on_an_imported_file() {
+    let d = std::env::temp_dir().join(format!("cdpr-caspr-cli-{}", std::process::id()));
+    std::fs::create_dir_all(&d).unwrap();
+    let bin = env!("CARGO_BIN_EXE_cdpr-boundary");
+    let robot = path("IPAnema_1_cables.xml");
+    let o = Command::new(bin)
+        .current_dir(&d)
+        .args(["pose", "--robot", &robot, "--at", "0,0,1"])
+        .output()
+        .unwrap();
+    assert_eq!(o.status.code(), Some(0));
+    assert!(String::from_utf8_lossy(&o.stdout).contains("wrench closure: YES"));
+    let o = Command::new(bin)
+        .current_dir(&d)
+        .args(["slice", "--robot", &robot, "--z", "1"])
+        .output()
+        .unwrap();
+    assert_eq!(
+        o.status.code(),
+        Some(0),
+        "{}",
+        String::from_utf8_lossy(&o.stderr)
+    );
+    assert!(d.join("out/IPAnema_1-z1.svg").exists());
+    let o = Command::new(bin)
+        .current_dir(&d)
+        .args(["slice", "--robot", &path("CoGiRo_cables.xml"), "--z", "2"])
+        .output()
+        .unwrap();
+    assert_eq!(o.status.code(), Some(0));
+    assert!(String::from_utf8_lossy(&o.stdout).contains("empty"));
+}
