@@ -51,10 +51,26 @@ cdpr-boundary verify --robot ipanema1 --z 1 --samples 100000 --seed 7"
     )]
     Verify(VerifyArgs),
     /// Lists the built-in robots, or prints one as TOML.
+    #[command(
+        after_help = "Examples:\n  cdpr-boundary robots\n  cdpr-boundary robots --show ipanema1\n  \
+cdpr-boundary robots --export IPAnema_1_cables.xml -o ipanema.toml"
+    )]
     Robots {
-        /// Print this robot's file.
-        #[arg(long, value_name = "NAME")]
+        /// Print this robot's file (a built-in name or any robot file, CASPR included).
+        #[arg(long, value_name = "NAME|FILE", conflicts_with = "export")]
         show: Option<String>,
+        /// Write this robot (a built-in or any robot file, CASPR included) as this project's TOML.
+        #[arg(long, value_name = "NAME|FILE")]
+        export: Option<String>,
+        /// With --export: the file to write (default: stdout).
+        #[arg(short = 'o', long, value_name = "FILE", requires = "export")]
+        output: Option<PathBuf>,
+        /// CASPR models: the bodies file, if it is not NAME_bodies.xml beside the cables file.
+        #[arg(long, value_name = "PATH")]
+        bodies: Option<PathBuf>,
+        /// CASPR models: the cable set's id (default: the file's default_cable_set).
+        #[arg(long, value_name = "ID")]
+        cable_set: Option<String>,
     },
 }
 
@@ -557,10 +573,27 @@ fn run_pose(a: &PoseArgs) -> Result<()> {
     Ok(())
 }
 
-fn run_robots(show: &Option<String>) -> Result<()> {
+fn run_robots(
+    show: &Option<String>,
+    export: &Option<String>,
+    output: &Option<PathBuf>,
+    opts: &LoadOptions,
+) -> Result<()> {
+    if let Some(name) = export {
+        let r = Robot::load_with(name, opts)?;
+        let text = r.to_toml();
+        match output {
+            Some(path) => {
+                cdpr_boundary::write_atomic(path, |w| w.write_all(text.as_bytes()))?;
+                say!("wrote {}", path.display());
+            }
+            None => emit(text.trim_end().to_string()),
+        }
+        return Ok(());
+    }
     match show {
         Some(name) => {
-            let r = Robot::load(name)?;
+            let r = Robot::load_with(name, opts)?;
             emit(r.to_toml().trim_end().to_string());
         }
         None => {
@@ -624,7 +657,19 @@ fn main() -> ExitCode {
         Command::Pose(a) => run_pose(a).map(|_| true),
         Command::Slice(a) => run_slice(a).map(|_| true),
         Command::Verify(a) => run_verify(a),
-        Command::Robots { show } => run_robots(show).map(|_| true),
+        Command::Robots {
+            show,
+            export,
+            output,
+            bodies,
+            cable_set,
+        } => {
+            let opts = LoadOptions {
+                bodies: bodies.clone(),
+                cable_set: cable_set.clone(),
+            };
+            run_robots(show, export, output, &opts).map(|_| true)
+        }
     };
     match result {
         Ok(true) => ExitCode::SUCCESS,

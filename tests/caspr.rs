@@ -153,3 +153,33 @@ fn pose_and_slice_run_on_an_imported_file() {
     assert_eq!(o.status.code(), Some(0));
     assert!(String::from_utf8_lossy(&o.stdout).contains("empty"));
 }
+
+/// `robots --export` writes an imported robot as this project's TOML, which loads back to the
+/// same robot.
+#[test]
+fn export_round_trips() {
+    let d = std::env::temp_dir().join(format!("cdpr-caspr-export-{}", std::process::id()));
+    std::fs::create_dir_all(&d).unwrap();
+    let bin = env!("CARGO_BIN_EXE_cdpr-boundary");
+    for (file, name) in [
+        ("IPAnema_1_cables.xml", "ipanema.toml"),
+        ("KNTU_planar_cables.xml", "kntu.toml"),
+    ] {
+        let o = Command::new(bin)
+            .current_dir(&d)
+            .args(["robots", "--export", &path(file), "-o", name])
+            .output()
+            .unwrap();
+        assert_eq!(
+            o.status.code(),
+            Some(0),
+            "{}",
+            String::from_utf8_lossy(&o.stderr)
+        );
+        let back = Robot::load(d.join(name).to_str().unwrap()).unwrap();
+        let orig = load(file).unwrap();
+        assert_eq!(back.cables, orig.cables, "{file}");
+        assert_eq!(back.bounds, orig.bounds, "{file}");
+        assert_eq!((back.kind, &back.name), (orig.kind, &orig.name), "{file}");
+    }
+}
