@@ -960,6 +960,10 @@ pub const CHECK_POINTS: usize = 8;
 /// attachment: such robots can have regions bounded by curves that nearly overlap.
 pub const CHECK_POINTS_NEARLY_SHARED: usize = 512;
 
+/// Points of the sign-test sample when some minor vanishes on the whole slice (three cables
+/// through one point, symmetric frames): the arrangement then has many coincident curves.
+pub const CHECK_POINTS_DEGENERATE: usize = 64;
+
 /// Sample points where some minor is below this fraction of its Hadamard bound are skipped: the
 /// direct determinant's sign is rounding there (about 1e-15 of the bound).
 pub const CHECK_SKIP: f64 = 1e-13;
@@ -1162,6 +1166,8 @@ pub fn check_slice(r: &SliceResult, frame: &Frame, tol: f64) -> Result<(), Incon
     let set = &r.minor_set;
     let count = if crate::minors::nearly_shared(frame) {
         CHECK_POINTS_NEARLY_SHARED
+    } else if r.minors.iter().any(|m| m.identically_zero) {
+        CHECK_POINTS_DEGENERATE
     } else {
         CHECK_POINTS
     };
@@ -1184,9 +1190,21 @@ pub fn check_slice(r: &SliceResult, frame: &Frame, tol: f64) -> Result<(), Incon
             *nrm = c.iter().map(|x| x * x).sum::<f64>().sqrt();
         }
         set.evaluate(&a, &mut values);
-        let near_curve = set.minors.iter().zip(&values).any(|(cols, v)| {
-            v.abs() < CHECK_SKIP * cols.iter().map(|&c| norms[c]).product::<f64>()
-        });
+        // Minors that vanish on the whole slice are zeros, not curves to keep away from.
+        for (v, m) in values.iter_mut().zip(&r.minors) {
+            if m.identically_zero {
+                *v = 0.0;
+            }
+        }
+        let near_curve = set
+            .minors
+            .iter()
+            .zip(&values)
+            .zip(&r.minors)
+            .any(|((cols, v), m)| {
+                !m.identically_zero
+                    && v.abs() < CHECK_SKIP * cols.iter().map(|&c| norms[c]).product::<f64>()
+            });
         if near_curve {
             continue; // within rounding of a curve
         }

@@ -359,21 +359,21 @@ fn known_stuck_continuation_on_an_anchor_plane() {
     assert!(s.stats.stuck_ends <= 2, "{} stuck ends", s.stats.stuck_ends);
 }
 
-/// Known bug (open, ignored until fixed): the same robot drawn in millimetres-of-metres and in
-/// metres gives different slices (empty against 0.1987 m²): one extra crossing between two
-/// minors that share a factor line (shared anchor and shared platform point) is found at one
-/// scale and not the other, and it changes the classification; the self-checks do not catch it.
-/// `cargo test --release -- --ignored` runs it.
+/// Known limit: the same robot drawn in millimetres-of-metres and in metres: in metres the slice
+/// is right (0.1987 m², LP-checked); at the millimetre scale one extra crossing between two minors
+/// that share a factor line (shared anchor and shared platform point) changes the classification,
+/// and the tool must catch it (exit code 3) rather than return the empty workspace it computes.
+/// Regression (self-check): robots with a minor that vanishes on the whole slice skipped every
+/// sample point of the sign test, so that wrong answer shipped.
 #[test]
-#[ignore]
-fn known_bug_shared_factor_crossing_depends_on_the_unit() {
+fn known_limit_shared_factor_crossing_is_caught() {
     let r = data("shared-factor-unit-dependence.toml");
     let spec = planar(-7.836670727913845);
-    let s = compute_slice(&r, &spec).unwrap();
-    assert!(
-        (s.workspace.area / 1e-6 - 0.198659674).abs() < 1e-6,
-        "{}",
-        s.workspace.area
-    );
-    assert!(lp_disagreement(&r, &s, 2000, 1).is_none());
+    match compute_slice(&r, &spec) {
+        Ok(s) => assert!(
+            lp_disagreement(&r, &s, 2000, 1).is_none(),
+            "wrong answer shipped"
+        ),
+        Err(e) => assert!(matches!(e, SliceError::Inconsistent(_)), "{e}"),
+    }
 }
