@@ -622,22 +622,7 @@ pub fn slice_plane(robot: &Robot, spec: &SliceSpec) -> Result<SlicePlane, SliceE
         });
     }
     let (axes, bounds) = plane_of(robot, spec)?;
-    let center = [
-        (bounds[0][0] + bounds[0][1]) / 2.0,
-        (bounds[1][0] + bounds[1][1]) / 2.0,
-    ];
-    let scale = ((bounds[0][1] - bounds[0][0]) / 2.0).max((bounds[1][1] - bounds[1][0]) / 2.0);
-    let map = PlaneMap {
-        free: axes,
-        fixed: 3 - axes[0] - axes[1],
-        fixed_value: spec.fixed.map(|f| f.1).unwrap_or(0.0),
-        center,
-        scale,
-    };
-    let rect = Rect {
-        lo: map.normalized([bounds[0][0], bounds[1][0]]),
-        hi: map.normalized([bounds[0][1], bounds[1][1]]),
-    };
+    let (map, rect) = normalized_plane(axes, bounds, spec.fixed.map(|f| f.1).unwrap_or(0.0));
     Ok(SlicePlane {
         axes,
         bounds,
