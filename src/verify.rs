@@ -46,7 +46,9 @@ impl Classifier for SliceResult {
         2
     }
     fn sample_box(&self) -> Vec<[f64; 2]> {
-        self.bounds.to_vec()
+        // The analysed part of the box holds the whole workspace (the effective anchors' hull):
+        // sampling there spends no points where nothing can be closed.
+        self.analysis_bounds.unwrap_or(self.bounds).to_vec()
     }
     fn inside(&self, p: &[f64]) -> bool {
         self.contains([p[0], p[1]])
