@@ -703,12 +703,7 @@ fn assemble(
         }
     }
     // Branch ends that stopped at a singular point (not on the box) join the nearest vertex.
-    let on_box = |p: [f64; 2]| {
-        (p[0] - rect.lo[0]).abs() <= 1e-12
-            || (p[0] - rect.hi[0]).abs() <= 1e-12
-            || (p[1] - rect.lo[1]).abs() <= 1e-12
-            || (p[1] - rect.hi[1]).abs() <= 1e-12
-    };
+    let on_box = |p: [f64; 2]| side_mask(p) != 0;
     let rep: Vec<usize> = (0..np).map(|i| find(&mut parent, i)).collect();
     let mut rep = rep;
     let mut joined_ends = 0;
@@ -1087,12 +1082,12 @@ pub fn build(
         .filter(|&(a, b)| neighbour(a, b))
         .count();
     let full = want_faces || 3 * neighbours >= pairs;
-    let all = segments(branches, &keep, None, tol);
     let kept = Kept {
-        keep: keep.clone(),
-        aliases: aliases.clone(),
+        keep,
+        aliases,
         alias_reach: ON_EPS.max(ALIAS_FRACTION * tol),
     };
+    let all = segments(branches, &kept.keep, None, tol);
     let mut hits = find_hits(&all, branches, &polys, rect, tol, |a, b| {
         full || neighbour(a, b)
     });
@@ -1108,7 +1103,7 @@ pub fn build(
                     .extend(a.segs.iter().copied());
             }
         }
-        let on_boundaries = segments(branches, &keep, Some(&ranges), tol);
+        let on_boundaries = segments(branches, &kept.keep, Some(&ranges), tol);
         hits.extend(find_hits(
             &on_boundaries,
             branches,

@@ -169,31 +169,19 @@ impl Frame {
     /// `d = a_i - p - R b_i` and its moment `(R b_i) × d`. Returns `|d|`.
     #[inline]
     pub fn scaled_column(&self, i: usize, p: &[f64; 3], col: &mut [f64]) -> f64 {
-        let rb = self.attach[i];
-        let a = self.anchors[i];
-        let d = Vector3::new(a.x - p[0] - rb.x, a.y - p[1] - rb.y, a.z - p[2] - rb.z);
+        let d = self.cable_vector(i, p);
+        self.write(d, self.attach[i].cross(&d), col);
         match self.kind {
-            RobotKind::Spatial => {
-                let mo = rb.cross(&d);
-                col[..6].copy_from_slice(&[d.x, d.y, d.z, mo.x, mo.y, mo.z]);
-                d.norm()
-            }
-            RobotKind::Planar => {
-                col[0] = d.x;
-                col[1] = d.y;
-                col[2] = rb.x * d.y - rb.y * d.x;
-                (d.x * d.x + d.y * d.y).sqrt()
-            }
-            RobotKind::PointSpatial => {
-                col[..3].copy_from_slice(&[d.x, d.y, d.z]);
-                d.norm()
-            }
-            RobotKind::PointPlanar => {
-                col[0] = d.x;
-                col[1] = d.y;
-                (d.x * d.x + d.y * d.y).sqrt()
-            }
+            RobotKind::Planar | RobotKind::PointPlanar => (d.x * d.x + d.y * d.y).sqrt(),
+            _ => d.norm(),
         }
+    }
+
+    /// Cable i's scaled vector at `p`: from the attachment to the anchor, `a_i - p - R b_i`.
+    #[inline]
+    fn cable_vector(&self, i: usize, p: &[f64; 3]) -> Vector3<f64> {
+        let (a, rb) = (self.anchors[i], self.attach[i]);
+        Vector3::new(a.x - p[0] - rb.x, a.y - p[1] - rb.y, a.z - p[2] - rb.z)
     }
 
     /// The lever `e_i` of cable i's moment about the point `r`: the moment is `e_i × d_i`
@@ -213,9 +201,7 @@ impl Frame {
     /// keeps its value).
     #[inline]
     pub fn column_about(&self, i: usize, p: &[f64; 3], r: MomentPoint, col: &mut [f64]) {
-        let rb = self.attach[i];
-        let a = self.anchors[i];
-        let d = Vector3::new(a.x - p[0] - rb.x, a.y - p[1] - rb.y, a.z - p[2] - rb.z);
+        let d = self.cable_vector(i, p);
         self.write(d, self.lever(i, r).cross(&d), col);
     }
 
@@ -234,8 +220,7 @@ impl Frame {
     ) {
         let (bi, bj) = (self.attach[i], self.attach[j]);
         let dd = (self.anchors[j] - self.anchors[i]) - (bj - bi);
-        let a = self.anchors[j];
-        let dj = Vector3::new(a.x - p[0] - bj.x, a.y - p[1] - bj.y, a.z - p[2] - bj.z);
+        let dj = self.cable_vector(j, p);
         let de = match r {
             MomentPoint::Anchor(_) => self.anchors[j] - self.anchors[i],
             _ => bj - bi,
@@ -275,7 +260,7 @@ impl Frame {
     /// A distance between two cables' geometry (anchors and attachments): small for nearly
     /// coincident cables, whose columns are nearly equal everywhere.
     pub fn cable_distance(&self, i: usize, j: usize) -> f64 {
-        (self.anchors[j] - self.anchors[i]).norm() + (self.attach[j] - self.attach[i]).norm()
+        self.anchor_distance(i, j) + self.attachment_distance(i, j)
     }
 
     /// The scaled structure matrix (columns not normalized) at position `p`, column-major n×m

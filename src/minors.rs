@@ -628,15 +628,13 @@ impl MinorPlan {
                 accurate: false,
             };
         }
-        let dist =
-            |i: usize, j: usize| frame.anchor_distance(i, j) + frame.attachment_distance(i, j);
         let mut rest: Vec<usize> = cols.to_vec();
         let mut order = vec![rest.remove(0)];
         while !rest.is_empty() {
             let last = order[order.len() - 1];
             let mut best = 0;
             for (i, &c) in rest.iter().enumerate() {
-                if dist(last, c) < dist(last, rest[best]) {
+                if frame.cable_distance(last, c) < frame.cable_distance(last, rest[best]) {
                     best = i;
                 }
             }

@@ -24,7 +24,9 @@ use crate::kinematics::{effective_orientation, Frame};
 use crate::minors::norm2;
 use crate::minors::{MinorSet, MinorsError, PlaneMap, Poly2, SlicePolys};
 use crate::robot::{Robot, RobotKind};
-use crate::trace::{trace_curve_counted, Branch, Rect, TraceError, TraceOptions, MAX_POINTS};
+use crate::trace::{
+    curve_distance, trace_curve_counted, Branch, Rect, TraceError, TraceOptions, MAX_POINTS,
+};
 use std::time::Instant;
 
 /// Errors raised while computing a slice.
@@ -1070,7 +1072,6 @@ pub fn check_slice(r: &SliceResult, frame: &Frame, tol: f64) -> Result<(), Incon
     };
     let box_area = (work[0][1] - work[0][0]) * (work[1][1] - work[1][0]);
     // Vertices on their curves.
-
     let lo = map.normalized([work[0][0], work[1][0]]);
     let hi = map.normalized([work[0][1], work[1][1]]);
     for region in &r.workspace.regions {
@@ -1095,14 +1096,10 @@ pub fn check_slice(r: &SliceResult, frame: &Frame, tol: f64) -> Result<(), Incon
                     let d = match arc.label {
                         ArcLabel::Minor(k) => {
                             let p = &r.polys[k];
-                            let (f, fu, fv) = p.grad(q[0], q[1]);
-                            let g = norm2(fu, fv);
-                            if f.abs() <= 1e-13 * p.max_coefficient() {
+                            if p.eval(q[0], q[1]).abs() <= 1e-13 * p.max_coefficient() {
                                 0.0
-                            } else if g > 0.0 {
-                                f.abs() / g
                             } else {
-                                f64::INFINITY
+                                curve_distance(p, q)
                             }
                         }
                         ArcLabel::Box(side) => match side {
