@@ -10,6 +10,15 @@ fn path(name: &str) -> String {
     format!("{}/tests/data/caspr/{name}", env!("CARGO_MANIFEST_DIR"))
 }
 
+/// Runs the real binary in `dir`.
+fn run(dir: &std::path::Path, args: &[&str]) -> std::process::Output {
+    Command::new(env!("CARGO_BIN_EXE_cdpr-boundary"))
+        .current_dir(dir)
+        .args(args)
+        .output()
+        .unwrap()
+}
+
 fn load(name: &str) -> Result<Robot, RobotError> {
     Robot::load(&path(name))
 }
@@ -124,20 +133,11 @@ fn xml_that_is_not_caspr_says_so() {
 fn pose_and_slice_run_on_an_imported_file() {
     let d = std::env::temp_dir().join(format!("cdpr-caspr-cli-{}", std::process::id()));
     std::fs::create_dir_all(&d).unwrap();
-    let bin = env!("CARGO_BIN_EXE_cdpr-boundary");
     let robot = path("IPAnema_1_cables.xml");
-    let o = Command::new(bin)
-        .current_dir(&d)
-        .args(["pose", "--robot", &robot, "--at", "0,0,1"])
-        .output()
-        .unwrap();
+    let o = run(&d, &["pose", "--robot", &robot, "--at", "0,0,1"]);
     assert_eq!(o.status.code(), Some(0));
     assert!(String::from_utf8_lossy(&o.stdout).contains("wrench closure: YES"));
-    let o = Command::new(bin)
-        .current_dir(&d)
-        .args(["slice", "--robot", &robot, "--z", "1"])
-        .output()
-        .unwrap();
+    let o = run(&d, &["slice", "--robot", &robot, "--z", "1"]);
     assert_eq!(
         o.status.code(),
         Some(0),
@@ -145,11 +145,10 @@ fn pose_and_slice_run_on_an_imported_file() {
         String::from_utf8_lossy(&o.stderr)
     );
     assert!(d.join("out/IPAnema_1-z1.svg").exists());
-    let o = Command::new(bin)
-        .current_dir(&d)
-        .args(["slice", "--robot", &path("CoGiRo_cables.xml"), "--z", "2"])
-        .output()
-        .unwrap();
+    let o = run(
+        &d,
+        &["slice", "--robot", &path("CoGiRo_cables.xml"), "--z", "2"],
+    );
     assert_eq!(o.status.code(), Some(0));
     assert!(String::from_utf8_lossy(&o.stdout).contains("empty"));
 }
@@ -160,16 +159,11 @@ fn pose_and_slice_run_on_an_imported_file() {
 fn export_round_trips() {
     let d = std::env::temp_dir().join(format!("cdpr-caspr-export-{}", std::process::id()));
     std::fs::create_dir_all(&d).unwrap();
-    let bin = env!("CARGO_BIN_EXE_cdpr-boundary");
     for (file, name) in [
         ("IPAnema_1_cables.xml", "ipanema.toml"),
         ("KNTU_planar_cables.xml", "kntu.toml"),
     ] {
-        let o = Command::new(bin)
-            .current_dir(&d)
-            .args(["robots", "--export", &path(file), "-o", name])
-            .output()
-            .unwrap();
+        let o = run(&d, &["robots", "--export", &path(file), "-o", name]);
         assert_eq!(
             o.status.code(),
             Some(0),
