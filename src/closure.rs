@@ -17,6 +17,7 @@ use crate::error::ErrorClass;
 use crate::kinematics::{structure_matrix, KinematicsError, Pose};
 use crate::minors::{MinorSet, MinorsError};
 use crate::robot::Robot;
+use crate::tolerance::{MARGIN_TOL, RANK_TOL, RESIDUAL_TOL};
 use clarabel::algebra::CscMatrix;
 use clarabel::solver::{
     DefaultSettings, DefaultSettingsBuilder, DefaultSolver, IPSolver, NonnegativeConeT,
@@ -58,15 +59,6 @@ impl ClosureError {
         }
     }
 }
-
-/// Singular values below this fraction of the largest count as zero when computing rank.
-/// Structure matrices have entries of order one, so 1e-10 sits far above rounding (1e-16) and
-/// far below any physically meaningful singular value.
-pub const RANK_TOL: f64 = 1e-10;
-
-/// Closure margins at or below this count as "not closed": the LP solver's own accuracy is about
-/// 1e-8, so smaller margins cannot be told from zero.
-pub const MARGIN_TOL: f64 = 1e-8;
 
 /// Rank of `a` with relative tolerance [`RANK_TOL`].
 pub fn rank(a: &DMatrix<f64>) -> usize {
@@ -270,9 +262,6 @@ pub struct Tension {
     /// ‖A f + w‖ of the returned forces.
     pub residual: f64,
 }
-
-/// Least residuals below this count as "balanced" (the solver's accuracy is about 1e-8).
-pub const RESIDUAL_TOL: f64 = 1e-6;
 
 /// The least-norm tensions `f`, `force_min ≤ f ≤ force_max` (default 0 ≤ f), with `A f = -w`;
 /// if there is none, the `f` within limits with the least residual ‖A f + w‖.

@@ -9,9 +9,18 @@
 //! traces those curves in a planar slice by continuation, intersects them, classifies every arc
 //! exactly from minor signs and assembles the union of the (n+1)-cable sub-robots' regions.
 //!
-//! The modules follow the data flow, each using only those before it:
-//! [`error`] (error classes) → [`robot`] → [`kinematics`] → [`minors`] → [`closure`] → [`trace`] →
-//! [`arrangement`] → [`slice`](mod@slice) → [`peers`] → [`verify`](mod@verify) → [`export`].
+//! The source follows the data flow, each module using only those before it (modules are private;
+//! everything a user needs is re-exported here):
+//! `error` (error classes) → [`tolerance`] (every numerical tolerance, with its reason) → `poly`
+//! (polynomials, roots, Newton) → `robot` (model, files, CASPR import) → `kinematics` (structure
+//! matrix) → `minors` (minors, sub-robots, slice polynomials) → `closure` (pose tests, LP) →
+//! `slice` (trace, arrangement, union, self-check) → `sampled` (grid and ray methods) → `verify`
+//! (LP check of a result) → `io` (JSON, SVG, atomic writes).
+//!
+//! Entry points: [`Robot::load`] or [`builtin`] for a robot; [`compute_slice`] (or a
+//! [`SliceContext`] for many slices at one orientation) for an exact slice; [`analyze_pose`] for
+//! one pose; [`verify`] to check a result against the closure LP; the `write_*` functions to
+//! write it (every writer takes `impl std::io::Write` and is deterministic).
 //!
 //! Errors: every error type has a `class()` ([`ErrorClass`]: bad input, I/O, the tool caught
 //! itself wrong, a solver failure), and [`error_class`] finds it anywhere in a chain of sources.
@@ -39,43 +48,57 @@
 // `!(x > 0.0)` is deliberate throughout: it is true for NaN as well, which must be refused too.
 #![allow(clippy::neg_cmp_op_on_partial_ord)]
 
-pub mod error;
+mod error;
+pub mod tolerance;
 
-pub mod arrangement;
-pub mod closure;
-pub mod export;
-pub mod kinematics;
-pub mod minors;
-pub mod peers;
-pub mod robot;
-pub mod slice;
-pub mod trace;
-pub mod verify;
+mod poly;
 
-pub use arrangement::{Arc, ArcLabel, BoxSide, Region, Regions};
+mod robot;
+
+mod kinematics;
+
+mod minors;
+
+mod closure;
+
+mod slice;
+
+mod sampled;
+
+mod verify;
+
+mod io;
+
 pub use closure::{
     analyze_pose, closure_margin, equilibrated, fundamental_analysis, lp_closed, rank, sign_test,
-    tension_distribution, ClosureError, PoseReport, SignTest, Tension,
+    tension_distribution, ClosureError, Fundamental, PoseReport, SignTest, Tension,
 };
 pub use error::ErrorClass;
-pub use export::{
+pub use io::{
     safe_file_stem, write_atomic, write_atomic_pair, write_pose_json, write_sampled_json,
     write_sampled_svg, write_slice_json, write_slice_svg, ExportError, JsonOptions, SvgOptions,
     SLICE_SCHEMA,
 };
-pub use kinematics::{structure_matrix, Frame, KinematicsError, MomentPoint, Pose};
-pub use minors::{MinorSet, MinorsError, PlaneMap, Poly2, SlicePolys, SubRobot};
-pub use peers::{boundary_error, grid_slice, ray_slice, SampledSlice};
+pub use kinematics::{
+    rotation_matrix, structure_matrix, Frame, KinematicsError, MomentPoint, Pose,
+};
+pub use minors::{MinorSet, MinorsError, SubRobot, MAX_MINORS, MAX_SUB_ROBOTS};
 pub use robot::{
-    builtin, Bounds, Cable, LoadOptions, Robot, RobotError, RobotKind, BUILTIN_NAMES, DEFAULT_ROBOT,
+    builtin, Bounds, BoundsFile, Cable, CableFile, LoadOptions, Robot, RobotError, RobotFile,
+    RobotKind, BUILTIN_NAMES, DEFAULT_ROBOT, MAX_FILE_BYTES,
 };
+pub use sampled::{boundary_error, grid_slice, ray_slice, SampledSlice, MAX_GRID_SIDE, MAX_RAYS};
+pub use slice::arrangement::{Arc, ArcLabel, BoxSide, Region, Regions};
+pub use slice::trace::{Branch, TraceError};
 pub use slice::{
-    check_slice, compute_slice, Axis, Inconsistency, MinorCurve, SliceError, SliceIntersection,
-    SliceResult, SliceSpec, SliceStats, SubRobotRegion, AXIS_NAMES, DEFAULT_TOLERANCE_FRACTION,
+    check_slice, compute_slice, orientation_label, plane_label, Axis, Face, Inconsistency,
+    MinorCurve, SliceContext, SliceError, SliceIntersection, SliceResult, SliceSpec, SliceStats,
+    SubRobotRegion, MAX_VERTICES,
 };
-pub use trace::{trace_curve, Branch, Rect, TraceError, TraceOptions};
+pub use tolerance::DEFAULT_TOLERANCE_FRACTION;
 pub use verify::{
-    verify, Classifier, Disagreement, VerifyError, VerifyReport, DEFAULT_SAMPLES, MAX_SAMPLES,
+    verify, Classifier, Disagreement, SplitMix64, VerifyError, VerifyReport, DEFAULT_SAMPLES,
+    MAX_SAMPLES,
 };
 
 /// The class of the first error of this crate in `e`'s chain of sources, if any: whether it is

@@ -1,12 +1,12 @@
 //! The `cdpr-boundary` command line: parses, calls the library, prints.
 
 use anyhow::{bail, Result};
-use cdpr_boundary::slice::{orientation_label, plane_label};
 use cdpr_boundary::{
-    analyze_pose, compute_slice, grid_slice, ray_slice, safe_file_stem, verify, write_atomic_pair,
-    write_pose_json, write_sampled_json, write_sampled_svg, write_slice_json, write_slice_svg,
-    ErrorClass, JsonOptions, LoadOptions, Pose, Robot, RobotKind, SliceResult, SliceSpec,
-    SvgOptions, AXIS_NAMES, BUILTIN_NAMES, DEFAULT_ROBOT, DEFAULT_SAMPLES, MAX_SAMPLES,
+    analyze_pose, compute_slice, grid_slice, orientation_label, plane_label, ray_slice,
+    safe_file_stem, verify, write_atomic_pair, write_pose_json, write_sampled_json,
+    write_sampled_svg, write_slice_json, write_slice_svg, Axis, ErrorClass, JsonOptions,
+    LoadOptions, Pose, Robot, RobotKind, SliceResult, SliceSpec, SvgOptions, BUILTIN_NAMES,
+    DEFAULT_ROBOT, DEFAULT_SAMPLES, MAX_SAMPLES,
 };
 use clap::{Args, Parser, Subcommand};
 use std::path::PathBuf;
@@ -249,17 +249,14 @@ fn load(arg: &RobotArg) -> Result<Robot> {
 
 fn spec(robot: &Robot, c: &SliceCommon, faces: bool) -> Result<SliceSpec> {
     let fixed = match (c.x, c.y, c.z) {
-        (Some(v), _, _) => Some((0, v)),
-        (_, Some(v), _) => Some((1, v)),
-        (_, _, Some(v)) => Some((2, v)),
+        (Some(v), _, _) => Some((Axis::X, v)),
+        (_, Some(v), _) => Some((Axis::Y, v)),
+        (_, _, Some(v)) => Some((Axis::Z, v)),
         _ => None,
     };
     if let Some((a, v)) = fixed {
         if !v.is_finite() {
-            bail!(Usage(format!(
-                "--{} {v}: not a finite number",
-                AXIS_NAMES[a]
-            )));
+            bail!(Usage(format!("--{a} {v}: not a finite number")));
         }
     }
     let bounds = match &c.bounds {
@@ -289,10 +286,10 @@ fn summary(r: &SliceResult) {
     say!(
         "{}: {plane}{orient}; box {} [{}, {}], {} [{}, {}]; tolerance {:.3e} m",
         r.robot,
-        AXIS_NAMES[a0],
+        a0,
         r.bounds[0][0],
         r.bounds[0][1],
-        AXIS_NAMES[a1],
+        a1,
         r.bounds[1][0],
         r.bounds[1][1],
         r.tolerance
@@ -347,10 +344,10 @@ fn output_paths(output: &Option<PathBuf>, stem: &str) -> (PathBuf, PathBuf) {
     (svg_path, json_path)
 }
 
-fn stem_of(robot: &str, fixed: Option<(usize, f64)>, orientation: &[f64]) -> String {
+fn stem_of(robot: &str, fixed: Option<(Axis, f64)>, orientation: &[f64]) -> String {
     let robot = safe_file_stem(robot);
     match fixed {
-        Some((a, v)) => format!("{robot}-{}{v}", AXIS_NAMES[a]),
+        Some((a, v)) => format!("{robot}-{a}{v}"),
         None => match orientation.first() {
             Some(phi) => format!("{robot}-phi{phi}"),
             None => robot.to_string(),
@@ -429,7 +426,7 @@ fn run_verify(a: &VerifyArgs) -> Result<bool> {
     }
     let r = compute_slice(&robot, &sp)?;
     summary(&r);
-    let rep = verify(&robot, sp.orientation_deg, &r, a.samples, a.seed)?;
+    let rep = verify(&robot, &r, a.samples, a.seed)?;
     say!(
         "LP vs traced at {} random points (seed {}): {} agree, {} disagree{}",
         rep.samples,

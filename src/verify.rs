@@ -11,6 +11,7 @@ use crate::closure::{lp_closed, ClosureError};
 use crate::kinematics::{Frame, KinematicsError};
 use crate::robot::Robot;
 use crate::slice::SliceResult;
+use crate::tolerance::ACCEPT_TOLERANCES;
 
 /// Default number of random points.
 pub const DEFAULT_SAMPLES: usize = 10_000;
@@ -18,10 +19,6 @@ pub const DEFAULT_SAMPLES: usize = 10_000;
 /// The most random points accepted: a million closure LPs take about a minute (about 50 µs
 /// each); more would run for hours without a word.
 pub const MAX_SAMPLES: usize = 1_000_000;
-
-/// Disagreements closer than this many tolerances to the traced boundary are accepted: the
-/// polyline may lie up to one tolerance from the curve, and the LP's own accuracy adds a little.
-pub const ACCEPT_TOLERANCES: f64 = 2.0;
 
 /// A traced result that can say whether a point is inside and how far it is from the boundary.
 pub trait Classifier {
@@ -39,6 +36,8 @@ pub trait Classifier {
     fn tolerance(&self) -> f64;
     /// Traced measure (area or volume).
     fn measure(&self) -> f64;
+    /// The orientation the result was computed at, degrees `[a, b, g]` (planar kinds: g is phi).
+    fn orientation_deg(&self) -> [f64; 3];
 }
 
 impl Classifier for SliceResult {
@@ -64,6 +63,13 @@ impl Classifier for SliceResult {
     }
     fn measure(&self) -> f64 {
         self.workspace.area
+    }
+    fn orientation_deg(&self) -> [f64; 3] {
+        match self.orientation_deg[..] {
+            [a, b, g] => [a, b, g],
+            [phi] => [0.0, 0.0, phi],
+            _ => [0.0; 3],
+        }
     }
 }
 
@@ -158,7 +164,6 @@ impl VerifyError {
 /// with the classifier.
 pub fn verify(
     robot: &Robot,
-    orientation_deg: [f64; 3],
     traced: &dyn Classifier,
     samples: usize,
     seed: u64,
@@ -166,7 +171,7 @@ pub fn verify(
     if !(1..=MAX_SAMPLES).contains(&samples) {
         return Err(VerifyError::Samples { samples });
     }
-    let frame = Frame::new(robot, orientation_deg);
+    let frame = Frame::new(robot, traced.orientation_deg());
     let bx = traced.sample_box();
     let volume: f64 = bx.iter().map(|b| b[1] - b[0]).product();
     let mut rng = SplitMix64(seed);

@@ -167,7 +167,7 @@ fn regression_box_sides_through_the_anchors() {
     let r = cdpr_boundary::builtin("ipanema1").unwrap();
     for x in [0.1, 0.0, 1.0, 1.8, -1.8] {
         let spec = SliceSpec {
-            fixed: Some((0, x)),
+            fixed: Some((cdpr_boundary::Axis::X, x)),
             ..SliceSpec::z(0.0)
         };
         let s = assert_agrees(&r, &spec, 600);
@@ -349,7 +349,7 @@ fn regression_four_concurrent_cables_are_nowhere_closed() {
 fn known_stuck_continuation_on_an_anchor_plane() {
     let r = data("stuck-on-anchor-plane.toml");
     let spec = SliceSpec {
-        fixed: Some((0, 0.5)),
+        fixed: Some((cdpr_boundary::Axis::X, 0.5)),
         orientation_deg: [0.0, 0.0, 22.990484843799237],
         tolerance: Some(0.00014283556979968257),
         ..SliceSpec::z(0.0)

@@ -7,7 +7,7 @@ use serde_json::Value;
 
 fn cases() -> Vec<(&'static str, SliceSpec)> {
     let mut cube = SliceSpec::z(0.0);
-    cube.fixed = Some((2, 0.0));
+    cube.fixed = Some((cdpr_boundary::Axis::Z, 0.0));
     vec![
         ("point-triangle", SliceSpec::planar()),
         ("point-square", SliceSpec::planar()),

@@ -119,7 +119,7 @@ fn random_slice_case(seed: u64, config: usize) -> (Robot, SliceSpec) {
 fn regression_saddle_gap_near_a_multiple_point() {
     let (r, spec) = random_slice_case(6236776816893873584, 0);
     let s = compute_slice(&r, &spec).unwrap();
-    let rep = verify(&r, spec.orientation_deg, &s, 2000, 9).unwrap();
+    let rep = verify(&r, &s, 2000, 9).unwrap();
     assert!(rep.passed(), "{:?}", rep.disagreements);
     assert!(s.workspace.regions.len() >= 2);
 }
@@ -131,9 +131,7 @@ fn regression_exit_near_a_box_corner() {
     let (r, spec) = random_slice_case(369433394908464319, 2);
     let s = compute_slice(&r, &spec).unwrap();
     assert_residuals(&r, &s);
-    assert!(verify(&r, spec.orientation_deg, &s, 1000, 4)
-        .unwrap()
-        .passed());
+    assert!(verify(&r, &s, 1000, 4).unwrap().passed());
 }
 
 /// Regression: an edge seed whose first step left the box through the adjacent side (a branch
@@ -144,7 +142,7 @@ fn regression_exit_near_a_box_corner() {
 fn regression_edge_seed_exiting_through_the_adjacent_side() {
     let (r, spec) = random_slice_case(10185770572086303400, 2);
     let s = compute_slice(&r, &spec).unwrap();
-    let rep = verify(&r, spec.orientation_deg, &s, 300, 10185770572086303400).unwrap();
+    let rep = verify(&r, &s, 300, 10185770572086303400).unwrap();
     assert!(rep.passed(), "{} disagreements", rep.disagreements.len());
 }
 
@@ -156,7 +154,7 @@ fn regression_edge_seed_exiting_through_the_adjacent_side() {
 fn regression_scattered_intersections_at_a_multiple_point() {
     let (r, spec) = random_slice_case(5179825972293006448, 2);
     let s = compute_slice(&r, &spec).unwrap();
-    let rep = verify(&r, spec.orientation_deg, &s, 1000, 3).unwrap();
+    let rep = verify(&r, &s, 1000, 3).unwrap();
     assert!(rep.passed(), "{} disagreements", rep.disagreements.len());
     assert_residuals(&r, &s);
 }
@@ -207,7 +205,7 @@ proptest! {
     fn random_slices_agree_with_lp(seed in any::<u64>(), config in 0usize..5) {
         let (r, spec) = random_slice_case(seed, config);
         let s = compute_slice(&r, &spec).unwrap();
-        let rep = verify(&r, spec.orientation_deg, &s, 300, seed).unwrap();
+        let rep = verify(&r, &s, 300, seed).unwrap();
         prop_assert!(rep.passed(), "{} disagreements; worst {:e} m (seed {})",
             rep.disagreements.len(),
             rep.disagreements.iter().map(|d| d.distance).fold(0.0, f64::max), seed);
@@ -238,7 +236,7 @@ fn verify_passes_on_20_random_robots() {
             _ => (random_planar(&mut rng, 4), SliceSpec::planar()),
         };
         let s = compute_slice(&r, &spec).unwrap();
-        let rep = verify(&r, spec.orientation_deg, &s, 500, i).unwrap();
+        let rep = verify(&r, &s, 500, i).unwrap();
         assert!(rep.passed(), "robot {i}: {:?}", rep.disagreements);
     }
 }

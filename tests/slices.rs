@@ -90,7 +90,7 @@ fn point_tetra_slices_have_area_one_minus_z_squared_over_two() {
 fn point_cube_is_the_square_despite_coincident_minors() {
     for (axis, v) in [(2usize, 0.0), (2, 0.3), (0, -0.2), (1, 0.45)] {
         let mut spec = SliceSpec::z(v);
-        spec.fixed = Some((axis, v));
+        spec.fixed = Some((cdpr_boundary::Axis::ALL[axis], v));
         let (r, s) = slice("point-cube", spec);
         assert_eq!(s.workspace.regions.len(), 1);
         assert!(
@@ -102,14 +102,14 @@ fn point_cube_is_the_square_despite_coincident_minors() {
         assert_residuals(&r, &s);
     }
     let mut spec = SliceSpec::z(0.6);
-    spec.fixed = Some((2, 0.6));
+    spec.fixed = Some((cdpr_boundary::Axis::Z, 0.6));
     let (_, s) = slice("point-cube", spec);
     assert!(s.workspace.area.abs() < 1e-12);
 }
 
 fn lp_agreement(name: &str, spec: SliceSpec, samples: usize) {
     let (r, s) = slice(name, spec.clone());
-    let rep = verify(&r, spec.orientation_deg, &s, samples, 42).unwrap();
+    let rep = verify(&r, &s, samples, 42).unwrap();
     assert!(
         rep.passed(),
         "{name}: {} disagreements, farthest {:e} m from the boundary (limit {:e})",
@@ -159,7 +159,7 @@ fn ipanema1_agrees_with_the_lp() {
 #[test]
 fn ipanema1_vertical_slice_agrees_with_the_lp() {
     let mut spec = SliceSpec::z(0.0);
-    spec.fixed = Some((1, 0.3));
+    spec.fixed = Some((cdpr_boundary::Axis::Y, 0.3));
     lp_agreement("ipanema1", spec, 2_000);
 }
 
@@ -210,7 +210,7 @@ fn closed_loops_strictly_inside_the_box_are_found() {
         assert_residuals(&r, &s);
     }
     let s = compute_slice(&r, &SliceSpec::z(-0.736)).unwrap();
-    let rep = verify(&r, [0.0; 3], &s, 3000, 5).unwrap();
+    let rep = verify(&r, &s, 3000, 5).unwrap();
     assert!(rep.passed());
 }
 
@@ -242,9 +242,9 @@ fn sub_robot_regions_agree_with_their_lp() {
                 };
                 let a_s = a.select_columns(&cols);
                 let lp = lp_closed(&a_s).unwrap();
-                let traced = cdpr_boundary::arrangement::regions_contain(&sr.regions.regions, p);
+                let traced = sr.regions.contains(p);
                 if lp != traced {
-                    let d = cdpr_boundary::arrangement::boundary_distance(&sr.regions.regions, p);
+                    let d = sr.regions.boundary_distance(p);
                     assert!(d <= 2.0 * s.tolerance, "{name} sub-robot {:?} at {p:?}: LP {lp}, traced {traced}, {d:e} m from its boundary", sr.cables);
                 }
             }

@@ -7,9 +7,9 @@
 //! under `tests/data/` as it is.
 
 use super::Rng;
-use cdpr_boundary::arrangement::regions_contain;
 use cdpr_boundary::{
-    closure_margin, lp_closed, sign_test, Frame, MinorSet, Robot, RobotKind, SliceResult, SliceSpec,
+    closure_margin, lp_closed, sign_test, Axis, Frame, MinorSet, Robot, RobotKind, SliceResult,
+    SliceSpec,
 };
 
 /// Closure margins below this are beyond what the LP can resolve reliably (its solver tolerance
@@ -37,7 +37,7 @@ impl Case {
     pub fn args(&self) -> String {
         let mut s = String::new();
         if let Some((a, v)) = self.spec.fixed {
-            s.push_str(&format!("--{} {v:?} ", ["x", "y", "z"][a]));
+            s.push_str(&format!("--{a} {v:?} "));
         }
         let o = self.spec.orientation_deg;
         match self.robot().kind {
@@ -264,7 +264,7 @@ pub fn degenerate_case(seed: u64, kind: usize, variant: usize) -> Case {
             mid + rng.range(-0.45, 0.45) * w
         };
         SliceSpec {
-            fixed: Some((axis, place(v))),
+            fixed: Some((Axis::ALL[axis], place(v))),
             ..SliceSpec::z(0.0)
         }
     } else {
@@ -286,7 +286,7 @@ pub fn degenerate_case(seed: u64, kind: usize, variant: usize) -> Case {
     if rng.next() < 0.3 {
         // A coarse or fine tolerance, as a fraction of the box diagonal.
         let diag: f64 = (0..dim)
-            .filter(|&k| spec.fixed.is_none_or(|(a, _)| a != k))
+            .filter(|&k| spec.fixed.is_none_or(|(a, _)| a.index() != k))
             .map(|k| ((hi[k] - lo[k]) * unit).powi(2))
             .sum::<f64>()
             .sqrt();
@@ -320,7 +320,7 @@ pub fn lp_disagreement(
             continue;
         };
         let lp = lp_closed(&a).expect("the LP solves");
-        let traced = regions_contain(&s.workspace.regions, p);
+        let traced = s.workspace.contains(p);
         if lp != traced {
             let d = s.boundary_distance(p);
             // Nearly shared anchors make regions whose closure needs tension ratios of 1e-9:
@@ -358,13 +358,14 @@ pub fn point_mass_area(robot: &Robot, s: &SliceResult) -> Option<f64> {
     let section: Vec<[f64; 2]> = match (robot.kind, s.fixed) {
         (RobotKind::PointPlanar, _) => pts.iter().map(|p| [p[0], p[1]]).collect(),
         (RobotKind::PointSpatial, Some((axis, v))) => {
+            let axis = axis.index();
             // A supporting plane meets only the closed hull's boundary: the open hull is empty.
             let below = pts.iter().any(|p| p[axis] < v);
             let above = pts.iter().any(|p| p[axis] > v);
             if !(below && above) {
                 return Some(0.0);
             }
-            let free = s.axes;
+            let free = s.axes.map(|a| a.index());
             let mut out = Vec::new();
             for i in 0..pts.len() {
                 for j in i..pts.len() {

@@ -3,9 +3,9 @@
 
 pub mod degenerate;
 
-use cdpr_boundary::minors::det_columns;
-use cdpr_boundary::verify::SplitMix64;
+use cdpr_boundary::SplitMix64;
 use cdpr_boundary::{Frame, Robot, SliceResult};
+use nalgebra::DMatrix;
 
 /// Reproducible random numbers for random robots: the library's SplitMix64, seeded directly.
 pub struct Rng(pub u64);
@@ -124,7 +124,9 @@ pub fn direct_residual(robot: &Robot, s: &SliceResult, cols: &[usize], p: [f64; 
             })
             .product();
         hadamard = hadamard.max(h);
-        det_columns(&a, n, cols)
+        DMatrix::from_column_slice(n, a.len() / n, &a)
+            .select_columns(cols)
+            .determinant()
     };
     let h = 1e-4 * s.diagonal();
     let v = det(p);
@@ -221,7 +223,6 @@ pub fn assert_sub_robots_agree(
     points: usize,
     seed: u64,
 ) {
-    use cdpr_boundary::arrangement::{boundary_distance, regions_contain};
     use cdpr_boundary::{lp_closed, structure_matrix, Pose};
     let mut rng = Rng(seed);
     for sr in &s.sub_robots {
@@ -239,8 +240,8 @@ pub fn assert_sub_robots_agree(
                 continue;
             };
             let lp = lp_closed(&a.select_columns(&cols)).unwrap();
-            if lp != regions_contain(&sr.regions.regions, p) {
-                let d = boundary_distance(&sr.regions.regions, p);
+            if lp != sr.regions.contains(p) {
+                let d = sr.regions.boundary_distance(p);
                 assert!(
                     d <= 2.0 * s.tolerance,
                     "{}: sub-robot {:?} at {p:?}: LP {lp}, {d:e} m from its boundary",

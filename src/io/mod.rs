@@ -4,10 +4,10 @@
 //! Every writer takes `impl Write` and is deterministic: the same result gives the same bytes
 //! (the JSON's `stats.elapsed_ms` is the one measured field; [`JsonOptions::timing`] turns it off).
 
-use crate::arrangement::{Arc, ArcLabel, Region, Regions};
 use crate::closure::PoseReport;
-use crate::peers::SampledSlice;
-use crate::slice::{orientation_label, plane_label, SliceResult, AXIS_NAMES};
+use crate::sampled::SampledSlice;
+use crate::slice::arrangement::{Arc, ArcLabel, Region, Regions};
+use crate::slice::{orientation_label, plane_label, Axis, SliceResult};
 use serde::Serialize;
 use std::collections::BTreeMap;
 use std::io::{self, Write};
@@ -174,13 +174,13 @@ struct SliceJson<'a> {
 
 /// The `plane` object and the `bounds` map shared by every slice file.
 fn plane_json(
-    axes: [usize; 2],
-    fixed: Option<(usize, f64)>,
+    axes: [Axis; 2],
+    fixed: Option<(Axis, f64)>,
     orientation_deg: &[f64],
     b: [[f64; 2]; 2],
 ) -> (PlaneJson, BTreeMap<&'static str, [f64; 2]>) {
-    let names = [AXIS_NAMES[axes[0]], AXIS_NAMES[axes[1]]];
-    let fixed = fixed.map(|(a, v)| (AXIS_NAMES[a], v)).into_iter().collect();
+    let names = [axes[0].name(), axes[1].name()];
+    let fixed = fixed.map(|(a, v)| (a.name(), v)).into_iter().collect();
     let bounds = [(names[0], b[0]), (names[1], b[1])].into_iter().collect();
     (
         PlaneJson {
@@ -488,7 +488,7 @@ fn axes(pn: &Panel, names: [&str; 2]) -> Group {
 /// points, (b) the union filled with its boundary and active intersection points (or, with
 /// `count`, every face coloured by how many sub-robots contain it).
 pub fn write_slice_svg(s: &SliceResult, mut w: impl Write, opts: SvgOptions) -> io::Result<()> {
-    let names = [AXIS_NAMES[s.axes[0]], AXIS_NAMES[s.axes[1]]];
+    let names = [s.axes[0].name(), s.axes[1].name()];
     let span = [
         s.bounds[0][1] - s.bounds[0][0],
         s.bounds[1][1] - s.bounds[1][0],
@@ -580,13 +580,13 @@ pub fn write_slice_svg(s: &SliceResult, mut w: impl Write, opts: SvgOptions) -> 
     }
     // (b)
     if opts.count {
-        let max = s.faces.iter().map(|f| f.1).max().unwrap_or(0);
+        let max = s.faces.iter().map(|f| f.count).max().unwrap_or(0);
         let mut g = Group::new().set("stroke", "#999").set("stroke-width", 0.4);
-        for (arcs, c, _) in &s.faces {
+        for f in &s.faces {
             g = g.add(
                 SvgPath::new()
-                    .set("d", loop_d(&pb, arcs))
-                    .set("fill", count_colour(*c, max)),
+                    .set("d", loop_d(&pb, &f.boundary))
+                    .set("fill", count_colour(f.count, max)),
             );
         }
         doc = doc.add(g);
@@ -829,7 +829,7 @@ pub fn write_sampled_json(s: &SampledSlice, mut w: impl Write, timing: bool) -> 
 /// Writes a grid or ray slice as SVG: the inside runs filled (rows of grid cells, or ray
 /// intervals), the sampled boundary on top, with the same axes and title as a traced slice.
 pub fn write_sampled_svg(s: &SampledSlice, mut w: impl Write) -> io::Result<()> {
-    let names = [AXIS_NAMES[s.axes[0]], AXIS_NAMES[s.axes[1]]];
+    let names = [s.axes[0].name(), s.axes[1].name()];
     let span = [
         s.bounds[0][1] - s.bounds[0][0],
         s.bounds[1][1] - s.bounds[1][0],

@@ -21,8 +21,14 @@
 //! branches closer to each other than the tolerance may be traced as one; isolated real points
 //! (zero-dimensional components) are not reported, as they bound no region.
 
-use crate::minors::norm2;
-use crate::minors::Poly2;
+use crate::poly::{
+    critical_point, curve_distance, find_node, norm2, project, real_roots_in, seg_point_distance,
+    Jet, Poly2,
+};
+use crate::tolerance::*;
+
+/// Newton iterations allowed per corrector step.
+const NEWTON_ITERS: usize = 12;
 
 /// Errors raised while tracing.
 #[derive(Debug, thiserror::Error)]
@@ -41,57 +47,6 @@ impl TraceError {
         crate::error::ErrorClass::BadInput
     }
 }
-
-/// An emitted vertex is accepted when its first-order distance to the curve, `|F|/|∇F|`, is at
-/// most this (normalized units, where the box spans about 2): Newton converges to about 1e-15,
-/// so this leaves room for rounding near nearly singular points.
-pub const ON_CURVE: f64 = 1e-12;
-
-/// A step is refused when the tangent turns by more than acos(0.8) ≈ 37°: a sign that the corrector
-/// landed on another branch or the step straddles a singular point.
-pub const MAX_TURN_COS: f64 = 0.8;
-
-/// A critical point where |F| (normalized to unit largest coefficient) is at most this is a node:
-/// F vanishes there to rounding. A larger value is a saddle near the curve, where the two
-/// branches of a hyperbola pass without crossing, and the tracer must follow the turn.
-pub const NODE_VALUE: f64 = 1e-13;
-
-/// A point whose gradient is below this fraction of the branch's recent gradient is near a
-/// singular point (a node or a cusp).
-pub const NEAR_SINGULAR: f64 = 0.05;
-
-/// Per-step decay of the branch's reference gradient, so that slow legitimate changes of |∇F|
-/// along a long branch never look singular.
-const GRAD_DECAY: f64 = 0.8;
-
-/// Turn (radians) and corrector move (fraction of the step) allowed beyond what the curvature
-/// explains: rounding and the change of curvature along one step.
-pub const TURN_SLACK: f64 = 0.05;
-
-/// Largest step, as a fraction of the box's larger side: keeps straight and gently curved branches
-/// finely enough sampled for drawing and for finding intersections by segment tests.
-pub const MAX_STEP_FRACTION: f64 = 1.0 / 32.0;
-
-/// Smallest step, normalized units, before the tracer tries to step over a singular point.
-pub const MIN_STEP: f64 = 1e-9;
-
-/// A polynomial normalized to unit largest coefficient whose restriction to a box edge has all
-/// coefficients below this contains the edge (rounding leaves about 1e-16).
-pub const EDGE_ZERO: f64 = 1e-13;
-
-/// A point this close (normalized) to a box edge is on it: rounding of exact edge crossings.
-pub const BOUNDARY_EPS: f64 = 1e-13;
-
-/// Seeds where |∇F| (F normalized to unit largest coefficient) is below this are singular
-/// points or lie on a repeated factor; a repeated factor never changes the minor's sign, so it
-/// bounds nothing, and crossings are traced from regular seeds.
-pub const SINGULAR_GRAD: f64 = 1e-9;
-
-/// Chord parameters below this are the chord's own start: an edge seed leaving inward, not an exit.
-const EXIT_T_MIN: f64 = 1e-9;
-
-/// Newton iterations allowed per projection.
-const NEWTON_ITERS: usize = 12;
 
 /// Default vertex limit per branch.
 pub const MAX_POINTS: usize = 2_000_000;
@@ -150,152 +105,6 @@ pub struct TraceOptions {
     pub max_points: usize,
 }
 
-/// Real roots of `Σ c[k] x^k` in `[a, b]`, sorted, double roots included (as the critical point
-/// where |p| is within rounding of zero). Identically zero polynomials give no roots.
-pub fn real_roots_in(c: &[f64], a: f64, b: f64) -> Vec<f64> {
-    let scale = c.iter().fold(0.0f64, |m, x| m.max(x.abs()));
-    if scale == 0.0 {
-        return Vec::new();
-    }
-    let mut deg = c.len() - 1;
-    while deg > 0 && c[deg].abs() <= 1e-14 * scale {
-        deg -= 1;
-    }
-    let c = &c[..=deg];
-    let eval = |x: f64| c.iter().rev().fold(0.0, |acc, &k| acc * x + k);
-    let bound = |x: f64| c.iter().rev().fold(0.0, |acc, &k| acc * x.abs() + k.abs());
-    if deg == 0 {
-        return Vec::new();
-    }
-    if deg == 1 {
-        let r = -c[0] / c[1];
-        if (a..=b).contains(&r) {
-            return vec![r];
-        }
-        // A root just outside by rounding (a line through a box corner): the end it rounds to.
-        return [a, b]
-            .into_iter()
-            .filter(|&x| eval(x).abs() <= 64.0 * f64::EPSILON * bound(x))
-            .take(1)
-            .collect();
-    }
-    let dc: Vec<f64> = (1..=deg).map(|k| k as f64 * c[k]).collect();
-    let crit = real_roots_in(&dc, a, b);
-    let mut pts = Vec::with_capacity(crit.len() + 2);
-    pts.push(a);
-    pts.extend(crit.iter().copied().filter(|&x| x > a && x < b));
-    pts.push(b);
-    let mut roots = Vec::new();
-    for w in pts.windows(2) {
-        let (x0, x1) = (w[0], w[1]);
-        let (f0, f1) = (eval(x0), eval(x1));
-        if f0 == 0.0 {
-            roots.push(x0);
-        } else if f0 * f1 < 0.0 {
-            let mut conv = Converge;
-            if let Ok(r) = roots::find_root_brent(x0, x1, eval, &mut conv) {
-                roots.push(r);
-            }
-        }
-    }
-    // Roots at the interval's ends (box corners) within rounding: a sign test cannot see them.
-    for x in [a, b] {
-        if eval(x).abs() <= 64.0 * f64::EPSILON * bound(x) {
-            roots.push(x);
-        }
-    }
-    // Double roots: critical points where the value is within rounding of zero.
-    for &x in &crit {
-        if eval(x).abs() <= 64.0 * f64::EPSILON * bound(x) {
-            roots.push(x);
-        }
-    }
-    roots.sort_by(f64::total_cmp);
-    roots.dedup_by(|p, q| (*p - *q).abs() <= 1e-14 * (1.0 + q.abs()));
-    roots
-}
-
-struct Converge;
-
-impl roots::Convergency<f64> for Converge {
-    fn is_root_found(&mut self, y: f64) -> bool {
-        y == 0.0
-    }
-    fn is_converged(&mut self, x1: f64, x2: f64) -> bool {
-        (x1 - x2).abs() <= 2.0 * f64::EPSILON * x1.abs().max(x2.abs()) + f64::MIN_POSITIVE
-    }
-    fn is_iteration_limit_reached(&mut self, iter: usize) -> bool {
-        iter >= 200
-    }
-}
-
-/// Whether `y` lies on `F = 0` as closely as double precision can say: `|F|/|∇F| ≤`
-/// [`ON_CURVE`], or `|F|` within the rounding of evaluating F there (where the gradient is so
-/// small, next to a singular point, that no point is closer in the first-order sense).
-#[inline]
-pub fn on_curve(p: &Poly2, y: [f64; 2]) -> bool {
-    let (f, fu, fv) = p.grad(y[0], y[1]);
-    let g = norm2(fu, fv);
-    (g > 0.0 && f.abs() / g <= ON_CURVE) || f.abs() <= ROUNDING * p.eval_bound(y[0], y[1])
-}
-
-/// Rounding of evaluating a cubic, in units of ε times the sum of its terms' magnitudes.
-pub const ROUNDING: f64 = 16.0 * f64::EPSILON;
-
-/// Projects `x` onto `F = 0` by Newton's method along the gradient. `None` if it does not
-/// converge or lands farther than `reach` away.
-#[inline]
-pub fn project(p: &Poly2, x: [f64; 2], reach: f64) -> Option<[f64; 2]> {
-    let mut y = x;
-    for _ in 0..NEWTON_ITERS {
-        let (f, fu, fv) = p.grad(y[0], y[1]);
-        let g2 = fu * fu + fv * fv;
-        if !(g2 > 0.0) || !f.is_finite() {
-            return None;
-        }
-        let k = f / g2;
-        let d = [k * fu, k * fv];
-        y = [y[0] - d[0], y[1] - d[1]];
-        if d[0].abs().max(d[1].abs()) <= 1e-16 * (1.0 + y[0].abs() + y[1].abs())
-            || (f.abs() / g2.sqrt()) <= 1e-17
-        {
-            break;
-        }
-    }
-    let dist = ((y[0] - x[0]).powi(2) + (y[1] - x[1]).powi(2)).sqrt();
-    (on_curve(p, y) && dist <= reach).then_some(y)
-}
-
-/// A node (self-crossing) of `F = 0` near `x`: Newton's method on `∇F = 0`, accepted where the
-/// Hessian has full rank (not a repeated factor), F vanishes to rounding (F normalized to unit
-/// largest coefficient) and the point stays within `reach`.
-pub fn find_node(f: &Poly2, x: [f64; 2], reach: f64) -> Option<[f64; 2]> {
-    critical_point(f, x, reach).filter(|y| f.eval(y[0], y[1]).abs() <= NODE_VALUE)
-}
-
-/// A nondegenerate critical point of F (∇F = 0, Hessian of full rank) within `reach` of `x`, by
-/// Newton's method on ∇F.
-pub fn critical_point(f: &Poly2, x: [f64; 2], reach: f64) -> Option<[f64; 2]> {
-    let mut y = x;
-    for _ in 0..30 {
-        let j = f.jet(y[0], y[1]);
-        let det = j.fuu * j.fvv - j.fuv * j.fuv;
-        if !(det.abs() > 1e-10 * (j.fuu.abs() + j.fvv.abs() + j.fuv.abs()).powi(2)) {
-            return None;
-        }
-        let du = (j.fu * j.fvv - j.fv * j.fuv) / det;
-        let dv = (j.fuu * j.fv - j.fuv * j.fu) / det;
-        y = [y[0] - du, y[1] - dv];
-        if !(y[0].is_finite() && y[1].is_finite()) || norm2(y[0] - x[0], y[1] - x[1]) > reach {
-            return None;
-        }
-        if du.abs().max(dv.abs()) <= 1e-16 * (1.0 + y[0].abs().max(y[1].abs())) {
-            break;
-        }
-    }
-    Some(y)
-}
-
 /// Whether the chord `x → y` jumps between the two branches of the curve that pass a saddle
 /// point of F near the chord without crossing (|F| at the saddle above rounding). Near the saddle
 /// `c` the curve is the hyperbola `λ₁a² + λ₂b² = -2F(c)` in the Hessian's eigen-coordinates, and
@@ -332,7 +141,7 @@ pub fn crosses_saddle_gap(p: &Poly2, x: [f64; 2], y: [f64; 2], h: f64) -> bool {
 
 /// The curvature vector of the level curve through a point: `-(num/|∇F|⁴) ∇F`, pointing to the
 /// centre of curvature (zero where the gradient vanishes).
-fn curvature_vector(j: &crate::minors::Jet) -> [f64; 2] {
+fn curvature_vector(j: &Jet) -> [f64; 2] {
     let g2 = j.fu * j.fu + j.fv * j.fv;
     if !(g2 > 0.0) {
         return [0.0, 0.0];
@@ -345,36 +154,10 @@ fn curvature_vector(j: &crate::minors::Jet) -> [f64; 2] {
     [k * j.fu, k * j.fv]
 }
 
-/// Distance from the curve estimated to first order.
-#[inline]
-pub fn curve_distance(p: &Poly2, x: [f64; 2]) -> f64 {
-    let (f, fu, fv) = p.grad(x[0], x[1]);
-    let g = norm2(fu, fv);
-    if g > 0.0 {
-        f.abs() / g
-    } else if f == 0.0 {
-        0.0
-    } else {
-        f64::INFINITY
-    }
-}
-
 fn unit_tangent(p: &Poly2, x: [f64; 2]) -> Option<[f64; 2]> {
     let (_, fu, fv) = p.grad(x[0], x[1]);
     let g = norm2(fu, fv);
     (g > 0.0).then(|| [-fv / g, fu / g])
-}
-
-/// Distance from `p` to the segment `a b`.
-pub fn seg_point_distance(a: [f64; 2], b: [f64; 2], p: [f64; 2]) -> f64 {
-    let d = [b[0] - a[0], b[1] - a[1]];
-    let l2 = d[0] * d[0] + d[1] * d[1];
-    let t = if l2 > 0.0 {
-        (((p[0] - a[0]) * d[0] + (p[1] - a[1]) * d[1]) / l2).clamp(0.0, 1.0)
-    } else {
-        0.0
-    };
-    ((a[0] + t * d[0] - p[0]).powi(2) + (a[1] + t * d[1] - p[1]).powi(2)).sqrt()
 }
 
 /// How a single continuation run ended.
@@ -836,14 +619,10 @@ fn edge_seeds(p: &Poly2, rect: &Rect) -> Vec<([f64; 2], [f64; 2])> {
     out
 }
 
-/// Traces every branch of `F = 0` in `rect` (normalized coordinates).
-pub fn trace_curve(p: &Poly2, rect: &Rect, opts: &TraceOptions) -> Result<Vec<Branch>, TraceError> {
-    trace_curve_counted(p, rect, opts).map(|(b, _)| b)
-}
-
-/// [`trace_curve`], also returning how many continuation runs stopped before reaching the box
-/// boundary, a singular point or their start (zero on a clean run).
-pub fn trace_curve_counted(
+/// Traces every branch of `F = 0` in `rect` (normalized coordinates), and counts the
+/// continuation runs that stopped before reaching the box boundary, a singular point or their
+/// start (zero on a clean run).
+pub fn trace_curve(
     p: &Poly2,
     rect: &Rect,
     opts: &TraceOptions,
@@ -990,7 +769,7 @@ mod tests {
             lo: [-1.0, -2.0 / 3.0],
             hi: [1.0, 2.0 / 3.0],
         };
-        let br = trace_curve(&p, &rect, &opts()).unwrap();
+        let br = trace_curve(&p, &rect, &opts()).unwrap().0;
         assert_eq!(br.len(), 1);
     }
 
@@ -1012,7 +791,7 @@ mod tests {
                 0.0,
             ],
         };
-        let br = trace_curve(&p, &unit_rect(), &opts()).unwrap();
+        let br = trace_curve(&p, &unit_rect(), &opts()).unwrap().0;
         assert_eq!(br.len(), 1);
         assert!(br[0].closed);
         let len: f64 = br[0]
@@ -1032,7 +811,7 @@ mod tests {
         let p = Poly2 {
             c: [0.0, 0.0, 0.0, 0.5, 0.0, -1.0, 1.0, 0.0, 0.0, 0.0],
         };
-        let br = trace_curve(&p, &unit_rect(), &opts()).unwrap();
+        let br = trace_curve(&p, &unit_rect(), &opts()).unwrap().0;
         // One branch from the edge, through the node, around the loop, through the node, out.
         let pts: usize = br.iter().map(|b| b.points.len()).sum();
         assert!(!br.is_empty() && pts > 50);
@@ -1055,7 +834,7 @@ mod tests {
         let p = Poly2 {
             c: [-0.5, 0.0, 0.0, 1.0, 0.0, 1.0, 0.0, 0.0, 0.0, 0.0],
         };
-        let br = trace_curve(&p, &unit_rect(), &opts()).unwrap();
+        let br = trace_curve(&p, &unit_rect(), &opts()).unwrap().0;
         assert_eq!(br.len(), 1);
         let r = 0.5f64.sqrt();
         for w in br[0].points.windows(2) {

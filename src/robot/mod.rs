@@ -11,7 +11,6 @@
 
 use crate::error::ErrorClass;
 
-#[path = "caspr.rs"]
 pub mod caspr;
 use serde::{Deserialize, Serialize};
 use std::fmt;
@@ -668,13 +667,13 @@ pub const BUILTIN_NAMES: [&str; 7] = [
 /// The TOML text of a built-in robot (the same text as `examples/robots/<name>.toml`).
 pub fn builtin_toml(name: &str) -> Option<&'static str> {
     Some(match name {
-        "kntu8" => include_str!("../examples/robots/kntu8.toml"),
-        "ipanema1" => include_str!("../examples/robots/ipanema1.toml"),
-        "kntu-planar" => include_str!("../examples/robots/kntu-planar.toml"),
-        "point-triangle" => include_str!("../examples/robots/point-triangle.toml"),
-        "point-square" => include_str!("../examples/robots/point-square.toml"),
-        "point-tetra" => include_str!("../examples/robots/point-tetra.toml"),
-        "point-cube" => include_str!("../examples/robots/point-cube.toml"),
+        "kntu8" => include_str!("../../examples/robots/kntu8.toml"),
+        "ipanema1" => include_str!("../../examples/robots/ipanema1.toml"),
+        "kntu-planar" => include_str!("../../examples/robots/kntu-planar.toml"),
+        "point-triangle" => include_str!("../../examples/robots/point-triangle.toml"),
+        "point-square" => include_str!("../../examples/robots/point-square.toml"),
+        "point-tetra" => include_str!("../../examples/robots/point-tetra.toml"),
+        "point-cube" => include_str!("../../examples/robots/point-cube.toml"),
         _ => return None,
     })
 }

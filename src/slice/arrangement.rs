@@ -14,45 +14,12 @@
 //! are closed, outer loops counter-clockwise and holes clockwise. Not guaranteed: intersections
 //! closer together than the tolerance (near-tangencies) may be missed or merged.
 
-use crate::minors::norm2;
-use crate::minors::{sign_of, MinorSet, Poly2};
-use crate::trace::{
-    curve_distance, find_node, on_curve, project, seg_point_distance, Branch, Rect, BOUNDARY_EPS,
-    EDGE_ZERO, NODE_VALUE,
+use super::trace::{Branch, Rect};
+use crate::minors::MinorSet;
+use crate::poly::{
+    curve_distance, find_node, norm2, on_curve, project, seg_point_distance, sign_of, Poly2,
 };
-
-/// Two curves cross transversally when the sine of the angle between their gradients exceeds
-/// this; below it the pair's Newton system is too ill-conditioned to place the point exactly.
-pub const TRANSVERSAL: f64 = 1e-7;
-
-/// Two points closer than this (normalized units) are one vertex: far below the tolerance, and
-/// above the spread of the pairwise intersections at a multiple point where curves cross at small
-/// angles (there the pairwise points scatter along the common tangent by rounding/sin(angle),
-/// about 1e-9, while staying within 1e-15 of each curve across it).
-pub const MERGE_EPS: f64 = 1e-8;
-
-/// Vertices closer than this fraction of the tolerance are one vertex (with [`MERGE_EPS`] as
-/// the floor): see `assemble`.
-pub const MERGE_FRACTION: f64 = 0.05;
-
-/// A minor whose first-order distance to a point is below this (normalized) vanishes there.
-pub const ON_EPS: f64 = 1e-9;
-
-/// A minor with a branch on another minor's curve (a shared factor, or nearly coincident
-/// cables) counts as vanishing on an arc of that curve when it stays within this fraction of the
-/// tolerance of the whole arc: nearly coincident curves (cables whose anchors are 1e-9 apart)
-/// are one curve for classification, as the sliver between them is far below the tolerance and
-/// their signs there are rounding.
-pub const ALIAS_FRACTION: f64 = 1e-2;
-
-/// A vertex this close (normalized) to a side of the box lies on it: branch ends and crossings
-/// on a side are computed on it to rounding.
-pub const ON_BOX: f64 = 1e-12;
-
-/// A minor (normalized to unit largest coefficient) whose value at a box side's midpoint is at
-/// most this is taken to vanish on the side (its line is a factor left in by rounding): a
-/// hundredfold the rounding of evaluating a unit cubic on the unit box.
-pub const BOX_ROUNDING: f64 = 1e-13;
+use crate::tolerance::*;
 
 /// A side of the slice box, in the slice's free axes (first axis horizontal).
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Hash, PartialOrd, Ord)]
@@ -68,7 +35,7 @@ pub enum BoxSide {
 }
 
 impl BoxSide {
-    /// Counter-clockwise order, matching [`Rect::edges`].
+    /// Counter-clockwise order, matching the box edges (bottom, right, top, left).
     pub const CCW: [BoxSide; 4] = [BoxSide::YMin, BoxSide::XMax, BoxSide::YMax, BoxSide::XMin];
 
     /// `xmin`, `xmax`, `ymin` or `ymax`.
@@ -135,6 +102,18 @@ pub struct Regions {
     pub corners: Vec<([f64; 2], [usize; 2])>,
 }
 
+impl Regions {
+    /// Whether `p` lies inside an outer loop and in none of its holes (point in polygon).
+    pub fn contains(&self, p: [f64; 2]) -> bool {
+        regions_contain(&self.regions, p)
+    }
+
+    /// Distance from `p` to the nearest boundary polyline.
+    pub fn boundary_distance(&self, p: [f64; 2]) -> f64 {
+        boundary_distance(&self.regions, p)
+    }
+}
+
 /// What the arrangement could not do cleanly; all zero on a correct run.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
 pub struct Anomalies {
@@ -162,12 +141,22 @@ pub struct Arrangement {
     pub workspace: Regions,
     /// Per sub-robot, its region.
     pub sub_robots: Vec<Regions>,
-    /// Branches dropped because they coincide with a lower minor's: `(minor, branch, kept minor)`.
-    pub coincident: Vec<(usize, usize, usize)>,
     /// Faces of the arrangement (when asked for): outer loop, how many sub-robots contain the face,
     /// and the loop's area. Nested faces have smaller area, so painting in the given order
     /// (decreasing area) draws each face correctly.
-    pub faces: Vec<(Vec<Arc>, usize, f64)>,
+    pub faces: Vec<Face>,
+}
+
+/// A face of the arrangement of all minor curves and box sides: a region in which every minor
+/// keeps its sign, so every point of it lies in the same sub-robots' regions.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Face {
+    /// The face's outer loop, counter-clockwise.
+    pub boundary: Vec<Arc>,
+    /// How many sub-robots' regions contain the face.
+    pub count: usize,
+    /// The loop's area (square metres in a [`crate::SliceResult`]).
+    pub area: f64,
 }
 
 /// Which traced branches stand in the arrangement, and which minors share each kept curve.
@@ -1162,10 +1151,14 @@ pub fn build(
                         },
                     })
                     .collect();
-                faces.push((pts, count, area));
+                faces.push(Face {
+                    boundary: pts,
+                    count,
+                    area,
+                });
             }
         }
-        faces.sort_by(|a, b| b.2.total_cmp(&a.2));
+        faces.sort_by(|a, b| b.area.total_cmp(&a.area));
     }
     // Active intersections: corners of the union's boundary.
     for it in intersections.iter_mut() {
@@ -1179,7 +1172,6 @@ pub fn build(
         intersections,
         workspace,
         sub_robots: results,
-        coincident,
         faces,
         anomalies,
     }

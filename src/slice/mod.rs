@@ -18,16 +18,22 @@
 //! below the tolerance, two intersections closer than it, a sliver between a curve and a box side)
 //! may be simplified.
 
-use crate::arrangement::{self, Arc, ArcLabel, Region, Regions};
+pub mod arrangement;
+mod check;
+pub mod trace;
+
+pub use check::check_slice;
+
 use crate::error::ErrorClass;
 use crate::kinematics::{effective_orientation, Frame};
-use crate::minors::norm2;
-use crate::minors::{MinorSet, MinorsError, PlaneMap, Poly2, SlicePolys};
+use crate::minors::{MinorSet, MinorsError, PlaneMap, SlicePolys};
+use crate::poly::{curve_distance, norm2, Poly2};
 use crate::robot::{Robot, RobotKind};
-use crate::trace::{
-    curve_distance, trace_curve_counted, Branch, Rect, TraceError, TraceOptions, MAX_POINTS,
-};
+use crate::tolerance::*;
+pub use arrangement::Face;
+use arrangement::{Arc, ArcLabel, Region, Regions};
 use std::time::Instant;
+use trace::{trace_curve, Branch, Rect, TraceError, TraceOptions, MAX_POINTS};
 
 /// Errors raised while computing a slice.
 #[derive(Debug, thiserror::Error)]
@@ -49,6 +55,14 @@ pub enum SliceError {
         robot: String,
         /// Its kind.
         kind: RobotKind,
+    },
+    /// A [`SliceContext`] was asked for a slice at another orientation than its own.
+    #[error("the slice asks for orientation {requested:?} deg but the context was prepared at {context:?} deg")]
+    OrientationMismatch {
+        /// The context's orientation, as reported for the robot's kind.
+        context: Vec<f64>,
+        /// The requested one.
+        requested: Vec<f64>,
     },
     /// A number of the request is NaN or infinite.
     #[error("{what} {value} is not a finite number")]
@@ -194,43 +208,8 @@ pub enum Inconsistency {
     },
 }
 
-/// Default tolerance, as a fraction of the box diagonal: 1e-5 gives curves indistinguishable from
-/// exact at any printable size (1e-5 of a 20 cm figure is 2 µm) at about a millisecond a slice.
-pub const DEFAULT_TOLERANCE_FRACTION: f64 = 1e-5;
-
-/// Smallest tolerance accepted, as a fraction of the box diagonal: below it the polyline would
-/// need more vertices than double precision can place distinctly along a curve.
-pub const MIN_TOLERANCE_FRACTION: f64 = 1e-12;
-
 /// The most polyline vertices a slice may emit: beyond it the files would be gigabytes.
 pub const MAX_VERTICES: usize = 10_000_000;
-
-/// A minor counts as identically zero on the slice when all its coefficients are below this
-/// fraction of its Hadamard bound: rounding in the interpolation is about 1e-15 of that bound.
-pub const IDENTICALLY_ZERO: f64 = 1e-11;
-
-/// The analysis box is the request's box cut down to the bounding box of the effective anchors
-/// `a_i - R b_i`, enlarged on every side by this fraction of that bounding box's largest side.
-/// Every wrench-closed position lies in the open convex hull of those points, so nothing outside
-/// can be in the workspace; the margin keeps the workspace strictly inside the analysis box, away
-/// from its cut sides. Working in this box makes every relative threshold independent of how
-/// much larger than the robot the requested box is.
-pub const HULL_MARGIN: f64 = 1.0 / 8.0;
-
-/// The largest tolerance accepted, as a fraction of the box diagonal: a coarser polyline would
-/// no longer describe the boundary (at 1e-2 a 1 m box is drawn to 1.4 cm).
-pub const MAX_TOLERANCE_FRACTION: f64 = 1e-2;
-
-/// Curves are traced at no coarser than this fraction of the analysis box's diagonal, whatever
-/// the tolerance asked for: intersections are found by segment tests padded by the tolerance,
-/// and much coarser polylines would pass between nearby crossings. The result then still lies
-/// within the requested (larger) tolerance.
-pub const MAX_TRACE_FRACTION: f64 = 1e-3;
-
-/// A minor whose curve lies within this many tolerances of a box side along all of it has the
-/// side divided out (see [`strip_box_sides`]): the sliver between the curve and the side can
-/// neither be drawn nor be resolved reliably from the minors' signs.
-pub const SIDE_SNAP: f64 = 1e-3;
 
 /// A coordinate axis.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Hash, PartialOrd, Ord)]
@@ -244,13 +223,19 @@ pub enum Axis {
 }
 
 impl Axis {
-    /// The axis of index 0, 1 or 2 (anything larger is z).
-    pub fn from_index(i: usize) -> Axis {
-        match i {
-            0 => Axis::X,
-            1 => Axis::Y,
-            _ => Axis::Z,
-        }
+    /// All three, in index order.
+    pub const ALL: [Axis; 3] = [Axis::X, Axis::Y, Axis::Z];
+
+    /// The axis of index 0, 1 or 2; `None` for anything larger.
+    pub fn from_index(i: usize) -> Option<Axis> {
+        Axis::ALL.get(i).copied()
+    }
+
+    /// `x`, `y` or `z` as an axis (case-insensitive).
+    pub fn parse(s: &str) -> Option<Axis> {
+        Axis::ALL
+            .into_iter()
+            .find(|a| a.name().eq_ignore_ascii_case(s.trim()))
     }
 
     /// Its index: 0, 1 or 2.
@@ -276,8 +261,8 @@ pub const AXIS_NAMES: [&str; 3] = ["x", "y", "z"];
 /// What to slice.
 #[derive(Debug, Clone, PartialEq)]
 pub struct SliceSpec {
-    /// The fixed axis (0 = x, 1 = y, 2 = z) and its value, metres; `None` for planar kinds.
-    pub fixed: Option<(usize, f64)>,
+    /// The fixed axis and its value, metres; `None` for planar kinds.
+    pub fixed: Option<(Axis, f64)>,
     /// Orientation in degrees `[a, b, g]` (planar kinds use g as phi).
     pub orientation_deg: [f64; 3],
     /// The box in the two free axes, `[min0, max0, min1, max1]`; default: the robot's bounds, else
@@ -293,7 +278,7 @@ impl SliceSpec {
     /// The horizontal slice `z = value` at zero orientation.
     pub fn z(value: f64) -> SliceSpec {
         SliceSpec {
-            fixed: Some((2, value)),
+            fixed: Some((Axis::Z, value)),
             orientation_deg: [0.0; 3],
             bounds: None,
             tolerance: None,
@@ -384,15 +369,15 @@ pub struct SliceResult {
     pub robot: String,
     /// Robot kind.
     pub kind: RobotKind,
-    /// The two free axes (indices into [`AXIS_NAMES`]).
-    pub axes: [usize; 2],
+    /// The two free axes, in drawing order.
+    pub axes: [Axis; 2],
     /// The fixed axis and value, for spatial kinds.
-    pub fixed: Option<(usize, f64)>,
+    pub fixed: Option<(Axis, f64)>,
     /// Orientation used, degrees: `[a, b, g]` spatial, `[phi]` planar, `[]` point kinds.
     pub orientation_deg: Vec<f64>,
     /// The box: `[[min0, max0], [min1, max1]]`.
     pub bounds: [[f64; 2]; 2],
-    /// The part of the box that was analysed (see [`analysis_bounds`]); `None` when the slice
+    /// The part of the box that was analysed (the box cut to the effective anchors' bounding box, enlarged by [`tolerance::HULL_MARGIN`](crate::tolerance::HULL_MARGIN)); `None` when the slice
     /// misses the effective anchors' hull and the workspace is empty without computation.
     pub analysis_bounds: Option<[[f64; 2]; 2]>,
     /// The tolerance, metres.
@@ -406,13 +391,13 @@ pub struct SliceResult {
     /// The union.
     pub workspace: Regions,
     /// The arrangement's faces with their sub-robot counts, largest first (if asked for).
-    pub faces: Vec<(Vec<Arc>, usize, f64)>,
+    pub faces: Vec<Face>,
     /// Counts and time.
     pub stats: SliceStats,
     /// Normalized ↔ world map.
-    pub map: PlaneMap,
+    pub(crate) map: PlaneMap,
     /// Minor polynomials in normalized coordinates (for checks).
-    pub polys: Vec<Poly2>,
+    pub(crate) polys: Vec<Poly2>,
     /// The minors and sub-robots.
     pub minor_set: MinorSet,
 }
@@ -436,7 +421,7 @@ impl SliceResult {
 
     /// First-order distance (metres) from a world point to minor `k`'s curve.
     pub fn minor_distance(&self, k: usize, p: [f64; 2]) -> f64 {
-        crate::trace::curve_distance(&self.polys[k], self.map.normalized(p)) * self.map.scale
+        curve_distance(&self.polys[k], self.map.normalized(p)) * self.map.scale
     }
 
     /// Length of the box diagonal, metres.
@@ -482,7 +467,7 @@ fn plane_of(robot: &Robot, spec: &SliceSpec) -> Result<([usize; 2], [[f64; 2]; 2
             return Err(SliceError::AxisNotAllowed {
                 robot: robot.name.clone(),
                 kind: robot.kind,
-                axis: Axis::from_index(a),
+                axis: a,
             })
         }
         (_, None) => {
@@ -499,9 +484,9 @@ fn plane_of(robot: &Robot, spec: &SliceSpec) -> Result<([usize; 2], [[f64; 2]; 2
                 });
             }
             match a {
-                0 => [1, 2],
-                1 => [0, 2],
-                _ => [0, 1],
+                Axis::X => [1, 2],
+                Axis::Y => [0, 2],
+                Axis::Z => [0, 1],
             }
         }
     };
@@ -517,7 +502,7 @@ fn plane_of(robot: &Robot, spec: &SliceSpec) -> Result<([usize; 2], [[f64; 2]; 2
     for (i, b) in bounds.iter().enumerate() {
         if !(b[0].is_finite() && b[1].is_finite() && b[1] > b[0]) {
             return Err(SliceError::EmptyBounds {
-                axis: Axis::from_index(axes[i]),
+                axis: Axis::ALL[axes[i]],
                 lo: b[0],
                 hi: b[1],
             });
@@ -729,7 +714,7 @@ fn empty_slice(
     SliceResult {
         robot: robot.name.clone(),
         kind: robot.kind,
-        axes: plane.axes,
+        axes: plane.axes.map(|a| Axis::ALL[a]),
         fixed: spec.fixed.filter(|_| robot.kind.dim() == 3),
         orientation_deg: reported_orientation(robot.kind, plane.orientation),
         bounds: plane.bounds,
@@ -750,8 +735,95 @@ fn empty_slice(
     }
 }
 
-/// Computes one slice.
+/// A robot prepared for slicing at one orientation: its rotated attachments and its minors and
+/// sub-robots, built once and reused by every [`SliceContext::slice`] (a stack of slices, a
+/// sweep over heights, a batch over many boxes).
+///
+/// ```
+/// use cdpr_boundary::{builtin, SliceContext, SliceSpec};
+///
+/// let robot = builtin("kntu8").unwrap();
+/// let ctx = SliceContext::new(&robot, [0.0; 3]).unwrap();
+/// let areas: Vec<f64> = [-0.1, -0.05, 0.0]
+///     .iter()
+///     .map(|&z| ctx.slice(&SliceSpec::z(z)).unwrap().workspace.area)
+///     .collect();
+/// assert!(areas.iter().all(|&a| a > 0.0));
+/// ```
+#[derive(Debug, Clone)]
+pub struct SliceContext {
+    robot: Robot,
+    orientation_deg: [f64; 3],
+    frame: Frame,
+    set: MinorSet,
+}
+
+impl SliceContext {
+    /// Prepares `robot` at `orientation_deg` (`[a, b, g]`, degrees; planar kinds use g as phi,
+    /// point kinds ignore it). Fails when an angle is not finite or the robot has more minors or
+    /// sub-robots than the limits allow.
+    pub fn new(robot: &Robot, orientation_deg: [f64; 3]) -> Result<SliceContext, SliceError> {
+        if let Some(v) = orientation_deg.iter().find(|v| !v.is_finite()) {
+            return Err(SliceError::NotFinite {
+                what: "orientation",
+                value: *v,
+            });
+        }
+        let orientation = effective_orientation(robot.kind, orientation_deg);
+        Ok(SliceContext {
+            robot: robot.clone(),
+            orientation_deg,
+            frame: Frame::new(robot, orientation),
+            set: MinorSet::new(robot.cable_count(), robot.dof())?,
+        })
+    }
+
+    /// The robot.
+    pub fn robot(&self) -> &Robot {
+        &self.robot
+    }
+
+    /// The orientation it was prepared at, degrees, as given.
+    pub fn orientation_deg(&self) -> [f64; 3] {
+        self.orientation_deg
+    }
+
+    /// Its minors and sub-robots.
+    pub fn minor_set(&self) -> &MinorSet {
+        &self.set
+    }
+
+    /// Computes one slice. `spec.orientation_deg` must be the context's orientation (after the
+    /// robot kind's reduction: a planar robot compares phi only, a point mass nothing), else the
+    /// error is [`SliceError::OrientationMismatch`].
+    pub fn slice(&self, spec: &SliceSpec) -> Result<SliceResult, SliceError> {
+        let kind = self.robot.kind;
+        let (want, have) = (
+            effective_orientation(kind, spec.orientation_deg),
+            effective_orientation(kind, self.orientation_deg),
+        );
+        if want != have && spec.orientation_deg.iter().all(|v| v.is_finite()) {
+            return Err(SliceError::OrientationMismatch {
+                context: reported_orientation(kind, have),
+                requested: reported_orientation(kind, want),
+            });
+        }
+        slice_prepared(&self.robot, &self.frame, self.set.clone(), spec)
+    }
+}
+
+/// Computes one slice of `robot` (see [`SliceContext`] to compute many at one orientation).
 pub fn compute_slice(robot: &Robot, spec: &SliceSpec) -> Result<SliceResult, SliceError> {
+    SliceContext::new(robot, spec.orientation_deg)?.slice(spec)
+}
+
+/// One slice with the frame and minors prepared.
+fn slice_prepared(
+    robot: &Robot,
+    frame: &Frame,
+    set: MinorSet,
+    spec: &SliceSpec,
+) -> Result<SliceResult, SliceError> {
     let t0 = Instant::now();
     let plane = slice_plane(robot, spec)?;
     let SlicePlane {
@@ -761,10 +833,8 @@ pub fn compute_slice(robot: &Robot, spec: &SliceSpec) -> Result<SliceResult, Sli
         ..
     } = plane;
     let diag = plane.diagonal();
-    let frame = Frame::new(robot, orientation);
-    let set = MinorSet::new(robot.cable_count(), robot.dof())?;
     let fixed_value = plane.map.fixed_value;
-    let work = analysis_bounds(&frame, axes, bounds, fixed_value);
+    let work = analysis_bounds(frame, axes, bounds, fixed_value);
     // The default tolerance is relative to the part of the box that can hold the workspace, so
     // that a box much larger than the robot does not coarsen its boundary.
     let work_diag = work.map_or(diag, |w| norm2(w[0][1] - w[0][0], w[1][1] - w[1][0]));
@@ -788,7 +858,7 @@ pub fn compute_slice(robot: &Robot, spec: &SliceSpec) -> Result<SliceResult, Sli
     };
     let (map, rect) = normalized_plane(axes, work, fixed_value);
     let scale = map.scale;
-    let sp = SlicePolys::new(&frame, &set, &map, robot.kind.minor_degree());
+    let sp = SlicePolys::new(frame, &set, &map, robot.kind.minor_degree());
     let opts = TraceOptions {
         tolerance: tol.min(MAX_TRACE_FRACTION * work_diag) / scale,
         max_points: MAX_POINTS,
@@ -796,7 +866,7 @@ pub fn compute_slice(robot: &Robot, spec: &SliceSpec) -> Result<SliceResult, Sli
     // Refuse before tracing when the tolerance asks for more vertices than MAX_VERTICES: a curve
     // with curvature radius about the box needs steps of sqrt(8·tol·size).
     let size = rect.size();
-    let step = (size * crate::trace::MAX_STEP_FRACTION).min((8.0 * opts.tolerance * size).sqrt());
+    let step = (size * MAX_STEP_FRACTION).min((8.0 * opts.tolerance * size).sqrt());
     let estimate = set.minors.len() as f64 * 2.0 * size / step;
     if estimate > MAX_VERTICES as f64 {
         return Err(SliceError::TooManyVertices {
@@ -823,7 +893,7 @@ pub fn compute_slice(robot: &Robot, spec: &SliceSpec) -> Result<SliceResult, Sli
         let branches = if zero {
             Vec::new()
         } else {
-            let (b, stuck) = trace_curve_counted(&p, &rect, &opts)?;
+            let (b, stuck) = trace_curve(&p, &rect, &opts)?;
             stuck_ends += stuck;
             b
         };
@@ -904,7 +974,7 @@ pub fn compute_slice(robot: &Robot, spec: &SliceSpec) -> Result<SliceResult, Sli
     let mut result = SliceResult {
         robot: robot.name.clone(),
         kind: robot.kind,
-        axes,
+        axes: axes.map(|a| Axis::ALL[a]),
         fixed: spec.fixed.filter(|_| robot.kind.dim() == 3),
         orientation_deg,
         bounds,
@@ -917,15 +987,17 @@ pub fn compute_slice(robot: &Robot, spec: &SliceSpec) -> Result<SliceResult, Sli
         faces: arr
             .faces
             .into_iter()
-            .map(|(arcs, c, a)| {
-                let arcs = arcs
+            .map(|f| Face {
+                boundary: f
+                    .boundary
                     .into_iter()
                     .map(|x| Arc {
                         label: x.label,
                         points: x.points.into_iter().map(|q| map.world2(q)).collect(),
                     })
-                    .collect();
-                (arcs, c, a * map.scale * map.scale)
+                    .collect(),
+                count: f.count,
+                area: f.area * map.scale * map.scale,
             })
             .collect(),
         stats,
@@ -933,282 +1005,15 @@ pub fn compute_slice(robot: &Robot, spec: &SliceSpec) -> Result<SliceResult, Sli
         polys,
         minor_set: set,
     };
-    check_slice(&result, &frame, opts.tolerance * scale)?;
+    check_slice(&result, frame, opts.tolerance * scale)?;
     result.stats.elapsed_ms = t0.elapsed().as_secs_f64() * 1e3;
     Ok(result)
 }
 
-/// Points of the sign-test sample in [`check_slice`]: a Halton sample that meets any lost or
-/// spurious region of about an eighth of the box, at about the cost of the minors'
-/// interpolation (each point is one sign test and one point-in-polygon).
-pub const CHECK_POINTS: usize = 8;
-
-/// Points of the sign-test sample when two cables nearly (not exactly) share an anchor or an
-/// attachment: such robots can have regions bounded by curves that nearly overlap.
-pub const CHECK_POINTS_NEARLY_SHARED: usize = 512;
-
-/// Points of the sign-test sample when some minor vanishes on the whole slice (three cables
-/// through one point, symmetric frames): the arrangement then has many coincident curves.
-pub const CHECK_POINTS_DEGENERATE: usize = 64;
-
-/// Sample points where some minor is below this fraction of its Hadamard bound are skipped: the
-/// direct determinant's sign is rounding there (about 1e-15 of the bound).
-pub const CHECK_SKIP: f64 = 1e-13;
-
-/// Every this-many interior vertex of a boundary arc is checked against its curve.
-pub const CHECK_INTERIOR_STRIDE: usize = 8;
-
-/// A boundary vertex farther than this from the curve it names (first-order distance, as a
-/// fraction of the analysis box's half side) is an error: a hundredfold the rounding seen at
-/// nearly singular points, far below any tolerance.
-pub const CHECK_ON_CURVE: f64 = 1e-8;
-
-/// The `i`-th point of the Halton sequence in base `b`, in [0, 1).
-fn halton(mut i: usize, b: usize) -> f64 {
-    let (mut f, mut r) = (1.0, 0.0);
-    while i > 0 {
-        f /= b as f64;
-        r += f * (i % b) as f64;
-        i /= b;
-    }
-    r
-}
-
-/// The loops of a set of regions as point lists.
-fn loops_of(regions: &Regions) -> Vec<Vec<[f64; 2]>> {
-    regions
-        .regions
-        .iter()
-        .flat_map(|r| std::iter::once(&r.outer).chain(r.holes.iter()))
-        .map(|lp| {
-            let mut pts: Vec<[f64; 2]> = Vec::new();
-            for a in lp {
-                for &q in &a.points {
-                    if pts.last() != Some(&q) {
-                        pts.push(q);
-                    }
-                }
-            }
-            pts
-        })
-        .collect()
-}
-
-/// Shoelace area and perimeter of closed point loops.
-fn polygon_area(loops: &[Vec<[f64; 2]>]) -> (f64, f64) {
-    let (mut area, mut perimeter) = (0.0, 0.0);
-    for lp in loops {
-        for i in 0..lp.len() {
-            let (a, b) = (lp[i], lp[(i + 1) % lp.len()]);
-            area += a[0] * b[1] - b[0] * a[1];
-            perimeter += norm2(b[0] - a[0], b[1] - a[1]);
-        }
-    }
-    (area / 2.0, perimeter)
-}
-
-/// A proper crossing of two segments of the loops (segments sharing an end point are allowed to
-/// touch there), found by a sweep over the segments sorted by their leftmost x.
-fn self_crossing(loops: &[Vec<[f64; 2]>]) -> Option<[f64; 2]> {
-    // (segment, its bounding box [x0, x1, y0, y1])
-    let mut segs: Vec<([f64; 2], [f64; 2], [f64; 4])> = Vec::new();
-    let mut size = f64::MIN_POSITIVE;
-    for lp in loops {
-        for i in 0..lp.len() {
-            let (a, b) = (lp[i], lp[(i + 1) % lp.len()]);
-            if a != b {
-                size = size.max(a[0].abs()).max(a[1].abs());
-                segs.push((
-                    a,
-                    b,
-                    [
-                        a[0].min(b[0]),
-                        a[0].max(b[0]),
-                        a[1].min(b[1]),
-                        a[1].max(b[1]),
-                    ],
-                ));
-            }
-        }
-    }
-    if segs.len() < 3 {
-        return None;
-    }
-    segs.sort_unstable_by(|p, q| p.2[0].total_cmp(&q.2[0]));
-    let eps = 1e-13 * size * size;
-    let orient = |a: [f64; 2], b: [f64; 2], c: [f64; 2]| {
-        (b[0] - a[0]) * (c[1] - a[1]) - (b[1] - a[1]) * (c[0] - a[0])
-    };
-    let opposite = |x: f64, y: f64| (x > eps && y < -eps) || (x < -eps && y > eps);
-    for (i, &(a, b, bx)) in segs.iter().enumerate() {
-        for &(c, d, cx) in &segs[i + 1..] {
-            if cx[0] > bx[1] {
-                break;
-            }
-            if cx[3] < bx[2] || cx[2] > bx[3] || a == c || a == d || b == c || b == d {
-                continue;
-            }
-            if opposite(orient(a, b, c), orient(a, b, d))
-                && opposite(orient(c, d, a), orient(c, d, b))
-            {
-                return Some(a);
-            }
-        }
-    }
-    None
-}
-
-/// Checks a computed slice against what must hold for any correct one, cheaply: every boundary
-/// vertex lies on the curve or box side it names; the workspace's loops do not cross and enclose
-/// the reported area (to the chords' curvature correction); the union is not smaller than any
-/// sub-robot; and the direct sign test (minors of the structure matrix, no arrangement) agrees
-/// with the regions at [`CHECK_POINTS`] points away from the boundary. `tol` is the tracing
-/// tolerance in metres.
-pub fn check_slice(r: &SliceResult, frame: &Frame, tol: f64) -> Result<(), Inconsistency> {
-    let map = &r.map;
-    let scale = map.scale;
-    let Some(work) = r.analysis_bounds else {
-        return Ok(());
-    };
-    let box_area = (work[0][1] - work[0][0]) * (work[1][1] - work[1][0]);
-    // Vertices on their curves.
-    let lo = map.normalized([work[0][0], work[1][0]]);
-    let hi = map.normalized([work[0][1], work[1][1]]);
-    for region in &r.workspace.regions {
-        for lp in std::iter::once(&region.outer).chain(region.holes.iter()) {
-            for arc in lp {
-                let last = arc.points.len().saturating_sub(1);
-                for (i, &w) in arc.points.iter().enumerate() {
-                    // Interior vertices come from Newton's method with the same test: a sample
-                    // of them suffices; the ends (merged crossings) are all checked.
-                    if i != 0 && i != last && i % CHECK_INTERIOR_STRIDE != 0 {
-                        continue;
-                    }
-                    let q = map.normalized(w);
-                    // An arc's end is a vertex shared with the next arc: crossings closer than
-                    // the merge distance are one vertex, which lies on every curve through it
-                    // to that distance.
-                    let allowed = if i == 0 || i == last {
-                        CHECK_ON_CURVE + crate::arrangement::MERGE_FRACTION * tol / scale
-                    } else {
-                        CHECK_ON_CURVE
-                    };
-                    let d = match arc.label {
-                        ArcLabel::Minor(k) => {
-                            let p = &r.polys[k];
-                            if p.eval(q[0], q[1]).abs() <= 1e-13 * p.max_coefficient() {
-                                0.0
-                            } else {
-                                curve_distance(p, q)
-                            }
-                        }
-                        ArcLabel::Box(side) => match side {
-                            crate::arrangement::BoxSide::XMin => (q[0] - lo[0]).abs(),
-                            crate::arrangement::BoxSide::XMax => (q[0] - hi[0]).abs(),
-                            crate::arrangement::BoxSide::YMin => (q[1] - lo[1]).abs(),
-                            crate::arrangement::BoxSide::YMax => (q[1] - hi[1]).abs(),
-                        },
-                    };
-                    if !(d <= allowed) {
-                        return Err(Inconsistency::OffCurve {
-                            point: w,
-                            distance: d * scale,
-                            label: label_text(&arc.label),
-                        });
-                    }
-                }
-            }
-        }
-    }
-    // Areas.
-    let loops = loops_of(&r.workspace);
-    let (poly_area, perimeter) = polygon_area(&loops);
-    let slack = perimeter * tol + 1e-12 * box_area;
-    if !((r.workspace.area - poly_area).abs() <= slack) {
-        return Err(Inconsistency::AreaMismatch {
-            reported: r.workspace.area,
-            loops: poly_area,
-        });
-    }
-    if let Some(point) = self_crossing(&loops) {
-        return Err(Inconsistency::SelfCrossing { point });
-    }
-    for sr in &r.sub_robots {
-        let (_, per) = polygon_area(&loops_of(&sr.regions));
-        if sr.regions.area > r.workspace.area + per * tol + 1e-12 * box_area {
-            return Err(Inconsistency::UnionSmallerThanPart {
-                cables: sr.cables.clone(),
-                part: sr.regions.area,
-                union: r.workspace.area,
-            });
-        }
-    }
-    // The direct sign test at points of a Halton sequence; many more where two cables nearly
-    // share an anchor or attachment, whose minors nearly factor and whose curves nearly overlap.
-    let set = &r.minor_set;
-    let count = if crate::minors::nearly_shared(frame) {
-        CHECK_POINTS_NEARLY_SHARED
-    } else if r.minors.iter().any(|m| m.identically_zero) {
-        CHECK_POINTS_DEGENERATE
-    } else {
-        CHECK_POINTS
-    };
-    // The sign test on the scaled structure matrix (positive column factors change no sign),
-    // with its buffers kept across points.
-    let (n, m) = (set.n, set.m);
-    let mut a = vec![0.0; n * m];
-    let mut norms = vec![0.0; m];
-    let mut values = Vec::with_capacity(set.minors.len());
-    for i in 1..=count {
-        let w = [
-            work[0][0] + (work[0][1] - work[0][0]) * halton(i, 2),
-            work[1][0] + (work[1][1] - work[1][0]) * halton(i, 3),
-        ];
-        let shortest = frame.scaled_matrix_into(&r.position(w), &mut a);
-        if !(shortest > 0.0) {
-            continue; // a cable of zero length
-        }
-        for (c, nrm) in a.chunks_exact(n).zip(norms.iter_mut()) {
-            *nrm = c.iter().map(|x| x * x).sum::<f64>().sqrt();
-        }
-        set.evaluate(&a, &mut values);
-        // Minors that vanish on the whole slice are zeros, not curves to keep away from.
-        for (v, m) in values.iter_mut().zip(&r.minors) {
-            if m.identically_zero {
-                *v = 0.0;
-            }
-        }
-        let near_curve = set
-            .minors
-            .iter()
-            .zip(&values)
-            .zip(&r.minors)
-            .any(|((cols, v), m)| {
-                !m.identically_zero
-                    && v.abs() < CHECK_SKIP * cols.iter().map(|&c| norms[c]).product::<f64>()
-            });
-        if near_curve {
-            continue; // within rounding of a curve
-        }
-        let closed = set.closing_sub_robot(&values).is_some();
-        if closed != r.contains(w) {
-            let distance = r.boundary_distance(w);
-            if distance > 2.0 * tol {
-                return Err(Inconsistency::SignTest {
-                    point: w,
-                    closed,
-                    distance,
-                });
-            }
-        }
-    }
-    Ok(())
-}
-
 /// The slice plane in words: `slice z = -0.05 m`, or `planar` for the robots without a fixed axis.
-pub fn plane_label(fixed: Option<(usize, f64)>, planar: &str) -> String {
+pub fn plane_label(fixed: Option<(Axis, f64)>, planar: &str) -> String {
     match fixed {
-        Some((a, v)) => format!("slice {} = {v} m", AXIS_NAMES[a]),
+        Some((a, v)) => format!("slice {a} = {v} m"),
         None => planar.to_string(),
     }
 }

@@ -12,13 +12,13 @@
 
 use crate::closure::lp_closed;
 use crate::kinematics::Frame;
-use crate::minors::{MinorSet, Poly2, SlicePolys};
+use crate::minors::{MinorSet, SlicePolys};
+use crate::poly::{real_roots_in, Poly2};
 use crate::robot::{Robot, RobotKind};
 use crate::slice::{
-    reported_orientation, slice_plane, SliceError, SlicePlane, SliceResult, SliceSpec,
-    IDENTICALLY_ZERO,
+    reported_orientation, slice_plane, Axis, SliceError, SlicePlane, SliceResult, SliceSpec,
 };
-use crate::trace::real_roots_in;
+use crate::tolerance::IDENTICALLY_ZERO;
 use std::time::Instant;
 
 /// The largest grid accepted, points per side: 1000×1000 closure LPs take about a minute (about
@@ -40,9 +40,9 @@ pub struct SampledSlice {
     /// Robot kind.
     pub kind: RobotKind,
     /// Free axes.
-    pub axes: [usize; 2],
+    pub axes: [Axis; 2],
     /// Fixed axis and value, spatial kinds.
-    pub fixed: Option<(usize, f64)>,
+    pub fixed: Option<(Axis, f64)>,
     /// Orientation as reported.
     pub orientation_deg: Vec<f64>,
     /// Box in the free axes.
@@ -76,7 +76,7 @@ fn header(
         resolution: n,
         robot: robot.name.clone(),
         kind: robot.kind,
-        axes: plane.axes,
+        axes: plane.axes.map(|a| Axis::ALL[a]),
         fixed: spec.fixed.filter(|_| robot.kind.dim() == 3),
         orientation_deg: reported_orientation(robot.kind, plane.orientation),
         bounds: plane.bounds,
@@ -366,7 +366,7 @@ pub fn boundary_error(sampled: &SampledSlice, traced: &SliceResult) -> f64 {
     for r in &traced.workspace.regions {
         for lp in std::iter::once(&r.outer).chain(r.holes.iter()) {
             for a in lp {
-                if !matches!(a.label, crate::arrangement::ArcLabel::Minor(_)) {
+                if !matches!(a.label, crate::slice::arrangement::ArcLabel::Minor(_)) {
                     continue;
                 }
                 for q in a.points.iter().filter(|q| away(q)) {

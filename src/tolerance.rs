@@ -1,0 +1,170 @@
+//! Every numerical tolerance of the crate, in one place, each with the reason for its value.
+//!
+//! Units: "normalized" means the slice's coordinates, in which the analysed box is centred at
+//! the origin with its larger half-side 1 (so it spans about 2); polynomials are compared after
+//! scaling to unit largest coefficient unless a constant says otherwise. The tolerance a user
+//! passes (metres) is separate: it bounds the distance between a traced polyline and its curve
+//! (checked at each chord's midpoint after the step, except when the step is already at
+//! [`MIN_STEP`], where a singular point is being crossed) and sets the vertex-merge radius.
+
+// ---- Polynomials and Newton's method (normalized units: the slice box spans about 2) ----
+
+/// An emitted vertex is accepted when its first-order distance to the curve, `|F|/|∇F|`, is at
+/// most this (normalized units, where the box spans about 2): Newton converges to about 1e-15,
+/// so this leaves room for rounding near nearly singular points.
+pub const ON_CURVE: f64 = 1e-12;
+
+/// A critical point where |F| (normalized to unit largest coefficient) is at most this is a node:
+/// F vanishes there to rounding. A larger value is a saddle near the curve, where the two
+/// branches of a hyperbola pass without crossing, and the tracer must follow the turn.
+pub const NODE_VALUE: f64 = 1e-13;
+
+/// Rounding of evaluating a cubic, in units of ε times the sum of its terms' magnitudes.
+pub const ROUNDING: f64 = 16.0 * f64::EPSILON;
+
+// ---- Tracing one curve (normalized units) ----
+
+/// A step is refused when the tangent turns by more than acos(0.8) ≈ 37°: a sign that the corrector
+/// landed on another branch or the step straddles a singular point.
+pub const MAX_TURN_COS: f64 = 0.8;
+
+/// A point whose gradient is below this fraction of the branch's recent gradient is near a
+/// singular point (a node or a cusp).
+pub const NEAR_SINGULAR: f64 = 0.05;
+
+/// Per-step decay of the branch's reference gradient, so that slow legitimate changes of |∇F|
+/// along a long branch never look singular.
+pub const GRAD_DECAY: f64 = 0.8;
+
+/// Turn (radians) and corrector move (fraction of the step) allowed beyond what the curvature
+/// explains: rounding and the change of curvature along one step.
+pub const TURN_SLACK: f64 = 0.05;
+
+/// Largest step, as a fraction of the box's larger side: keeps straight and gently curved branches
+/// finely enough sampled for drawing and for finding intersections by segment tests.
+pub const MAX_STEP_FRACTION: f64 = 1.0 / 32.0;
+
+/// Smallest step, normalized units, before the tracer tries to step over a singular point.
+pub const MIN_STEP: f64 = 1e-9;
+
+/// A polynomial normalized to unit largest coefficient whose restriction to a box edge has all
+/// coefficients below this contains the edge (rounding leaves about 1e-16).
+pub const EDGE_ZERO: f64 = 1e-13;
+
+/// A point this close (normalized) to a box edge is on it: rounding of exact edge crossings.
+pub const BOUNDARY_EPS: f64 = 1e-13;
+
+/// Seeds where |∇F| (F normalized to unit largest coefficient) is below this are singular
+/// points or lie on a repeated factor; a repeated factor never changes the minor's sign, so it
+/// bounds nothing, and crossings are traced from regular seeds.
+pub const SINGULAR_GRAD: f64 = 1e-9;
+
+/// Chord parameters below this are the chord's own start: an edge seed leaving inward, not an exit.
+pub const EXIT_T_MIN: f64 = 1e-9;
+
+// ---- The arrangement of curves (normalized units) ----
+
+/// Two curves cross transversally when the sine of the angle between their gradients exceeds
+/// this; below it the pair's Newton system is too ill-conditioned to place the point exactly.
+pub const TRANSVERSAL: f64 = 1e-7;
+
+/// Two points closer than this (normalized units) are one vertex: far below the tolerance, and
+/// above the spread of the pairwise intersections at a multiple point where curves cross at small
+/// angles (there the pairwise points scatter along the common tangent by rounding/sin(angle),
+/// about 1e-9, while staying within 1e-15 of each curve across it).
+pub const MERGE_EPS: f64 = 1e-8;
+
+/// Vertices closer than this fraction of the tolerance are one vertex (with [`MERGE_EPS`] as
+/// the floor): see `assemble`.
+pub const MERGE_FRACTION: f64 = 0.05;
+
+/// A minor whose first-order distance to a point is below this (normalized) vanishes there.
+pub const ON_EPS: f64 = 1e-9;
+
+/// A minor with a branch on another minor's curve (a shared factor, or nearly coincident
+/// cables) counts as vanishing on an arc of that curve when it stays within this fraction of the
+/// tolerance of the whole arc: nearly coincident curves (cables whose anchors are 1e-9 apart)
+/// are one curve for classification, as the sliver between them is far below the tolerance and
+/// their signs there are rounding.
+pub const ALIAS_FRACTION: f64 = 1e-2;
+
+/// A vertex this close (normalized) to a side of the box lies on it: branch ends and crossings
+/// on a side are computed on it to rounding.
+pub const ON_BOX: f64 = 1e-12;
+
+/// A minor (normalized to unit largest coefficient) whose value at a box side's midpoint is at
+/// most this is taken to vanish on the side (its line is a factor left in by rounding): a
+/// hundredfold the rounding of evaluating a unit cubic on the unit box.
+pub const BOX_ROUNDING: f64 = 1e-13;
+
+// ---- The slice request and its self-check ----
+
+/// Default tolerance, as a fraction of the box diagonal: 1e-5 gives curves indistinguishable from
+/// exact at any printable size (1e-5 of a 20 cm figure is 2 µm) at about a millisecond a slice.
+pub const DEFAULT_TOLERANCE_FRACTION: f64 = 1e-5;
+
+/// Smallest tolerance accepted, as a fraction of the box diagonal: below it the polyline would
+/// need more vertices than double precision can place distinctly along a curve.
+pub const MIN_TOLERANCE_FRACTION: f64 = 1e-12;
+
+/// A minor counts as identically zero on the slice when all its coefficients are below this
+/// fraction of its Hadamard bound: rounding in the interpolation is about 1e-15 of that bound.
+pub const IDENTICALLY_ZERO: f64 = 1e-11;
+
+/// The analysis box is the request's box cut down to the bounding box of the effective anchors
+/// `a_i - R b_i`, enlarged on every side by this fraction of that bounding box's largest side.
+/// Every wrench-closed position lies in the open convex hull of those points, so nothing outside
+/// can be in the workspace; the margin keeps the workspace strictly inside the analysis box, away
+/// from its cut sides. Working in this box makes every relative threshold independent of how
+/// much larger than the robot the requested box is.
+pub const HULL_MARGIN: f64 = 1.0 / 8.0;
+
+/// The largest tolerance accepted, as a fraction of the box diagonal: a coarser polyline would
+/// no longer describe the boundary (at 1e-2 a 1 m box is drawn to 1.4 cm).
+pub const MAX_TOLERANCE_FRACTION: f64 = 1e-2;
+
+/// Curves are traced at no coarser than this fraction of the analysis box's diagonal, whatever
+/// the tolerance asked for: intersections are found by segment tests padded by the tolerance,
+/// and much coarser polylines would pass between nearby crossings. The result then still lies
+/// within the requested (larger) tolerance.
+pub const MAX_TRACE_FRACTION: f64 = 1e-3;
+
+/// A minor whose curve lies within this many tolerances of a box side along all of it has the
+/// side divided out (see `strip_box_sides`): the sliver between the curve and the side can
+/// neither be drawn nor be resolved reliably from the minors' signs.
+pub const SIDE_SNAP: f64 = 1e-3;
+
+/// Sample points where some minor is below this fraction of its Hadamard bound are skipped: the
+/// direct determinant's sign is rounding there (about 1e-15 of the bound).
+pub const CHECK_SKIP: f64 = 1e-13;
+
+/// A boundary vertex farther than this from the curve it names (first-order distance, as a
+/// fraction of the analysis box's half side) is an error: a hundredfold the rounding seen at
+/// nearly singular points, far below any tolerance.
+pub const CHECK_ON_CURVE: f64 = 1e-8;
+
+// ---- Minors ----
+
+/// Two points closer than this fraction of the geometry's size are "nearly shared": the moment
+/// point is put at one of them.
+pub const NEARLY_SHARED: f64 = 1e-3;
+
+// ---- Closure tests (dimensionless: the structure matrix's rows are scaled to unit size) ----
+
+/// Singular values below this fraction of the largest count as zero when computing rank.
+/// Structure matrices have entries of order one, so 1e-10 sits far above rounding (1e-16) and
+/// far below any physically meaningful singular value.
+pub const RANK_TOL: f64 = 1e-10;
+
+/// Closure margins at or below this count as "not closed": the LP solver's own accuracy is about
+/// 1e-8, so smaller margins cannot be told from zero.
+pub const MARGIN_TOL: f64 = 1e-8;
+
+/// Least residuals below this count as "balanced" (the solver's accuracy is about 1e-8).
+pub const RESIDUAL_TOL: f64 = 1e-6;
+
+// ---- Verification ----
+
+/// Disagreements closer than this many tolerances to the traced boundary are accepted: the
+/// polyline may lie up to one tolerance from the curve, and the LP's own accuracy adds a little.
+pub const ACCEPT_TOLERANCES: f64 = 2.0;
