@@ -45,11 +45,9 @@ pub struct Poly2 {
     pub c: [f64; 10],
 }
 
-/// Value, gradient and Hessian of a [`Poly2`] at a point.
+/// Gradient and Hessian of a [`Poly2`] at a point.
 #[derive(Debug, Clone, Copy)]
 pub struct Jet {
-    /// F.
-    pub f: f64,
     /// ∂F/∂u.
     pub fu: f64,
     /// ∂F/∂v.
@@ -111,13 +109,12 @@ impl Poly2 {
         (f, fu, fv)
     }
 
-    /// Value, gradient and Hessian.
+    /// Gradient and Hessian.
     #[inline]
     pub fn jet(&self, u: f64, v: f64) -> Jet {
         let c = &self.c;
-        let (f, fu, fv) = self.grad(u, v);
+        let (_, fu, fv) = self.grad(u, v);
         Jet {
-            f,
             fu,
             fv,
             fuu: 2.0 * c[3] + 6.0 * c[6] * u + 2.0 * c[7] * v,
