@@ -97,6 +97,20 @@ pub const ON_BOX: f64 = 1e-12;
 /// hundredfold the rounding of evaluating a unit cubic on the unit box.
 pub const BOX_ROUNDING: f64 = 1e-13;
 
+/// A branch end that stopped off the box at no other vertex (a continuation that ended at a
+/// singular point it could not cross) joins the nearest vertex within this many tolerances; such
+/// joins are counted in the slice's stats and are zero on a clean run.
+pub const JOIN_REACH: f64 = 10.0;
+
+/// Consecutive polyline points closer than this (normalized) are one point: exact crossings
+/// and branch points coincide to about 1e-15, so this only removes rounding duplicates.
+pub const POINT_DUPLICATE: f64 = 1e-13;
+
+/// Arcs shorter than this (normalized) are rounding debris between vertices that did not merge,
+/// and are dropped; ten times [`POINT_DUPLICATE`], far below any tolerance (at least 1e-12 of
+/// the box, see [`MIN_TOLERANCE_FRACTION`]).
+pub const ARC_MIN_LENGTH: f64 = 1e-12;
+
 // ---- The slice request and its self-check ----
 
 /// Default tolerance, as a fraction of the box diagonal: 1e-5 gives curves indistinguishable from

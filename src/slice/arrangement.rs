@@ -38,6 +38,14 @@ impl BoxSide {
     /// Counter-clockwise order, matching the box edges (bottom, right, top, left).
     pub const CCW: [BoxSide; 4] = [BoxSide::YMin, BoxSide::XMax, BoxSide::YMax, BoxSide::XMin];
 
+    /// The coordinate (0 = first free axis, 1 = second) that is constant along the side.
+    pub fn fixed_axis(self) -> usize {
+        match self {
+            BoxSide::XMin | BoxSide::XMax => 0,
+            BoxSide::YMin | BoxSide::YMax => 1,
+        }
+    }
+
     /// `xmin`, `xmax`, `ymin` or `ymax`.
     pub fn as_str(self) -> &'static str {
         match self {
@@ -565,23 +573,70 @@ struct Assembled {
     joined_ends: usize,
 }
 
-/// Splits the kept branches at `hits`, adds the box arcs and classifies every arc: for every
-/// sub-robot, and for the union too when `union` is set.
-#[allow(clippy::too_many_arguments)]
-fn assemble(
-    set: &MinorSet,
-    polys: &[Poly2],
-    branches: &[Vec<Branch>],
-    kept: &Kept,
-    rect: &Rect,
+/// The inputs every phase of the assembly shares: the minors, their normalized polynomials and
+/// traced branches, which branches stand, the box and the tolerance (normalized units).
+struct Curves<'a> {
+    set: &'a MinorSet,
+    polys: &'a [Poly2],
+    branches: &'a [Vec<Branch>],
+    kept: &'a Kept,
+    rect: &'a Rect,
     tol: f64,
-    hits: &[Hit],
-    union: bool,
-    want_faces: bool,
-) -> Assembled {
-    let keep = &kept.keep;
-    let nm = polys.len();
-    // 3. Vertices: intersections, branch ends, box corners; merged when within MERGE_EPS.
+}
+
+/// Whose regions an assembly classifies arcs for.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+enum Owners {
+    /// The sub-robots only: the first pass, which finds the arcs on their boundaries.
+    SubRobots,
+    /// The sub-robots and the union; with `counts`, also how many sub-robots contain each side
+    /// of every arc (for the faces).
+    All {
+        /// Count the sub-robots on both sides of every curve arc.
+        counts: bool,
+    },
+}
+
+/// The vertices of the arrangement before merging, and where they cut each branch.
+struct Placed {
+    verts: Vertices,
+    /// Per minor and branch, its cut points.
+    splits: Vec<Vec<Vec<Split>>>,
+    intersections: Vec<Intersection>,
+    /// The box corners' vertices, counter-clockwise from the lower left.
+    corners: [usize; 4],
+}
+
+/// Splits the kept branches at `hits`, adds the box arcs and classifies every arc for `owners`.
+fn assemble(c: &Curves, hits: &[Hit], owners: Owners) -> Assembled {
+    let Placed {
+        verts,
+        splits,
+        mut intersections,
+        corners,
+    } = place_vertices(c, hits);
+    let mut rep = merge_vertices(&verts.pts, c.rect, c.tol);
+    let joined_ends = join_lone_ends(&verts.pts, &splits, c.rect, c.tol, &mut rep);
+    for it in intersections.iter_mut() {
+        it.vertex = rep[it.vertex];
+    }
+    let mut arcs = cut_arcs(c, &splits, &verts.pts, &rep);
+    // Two traced branches of one minor may overlap between two vertices (the tracer can leave a
+    // node along the other branch): keep one arc of each such pair.
+    dedupe_arcs(&mut arcs, c.tol);
+    arcs.extend(box_arcs(c.rect, &verts.pts, &rep, corners));
+    classify(c, &mut arcs, owners);
+    Assembled {
+        arcs,
+        intersections,
+        joined_ends,
+    }
+}
+
+/// Phase 1: a vertex for every intersection, every open branch's two ends, one point of every
+/// closed branch without intersections, and the box corners; each branch's cut points.
+fn place_vertices(c: &Curves, hits: &[Hit]) -> Placed {
+    let (branches, keep) = (c.branches, &c.kept.keep);
     let mut verts = Vertices { pts: Vec::new() };
     let mut splits: Vec<Vec<Vec<Split>>> =
         branches.iter().map(|b| vec![Vec::new(); b.len()]).collect();
@@ -604,7 +659,7 @@ fn assemble(
             });
         }
         for (k, (bi, seg)) in [(h.0, h.3), (h.1, h.4)] {
-            let (s, t) = locate(&branches[k][bi].points, seg, h.2, tol);
+            let (s, t) = locate(&branches[k][bi].points, seg, h.2, c.tol);
             splits[k][bi].push(Split {
                 seg: s,
                 t,
@@ -645,9 +700,30 @@ fn assemble(
             }
         }
     }
-    let corners: Vec<usize> = rect.edges().iter().map(|e| verts.add(e.0)).collect();
-    // Merge: union-find over points sorted by u.
-    let np = verts.pts.len();
+    let edges = c.rect.edges();
+    let corners = [0, 1, 2, 3].map(|e| verts.add(edges[e].0));
+    Placed {
+        verts,
+        splits,
+        intersections,
+        corners,
+    }
+}
+
+/// The box sides a point lies on to [`ON_BOX`], as a bit mask in [`BoxSide::CCW`] order.
+fn side_mask(rect: &Rect, p: [f64; 2]) -> u8 {
+    let near = |a: f64, b: f64| (a - b).abs() <= ON_BOX;
+    (near(p[1], rect.lo[1]) as u8)
+        | (near(p[0], rect.hi[0]) as u8) << 1
+        | (near(p[1], rect.hi[1]) as u8) << 2
+        | (near(p[0], rect.lo[0]) as u8) << 3
+}
+
+/// Phase 2: merges vertices closer than the merge radius (`max(MERGE_EPS, MERGE_FRACTION·tol)`)
+/// when they lie on the same box sides, and to rounding ([`BOUNDARY_EPS`]) otherwise. Returns
+/// each vertex's representative, the lowest index of its group.
+fn merge_vertices(pts: &[[f64; 2]], rect: &Rect, tol: f64) -> Vec<usize> {
+    let np = pts.len();
     let mut parent: Vec<usize> = (0..np).collect();
     fn find(p: &mut [usize], mut i: usize) -> usize {
         while p[i] != i {
@@ -656,34 +732,27 @@ fn assemble(
         }
         i
     }
-    let side_mask = |p: [f64; 2]| -> u8 {
-        let near = |a: f64, b: f64| (a - b).abs() <= ON_BOX;
-        (near(p[1], rect.lo[1]) as u8)
-            | (near(p[0], rect.hi[0]) as u8) << 1
-            | (near(p[1], rect.hi[1]) as u8) << 2
-            | (near(p[0], rect.lo[0]) as u8) << 3
-    };
     let mut order: Vec<usize> = (0..np).collect();
-    order.sort_by(|&a, &b| verts.pts[a][0].total_cmp(&verts.pts[b][0]));
+    order.sort_by(|&a, &b| pts[a][0].total_cmp(&pts[b][0]));
     // Pairwise crossings at a multiple point of curves meeting at small angles scatter along
     // the common tangent by rounding over the sine of the angle: a twentieth of the tolerance
     // merges them, far below anything the tolerance can show.
     let merge = MERGE_EPS.max(MERGE_FRACTION * tol);
     for (oi, &i) in order.iter().enumerate() {
         for &j in &order[oi + 1..] {
-            if verts.pts[j][0] - verts.pts[i][0] > merge {
+            if pts[j][0] - pts[i][0] > merge {
                 break;
             }
             // Vertices on different sets of box sides (a corner and a curve's end beside it, a
             // curve's end on a side and a crossing just inside) stay apart unless they coincide
             // to rounding: merging them would drag a box vertex off its side and collapse the
             // sliver between a curve and the side.
-            let reach = if side_mask(verts.pts[i]) == side_mask(verts.pts[j]) {
+            let reach = if side_mask(rect, pts[i]) == side_mask(rect, pts[j]) {
                 merge
             } else {
                 BOUNDARY_EPS
             };
-            if dist(verts.pts[i], verts.pts[j]) <= reach {
+            if dist(pts[i], pts[j]) <= reach {
                 let (ri, rj) = (find(&mut parent, i), find(&mut parent, j));
                 if ri != rj {
                     parent[ri.max(rj)] = ri.min(rj);
@@ -691,45 +760,55 @@ fn assemble(
             }
         }
     }
-    // Branch ends that stopped at a singular point (not on the box) join the nearest vertex.
-    let on_box = |p: [f64; 2]| side_mask(p) != 0;
-    let rep: Vec<usize> = (0..np).map(|i| find(&mut parent, i)).collect();
-    let mut rep = rep;
+    (0..np).map(|i| find(&mut parent, i)).collect()
+}
+
+/// Phase 3: a branch end that stopped at a singular point (not on the box) and merged with no
+/// other vertex joins the nearest representative within [`JOIN_REACH`] tolerances. Returns how
+/// many ends were joined (counted in the stats: zero on a clean run).
+fn join_lone_ends(
+    pts: &[[f64; 2]],
+    splits: &[Vec<Vec<Split>>],
+    rect: &Rect,
+    tol: f64,
+    rep: &mut [usize],
+) -> usize {
     let mut joined_ends = 0;
-    for bs in splits.iter() {
-        for ss in bs.iter() {
-            for s in ss {
-                let p = verts.pts[s.vertex];
-                if !s.end || on_box(p) || rep[s.vertex] != s.vertex {
-                    continue;
-                }
-                // A lone end: attach to the nearest other vertex within 10·tol.
-                let mut best = (10.0 * tol, None);
-                for (j, &r) in rep.iter().enumerate() {
-                    if r == j && j != s.vertex {
-                        let d = dist(p, verts.pts[j]);
-                        if d < best.0 {
-                            best = (d, Some(j));
-                        }
-                    }
-                }
-                if let Some(j) = best.1 {
-                    rep[s.vertex] = j;
-                    joined_ends += 1;
+    for s in splits.iter().flatten().flatten() {
+        let p = pts[s.vertex];
+        if !s.end || side_mask(rect, p) != 0 || rep[s.vertex] != s.vertex {
+            continue;
+        }
+        let mut best = (JOIN_REACH * tol, None);
+        for (j, &r) in rep.iter().enumerate() {
+            if r == j && j != s.vertex {
+                let d = dist(p, pts[j]);
+                if d < best.0 {
+                    best = (d, Some(j));
                 }
             }
         }
+        if let Some(j) = best.1 {
+            rep[s.vertex] = j;
+            joined_ends += 1;
+        }
     }
-    for it in intersections.iter_mut() {
-        it.vertex = rep[it.vertex];
-    }
-    let vpos = |v: usize| verts.pts[rep[v]];
+    joined_ends
+}
 
-    // 4. Arcs of curves.
+/// Phase 4: cuts every kept branch at its (merged) vertices into arcs, dropping pieces shorter
+/// than [`ARC_MIN_LENGTH`] and consecutive points closer than [`POINT_DUPLICATE`].
+fn cut_arcs(
+    c: &Curves,
+    splits: &[Vec<Vec<Split>>],
+    pts_of: &[[f64; 2]],
+    rep: &[usize],
+) -> Vec<RawArc> {
+    let vpos = |v: usize| pts_of[rep[v]];
     let mut arcs: Vec<RawArc> = Vec::new();
-    for (k, bs) in branches.iter().enumerate() {
+    for (k, bs) in c.branches.iter().enumerate() {
         for (bi, b) in bs.iter().enumerate() {
-            if !keep[k][bi] {
+            if !c.kept.keep[k][bi] {
                 continue;
             }
             let mut ss = splits[k][bi].clone();
@@ -742,7 +821,10 @@ fn assemble(
             let piece = |s0: &Split, s1: &Split, wrap: bool| -> Vec<[f64; 2]> {
                 let mut out = vec![vpos(s0.vertex)];
                 let push = |q: [f64; 2], out: &mut Vec<[f64; 2]>| {
-                    if out.last().is_none_or(|l: &[f64; 2]| dist(*l, q) > 1e-13) {
+                    if out
+                        .last()
+                        .is_none_or(|l: &[f64; 2]| dist(*l, q) > POINT_DUPLICATE)
+                    {
                         out.push(q);
                     }
                 };
@@ -760,7 +842,7 @@ fn assemble(
                     }
                 }
                 let end = vpos(s1.vertex);
-                if out.len() > 1 && dist(*out.last().unwrap_or(&end), end) <= 1e-13 {
+                if out.len() > 1 && dist(*out.last().unwrap_or(&end), end) <= POINT_DUPLICATE {
                     out.pop();
                 }
                 out.push(end);
@@ -769,7 +851,7 @@ fn assemble(
             let add = |s0: &Split, s1: &Split, wrap: bool, arcs: &mut Vec<RawArc>| {
                 let p = piece(s0, s1, wrap);
                 let len: f64 = p.windows(2).map(|w| dist(w[0], w[1])).sum();
-                if len > 1e-12 {
+                if len > ARC_MIN_LENGTH {
                     let nseg = pts.len() - 1;
                     let segs = if wrap {
                         vec![(s0.seg, nseg - 1), (0, s1.seg)]
@@ -802,27 +884,30 @@ fn assemble(
             }
         }
     }
-    // Two traced branches of one minor may overlap between two vertices (the tracer can leave a
-    // node along the other branch): keep one arc of each such pair.
-    dedupe_arcs(&mut arcs, tol);
-    // Box arcs, counter-clockwise.
+    arcs
+}
+
+/// Phase 5: the box sides, counter-clockwise, cut at the representative vertices on them.
+fn box_arcs(rect: &Rect, pts: &[[f64; 2]], rep: &[usize], corners: [usize; 4]) -> Vec<RawArc> {
+    let mut arcs = Vec::new();
     for (e, (a, b)) in rect.edges().iter().enumerate() {
-        let axis = if e % 2 == 0 { 1 } else { 0 };
+        let side = BoxSide::CCW[e];
+        let axis = side.fixed_axis();
         let bound = a[axis];
         let along = 1 - axis;
         let sign = b[along] - a[along];
-        let mut on: Vec<usize> = (0..np)
-            .filter(|&i| rep[i] == i && (verts.pts[i][axis] - bound).abs() <= 1e-12)
+        let mut on: Vec<usize> = (0..pts.len())
+            .filter(|&i| rep[i] == i && (pts[i][axis] - bound).abs() <= ON_BOX)
             .collect();
         on.push(rep[corners[e]]);
         on.push(rep[corners[(e + 1) % 4]]);
-        on.sort_by(|&i, &j| (sign * verts.pts[i][along]).total_cmp(&(sign * verts.pts[j][along])));
+        on.sort_by(|&i, &j| (sign * pts[i][along]).total_cmp(&(sign * pts[j][along])));
         on.dedup();
         for w in on.windows(2) {
-            let (p0, p1) = (verts.pts[w[0]], verts.pts[w[1]]);
-            if dist(p0, p1) > 1e-13 {
+            let (p0, p1) = (pts[w[0]], pts[w[1]]);
+            if dist(p0, p1) > POINT_DUPLICATE {
                 arcs.push(RawArc {
-                    label: ArcLabel::Box(BoxSide::CCW[e]),
+                    label: ArcLabel::Box(side),
                     from: w[0],
                     to: w[1],
                     points: vec![p0, p1],
@@ -834,8 +919,17 @@ fn assemble(
             }
         }
     }
+    arcs
+}
 
-    // 5. Classification from signs.
+/// Phase 6: classifies every arc exactly from minor signs: which owners (the union, index 0, and
+/// sub-robot s, index 1 + s) have it on their boundary and on which side, and with
+/// `Owners::All { counts: true }` how many sub-robots contain either side.
+fn classify(c: &Curves, arcs: &mut [RawArc], owners: Owners) {
+    let (set, polys, kept) = (c.set, c.polys, c.kept);
+    let nm = polys.len();
+    let union = matches!(owners, Owners::All { .. });
+    let want_counts = matches!(owners, Owners::All { counts: true });
     let nsub = set.sub_robots.len();
     let mut signs_p = vec![0i8; nm];
     let mut signs_m = vec![0i8; nm];
@@ -962,7 +1056,7 @@ fn assemble(
                         sides.push((0, if w_p { left } else { !left }));
                     }
                 }
-                if want_faces {
+                if want_counts {
                     let cp = (0..nsub).filter(|&sr| closed_p(sr)).count();
                     let cm = (0..nsub).filter(|&sr| closed_m(sr)).count();
                     arc.counts = if left { [cp, cm] } else { [cm, cp] };
@@ -979,11 +1073,6 @@ fn assemble(
         }
         sides.sort_unstable();
         arc.sides = sides;
-    }
-    Assembled {
-        arcs,
-        intersections,
-        joined_ends,
     }
 }
 
@@ -1076,12 +1165,20 @@ pub fn build(
         aliases,
         alias_reach: ON_EPS.max(ALIAS_FRACTION * tol),
     };
+    let curves = Curves {
+        set,
+        polys: &polys,
+        branches,
+        kept: &kept,
+        rect,
+        tol,
+    };
     let all = segments(branches, &kept.keep, None, tol);
     let mut hits = find_hits(&all, branches, &polys, rect, tol, |a, b| {
         full || neighbour(a, b)
     });
     if !full {
-        let first = assemble(set, &polys, branches, &kept, rect, tol, &hits, false, false);
+        let first = assemble(&curves, &hits, Owners::SubRobots);
         let mut ranges: std::collections::HashMap<(usize, usize), Vec<(usize, usize)>> =
             Default::default();
         for a in first.arcs.iter().filter(|a| !a.sides.is_empty()) {
@@ -1107,7 +1204,11 @@ pub fn build(
         mut intersections,
         joined_ends,
     } = assemble(
-        set, &polys, branches, &kept, rect, tol, &hits, true, want_faces,
+        &curves,
+        &hits,
+        Owners::All {
+            counts: want_faces,
+        },
     );
     let nsub = set.sub_robots.len();
 
@@ -1574,4 +1675,208 @@ pub fn boundary_distance(regions: &[Region], p: [f64; 2]) -> f64 {
         }
     }
     best
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::slice::trace::{trace_curve, TraceOptions, MAX_POINTS};
+
+    fn unit_rect() -> Rect {
+        Rect {
+            lo: [-1.0, -1.0],
+            hi: [1.0, 1.0],
+        }
+    }
+
+    /// Minor `{i, j}` of a point mass with anchors `a` in the plane: `det[a_i - p, a_j - p]`,
+    /// linear in p = (u, v); it vanishes on the line through the two anchors.
+    fn point_minor(ai: [f64; 2], aj: [f64; 2]) -> Poly2 {
+        let mut c = [0.0; 10];
+        c[0] = ai[0] * aj[1] - ai[1] * aj[0];
+        c[1] = ai[1] - aj[1];
+        c[2] = aj[0] - ai[0];
+        Poly2 { c }
+    }
+
+    /// A point mass with three anchors, the triangle (-0.5, -0.5), (0.5, -0.5), (-0.5, 0.5)
+    /// inside the unit box: minors, polynomials and traced branches.
+    fn triangle() -> (MinorSet, Vec<Poly2>, Vec<Vec<Branch>>) {
+        let a = [[-0.5, -0.5], [0.5, -0.5], [-0.5, 0.5]];
+        let set = MinorSet::new(3, 2).unwrap();
+        let polys: Vec<Poly2> = set
+            .minors
+            .iter()
+            .map(|k| point_minor(a[k[0]], a[k[1]]))
+            .collect();
+        let opts = TraceOptions {
+            tolerance: 1e-6,
+            max_points: MAX_POINTS,
+        };
+        let branches = polys
+            .iter()
+            .map(|p| trace_curve(p, &unit_rect(), &opts).unwrap().0)
+            .collect();
+        (set, polys, branches)
+    }
+
+    fn kept_all(branches: &[Vec<Branch>]) -> Kept {
+        Kept {
+            keep: branches.iter().map(|b| vec![true; b.len()]).collect(),
+            aliases: (0..branches.len()).map(|k| vec![k]).collect(),
+            alias_reach: ON_EPS,
+        }
+    }
+
+    #[test]
+    fn merge_joins_near_vertices_but_keeps_box_vertices_on_their_side() {
+        let rect = unit_rect();
+        let tol = 1e-4;
+        let r = MERGE_FRACTION * tol;
+        let pts = [
+            [0.2, 0.3],
+            [0.2 + 0.5 * r, 0.3],  // merges with 0
+            [0.2 + 3.0 * r, 0.3],  // too far
+            [0.4, -1.0],           // on the bottom side
+            [0.4, -1.0 + 0.5 * r], // just inside: stays apart from the side vertex
+            [0.4 + 0.5 * r, -1.0], // on the same side: merges with 3
+        ];
+        let rep = merge_vertices(&pts, &rect, tol);
+        assert_eq!(rep, vec![0, 0, 2, 3, 4, 3]);
+    }
+
+    #[test]
+    fn lone_ends_join_the_nearest_vertex_and_are_counted() {
+        let rect = unit_rect();
+        let tol = 1e-4;
+        let pts = [[0.0, 0.0], [0.0, 5.0 * tol], [0.3, 0.3], [0.5, -1.0]];
+        let split = |vertex, end| Split {
+            seg: 0,
+            t: 0.0,
+            vertex,
+            end,
+        };
+        // Vertex 1 is a branch end off the box (joins 0); 3 is an end on the box (stays);
+        // 2 is an intersection, not an end.
+        let splits = vec![vec![vec![split(1, true), split(3, true), split(2, false)]]];
+        let mut rep = vec![0, 1, 2, 3];
+        let joined = join_lone_ends(&pts, &splits, &rect, tol, &mut rep);
+        assert_eq!(joined, 1);
+        assert_eq!(rep, vec![0, 0, 2, 3]);
+        // Beyond JOIN_REACH tolerances nothing is joined.
+        let far = [[0.0, 0.0], [0.0, 2.0 * JOIN_REACH * tol], [0.3, 0.3], [0.5, -1.0]];
+        let mut rep = vec![0, 1, 2, 3];
+        assert_eq!(join_lone_ends(&far, &splits, &rect, tol, &mut rep), 0);
+    }
+
+    #[test]
+    fn box_arcs_run_counter_clockwise_through_side_vertices() {
+        let rect = unit_rect();
+        let edges = rect.edges();
+        let mut pts: Vec<[f64; 2]> = edges.iter().map(|e| e.0).collect();
+        pts.push([0.25, -1.0]); // on the bottom
+        pts.push([1.0, 0.5]); // on the right
+        pts.push([0.0, 0.0]); // inside: not on any side
+        let rep: Vec<usize> = (0..pts.len()).collect();
+        let arcs = box_arcs(&rect, &pts, &rep, [0, 1, 2, 3]);
+        assert_eq!(arcs.len(), 6);
+        for w in arcs.windows(2) {
+            assert_eq!(w[0].to, w[1].from, "box arcs chain");
+        }
+        assert_eq!(arcs[5].to, arcs[0].from, "and close");
+        let labels: Vec<ArcLabel> = arcs.iter().map(|a| a.label).collect();
+        use BoxSide::*;
+        assert_eq!(
+            labels,
+            [YMin, YMin, XMax, XMax, YMax, XMin].map(ArcLabel::Box).to_vec()
+        );
+        for a in &arcs {
+            let ArcLabel::Box(side) = a.label else {
+                unreachable!()
+            };
+            let k = side.fixed_axis();
+            assert_eq!(a.points[0][k], a.points[1][k]);
+        }
+    }
+
+    #[test]
+    fn branches_are_cut_at_their_vertices() {
+        let (set, polys, branches) = triangle();
+        let kept = kept_all(&branches);
+        let curves = Curves {
+            set: &set,
+            polys: &polys,
+            branches: &branches,
+            kept: &kept,
+            rect: &unit_rect(),
+            tol: 1e-6,
+        };
+        let hits = Vec::new();
+        let placed = place_vertices(&curves, &hits);
+        // Three lines across the box: two ends each, plus four corners.
+        assert_eq!(placed.verts.pts.len(), 3 * 2 + 4);
+        let rep: Vec<usize> = (0..placed.verts.pts.len()).collect();
+        let arcs = cut_arcs(&curves, &placed.splits, &placed.verts.pts, &rep);
+        assert_eq!(arcs.len(), 3, "one arc per uncut line");
+        for a in &arcs {
+            let ArcLabel::Minor(k) = a.label else {
+                unreachable!()
+            };
+            for q in &a.points {
+                assert!(on_curve(&polys[k], *q));
+            }
+            assert_eq!(placed.verts.pts[a.from], a.points[0]);
+            assert_eq!(placed.verts.pts[a.to], *a.points.last().unwrap());
+        }
+    }
+
+    #[test]
+    fn classification_puts_the_triangle_on_the_inner_side_of_each_edge() {
+        let (set, polys, branches) = triangle();
+        let arr = build(&set, &polys, &branches, &unit_rect(), 1e-6, false);
+        assert_eq!(arr.anomalies, Anomalies::default());
+        assert_eq!(arr.workspace.regions.len(), 1);
+        assert!((arr.workspace.area - 0.5).abs() < 1e-12, "{}", arr.workspace.area);
+        assert_eq!(arr.workspace.corners.len(), 3);
+        assert!(arr.workspace.contains([-0.25, -0.25]));
+        assert!(!arr.workspace.contains([0.25, 0.25]));
+        // One sub-robot (the robot itself): its region is the union's.
+        assert_eq!(arr.sub_robots.len(), 1);
+        assert_eq!(arr.sub_robots[0].area, arr.workspace.area);
+        // Every boundary arc lies on a minor and has the triangle on its left.
+        for a in &arr.workspace.regions[0].outer {
+            let ArcLabel::Minor(_) = a.label else {
+                panic!("the triangle touches no box side")
+            };
+            let (p, q) = (a.points[0], a.points[1]);
+            let m = [(p[0] + q[0]) / 2.0, (p[1] + q[1]) / 2.0];
+            let left = [m[0] - (q[1] - p[1]) * 1e-3, m[1] + (q[0] - p[0]) * 1e-3];
+            assert!(arr.workspace.contains(left));
+        }
+    }
+
+    #[test]
+    fn first_pass_classifies_sub_robots_only() {
+        let (set, polys, branches) = triangle();
+        let kept = kept_all(&branches);
+        let curves = Curves {
+            set: &set,
+            polys: &polys,
+            branches: &branches,
+            kept: &kept,
+            rect: &unit_rect(),
+            tol: 1e-6,
+        };
+        let sub = assemble(&curves, &[], Owners::SubRobots);
+        assert!(sub.arcs.iter().all(|a| a.sides.iter().all(|s| s.0 != 0)));
+        assert!(sub.arcs.iter().any(|a| !a.sides.is_empty()));
+        let all = assemble(&curves, &[], Owners::All { counts: true });
+        assert!(all.arcs.iter().any(|a| a.sides.iter().any(|s| s.0 == 0)));
+        // With counts, a curve arc has the sub-robot count of each side.
+        assert!(all
+            .arcs
+            .iter()
+            .filter(|a| matches!(a.label, ArcLabel::Minor(_)))
+            .all(|a| a.counts[0] + a.counts[1] <= 1));
+    }
 }
