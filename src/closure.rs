@@ -17,7 +17,7 @@ use crate::error::ErrorClass;
 use crate::kinematics::{structure_matrix, KinematicsError, Pose};
 use crate::minors::{MinorSet, MinorsError};
 use crate::robot::Robot;
-use crate::tolerance::{MARGIN_TOL, RANK_TOL, RESIDUAL_TOL};
+use crate::tolerance::{MARGIN_TOL, RANK_TOL, RESIDUAL_TOL, TENSION_RIDGE};
 use clarabel::algebra::CscMatrix;
 use clarabel::solver::{
     DefaultSettings, DefaultSettingsBuilder, DefaultSolver, IPSolver, NonnegativeConeT,
@@ -366,7 +366,7 @@ fn tension_distribution_scaled(
     }
     // Least residual: min ‖A f + w‖² within limits (plus a tiny ridge for uniqueness).
     let ata = a.transpose() * a;
-    let ridge = 1e-12;
+    let ridge = TENSION_RIDGE;
     let p = csc(m, m, |i, j| {
         if j >= i {
             2.0 * ata[(i, j)] + if i == j { ridge } else { 0.0 }

@@ -18,7 +18,7 @@ use crate::robot::{Robot, RobotKind};
 use crate::slice::{
     reported_orientation, slice_plane, Axis, SliceError, SlicePlane, SliceResult, SliceSpec,
 };
-use crate::tolerance::IDENTICALLY_ZERO;
+use crate::tolerance::{BOUNDARY_ERROR_MARGIN, CONTOUR_JOIN, IDENTICALLY_ZERO, RAY_CUT_DUPLICATE};
 use std::time::Instant;
 
 /// The largest grid accepted, points per side: 1000×1000 closure LPs take about a minute (about
@@ -193,7 +193,12 @@ pub fn grid_slice(robot: &Robot, spec: &SliceSpec, n: usize) -> Result<SampledSl
 /// Joins segments sharing end points into polylines (deterministic order).
 fn join_segments(segs: Vec<([f64; 2], [f64; 2])>) -> Vec<Vec<[f64; 2]>> {
     use std::collections::HashMap;
-    let key = |p: [f64; 2]| ((p[0] * 1e9).round() as i64, (p[1] * 1e9).round() as i64);
+    let key = |p: [f64; 2]| {
+        (
+            (p[0] / CONTOUR_JOIN).round() as i64,
+            (p[1] / CONTOUR_JOIN).round() as i64,
+        )
+    };
     let mut at: HashMap<(i64, i64), Vec<usize>> = HashMap::new();
     for (i, s) in segs.iter().enumerate() {
         at.entry(key(s.0)).or_default().push(i);
@@ -271,7 +276,7 @@ pub fn ray_slice(robot: &Robot, spec: &SliceSpec, rays: usize) -> Result<Sampled
             cuts.extend(real_roots_in(&c, r.lo[0], r.hi[0]));
         }
         cuts.sort_by(f64::total_cmp);
-        cuts.dedup_by(|a, b| (*a - *b).abs() <= 1e-15);
+        cuts.dedup_by(|a, b| (*a - *b).abs() <= RAY_CUT_DUPLICATE);
         let mut intervals: Vec<[f64; 2]> = Vec::new();
         for w in cuts.windows(2) {
             let u = (w[0] + w[1]) / 2.0;
@@ -348,7 +353,7 @@ fn symmetric_difference(a: &[[f64; 2]], b: &[[f64; 2]]) -> Vec<(f64, f64)> {
 /// boundary and the farthest traced vertex (of minor arcs) from the sampled boundary points.
 pub fn boundary_error(sampled: &SampledSlice, traced: &SliceResult) -> f64 {
     let b = traced.bounds;
-    let margin = 1e-9 * traced.diagonal();
+    let margin = BOUNDARY_ERROR_MARGIN * traced.diagonal();
     let away = |p: &[f64; 2]| {
         p[0] > b[0][0] + margin
             && p[0] < b[0][1] - margin

@@ -22,6 +22,33 @@ pub const NODE_VALUE: f64 = 1e-13;
 /// Rounding of evaluating a cubic, in units of ε times the sum of its terms' magnitudes.
 pub const ROUNDING: f64 = 16.0 * f64::EPSILON;
 
+/// Newton's method stops when its step is below this relative to the size of the point: the
+/// step is then rounding.
+pub const NEWTON_STEP: f64 = 1e-16;
+
+/// Projection stops when the first-order distance `|F|/|∇F|` is below this (normalized): far
+/// below [`ON_CURVE`], it is rounding.
+pub const NEWTON_RESIDUAL: f64 = 1e-17;
+
+/// A critical point whose Hessian determinant is below this fraction of the Hessian's squared
+/// size is degenerate (a repeated factor or a cusp), and Newton's method on ∇F is not used there.
+pub const CRITICAL_HESSIAN: f64 = 1e-10;
+
+/// A leading coefficient below this fraction of the largest is rounding: the degree drops.
+pub const LEADING_ZERO: f64 = 1e-14;
+
+/// Roots (and edge parameters) closer than this, relative to their size, are one root: real
+/// roots found by bracketing are accurate to a few ulps.
+pub const ROOT_DUPLICATE: f64 = 1e-14;
+
+/// A coefficient below this fraction of a polynomial's largest is zero (rounding of its
+/// interpolation is about 1e-15).
+pub const COEFF_ZERO: f64 = 1e-13;
+
+/// Absolute slack (normalized) added where a distance is compared with a multiple of the
+/// tolerance, so that a point exactly at the limit is not decided by rounding.
+pub const SLACK: f64 = 1e-12;
+
 // ---- Tracing one curve (normalized units) ----
 
 /// A step is refused when the tangent turns by more than acos(0.8) ≈ 37°: a sign that the corrector
@@ -61,6 +88,51 @@ pub const SINGULAR_GRAD: f64 = 1e-9;
 
 /// Chord parameters below this are the chord's own start: an edge seed leaving inward, not an exit.
 pub const EXIT_T_MIN: f64 = 1e-9;
+
+/// A node of a curve found within this (normalized) of a box side lies on the side: nodes are
+/// placed by Newton's method to about 1e-15, and a side through a node is a factor's zero set.
+pub const NODE_ON_SIDE: f64 = 1e-9;
+
+/// The step over a singular point is at least this many [`MIN_STEP`]s, so that it leaves the
+/// node's neighbourhood where the gradient is rounding.
+pub const STEP_OVER_MIN: f64 = 1e3;
+
+/// The resultant used for interior seeds vanishes identically when all its sampled values are
+/// below this fraction of their magnitude bound; then u and v swap roles.
+pub const RESULTANT_ZERO: f64 = 1e-11;
+
+/// A candidate horizontal-tangent point is kept when the polynomial there is below this fraction
+/// of its largest coefficient; each is then projected onto the curve and checked exactly.
+pub const TANGENT_CANDIDATE: f64 = 1e-6;
+
+/// Interior seeds are projected onto the curve within this fraction of the box size.
+pub const SEED_REACH: f64 = 1e-3;
+
+/// An edge seed whose tangent is within this (cosine) of the edge runs along it and gives no
+/// inward direction; such a branch is seeded from its other crossings.
+pub const TANGENT_ALONG_EDGE: f64 = 1e-9;
+
+/// A regular step is refused when the corrector moves the predicted point by more than this
+/// fraction of the step beyond what the curvature explains (a sign of a jump to another branch).
+pub const CORRECTOR_MOVE: f64 = 0.5;
+
+/// The same bound for the jumps across a singular point, stricter because the tangent there
+/// is the regular one carried across.
+pub const JUMP_CORRECTOR_MOVE: f64 = 0.35;
+
+/// Near a collapsing gradient, a node is searched within this many regular steps.
+pub const NODE_SEARCH_STEPS: f64 = 4.0;
+
+/// Steps tried, in regular steps, to cross a node along the tangent (the first that lands
+/// on a regular point is taken).
+pub const NODE_CROSSING_STEPS: [f64; 4] = [1.0, 2.0, 4.0, 8.0];
+
+/// The node is kept as a vertex when it lies within this fraction of the step from the chord.
+pub const NODE_ON_CHORD: f64 = 0.25;
+
+/// Last resort when no step is accepted down to [`MIN_STEP`]: steps along the tangent, in
+/// multiples of the curvature step, tried in order.
+pub const STEP_OVER_STEPS: [f64; 5] = [0.25, 0.5, 1.0, 2.0, 4.0];
 
 // ---- The arrangement of curves (normalized units) ----
 
@@ -111,6 +183,21 @@ pub const POINT_DUPLICATE: f64 = 1e-13;
 /// the box, see [`MIN_TOLERANCE_FRACTION`]).
 pub const ARC_MIN_LENGTH: f64 = 1e-12;
 
+/// Newton's method on a pair `F = G = 0` stops when its Jacobian's determinant is below this
+/// fraction of the product of the gradients' norms (the curves are parallel to rounding).
+pub const PAIR_JACOBIAN: f64 = 1e-14;
+
+/// Segment parameters within this of [0, 1] count as inside the segment when two polylines are
+/// intersected; the crossing is then refined on the curves themselves.
+pub const SEGMENT_PARAM_SLACK: f64 = 1e-9;
+
+/// Turning angles (radians) below this are a straight continuation, not a turn, when loops are
+/// chained at a vertex.
+pub const ANGLE_ZERO: f64 = 1e-12;
+
+/// Loops of smaller area (normalized) are rounding debris and are dropped.
+pub const LOOP_AREA_ZERO: f64 = 1e-14;
+
 // ---- The slice request and its self-check ----
 
 /// Default tolerance, as a fraction of the box diagonal: 1e-5 gives curves indistinguishable from
@@ -157,6 +244,17 @@ pub const CHECK_SKIP: f64 = 1e-13;
 /// nearly singular points, far below any tolerance.
 pub const CHECK_ON_CURVE: f64 = 1e-8;
 
+/// Orientation tests of the self-crossing sweep treat a cross product below this fraction of the
+/// squared box size as zero (collinear to rounding).
+pub const ORIENT_ZERO: f64 = 1e-13;
+
+/// Area comparisons of the self-check allow this fraction of the box area beyond the chords'
+/// curvature correction (rounding of the shoelace sums).
+pub const AREA_SLACK: f64 = 1e-12;
+
+/// A reported curve's degree counts coefficients above this fraction of its largest.
+pub const DEGREE_ZERO: f64 = 1e-9;
+
 // ---- Minors ----
 
 /// Two points closer than this fraction of the geometry's size are "nearly shared": the moment
@@ -177,8 +275,25 @@ pub const MARGIN_TOL: f64 = 1e-8;
 /// Least residuals below this count as "balanced" (the solver's accuracy is about 1e-8).
 pub const RESIDUAL_TOL: f64 = 1e-6;
 
+/// Ridge added to the least-residual tension QP (in the matrix's unit-free scaling) so that
+/// its solution is unique; far below the residual tolerance.
+pub const TENSION_RIDGE: f64 = 1e-12;
+
 // ---- Verification ----
 
 /// Disagreements closer than this many tolerances to the traced boundary are accepted: the
 /// polyline may lie up to one tolerance from the curve, and the LP's own accuracy adds a little.
 pub const ACCEPT_TOLERANCES: f64 = 2.0;
+
+// ---- The sampled methods (grid and rays), for comparison
+
+/// Marching-squares segment ends closer than this (metres) are joined into one contour: they are
+/// computed identically from the same grid edge, so only rounding separates them.
+pub const CONTOUR_JOIN: f64 = 1e-9;
+
+/// Ray cut parameters closer than this are one cut.
+pub const RAY_CUT_DUPLICATE: f64 = 1e-15;
+
+/// Points within this fraction of the box diagonal of the box's sides are left out of the
+/// boundary error of a sampled method (the box clips both boundaries there).
+pub const BOUNDARY_ERROR_MARGIN: f64 = 1e-9;

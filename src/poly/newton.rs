@@ -2,7 +2,9 @@
 //! points, and the first-order distance to it.
 
 use super::{norm2, Poly2};
-use crate::tolerance::{NODE_VALUE, ON_CURVE, ROUNDING};
+use crate::tolerance::{
+    CRITICAL_HESSIAN, NEWTON_RESIDUAL, NEWTON_STEP, NODE_VALUE, ON_CURVE, ROUNDING,
+};
 
 /// Newton iterations allowed per projection.
 const NEWTON_ITERS: usize = 12;
@@ -31,8 +33,8 @@ pub fn project(p: &Poly2, x: [f64; 2], reach: f64) -> Option<[f64; 2]> {
         let k = f / g2;
         let d = [k * fu, k * fv];
         y = [y[0] - d[0], y[1] - d[1]];
-        if d[0].abs().max(d[1].abs()) <= 1e-16 * (1.0 + y[0].abs() + y[1].abs())
-            || (f.abs() / g2.sqrt()) <= 1e-17
+        if d[0].abs().max(d[1].abs()) <= NEWTON_STEP * (1.0 + y[0].abs() + y[1].abs())
+            || (f.abs() / g2.sqrt()) <= NEWTON_RESIDUAL
         {
             break;
         }
@@ -55,7 +57,7 @@ pub fn critical_point(f: &Poly2, x: [f64; 2], reach: f64) -> Option<[f64; 2]> {
     for _ in 0..30 {
         let j = f.jet(y[0], y[1]);
         let det = j.fuu * j.fvv - j.fuv * j.fuv;
-        if !(det.abs() > 1e-10 * (j.fuu.abs() + j.fvv.abs() + j.fuv.abs()).powi(2)) {
+        if !(det.abs() > CRITICAL_HESSIAN * (j.fuu.abs() + j.fvv.abs() + j.fuv.abs()).powi(2)) {
             return None;
         }
         let du = (j.fu * j.fvv - j.fv * j.fuv) / det;
@@ -64,7 +66,7 @@ pub fn critical_point(f: &Poly2, x: [f64; 2], reach: f64) -> Option<[f64; 2]> {
         if !(y[0].is_finite() && y[1].is_finite()) || norm2(y[0] - x[0], y[1] - x[1]) > reach {
             return None;
         }
-        if du.abs().max(dv.abs()) <= 1e-16 * (1.0 + y[0].abs().max(y[1].abs())) {
+        if du.abs().max(dv.abs()) <= NEWTON_STEP * (1.0 + y[0].abs().max(y[1].abs())) {
             break;
         }
     }

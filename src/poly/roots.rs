@@ -1,5 +1,7 @@
 //! Real roots of univariate polynomials in an interval.
 
+use crate::tolerance::{LEADING_ZERO, ROOT_DUPLICATE};
+
 /// Real roots of `Σ c[k] x^k` in `[a, b]`, sorted, double roots included (as the critical point
 /// where |p| is within rounding of zero). Identically zero polynomials give no roots.
 pub fn real_roots_in(c: &[f64], a: f64, b: f64) -> Vec<f64> {
@@ -8,7 +10,7 @@ pub fn real_roots_in(c: &[f64], a: f64, b: f64) -> Vec<f64> {
         return Vec::new();
     }
     let mut deg = c.len() - 1;
-    while deg > 0 && c[deg].abs() <= 1e-14 * scale {
+    while deg > 0 && c[deg].abs() <= LEADING_ZERO * scale {
         deg -= 1;
     }
     let c = &c[..=deg];
@@ -61,7 +63,7 @@ pub fn real_roots_in(c: &[f64], a: f64, b: f64) -> Vec<f64> {
         }
     }
     roots.sort_by(f64::total_cmp);
-    roots.dedup_by(|p, q| (*p - *q).abs() <= 1e-14 * (1.0 + q.abs()));
+    roots.dedup_by(|p, q| (*p - *q).abs() <= ROOT_DUPLICATE * (1.0 + q.abs()));
     roots
 }
 

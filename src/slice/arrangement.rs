@@ -217,7 +217,7 @@ fn refine_pair(f: &Poly2, g: &Poly2, x: [f64; 2], reach: f64) -> Option<[f64; 2]
         let det = au * bv - av * bu;
         let na = norm2(au, av);
         let nb = norm2(bu, bv);
-        if !(det.abs() > 1e-14 * na * nb) {
+        if !(det.abs() > PAIR_JACOBIAN * na * nb) {
             return None;
         }
         let du = (a * bv - b * av) / det;
@@ -226,7 +226,7 @@ fn refine_pair(f: &Poly2, g: &Poly2, x: [f64; 2], reach: f64) -> Option<[f64; 2]
         if !(y[0].is_finite() && y[1].is_finite()) || dist(y, x) > reach {
             return None;
         }
-        if du.abs().max(dv.abs()) <= 1e-16 * (1.0 + y[0].abs().max(y[1].abs())) {
+        if du.abs().max(dv.abs()) <= NEWTON_STEP * (1.0 + y[0].abs().max(y[1].abs())) {
             break;
         }
     }
@@ -248,7 +248,7 @@ fn seg_intersect(a: [f64; 2], b: [f64; 2], c: [f64; 2], d: [f64; 2]) -> Option<[
     let q = [c[0] - a[0], c[1] - a[1]];
     let t = (q[0] * s[1] - q[1] * s[0]) / den;
     let u = (q[0] * r[1] - q[1] * r[0]) / den;
-    let e = 1e-9;
+    let e = SEGMENT_PARAM_SLACK;
     ((-e..=1.0 + e).contains(&t) && (-e..=1.0 + e).contains(&u))
         .then(|| [a[0] + t * r[0], a[1] + t * r[1]])
 }
@@ -361,7 +361,7 @@ fn interior_samples(points: &[[f64; 2]], p: &Poly2, tol: f64) -> Vec<[f64; 2]> {
         .windows(2)
         .map(|w| {
             let m = [(w[0][0] + w[1][0]) / 2.0, (w[0][1] + w[1][1]) / 2.0];
-            project(p, m, 2.0 * tol + 1e-12).unwrap_or(m)
+            project(p, m, 2.0 * tol + SLACK).unwrap_or(m)
         })
         .collect()
 }
@@ -375,7 +375,7 @@ fn locate(points: &[[f64; 2]], seg: usize, p: [f64; 2], tol: f64) -> (usize, f64
         (seg + 17).min(points.len() - 1),
         p,
     );
-    if near.0 <= 2.0 * tol + 1e-12 {
+    if near.0 <= 2.0 * tol + SLACK {
         return (near.1, near.2);
     }
     let all = locate_in(points, 0, points.len() - 1, p);
@@ -543,7 +543,7 @@ fn find_hits(
                     Some(None) => continue,
                     None => x,
                 };
-                if !rect.contains(x, 1e-12) || known.iter().any(|&p| dist(p, x) <= MERGE_EPS) {
+                if !rect.contains(x, ON_BOX) || known.iter().any(|&p| dist(p, x) <= MERGE_EPS) {
                     continue;
                 }
                 known.push(x);
@@ -1203,13 +1203,7 @@ pub fn build(
         arcs,
         mut intersections,
         joined_ends,
-    } = assemble(
-        &curves,
-        &hits,
-        Owners::All {
-            counts: want_faces,
-        },
-    );
+    } = assemble(&curves, &hits, Owners::All { counts: want_faces });
     let nsub = set.sub_robots.len();
 
     // 6. Loops per owner.
@@ -1292,7 +1286,7 @@ fn dedupe_arcs(arcs: &mut Vec<RawArc>, tol: f64) {
                     && arcs[j]
                         .points
                         .windows(2)
-                        .any(|w| seg_seg_distance(w[0], w[1], probe, probe) <= 2.0 * tol + 1e-12)
+                        .any(|w| seg_seg_distance(w[0], w[1], probe, probe) <= 2.0 * tol + SLACK)
             })
         });
         if dup {
@@ -1324,7 +1318,7 @@ fn shared_edge_node(rect: &Rect, f: &Poly2, g: &Poly2, x: [f64; 2]) -> Option<Op
             continue;
         }
         let node = [f, g].into_iter().find_map(|p| {
-            find_node(p, x, 1e3 * NEAR).filter(|n| (n[axis] - a[axis]).abs() <= 1e-9)
+            find_node(p, x, 1e3 * NEAR).filter(|n| (n[axis] - a[axis]).abs() <= NODE_ON_SIDE)
         });
         return Some(node.map(|mut n| {
             n[axis] = a[axis];
@@ -1411,7 +1405,7 @@ fn trace_loops(
                 }
                 let dep = departure(&dirs[o]);
                 let mut cw = (r - angle(dep)).rem_euclid(tau);
-                if cw <= 1e-12 {
+                if cw <= ANGLE_ZERO {
                     cw += tau;
                 }
                 if best.is_none_or(|b| cw < b.0) {
@@ -1534,7 +1528,7 @@ fn chain(
             }
         }
         let area = loop_area(&la, polys);
-        if area.abs() > 1e-14 {
+        if area.abs() > LOOP_AREA_ZERO {
             built.push(Loop {
                 arcs: la,
                 area,
@@ -1764,7 +1758,12 @@ mod tests {
         assert_eq!(joined, 1);
         assert_eq!(rep, vec![0, 0, 2, 3]);
         // Beyond JOIN_REACH tolerances nothing is joined.
-        let far = [[0.0, 0.0], [0.0, 2.0 * JOIN_REACH * tol], [0.3, 0.3], [0.5, -1.0]];
+        let far = [
+            [0.0, 0.0],
+            [0.0, 2.0 * JOIN_REACH * tol],
+            [0.3, 0.3],
+            [0.5, -1.0],
+        ];
         let mut rep = vec![0, 1, 2, 3];
         assert_eq!(join_lone_ends(&far, &splits, &rect, tol, &mut rep), 0);
     }
@@ -1788,7 +1787,9 @@ mod tests {
         use BoxSide::*;
         assert_eq!(
             labels,
-            [YMin, YMin, XMax, XMax, YMax, XMin].map(ArcLabel::Box).to_vec()
+            [YMin, YMin, XMax, XMax, YMax, XMin]
+                .map(ArcLabel::Box)
+                .to_vec()
         );
         for a in &arcs {
             let ArcLabel::Box(side) = a.label else {
@@ -1836,7 +1837,11 @@ mod tests {
         let arr = build(&set, &polys, &branches, &unit_rect(), 1e-6, false);
         assert_eq!(arr.anomalies, Anomalies::default());
         assert_eq!(arr.workspace.regions.len(), 1);
-        assert!((arr.workspace.area - 0.5).abs() < 1e-12, "{}", arr.workspace.area);
+        assert!(
+            (arr.workspace.area - 0.5).abs() < 1e-12,
+            "{}",
+            arr.workspace.area
+        );
         assert_eq!(arr.workspace.corners.len(), 3);
         assert!(arr.workspace.contains([-0.25, -0.25]));
         assert!(!arr.workspace.contains([0.25, 0.25]));

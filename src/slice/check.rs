@@ -100,7 +100,7 @@ fn self_crossing(loops: &[Vec<[f64; 2]>]) -> Option<[f64; 2]> {
         return None;
     }
     segs.sort_unstable_by(|p, q| p.2[0].total_cmp(&q.2[0]));
-    let eps = 1e-13 * size * size;
+    let eps = ORIENT_ZERO * size * size;
     let orient = |a: [f64; 2], b: [f64; 2], c: [f64; 2]| {
         (b[0] - a[0]) * (c[1] - a[1]) - (b[1] - a[1]) * (c[0] - a[0])
     };
@@ -161,7 +161,7 @@ pub fn check_slice(r: &SliceResult, frame: &Frame, tol: f64) -> Result<(), Incon
                     let d = match arc.label {
                         ArcLabel::Minor(k) => {
                             let p = &r.polys[k];
-                            if p.eval(q[0], q[1]).abs() <= 1e-13 * p.max_coefficient() {
+                            if p.eval(q[0], q[1]).abs() <= COEFF_ZERO * p.max_coefficient() {
                                 0.0
                             } else {
                                 curve_distance(p, q)
@@ -188,7 +188,7 @@ pub fn check_slice(r: &SliceResult, frame: &Frame, tol: f64) -> Result<(), Incon
     // Areas.
     let loops = loops_of(&r.workspace);
     let (poly_area, perimeter) = polygon_area(&loops);
-    let slack = perimeter * tol + 1e-12 * box_area;
+    let slack = perimeter * tol + AREA_SLACK * box_area;
     if !((r.workspace.area - poly_area).abs() <= slack) {
         return Err(Inconsistency::AreaMismatch {
             reported: r.workspace.area,
@@ -200,7 +200,7 @@ pub fn check_slice(r: &SliceResult, frame: &Frame, tol: f64) -> Result<(), Incon
     }
     for sr in &r.sub_robots {
         let (_, per) = polygon_area(&loops_of(&sr.regions));
-        if sr.regions.area > r.workspace.area + per * tol + 1e-12 * box_area {
+        if sr.regions.area > r.workspace.area + per * tol + AREA_SLACK * box_area {
             return Err(Inconsistency::UnionSmallerThanPart {
                 cables: sr.cables.clone(),
                 part: sr.regions.area,

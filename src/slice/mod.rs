@@ -908,7 +908,11 @@ fn slice_prepared(
         minors.push(MinorCurve {
             id: k,
             cables: cols.iter().map(|c| c + 1).collect(),
-            degree: if zero { 0 } else { sp.polys[k].degree(1e-9) },
+            degree: if zero {
+                0
+            } else {
+                sp.polys[k].degree(DEGREE_ZERO)
+            },
             identically_zero: zero,
             branches: Vec::new(),
         });

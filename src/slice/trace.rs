@@ -251,7 +251,7 @@ impl Tracer<'_> {
             // factor crossing the side's); without one, every point of the side is on the curve.
             q[other] = s0;
             if let Some(n) = find_node(self.p, q, seg) {
-                if (n[axis] - bound).abs() <= 1e-9 {
+                if (n[axis] - bound).abs() <= NODE_ON_SIDE {
                     q[other] = n[other];
                 }
             }
@@ -269,7 +269,7 @@ impl Tracer<'_> {
             }
             let ds = f / df;
             s -= ds;
-            if ds.abs() <= 1e-16 * (1.0 + s.abs()) {
+            if ds.abs() <= NEWTON_STEP * (1.0 + s.abs()) {
                 break;
             }
         }
@@ -280,7 +280,7 @@ impl Tracer<'_> {
                 .min_by(|a, b| (a - s0).abs().total_cmp(&(b - s0).abs()))
                 .unwrap_or(s0);
         }
-        let slack = 1e-14 * (hi - lo);
+        let slack = ROOT_DUPLICATE * (hi - lo);
         let inside = s >= lo - slack && s <= hi + slack;
         q[other] = s.clamp(lo, hi);
         (q, inside)
@@ -321,15 +321,17 @@ impl Tracer<'_> {
             if g_here >= NEAR_SINGULAR * g_ref {
                 h_reg = h;
                 kappa_reg = kappa;
-            } else if let Some(node) = find_node(self.p, x, 4.0 * h_reg) {
+            } else if let Some(node) = find_node(self.p, x, NODE_SEARCH_STEPS * h_reg) {
                 // A true node ahead: cross it along the tangent with the regular step, keeping the
                 // node itself as a vertex (other curves through it meet the branch there).
-                for mult in [1.0, 2.0, 4.0, 8.0] {
+                for mult in NODE_CROSSING_STEPS {
                     let hh = h_reg * mult;
-                    if let Some((y, ty)) = self.try_step(x, t, hh, 0.35, kappa_reg, [0.0, 0.0]) {
+                    if let Some((y, ty)) =
+                        self.try_step(x, t, hh, JUMP_CORRECTOR_MOVE, kappa_reg, [0.0, 0.0])
+                    {
                         let (_, fu, fv) = self.p.grad(y[0], y[1]);
                         if norm2(fu, fv) >= NEAR_SINGULAR * g_ref {
-                            let apart = |q: [f64; 2]| norm2(q[0] - node[0], q[1] - node[1]) > 1e-12;
+                            let apart = |q: [f64; 2]| norm2(q[0] - node[0], q[1] - node[1]) > SLACK;
                             // The node must lie between x and y along the step: one already
                             // passed would make the polyline double back.
                             let along = |a: [f64; 2], b: [f64; 2]| {
@@ -341,7 +343,7 @@ impl Tracer<'_> {
                                 && apart(y)
                                 && along(x, node) > 0.0
                                 && along(node, y) > 0.0
-                                && seg_point_distance(x, y, node) <= 0.25 * hh
+                                && seg_point_distance(x, y, node) <= NODE_ON_CHORD * hh
                             {
                                 out.push(node);
                             }
@@ -352,7 +354,7 @@ impl Tracer<'_> {
                 }
             }
             while accepted.is_none() && h >= MIN_STEP {
-                if let Some(step) = self.try_step(x, t, h, 0.5, kappa, bend) {
+                if let Some(step) = self.try_step(x, t, h, CORRECTOR_MOVE, kappa, bend) {
                     accepted = Some(step);
                     break;
                 }
@@ -360,10 +362,10 @@ impl Tracer<'_> {
             }
             if accepted.is_none() {
                 // Last resort: step over a singular point along the tangent.
-                let base = self.step_for(x).max(1e3 * MIN_STEP);
-                for mult in [1.0, 2.0, 4.0, 8.0, 16.0] {
+                let base = self.step_for(x).max(STEP_OVER_MIN * MIN_STEP);
+                for mult in STEP_OVER_STEPS {
                     if let Some(step) =
-                        self.try_step(x, t, base * mult * 0.25, 0.35, kappa, [0.0, 0.0])
+                        self.try_step(x, t, base * mult, JUMP_CORRECTOR_MOVE, kappa, [0.0, 0.0])
                     {
                         accepted = Some(step);
                         break;
@@ -380,7 +382,7 @@ impl Tracer<'_> {
             }
             if closing
                 && travelled > 2.0 * seg
-                && seg_point_distance(x, y, start) <= 2.0 * self.tol + 1e-12
+                && seg_point_distance(x, y, start) <= 2.0 * self.tol + SLACK
             {
                 let ahead = (start[0] - x[0]) * t[0] + (start[1] - x[1]) * t[1];
                 if ahead >= 0.0 {
@@ -463,7 +465,7 @@ fn horizontal_tangent_points(p: &Poly2, rect: &Rect) -> Option<Vec<[f64; 2]>> {
     let scale = p.max_coefficient();
     let du = (0..4)
         .rev()
-        .find(|&a| q[a].iter().any(|c| c.abs() > 1e-13 * scale))
+        .find(|&a| q[a].iter().any(|c| c.abs() > COEFF_ZERO * scale))
         .unwrap_or(0);
     if du == 0 {
         return Some(Vec::new());
@@ -494,7 +496,7 @@ fn horizontal_tangent_points(p: &Poly2, rect: &Rect) -> Option<Vec<[f64; 2]>> {
         vals[i] = r;
         mag = mag.max(b);
     }
-    if vals.iter().all(|v| v.abs() <= 1e-11 * mag) {
+    if vals.iter().all(|v| v.abs() <= RESULTANT_ZERO * mag) {
         return None;
     }
     // Monomial coefficients in t by solving the Vandermonde system.
@@ -507,7 +509,7 @@ fn horizontal_tangent_points(p: &Poly2, rect: &Rect) -> Option<Vec<[f64; 2]>> {
     let cmax = coef.iter().fold(0.0f64, |m, c| m.max(c.abs()));
     for t in real_roots_in(&dc, -1.0, 1.0) {
         let val = coef.iter().rev().fold(0.0, |acc, &k| acc * t + k);
-        if val.abs() <= 1e-6 * cmax {
+        if val.abs() <= TANGENT_CANDIDATE * cmax {
             cands.push(t);
         }
     }
@@ -516,7 +518,7 @@ fn horizontal_tangent_points(p: &Poly2, rect: &Rect) -> Option<Vec<[f64; 2]>> {
         let v = vm + vh * t;
         let (_, g) = coeffs_at(v);
         for u in real_roots_in(&g[..du], rect.lo[0], rect.hi[0]) {
-            if let Some(s) = project(p, [u, v], 1e-3 * rect.size().max(1e-300)) {
+            if let Some(s) = project(p, [u, v], SEED_REACH * rect.size().max(f64::MIN_POSITIVE)) {
                 if rect.contains(s, 0.0) {
                     out.push(s);
                 }
@@ -596,7 +598,7 @@ fn edge_seeds(p: &Poly2, rect: &Rect) -> Vec<([f64; 2], [f64; 2])> {
             }
             if out
                 .iter()
-                .any(|(o, _)| (o[0] - q[0]).abs() + (o[1] - q[1]).abs() <= 1e-14)
+                .any(|(o, _)| (o[0] - q[0]).abs() + (o[1] - q[1]).abs() <= ROOT_DUPLICATE)
             {
                 continue;
             }
@@ -609,7 +611,7 @@ fn edge_seeds(p: &Poly2, rect: &Rect) -> Vec<([f64; 2], [f64; 2])> {
             };
             let n = inward[e];
             let dot = t[0] * n[0] + t[1] * n[1];
-            if dot.abs() < 1e-9 {
+            if dot.abs() < TANGENT_ALONG_EDGE {
                 continue;
             }
             let t = if dot > 0.0 { t } else { [-t[0], -t[1]] };
@@ -650,7 +652,7 @@ pub fn trace_curve(
         branches.iter().any(|b| {
             b.points
                 .windows(2)
-                .any(|w| seg_point_distance(w[0], w[1], q) <= 1.5 * opts.tolerance + 1e-12)
+                .any(|w| seg_point_distance(w[0], w[1], q) <= 1.5 * opts.tolerance + SLACK)
         })
     };
     let mut branches: Vec<Branch> = Vec::new();
@@ -708,10 +710,10 @@ pub fn trace_curve(
     }
     // A curve that contains a box edge is represented by the edge: drop pieces traced along it.
     let on_edge = |q: [f64; 2]| {
-        (q[0] - rect.lo[0]).abs() <= 1e-12
-            || (q[0] - rect.hi[0]).abs() <= 1e-12
-            || (q[1] - rect.lo[1]).abs() <= 1e-12
-            || (q[1] - rect.hi[1]).abs() <= 1e-12
+        (q[0] - rect.lo[0]).abs() <= ON_BOX
+            || (q[0] - rect.hi[0]).abs() <= ON_BOX
+            || (q[1] - rect.lo[1]).abs() <= ON_BOX
+            || (q[1] - rect.hi[1]).abs() <= ON_BOX
     };
     branches.retain(|b| {
         let mid = |w: &[[f64; 2]]| [(w[0][0] + w[1][0]) / 2.0, (w[0][1] + w[1][1]) / 2.0];

@@ -1,0 +1,313 @@
+//! JSON writers: slice (`cdpr-boundary/slice/1`), sampled slice (same schema, another
+//! `method`) and pose reports. Compact by default; the same result gives the same bytes (the
+//! one measured field is `stats.elapsed_ms`, which [`JsonOptions::timing`] turns off).
+
+use crate::closure::PoseReport;
+use crate::sampled::SampledSlice;
+use crate::slice::arrangement::{Arc, ArcLabel, Region};
+use crate::slice::{Axis, SliceResult};
+use serde::Serialize;
+use std::collections::BTreeMap;
+use std::io::{self, Write};
+
+/// The slice JSON schema identifier.
+pub const SLICE_SCHEMA: &str = "cdpr-boundary/slice/1";
+
+/// Options for [`write_slice_json`].
+#[derive(Debug, Clone, Copy)]
+pub struct JsonOptions {
+    /// Write `stats.elapsed_ms` (otherwise `null`, for byte-reproducible files).
+    pub timing: bool,
+    /// The method that produced the result (`trace`, `grid`, `rays`).
+    pub method: &'static str,
+}
+
+impl Default for JsonOptions {
+    fn default() -> Self {
+        JsonOptions {
+            timing: true,
+            method: "trace",
+        }
+    }
+}
+
+#[derive(Serialize)]
+struct ArcJson {
+    #[serde(skip_serializing_if = "Option::is_none")]
+    minor: Option<usize>,
+    #[serde(rename = "box", skip_serializing_if = "Option::is_none")]
+    side: Option<&'static str>,
+    points: Vec<[f64; 2]>,
+}
+
+#[derive(Serialize)]
+struct RegionJson {
+    area: f64,
+    outer: Vec<ArcJson>,
+    holes: Vec<Vec<ArcJson>>,
+}
+
+#[derive(Serialize)]
+struct BranchJson<'a> {
+    closed: bool,
+    points: &'a [[f64; 2]],
+}
+
+#[derive(Serialize)]
+struct MinorJson<'a> {
+    id: usize,
+    cables: &'a [usize],
+    degree: usize,
+    identically_zero: bool,
+    branches: Vec<BranchJson<'a>>,
+}
+
+#[derive(Serialize)]
+struct IntersectionJson {
+    minors: [usize; 2],
+    point: [f64; 2],
+    active: bool,
+}
+
+#[derive(Serialize)]
+struct SubRobotJson<'a> {
+    cables: &'a [usize],
+    removed: &'a [usize],
+    area: f64,
+    regions: Vec<RegionJson>,
+    active_points: Vec<[f64; 2]>,
+}
+
+#[derive(Serialize)]
+struct WorkspaceJson {
+    area: f64,
+    regions: Vec<RegionJson>,
+}
+
+#[derive(Serialize)]
+struct PlaneJson {
+    axes: [&'static str; 2],
+    fixed: BTreeMap<&'static str, f64>,
+    orientation_deg: Vec<f64>,
+}
+
+#[derive(Serialize)]
+struct StatsJson {
+    curves: usize,
+    branches: usize,
+    intersections: usize,
+    active_intersections: usize,
+    vertices: usize,
+    stuck_ends: usize,
+    joined_ends: usize,
+    open_chains: usize,
+    short_open_chains: usize,
+    elapsed_ms: Option<f64>,
+}
+
+#[derive(Serialize)]
+struct SliceJson<'a> {
+    schema: &'static str,
+    method: &'static str,
+    robot: &'a str,
+    kind: &'static str,
+    plane: PlaneJson,
+    bounds: BTreeMap<&'static str, [f64; 2]>,
+    tolerance: f64,
+    minors: Vec<MinorJson<'a>>,
+    intersections: Vec<IntersectionJson>,
+    sub_robots: Vec<SubRobotJson<'a>>,
+    workspace: WorkspaceJson,
+    stats: StatsJson,
+}
+
+/// The `plane` object and the `bounds` map shared by every slice file.
+fn plane_json(
+    axes: [Axis; 2],
+    fixed: Option<(Axis, f64)>,
+    orientation_deg: &[f64],
+    b: [[f64; 2]; 2],
+) -> (PlaneJson, BTreeMap<&'static str, [f64; 2]>) {
+    let names = [axes[0].name(), axes[1].name()];
+    let fixed = fixed.map(|(a, v)| (a.name(), v)).into_iter().collect();
+    let bounds = [(names[0], b[0]), (names[1], b[1])].into_iter().collect();
+    (
+        PlaneJson {
+            axes: names,
+            fixed,
+            orientation_deg: orientation_deg.to_vec(),
+        },
+        bounds,
+    )
+}
+
+fn arc_json(a: &Arc) -> ArcJson {
+    let (minor, side) = match a.label {
+        ArcLabel::Minor(k) => (Some(k), None),
+        ArcLabel::Box(s) => (None, Some(s.as_str())),
+    };
+    ArcJson {
+        minor,
+        side,
+        points: a.points.clone(),
+    }
+}
+
+fn region_json(r: &Region) -> RegionJson {
+    RegionJson {
+        area: r.area,
+        outer: r.outer.iter().map(arc_json).collect(),
+        holes: r
+            .holes
+            .iter()
+            .map(|h| h.iter().map(arc_json).collect())
+            .collect(),
+    }
+}
+
+/// Writes a slice as JSON (schema [`SLICE_SCHEMA`], documented in the README).
+pub fn write_slice_json(s: &SliceResult, mut w: impl Write, opts: JsonOptions) -> io::Result<()> {
+    let (plane, bounds) = plane_json(s.axes, s.fixed, &s.orientation_deg, s.bounds);
+    let doc = SliceJson {
+        schema: SLICE_SCHEMA,
+        method: opts.method,
+        robot: &s.robot,
+        kind: s.kind.as_str(),
+        plane,
+        bounds,
+        tolerance: s.tolerance,
+        minors: s
+            .minors
+            .iter()
+            .map(|m| MinorJson {
+                id: m.id,
+                cables: &m.cables,
+                degree: m.degree,
+                identically_zero: m.identically_zero,
+                branches: m
+                    .branches
+                    .iter()
+                    .map(|b| BranchJson {
+                        closed: b.closed,
+                        points: &b.points,
+                    })
+                    .collect(),
+            })
+            .collect(),
+        intersections: s
+            .intersections
+            .iter()
+            .map(|i| IntersectionJson {
+                minors: i.minors,
+                point: i.point,
+                active: i.active,
+            })
+            .collect(),
+        sub_robots: s
+            .sub_robots
+            .iter()
+            .map(|r| SubRobotJson {
+                cables: &r.cables,
+                removed: &r.removed,
+                area: r.regions.area,
+                regions: r.regions.regions.iter().map(region_json).collect(),
+                active_points: r.regions.corners.iter().map(|c| c.0).collect(),
+            })
+            .collect(),
+        workspace: WorkspaceJson {
+            area: s.workspace.area,
+            regions: s.workspace.regions.iter().map(region_json).collect(),
+        },
+        stats: StatsJson {
+            curves: s.stats.curves,
+            branches: s.stats.branches,
+            intersections: s.stats.intersections,
+            active_intersections: s.stats.active_intersections,
+            vertices: s.stats.vertices,
+            stuck_ends: s.stats.stuck_ends,
+            joined_ends: s.stats.joined_ends,
+            open_chains: s.stats.open_chains,
+            short_open_chains: s.stats.short_open_chains,
+            elapsed_ms: opts.timing.then_some(s.stats.elapsed_ms),
+        },
+    };
+    serde_json::to_writer(&mut w, &doc)?;
+    w.write_all(b"\n")
+}
+
+/// Writes a pose report as pretty JSON.
+pub fn write_pose_json(r: &PoseReport, mut w: impl Write) -> io::Result<()> {
+    serde_json::to_writer_pretty(&mut w, r)?;
+    w.write_all(b"\n")
+}
+
+#[derive(Serialize)]
+struct RunJson {
+    at: f64,
+    intervals: Vec<[f64; 2]>,
+}
+
+#[derive(Serialize)]
+struct SampledWorkspaceJson<'a> {
+    area: f64,
+    boundary: &'a [Vec<[f64; 2]>],
+    boundary_points: &'a [[f64; 2]],
+}
+
+#[derive(Serialize)]
+struct SampledStatsJson {
+    samples: usize,
+    elapsed_ms: Option<f64>,
+}
+
+#[derive(Serialize)]
+struct SampledJson<'a> {
+    schema: &'static str,
+    method: &'static str,
+    robot: &'a str,
+    kind: &'static str,
+    plane: PlaneJson,
+    bounds: BTreeMap<&'static str, [f64; 2]>,
+    resolution: usize,
+    spacing: f64,
+    workspace: SampledWorkspaceJson<'a>,
+    runs: Vec<RunJson>,
+    stats: SampledStatsJson,
+}
+
+/// Writes a grid or ray slice as JSON: the same schema and plane fields as a traced slice, with
+/// `method`, `resolution`, the workspace's estimated `area`, its sampled `boundary` (grid:
+/// marching-squares polylines) and `boundary_points`, and `runs` (per row or ray, at the second
+/// coordinate `at`, the intervals of the first coordinate inside the workspace).
+pub fn write_sampled_json(s: &SampledSlice, mut w: impl Write, timing: bool) -> io::Result<()> {
+    let (plane, bounds) = plane_json(s.axes, s.fixed, &s.orientation_deg, s.bounds);
+    let doc = SampledJson {
+        schema: SLICE_SCHEMA,
+        method: s.method,
+        robot: &s.robot,
+        kind: s.kind.as_str(),
+        plane,
+        bounds,
+        resolution: s.resolution,
+        spacing: s.spacing,
+        workspace: SampledWorkspaceJson {
+            area: s.area,
+            boundary: &s.boundary,
+            boundary_points: &s.boundary_points,
+        },
+        runs: s
+            .runs
+            .iter()
+            .map(|(at, iv)| RunJson {
+                at: *at,
+                intervals: iv.clone(),
+            })
+            .collect(),
+        stats: SampledStatsJson {
+            samples: s.samples,
+            elapsed_ms: timing.then_some(s.elapsed_ms),
+        },
+    };
+    serde_json::to_writer(&mut w, &doc)?;
+    w.write_all(b"\n")
+}
