@@ -15,7 +15,8 @@
 //! (polynomials, roots, Newton) → `robot` (model, files, CASPR import) → `kinematics` (structure
 //! matrix) → `minors` (minors, sub-robots, slice polynomials) → `closure` (pose tests, LP) →
 //! `slice` (trace, arrangement, union, self-check) → `sampled` (grid and ray methods) → `verify`
-//! (LP check of a result) → `io` (JSON, SVG, atomic writes).
+//! (LP check of a result) → `io` (JSON and SVG writers, slice files read back, atomic writes) →
+//! `compare` (two slices' boundaries).
 //!
 //! Entry points: [`Robot::load`] or [`builtin`] for a robot; [`compute_slice`] (or a
 //! [`SliceContext`] for many slices at one orientation) for an exact slice; [`analyze_pose`] for
@@ -69,15 +70,21 @@ mod verify;
 
 mod io;
 
+mod compare;
+
 pub use closure::{
     analyze_pose, closure_margin, equilibrated, fundamental_analysis, lp_closed, rank, sign_test,
     tension_distribution, ClosureError, Fundamental, PoseReport, SignTest, Tension,
 };
+pub use compare::{
+    boundary_hausdorff, compare_slices, default_compare_tolerance, CompareSide, Comparison,
+    LabelCycle, RegionTopology, COMPARE_SCHEMA, ORIENTATION_MATCH_DEG,
+};
 pub use error::ErrorClass;
 pub use io::{
-    safe_file_stem, write_atomic, write_atomic_pair, write_pose_json, write_sampled_json,
-    write_sampled_svg, write_slice_json, write_slice_svg, ExportError, JsonOptions, SvgOptions,
-    SLICE_SCHEMA,
+    safe_file_stem, write_atomic, write_atomic_pair, write_json, write_pose_json,
+    write_sampled_json, write_sampled_svg, write_slice_json, write_slice_svg, ExportError,
+    JsonOptions, ReadError, SliceFile, SvgOptions, MAX_SLICE_FILE_BYTES, SLICE_SCHEMA,
 };
 pub use kinematics::{
     rotation_matrix, structure_matrix, Frame, KinematicsError, MomentPoint, Pose,
@@ -118,6 +125,7 @@ pub fn error_class(e: &(dyn std::error::Error + 'static)) -> Option<ErrorClass> 
             .or_else(|| err.downcast_ref::<TraceError>().map(TraceError::class))
             .or_else(|| err.downcast_ref::<SliceError>().map(SliceError::class))
             .or_else(|| err.downcast_ref::<ExportError>().map(ExportError::class))
+            .or_else(|| err.downcast_ref::<ReadError>().map(ReadError::class))
             .or_else(|| err.downcast_ref::<VerifyError>().map(VerifyError::class));
         if class.is_some() {
             return class;

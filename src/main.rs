@@ -2,15 +2,17 @@
 
 use anyhow::{bail, Result};
 use cdpr_boundary::{
-    analyze_pose, compute_slice, grid_slice, orientation_label, plane_label, ray_slice,
-    safe_file_stem, verify, write_atomic_pair, write_pose_json, write_sampled_json,
-    write_sampled_svg, write_slice_json, write_slice_svg, Axis, ErrorClass, JsonOptions,
-    LoadOptions, Pose, Robot, RobotKind, SliceResult, SliceSpec, SvgOptions, BUILTIN_NAMES,
-    DEFAULT_ROBOT, DEFAULT_SAMPLES, MAX_SAMPLES,
+    analyze_pose, compare_slices, compute_slice, grid_slice, orientation_label, plane_label,
+    ray_slice, safe_file_stem, verify, write_atomic, write_atomic_pair, write_json,
+    write_pose_json, write_sampled_json, write_sampled_svg, write_slice_json, write_slice_svg,
+    Axis, Classifier, Comparison, ErrorClass, JsonOptions, LoadOptions, Pose, Robot, RobotKind,
+    SliceFile, SliceResult, SliceSpec, SvgOptions, VerifyReport, BUILTIN_NAMES, DEFAULT_ROBOT,
+    DEFAULT_SAMPLES, MAX_SAMPLES,
 };
-use clap::{Args, Parser, Subcommand};
-use std::path::PathBuf;
+use clap::{Args, CommandFactory, Parser, Subcommand};
+use std::path::{Path, PathBuf};
 use std::process::ExitCode;
+use std::sync::atomic::{AtomicBool, Ordering};
 
 #[derive(Parser)]
 #[command(
@@ -20,10 +22,17 @@ use std::process::ExitCode;
     long_about = "Computes the exact controllable (wrench-closure) workspace of cable-driven parallel \
 robots: at a pose (`pose`), or as an exact planar slice traced by continuation (`slice`), and checks \
 the slice against an independent linear program (`verify`).",
-    after_help = "Examples:\n  cdpr-boundary slice --z -0.05\n  cdpr-boundary slice --robot ipanema1 --z 1 --count\n  \
-cdpr-boundary pose --at 0,0,-0.05 --json\n  cdpr-boundary verify --z -0.05\n  cdpr-boundary robots --show kntu8"
+    after_help = "Exit status: 0 ok; 1 a check failed (verify, compare); 2 bad input, usage or a file \
+that cannot be read or written; 3 the tool caught itself wrong or a solver failed (a bug: please \
+report it with the robot file).\n\nExamples:\n  cdpr-boundary slice --z -0.05\n  \
+cdpr-boundary slice --robot ipanema1 --z 1 --count\n  cdpr-boundary pose --at 0,0,-0.05 --json\n  \
+cdpr-boundary verify --z -0.05\n  cdpr-boundary compare pinned.json out/kntu8-z-0.05.json\n  \
+cdpr-boundary robots --show kntu8"
 )]
 struct Cli {
+    /// Print nothing but errors and what was asked for (no summaries, no "wrote" lines).
+    #[arg(short, long, global = true)]
+    quiet: bool,
     #[command(subcommand)]
     command: Command,
 }
@@ -47,9 +56,21 @@ cdpr-boundary slice --z -0.05 --method rays --rays 2000")]
     #[command(
         after_help = "Exit status: 0 when every disagreement lies within 2x the tolerance of the \
 traced boundary, 1 otherwise, 2 on bad input.\n\nExamples:\n  cdpr-boundary verify --z -0.05\n  \
-cdpr-boundary verify --robot ipanema1 --z 1 --samples 100000 --seed 7"
+cdpr-boundary verify --robot ipanema1 --z 1 --samples 100000 --seed 7\n  \
+cdpr-boundary verify --slice out/kntu8-z-0.05.json"
     )]
     Verify(VerifyArgs),
+    /// Compares two slice JSON files: boundary distance, areas, regions, holes, loop labels.
+    #[command(
+        after_help = "Exit status: 0 when the slices lie in the same plane, have the same topology \
+(regions, holes and the cyclic sequence of minors and box sides along every loop) and their \
+boundaries are within the tolerance (Hausdorff distance; area difference within tolerance x the \
+longer boundary); 1 otherwise; 2 on bad input.\n\nExamples:\n  \
+cdpr-boundary compare pinned/kntu8-z-0.05.json out/kntu8-z-0.05.json\n  \
+cdpr-boundary compare a.json b.json --tolerance 1e-4\n  \
+cdpr-boundary compare a.json b.json --json --pretty"
+    )]
+    Compare(CompareArgs),
     /// Lists the built-in robots, or prints one as TOML.
     #[command(
         after_help = "Examples:\n  cdpr-boundary robots\n  cdpr-boundary robots --show ipanema1\n  \
@@ -72,14 +93,35 @@ cdpr-boundary robots --export IPAnema_1_cables.xml -o ipanema.toml"
         #[arg(long, value_name = "ID")]
         cable_set: Option<String>,
     },
+    /// Prints a shell completion script.
+    #[command(
+        after_help = "Examples:\n  cdpr-boundary completions bash > ~/.local/share/bash-completion/completions/cdpr-boundary\n  \
+cdpr-boundary completions zsh > ~/.zfunc/_cdpr-boundary\n  \
+cdpr-boundary completions fish > ~/.config/fish/completions/cdpr-boundary.fish"
+    )]
+    Completions {
+        /// The shell.
+        #[arg(value_enum)]
+        shell: clap_complete::Shell,
+    },
+    /// Writes the man pages (one per subcommand) into a folder.
+    #[command(
+        after_help = "Examples:\n  cdpr-boundary man\n  cdpr-boundary man -o ~/.local/share/man/man1\n  \
+man -l man/cdpr-boundary.1"
+    )]
+    Man {
+        /// The folder.
+        #[arg(short = 'o', long, value_name = "DIR", default_value = "man")]
+        output: PathBuf,
+    },
 }
 
 #[derive(Args)]
 struct RobotArg {
     /// A built-in robot name (see `robots`), a robot file (TOML or JSON), or a CASPR model's
-    /// NAME_cables.xml (its NAME_bodies.xml is read from beside it).
-    #[arg(long, default_value = DEFAULT_ROBOT, value_name = "NAME|FILE")]
-    robot: String,
+    /// NAME_cables.xml (its NAME_bodies.xml is read from beside it) [default: kntu8]
+    #[arg(long, value_name = "NAME|FILE")]
+    robot: Option<String>,
     /// CASPR models: the bodies file, if it is not NAME_bodies.xml beside the cables file.
     #[arg(long, value_name = "PATH")]
     bodies: Option<PathBuf>,
@@ -104,6 +146,9 @@ struct PoseArgs {
     /// Print one JSON object instead of a table.
     #[arg(long)]
     json: bool,
+    /// With --json: indented JSON (default: one compact line).
+    #[arg(long, requires = "json")]
+    pretty: bool,
 }
 
 #[derive(Args)]
@@ -158,18 +203,28 @@ struct SliceArgs {
     /// Colour each face by how many sub-robots contain it (the paper's Fig. 4).
     #[arg(long)]
     count: bool,
-    /// Output SVG path (the JSON goes beside it); default out/<robot>-<axis><value>.svg.
+    /// Output SVG path (the JSON goes beside it), or a folder (ending in `/`, or existing) for
+    /// the default names. Default: out/NAME.svg in the working folder, where NAME carries
+    /// everything that changes the result: robot, plane, and when given orientation (`rot`),
+    /// box (`box`), tolerance (`tol`), --count, method and resolution.
     #[arg(short = 'o', long, value_name = "PATH")]
     output: Option<PathBuf>,
     /// Write `stats.elapsed_ms` as null, so that the JSON is byte-for-byte reproducible.
     #[arg(long)]
     no_timing: bool,
+    /// Indented JSON (default: one compact line).
+    #[arg(long)]
+    pretty: bool,
 }
 
 #[derive(Args)]
 struct VerifyArgs {
     #[command(flatten)]
     common: SliceCommon,
+    /// Verify this slice file (written by `slice`) instead of computing the slice; its robot is
+    /// --robot, or else the built-in robot the file names.
+    #[arg(long, value_name = "FILE", conflicts_with_all = ["x", "y", "z", "orientation", "bounds", "tolerance"])]
+    slice: Option<PathBuf>,
     /// Number of random points.
     #[arg(long, default_value_t = DEFAULT_SAMPLES)]
     samples: usize,
@@ -177,6 +232,29 @@ struct VerifyArgs {
     #[arg(long, default_value_t = 1)]
     seed: u64,
 }
+
+#[derive(Args)]
+struct CompareArgs {
+    /// The first slice JSON (e.g. the pinned one).
+    #[arg(value_name = "A.json")]
+    a: PathBuf,
+    /// The second slice JSON.
+    #[arg(value_name = "B.json")]
+    b: PathBuf,
+    /// Largest accepted Hausdorff distance between the boundaries, metres (default: the sum of
+    /// the two files' tolerances).
+    #[arg(long, allow_hyphen_values = true)]
+    tolerance: Option<f64>,
+    /// Print the comparison as one JSON object instead of a report.
+    #[arg(long)]
+    json: bool,
+    /// With --json: indented JSON (default: one compact line).
+    #[arg(long, requires = "json")]
+    pretty: bool,
+}
+
+/// Set by `-q`: summary lines are not printed.
+static QUIET: AtomicBool = AtomicBool::new(false);
 
 /// Prints a line on stdout; a closed pipe (`| head`) ends the program quietly instead of
 /// panicking, and any other failure to write stdout is an I/O error (exit code 2).
@@ -192,9 +270,19 @@ fn emit(line: String) {
     }
 }
 
+/// A line of the output that was asked for (printed even with `-q`).
 macro_rules! say {
     ($($t:tt)*) => {
         emit(format!($($t)*))
+    };
+}
+
+/// A summary or progress line (silenced by `-q`).
+macro_rules! info {
+    ($($t:tt)*) => {
+        if !QUIET.load(Ordering::Relaxed) {
+            emit(format!($($t)*))
+        }
     };
 }
 
@@ -244,7 +332,10 @@ fn load(arg: &RobotArg) -> Result<Robot> {
         bodies: arg.bodies.clone(),
         cable_set: arg.cable_set.clone(),
     };
-    Ok(Robot::load_with(&arg.robot, &opts)?)
+    Ok(Robot::load_with(
+        arg.robot.as_deref().unwrap_or(DEFAULT_ROBOT),
+        &opts,
+    )?)
 }
 
 fn spec(robot: &Robot, c: &SliceCommon, faces: bool) -> Result<SliceSpec> {
@@ -275,16 +366,12 @@ fn spec(robot: &Robot, c: &SliceCommon, faces: bool) -> Result<SliceSpec> {
     })
 }
 
-fn default_stem(r: &SliceResult) -> String {
-    stem_of(&r.robot, r.fixed, &r.orientation_deg)
-}
-
 fn summary(r: &SliceResult) {
     let plane = plane_label(r.fixed, "(x, y) plane");
     let orient = orientation_label(&r.orientation_deg, "", " deg");
     let [a0, a1] = r.axes;
-    say!(
-        "{}: {plane}{orient}; box {} [{}, {}], {} [{}, {}]; tolerance {:.3e} m",
+    info!(
+        "{}: {plane}{orient}; box {} [{}, {}] m, {} [{}, {}] m; tolerance {:.3e} m",
         r.robot,
         a0,
         r.bounds[0][0],
@@ -296,9 +383,9 @@ fn summary(r: &SliceResult) {
     );
     let holes: usize = r.workspace.regions.iter().map(|g| g.holes.len()).sum();
     if r.workspace.regions.is_empty() {
-        say!("workspace: empty in this slice (no pose of it is wrench-closed)");
+        info!("workspace: empty in this slice (no pose of it is wrench-closed)");
     } else {
-        say!(
+        info!(
             "workspace area {:.9} m^2 in {} region(s), {} hole(s)",
             r.workspace.area,
             r.workspace.regions.len(),
@@ -306,7 +393,7 @@ fn summary(r: &SliceResult) {
         );
     }
     let zero = r.minors.iter().filter(|m| m.identically_zero).count();
-    say!(
+    info!(
         "{} of {} minors have curves in the box ({} branches traced{}); {} intersections ({} active); {} boundary vertices; {:.2} ms",
         r.stats.curves,
         r.minors.len(),
@@ -323,14 +410,56 @@ fn summary(r: &SliceResult) {
     );
     let (stuck, joined, open) = (r.stats.stuck_ends, r.stats.joined_ends, r.stats.open_chains);
     if stuck + joined + open > 0 {
-        say!(
+        info!(
             "note: {stuck} continuation run(s) stopped short, {joined} branch end(s) joined to a nearby vertex, {open} boundary chain(s) left open; the self-checks passed"
         );
     }
 }
 
+/// Numbers in file names: `-` kept, `.` kept, anything else as Rust prints it.
+fn num(v: f64) -> String {
+    format!("{v}")
+}
+
+/// The default file stem of a slice request: the robot and the plane, then only what was given
+/// beyond the defaults (orientation, box, tolerance, --count, a sampled method with its
+/// resolution), so that two different requests never write the same file.
+fn default_stem(robot: &Robot, sp: &SliceSpec, count: bool, method: Option<String>) -> String {
+    let mut stem = safe_file_stem(&robot.name);
+    let o = sp.orientation_deg;
+    match (sp.fixed, robot.kind) {
+        (Some((a, v)), _) => stem.push_str(&format!("-{a}{}", num(v))),
+        (None, RobotKind::Planar) => stem.push_str(&format!("-phi{}", num(o[2]))),
+        (None, _) => {}
+    }
+    if robot.kind == RobotKind::Spatial && o != [0.0; 3] {
+        stem.push_str(&format!("-rot{}_{}_{}", num(o[0]), num(o[1]), num(o[2])));
+    }
+    if let Some(b) = sp.bounds {
+        let b: Vec<String> = b.iter().map(|&v| num(v)).collect();
+        stem.push_str(&format!("-box{}", b.join("_")));
+    }
+    if let Some(t) = sp.tolerance {
+        stem.push_str(&format!("-tol{t:e}"));
+    }
+    if count {
+        stem.push_str("-count");
+    }
+    if let Some(m) = method {
+        stem.push('-');
+        stem.push_str(&m);
+    }
+    safe_file_stem(&stem)
+}
+
+/// The SVG and JSON paths: `-o FILE.svg` (or `.json`, or a name without extension), `-o DIR/`
+/// (or an existing folder) for the default name in it, or `out/NAME.svg`.
 fn output_paths(output: &Option<PathBuf>, stem: &str) -> (PathBuf, PathBuf) {
+    let default = format!("{stem}.svg");
     let svg_path = match output {
+        Some(p) if p.as_os_str().to_string_lossy().ends_with(['/', '\\']) || p.is_dir() => {
+            p.join(default)
+        }
         Some(p) if p.extension().is_some_and(|e| e == "json") => p.with_extension("svg"),
         Some(p) if p.extension().is_some_and(|e| e == "svg") => p.clone(),
         Some(p) => {
@@ -338,35 +467,23 @@ fn output_paths(output: &Option<PathBuf>, stem: &str) -> (PathBuf, PathBuf) {
             s.push(".svg");
             PathBuf::from(s)
         }
-        None => PathBuf::from("out").join(format!("{stem}.svg")),
+        None => PathBuf::from("out").join(default),
     };
     let json_path = svg_path.with_extension("json");
     (svg_path, json_path)
 }
 
-fn stem_of(robot: &str, fixed: Option<(Axis, f64)>, orientation: &[f64]) -> String {
-    let robot = safe_file_stem(robot);
-    match fixed {
-        Some((a, v)) => format!("{robot}-{a}{v}"),
-        None => match orientation.first() {
-            Some(phi) => format!("{robot}-phi{phi}"),
-            None => robot.to_string(),
-        },
-    }
-}
-
 fn run_sampled(a: &SliceArgs, robot: &Robot, sp: &SliceSpec) -> Result<()> {
-    let s = match a.method {
-        Method::Grid => grid_slice(robot, sp, a.resolution)?,
-        _ => ray_slice(robot, sp, a.rays)?,
+    let (s, method) = match a.method {
+        Method::Grid => (
+            grid_slice(robot, sp, a.resolution)?,
+            format!("grid{}", a.resolution),
+        ),
+        _ => (ray_slice(robot, sp, a.rays)?, format!("rays{}", a.rays)),
     };
-    let stem = format!(
-        "{}-{}",
-        stem_of(&s.robot, s.fixed, &s.orientation_deg),
-        s.method
-    );
+    let stem = default_stem(robot, sp, false, Some(method));
     let (svg_path, json_path) = output_paths(&a.output, &stem);
-    say!(
+    info!(
         "{}: method {} ({} {}), {} closure tests; workspace area {:.9} m^2; {:.2} ms",
         s.robot,
         s.method,
@@ -380,14 +497,19 @@ fn run_sampled(a: &SliceArgs, robot: &Robot, sp: &SliceSpec) -> Result<()> {
         s.area,
         s.elapsed_ms
     );
+    let opts = JsonOptions {
+        timing: !a.no_timing,
+        method: s.method,
+        pretty: a.pretty,
+    };
     write_atomic_pair(
         &svg_path,
         |w| write_sampled_svg(&s, w),
         &json_path,
-        |w| write_sampled_json(&s, w, !a.no_timing),
+        |w| write_sampled_json(&s, w, opts),
     )?;
-    say!("wrote {}", svg_path.display());
-    say!("wrote {}", json_path.display());
+    info!("wrote {}", svg_path.display());
+    info!("wrote {}", json_path.display());
     Ok(())
 }
 
@@ -395,14 +517,21 @@ fn run_slice(a: &SliceArgs) -> Result<()> {
     let robot = load(&a.common.robot)?;
     let sp = spec(&robot, &a.common, a.count)?;
     if a.method != Method::Trace {
+        if a.count {
+            bail!(Usage(
+                "--count colours the faces of the traced arrangement; it needs --method trace"
+                    .into()
+            ));
+        }
         return run_sampled(a, &robot, &sp);
     }
     let r = compute_slice(&robot, &sp)?;
-    let (svg_path, json_path) = output_paths(&a.output, &default_stem(&r));
+    let (svg_path, json_path) = output_paths(&a.output, &default_stem(&robot, &sp, a.count, None));
     summary(&r);
     let opts = JsonOptions {
         timing: !a.no_timing,
         method: "trace",
+        pretty: a.pretty,
     };
     write_atomic_pair(
         &svg_path,
@@ -410,27 +539,16 @@ fn run_slice(a: &SliceArgs) -> Result<()> {
         &json_path,
         |w| write_slice_json(&r, w, opts),
     )?;
-    say!("wrote {}", svg_path.display());
-    say!("wrote {}", json_path.display());
+    info!("wrote {}", svg_path.display());
+    info!("wrote {}", json_path.display());
     Ok(())
 }
 
-fn run_verify(a: &VerifyArgs) -> Result<bool> {
-    let robot = load(&a.common.robot)?;
-    let sp = spec(&robot, &a.common, false)?;
-    if !(1..=MAX_SAMPLES).contains(&a.samples) {
-        bail!(Usage(format!(
-            "--samples {}: must be between 1 and {MAX_SAMPLES} (a million closure LPs take about a minute)",
-            a.samples
-        )));
-    }
-    let r = compute_slice(&robot, &sp)?;
-    summary(&r);
-    let rep = verify(&robot, &r, a.samples, a.seed)?;
-    say!(
-        "LP vs traced at {} random points (seed {}): {} agree, {} disagree{}",
+/// Prints a verification report; returns whether it passed.
+fn report_verify(rep: &VerifyReport, seed: u64) -> bool {
+    info!(
+        "LP vs traced at {} random points (seed {seed}): {} agree, {} disagree{}",
         rep.samples,
-        a.seed,
         rep.agree,
         rep.disagreements.len(),
         if rep.skipped > 0 {
@@ -440,8 +558,8 @@ fn run_verify(a: &VerifyArgs) -> Result<bool> {
         }
     );
     for d in &rep.disagreements {
-        say!(
-            "  at ({:.9}, {:.9}): LP {} traced {}, {:.3e} m from the traced boundary{}",
+        info!(
+            "  at ({:.9}, {:.9}) m: LP {} traced {}, {:.3e} m from the traced boundary{}",
             d.point[0],
             d.point[1],
             if d.lp { "inside" } else { "outside" },
@@ -454,7 +572,7 @@ fn run_verify(a: &VerifyArgs) -> Result<bool> {
             }
         );
     }
-    say!(
+    info!(
         "area: traced {:.9} m^2, LP Monte Carlo {:.6} ± {:.6} m^2 (difference {:.2} standard errors)",
         rep.traced,
         rep.estimate,
@@ -466,18 +584,144 @@ fn run_verify(a: &VerifyArgs) -> Result<bool> {
         }
     );
     let ok = rep.passed();
-    say!(
-        "{}",
-        if ok {
-            format!(
-                "PASS: every disagreement lies within {:.3e} m (2x tolerance) of the boundary",
-                rep.accept_distance
-            )
-        } else {
-            "FAIL: some disagreement lies farther than 2x tolerance from the boundary".to_string()
+    if ok {
+        info!(
+            "PASS: every disagreement lies within {:.3e} m (2x tolerance) of the boundary",
+            rep.accept_distance
+        );
+    } else {
+        info!("FAIL: some disagreement lies farther than 2x tolerance from the boundary");
+    }
+    ok
+}
+
+fn run_verify(a: &VerifyArgs) -> Result<bool> {
+    if !(1..=MAX_SAMPLES).contains(&a.samples) {
+        bail!(Usage(format!(
+            "--samples {}: must be between 1 and {MAX_SAMPLES} (a million closure LPs take about a minute)",
+            a.samples
+        )));
+    }
+    if let Some(path) = &a.slice {
+        let file = SliceFile::read(path)?;
+        let mut arg = RobotArg {
+            robot: a.common.robot.robot.clone(),
+            bodies: a.common.robot.bodies.clone(),
+            cable_set: a.common.robot.cable_set.clone(),
+        };
+        arg.robot.get_or_insert_with(|| file.robot.clone());
+        let robot = load(&arg)?;
+        if robot.kind != file.kind {
+            bail!(Usage(format!(
+                "{}: the slice is of a {} robot, but robot `{}` is {}",
+                file.path, file.kind, robot.name, robot.kind
+            )));
         }
+        info!(
+            "{}: {} ({}{}), tolerance {:.3e} m, workspace area {:.9} m^2",
+            file.path,
+            file.robot,
+            plane_label(file.fixed, "(x, y) plane"),
+            orientation_label(&file.orientation_deg, "", " deg"),
+            file.tolerance,
+            file.measure()
+        );
+        let rep = verify(&robot, &file, a.samples, a.seed)?;
+        return Ok(report_verify(&rep, a.seed));
+    }
+    let robot = load(&a.common.robot)?;
+    let sp = spec(&robot, &a.common, false)?;
+    let r = compute_slice(&robot, &sp)?;
+    summary(&r);
+    let rep = verify(&robot, &r, a.samples, a.seed)?;
+    Ok(report_verify(&rep, a.seed))
+}
+
+fn report_compare(c: &Comparison) {
+    for (name, s) in ["A", "B"].iter().zip(&c.sides) {
+        info!(
+            "{name}: {} — {}, {}; area {:.9} m^2, boundary {:.6} m, {} region(s), {} hole(s)",
+            s.file, s.robot, s.plane, s.area, s.perimeter, s.regions, s.holes
+        );
+    }
+    match (c.hausdorff, c.hausdorff_at) {
+        (Some(h), Some(p)) => info!(
+            "boundary distance (Hausdorff): {h:.3e} m, at ({:.6}, {:.6}) m; tolerance {:.3e} m",
+            p[0], p[1], c.tolerance
+        ),
+        (Some(h), None) => info!(
+            "boundary distance (Hausdorff): {h:.3e} m; tolerance {:.3e} m",
+            c.tolerance
+        ),
+        (None, _) => {
+            info!("boundary distance: infinite (one workspace is empty, the other is not)")
+        }
+    }
+    info!(
+        "area difference: {:.3e} m^2 (accepted up to {:.3e} m^2: tolerance x the longer boundary)",
+        c.area_difference, c.area_limit
     );
-    Ok(ok)
+    if !c.same_plane {
+        info!("plane: the two slices lie in different planes or orientations");
+    }
+    if c.same_topology {
+        info!("topology: the same regions, holes and minor sequences along every loop");
+    } else {
+        info!("topology: differs");
+        for (name, s) in ["A", "B"].iter().zip(&c.sides) {
+            for (i, r) in s.topology.iter().enumerate() {
+                info!(
+                    "  {name} region {}: [{}]{}",
+                    i + 1,
+                    r.outer.join(" | "),
+                    if r.holes.is_empty() {
+                        String::new()
+                    } else {
+                        format!(" with {} hole(s)", r.holes.len())
+                    }
+                );
+            }
+        }
+    }
+    if c.matches {
+        info!("MATCH");
+    } else {
+        info!("DIFFER");
+    }
+}
+
+fn run_compare(a: &CompareArgs) -> Result<bool> {
+    if let Some(t) = a.tolerance {
+        if !(t.is_finite() && t >= 0.0) {
+            bail!(Usage(format!(
+                "--tolerance {t}: must be a finite distance of at least 0 m"
+            )));
+        }
+    }
+    let fa = SliceFile::read(&a.a)?;
+    let fb = SliceFile::read(&a.b)?;
+    let c = compare_slices(&fa, &fb, a.tolerance);
+    if a.json {
+        write_json(&c, std::io::stdout().lock(), a.pretty)?;
+    } else {
+        report_compare(&c);
+    }
+    Ok(c.matches)
+}
+
+fn run_man(dir: &Path) -> Result<()> {
+    let cmd = Cli::command();
+    let mut pages = vec![(String::from("cdpr-boundary"), cmd.clone())];
+    for sub in cmd.get_subcommands() {
+        let name = format!("cdpr-boundary-{}", sub.get_name());
+        pages.push((name.clone(), sub.clone().name(name)));
+    }
+    for (name, page) in pages {
+        let path = dir.join(format!("{name}.1"));
+        write_atomic(&path, |w| clap_mangen::Man::new(page).render(w))?;
+        info!("wrote {}", path.display());
+    }
+    Ok(())
 }
 
 fn run_pose(a: &PoseArgs) -> Result<()> {
@@ -497,12 +741,12 @@ fn run_pose(a: &PoseArgs) -> Result<()> {
     };
     let rep = analyze_pose(&robot, &pose, wrench.as_deref())?;
     if a.json {
-        write_pose_json(&rep, std::io::stdout().lock())?;
+        write_pose_json(&rep, std::io::stdout().lock(), a.pretty)?;
         return Ok(());
     }
     let m = robot.cable_count();
     say!(
-        "{} ({}, {} cables, {} DOF) at position {:?}, orientation {:?} deg",
+        "{} ({}, {} cables, {} DOF) at position {:?} m, orientation {:?} deg",
         rep.robot,
         rep.kind,
         m,
@@ -582,7 +826,7 @@ fn run_robots(
         match output {
             Some(path) => {
                 cdpr_boundary::write_atomic(path, |w| w.write_all(text.as_bytes()))?;
-                say!("wrote {}", path.display());
+                info!("wrote {}", path.display());
             }
             None => emit(text.trim_end().to_string()),
         }
@@ -633,27 +877,16 @@ fn exit_code(e: &anyhow::Error) -> u8 {
 fn main() -> ExitCode {
     let cli = match Cli::try_parse() {
         Ok(c) => c,
-        Err(e) => {
-            use clap::error::ErrorKind;
-            if matches!(e.kind(), ErrorKind::DisplayHelp | ErrorKind::DisplayVersion)
-                || matches!(
-                    e.kind(),
-                    ErrorKind::DisplayHelpOnMissingArgumentOrSubcommand
-                )
-            {
-                e.exit();
-            }
-            // One line: clap's message without the usage block.
-            let text = e.render().to_string();
-            let first = text.lines().next().unwrap_or("invalid arguments").trim();
-            eprintln!("{first} (see --help)");
-            return ExitCode::from(2);
-        }
+        // clap's own message in full (the problem, the usage, the suggestions); exit code 2 for
+        // usage errors, 0 for --help and --version.
+        Err(e) => e.exit(),
     };
+    QUIET.store(cli.quiet, Ordering::Relaxed);
     let result = match &cli.command {
         Command::Pose(a) => run_pose(a).map(|_| true),
         Command::Slice(a) => run_slice(a).map(|_| true),
         Command::Verify(a) => run_verify(a),
+        Command::Compare(a) => run_compare(a),
         Command::Robots {
             show,
             export,
@@ -667,6 +900,16 @@ fn main() -> ExitCode {
             };
             run_robots(show, export, output, &opts).map(|_| true)
         }
+        Command::Completions { shell } => {
+            clap_complete::generate(
+                *shell,
+                &mut Cli::command(),
+                "cdpr-boundary",
+                &mut std::io::stdout(),
+            );
+            Ok(true)
+        }
+        Command::Man { output } => run_man(output).map(|_| true),
     };
     match result {
         Ok(true) => ExitCode::SUCCESS,
@@ -688,8 +931,14 @@ fn main() -> ExitCode {
                     msg.push_str(c);
                 }
             }
+            let code = exit_code(&e);
             eprintln!("error: {msg}");
-            ExitCode::from(exit_code(&e))
+            if code == 3 {
+                eprintln!(
+                    "this is a bug in cdpr-boundary: please report it with the robot file and the command line"
+                );
+            }
+            ExitCode::from(code)
         }
     }
 }

@@ -65,11 +65,17 @@ impl Classifier for SliceResult {
         self.workspace.area
     }
     fn orientation_deg(&self) -> [f64; 3] {
-        match self.orientation_deg[..] {
-            [a, b, g] => [a, b, g],
-            [phi] => [0.0, 0.0, phi],
-            _ => [0.0; 3],
-        }
+        orientation_triple(&self.orientation_deg)
+    }
+}
+
+/// The orientation `[a, b, g]` of a reported one (`[a, b, g]` spatial, `[phi]` planar, `[]`
+/// point kinds).
+pub fn orientation_triple(reported: &[f64]) -> [f64; 3] {
+    match *reported {
+        [a, b, g] => [a, b, g],
+        [phi] => [0.0, 0.0, phi],
+        _ => [0.0; 3],
     }
 }
 

@@ -556,14 +556,14 @@ fn peers_methods_write_the_same_files() {
         let o = run(&d, &["slice", "--z", "-0.05", "--method", m, flag, n]);
         assert!(o.status.success(), "{}", stderr(&o));
         let json: serde_json::Value = serde_json::from_str(
-            &std::fs::read_to_string(d.join(format!("out/kntu8-z-0.05-{m}.json"))).unwrap(),
+            &std::fs::read_to_string(d.join(format!("out/kntu8-z-0.05-{m}{n}.json"))).unwrap(),
         )
         .unwrap();
         assert_eq!(json["schema"], "cdpr-boundary/slice/1");
         assert_eq!(json["method"], m);
         let area = json["workspace"]["area"].as_f64().unwrap();
         assert!((area - 0.3506).abs() < 0.02, "{m}: {area}");
-        assert!(d.join(format!("out/kntu8-z-0.05-{m}.svg")).exists());
+        assert!(d.join(format!("out/kntu8-z-0.05-{m}{n}.svg")).exists());
     }
 }
 
@@ -618,4 +618,329 @@ fn too_many_cables_is_bad_input_everywhere() {
             &["100 cables", "sub-robots"],
         );
     }
+}
+
+// ---- Conventions: clap's errors, suggestions, -q, -o DIR/, default names, completions, man ----
+
+#[test]
+fn clap_errors_are_shown_in_full() {
+    let d = tmpdir("clap-errors");
+    let o = run(&d, &["slice", "--z"]);
+    assert_eq!(o.status.code(), Some(2));
+    let err = stderr(&o);
+    assert!(err.contains("a value is required for '--z <Z>'"), "{err}");
+    assert!(err.contains("try '--help'"), "{err}");
+    let o = run(&d, &["slcie", "--z", "0"]);
+    assert_eq!(o.status.code(), Some(2));
+    let err = stderr(&o);
+    assert!(
+        err.contains("a similar subcommand exists: 'slice'"),
+        "{err}"
+    );
+    assert!(err.contains("Usage:"), "the usage block survives: {err}");
+    let o = run(&d, &["slice", "--z", "0", "--tolerence", "1e-5"]);
+    assert_eq!(o.status.code(), Some(2));
+    let err = stderr(&o);
+    assert!(
+        err.contains("a similar argument exists: '--tolerance'"),
+        "{err}"
+    );
+    assert!(!d.join("out").exists());
+}
+
+#[test]
+fn unknown_robot_names_suggest_a_builtin() {
+    bad(
+        "did-you-mean",
+        None,
+        &["slice", "--robot", "kntu9", "--z", "0"],
+        &["kntu9", "did you mean `kntu8`?", "ipanema1"],
+    );
+}
+
+#[test]
+fn every_subcommand_help_ends_with_examples() {
+    let d = tmpdir("help");
+    for sub in [
+        "pose",
+        "slice",
+        "verify",
+        "compare",
+        "robots",
+        "completions",
+        "man",
+    ] {
+        let o = run(&d, &[sub, "--help"]);
+        assert!(o.status.success(), "{sub}");
+        let out = stdout(&o);
+        let tail = &out[out
+            .rfind("Examples:")
+            .unwrap_or_else(|| panic!("{sub}: {out}"))..];
+        assert!(
+            tail.matches("cdpr-boundary").count() + tail.matches("man -l").count() >= 2,
+            "{sub}: {tail}"
+        );
+    }
+}
+
+#[test]
+fn quiet_prints_nothing_and_still_writes() {
+    let d = tmpdir("quiet");
+    let o = run(&d, &["-q", "slice", "--z", "-0.05"]);
+    assert!(o.status.success(), "{}", stderr(&o));
+    assert_eq!(stdout(&o), "");
+    assert!(d.join("out/kntu8-z-0.05.svg").exists());
+    // -q after the subcommand too; a report asked for (--json) still prints.
+    let o = run(&d, &["pose", "--at", "0,0,-0.05", "--json", "-q"]);
+    assert!(o.status.success());
+    assert!(stdout(&o).starts_with('{'));
+}
+
+#[test]
+fn output_folder_gets_the_default_names() {
+    let d = tmpdir("out-dir");
+    let o = run(&d, &["slice", "--z", "-0.05", "-o", "figs/"]);
+    assert!(o.status.success(), "{}", stderr(&o));
+    assert!(d.join("figs/kntu8-z-0.05.svg").exists());
+    assert!(d.join("figs/kntu8-z-0.05.json").exists());
+    assert!(!d.join("figs/.svg").exists());
+    // An existing folder without the slash works the same way.
+    let o = run(&d, &["slice", "--z", "0", "-o", "figs"]);
+    assert!(o.status.success(), "{}", stderr(&o));
+    assert!(d.join("figs/kntu8-z0.svg").exists());
+}
+
+#[test]
+fn default_names_carry_everything_that_changes_the_result() {
+    let d = tmpdir("names");
+    let cases: [(&[&str], &str); 7] = [
+        (&["--z", "-0.05"], "kntu8-z-0.05"),
+        (
+            &["--z", "-0.05", "--orientation", "10,-5,20"],
+            "kntu8-z-0.05-rot10_-5_20",
+        ),
+        (
+            &["--z", "-0.05", "--bounds", "-0.2,0.2,-0.3,0.3"],
+            "kntu8-z-0.05-box-0.2_0.2_-0.3_0.3",
+        ),
+        (
+            &["--z", "-0.05", "--tolerance", "1e-4"],
+            "kntu8-z-0.05-tol1e-4",
+        ),
+        (&["--z", "-0.05", "--count"], "kntu8-z-0.05-count"),
+        (
+            &["--z", "-0.05", "--method", "grid", "--resolution", "30"],
+            "kntu8-z-0.05-grid30",
+        ),
+        (
+            &["--z", "-0.05", "--method", "rays", "--rays", "50"],
+            "kntu8-z-0.05-rays50",
+        ),
+    ];
+    let mut seen = std::collections::HashSet::new();
+    for (args, stem) in cases {
+        let mut a = vec!["slice"];
+        a.extend_from_slice(args);
+        let o = run(&d, &a);
+        assert!(o.status.success(), "{args:?}: {}", stderr(&o));
+        assert!(
+            d.join(format!("out/{stem}.svg")).exists(),
+            "{args:?}: {}",
+            stdout(&o)
+        );
+        assert!(seen.insert(stem));
+    }
+}
+
+#[test]
+fn pretty_json_is_indented_and_the_default_is_one_line() {
+    let d = tmpdir("pretty");
+    let o = run(&d, &["slice", "--z", "-0.05", "--pretty", "-o", "p.svg"]);
+    assert!(o.status.success(), "{}", stderr(&o));
+    let o2 = run(&d, &["slice", "--z", "-0.05", "-o", "c.svg"]);
+    assert!(o2.status.success());
+    let p = std::fs::read_to_string(d.join("p.json")).unwrap();
+    let c = std::fs::read_to_string(d.join("c.json")).unwrap();
+    assert_eq!(c.trim_end().lines().count(), 1);
+    assert!(p.lines().count() > 100 && p.contains("\n  \"schema\""));
+    let (mut pv, mut cv): (serde_json::Value, serde_json::Value) = (
+        serde_json::from_str(&p).unwrap(),
+        serde_json::from_str(&c).unwrap(),
+    );
+    pv["stats"]["elapsed_ms"] = serde_json::Value::Null;
+    cv["stats"]["elapsed_ms"] = serde_json::Value::Null;
+    assert_eq!(pv, cv);
+    let o = run(&d, &["pose", "--at", "0,0,-0.05", "--json"]);
+    assert_eq!(stdout(&o).trim_end().lines().count(), 1);
+    let o = run(&d, &["pose", "--at", "0,0,-0.05", "--json", "--pretty"]);
+    assert!(stdout(&o).lines().count() > 10);
+}
+
+#[test]
+fn completions_and_man_pages() {
+    let d = tmpdir("completions");
+    for shell in ["bash", "zsh", "fish", "powershell", "elvish"] {
+        let o = run(&d, &["completions", shell]);
+        assert!(o.status.success(), "{shell}: {}", stderr(&o));
+        assert!(stdout(&o).contains("cdpr-boundary"), "{shell}");
+    }
+    let o = run(&d, &["man", "-o", "m"]);
+    assert!(o.status.success(), "{}", stderr(&o));
+    for page in [
+        "cdpr-boundary",
+        "cdpr-boundary-slice",
+        "cdpr-boundary-compare",
+    ] {
+        let text = std::fs::read_to_string(d.join(format!("m/{page}.1"))).unwrap();
+        assert!(text.starts_with(".ie") || text.contains(".TH"), "{page}");
+    }
+}
+
+// ---- compare and verify --slice: exit 0 when they agree, 1 when not ----
+
+/// Writes the kntu8 slice at `z` as `name.json` in `d` and returns its text.
+fn slice_json(d: &Path, z: &str, name: &str) -> String {
+    let o = run(d, &["slice", "--z", z, "-o", &format!("{name}.svg"), "-q"]);
+    assert!(o.status.success(), "{}", stderr(&o));
+    std::fs::read_to_string(d.join(format!("{name}.json"))).unwrap()
+}
+
+#[test]
+fn compare_identical_slices_is_a_match() {
+    let d = tmpdir("compare-same");
+    slice_json(&d, "-0.05", "a");
+    slice_json(&d, "-0.05", "b");
+    let o = run(&d, &["compare", "a.json", "b.json"]);
+    assert_eq!(o.status.code(), Some(0), "{}{}", stdout(&o), stderr(&o));
+    assert!(stdout(&o).contains("MATCH"));
+    let o = run(&d, &["compare", "a.json", "b.json", "--json"]);
+    let v: serde_json::Value = serde_json::from_str(&stdout(&o)).unwrap();
+    assert_eq!(v["schema"], "cdpr-boundary/compare/1");
+    assert_eq!(v["matches"], true);
+    assert!(v["hausdorff"].as_f64().unwrap() < 1e-12);
+}
+
+#[test]
+fn compare_a_nearby_height_differs_and_reports_the_distance() {
+    let d = tmpdir("compare-near");
+    slice_json(&d, "-0.05", "a");
+    slice_json(&d, "-0.052", "b");
+    let o = run(&d, &["compare", "a.json", "b.json"]);
+    assert_eq!(o.status.code(), Some(1), "{}{}", stdout(&o), stderr(&o));
+    let out = stdout(&o);
+    assert!(out.contains("DIFFER") && out.contains("Hausdorff"), "{out}");
+    let o = run(&d, &["compare", "a.json", "b.json", "--json"]);
+    assert_eq!(o.status.code(), Some(1));
+    let v: serde_json::Value = serde_json::from_str(&stdout(&o)).unwrap();
+    let h = v["hausdorff"].as_f64().unwrap();
+    // The boundaries move by about the height change times the slope of the walls.
+    assert!(h > 1e-4 && h < 0.05, "{h}");
+    assert_eq!(v["same_plane"], false);
+    // Within a generous tolerance the same two slices match in shape but not in plane.
+    let o = run(
+        &d,
+        &[
+            "compare",
+            "a.json",
+            "b.json",
+            "--tolerance",
+            "0.05",
+            "--json",
+        ],
+    );
+    let v: serde_json::Value = serde_json::from_str(&stdout(&o)).unwrap();
+    assert_eq!(v["same_topology"], true);
+}
+
+#[test]
+fn compare_a_reordered_but_equal_json_is_a_match() {
+    let d = tmpdir("compare-reordered");
+    let text = slice_json(&d, "-0.05", "a");
+    let mut v: serde_json::Value = serde_json::from_str(&text).unwrap();
+    // Keys in another order (serde_json's map sorts them), every loop starting at another arc,
+    // regions in reverse order, and indented.
+    for r in v["workspace"]["regions"].as_array_mut().unwrap() {
+        let outer = r["outer"].as_array_mut().unwrap();
+        let k = outer.len() / 2;
+        outer.rotate_left(k);
+    }
+    v["workspace"]["regions"].as_array_mut().unwrap().reverse();
+    std::fs::write(d.join("b.json"), serde_json::to_string_pretty(&v).unwrap()).unwrap();
+    assert_ne!(std::fs::read_to_string(d.join("b.json")).unwrap(), text);
+    let o = run(&d, &["compare", "a.json", "b.json"]);
+    assert_eq!(o.status.code(), Some(0), "{}{}", stdout(&o), stderr(&o));
+}
+
+#[test]
+fn compare_refuses_what_is_not_a_traced_slice() {
+    let d = tmpdir("compare-bad");
+    slice_json(&d, "-0.05", "a");
+    std::fs::write(
+        d.join("x.json"),
+        "{\"schema\": \"other/1\", \"method\": \"trace\"}",
+    )
+    .unwrap();
+    let o = run(&d, &["compare", "a.json", "x.json"]);
+    assert_eq!(o.status.code(), Some(2));
+    assert!(
+        stderr(&o).contains("x.json: schema `other/1`"),
+        "{}",
+        stderr(&o)
+    );
+    let o = run(
+        &d,
+        &[
+            "slice",
+            "--z",
+            "-0.05",
+            "--method",
+            "grid",
+            "--resolution",
+            "20",
+            "-o",
+            "g.svg",
+            "-q",
+        ],
+    );
+    assert!(o.status.success());
+    let o = run(&d, &["compare", "a.json", "g.json"]);
+    assert_eq!(o.status.code(), Some(2));
+    assert!(stderr(&o).contains("sampled slice"), "{}", stderr(&o));
+    let o = run(&d, &["compare", "a.json", "missing.json"]);
+    assert_eq!(o.status.code(), Some(2));
+    assert!(
+        stderr(&o).contains("missing.json: cannot read"),
+        "{}",
+        stderr(&o)
+    );
+}
+
+/// Exit code 1: `verify --slice` on a slice file whose workspace was tampered with (moved by
+/// 5 cm) fails against the LP.
+#[test]
+fn verify_of_a_tampered_slice_file_fails_with_exit_1() {
+    let d = tmpdir("verify-tampered");
+    let text = slice_json(&d, "-0.05", "a");
+    let o = run(&d, &["verify", "--slice", "a.json", "--samples", "3000"]);
+    assert_eq!(o.status.code(), Some(0), "{}{}", stdout(&o), stderr(&o));
+    assert!(stdout(&o).contains("PASS"));
+    let mut v: serde_json::Value = serde_json::from_str(&text).unwrap();
+    for r in v["workspace"]["regions"].as_array_mut().unwrap() {
+        for a in r["outer"].as_array_mut().unwrap() {
+            for p in a["points"].as_array_mut().unwrap() {
+                let x = p[0].as_f64().unwrap();
+                p[0] = serde_json::json!(x + 0.05);
+            }
+        }
+    }
+    std::fs::write(d.join("moved.json"), v.to_string()).unwrap();
+    let o = run(
+        &d,
+        &["verify", "--slice", "moved.json", "--samples", "3000"],
+    );
+    assert_eq!(o.status.code(), Some(1), "{}{}", stdout(&o), stderr(&o));
+    assert!(stdout(&o).contains("FAIL"));
+    // The slice's own plane comes from the file: a plane flag beside --slice is a usage error.
+    let o = run(&d, &["verify", "--slice", "a.json", "--z", "0"]);
+    assert_eq!(o.status.code(), Some(2));
 }

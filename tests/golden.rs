@@ -83,6 +83,7 @@ fn golden_slices_match() {
             JsonOptions {
                 timing: false,
                 method: "trace",
+                pretty: false,
             },
         )
         .unwrap();

@@ -20,6 +20,18 @@ pub struct JsonOptions {
     pub timing: bool,
     /// The method that produced the result (`trace`, `grid`, `rays`).
     pub method: &'static str,
+    /// Indented, one value per line (otherwise compact, one line).
+    pub pretty: bool,
+}
+
+/// Writes `value` as compact or indented JSON, then a newline.
+pub fn write_json(value: &impl Serialize, mut w: impl Write, pretty: bool) -> io::Result<()> {
+    if pretty {
+        serde_json::to_writer_pretty(&mut w, value)?;
+    } else {
+        serde_json::to_writer(&mut w, value)?;
+    }
+    w.write_all(b"\n")
 }
 
 impl Default for JsonOptions {
@@ -27,6 +39,7 @@ impl Default for JsonOptions {
         JsonOptions {
             timing: true,
             method: "trace",
+            pretty: false,
         }
     }
 }
@@ -166,7 +179,7 @@ fn region_json(r: &Region) -> RegionJson {
 }
 
 /// Writes a slice as JSON (schema [`SLICE_SCHEMA`], documented in the README).
-pub fn write_slice_json(s: &SliceResult, mut w: impl Write, opts: JsonOptions) -> io::Result<()> {
+pub fn write_slice_json(s: &SliceResult, w: impl Write, opts: JsonOptions) -> io::Result<()> {
     let (plane, bounds) = plane_json(s.axes, s.fixed, &s.orientation_deg, s.bounds);
     let doc = SliceJson {
         schema: SLICE_SCHEMA,
@@ -231,14 +244,12 @@ pub fn write_slice_json(s: &SliceResult, mut w: impl Write, opts: JsonOptions) -
             elapsed_ms: opts.timing.then_some(s.stats.elapsed_ms),
         },
     };
-    serde_json::to_writer(&mut w, &doc)?;
-    w.write_all(b"\n")
+    write_json(&doc, w, opts.pretty)
 }
 
-/// Writes a pose report as pretty JSON.
-pub fn write_pose_json(r: &PoseReport, mut w: impl Write) -> io::Result<()> {
-    serde_json::to_writer_pretty(&mut w, r)?;
-    w.write_all(b"\n")
+/// Writes a pose report as JSON, compact or indented.
+pub fn write_pose_json(r: &PoseReport, w: impl Write, pretty: bool) -> io::Result<()> {
+    write_json(r, w, pretty)
 }
 
 #[derive(Serialize)]
@@ -279,7 +290,7 @@ struct SampledJson<'a> {
 /// `method`, `resolution`, the workspace's estimated `area`, its sampled `boundary` (grid:
 /// marching-squares polylines) and `boundary_points`, and `runs` (per row or ray, at the second
 /// coordinate `at`, the intervals of the first coordinate inside the workspace).
-pub fn write_sampled_json(s: &SampledSlice, mut w: impl Write, timing: bool) -> io::Result<()> {
+pub fn write_sampled_json(s: &SampledSlice, w: impl Write, opts: JsonOptions) -> io::Result<()> {
     let (plane, bounds) = plane_json(s.axes, s.fixed, &s.orientation_deg, s.bounds);
     let doc = SampledJson {
         schema: SLICE_SCHEMA,
@@ -305,9 +316,8 @@ pub fn write_sampled_json(s: &SampledSlice, mut w: impl Write, timing: bool) -> 
             .collect(),
         stats: SampledStatsJson {
             samples: s.samples,
-            elapsed_ms: timing.then_some(s.elapsed_ms),
+            elapsed_ms: opts.timing.then_some(s.elapsed_ms),
         },
     };
-    serde_json::to_writer(&mut w, &doc)?;
-    w.write_all(b"\n")
+    write_json(&doc, w, opts.pretty)
 }

@@ -59,8 +59,13 @@ pub enum RobotError {
         max: u64,
     },
     /// Neither a built-in name nor an existing file.
-    #[error("robot `{0}`: no such built-in robot (see `cdpr-boundary robots`) and no such file")]
-    Unknown(String),
+    #[error("robot `{name}`: no such file, and no built-in robot of that name{}; the built-in robots are {}", .suggestion.as_ref().map(|s| format!(" (did you mean `{s}`?)")).unwrap_or_default(), BUILTIN_NAMES.join(", "))]
+    Unknown {
+        /// The name or path given.
+        name: String,
+        /// The built-in name closest to it, when one is close (a typo).
+        suggestion: Option<&'static str>,
+    },
 }
 
 impl RobotError {
@@ -503,7 +508,10 @@ impl Robot {
         }
         let path = Path::new(name_or_path);
         if !path.exists() {
-            return Err(RobotError::Unknown(name_or_path.to_string()));
+            return Err(RobotError::Unknown {
+                name: name_or_path.to_string(),
+                suggestion: closest_builtin(name_or_path),
+            });
         }
         let xml = path
             .extension()
@@ -653,6 +661,34 @@ fn one_line(s: &str) -> String {
 /// The name of the default robot.
 pub const DEFAULT_ROBOT: &str = "kntu8";
 
+/// The built-in name within two edits (insertions, deletions, substitutions; case ignored) of
+/// `name`, the closest first; `None` if none is that close.
+pub fn closest_builtin(name: &str) -> Option<&'static str> {
+    let name = name.to_ascii_lowercase();
+    BUILTIN_NAMES
+        .iter()
+        .map(|b| (edit_distance(&name, b), *b))
+        .filter(|&(d, _)| d <= 2)
+        .min()
+        .map(|(_, b)| b)
+}
+
+/// Levenshtein distance between two strings, by characters.
+fn edit_distance(a: &str, b: &str) -> usize {
+    let b: Vec<char> = b.chars().collect();
+    let mut row: Vec<usize> = (0..=b.len()).collect();
+    for (i, ca) in a.chars().enumerate() {
+        let mut prev = row[0];
+        row[0] = i + 1;
+        for (j, &cb) in b.iter().enumerate() {
+            let cur = row[j + 1];
+            row[j + 1] = (prev + usize::from(ca != cb)).min(row[j] + 1).min(cur + 1);
+            prev = cur;
+        }
+    }
+    row[b.len()]
+}
+
 /// The names of the built-in robots.
 pub const BUILTIN_NAMES: [&str; 7] = [
     "kntu8",
@@ -725,5 +761,18 @@ mod tests {
         let t = "name='a'\nkind='point-planar'\n[[cables]]\nbase=[0,0]\n[[cables]]\nbase=[1,0]\n";
         let e = Robot::from_toml_str(t, "f.toml").unwrap_err().to_string();
         assert!(e.contains("at least 3 cables"), "{e}");
+    }
+
+    #[test]
+    fn unknown_names_suggest_the_closest_builtin() {
+        assert_eq!(closest_builtin("kntu9"), Some("kntu8"));
+        assert_eq!(closest_builtin("IPANEMA1"), Some("ipanema1"));
+        assert_eq!(closest_builtin("point-cub"), Some("point-cube"));
+        assert_eq!(closest_builtin("something-else"), None);
+        let e = Robot::load("kntu-planr").unwrap_err().to_string();
+        assert!(e.contains("did you mean `kntu-planar`?"), "{e}");
+        assert!(e.contains("kntu8, "), "{e}");
+        let e = Robot::load("zzz").unwrap_err().to_string();
+        assert!(!e.contains("did you mean"), "{e}");
     }
 }
