@@ -2,12 +2,12 @@
 
 use anyhow::{bail, Result};
 use cdpr_boundary::{
-    analyze_pose, compare_slices, compute_slice, grid_slice, orientation_label, plane_label,
-    ray_slice, safe_file_stem, verify, write_atomic, write_atomic_pair, write_json,
+    analyze_pose, compare_slices, compute_slice, grid_slice, needs_faces, orientation_label,
+    plane_label, ray_slice, safe_file_stem, verify, write_atomic, write_atomic_pair, write_json,
     write_pose_json, write_sampled_json, write_sampled_svg, write_slice_json, write_slice_svg,
-    Axis, Classifier, Comparison, ErrorClass, JsonOptions, LoadOptions, Pose, Robot, RobotKind,
-    SliceFile, SliceResult, SliceSpec, SvgOptions, VerifyReport, BUILTIN_NAMES, DEFAULT_ROBOT,
-    DEFAULT_SAMPLES, MAX_SAMPLES,
+    Axis, Classifier, Comparison, ErrorClass, JsonOptions, LoadOptions, MinorSet, Pose, Robot,
+    RobotKind, SliceFile, SliceResult, SliceSpec, SvgOptions, VerifyReport, BUILTIN_NAMES,
+    DEFAULT_ROBOT, DEFAULT_SAMPLES, MAX_SAMPLES,
 };
 use clap::{Args, CommandFactory, Parser, Subcommand};
 use std::path::{Path, PathBuf};
@@ -515,7 +515,11 @@ fn run_sampled(a: &SliceArgs, robot: &Robot, sp: &SliceSpec) -> Result<()> {
 
 fn run_slice(a: &SliceArgs) -> Result<()> {
     let robot = load(&a.common.robot)?;
-    let sp = spec(&robot, &a.common, a.count)?;
+    let svg = SvgOptions { count: a.count };
+    let sub_robots = MinorSet::new(robot.cable_count(), robot.dof())?
+        .sub_robots
+        .len();
+    let sp = spec(&robot, &a.common, needs_faces(sub_robots, svg))?;
     if a.method != Method::Trace {
         if a.count {
             bail!(Usage(
@@ -535,7 +539,7 @@ fn run_slice(a: &SliceArgs) -> Result<()> {
     };
     write_atomic_pair(
         &svg_path,
-        |w| write_slice_svg(&r, w, SvgOptions { count: a.count }),
+        |w| write_slice_svg(&r, w, svg),
         &json_path,
         |w| write_slice_json(&r, w, opts),
     )?;

@@ -8,7 +8,9 @@ mod json;
 mod read;
 mod svg;
 
-pub use self::svg::{write_sampled_svg, write_slice_svg, SvgOptions};
+pub use self::svg::{
+    needs_faces, palette, write_sampled_svg, write_slice_svg, SvgOptions, MAX_LEGEND_SUB_ROBOTS,
+};
 pub use files::{safe_file_stem, write_atomic, write_atomic_pair, ExportError};
 pub use json::{
     write_json, write_pose_json, write_sampled_json, write_slice_json, JsonOptions, SLICE_SCHEMA,

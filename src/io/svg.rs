@@ -3,7 +3,7 @@
 //! hundredths of a pixel and every element is written in a fixed order.
 
 use crate::sampled::SampledSlice;
-use crate::slice::arrangement::{Arc, Regions};
+use crate::slice::arrangement::{Arc, ArcLabel, Regions};
 use crate::slice::{orientation_label, plane_label, SliceResult};
 use std::io::{self, Write};
 use svg::node::element::{Circle, Group, Line, Path as SvgPath, Rectangle, Text};
@@ -17,7 +17,37 @@ pub struct SvgOptions {
     pub count: bool,
 }
 
-/// Colour of sub-robot i of n: a fixed ten-colour palette, then evenly spaced hues.
+/// Above this many sub-robots, panel (a) shows the count map (each face coloured by how many
+/// sub-robots contain it) instead of one colour and legend entry per sub-robot: beyond about a
+/// dozen, colours are no longer told apart and the legend outgrows the figure.
+pub const MAX_LEGEND_SUB_ROBOTS: usize = 12;
+
+/// Whether [`write_slice_svg`] needs the slice's faces (`SliceSpec::faces`) for a robot with
+/// `sub_robots` sub-robots: for `count`, and for the count map of panel (a).
+pub fn needs_faces(sub_robots: usize, opts: SvgOptions) -> bool {
+    opts.count || sub_robots > MAX_LEGEND_SUB_ROBOTS
+}
+
+/// Larger side of each panel, px.
+const PANEL: f64 = 400.0;
+/// Font sizes, px. A two-panel figure is about 1000 px wide: printed across a page (7 in) its
+/// smallest text is 7.5 pt; a one-panel figure (about 510 px) in one column (3.5 in) likewise.
+const FONT_TITLE: f64 = 20.0;
+const FONT_PANEL: f64 = 17.0;
+const FONT_LABEL: f64 = 16.0;
+const FONT_TICK: f64 = 15.0;
+const FONT_LEGEND: f64 = 15.0;
+/// Legend layout under panel (a): entries per row and their pitch, px.
+const LEGEND_COLUMNS: usize = 2;
+const LEGEND_PITCH: [f64; 2] = [200.0, 24.0];
+/// Width of the sub-robots' outlines in panel (a), px: from the first drawn to the last.
+const OUTLINE_WIDTH: [f64; 2] = [4.5, 1.5];
+/// Dash pattern of boundary pieces on the box: the box clips the workspace there, it is not
+/// the workspace's own boundary.
+const BOX_DASH: &str = "7 5";
+
+/// Colour of sub-robot i of n: a fixed ten-colour palette, then evenly spaced hues (as hex:
+/// some renderers draw `hsl()` black).
 pub fn palette(i: usize, n: usize) -> String {
     const TAB10: [&str; 10] = [
         "#1f77b4", "#ff7f0e", "#2ca02c", "#d62728", "#9467bd", "#8c564b", "#e377c2", "#7f7f7f",
@@ -26,9 +56,26 @@ pub fn palette(i: usize, n: usize) -> String {
     if n <= TAB10.len() {
         TAB10[i].to_string()
     } else {
-        let h = (i as f64 * 360.0 / n as f64).round() as i64;
-        format!("hsl({h},65%,45%)")
+        hsl_hex(i as f64 * 360.0 / n as f64, 0.65, 0.45)
     }
+}
+
+/// `#rrggbb` of a colour given by hue (degrees), saturation and lightness (0..1).
+fn hsl_hex(h: f64, s: f64, l: f64) -> String {
+    let c = (1.0 - (2.0 * l - 1.0).abs()) * s;
+    let hp = h.rem_euclid(360.0) / 60.0;
+    let x = c * (1.0 - (hp % 2.0 - 1.0).abs());
+    let (r, g, b) = match hp as u32 {
+        0 => (c, x, 0.0),
+        1 => (x, c, 0.0),
+        2 => (0.0, c, x),
+        3 => (0.0, x, c),
+        4 => (x, 0.0, c),
+        _ => (c, 0.0, x),
+    };
+    let m = l - c / 2.0;
+    let byte = |v: f64| ((v + m) * 255.0).round().clamp(0.0, 255.0) as u8;
+    format!("#{:02x}{:02x}{:02x}", byte(r), byte(g), byte(b))
 }
 
 /// Sequential colour for a count 0..=max (white to dark blue).
@@ -79,6 +126,17 @@ impl Panel {
     fn height(&self) -> f64 {
         (self.b[1][1] - self.b[1][0]) * self.k
     }
+
+    /// A large grey word in the middle of the panel (`empty`).
+    fn centre_text(&self, text: &str) -> Text {
+        Text::new(text)
+            .set("x", r2(self.x0 + self.width() / 2.0))
+            .set("y", r2(self.y0 + self.height() / 2.0 + FONT_TITLE / 2.0))
+            .set("text-anchor", "middle")
+            .set("font-family", "sans-serif")
+            .set("font-size", 2.0 * FONT_TITLE)
+            .set("fill", "#999")
+    }
 }
 
 /// Rounds pixel coordinates to 0.01 px: smaller files, same picture.
@@ -114,6 +172,40 @@ fn regions_d(pn: &Panel, r: &Regions) -> String {
     d
 }
 
+/// The boundary of regions as strokes: arcs on minors solid, arcs on the box dashed. Returns
+/// the group and whether any box arc was drawn.
+fn boundary_strokes(pn: &Panel, r: &Regions, colour: &str, width: f64) -> (Group, bool) {
+    let (mut solid, mut dashed) = (String::new(), String::new());
+    for g in &r.regions {
+        for lp in std::iter::once(&g.outer).chain(&g.holes) {
+            for a in lp {
+                let d = polyline_d(pn, &a.points, false);
+                match a.label {
+                    ArcLabel::Minor(_) => solid.push_str(&d),
+                    ArcLabel::Box(_) => dashed.push_str(&d),
+                }
+            }
+        }
+    }
+    let mut grp = Group::new()
+        .set("fill", "none")
+        .set("stroke", colour)
+        .set("stroke-width", width)
+        .set("stroke-linejoin", "round");
+    let boxed = !dashed.is_empty();
+    if !solid.is_empty() {
+        grp = grp.add(SvgPath::new().set("d", solid));
+    }
+    if boxed {
+        grp = grp.add(
+            SvgPath::new()
+                .set("d", dashed)
+                .set("stroke-dasharray", BOX_DASH),
+        );
+    }
+    (grp, boxed)
+}
+
 fn nice_step(span: f64) -> f64 {
     let raw = span / 5.0;
     let mag = 10f64.powf(raw.log10().floor());
@@ -140,10 +232,13 @@ fn fmt_tick(v: f64, step: f64) -> String {
     }
 }
 
+/// Ticks closer than this fraction of a step to the box's end are drawn (rounding of the sum).
+const TICK_SLACK: f64 = 1e-9;
+
 fn axes(pn: &Panel, names: [&str; 2]) -> Group {
     let mut g = Group::new()
         .set("font-family", "sans-serif")
-        .set("font-size", 11)
+        .set("font-size", FONT_TICK)
         .set("fill", "#222");
     g = g.add(
         Rectangle::new()
@@ -159,13 +254,13 @@ fn axes(pn: &Panel, names: [&str; 2]) -> Group {
         let (lo, hi) = (pn.b[ax][0], pn.b[ax][1]);
         let step = nice_step(hi - lo);
         let mut v = (lo / step).ceil() * step;
-        while v <= hi + 1e-9 * step {
+        while v <= hi + TICK_SLACK * step {
             let (x, y, x2, y2, tx, ty, anchor) = if ax == 0 {
                 let (x, y) = pn.px([v, pn.b[1][0]]);
-                (x, y, x, y + 5.0, x, y + 18.0, "middle")
+                (x, y, x, y + 5.0, x, y + 6.0 + FONT_TICK, "middle")
             } else {
                 let (x, y) = pn.px([pn.b[0][0], v]);
-                (x, y, x - 5.0, y, x - 8.0, y + 4.0, "end")
+                (x, y, x - 5.0, y, x - 8.0, y + FONT_TICK / 3.0, "end")
             };
             g = g.add(
                 Line::new()
@@ -184,40 +279,118 @@ fn axes(pn: &Panel, names: [&str; 2]) -> Group {
             v += step;
         }
     }
-    let (cx, by) = (pn.x0 + pn.width() / 2.0, pn.y0 + pn.height() + 34.0);
+    let (cx, by) = (
+        pn.x0 + pn.width() / 2.0,
+        pn.y0 + pn.height() + 12.0 + 2.0 * FONT_TICK,
+    );
     g = g.add(
         Text::new(format!("{} (m)", names[0]))
             .set("x", r2(cx))
             .set("y", r2(by))
+            .set("font-size", FONT_LABEL)
             .set("text-anchor", "middle"),
     );
-    let (lx, ly) = (pn.x0 - 44.0, pn.y0 + pn.height() / 2.0);
+    let (lx, ly) = (pn.x0 - 62.0, pn.y0 + pn.height() / 2.0);
     g.add(
         Text::new(format!("{} (m)", names[1]))
             .set("x", r2(lx))
             .set("y", r2(ly))
+            .set("font-size", FONT_LABEL)
             .set("text-anchor", "middle")
             .set("transform", format!("rotate(-90 {} {})", r2(lx), r2(ly))),
     )
 }
 
-/// Writes the slice as SVG: (a) each sub-robot's region in its colour with its curves and active
-/// points, (b) the union filled with its boundary and active intersection points (or, with
-/// `count`, every face coloured by how many sub-robots contain it).
+/// The faces coloured by how many sub-robots contain them, with a thin grey outline.
+fn count_map(pn: &Panel, s: &SliceResult) -> (Group, usize) {
+    let max = s.faces.iter().map(|f| f.count).max().unwrap_or(0);
+    let mut g = Group::new().set("stroke", "#999").set("stroke-width", 0.4);
+    for f in &s.faces {
+        g = g.add(
+            SvgPath::new()
+                .set("d", loop_d(pn, &f.boundary))
+                .set("fill", count_colour(f.count, max)),
+        );
+    }
+    (g, max)
+}
+
+/// The count map's key: a swatch per count, `0 … max` (at most 12 swatches, evenly spaced).
+fn count_key(x0: f64, y: f64, max: usize) -> Group {
+    let mut lg = Group::new()
+        .set("font-family", "sans-serif")
+        .set("font-size", FONT_LEGEND);
+    lg = lg.add(
+        Text::new("sub-robots containing the face:")
+            .set("x", r2(x0))
+            .set("y", r2(y + 12.0)),
+    );
+    let step = max.div_ceil(11).max(1);
+    let counts: Vec<usize> = (0..=max)
+        .step_by(step)
+        .chain((max % step != 0).then_some(max))
+        .collect();
+    for (i, &c) in counts.iter().enumerate() {
+        let x = x0 + i as f64 * 44.0;
+        let yy = y + 20.0;
+        lg = lg
+            .add(
+                Rectangle::new()
+                    .set("x", r2(x))
+                    .set("y", r2(yy))
+                    .set("width", 14)
+                    .set("height", 14)
+                    .set("fill", count_colour(c, max))
+                    .set("stroke", "#666"),
+            )
+            .add(
+                Text::new(format!("{c}"))
+                    .set("x", r2(x + 18.0))
+                    .set("y", r2(yy + 12.0)),
+            );
+    }
+    lg
+}
+
+/// The label of a sub-robot in the legend: which cables it leaves out.
+fn sub_robot_label(removed: &[usize]) -> String {
+    let removed: Vec<String> = removed.iter().map(|c| c.to_string()).collect();
+    match removed.len() {
+        0 => "all cables".to_string(),
+        1 => format!("without cable {}", removed[0]),
+        _ => format!("without cables {}", removed.join(",")),
+    }
+}
+
+/// Writes the slice as SVG: (a) each nonempty sub-robot's region in its colour (fills first,
+/// outlines on top, so overlaps stay visible) with the candidate curves and active points, or,
+/// with more than [`MAX_LEGEND_SUB_ROBOTS`] sub-robots, the count map; (b) the union with its
+/// boundary and active intersection points (or, with `count`, the count map). Boundary pieces
+/// on the box are dashed; an empty workspace says so.
 pub fn write_slice_svg(s: &SliceResult, mut w: impl Write, opts: SvgOptions) -> io::Result<()> {
     let names = [s.axes[0].name(), s.axes[1].name()];
     let span = [
         s.bounds[0][1] - s.bounds[0][0],
         s.bounds[1][1] - s.bounds[1][0],
     ];
-    let side = 420.0;
-    let k = side / span[0].max(span[1]);
+    let k = PANEL / span[0].max(span[1]);
     let (pw, ph) = (span[0] * k, span[1] * k);
-    let (ml, mt, gap) = (70.0, 60.0, 90.0);
+    let (ml, mt, gap) = (90.0, 70.0, 110.0);
     let nsub = s.sub_robots.len();
-    let legend_rows = nsub.div_ceil(4);
-    let width = ml + pw + gap + pw + 30.0;
-    let height = mt + ph + 50.0 + 18.0 * legend_rows as f64 + 20.0;
+    let nonempty: Vec<usize> = (0..nsub)
+        .filter(|&i| !s.sub_robots[i].regions.regions.is_empty())
+        .collect();
+    let many = nsub > MAX_LEGEND_SUB_ROBOTS;
+    let map_a = many && !s.faces.is_empty();
+    let map_b = opts.count && !many;
+    let legend_rows = if many {
+        2
+    } else {
+        nonempty.len().div_ceil(LEGEND_COLUMNS) + 1
+    };
+    let width = ml + pw + gap + pw + 40.0;
+    let legend_y = mt + ph + 30.0 + 2.0 * FONT_TICK;
+    let height = legend_y + LEGEND_PITCH[1] * legend_rows as f64 + 20.0;
     let pa = Panel {
         x0: ml,
         y0: mt,
@@ -236,155 +409,186 @@ pub fn write_slice_svg(s: &SliceResult, mut w: impl Write, opts: SvgOptions) -> 
     doc = doc.add(
         Text::new(format!("{} — {}{}", s.robot, fixed, orient))
             .set("x", r2(width / 2.0))
-            .set("y", 24)
+            .set("y", 30)
             .set("text-anchor", "middle")
             .set("font-family", "sans-serif")
-            .set("font-size", 16)
+            .set("font-size", FONT_TITLE)
             .set("font-weight", "bold"),
     );
-    for (pn, t) in [
-        (&pa, "(a) sub-robots and candidate curves"),
-        (
-            &pb,
-            if opts.count {
-                "(b) faces by number of sub-robots"
-            } else {
-                "(b) workspace (union)"
-            },
-        ),
-    ] {
+    let title_a = if map_a {
+        format!("(a) faces by number of sub-robots ({nsub} sub-robots)")
+    } else {
+        "(a) sub-robots and candidate curves".to_string()
+    };
+    let title_b = if map_b {
+        "(b) faces by number of sub-robots"
+    } else {
+        "(b) workspace (union)"
+    };
+    for (pn, t) in [(&pa, title_a.as_str()), (&pb, title_b)] {
         doc = doc.add(
             Text::new(t)
                 .set("x", r2(pn.x0 + pn.width() / 2.0))
-                .set("y", r2(mt - 10.0))
+                .set("y", r2(mt - 12.0))
                 .set("text-anchor", "middle")
                 .set("font-family", "sans-serif")
-                .set("font-size", 12),
+                .set("font-size", FONT_PANEL),
         );
     }
-    // (a) background curves, then each sub-robot's region and boundary.
-    let mut bg = Group::new()
-        .set("fill", "none")
-        .set("stroke", "#bbb")
-        .set("stroke-width", 0.6);
-    for m in &s.minors {
-        for b in &m.branches {
-            bg = bg.add(SvgPath::new().set("d", polyline_d(&pa, &b.points, false)));
-        }
-    }
-    doc = doc.add(bg);
-    for (i, r) in s.sub_robots.iter().enumerate() {
-        let c = palette(i, nsub);
-        let d = regions_d(&pa, &r.regions);
-        if d.is_empty() {
-            continue;
-        }
-        doc = doc.add(
-            SvgPath::new()
-                .set("d", d)
-                .set("fill", c.clone())
-                .set("fill-opacity", 0.12)
-                .set("fill-rule", "evenodd")
-                .set("stroke", c.clone())
-                .set("stroke-width", 1.4),
-        );
-        let mut dots = Group::new().set("fill", c);
-        for &(p, _) in &r.regions.corners {
-            let (x, y) = pa.px(p);
-            dots = dots.add(Circle::new().set("cx", x).set("cy", y).set("r", 2.6));
-        }
-        doc = doc.add(dots);
-    }
-    // (b)
-    if opts.count {
-        let max = s.faces.iter().map(|f| f.count).max().unwrap_or(0);
-        let mut g = Group::new().set("stroke", "#999").set("stroke-width", 0.4);
-        for f in &s.faces {
-            g = g.add(
-                SvgPath::new()
-                    .set("d", loop_d(&pb, &f.boundary))
-                    .set("fill", count_colour(f.count, max)),
-            );
-        }
-        doc = doc.add(g);
-        // Count legend.
-        let mut lg = Group::new()
-            .set("font-family", "sans-serif")
-            .set("font-size", 11);
-        for c in 0..=max {
-            let x = pb.x0 + c as f64 * 34.0;
-            let y = pb.y0 + ph + 44.0;
-            lg = lg
-                .add(
-                    Rectangle::new()
-                        .set("x", r2(x))
-                        .set("y", r2(y))
-                        .set("width", 12)
-                        .set("height", 12)
-                        .set("fill", count_colour(c, max))
-                        .set("stroke", "#666"),
-                )
-                .add(
-                    Text::new(format!("{c}"))
-                        .set("x", r2(x + 16.0))
-                        .set("y", r2(y + 10.0)),
-                );
-        }
-        doc = doc.add(lg);
+    let mut any_box = false;
+    // (a)
+    if map_a {
+        let (g, max) = count_map(&pa, s);
+        doc = doc.add(g).add(count_key(pa.x0, legend_y, max));
     } else {
-        let d = regions_d(&pb, &s.workspace);
-        if !d.is_empty() {
+        let mut bg = Group::new()
+            .set("fill", "none")
+            .set("stroke", "#c4c4c4")
+            .set("stroke-width", 0.7);
+        for m in &s.minors {
+            for b in &m.branches {
+                bg = bg.add(SvgPath::new().set("d", polyline_d(&pa, &b.points, false)));
+            }
+        }
+        doc = doc.add(bg);
+        let colour = |i: usize| {
+            if many {
+                "#555".to_string()
+            } else {
+                palette(i, nsub)
+            }
+        };
+        // Every fill first, then every outline and its points on top.
+        for &i in &nonempty {
             doc = doc.add(
                 SvgPath::new()
-                    .set("d", d)
-                    .set("fill", "#4a90d9")
-                    .set("fill-opacity", 0.35)
+                    .set("d", regions_d(&pa, &s.sub_robots[i].regions))
+                    .set("fill", colour(i))
+                    .set("fill-opacity", 0.12)
                     .set("fill-rule", "evenodd")
-                    .set("stroke", "#1a3d6d")
-                    .set("stroke-width", 1.6),
+                    .set("stroke", "none"),
             );
         }
+        // Outlines narrow from the first drawn to the last, so that sub-robots sharing a
+        // boundary (symmetric robots have identical regions) show each colour along it.
+        let ne = nonempty.len().max(2) - 1;
+        for (j, &i) in nonempty.iter().enumerate() {
+            let r = &s.sub_robots[i].regions;
+            let wide =
+                OUTLINE_WIDTH[0] + (OUTLINE_WIDTH[1] - OUTLINE_WIDTH[0]) * j as f64 / ne as f64;
+            let (g, boxed) = boundary_strokes(&pa, r, &colour(i), r2(wide));
+            any_box |= boxed;
+            let mut dots = Group::new().set("fill", colour(i));
+            for &(p, _) in &r.corners {
+                let (x, y) = pa.px(p);
+                dots = dots.add(Circle::new().set("cx", x).set("cy", y).set("r", 3.0));
+            }
+            doc = doc.add(g).add(dots);
+        }
+        if nonempty.is_empty() {
+            doc = doc.add(pa.centre_text("empty"));
+        }
+        // Legend: the nonempty sub-robots, and how many are empty.
+        let mut lg = Group::new()
+            .set("font-family", "sans-serif")
+            .set("font-size", FONT_LEGEND);
+        let empty = nsub - nonempty.len();
+        if many {
+            lg = lg.add(
+                Text::new(format!(
+                    "{} of {nsub} sub-robots nonempty (outlines; faces not computed)",
+                    nonempty.len()
+                ))
+                .set("x", r2(pa.x0))
+                .set("y", r2(legend_y + 12.0)),
+            );
+        } else {
+            for (j, &i) in nonempty.iter().enumerate() {
+                let (row, col) = (j / LEGEND_COLUMNS, j % LEGEND_COLUMNS);
+                let x = pa.x0 + col as f64 * LEGEND_PITCH[0];
+                let y = legend_y + row as f64 * LEGEND_PITCH[1];
+                lg = lg
+                    .add(
+                        Line::new()
+                            .set("x1", r2(x))
+                            .set("y1", r2(y + 7.0))
+                            .set("x2", r2(x + 20.0))
+                            .set("y2", r2(y + 7.0))
+                            .set("stroke", palette(i, nsub))
+                            .set("stroke-width", 3.5),
+                    )
+                    .add(
+                        Text::new(sub_robot_label(&s.sub_robots[i].removed))
+                            .set("x", r2(x + 26.0))
+                            .set("y", r2(y + 12.0)),
+                    );
+            }
+            if empty > 0 {
+                let y = legend_y + nonempty.len().div_ceil(LEGEND_COLUMNS) as f64 * LEGEND_PITCH[1];
+                let text = if nonempty.is_empty() {
+                    format!("all {nsub} sub-robots are empty in this slice")
+                } else {
+                    format!("{empty} of {nsub} sub-robots empty in this slice (not drawn)")
+                };
+                lg = lg.add(
+                    Text::new(text)
+                        .set("x", r2(pa.x0))
+                        .set("y", r2(y + 12.0))
+                        .set("fill", "#555"),
+                );
+            }
+        }
+        doc = doc.add(lg);
+    }
+    // (b)
+    if map_b {
+        let (g, max) = count_map(&pb, s);
+        doc = doc.add(g).add(count_key(pb.x0, legend_y, max));
+    } else if s.workspace.regions.is_empty() {
+        doc = doc.add(pb.centre_text("empty"));
+    } else {
+        doc = doc.add(
+            SvgPath::new()
+                .set("d", regions_d(&pb, &s.workspace))
+                .set("fill", "#4a90d9")
+                .set("fill-opacity", 0.35)
+                .set("fill-rule", "evenodd")
+                .set("stroke", "none"),
+        );
+        let (g, boxed) = boundary_strokes(&pb, &s.workspace, "#1a3d6d", 2.0);
+        any_box |= boxed;
+        doc = doc.add(g);
     }
     let mut dots = Group::new().set("fill", "#000");
     for i in s.intersections.iter().filter(|i| i.active) {
         let (x, y) = pb.px(i.point);
-        dots = dots.add(Circle::new().set("cx", x).set("cy", y).set("r", 2.8));
+        dots = dots.add(Circle::new().set("cx", x).set("cy", y).set("r", 3.2));
     }
     doc = doc.add(dots);
-    doc = doc.add(axes(&pa, names)).add(axes(&pb, names));
-    // Legend of sub-robots.
-    let mut lg = Group::new()
-        .set("font-family", "sans-serif")
-        .set("font-size", 11);
-    for (i, r) in s.sub_robots.iter().enumerate() {
-        let (row, col) = (i / 4, i % 4);
-        let x = pa.x0 + col as f64 * 120.0;
-        let y = mt + ph + 44.0 + row as f64 * 18.0;
-        let removed: Vec<String> = r.removed.iter().map(|c| c.to_string()).collect();
-        let label = if r.removed.is_empty() {
-            "all cables".to_string()
-        } else if r.removed.len() == 1 {
-            format!("without cable {}", removed[0])
-        } else {
-            format!("without {}", removed.join(","))
-        };
-        lg = lg
-            .add(
-                Line::new()
-                    .set("x1", r2(x))
-                    .set("y1", r2(y + 6.0))
-                    .set("x2", r2(x + 16.0))
-                    .set("y2", r2(y + 6.0))
-                    .set("stroke", palette(i, nsub))
-                    .set("stroke-width", 3),
-            )
-            .add(
-                Text::new(label)
-                    .set("x", r2(x + 20.0))
-                    .set("y", r2(y + 10.0)),
-            );
+    if any_box && !map_b {
+        let y = legend_y;
+        doc = doc.add(
+            Group::new()
+                .set("font-family", "sans-serif")
+                .set("font-size", FONT_LEGEND)
+                .add(
+                    Line::new()
+                        .set("x1", r2(pb.x0))
+                        .set("y1", r2(y + 7.0))
+                        .set("x2", r2(pb.x0 + 28.0))
+                        .set("y2", r2(y + 7.0))
+                        .set("stroke", "#1a3d6d")
+                        .set("stroke-width", 2)
+                        .set("stroke-dasharray", BOX_DASH),
+                )
+                .add(
+                    Text::new("on the box: clipped, not a workspace boundary")
+                        .set("x", r2(pb.x0 + 34.0))
+                        .set("y", r2(y + 12.0)),
+                ),
+        );
     }
-    doc = doc.add(lg);
+    doc = doc.add(axes(&pa, names)).add(axes(&pb, names));
     svg::write(&mut w, &doc)?;
     w.write_all(b"\n")
 }
@@ -397,10 +601,10 @@ pub fn write_sampled_svg(s: &SampledSlice, mut w: impl Write) -> io::Result<()> 
         s.bounds[0][1] - s.bounds[0][0],
         s.bounds[1][1] - s.bounds[1][0],
     ];
-    let k = 420.0 / span[0].max(span[1]);
+    let k = PANEL / span[0].max(span[1]);
     let (pw, ph) = (span[0] * k, span[1] * k);
-    let (ml, mt) = (70.0, 60.0);
-    let (width, height) = (ml + pw + 30.0, mt + ph + 60.0);
+    let (ml, mt) = (90.0, 110.0);
+    let (width, height) = (ml + pw + 30.0, mt + ph + 30.0 + 2.0 * FONT_TICK + 20.0);
     let pn = Panel {
         x0: ml,
         y0: mt,
@@ -408,18 +612,45 @@ pub fn write_sampled_svg(s: &SampledSlice, mut w: impl Write) -> io::Result<()> 
         b: s.bounds,
     };
     let fixed = plane_label(s.fixed, "the (x, y) plane");
-    let mut doc = canvas(width, height).add(
-        Text::new(format!(
-            "{} — {} — method {} ({})",
-            s.robot, fixed, s.method, s.resolution
-        ))
-        .set("x", r2(width / 2.0))
-        .set("y", 24)
-        .set("text-anchor", "middle")
-        .set("font-family", "sans-serif")
-        .set("font-size", 14)
-        .set("font-weight", "bold"),
-    );
+    let orient = orientation_label(&s.orientation_deg, "°", "");
+    let method = if s.method == "grid" {
+        format!(
+            "{n} × {n} points, spacing {:.3} mm",
+            s.spacing * 1e3,
+            n = s.resolution
+        )
+    } else {
+        format!("{} rays, spacing {:.3} mm", s.resolution, s.spacing * 1e3)
+    };
+    let mut doc = canvas(width, height)
+        .add(
+            Text::new(format!("{} — {}", s.robot, fixed))
+                .set("x", r2(width / 2.0))
+                .set("y", 30)
+                .set("text-anchor", "middle")
+                .set("font-family", "sans-serif")
+                .set("font-size", FONT_TITLE)
+                .set("font-weight", "bold"),
+        )
+        .add(
+            Text::new(orient.trim_start_matches(", "))
+                .set("x", r2(width / 2.0))
+                .set("y", 56)
+                .set("text-anchor", "middle")
+                .set("font-family", "sans-serif")
+                .set("font-size", FONT_PANEL),
+        )
+        .add(
+            Text::new(format!("method {}: {method}", s.method))
+                .set("x", r2(width / 2.0))
+                .set("y", 80)
+                .set("text-anchor", "middle")
+                .set("font-family", "sans-serif")
+                .set("font-size", FONT_PANEL),
+        );
+    if s.runs.iter().all(|(_, iv)| iv.is_empty()) {
+        doc = doc.add(pn.centre_text("empty"));
+    }
     let mut fill = String::new();
     let half = s.spacing / 2.0;
     for (at, ivs) in &s.runs {

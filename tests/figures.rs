@@ -1,0 +1,139 @@
+//! The figures, read as text: the legend lists only nonempty sub-robots and counts the empty
+//! ones, an empty slice says so, box-clipped boundary is dashed, many sub-robots give the count
+//! map, colours are hex, and the text is large enough for a paper.
+
+use cdpr_boundary::{
+    builtin, compute_slice, needs_faces, write_sampled_svg, write_slice_svg, Robot, SliceSpec,
+    SvgOptions, MAX_LEGEND_SUB_ROBOTS,
+};
+
+fn svg_of(robot: &Robot, mut spec: SliceSpec, opts: SvgOptions) -> String {
+    let nsub = cdpr_boundary::MinorSet::new(robot.cable_count(), robot.dof())
+        .unwrap()
+        .sub_robots
+        .len();
+    spec.faces = needs_faces(nsub, opts);
+    let s = compute_slice(robot, &spec).unwrap();
+    let mut buf = Vec::new();
+    write_slice_svg(&s, &mut buf, opts).unwrap();
+    flat(String::from_utf8(buf).unwrap())
+}
+
+/// The SVG with each text element's content on the line of its tags (the writer puts it on
+/// its own line).
+fn flat(svg: String) -> String {
+    svg.replace(">\n", ">").replace("\n<", "<")
+}
+
+fn legend_entries(svg: &str) -> usize {
+    svg.matches(">without cable").count()
+}
+
+#[test]
+fn legend_lists_only_nonempty_sub_robots_and_counts_the_empty_ones() {
+    let r = builtin("kntu8").unwrap();
+    // At z = 0.25 the sub-robots without cable 3 and without cable 2 are empty.
+    let svg = svg_of(&r, SliceSpec::z(0.25), SvgOptions::default());
+    assert_eq!(legend_entries(&svg), 6, "{svg}");
+    assert!(!svg.contains(">without cable 3<") && !svg.contains(">without cable 2<"));
+    assert!(svg.contains(">without cable 8<"));
+    assert!(svg.contains("2 of 8 sub-robots empty in this slice"));
+    // At z = -0.05 all eight are nonempty, and nothing is said about empty ones.
+    let svg = svg_of(&r, SliceSpec::z(-0.05), SvgOptions::default());
+    assert_eq!(legend_entries(&svg), 8);
+    assert!(!svg.contains("empty"));
+}
+
+#[test]
+fn an_empty_slice_says_empty() {
+    let r = builtin("ipanema1").unwrap();
+    let svg = svg_of(&r, SliceSpec::z(2.0), SvgOptions::default());
+    assert_eq!(svg.matches(">empty<").count(), 2, "both panels");
+    assert!(svg.contains("all 8 sub-robots are empty in this slice"));
+    assert_eq!(legend_entries(&svg), 0);
+}
+
+#[test]
+fn boundary_on_the_box_is_dashed_and_explained() {
+    let r = builtin("kntu8").unwrap();
+    let mut spec = SliceSpec::z(-0.05);
+    spec.bounds = Some([-0.2, 0.2, -0.2, 0.2]);
+    let svg = svg_of(&r, spec, SvgOptions::default());
+    assert!(svg.contains("stroke-dasharray"), "{svg}");
+    assert!(svg.contains("on the box: clipped, not a workspace boundary"));
+    // The full box holds the whole workspace: nothing dashed.
+    let svg = svg_of(&r, SliceSpec::z(-0.05), SvgOptions::default());
+    assert!(!svg.contains("stroke-dasharray"));
+}
+
+#[test]
+fn many_sub_robots_give_the_count_map_and_hex_colours() {
+    let path = concat!(env!("CARGO_MANIFEST_DIR"), "/examples/robots/cube10.toml");
+    let r = Robot::load(path).unwrap();
+    let svg = svg_of(&r, SliceSpec::z(0.1), SvgOptions::default());
+    assert!(svg.contains("(a) faces by number of sub-robots (120 sub-robots)"));
+    assert!(svg.contains("sub-robots containing the face:"));
+    assert_eq!(legend_entries(&svg), 0, "no 120-entry legend");
+    assert!(!svg.contains("hsl("), "hex colours only");
+    for i in 0..40 {
+        let c = cdpr_boundary::palette(i, 40);
+        assert!(
+            c.len() == 7 && c.starts_with('#') && c[1..].chars().all(|h| h.is_ascii_hexdigit()),
+            "{c}"
+        );
+    }
+    assert!(MAX_LEGEND_SUB_ROBOTS >= 8, "kntu8 keeps its legend");
+}
+
+#[test]
+fn overlapping_outlines_are_drawn_after_every_fill_with_decreasing_widths() {
+    let r = builtin("kntu8").unwrap();
+    let svg = svg_of(&r, SliceSpec::z(-0.05), SvgOptions::default());
+    let last_fill = svg.rfind("fill-opacity=\"0.12\"").unwrap();
+    let first_outline = svg.find("stroke-linejoin=\"round\"").unwrap();
+    assert!(last_fill < first_outline, "fills first, outlines on top");
+    let widths: Vec<f64> = svg
+        .match_indices("stroke-linejoin=\"round\" stroke-width=\"")
+        .map(|(i, m)| {
+            let rest = &svg[i + m.len()..];
+            rest[..rest.find('"').unwrap()].parse().unwrap()
+        })
+        .collect();
+    assert!(widths.len() >= 8, "{widths:?}");
+    assert!(widths[..8].windows(2).all(|w| w[0] > w[1]), "{widths:?}");
+}
+
+#[test]
+fn text_is_legible_at_paper_size() {
+    // Printed 7 in wide (a two-panel figure across the page), every font is at least 7 pt.
+    let r = builtin("kntu8").unwrap();
+    let svg = svg_of(&r, SliceSpec::z(-0.05), SvgOptions::default());
+    let width: f64 = {
+        let i = svg.find("width=\"").unwrap() + 7;
+        svg[i..i + svg[i..].find('"').unwrap()].parse().unwrap()
+    };
+    let pt_per_px = 7.0 * 72.0 / width;
+    for (i, m) in svg.match_indices("font-size=\"") {
+        let rest = &svg[i + m.len()..];
+        let px: f64 = rest[..rest.find('"').unwrap()].parse().unwrap();
+        assert!(px * pt_per_px >= 7.0, "{px} px is {} pt", px * pt_per_px);
+    }
+}
+
+#[test]
+fn sampled_titles_carry_orientation_and_resolution_units() {
+    let r = builtin("kntu8").unwrap();
+    let mut spec = SliceSpec::z(-0.05);
+    spec.orientation_deg = [5.0, 0.0, 0.0];
+    for s in [
+        cdpr_boundary::grid_slice(&r, &spec, 20).unwrap(),
+        cdpr_boundary::ray_slice(&r, &spec, 30).unwrap(),
+    ] {
+        let mut buf = Vec::new();
+        write_sampled_svg(&s, &mut buf).unwrap();
+        let svg = flat(String::from_utf8(buf).unwrap());
+        assert!(svg.contains("orientation (5°, 0°, 0°)"), "{svg}");
+        assert!(svg.contains(" mm<"), "spacing with its unit");
+        assert!(svg.contains("20 × 20 points") || svg.contains("30 rays"));
+    }
+}
