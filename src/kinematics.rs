@@ -78,6 +78,32 @@ pub fn rotation_matrix(deg: [f64; 3]) -> Matrix3<f64> {
     rz * ry * rx
 }
 
+/// This tool's angles `[a, b, g]` (degrees, `R = Rz(g)·Ry(b)·Rx(a)`) of the orientation that
+/// CASPR's `SPATIAL_EULER_XYZ` joint gives for its coordinates `[α, β, γ]` (radians,
+/// `R = Rx(α)·Ry(β)·Rz(γ)`). Both describe the same rotation matrix; at `b = ±90°` (gimbal lock)
+/// `a` is taken as 0.
+pub fn orientation_from_caspr_xyz(q_rad: [f64; 3]) -> [f64; 3] {
+    let [al, be, ga] = q_rad;
+    let r = rotation_matrix([0.0, 0.0, ga.to_degrees()]); // Rz(γ)
+    let r = rotation_matrix([0.0, be.to_degrees(), 0.0]) * r; // Ry(β)·Rz(γ)
+    let r = rotation_matrix([al.to_degrees(), 0.0, 0.0]) * r; // Rx(α)·Ry(β)·Rz(γ)
+                                                              // R = Rz(g)·Ry(b)·Rx(a): R[2][0] = -sin b, R[2][1] = cos b sin a, R[2][2] = cos b cos a,
+                                                              // R[1][0] = sin g cos b, R[0][0] = cos g cos b.
+    let sb = (-r[(2, 0)]).clamp(-1.0, 1.0);
+    let b = sb.asin();
+    let (a, g) = if b.cos() > GIMBAL_LOCK_COS {
+        (r[(2, 1)].atan2(r[(2, 2)]), r[(1, 0)].atan2(r[(0, 0)]))
+    } else {
+        // cos b = 0: only g ∓ a is defined; take a = 0, and g from the first two columns.
+        (0.0, (-r[(0, 1)]).atan2(r[(1, 1)]))
+    };
+    [a.to_degrees(), b.to_degrees(), g.to_degrees()]
+}
+
+/// Below this cosine of b the angles a and g of `Rz(g)·Ry(b)·Rx(a)` are not separable (gimbal
+/// lock); the conversion from CASPR angles then sets a = 0.
+const GIMBAL_LOCK_COS: f64 = 1e-12;
+
 /// The orientation actually used by a kind: planar kinds keep only phi, point kinds none.
 pub fn effective_orientation(kind: RobotKind, deg: [f64; 3]) -> [f64; 3] {
     match kind {
@@ -397,6 +423,35 @@ mod tests {
         for k in 0..3 {
             assert!(close(a[(k, 0)], u[k]));
             assert!(close(a[(k + 3, 0)], mo[k]));
+        }
+    }
+
+    #[test]
+    fn caspr_euler_xyz_angles_convert_to_the_same_rotation() {
+        let mut seed = 7u64;
+        let mut next = || {
+            seed = seed
+                .wrapping_mul(6364136223846793005)
+                .wrapping_add(1442695040888963407);
+            (seed >> 11) as f64 / (1u64 << 53) as f64
+        };
+        let mut cases = vec![[0.3, -1.2, 2.5], [0.0, std::f64::consts::FRAC_PI_2, 0.4]];
+        for _ in 0..50 {
+            cases.push([0, 1, 2].map(|_| (next() - 0.5) * 2.0 * std::f64::consts::PI));
+        }
+        for q in cases {
+            let (sa, ca) = q[0].sin_cos();
+            let (sb, cb) = q[1].sin_cos();
+            let (sg, cg) = q[2].sin_cos();
+            let rx = Matrix3::new(1.0, 0.0, 0.0, 0.0, ca, -sa, 0.0, sa, ca);
+            let ry = Matrix3::new(cb, 0.0, sb, 0.0, 1.0, 0.0, -sb, 0.0, cb);
+            let rz = Matrix3::new(cg, -sg, 0.0, sg, cg, 0.0, 0.0, 0.0, 1.0);
+            let caspr = rx * ry * rz;
+            let ours = rotation_matrix(orientation_from_caspr_xyz(q));
+            assert!(
+                (caspr - ours).abs().max() < 1e-12,
+                "{q:?}: {caspr} vs {ours}"
+            );
         }
     }
 

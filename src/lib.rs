@@ -88,7 +88,8 @@ pub use io::{
     MAX_SLICE_FILE_BYTES, SLICE_SCHEMA,
 };
 pub use kinematics::{
-    rotation_matrix, structure_matrix, Frame, KinematicsError, MomentPoint, Pose,
+    orientation_from_caspr_xyz, rotation_matrix, structure_matrix, Frame, KinematicsError,
+    MomentPoint, Pose,
 };
 pub use minors::{MinorSet, MinorsError, SubRobot, MAX_MINORS, MAX_SUB_ROBOTS};
 pub use robot::{

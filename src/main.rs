@@ -2,12 +2,12 @@
 
 use anyhow::{bail, Result};
 use cdpr_boundary::{
-    analyze_pose, compare_slices, compute_slice, grid_slice, needs_faces, orientation_label,
-    plane_label, ray_slice, safe_file_stem, verify, write_atomic, write_atomic_pair, write_json,
-    write_pose_json, write_sampled_json, write_sampled_svg, write_slice_json, write_slice_svg,
-    Axis, Classifier, Comparison, ErrorClass, JsonOptions, LoadOptions, MinorSet, Pose, Robot,
-    RobotKind, SliceFile, SliceResult, SliceSpec, SvgOptions, VerifyReport, BUILTIN_NAMES,
-    DEFAULT_ROBOT, DEFAULT_SAMPLES, MAX_SAMPLES,
+    analyze_pose, compare_slices, compute_slice, grid_slice, needs_faces,
+    orientation_from_caspr_xyz, orientation_label, plane_label, ray_slice, safe_file_stem, verify,
+    write_atomic, write_atomic_pair, write_json, write_pose_json, write_sampled_json,
+    write_sampled_svg, write_slice_json, write_slice_svg, Axis, Classifier, Comparison, ErrorClass,
+    JsonOptions, LoadOptions, MinorSet, Pose, Robot, RobotKind, SliceFile, SliceResult, SliceSpec,
+    SvgOptions, VerifyReport, BUILTIN_NAMES, DEFAULT_ROBOT, DEFAULT_SAMPLES, MAX_SAMPLES,
 };
 use clap::{Args, CommandFactory, Parser, Subcommand};
 use std::path::{Path, PathBuf};
@@ -140,6 +140,15 @@ struct PoseArgs {
     /// Orientation in degrees: a,b,g with R = Rz(g)·Ry(b)·Rx(a) (planar: phi).
     #[arg(long, allow_hyphen_values = true, value_name = "A,B,G|PHI")]
     orientation: Option<String>,
+    /// Orientation as a CASPR model's joint coordinates, radians: SPATIAL_EULER_XYZ alpha,beta,gamma
+    /// with R = Rx(alpha)·Ry(beta)·Rz(gamma) (planar: theta); converted to --orientation.
+    #[arg(
+        long,
+        allow_hyphen_values = true,
+        value_name = "ALPHA,BETA,GAMMA|THETA",
+        conflicts_with = "orientation"
+    )]
+    caspr_orientation: Option<String>,
     /// External wrench to balance: fx,fy,fz,mx,my,mz (planar: fx,fy,mz; point kinds: forces).
     #[arg(long, allow_hyphen_values = true, value_name = "W,...")]
     wrench: Option<String>,
@@ -164,9 +173,18 @@ struct SliceCommon {
     /// Slice at this z (spatial kinds).
     #[arg(long, allow_hyphen_values = true, conflicts_with_all = ["x", "y"])]
     z: Option<f64>,
-    /// Orientation in degrees: a,b,g (planar: phi). Default 0.
+    /// Orientation in degrees: a,b,g with R = Rz(g)·Ry(b)·Rx(a) (planar: phi). Default 0.
     #[arg(long, allow_hyphen_values = true, value_name = "A,B,G|PHI")]
     orientation: Option<String>,
+    /// Orientation as a CASPR model's joint coordinates, radians: SPATIAL_EULER_XYZ alpha,beta,gamma
+    /// with R = Rx(alpha)·Ry(beta)·Rz(gamma) (planar: theta); converted to --orientation.
+    #[arg(
+        long,
+        allow_hyphen_values = true,
+        value_name = "ALPHA,BETA,GAMMA|THETA",
+        conflicts_with = "orientation"
+    )]
+    caspr_orientation: Option<String>,
     /// Box in the two free axes: min0,max0,min1,max1 (default: the robot's bounds).
     #[arg(long, allow_hyphen_values = true, value_name = "MIN0,MAX0,MIN1,MAX1")]
     bounds: Option<String>,
@@ -223,7 +241,7 @@ struct VerifyArgs {
     common: SliceCommon,
     /// Verify this slice file (written by `slice`) instead of computing the slice; its robot is
     /// --robot, or else the built-in robot the file names.
-    #[arg(long, value_name = "FILE", conflicts_with_all = ["x", "y", "z", "orientation", "bounds", "tolerance"])]
+    #[arg(long, value_name = "FILE", conflicts_with_all = ["x", "y", "z", "orientation", "caspr_orientation", "bounds", "tolerance"])]
     slice: Option<PathBuf>,
     /// Number of random points.
     #[arg(long, default_value_t = DEFAULT_SAMPLES)]
@@ -309,8 +327,25 @@ fn parse_list(what: &str, s: &str, counts: &[usize]) -> Result<Vec<f64>> {
     Ok(vals)
 }
 
-fn orientation(robot: &Robot, s: Option<&str>) -> Result<[f64; 3]> {
-    let Some(s) = s else { return Ok([0.0; 3]) };
+/// The orientation `[a, b, g]` in degrees from `--orientation` or `--caspr-orientation`.
+fn orientation(robot: &Robot, ours: Option<&str>, caspr: Option<&str>) -> Result<[f64; 3]> {
+    if let Some(c) = caspr {
+        return match robot.kind {
+            RobotKind::Spatial => {
+                let v = parse_list("caspr-orientation", c, &[3])?;
+                Ok(orientation_from_caspr_xyz([v[0], v[1], v[2]]))
+            }
+            RobotKind::Planar => {
+                let v = parse_list("caspr-orientation", c, &[1])?;
+                Ok([0.0, 0.0, v[0].to_degrees()])
+            }
+            _ => bail!(Usage(format!(
+                "--caspr-orientation {c:?}: robot `{}` is a point mass ({}) and has no orientation",
+                robot.name, robot.kind
+            ))),
+        };
+    }
+    let Some(s) = ours else { return Ok([0.0; 3]) };
     match robot.kind {
         RobotKind::Spatial => {
             let v = parse_list("orientation", s, &[3])?;
@@ -359,7 +394,11 @@ fn spec(robot: &Robot, c: &SliceCommon, faces: bool) -> Result<SliceSpec> {
     };
     Ok(SliceSpec {
         fixed,
-        orientation_deg: orientation(robot, c.orientation.as_deref())?,
+        orientation_deg: orientation(
+            robot,
+            c.orientation.as_deref(),
+            c.caspr_orientation.as_deref(),
+        )?,
         bounds,
         tolerance: c.tolerance,
         faces,
@@ -736,7 +775,11 @@ fn run_pose(a: &PoseArgs) -> Result<()> {
     position[..dim].copy_from_slice(&at);
     let pose = Pose {
         position,
-        orientation_deg: orientation(&robot, a.orientation.as_deref())?,
+        orientation_deg: orientation(
+            &robot,
+            a.orientation.as_deref(),
+            a.caspr_orientation.as_deref(),
+        )?,
     };
     let n = robot.dof();
     let wrench = match &a.wrench {

@@ -177,3 +177,66 @@ fn export_round_trips() {
         assert_eq!((back.kind, &back.name), (orig.kind, &orig.name), "{file}");
     }
 }
+
+/// CASPR's SPATIAL_EULER_XYZ coordinates (radians, R = Rx(α)·Ry(β)·Rz(γ)) give, through
+/// `orientation_from_caspr_xyz` and `--caspr-orientation`, the structure matrix built directly
+/// with CASPR's rotation.
+#[test]
+fn caspr_orientations_give_casprs_structure_matrix() {
+    use cdpr_boundary::orientation_from_caspr_xyz;
+    use nalgebra::{Matrix3, Vector3};
+    let r = load("IPAnema_1_cables.xml").unwrap();
+    for (q, p) in [
+        ([0.1, -0.2, 0.3], [0.1, 0.2, 1.0]),
+        ([0.4, 0.25, -0.6], [-0.3, 0.1, 0.8]),
+    ] {
+        let (sa, ca) = f64::sin_cos(q[0]);
+        let (sb, cb) = f64::sin_cos(q[1]);
+        let (sg, cg) = f64::sin_cos(q[2]);
+        let rx = Matrix3::new(1.0, 0.0, 0.0, 0.0, ca, -sa, 0.0, sa, ca);
+        let ry = Matrix3::new(cb, 0.0, sb, 0.0, 1.0, 0.0, -sb, 0.0, cb);
+        let rz = Matrix3::new(cg, -sg, 0.0, sg, cg, 0.0, 0.0, 0.0, 1.0);
+        let rot = rx * ry * rz;
+        let a = structure_matrix(
+            &r,
+            &Pose {
+                position: p,
+                orientation_deg: orientation_from_caspr_xyz(q),
+            },
+        )
+        .unwrap();
+        for (i, c) in r.cables.iter().enumerate() {
+            let rb = rot * Vector3::from(c.platform);
+            let l = Vector3::from(c.base) - Vector3::from(p) - rb;
+            let u = l / l.norm();
+            let m = rb.cross(&u);
+            for k in 0..3 {
+                assert!((a[(k, i)] - u[k]).abs() < 1e-12);
+                assert!((a[(3 + k, i)] - m[k]).abs() < 1e-12);
+            }
+        }
+    }
+    // The command line takes the same coordinates.
+    let d = std::env::temp_dir().join(format!("cdpr-caspr-q-{}", std::process::id()));
+    std::fs::create_dir_all(&d).unwrap();
+    let file = path("IPAnema_1_cables.xml");
+    let o = run(
+        &d,
+        &[
+            "pose",
+            "--robot",
+            &file,
+            "--at",
+            "0.1,0.2,1",
+            "--caspr-orientation",
+            "0.1,-0.2,0.3",
+            "--json",
+        ],
+    );
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    let v: serde_json::Value = serde_json::from_slice(&o.stdout).unwrap();
+    let o = orientation_from_caspr_xyz([0.1, -0.2, 0.3]);
+    for k in 0..3 {
+        assert!((v["pose"]["orientation_deg"][k].as_f64().unwrap() - o[k]).abs() < 1e-12);
+    }
+}
