@@ -814,7 +814,11 @@ impl SliceContext {
 
 /// Computes one slice of `robot` (see [`SliceContext`] to compute many at one orientation).
 pub fn compute_slice(robot: &Robot, spec: &SliceSpec) -> Result<SliceResult, SliceError> {
-    SliceContext::new(robot, spec.orientation_deg)?.slice(spec)
+    // As SliceContext::new then slice, without copying the robot and the minors.
+    let plane = slice_plane(robot, spec)?;
+    let frame = Frame::new(robot, plane.orientation);
+    let set = MinorSet::new(robot.cable_count(), robot.dof())?;
+    slice_prepared(robot, &frame, set, spec)
 }
 
 /// One slice with the frame and minors prepared.
