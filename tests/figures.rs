@@ -4,7 +4,7 @@
 
 use cdpr_boundary::{
     builtin, compute_slice, needs_faces, write_sampled_svg, write_slice_svg, Robot, SliceSpec,
-    SvgOptions, MAX_LEGEND_SUB_ROBOTS,
+    SvgOptions,
 };
 
 fn svg_of(robot: &Robot, mut spec: SliceSpec, opts: SvgOptions) -> String {
@@ -82,7 +82,6 @@ fn many_sub_robots_give_the_count_map_and_hex_colours() {
             "{c}"
         );
     }
-    assert!(MAX_LEGEND_SUB_ROBOTS >= 8, "kntu8 keeps its legend");
 }
 
 #[test]

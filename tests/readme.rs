@@ -6,7 +6,8 @@ use std::process::Command;
 
 /// The `cdpr-boundary …` lines of the first `sh` block after the heading `## The figures in `out/``.
 fn figure_commands() -> Vec<Vec<String>> {
-    let readme = std::fs::read_to_string(concat!(env!("CARGO_MANIFEST_DIR"), "/README.md")).unwrap();
+    let readme =
+        std::fs::read_to_string(concat!(env!("CARGO_MANIFEST_DIR"), "/README.md")).unwrap();
     let at = readme
         .find("## The figures in `out/`")
         .expect("README has a figures section");
@@ -33,7 +34,11 @@ fn readme_figure_commands_write_exactly_out() {
             .args(args)
             .output()
             .unwrap();
-        assert!(o.status.success(), "{args:?}: {}", String::from_utf8_lossy(&o.stderr));
+        assert!(
+            o.status.success(),
+            "{args:?}: {}",
+            String::from_utf8_lossy(&o.stderr)
+        );
     }
     let committed = Path::new(env!("CARGO_MANIFEST_DIR")).join("out");
     let names = |dir: &Path| {
