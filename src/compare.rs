@@ -302,6 +302,23 @@ fn side(f: &SliceFile) -> CompareSide {
 
 /// Compares two slices (see the module docs); `tolerance` defaults to
 /// [`default_compare_tolerance`].
+///
+/// ```
+/// use cdpr_boundary::{builtin, compare_slices, compute_slice, write_slice_json};
+/// use cdpr_boundary::{JsonOptions, SliceFile, SliceSpec};
+///
+/// let robot = builtin("kntu8").unwrap();
+/// let file = |z: f64| {
+///     let mut json = Vec::new();
+///     let s = compute_slice(&robot, &SliceSpec::z(z)).unwrap();
+///     write_slice_json(&s, &mut json, JsonOptions::default()).unwrap();
+///     SliceFile::from_json_str(std::str::from_utf8(&json).unwrap(), "slice.json").unwrap()
+/// };
+/// let (a, b) = (file(-0.05), file(-0.04));
+/// assert!(compare_slices(&a, &a, None).matches);
+/// let c = compare_slices(&a, &b, None);
+/// assert!(!c.matches && c.hausdorff.unwrap() > 1e-4);
+/// ```
 pub fn compare_slices(a: &SliceFile, b: &SliceFile, tolerance: Option<f64>) -> Comparison {
     let tol = tolerance.unwrap_or_else(|| default_compare_tolerance(a, b));
     let (hausdorff, hausdorff_at) = boundary_hausdorff(&a.workspace, &b.workspace);

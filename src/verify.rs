@@ -168,6 +168,15 @@ impl VerifyError {
 
 /// Classifies `samples` uniform random points of the classifier's box with the closure LP and
 /// with the classifier.
+///
+/// ```
+/// use cdpr_boundary::{builtin, compute_slice, verify, SliceSpec};
+///
+/// let robot = builtin("kntu8").unwrap();
+/// let slice = compute_slice(&robot, &SliceSpec::z(-0.05)).unwrap();
+/// let report = verify(&robot, &slice, 500, 1).unwrap();
+/// assert!(report.passed());
+/// ```
 pub fn verify(
     robot: &Robot,
     traced: &dyn Classifier,

@@ -497,6 +497,15 @@ impl Robot {
 
     /// A built-in robot by name, or else a file at that path (TOML, JSON, or a CASPR
     /// `NAME_cables.xml` with its bodies file beside it and its default cable set).
+    ///
+    /// ```
+    /// use cdpr_boundary::Robot;
+    ///
+    /// let robot = Robot::load("ipanema1").unwrap();
+    /// assert_eq!((robot.cable_count(), robot.dof()), (8, 6));
+    /// let e = Robot::load("ipanemma1").unwrap_err().to_string();
+    /// assert!(e.contains("did you mean `ipanema1`?"), "{e}");
+    /// ```
     pub fn load(name_or_path: &str) -> Result<Robot, RobotError> {
         Robot::load_with(name_or_path, &LoadOptions::default())
     }

@@ -813,6 +813,17 @@ impl SliceContext {
 }
 
 /// Computes one slice of `robot` (see [`SliceContext`] to compute many at one orientation).
+///
+/// ```
+/// use cdpr_boundary::{builtin, compute_slice, Axis, SliceSpec};
+///
+/// let robot = builtin("point-tetra").unwrap();
+/// // The slice x = 0.25 of the open tetrahedron (0,0,0), (1,0,0), (0,1,0), (0,0,1).
+/// let spec = SliceSpec { fixed: Some((Axis::X, 0.25)), ..SliceSpec::z(0.0) };
+/// let slice = compute_slice(&robot, &spec).unwrap();
+/// assert_eq!(slice.axes, [Axis::Y, Axis::Z]);
+/// assert!((slice.workspace.area - 0.75 * 0.75 / 2.0).abs() < 1e-12);
+/// ```
 pub fn compute_slice(robot: &Robot, spec: &SliceSpec) -> Result<SliceResult, SliceError> {
     // As SliceContext::new then slice, without copying the robot and the minors.
     let plane = slice_plane(robot, spec)?;
