@@ -1714,6 +1714,40 @@ mod tests {
         (set, polys, branches)
     }
 
+    /// The triangle's curves with every branch kept, in the unit box.
+    struct Triangle {
+        set: MinorSet,
+        polys: Vec<Poly2>,
+        branches: Vec<Vec<Branch>>,
+        kept: Kept,
+        rect: Rect,
+    }
+
+    impl Triangle {
+        fn new() -> Triangle {
+            let (set, polys, branches) = triangle();
+            let kept = kept_all(&branches);
+            Triangle {
+                set,
+                polys,
+                branches,
+                kept,
+                rect: unit_rect(),
+            }
+        }
+
+        fn curves(&self) -> Curves<'_> {
+            Curves {
+                set: &self.set,
+                polys: &self.polys,
+                branches: &self.branches,
+                kept: &self.kept,
+                rect: &self.rect,
+                tol: 1e-6,
+            }
+        }
+    }
+
     fn kept_all(branches: &[Vec<Branch>]) -> Kept {
         Kept {
             keep: branches.iter().map(|b| vec![true; b.len()]).collect(),
@@ -1802,16 +1836,9 @@ mod tests {
 
     #[test]
     fn branches_are_cut_at_their_vertices() {
-        let (set, polys, branches) = triangle();
-        let kept = kept_all(&branches);
-        let curves = Curves {
-            set: &set,
-            polys: &polys,
-            branches: &branches,
-            kept: &kept,
-            rect: &unit_rect(),
-            tol: 1e-6,
-        };
+        let t = Triangle::new();
+        let curves = t.curves();
+        let polys = &t.polys;
         let hits = Vec::new();
         let placed = place_vertices(&curves, &hits);
         // Three lines across the box: two ends each, plus four corners.
@@ -1862,16 +1889,8 @@ mod tests {
 
     #[test]
     fn first_pass_classifies_sub_robots_only() {
-        let (set, polys, branches) = triangle();
-        let kept = kept_all(&branches);
-        let curves = Curves {
-            set: &set,
-            polys: &polys,
-            branches: &branches,
-            kept: &kept,
-            rect: &unit_rect(),
-            tol: 1e-6,
-        };
+        let t = Triangle::new();
+        let curves = t.curves();
         let sub = assemble(&curves, &[], Owners::SubRobots);
         assert!(sub.arcs.iter().all(|a| a.sides.iter().all(|s| s.0 != 0)));
         assert!(sub.arcs.iter().any(|a| !a.sides.is_empty()));
