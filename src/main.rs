@@ -802,7 +802,7 @@ fn run_pose(a: &PoseArgs) -> Result<()> {
         rep.pose.orientation_deg
     );
     say!(
-        "rank {} of {n}; wrench closure: {} (LP margin {}); sign test: {}{}",
+        "rank {} of {n}; wrench closure: {} (LP margin {}, dimensionless); sign test: {}{}",
         rep.rank,
         if rep.wrench_closure { "YES" } else { "no" },
         rep.closure_margin
@@ -818,13 +818,20 @@ fn run_pose(a: &PoseArgs) -> Result<()> {
             .map(|c| format!(" by sub-robot {c:?}"))
             .unwrap_or_default()
     );
-    say!("smallest relative minor {:.3e}", rep.min_relative_minor);
-    say!("structure matrix A (rows: wrench components; columns: cables 1..{m}):");
+    say!(
+        "smallest relative minor {:.3e} (|minor| over the product of its column norms)",
+        rep.min_relative_minor
+    );
+    say!(
+        "structure matrix A (columns: cables 1..{m}; rows: unit force directions, then moment arms in m):"
+    );
     for row in &rep.structure_matrix {
         let cells: Vec<String> = row.iter().map(|v| format!("{v:>9.4}")).collect();
         say!("  {}", cells.join(" "));
     }
-    say!("fundamental wrenches: T* (column i balances w_i = A_i; '-' where none exists):");
+    say!(
+        "fundamental wrenches: T* (column i: tensions, per unit tension of cable i, balancing w_i = A_i; '-' where none exists):"
+    );
     for row in &rep.fundamental.t_star {
         let cells: Vec<String> = row
             .iter()
@@ -888,10 +895,11 @@ fn run_robots(
             for name in BUILTIN_NAMES {
                 let r = Robot::load(name)?;
                 say!(
-                    "{:<15} {:<13} {:>2} cables  {}",
+                    "{:<15} {:<13} {:>2} cables, {} DOF  {}",
                     name,
                     r.kind.as_str(),
                     r.cable_count(),
+                    r.dof(),
                     r.description
                 );
             }
