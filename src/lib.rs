@@ -68,6 +68,8 @@ mod sampled;
 
 mod verify;
 
+mod mesh;
+
 mod io;
 
 mod compare;
@@ -90,6 +92,10 @@ pub use io::{
 pub use kinematics::{
     orientation_from_caspr_xyz, rotation_matrix, structure_matrix, Frame, KinematicsError,
     MomentPoint, Pose,
+};
+pub use mesh::{
+    check_mesh, compute_mesh, BoxFace, Mesh, MeshError, MeshSpec, MeshStats, PatchLabel, Surface,
+    DEFAULT_MESH_TOLERANCE_FRACTION,
 };
 pub use minors::{MinorSet, MinorsError, SubRobot, MAX_MINORS, MAX_SUB_ROBOTS};
 pub use robot::{
@@ -128,6 +134,7 @@ pub fn error_class(e: &(dyn std::error::Error + 'static)) -> Option<ErrorClass> 
             .or_else(|| err.downcast_ref::<SliceError>().map(SliceError::class))
             .or_else(|| err.downcast_ref::<ExportError>().map(ExportError::class))
             .or_else(|| err.downcast_ref::<ReadError>().map(ReadError::class))
+            .or_else(|| err.downcast_ref::<MeshError>().map(MeshError::class))
             .or_else(|| err.downcast_ref::<VerifyError>().map(VerifyError::class));
         if class.is_some() {
             return class;

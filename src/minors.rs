@@ -13,7 +13,9 @@
 
 use crate::error::ErrorClass;
 use crate::kinematics::{Frame, MomentPoint};
-use crate::poly::{coefficient_count, det_columns, det_in_place, sign_of, Poly2, MONOMIALS};
+use crate::poly::{
+    chebyshev_nodes, coefficient_count, det_columns, det_in_place, sign_of, Poly2, Poly3, MONOMIALS,
+};
 use crate::tolerance::NEARLY_SHARED;
 use nalgebra::DMatrix;
 use std::collections::HashMap;
@@ -417,6 +419,74 @@ fn nodes(d: usize) -> Vec<[f64; 2]> {
     out
 }
 
+/// Evaluates every minor of a set at positions, each by its [`MinorPlan`]: the value of the
+/// minor with unit-free rows and its Hadamard bound (the magnitude a non-degenerate minor has).
+struct MinorEvaluator {
+    plans: Vec<MinorPlan>,
+    global: Vec<f64>,
+    n: usize,
+    m: usize,
+}
+
+impl MinorEvaluator {
+    /// Plans for the minors of `set`, with `length` the unit of length of the rows (the box's
+    /// half side).
+    fn new(frame: &Frame, set: &MinorSet, length: f64) -> MinorEvaluator {
+        let radius = frame.attachment_radius().max(f64::MIN_POSITIVE);
+        MinorEvaluator {
+            plans: set
+                .minors
+                .iter()
+                .map(|cols| MinorPlan::new(frame, cols, length, radius))
+                .collect(),
+            global: row_scales(frame, MomentPoint::Platform, &[], length, true),
+            n: set.n,
+            m: set.m,
+        }
+    }
+
+    /// Calls `out(k, value, hadamard)` for every minor k at the world position `p`.
+    fn eval(&self, frame: &Frame, p: &[f64; 3], mut out: impl FnMut(usize, f64, f64)) {
+        let (n, m) = (self.n, self.m);
+        let mut mat = [[0.0f64; 6]; 6];
+        let mut col = [0.0f64; 6];
+        let mut a = vec![0.0; n * m];
+        let mut norms = vec![0.0; m];
+        frame.scaled_matrix_into(p, &mut a);
+        for (c, nrm) in a.chunks_exact_mut(n).zip(norms.iter_mut()) {
+            let mut s2 = 0.0;
+            for (x, f) in c.iter_mut().zip(&self.global) {
+                *x *= f;
+                s2 += *x * *x;
+            }
+            *nrm = s2.sqrt();
+        }
+        for (k, plan) in self.plans.iter().enumerate() {
+            if !plan.accurate {
+                let h: f64 = plan.order.iter().map(|&c| norms[c]).product();
+                out(k, det_columns(&a, n, &plan.order), h);
+                continue;
+            }
+            let mut h = 1.0;
+            for (j, &c) in plan.order.iter().enumerate() {
+                if j == 0 {
+                    frame.column_about(c, p, plan.about, &mut col);
+                } else {
+                    frame.difference_about(plan.order[j - 1], c, p, plan.about, &mut col);
+                }
+                let mut nrm = 0.0;
+                for (i, row) in mat.iter_mut().enumerate().take(n) {
+                    let x = col[i] * plan.rows[i];
+                    row[j] = x;
+                    nrm += x * x;
+                }
+                h *= nrm.sqrt();
+            }
+            out(k, plan.sign * det_in_place(&mut mat, n), h);
+        }
+    }
+}
+
 impl SlicePolys {
     /// Interpolates every minor of `set` on the slice `map` at the rotation captured by `frame`.
     pub fn new(frame: &Frame, set: &MinorSet, map: &PlaneMap, degree: usize) -> SlicePolys {
@@ -428,61 +498,19 @@ impl SlicePolys {
         });
         // The node set is unisolvent, so the inverse exists; fall back to zero if not.
         let inv = vand.try_inverse().unwrap_or_else(|| DMatrix::zeros(nc, nc));
-        let n = set.n;
         let mut values = vec![0.0; nc * set.minors.len()];
         let mut magnitude = vec![0.0f64; set.minors.len()];
         // Each minor is evaluated as det[c_o0, c_o1 − c_o0, c_o2 − c_o1, …] (the same
         // determinant, up to the permutation's sign), its cables chained nearest first, with
         // the differences taken from the cables' geometry: nearly coincident cables (shared or
         // almost shared anchors) then cost no precision.
-        let radius = frame.attachment_radius().max(f64::MIN_POSITIVE);
-        let plans: Vec<MinorPlan> = set
-            .minors
-            .iter()
-            .map(|cols| MinorPlan::new(frame, cols, map.scale, radius))
-            .collect();
-        let mut mat = [[0.0f64; 6]; 6];
-        let mut col = [0.0f64; 6];
-        let m = set.m;
-        let global = row_scales(frame, MomentPoint::Platform, &[], map.scale, true);
-        let mut a = vec![0.0; n * m];
-        let mut norms = vec![0.0; m];
+        let ev = MinorEvaluator::new(frame, set, map.scale);
         for (r, q) in pts.iter().enumerate() {
             let p = map.world3(q[0], q[1]);
-            frame.scaled_matrix_into(&p, &mut a);
-            for (c, nrm) in a.chunks_exact_mut(n).zip(norms.iter_mut()) {
-                let mut s2 = 0.0;
-                for (x, f) in c.iter_mut().zip(&global) {
-                    *x *= f;
-                    s2 += *x * *x;
-                }
-                *nrm = s2.sqrt();
-            }
-            for (k, plan) in plans.iter().enumerate() {
-                if !plan.accurate {
-                    values[k * nc + r] = det_columns(&a, n, &plan.order);
-                    let h: f64 = plan.order.iter().map(|&c| norms[c]).product();
-                    magnitude[k] = magnitude[k].max(h);
-                    continue;
-                }
-                let mut h = 1.0;
-                for (j, &c) in plan.order.iter().enumerate() {
-                    if j == 0 {
-                        frame.column_about(c, &p, plan.about, &mut col);
-                    } else {
-                        frame.difference_about(plan.order[j - 1], c, &p, plan.about, &mut col);
-                    }
-                    let mut nrm = 0.0;
-                    for (i, row) in mat.iter_mut().enumerate().take(n) {
-                        let x = col[i] * plan.rows[i];
-                        row[j] = x;
-                        nrm += x * x;
-                    }
-                    h *= nrm.sqrt();
-                }
-                values[k * nc + r] = plan.sign * det_in_place(&mut mat, n);
+            ev.eval(frame, &p, |k, v, h| {
+                values[k * nc + r] = v;
                 magnitude[k] = magnitude[k].max(h);
-            }
+            });
         }
         let polys = (0..set.minors.len())
             .map(|k| {
@@ -497,8 +525,66 @@ impl SlicePolys {
             polys,
             magnitude,
             #[cfg(test)]
-            factor: plans.iter().map(|p| p.rows.iter().product()).collect(),
+            factor: ev.plans.iter().map(|p| p.rows.iter().product()).collect(),
         }
+    }
+}
+
+/// Every minor of a robot as a polynomial over a box of positions (the 3-D workspace at one
+/// orientation), in normalized coordinates `q = (p − center) / scale`.
+#[derive(Debug, Clone)]
+pub struct BoxPolys {
+    /// The polynomials, indexed like [`MinorSet::minors`].
+    pub polys: Vec<Poly3>,
+    /// Per minor, the largest Hadamard bound over the interpolation nodes.
+    pub magnitude: Vec<f64>,
+    /// World position of q = 0.
+    pub center: [f64; 3],
+    /// Metres per normalized unit.
+    pub scale: f64,
+}
+
+impl BoxPolys {
+    /// Interpolates every minor of `set` over the cube `center ± scale` (each axis) at the
+    /// rotation captured by `frame`, on the 4×4×4 Chebyshev grid (a cubic in each variable is
+    /// reproduced exactly up to rounding, and minors have total degree ≤ 3).
+    pub fn new(frame: &Frame, set: &MinorSet, center: [f64; 3], scale: f64) -> BoxPolys {
+        let x = chebyshev_nodes();
+        let nm = set.minors.len();
+        let mut values = vec![[[[0.0; 4]; 4]; 4]; nm];
+        let mut magnitude = vec![0.0f64; nm];
+        let ev = MinorEvaluator::new(frame, set, scale);
+        for i in 0..4 {
+            for j in 0..4 {
+                for k in 0..4 {
+                    let p = [
+                        center[0] + scale * x[i],
+                        center[1] + scale * x[j],
+                        center[2] + scale * x[k],
+                    ];
+                    ev.eval(frame, &p, |m, v, h| {
+                        values[m][i][j][k] = v;
+                        magnitude[m] = magnitude[m].max(h);
+                    });
+                }
+            }
+        }
+        BoxPolys {
+            polys: values.iter().map(Poly3::interpolate).collect(),
+            magnitude,
+            center,
+            scale,
+        }
+    }
+
+    /// The world position of normalized `q`.
+    pub fn world(&self, q: [f64; 3]) -> [f64; 3] {
+        [0, 1, 2].map(|k| self.center[k] + self.scale * q[k])
+    }
+
+    /// The normalized coordinates of the world position `p`.
+    pub fn normalized(&self, p: [f64; 3]) -> [f64; 3] {
+        [0, 1, 2].map(|k| (p[k] - self.center[k]) / self.scale)
     }
 }
 

@@ -12,6 +12,7 @@
 mod det;
 mod newton;
 mod poly2;
+mod poly3;
 mod roots;
 
 pub use det::{det_columns, det_in_place};
@@ -19,4 +20,5 @@ pub use newton::{
     critical_point, curve_distance, find_node, on_curve, project, seg_point_distance,
 };
 pub use poly2::{coefficient_count, norm2, sign_of, Jet, Poly2, MONOMIALS};
+pub use poly3::{chebyshev_nodes, Poly3};
 pub use roots::real_roots_in;

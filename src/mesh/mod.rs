@@ -1,0 +1,1572 @@
+//! The constant-orientation workspace in 3-D as a closed, oriented triangle mesh whose vertices
+//! lie exactly on the minors' zero sets.
+//!
+//! **Method.** Every minor is recovered as a trivariate cubic over the box ([`BoxPolys`]). The box
+//! is divided into a grid of cubes, each split into six tetrahedra along its main diagonal (the
+//! Kuhn split: one rule for every cube, so neighbouring tetrahedra share faces exactly).
+//! Membership (some sub-robot closed by the minors' signs) is decided exactly at every node. On
+//! each edge whose ends differ, the minors restricted to the edge are univariate cubics; their
+//! real roots split the edge into intervals of constant signs, so the point where membership
+//! switches and the minor responsible are found exactly. Inside a tetrahedron the surface is the
+//! polygon through its edge points; where two consecutive edge points lie on different minors K
+//! and L, the crease point `Δ_K = Δ_L = 0` on the face between them is found by Newton's method
+//! on {Δ_K, Δ_L, face plane}, once per face and shared by the two tetrahedra of that face, and
+//! where three minors meet in a tetrahedron its corner is found from {Δ_K, Δ_L, Δ_M}. The polygon
+//! is then cut along its creases, so creases stay sharp. The box closes the workspace: on each
+//! box face the triangles of the grid are clipped to the workspace with the same edge and crease
+//! points. If the triangles deviate from their surfaces by more than the tolerance, or a cell
+//! cannot be resolved (an edge crossed several times, a crease that leaves its face), the grid
+//! is refined (up to [`MAX_REFINEMENTS`] times).
+//!
+//! **Guaranteed**, by construction and checked before anything is returned ([`check_mesh`]):
+//! the mesh is closed and manifold (every edge in exactly two triangles, in opposite
+//! directions), consistently oriented with a positive volume; every vertex lies on the surfaces
+//! it is labelled with (minors to `|Δ|/‖∇Δ‖ ≤ 1e-10 ×` the box diagonal, box faces exactly).
+//! **Not guaranteed:** features thinner than a grid cell whose nodes all agree (a sliver, a
+//! bubble) are missed; a cell whose creases the rules cannot place is triangulated without its
+//! crease (counted in `stats.unresolved_cells`); nearly shared anchors lose the precision the
+//! slices keep.
+
+use crate::kinematics::{effective_orientation, Frame};
+use crate::minors::{BoxPolys, MinorSet, MinorsError};
+use crate::poly::{real_roots_in, sign_of, Poly3};
+use crate::robot::{Robot, RobotKind};
+use crate::tolerance::{HULL_MARGIN, IDENTICALLY_ZERO};
+use std::collections::HashMap;
+use std::time::Instant;
+
+/// The default tolerance, as a fraction of the box diagonal: 1e-4 gives about 40 cells per
+/// axis on a robot with curvature radii of the order of its size.
+pub const DEFAULT_MESH_TOLERANCE_FRACTION: f64 = 1e-4;
+/// Finest accepted tolerance, as a fraction of the box diagonal: beyond it the grid outgrows
+/// memory (a million cells per axis).
+pub const MIN_MESH_TOLERANCE_FRACTION: f64 = 1e-8;
+/// Coarsest accepted tolerance, as a fraction of the box diagonal.
+pub const MAX_MESH_TOLERANCE_FRACTION: f64 = 1e-2;
+/// Grid refinements (each doubling the cells per axis) tried when cells cannot be resolved or
+/// triangles deviate from their surfaces by more than the tolerance.
+pub const MAX_REFINEMENTS: usize = 2;
+/// Most cells per axis: 256³ nodes take about half a minute to classify.
+pub const MAX_CELLS_PER_AXIS: usize = 256;
+/// Fewest cells per axis, so that a coarse tolerance still resolves the robot's shape.
+pub const MIN_CELLS_PER_AXIS: usize = 8;
+/// A vertex is accepted on a minor when `|Δ|/‖∇Δ‖` is at most this fraction of the box
+/// diagonal: edge roots and Newton's method give about 1e-15.
+pub const MESH_ON_SURFACE: f64 = 1e-10;
+/// Interior grid planes are shifted by these fractions of a cell (different per axis), so that
+/// the symmetry planes of a robot hold no node and no crease line of a symmetric robot lies in
+/// the diagonal faces of the tetrahedra.
+const GRID_SHIFT: [f64; 3] = [0.0907, 0.1307, 0.0539];
+/// On the box, a minor whose value is below this fraction of its magnitude is taken to vanish
+/// there, and its sign just inside the box is used.
+const ON_BOX_VALUE: f64 = 1e-12;
+/// The inward derivative of a minor vanishing at a box point gives its sign just inside only
+/// when it is at least this fraction of the gradient (the minor's zero set is the face, or
+/// leaves the box across it).
+const ON_BOX_TRANSVERSAL: f64 = 1e-6;
+/// Another minor stands for a crossing's minor (sharing its surface there) when it vanishes
+/// within this normalized distance of the crossing ...
+const ALIAS_DISTANCE: f64 = 1e-10;
+/// ... with a tangent plane within this sine of the crossing's.
+const ALIAS_SINE: f64 = 1e-6;
+/// Roots on one edge closer than this (edge parameter) are one breakpoint: roots are accurate to
+/// about 1e-15, and minors sharing a zero set have the same root.
+const EDGE_ROOT_MERGE: f64 = 1e-12;
+/// Newton iterations for crease and corner points.
+const NEWTON_ITERS: usize = 40;
+/// Barycentric slack with which a crease (corner) point still counts as belonging to its face
+/// (tetrahedron). Where a crease passes close to a grid edge, the sharp corner of the region can
+/// poke across that edge between two outside nodes; the crease point then lies just outside
+/// the face, and is kept (shared by both tetrahedra of the face) so that the crease stays sharp.
+const INSIDE_SLACK: f64 = 0.5;
+/// Distance from the face's plane (fraction of its size) within which a crease point lies on
+/// it: Newton's method puts it there to rounding.
+const ON_PLANE_SLACK: f64 = 1e-9;
+
+/// Errors of [`compute_mesh`].
+#[derive(Debug, thiserror::Error)]
+pub enum MeshError {
+    /// Planar robots have a planar workspace.
+    #[error("robot `{robot}` is {kind}: its workspace is planar; a mesh needs a spatial robot (a slice shows a planar one)")]
+    NotSpatial {
+        /// The robot.
+        robot: String,
+        /// Its kind.
+        kind: RobotKind,
+    },
+    /// A number is NaN or infinite.
+    #[error("{what} {value} is not a finite number")]
+    NotFinite {
+        /// Which number.
+        what: &'static str,
+        /// Its value.
+        value: f64,
+    },
+    /// The box is empty on an axis.
+    #[error("the box is empty on {axis}: [{lo}, {hi}]")]
+    EmptyBounds {
+        /// The axis name.
+        axis: &'static str,
+        /// Lower end.
+        lo: f64,
+        /// Upper end.
+        hi: f64,
+    },
+    /// The tolerance is outside the accepted range.
+    #[error("tolerance {tolerance:e} m is outside [{min:e}, {max:e}] m for this box")]
+    Tolerance {
+        /// The tolerance.
+        tolerance: f64,
+        /// The finest accepted.
+        min: f64,
+        /// The coarsest accepted.
+        max: f64,
+    },
+    /// Too many minors.
+    #[error(transparent)]
+    Minors(#[from] MinorsError),
+    /// The mesh failed its own checks.
+    #[error("internal inconsistency: {0}; this is a bug in cdpr-boundary, please report it with the robot file and the request")]
+    Inconsistent(String),
+}
+
+impl MeshError {
+    /// What kind of failure this is.
+    pub fn class(&self) -> crate::error::ErrorClass {
+        match self {
+            MeshError::Minors(e) => e.class(),
+            MeshError::Inconsistent(_) => crate::error::ErrorClass::Inconsistent,
+            _ => crate::error::ErrorClass::BadInput,
+        }
+    }
+}
+
+/// What to mesh.
+#[derive(Debug, Clone, PartialEq)]
+pub struct MeshSpec {
+    /// Orientation in degrees `[a, b, g]` (R = Rz(g)·Ry(b)·Rx(a)); point masses ignore it.
+    pub orientation_deg: [f64; 3],
+    /// The box `[x0, x1, y0, y1, z0, z1]`; default: the robot's bounds cut to the effective
+    /// anchors' bounding box, which holds every wrench-closed position.
+    pub bounds: Option<[f64; 6]>,
+    /// Largest distance from the mesh to the true surface, metres; default
+    /// [`DEFAULT_MESH_TOLERANCE_FRACTION`] × the box diagonal.
+    pub tolerance: Option<f64>,
+}
+
+impl Default for MeshSpec {
+    fn default() -> Self {
+        MeshSpec {
+            orientation_deg: [0.0; 3],
+            bounds: None,
+            tolerance: None,
+        }
+    }
+}
+
+/// A face of the box.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Hash, PartialOrd, Ord)]
+pub enum BoxFace {
+    /// x at its minimum.
+    XMin,
+    /// x at its maximum.
+    XMax,
+    /// y at its minimum.
+    YMin,
+    /// y at its maximum.
+    YMax,
+    /// z at its minimum.
+    ZMin,
+    /// z at its maximum.
+    ZMax,
+}
+
+impl BoxFace {
+    /// The face of axis `axis` (0, 1, 2) at its upper end (`hi`) or lower end.
+    pub fn of(axis: usize, hi: bool) -> BoxFace {
+        [
+            [BoxFace::XMin, BoxFace::XMax],
+            [BoxFace::YMin, BoxFace::YMax],
+            [BoxFace::ZMin, BoxFace::ZMax],
+        ][axis.min(2)][hi as usize]
+    }
+
+    /// The axis it is perpendicular to and whether it is the upper end.
+    pub fn axis(self) -> (usize, bool) {
+        match self {
+            BoxFace::XMin => (0, false),
+            BoxFace::XMax => (0, true),
+            BoxFace::YMin => (1, false),
+            BoxFace::YMax => (1, true),
+            BoxFace::ZMin => (2, false),
+            BoxFace::ZMax => (2, true),
+        }
+    }
+
+    /// `xmin` … `zmax`.
+    pub fn as_str(self) -> &'static str {
+        match self {
+            BoxFace::XMin => "xmin",
+            BoxFace::XMax => "xmax",
+            BoxFace::YMin => "ymin",
+            BoxFace::YMax => "ymax",
+            BoxFace::ZMin => "zmin",
+            BoxFace::ZMax => "zmax",
+        }
+    }
+}
+
+/// What a triangle lies on.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Hash, PartialOrd, Ord)]
+pub enum PatchLabel {
+    /// The zero set of a minor (index into [`MinorSet::minors`]).
+    Minor(usize),
+    /// A face of the box.
+    Box(BoxFace),
+}
+
+/// A surface a vertex lies on.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub enum Surface {
+    /// A minor's zero set.
+    Minor(usize),
+    /// A box face.
+    Box(BoxFace),
+}
+
+/// Counts and measures of a mesh run.
+#[derive(Debug, Clone, PartialEq, Default)]
+pub struct MeshStats {
+    /// Cells per axis of the final grid.
+    pub cells: [usize; 3],
+    /// Grid refinements done.
+    pub refinements: usize,
+    /// Tetrahedra that met the surface.
+    pub surface_tetrahedra: usize,
+    /// Crease vertices (two minors, or a minor and a box face).
+    pub creases: usize,
+    /// Corner vertices (three surfaces).
+    pub corners: usize,
+    /// Tetrahedra whose creases could not be placed (triangulated without them).
+    pub unresolved_cells: usize,
+    /// Edges crossed more than once, resolved by their first crossing or ignored in pairs.
+    pub ambiguous_edges: usize,
+    /// Largest first-order distance from a triangle's centroid to its surface, metres.
+    pub max_deviation: f64,
+    /// Wall time, milliseconds.
+    pub elapsed_ms: f64,
+}
+
+/// A closed, oriented triangle mesh of the workspace's boundary.
+#[derive(Debug, Clone)]
+pub struct Mesh {
+    /// Robot name.
+    pub robot: String,
+    /// Robot kind.
+    pub kind: RobotKind,
+    /// Orientation used, degrees (`[]` for point masses).
+    pub orientation_deg: Vec<f64>,
+    /// The box, `[[x0, x1], [y0, y1], [z0, z1]]`.
+    pub bounds: [[f64; 2]; 3],
+    /// The tolerance, metres.
+    pub tolerance: f64,
+    /// Vertices, metres.
+    pub vertices: Vec<[f64; 3]>,
+    /// The surfaces each vertex lies on.
+    pub vertex_surfaces: Vec<Vec<Surface>>,
+    /// Triangles, counter-clockwise seen from outside.
+    pub triangles: Vec<[u32; 3]>,
+    /// What each triangle lies on.
+    pub labels: Vec<PatchLabel>,
+    /// Per minor, its cables (1-based).
+    pub minor_cables: Vec<Vec<usize>>,
+    /// Counts.
+    pub stats: MeshStats,
+    pub(crate) polys: BoxPolys,
+}
+
+impl Mesh {
+    /// The enclosed volume, m³ (divergence theorem).
+    pub fn volume(&self) -> f64 {
+        self.triangles
+            .iter()
+            .map(|t| {
+                let [a, b, c] = t.map(|i| self.vertices[i as usize]);
+                dot(a, cross(b, c)) / 6.0
+            })
+            .sum()
+    }
+
+    /// The surface area, m².
+    pub fn area(&self) -> f64 {
+        self.triangles.iter().map(|t| self.triangle_area(t)).sum()
+    }
+
+    fn triangle_area(&self, t: &[u32; 3]) -> f64 {
+        let [a, b, c] = t.map(|i| self.vertices[i as usize]);
+        norm(cross(sub(b, a), sub(c, a))) / 2.0
+    }
+
+    /// Area per patch label, sorted by label.
+    pub fn patch_areas(&self) -> Vec<(PatchLabel, f64)> {
+        let mut m: std::collections::BTreeMap<PatchLabel, f64> = Default::default();
+        for (t, l) in self.triangles.iter().zip(&self.labels) {
+            *m.entry(*l).or_default() += self.triangle_area(t);
+        }
+        m.into_iter().collect()
+    }
+
+    /// Box diagonal, metres.
+    pub fn diagonal(&self) -> f64 {
+        self.bounds
+            .iter()
+            .map(|b| (b[1] - b[0]).powi(2))
+            .sum::<f64>()
+            .sqrt()
+    }
+
+    /// The first-order distance (metres) from a world point to minor `k`'s zero set.
+    pub fn minor_distance(&self, k: usize, p: [f64; 3]) -> f64 {
+        let (f, g) = self.polys.polys[k].grad(self.polys.normalized(p));
+        let gn = norm(g);
+        if gn > 0.0 {
+            f.abs() / gn * self.polys.scale
+        } else if f == 0.0 {
+            0.0
+        } else {
+            f64::INFINITY
+        }
+    }
+
+    /// Connected components (by shared vertices) with their Euler characteristic V − E + F.
+    pub fn components(&self) -> Vec<(usize, i64)> {
+        let n = self.vertices.len();
+        let mut parent: Vec<usize> = (0..n).collect();
+        fn find(p: &mut [usize], mut i: usize) -> usize {
+            while p[i] != i {
+                p[i] = p[p[i]];
+                i = p[i];
+            }
+            i
+        }
+        for t in &self.triangles {
+            let r0 = find(&mut parent, t[0] as usize);
+            for &v in &t[1..] {
+                let r = find(&mut parent, v as usize);
+                if r != r0 {
+                    parent[r.max(r0)] = r.min(r0);
+                }
+            }
+        }
+        let mut comps: std::collections::BTreeMap<usize, (usize, i64)> = Default::default();
+        let mut seen = vec![false; n];
+        for t in &self.triangles {
+            let r = find(&mut parent, t[0] as usize);
+            let e = comps.entry(r).or_default();
+            e.0 += 1;
+            for &v in t {
+                if !seen[v as usize] {
+                    seen[v as usize] = true;
+                    e.1 += 1;
+                }
+            }
+        }
+        // χ = V − E + F with E = 3F/2 on a closed mesh.
+        comps
+            .values()
+            .map(|&(f, v)| (f, v - (3 * f / 2) as i64 + f as i64))
+            .collect()
+    }
+}
+
+#[inline]
+fn sub(a: [f64; 3], b: [f64; 3]) -> [f64; 3] {
+    [a[0] - b[0], a[1] - b[1], a[2] - b[2]]
+}
+#[inline]
+fn dot(a: [f64; 3], b: [f64; 3]) -> f64 {
+    a[0] * b[0] + a[1] * b[1] + a[2] * b[2]
+}
+#[inline]
+fn cross(a: [f64; 3], b: [f64; 3]) -> [f64; 3] {
+    [
+        a[1] * b[2] - a[2] * b[1],
+        a[2] * b[0] - a[0] * b[2],
+        a[0] * b[1] - a[1] * b[0],
+    ]
+}
+#[inline]
+fn norm(a: [f64; 3]) -> f64 {
+    dot(a, a).sqrt()
+}
+#[inline]
+fn lerp(a: [f64; 3], b: [f64; 3], t: f64) -> [f64; 3] {
+    [0, 1, 2].map(|k| {
+        if a[k] == b[k] {
+            a[k]
+        } else {
+            a[k] + t * (b[k] - a[k])
+        }
+    })
+}
+
+/// Solves the 3×3 system `J x = r` by Cramer's rule; `None` when singular.
+fn solve3(j: [[f64; 3]; 3], r: [f64; 3]) -> Option<[f64; 3]> {
+    let det = dot(j[0], cross(j[1], j[2]));
+    let scale = norm(j[0]) * norm(j[1]) * norm(j[2]);
+    if !(det.abs() > 1e-14 * scale) {
+        return None;
+    }
+    let col = |k: usize| [j[0][k], j[1][k], j[2][k]];
+    let (c0, c1, c2) = (col(0), col(1), col(2));
+    Some([
+        dot(r, cross(c1, c2)) / det,
+        dot(c0, cross(r, c2)) / det,
+        dot(c0, cross(c1, r)) / det,
+    ])
+}
+
+/// A point where membership switches on a grid edge.
+#[derive(Debug, Clone, Copy)]
+struct Crossing {
+    /// The mesh vertex.
+    vertex: u32,
+    /// The minor it lies on.
+    minor: usize,
+}
+
+/// The trace of the surface on a grid face: from the crossing `a` (where the perimeter walk
+/// leaves the workspace) to the crossing `b` (where it re-enters), through a crease point when
+/// their minors differ.
+#[derive(Debug, Clone, Copy)]
+struct FaceCurve {
+    a: u32,
+    b: u32,
+    crease: Option<u32>,
+}
+
+/// One perimeter crossing of a face, in walk order.
+#[derive(Debug, Clone, Copy)]
+struct Perimeter {
+    vertex: u32,
+    minor: usize,
+    entering: bool,
+}
+
+/// The shared state of one grid pass.
+struct Pass<'a> {
+    polys: &'a [Poly3],
+    magnitude: &'a [f64],
+    zero: &'a [bool],
+    set: &'a MinorSet,
+    /// Node coordinates per axis, normalized.
+    axes: [Vec<f64>; 3],
+    inside: Vec<bool>,
+    verts: Vec<[f64; 3]>,
+    surfaces: Vec<Vec<Surface>>,
+    /// Per vertex, the direction along its grid edge towards the outside (zero for others).
+    out_dir: Vec<[f64; 3]>,
+    tris: Vec<[u32; 3]>,
+    labels: Vec<PatchLabel>,
+    edges: HashMap<(u32, u32), Vec<Crossing>>,
+    faces: HashMap<[u32; 3], Vec<FaceCurve>>,
+    nodes: HashMap<u32, u32>,
+    /// Vertices at nodes within rounding of a minor, by node and minor.
+    node_minor: HashMap<(u32, usize), u32>,
+    stats: MeshStats,
+    /// Something could not be resolved at this resolution.
+    unresolved: bool,
+}
+
+/// Kuhn split of a cube: the six tetrahedra along the diagonal from corner 0 to corner 7
+/// (corner bits: 1 = x, 2 = y, 4 = z).
+const KUHN: [[usize; 4]; 6] = [
+    [0, 1, 3, 7],
+    [0, 1, 5, 7],
+    [0, 2, 3, 7],
+    [0, 2, 6, 7],
+    [0, 4, 5, 7],
+    [0, 4, 6, 7],
+];
+
+impl Pass<'_> {
+    fn n(&self, k: usize) -> usize {
+        self.axes[k].len()
+    }
+
+    fn node_id(&self, i: [usize; 3]) -> u32 {
+        (i[0] + self.n(0) * (i[1] + self.n(1) * i[2])) as u32
+    }
+
+    fn node_index(&self, id: u32) -> [usize; 3] {
+        let id = id as usize;
+        let (nx, ny) = (self.n(0), self.n(1));
+        [id % nx, (id / nx) % ny, id / (nx * ny)]
+    }
+
+    fn node_pos(&self, id: u32) -> [f64; 3] {
+        let i = self.node_index(id);
+        [self.axes[0][i[0]], self.axes[1][i[1]], self.axes[2][i[2]]]
+    }
+
+    /// The box faces a node lies on.
+    fn node_faces(&self, id: u32) -> Vec<BoxFace> {
+        let i = self.node_index(id);
+        let mut out = Vec::new();
+        for (k, &ik) in i.iter().enumerate() {
+            if ik == 0 {
+                out.push(BoxFace::of(k, false));
+            }
+            if ik + 1 == self.n(k) {
+                out.push(BoxFace::of(k, true));
+            }
+        }
+        out
+    }
+
+    /// The sign of minor k at `q`: of its value, or where that is rounding and `q` lies on the
+    /// box (`inward` nonzero), of its derivative into the box, so that a minor vanishing on a
+    /// box face takes the sign it has just inside.
+    fn sign(&self, k: usize, q: [f64; 3], value: f64, inward: [f64; 3]) -> i8 {
+        if self.zero[k] {
+            return 0;
+        }
+        if inward != [0.0; 3] && value.abs() <= ON_BOX_VALUE * self.magnitude[k] {
+            // Only a minor vanishing on the box face itself has a sign just inside; one whose
+            // zero set meets the box along this point's edge or corner transversally has none.
+            let (_, g) = self.polys[k].grad(q);
+            let d = dot(g, inward);
+            return if d.abs() > ON_BOX_TRANSVERSAL * norm(g) * norm(inward) {
+                sign_of(d)
+            } else {
+                0
+            };
+        }
+        sign_of(value)
+    }
+
+    /// The sum of the inward normals of the box faces shared by the given nodes.
+    fn inward(&self, nodes: &[u32]) -> [f64; 3] {
+        let mut faces = self.node_faces(nodes[0]);
+        for &n in &nodes[1..] {
+            let f = self.node_faces(n);
+            faces.retain(|x| f.contains(x));
+        }
+        let mut d = [0.0; 3];
+        for f in faces {
+            let (axis, hi) = f.axis();
+            d[axis] += if hi { -1.0 } else { 1.0 };
+        }
+        d
+    }
+
+    fn signs_at(&self, q: [f64; 3], inward: [f64; 3], signs: &mut [i8]) {
+        for (k, p) in self.polys.iter().enumerate() {
+            signs[k] = self.sign(k, q, p.eval(q), inward);
+        }
+    }
+
+    fn add_vertex(&mut self, q: [f64; 3], on: Vec<Surface>, out_dir: [f64; 3]) -> u32 {
+        self.verts.push(q);
+        self.surfaces.push(on);
+        self.out_dir.push(out_dir);
+        (self.verts.len() - 1) as u32
+    }
+
+    /// The crossings of edge (a, b), computed once, ordered from `a` to `b`.
+    fn crossings(&mut self, a: u32, b: u32) -> Vec<Crossing> {
+        let key = (a.min(b), a.max(b));
+        if !self.edges.contains_key(&key) {
+            let c = self.compute_crossings(key.0, key.1);
+            self.edges.insert(key, c);
+        }
+        let mut c = self.edges[&key].clone();
+        if a > b {
+            c.reverse();
+        }
+        c
+    }
+
+    fn compute_crossings(&mut self, a: u32, b: u32) -> Vec<Crossing> {
+        let (ina, inb) = (self.inside[a as usize], self.inside[b as usize]);
+        let (qa, qb) = (self.node_pos(a), self.node_pos(b));
+        let nm = self.polys.len();
+        let mut cubics = Vec::with_capacity(nm);
+        let mut roots: Vec<(f64, usize)> = Vec::new();
+        for k in 0..nm {
+            if self.zero[k] {
+                cubics.push([0.0; 4]);
+                continue;
+            }
+            let c = self.polys[k].on_segment(qa, qb);
+            for t in real_roots_in(&c, 0.0, 1.0) {
+                if t > 0.0 && t < 1.0 {
+                    roots.push((t, k));
+                }
+            }
+            cubics.push(c);
+        }
+        roots.sort_by(|x, y| x.0.total_cmp(&y.0).then(x.1.cmp(&y.1)));
+        // Roots of several minors at one point (minors sharing a zero set, or meeting on the
+        // edge) are one breakpoint: no interval between them.
+        roots.dedup_by(|x, y| x.0 - y.0 <= EDGE_ROOT_MERGE);
+        // Membership on each interval between consecutive roots, from the cubics' signs.
+        let mut signs = vec![0i8; nm];
+        let mut member = Vec::with_capacity(roots.len() + 1);
+        let inward = self.inward(&[a, b]);
+        for w in 0..=roots.len() {
+            let t0 = if w == 0 { 0.0 } else { roots[w - 1].0 };
+            let t1 = if w < roots.len() { roots[w].0 } else { 1.0 };
+            let t = (t0 + t1) / 2.0;
+            let q = lerp(qa, qb, t);
+            for (k, c) in cubics.iter().enumerate() {
+                signs[k] = self.sign(k, q, c[0] + t * (c[1] + t * (c[2] + t * c[3])), inward);
+            }
+            member.push(closed(self.set, &signs));
+        }
+        // Where membership changes: at roots, and at a node whose own verdict differs from the
+        // interval beside it (a node within rounding of the surface).
+        let nearest = |q: [f64; 3]| {
+            (0..nm)
+                .filter(|&k| !self.zero[k])
+                .min_by(|&x, &y| {
+                    let (fx, gx) = self.polys[x].grad(q);
+                    let (fy, gy) = self.polys[y].grad(q);
+                    (fx.abs() / norm(gx).max(f64::MIN_POSITIVE))
+                        .total_cmp(&(fy.abs() / norm(gy).max(f64::MIN_POSITIVE)))
+                })
+                .unwrap_or(0)
+        };
+        let mut changes: Vec<(f64, usize, bool)> = Vec::new(); // t, minor, inside after
+        if member[0] != ina {
+            changes.push((0.0, nearest(qa), member[0]));
+        }
+        for w in 0..roots.len() {
+            if member[w] != member[w + 1] {
+                changes.push((roots[w].0, roots[w].1, member[w + 1]));
+            }
+        }
+        if member[roots.len()] != inb {
+            changes.push((1.0, nearest(qb), inb));
+        }
+        if changes.len() > 1 {
+            self.stats.ambiguous_edges += 1;
+        }
+        let dir = sub(qb, qa);
+        let fa = self.node_faces(a);
+        let on_box: Vec<BoxFace> = self
+            .node_faces(b)
+            .into_iter()
+            .filter(|f| fa.contains(f))
+            .collect();
+        let mut out = Vec::with_capacity(changes.len());
+        for (t, k, after) in changes {
+            // Towards the outside along the edge: forward when the walk a → b leaves.
+            let od = if after { dir.map(|x| -x) } else { dir };
+            let vertex = if t == 0.0 || t == 1.0 {
+                // A node within rounding of minor k: one vertex per node and minor.
+                let node = if t == 0.0 { a } else { b };
+                match self.node_minor.get(&(node, k)) {
+                    Some(&v) => v,
+                    None => {
+                        let mut on = vec![Surface::Minor(k)];
+                        on.extend(self.node_faces(node).into_iter().map(Surface::Box));
+                        let v = self.add_vertex(self.node_pos(node), on, od);
+                        self.node_minor.insert((node, k), v);
+                        v
+                    }
+                }
+            } else {
+                let q = lerp(qa, qb, t);
+                let k = self.canonical_minor(k, q);
+                let mut on = vec![Surface::Minor(k)];
+                on.extend(on_box.iter().map(|&f| Surface::Box(f)));
+                let v = self.add_vertex(q, on, od);
+                out.push(Crossing {
+                    vertex: v,
+                    minor: k,
+                });
+                continue;
+            };
+            out.push(Crossing { vertex, minor: k });
+        }
+        out
+    }
+
+    /// Among the minors that vanish at `q` with the same tangent plane as minor `k` (minors
+    /// sharing a factor, or coincident zero sets), the one of lowest index: surfaces shared by
+    /// several minors then carry one label, and no false crease runs between them.
+    fn canonical_minor(&self, k: usize, q: [f64; 3]) -> usize {
+        let (_, gk) = self.polys[k].grad(q);
+        let nk = norm(gk);
+        if !(nk > 0.0) {
+            return k;
+        }
+        for j in 0..k {
+            if self.zero[j] {
+                continue;
+            }
+            let (f, g) = self.polys[j].grad(q);
+            let ng = norm(g);
+            if ng > 0.0
+                && f.abs() / ng <= ALIAS_DISTANCE
+                && norm(cross(g, gk)) <= ALIAS_SINE * ng * nk
+            {
+                return j;
+            }
+        }
+        k
+    }
+
+    /// The crossings around face `f` (nodes in the given order), in walk order.
+    fn perimeter(&mut self, f: [u32; 3]) -> Vec<Perimeter> {
+        let mut state = self.inside[f[0] as usize];
+        let mut out = Vec::new();
+        for i in 0..3 {
+            for c in self.crossings(f[i], f[(i + 1) % 3]) {
+                state = !state;
+                out.push(Perimeter {
+                    vertex: c.vertex,
+                    minor: c.minor,
+                    entering: state,
+                });
+            }
+        }
+        out
+    }
+
+    /// The surface's trace on face `f`, computed once per face (shared by its tetrahedra and,
+    /// on the box, by the box's own triangles).
+    fn face_curves(&mut self, f: [u32; 3]) -> Vec<FaceCurve> {
+        let mut key = f;
+        key.sort_unstable();
+        if let Some(c) = self.faces.get(&key) {
+            return c.clone();
+        }
+        let per = self.perimeter(key);
+        let n = per.len();
+        let mut curves = Vec::new();
+        if n > 0 {
+            // Pair each exit with the next entry (the inside parts joined across the face), or
+            // each entry with its own exit's... i.e. each inside arc's exit with the entry
+            // before it. Both are non-crossing; with more than one inside arc, the pairing
+            // whose ends lie on the same minors more often follows the creases.
+            let exits: Vec<usize> = (0..n).filter(|&i| !per[i].entering).collect();
+            let join: Vec<(usize, usize)> = exits.iter().map(|&i| (i, (i + 1) % n)).collect();
+            let split: Vec<(usize, usize)> = exits.iter().map(|&i| (i, (i + n - 1) % n)).collect();
+            let mismatches = |pairs: &[(usize, usize)]| {
+                pairs
+                    .iter()
+                    .filter(|&&(x, y)| per[x].minor != per[y].minor)
+                    .count()
+            };
+            let pairs = if n > 2 && mismatches(&split) < mismatches(&join) {
+                split
+            } else {
+                join
+            };
+            if n > 4 {
+                self.unresolved = true;
+            }
+            for (x, y) in pairs {
+                let (a, b) = (per[x], per[y]);
+                let crease = if a.minor != b.minor {
+                    let start = lerp(
+                        self.verts[a.vertex as usize],
+                        self.verts[b.vertex as usize],
+                        0.5,
+                    );
+                    self.crease(key, a.minor, b.minor, start)
+                } else {
+                    None
+                };
+                curves.push(FaceCurve {
+                    a: a.vertex,
+                    b: b.vertex,
+                    crease,
+                });
+            }
+        }
+        self.faces.insert(key, curves.clone());
+        curves
+    }
+
+    /// The crease point on face `key` (sorted) between minors K and L, by Newton's method on
+    /// {Δ_K, Δ_L, face plane}; `None` (counted) when it does not converge near the face.
+    fn crease(&mut self, key: [u32; 3], k: usize, l: usize, start: [f64; 3]) -> Option<u32> {
+        let p = key.map(|i| self.node_pos(i));
+        let normal = cross(sub(p[1], p[0]), sub(p[2], p[0]));
+        let nn = norm(normal);
+        let c = (nn > 0.0)
+            .then(|| {
+                let n = normal.map(|x| x / nn);
+                let d = dot(n, p[0]);
+                let mut q = start;
+                for _ in 0..NEWTON_ITERS {
+                    let (fk, gk) = self.polys[k].grad(q);
+                    let (fl, gl) = self.polys[l].grad(q);
+                    let step = solve3([gk, gl, n], [fk, fl, dot(n, q) - d])?;
+                    q = sub(q, step);
+                    if norm(step) <= 1e-16 * (1.0 + norm(q)) {
+                        break;
+                    }
+                }
+                // On the face plane exactly when it is a grid plane (one coordinate constant).
+                for axis in 0..3 {
+                    if p[0][axis] == p[1][axis] && p[1][axis] == p[2][axis] {
+                        q[axis] = p[0][axis];
+                    }
+                }
+                inside_triangle(q, p).then_some(q)
+            })
+            .flatten();
+        let Some(q) = c else {
+            self.stats.unresolved_cells += 1;
+            self.unresolved = true;
+            return None;
+        };
+        let mut on = vec![Surface::Minor(k), Surface::Minor(l)];
+        let faces: Vec<Vec<BoxFace>> = key.iter().map(|&i| self.node_faces(i)).collect();
+        for f in &faces[0] {
+            if faces[1].contains(f) && faces[2].contains(f) {
+                on.push(Surface::Box(*f));
+            }
+        }
+        self.stats.creases += 1;
+        Some(self.add_vertex(q, on, [0.0; 3]))
+    }
+
+    /// Processes one tetrahedron: its faces on the box, and the surface inside it.
+    fn tetra(&mut self, t: [u32; 4]) -> Vec<[u32; 3]> {
+        let faces: [[u32; 3]; 4] = [
+            [t[1], t[2], t[3]],
+            [t[0], t[2], t[3]],
+            [t[0], t[1], t[3]],
+            [t[0], t[1], t[2]],
+        ];
+        for f in faces {
+            let fa = self.node_faces(f[0]);
+            let (fb, fc) = (self.node_faces(f[1]), self.node_faces(f[2]));
+            if let Some(&bf) = fa.iter().find(|x| fb.contains(x) && fc.contains(x)) {
+                self.box_triangle(f, bf);
+            }
+        }
+        // Each face's curves, directed so that the polygons come out oriented: walking a face
+        // counter-clockwise seen from outside the tetrahedron, a curve runs from the crossing
+        // where the walk enters the workspace to the one where it leaves (the curves are stored
+        // from exit to entry of the walk in the face's sorted node order).
+        let mut next: HashMap<u32, (u32, Option<u32>)> = HashMap::new();
+        let mut consistent = true;
+        let mut crossed = Vec::new();
+        for (skip, f) in faces.iter().enumerate() {
+            let curves = self.face_curves(*f);
+            if curves.is_empty() {
+                continue;
+            }
+            crossed.push(*f);
+            let mut key = *f;
+            key.sort_unstable();
+            let p = key.map(|i| self.node_pos(i));
+            let n = cross(sub(p[1], p[0]), sub(p[2], p[0]));
+            let opp = self.node_pos(t[skip]);
+            let out_of_t = dot(n, sub(p[0], opp)) > 0.0;
+            for c in curves {
+                let (from, to) = if out_of_t { (c.b, c.a) } else { (c.a, c.b) };
+                if next.insert(from, (to, c.crease)).is_some() {
+                    consistent = false;
+                }
+            }
+        }
+        if next.is_empty() {
+            return crossed;
+        }
+        if !consistent {
+            if std::env::var("MESH_WHY").is_ok() {
+                eprintln!(
+                    "inconsistent tet {t:?} ins {:?}",
+                    t.map(|i| self.inside[i as usize])
+                );
+            }
+            self.stats.unresolved_cells += 1;
+            self.unresolved = true;
+            return crossed;
+        }
+        self.stats.surface_tetrahedra += 1;
+        let mut starts: Vec<u32> = next.keys().copied().collect();
+        starts.sort_unstable();
+        let mut used: std::collections::HashSet<u32> = Default::default();
+        for start in starts {
+            if used.contains(&start) {
+                continue;
+            }
+            let mut pts: Vec<(u32, Option<usize>)> = Vec::new();
+            let mut cur = start;
+            let mut closed_loop = false;
+            for _ in 0..=next.len() {
+                used.insert(cur);
+                pts.push((cur, Some(self.vertex_minor(cur))));
+                let Some(&(to, crease)) = next.get(&cur) else {
+                    break;
+                };
+                if let Some(c) = crease {
+                    pts.push((c, None));
+                }
+                if to == start {
+                    closed_loop = true;
+                    break;
+                }
+                cur = to;
+            }
+            if !closed_loop {
+                if std::env::var("MESH_WHY").is_ok() {
+                    eprintln!("open loop tet {t:?} pts {pts:?}");
+                }
+                self.stats.unresolved_cells += 1;
+                self.unresolved = true;
+                continue;
+            }
+            self.triangulate(&pts, t);
+        }
+        crossed
+    }
+
+    /// The minor an edge crossing lies on.
+    fn vertex_minor(&self, v: u32) -> usize {
+        self.surfaces[v as usize]
+            .iter()
+            .find_map(|s| match s {
+                Surface::Minor(k) => Some(*k),
+                Surface::Box(_) => None,
+            })
+            .unwrap_or(0)
+    }
+
+    fn push_triangle(&mut self, tri: [u32; 3], label: PatchLabel) {
+        if let Ok(v) = std::env::var("MESH_DEBUG") {
+            let want: Vec<u32> = v.split(',').filter_map(|x| x.parse().ok()).collect();
+            if want.iter().all(|w| tri.contains(w)) {
+                eprintln!(
+                    "tri {} {:?} {:?} surfaces {:?} pos {:?}",
+                    self.tris.len(),
+                    tri,
+                    label,
+                    tri.map(|i| self.surfaces[i as usize].clone()),
+                    tri.map(|i| self.verts[i as usize])
+                );
+                eprintln!(
+                    "{}",
+                    std::backtrace::Backtrace::force_capture()
+                        .to_string()
+                        .lines()
+                        .filter(|l| l.contains("src/mesh"))
+                        .take(4)
+                        .collect::<Vec<_>>()
+                        .join("\n")
+                );
+            }
+        }
+        if tri[0] != tri[1] && tri[1] != tri[2] && tri[0] != tri[2] {
+            self.tris.push(tri);
+            self.labels.push(label);
+        } else if std::env::var("MESH_WHY").is_ok() {
+            eprintln!("dropped {tri:?} {label:?}");
+        }
+    }
+
+    /// Triangulates a surface polygon (edge crossings with their minors, crease points
+    /// between), cutting it along its creases.
+    fn triangulate(&mut self, pts: &[(u32, Option<usize>)], t: [u32; 4]) {
+        let mut labels: Vec<usize> = pts.iter().filter_map(|p| p.1).collect();
+        labels.sort_unstable();
+        labels.dedup();
+        let creases: Vec<usize> = (0..pts.len()).filter(|&i| pts[i].1.is_none()).collect();
+        let label_of = |p: &[(u32, Option<usize>)]| {
+            p.iter()
+                .find_map(|x| x.1)
+                .map(PatchLabel::Minor)
+                .unwrap_or(PatchLabel::Minor(0))
+        };
+        let fan = |this: &mut Self, poly: &[(u32, Option<usize>)], label: PatchLabel| {
+            for j in 1..poly.len().saturating_sub(1) {
+                this.push_triangle([poly[0].0, poly[j].0, poly[j + 1].0], label);
+            }
+        };
+        match (labels.len(), creases.len()) {
+            (1, 0) => fan(self, pts, label_of(pts)),
+            (2, 2) => {
+                let (i1, i2) = (creases[0], creases[1]);
+                let a: Vec<_> = pts[i1..=i2].to_vec();
+                let b: Vec<_> = pts[i2..].iter().chain(&pts[..=i1]).copied().collect();
+                fan(self, &a, label_of(&a));
+                fan(self, &b, label_of(&b));
+            }
+            (3, 3) => {
+                let mut start = [0.0; 3];
+                for &i in &creases {
+                    let p = self.verts[pts[i].0 as usize];
+                    for k in 0..3 {
+                        start[k] += p[k] / 3.0;
+                    }
+                }
+                let tet = t.map(|n| self.node_pos(n));
+                match corner(self.polys, [labels[0], labels[1], labels[2]], start, tet) {
+                    Some(q) => {
+                        let on = labels.iter().map(|&k| Surface::Minor(k)).collect();
+                        let c = self.add_vertex(q, on, [0.0; 3]);
+                        self.stats.corners += 1;
+                        for j in 0..pts.len() {
+                            let (p0, p1) = (pts[j], pts[(j + 1) % pts.len()]);
+                            let l =
+                                p0.1.or(p1.1)
+                                    .map(PatchLabel::Minor)
+                                    .unwrap_or(PatchLabel::Minor(0));
+                            self.push_triangle([c, p0.0, p1.0], l);
+                        }
+                    }
+                    None => {
+                        self.stats.unresolved_cells += 1;
+                        self.unresolved = true;
+                        fan(self, pts, label_of(pts));
+                    }
+                }
+            }
+            _ => {
+                self.stats.unresolved_cells += 1;
+                self.unresolved = true;
+                fan(self, pts, label_of(pts));
+            }
+        }
+    }
+
+    /// The part of a grid triangle on the box face `face` inside the workspace.
+    fn box_triangle(&mut self, f: [u32; 3], face: BoxFace) {
+        // Walk in the sorted node order, as the face's curves were made.
+        let mut f = f;
+        f.sort_unstable();
+        let inside = f.map(|i| self.inside[i as usize]);
+        let curves = self.face_curves(f);
+        if curves.is_empty() && !inside[0] {
+            return;
+        }
+        // The perimeter as a sequence of inside nodes and crossings, in walk order from f[0].
+        #[derive(Clone, Copy)]
+        enum Item {
+            Node(u32),
+            Cross(u32, bool),
+        }
+        let mut items = Vec::new();
+        let mut state = inside[0];
+        for i in 0..3 {
+            if state {
+                items.push(Item::Node(f[i]));
+            }
+            for c in self.crossings(f[i], f[(i + 1) % 3]) {
+                state = !state;
+                items.push(Item::Cross(c.vertex, state));
+            }
+        }
+        let vertex_of = |this: &mut Self, n: u32| match this.nodes.get(&n) {
+            Some(&v) => v,
+            None => {
+                let on = this.node_faces(n).into_iter().map(Surface::Box).collect();
+                let v = this.add_vertex(this.node_pos(n), on, [0.0; 3]);
+                this.nodes.insert(n, v);
+                v
+            }
+        };
+        let mut polys: Vec<Vec<u32>> = Vec::new();
+        if curves.is_empty() {
+            let p = f.map(|n| vertex_of(self, n)).to_vec();
+            polys.push(p);
+        } else {
+            // From each entry, walk the perimeter to the next exit, then follow the face curve
+            // from that exit to its entry, until back at the start.
+            let mut partner: HashMap<u32, (u32, Option<u32>)> = HashMap::new();
+            for c in &curves {
+                partner.insert(c.a, (c.b, c.crease));
+            }
+            let pos = |v: u32| {
+                items
+                    .iter()
+                    .position(|it| matches!(it, Item::Cross(x, _) if *x == v))
+            };
+            let mut done: Vec<u32> = Vec::new();
+            for it in items.clone() {
+                let Item::Cross(e, true) = it else { continue };
+                if done.contains(&e) {
+                    continue;
+                }
+                let mut poly = Vec::new();
+                let mut cur = e;
+                for _ in 0..=items.len() {
+                    done.push(cur);
+                    let Some(mut i) = pos(cur) else { break };
+                    poly.push(cur);
+                    // Along the perimeter to the next exit.
+                    let exit = loop {
+                        i = (i + 1) % items.len();
+                        match items[i] {
+                            Item::Node(n) => {
+                                let v = vertex_of(self, n);
+                                poly.push(v);
+                            }
+                            Item::Cross(x, _) => break x,
+                        }
+                    };
+                    poly.push(exit);
+                    let Some(&(next, crease)) = partner.get(&exit) else {
+                        break;
+                    };
+                    if let Some(c) = crease {
+                        poly.push(c);
+                    }
+                    if next == e {
+                        break;
+                    }
+                    cur = next;
+                }
+                polys.push(poly);
+            }
+        }
+        // The polygons run counter-clockwise about the walk's normal; the box's outward
+        // normal decides.
+        let (axis, hi) = face.axis();
+        let p = f.map(|i| self.node_pos(i));
+        let n = cross(sub(p[1], p[0]), sub(p[2], p[0]));
+        for mut poly in polys {
+            if (n[axis] > 0.0) != hi {
+                poly.reverse();
+            }
+            for j in 1..poly.len().saturating_sub(1) {
+                self.push_triangle([poly[0], poly[j], poly[j + 1]], PatchLabel::Box(face));
+            }
+        }
+    }
+}
+
+/// Whether some sub-robot is closed by these minor signs.
+fn closed(set: &MinorSet, signs: &[i8]) -> bool {
+    set.sub_robots
+        .iter()
+        .any(|s| s.closed_by_signs(|k| signs[k]))
+}
+
+/// Whether `q` lies in the triangle `p` (within [`INSIDE_SLACK`], barycentric).
+fn inside_triangle(q: [f64; 3], p: [[f64; 3]; 3]) -> bool {
+    let n = cross(sub(p[1], p[0]), sub(p[2], p[0]));
+    let nn = dot(n, n);
+    if !(nn > 0.0) || !q.iter().all(|x| x.is_finite()) {
+        return false;
+    }
+    let d = dot(n, sub(q, p[0])) / nn.sqrt();
+    let size = norm(sub(p[1], p[0])).max(norm(sub(p[2], p[0])));
+    if d.abs() > ON_PLANE_SLACK * size {
+        return false;
+    }
+    (0..3).all(|i| {
+        let (a, b) = (p[(i + 1) % 3], p[(i + 2) % 3]);
+        dot(cross(sub(b, a), sub(q, a)), n) / nn >= -INSIDE_SLACK
+    })
+}
+
+/// The point where minors K, L, M meet inside the tetrahedron `tet`, by Newton's method.
+fn corner(polys: &[Poly3], k: [usize; 3], start: [f64; 3], tet: [[f64; 3]; 4]) -> Option<[f64; 3]> {
+    let mut q = start;
+    for _ in 0..NEWTON_ITERS {
+        let (f0, g0) = polys[k[0]].grad(q);
+        let (f1, g1) = polys[k[1]].grad(q);
+        let (f2, g2) = polys[k[2]].grad(q);
+        let step = solve3([g0, g1, g2], [f0, f1, f2])?;
+        q = sub(q, step);
+        if norm(step) <= 1e-16 * (1.0 + norm(q)) {
+            break;
+        }
+    }
+    // Barycentric coordinates in the tetrahedron.
+    let e = [
+        sub(tet[1], tet[0]),
+        sub(tet[2], tet[0]),
+        sub(tet[3], tet[0]),
+    ];
+    let j = [
+        [e[0][0], e[1][0], e[2][0]],
+        [e[0][1], e[1][1], e[2][1]],
+        [e[0][2], e[1][2], e[2][2]],
+    ];
+    let b = solve3(j, sub(q, tet[0]))?;
+    let inside =
+        b.iter().all(|&x| x >= -INSIDE_SLACK) && b.iter().sum::<f64>() <= 1.0 + INSIDE_SLACK;
+    inside.then_some(q)
+}
+
+/// The default box: the robot's bounds (or its anchors' box) cut to the effective anchors'
+/// bounding box, which holds the open convex hull of every wrench-closed position, enlarged by
+/// [`HULL_MARGIN`] of its size so that no box face passes through an effective anchor (where
+/// every minor of its cable vanishes and the workspace touches the face in a point).
+fn default_bounds(robot: &Robot, frame: &Frame) -> [[f64; 2]; 3] {
+    let anchor = robot.anchor_box();
+    let mut hull = [[f64::INFINITY, f64::NEG_INFINITY]; 3];
+    for p in frame.effective_anchors() {
+        for k in 0..3 {
+            hull[k][0] = hull[k][0].min(p[k]);
+            hull[k][1] = hull[k][1].max(p[k]);
+        }
+    }
+    let extent = (0..3).map(|k| hull[k][1] - hull[k][0]).fold(0.0, f64::max);
+    let margin = HULL_MARGIN * extent;
+    [0, 1, 2].map(|k| {
+        let b = robot.bounds.and_then(|b| b.axis(k)).unwrap_or(anchor[k]);
+        [b[0].max(hull[k][0] - margin), b[1].min(hull[k][1] + margin)]
+    })
+}
+
+/// Computes the mesh of the constant-orientation workspace of `robot`.
+///
+/// ```
+/// use cdpr_boundary::{builtin, compute_mesh, MeshSpec};
+///
+/// let cube = builtin("point-cube").unwrap();
+/// let mesh = compute_mesh(&cube, &MeshSpec::default()).unwrap();
+/// assert!((mesh.volume() - 1.0).abs() < 1e-9);
+/// ```
+pub fn compute_mesh(robot: &Robot, spec: &MeshSpec) -> Result<Mesh, MeshError> {
+    let t0 = Instant::now();
+    if robot.kind.dim() != 3 {
+        return Err(MeshError::NotSpatial {
+            robot: robot.name.clone(),
+            kind: robot.kind,
+        });
+    }
+    if let Some(v) = spec.orientation_deg.iter().find(|v| !v.is_finite()) {
+        return Err(MeshError::NotFinite {
+            what: "orientation",
+            value: *v,
+        });
+    }
+    let orientation = effective_orientation(robot.kind, spec.orientation_deg);
+    let frame = Frame::new(robot, orientation);
+    let set = MinorSet::new(robot.cable_count(), robot.dof())?;
+    let bounds = match spec.bounds {
+        Some(b) => [[b[0], b[1]], [b[2], b[3]], [b[4], b[5]]],
+        None => default_bounds(robot, &frame),
+    };
+    for (k, b) in bounds.iter().enumerate() {
+        if !(b[0].is_finite() && b[1].is_finite() && b[1] > b[0]) {
+            return Err(MeshError::EmptyBounds {
+                axis: ["x", "y", "z"][k],
+                lo: b[0],
+                hi: b[1],
+            });
+        }
+    }
+    let diag = bounds
+        .iter()
+        .map(|b| (b[1] - b[0]).powi(2))
+        .sum::<f64>()
+        .sqrt();
+    let tol = spec
+        .tolerance
+        .unwrap_or(DEFAULT_MESH_TOLERANCE_FRACTION * diag);
+    let (tmin, tmax) = (
+        MIN_MESH_TOLERANCE_FRACTION * diag,
+        MAX_MESH_TOLERANCE_FRACTION * diag,
+    );
+    if !(tol >= tmin && tol <= tmax) {
+        return Err(MeshError::Tolerance {
+            tolerance: tol,
+            min: tmin,
+            max: tmax,
+        });
+    }
+    let center = bounds.map(|b| (b[0] + b[1]) / 2.0);
+    let scale = bounds
+        .iter()
+        .map(|b| (b[1] - b[0]) / 2.0)
+        .fold(0.0, f64::max);
+    let bp = BoxPolys::new(&frame, &set, center, scale);
+    let zero: Vec<bool> = bp
+        .polys
+        .iter()
+        .zip(&bp.magnitude)
+        .map(|(p, m)| p.max_coefficient() <= IDENTICALLY_ZERO * m)
+        .collect();
+    // Cell size from the chord error h²κ/8 ≤ tol with curvature radii about the box's half
+    // size: h = sqrt(8·tol·R).
+    let h0 = (8.0 * tol * scale).sqrt();
+    let mut refinements = 0;
+    let mut cells = bounds.map(|b| {
+        (((b[1] - b[0]) / h0).ceil() as usize).clamp(MIN_CELLS_PER_AXIS, MAX_CELLS_PER_AXIS)
+    });
+    let pass = loop {
+        let mut pass = run_pass(&bp, &zero, &set, &bounds, cells);
+        pass.stats.max_deviation = max_deviation(&pass, &bp);
+        let refine = (pass.unresolved || pass.stats.max_deviation > tol)
+            && refinements < MAX_REFINEMENTS
+            && cells.iter().all(|&c| 2 * c < MAX_CELLS_PER_AXIS);
+        if !refine {
+            pass.stats.refinements = refinements;
+            pass.stats.cells = cells;
+            break pass;
+        }
+        refinements += 1;
+        cells = cells.map(|c| 2 * c + 1);
+    };
+    let minor_cables = set
+        .minors
+        .iter()
+        .map(|k| k.iter().map(|c| c + 1).collect())
+        .collect();
+    let mut stats = pass.stats;
+    let vertices: Vec<[f64; 3]> = pass.verts.iter().map(|&q| bp.world(q)).collect();
+    let mesh_bounds = bounds;
+    let mut mesh = Mesh {
+        robot: robot.name.clone(),
+        kind: robot.kind,
+        orientation_deg: match robot.kind {
+            RobotKind::Spatial => orientation.to_vec(),
+            _ => Vec::new(),
+        },
+        bounds: mesh_bounds,
+        tolerance: tol,
+        vertices,
+        vertex_surfaces: pass.surfaces,
+        triangles: pass.tris,
+        labels: pass.labels,
+        minor_cables,
+        stats: MeshStats::default(),
+        polys: bp,
+    };
+    // Box-face vertices exactly on their faces (normalization rounds them by an ulp).
+    for (v, on) in mesh.vertices.iter_mut().zip(&mesh.vertex_surfaces) {
+        for s in on {
+            if let Surface::Box(f) = s {
+                let (axis, hi) = f.axis();
+                v[axis] = mesh_bounds[axis][hi as usize];
+            }
+        }
+    }
+    check_mesh(&mesh)?;
+    stats.elapsed_ms = t0.elapsed().as_secs_f64() * 1e3;
+    mesh.stats = stats;
+    Ok(mesh)
+}
+
+/// One grid pass at `cells` cells per axis.
+fn run_pass<'a>(
+    bp: &'a BoxPolys,
+    zero: &'a [bool],
+    set: &'a MinorSet,
+    bounds: &[[f64; 2]; 3],
+    cells: [usize; 3],
+) -> Pass<'a> {
+    let axes = [0, 1, 2].map(|k| {
+        let (lo, hi) = (
+            (bounds[k][0] - bp.center[k]) / bp.scale,
+            (bounds[k][1] - bp.center[k]) / bp.scale,
+        );
+        let n = cells[k];
+        (0..=n)
+            .map(|i| match i {
+                0 => lo,
+                _ if i == n => hi,
+                _ => lo + (hi - lo) * (i as f64 + GRID_SHIFT[k]) / n as f64,
+            })
+            .collect::<Vec<f64>>()
+    });
+    let total = axes.iter().map(|a| a.len()).product();
+    let mut pass = Pass {
+        polys: &bp.polys,
+        magnitude: &bp.magnitude,
+        zero,
+        set,
+        axes,
+        inside: vec![false; total],
+        verts: Vec::new(),
+        surfaces: Vec::new(),
+        out_dir: Vec::new(),
+        tris: Vec::new(),
+        labels: Vec::new(),
+        edges: HashMap::new(),
+        faces: HashMap::new(),
+        nodes: HashMap::new(),
+        node_minor: HashMap::new(),
+        stats: MeshStats::default(),
+        unresolved: false,
+    };
+    let mut signs = vec![0i8; bp.polys.len()];
+    for id in 0..total as u32 {
+        let inward = pass.inward(&[id]);
+        pass.signs_at(pass.node_pos(id), inward, &mut signs);
+        pass.inside[id as usize] = closed(set, &signs);
+    }
+    if std::env::var("MESH_WHY").is_ok() {
+        let nb = (0..total as u32)
+            .filter(|&i| !pass.node_faces(i).is_empty() && pass.inside[i as usize])
+            .count();
+        eprintln!(
+            "cells {cells:?}: {} inside nodes, {nb} of them on the box",
+            pass.inside.iter().filter(|&&x| x).count()
+        );
+        for i in (0..total as u32)
+            .filter(|&i| !pass.node_faces(i).is_empty() && pass.inside[i as usize])
+            .take(3)
+        {
+            let q = pass.node_pos(i);
+            let inward = pass.inward(&[i]);
+            let vals: Vec<f64> = bp.polys.iter().map(|p| p.eval(q)).collect();
+            let closing = set
+                .sub_robots
+                .iter()
+                .position(|s| s.closed_by_signs(|k| pass.sign(k, q, vals[k], inward)));
+            eprintln!(
+                "  node {i} at {:?} faces {:?} inward {inward:?} closing {:?} terms {:?}",
+                bp.world(q),
+                pass.node_faces(i),
+                closing,
+                closing.map(|c| set.sub_robots[c]
+                    .terms
+                    .iter()
+                    .map(|&(k, _)| (k, vals[k], pass.sign(k, q, vals[k], inward)))
+                    .collect::<Vec<_>>())
+            );
+        }
+    }
+    // Cells to process: those whose corners disagree or that hold inside nodes on the box;
+    // then, until none is left, the neighbours across every cube face the surface crosses (a
+    // thin part of the workspace can cross a cell whose corners all agree).
+    let cell_id = |c: [usize; 3]| c[0] + cells[0] * (c[1] + cells[1] * c[2]);
+    let mut queued = vec![false; cells[0] * cells[1] * cells[2]];
+    let mut queue: std::collections::VecDeque<[usize; 3]> = Default::default();
+    for k in 0..cells[2] {
+        for j in 0..cells[1] {
+            for i in 0..cells[0] {
+                let corners: [u32; 8] = std::array::from_fn(|c| {
+                    pass.node_id([i + (c & 1), j + ((c >> 1) & 1), k + ((c >> 2) & 1)])
+                });
+                let ins = corners.map(|c| pass.inside[c as usize]);
+                let mixed = ins.iter().any(|&x| x) && !ins.iter().all(|&x| x);
+                let on_box = i == 0
+                    || j == 0
+                    || k == 0
+                    || i + 1 == cells[0]
+                    || j + 1 == cells[1]
+                    || k + 1 == cells[2];
+                if mixed || (on_box && ins.iter().any(|&x| x)) {
+                    queued[cell_id([i, j, k])] = true;
+                    queue.push_back([i, j, k]);
+                }
+            }
+        }
+    }
+    while let Some(c) = queue.pop_front() {
+        let corners: [u32; 8] = std::array::from_fn(|x| {
+            pass.node_id([c[0] + (x & 1), c[1] + ((x >> 1) & 1), c[2] + ((x >> 2) & 1)])
+        });
+        for tet in KUHN {
+            for f in pass.tetra(tet.map(|x| corners[x])) {
+                // A face on a side of the cube: the cell across it must be processed too.
+                let idx = f.map(|n| pass.node_index(n));
+                for axis in 0..3 {
+                    let v = idx[0][axis];
+                    if idx[1][axis] != v || idx[2][axis] != v {
+                        continue;
+                    }
+                    let mut nb = c;
+                    if v == c[axis] && c[axis] > 0 {
+                        nb[axis] -= 1;
+                    } else if v == c[axis] + 1 && c[axis] + 1 < cells[axis] {
+                        nb[axis] += 1;
+                    } else {
+                        continue;
+                    }
+                    if !queued[cell_id(nb)] {
+                        queued[cell_id(nb)] = true;
+                        queue.push_back(nb);
+                    }
+                }
+            }
+        }
+    }
+    pass
+}
+
+/// The largest first-order distance from a minor triangle's centroid to its minor, metres.
+fn max_deviation(pass: &Pass, bp: &BoxPolys) -> f64 {
+    let mut worst = 0.0f64;
+    for (t, l) in pass.tris.iter().zip(&pass.labels) {
+        let PatchLabel::Minor(k) = *l else { continue };
+        let [a, b, c] = t.map(|i| pass.verts[i as usize]);
+        let q = [0, 1, 2].map(|x| (a[x] + b[x] + c[x]) / 3.0);
+        let (f, g) = bp.polys[k].grad(q);
+        let gn = norm(g);
+        if gn > 0.0 {
+            worst = worst.max(f.abs() / gn * bp.scale);
+        }
+    }
+    worst
+}
+
+/// Checks a mesh: closed and manifold (every directed edge once, with its reverse once),
+/// no repeated vertex in a triangle, every vertex on its labelled surfaces, and a positive
+/// volume when not empty. An error names the first violation.
+pub fn check_mesh(mesh: &Mesh) -> Result<(), MeshError> {
+    let bad = |s: String| Err(MeshError::Inconsistent(s));
+    let mut directed: HashMap<(u32, u32), u32> = HashMap::new();
+    for (i, t) in mesh.triangles.iter().enumerate() {
+        if t[0] == t[1] || t[1] == t[2] || t[0] == t[2] {
+            return bad(format!("triangle {i} repeats a vertex"));
+        }
+        for e in [(t[0], t[1]), (t[1], t[2]), (t[2], t[0])] {
+            if let Some(j) = directed.insert(e, i as u32) {
+                let p = mesh.vertices[e.0 as usize];
+                return bad(format!(
+                    "edge ({}, {}) at ({:.6}, {:.6}, {:.6}) m is used twice in the same direction (triangles {j} on {:?} and {i} on {:?}): not manifold or not oriented",
+                    e.0, e.1, p[0], p[1], p[2], mesh.labels[j as usize], mesh.labels[i]
+                ));
+            }
+        }
+    }
+    for &(a, b) in directed.keys() {
+        if !directed.contains_key(&(b, a)) {
+            let p = mesh.vertices[a as usize];
+            return bad(format!(
+                "edge ({a}, {b}) at ({:.6}, {:.6}, {:.6}) m has no twin: the mesh has a hole",
+                p[0], p[1], p[2]
+            ));
+        }
+    }
+    let limit = MESH_ON_SURFACE * mesh.diagonal();
+    for (v, on) in mesh.vertices.iter().zip(&mesh.vertex_surfaces) {
+        for s in on {
+            match *s {
+                Surface::Minor(k) => {
+                    let d = mesh.minor_distance(k, *v);
+                    if d > limit
+                        && !mesh.polys.polys[k]
+                            .eval(mesh.polys.normalized(*v))
+                            .abs()
+                            .le(&(1e-13 * mesh.polys.magnitude[k]))
+                    {
+                        return bad(format!(
+                            "vertex ({:.6}, {:.6}, {:.6}) m is {d:e} m from minor {k}",
+                            v[0], v[1], v[2]
+                        ));
+                    }
+                }
+                Surface::Box(f) => {
+                    let (axis, hi) = f.axis();
+                    if v[axis] != mesh.bounds[axis][hi as usize] {
+                        return bad(format!("a vertex labelled {} is off that face", f.as_str()));
+                    }
+                }
+            }
+        }
+    }
+    if !mesh.triangles.is_empty() && !(mesh.volume() > 0.0) {
+        return bad(format!(
+            "the mesh encloses a volume of {:e} m³: not oriented outward",
+            mesh.volume()
+        ));
+    }
+    Ok(())
+}
