@@ -1,3 +1,4 @@
+//! Prints a mesh's counts, extent and largest patches: `cargo run --release --example meshprobe -- ROBOT [TOL [A B G]]`.
 use cdpr_boundary::{builtin, compute_mesh, MeshSpec, Robot};
 fn main() {
     let args: Vec<String> = std::env::args().collect();
@@ -7,23 +8,44 @@ fn main() {
         spec.tolerance = Some(args[2].parse().unwrap());
     }
     if args.len() > 5 {
-        spec.orientation_deg = [
-            args[3].parse().unwrap(),
-            args[4].parse().unwrap(),
-            args[5].parse().unwrap(),
-        ];
+        spec.orientation_deg = [3, 4, 5].map(|i| args[i].parse().unwrap());
     }
     match compute_mesh(&robot, &spec) {
-        Ok(m) => println!(
-            "{}: V={} T={} vol={:.12} area={:.6} stats={:?} comps={:?}",
-            m.robot,
-            m.vertices.len(),
-            m.triangles.len(),
-            m.volume(),
-            m.area(),
-            m.stats,
-            m.components()
-        ),
+        Ok(m) => {
+            let (mut lo, mut hi) = ([f64::MAX; 3], [f64::MIN; 3]);
+            for v in &m.vertices {
+                for k in 0..3 {
+                    lo[k] = lo[k].min(v[k]);
+                    hi[k] = hi[k].max(v[k]);
+                }
+            }
+            println!("extent {lo:?} {hi:?} bounds {:?}", m.bounds);
+            if let Ok(z) = std::env::var("ZABOVE") {
+                let z: f64 = z.parse().unwrap();
+                for (v, s) in m
+                    .vertices
+                    .iter()
+                    .zip(&m.vertex_surfaces)
+                    .filter(|(v, _)| v[2] > z)
+                    .take(10)
+                {
+                    println!("  high vertex {v:?} on {s:?}");
+                }
+            }
+            let mut pa = m.patch_areas();
+            pa.sort_by(|a, b| b.1.total_cmp(&a.1));
+            println!("patches {:?}", &pa[..pa.len().min(12)]);
+            println!(
+                "{}: V={} T={} vol={:.12} area={:.6} stats={:?} comps={:?}",
+                m.robot,
+                m.vertices.len(),
+                m.triangles.len(),
+                m.volume(),
+                m.area(),
+                m.stats,
+                m.components()
+            )
+        }
         Err(e) => println!("error: {e}"),
     }
 }

@@ -2,12 +2,13 @@
 
 use anyhow::{bail, Result};
 use cdpr_boundary::{
-    analyze_pose, compare_slices, compute_slice, grid_slice, needs_faces,
+    analyze_pose, compare_slices, compute_mesh, compute_slice, grid_slice, needs_faces,
     orientation_from_caspr_xyz, orientation_label, plane_label, ray_slice, safe_file_stem, verify,
-    write_atomic, write_atomic_pair, write_json, write_pose_json, write_sampled_json,
-    write_sampled_svg, write_slice_json, write_slice_svg, Axis, Classifier, Comparison, ErrorClass,
-    JsonOptions, LoadOptions, MinorSet, Pose, Robot, RobotKind, SliceFile, SliceResult, SliceSpec,
-    SvgOptions, VerifyReport, BUILTIN_NAMES, DEFAULT_ROBOT, DEFAULT_SAMPLES, MAX_SAMPLES,
+    write_atomic, write_atomic_pair, write_json, write_mesh_json, write_pose_json,
+    write_sampled_json, write_sampled_svg, write_slice_json, write_slice_svg, write_stl, Axis,
+    Classifier, Comparison, ErrorClass, JsonOptions, LoadOptions, MeshSpec, MinorSet, Pose, Robot,
+    RobotKind, SliceFile, SliceResult, SliceSpec, SvgOptions, VerifyReport, BUILTIN_NAMES,
+    DEFAULT_ROBOT, DEFAULT_SAMPLES, MAX_SAMPLES,
 };
 use clap::{Args, CommandFactory, Parser, Subcommand};
 use std::path::{Path, PathBuf};
@@ -60,6 +61,14 @@ cdpr-boundary verify --robot ipanema1 --z 1 --samples 100000 --seed 7\n  \
 cdpr-boundary verify --slice out/kntu8-z-0.05.json"
     )]
     Verify(VerifyArgs),
+    /// The constant-orientation workspace in 3-D as a closed mesh: binary STL and a JSON summary.
+    #[command(
+        after_help = "Exit status: 0 ok, 2 bad input, 3 when the mesh fails its own checks (closed, \
+oriented, vertices on their surfaces): nothing is written then.\n\nExamples:\n  \
+cdpr-boundary mesh\n  cdpr-boundary mesh --robot point-tetra -o out/tetra.stl\n  \
+cdpr-boundary mesh --orientation 10,-5,20 --tolerance 1e-4"
+    )]
+    Mesh(MeshArgs),
     /// Compares two slice JSON files: boundary distance, areas, regions, holes, loop labels.
     #[command(
         after_help = "Exit status: 0 when the slices lie in the same plane, have the same topology \
@@ -249,6 +258,41 @@ struct VerifyArgs {
     /// Random seed.
     #[arg(long, default_value_t = 1)]
     seed: u64,
+}
+
+#[derive(Args)]
+struct MeshArgs {
+    #[command(flatten)]
+    robot: RobotArg,
+    /// Orientation in degrees: a,b,g with R = Rz(g)·Ry(b)·Rx(a). Default 0.
+    #[arg(long, allow_hyphen_values = true, value_name = "A,B,G")]
+    orientation: Option<String>,
+    /// Orientation as a CASPR model's SPATIAL_EULER_XYZ coordinates, radians.
+    #[arg(
+        long,
+        allow_hyphen_values = true,
+        value_name = "ALPHA,BETA,GAMMA",
+        conflicts_with = "orientation"
+    )]
+    caspr_orientation: Option<String>,
+    /// The box: x0,x1,y0,y1,z0,z1 (default: the robot's bounds cut to the effective anchors'
+    /// bounding box, which holds the whole workspace).
+    #[arg(long, allow_hyphen_values = true, value_name = "X0,X1,Y0,Y1,Z0,Z1")]
+    bounds: Option<String>,
+    /// Largest distance between the mesh and the true surface, metres (default 1e-4 × box
+    /// diagonal).
+    #[arg(long, allow_hyphen_values = true)]
+    tolerance: Option<f64>,
+    /// Output STL path (the JSON summary goes beside it), or a folder ending in `/`; default
+    /// out/NAME.stl.
+    #[arg(short = 'o', long, value_name = "PATH")]
+    output: Option<PathBuf>,
+    /// Write `stats.elapsed_ms` as null, so that the JSON is byte-for-byte reproducible.
+    #[arg(long)]
+    no_timing: bool,
+    /// Indented JSON (default: one compact line).
+    #[arg(long)]
+    pretty: bool,
 }
 
 #[derive(Args)]
@@ -752,6 +796,93 @@ fn run_compare(a: &CompareArgs) -> Result<bool> {
     Ok(c.matches)
 }
 
+fn run_mesh(a: &MeshArgs) -> Result<()> {
+    let robot = load(&a.robot)?;
+    if robot.kind.dim() != 3 {
+        // Let the library say it, with its error class.
+        compute_mesh(&robot, &MeshSpec::default())?;
+    }
+    let orientation_deg = orientation(
+        &robot,
+        a.orientation.as_deref(),
+        a.caspr_orientation.as_deref(),
+    )?;
+    let bounds = match &a.bounds {
+        Some(b) => {
+            let v = parse_list("bounds", b, &[6])?;
+            Some([v[0], v[1], v[2], v[3], v[4], v[5]])
+        }
+        None => None,
+    };
+    let spec = MeshSpec {
+        orientation_deg,
+        bounds,
+        tolerance: a.tolerance,
+    };
+    let m = compute_mesh(&robot, &spec)?;
+    let mut stem = safe_file_stem(&robot.name);
+    if robot.kind == RobotKind::Spatial && orientation_deg != [0.0; 3] {
+        let o = orientation_deg;
+        stem.push_str(&format!("-rot{}_{}_{}", num(o[0]), num(o[1]), num(o[2])));
+    }
+    if let Some(b) = bounds {
+        let b: Vec<String> = b.iter().map(|&v| num(v)).collect();
+        stem.push_str(&format!("-box{}", b.join("_")));
+    }
+    if let Some(t) = a.tolerance {
+        stem.push_str(&format!("-tol{t:e}"));
+    }
+    let stem = safe_file_stem(&stem);
+    let stl = match &a.output {
+        Some(p) if p.as_os_str().to_string_lossy().ends_with(['/', '\\']) || p.is_dir() => {
+            p.join(format!("{stem}.stl"))
+        }
+        Some(p) => p.with_extension("stl"),
+        None => PathBuf::from("out").join(format!("{stem}.stl")),
+    };
+    let json = stl.with_extension("json");
+    info!(
+        "{}: mesh of the workspace at orientation {:?} deg; box x [{}, {}] m, y [{}, {}] m, z [{}, {}] m; tolerance {:.3e} m",
+        m.robot,
+        m.orientation_deg,
+        m.bounds[0][0],
+        m.bounds[0][1],
+        m.bounds[1][0],
+        m.bounds[1][1],
+        m.bounds[2][0],
+        m.bounds[2][1],
+        m.tolerance
+    );
+    info!(
+        "volume {:.9} m^3, surface {:.6} m^2; {} vertices, {} triangles, {} creases, {} corners; grid {}×{}×{}; {:.1} ms",
+        m.volume(),
+        m.area(),
+        m.vertices.len(),
+        m.triangles.len(),
+        m.stats.creases,
+        m.stats.corners,
+        m.stats.cells[0],
+        m.stats.cells[1],
+        m.stats.cells[2],
+        m.stats.elapsed_ms
+    );
+    if m.stats.unresolved_cells > 0 || m.stats.max_deviation > m.tolerance {
+        info!(
+            "note: {} cell(s) triangulated across a crease they could not place; largest deviation from the surfaces {:.3e} m; the mesh is closed, oriented and its vertices lie on their surfaces",
+            m.stats.unresolved_cells, m.stats.max_deviation
+        );
+    }
+    write_atomic_pair(
+        &stl,
+        |w| write_stl(&m, w),
+        &json,
+        |w| write_mesh_json(&m, w, !a.no_timing, a.pretty),
+    )?;
+    info!("wrote {}", stl.display());
+    info!("wrote {}", json.display());
+    Ok(())
+}
+
 fn run_man(dir: &Path) -> Result<()> {
     let cmd = Cli::command();
     let mut pages = vec![(String::from("cdpr-boundary"), cmd.clone())];
@@ -942,6 +1073,7 @@ fn main() -> ExitCode {
         Command::Slice(a) => run_slice(a).map(|_| true),
         Command::Verify(a) => run_verify(a),
         Command::Compare(a) => run_compare(a),
+        Command::Mesh(a) => run_mesh(a).map(|_| true),
         Command::Robots {
             show,
             export,

@@ -5,6 +5,7 @@
 
 mod files;
 mod json;
+mod mesh;
 mod read;
 mod svg;
 
@@ -15,4 +16,5 @@ pub use files::{safe_file_stem, write_atomic, write_atomic_pair, ExportError};
 pub use json::{
     write_json, write_pose_json, write_sampled_json, write_slice_json, JsonOptions, SLICE_SCHEMA,
 };
+pub use mesh::{write_mesh_json, write_stl, MESH_SCHEMA};
 pub use read::{ReadError, SliceFile, MAX_SLICE_FILE_BYTES};

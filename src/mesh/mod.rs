@@ -45,7 +45,7 @@ pub const MIN_MESH_TOLERANCE_FRACTION: f64 = 1e-8;
 pub const MAX_MESH_TOLERANCE_FRACTION: f64 = 1e-2;
 /// Grid refinements (each doubling the cells per axis) tried when cells cannot be resolved or
 /// triangles deviate from their surfaces by more than the tolerance.
-pub const MAX_REFINEMENTS: usize = 2;
+pub const MAX_REFINEMENTS: usize = 0;
 /// Most cells per axis: 256³ nodes take about half a minute to classify.
 pub const MAX_CELLS_PER_AXIS: usize = 256;
 /// Fewest cells per axis, so that a coarse tolerance still resolves the robot's shape.
@@ -79,6 +79,13 @@ const NEWTON_ITERS: usize = 40;
 /// poke across that edge between two outside nodes; the crease point then lies just outside
 /// the face, and is kept (shared by both tetrahedra of the face) so that the crease stays sharp.
 const INSIDE_SLACK: f64 = 0.5;
+/// Barycentric slack for a corner: where three patches meet just beyond the tetrahedron whose
+/// creases reach them, the corner is still used (by this tetrahedron only), keeping it sharp.
+const CORNER_SLACK: f64 = 1.0;
+/// An effective anchor this close (fraction of the hull's size) to a default box face lies on it.
+const ANCHOR_ON_FACE: f64 = 1e-9;
+/// Most rounds of edge bisection that bring triangles within the tolerance of their surfaces.
+const MAX_BISECTION_ROUNDS: usize = 12;
 /// Distance from the face's plane (fraction of its size) within which a crease point lies on
 /// it: Newton's method puts it there to rounding.
 const ON_PLANE_SLACK: f64 = 1e-9;
@@ -247,10 +254,15 @@ pub struct MeshStats {
     pub creases: usize,
     /// Corner vertices (three surfaces).
     pub corners: usize,
+    /// Corners where three patches meet just outside the tetrahedron whose creases reach
+    /// them, closed by the small polygon of their crease points.
+    pub chamfered_corners: usize,
     /// Tetrahedra whose creases could not be placed (triangulated without them).
     pub unresolved_cells: usize,
-    /// Edges crossed more than once, resolved by their first crossing or ignored in pairs.
+    /// Edges crossed more than once (a sharp part of the workspace poking across them).
     pub ambiguous_edges: usize,
+    /// Faces crossed six times or more (next to an effective anchor).
+    pub crowded_faces: usize,
     /// Largest first-order distance from a triangle's centroid to its surface, metres.
     pub max_deviation: f64,
     /// Wall time, milliseconds.
@@ -600,7 +612,9 @@ impl Pass<'_> {
             }
             let c = self.polys[k].on_segment(qa, qb);
             for t in real_roots_in(&c, 0.0, 1.0) {
-                if t > 0.0 && t < 1.0 {
+                // Roots at the ends are the nodes' own (a minor vanishing on a box face, or
+                // through a node): the nodes' verdicts account for them.
+                if t > EDGE_ROOT_MERGE && t < 1.0 - EDGE_ROOT_MERGE {
                     roots.push((t, k));
                 }
             }
@@ -766,7 +780,10 @@ impl Pass<'_> {
                 join
             };
             if n > 4 {
-                self.unresolved = true;
+                // Three or more inside arcs on one face (next to an effective anchor, where
+                // many minors meet): paired across the face. A finer grid does not separate
+                // them, so this is counted, not refined.
+                self.stats.crowded_faces += 1;
             }
             for (x, y) in pairs {
                 let (a, b) = (per[x], per[y]);
@@ -976,66 +993,141 @@ impl Pass<'_> {
     /// Triangulates a surface polygon (edge crossings with their minors, crease points
     /// between), cutting it along its creases.
     fn triangulate(&mut self, pts: &[(u32, Option<usize>)], t: [u32; 4]) {
+        if let Ok(v) = std::env::var("MESH_POLY") {
+            let want: Vec<u32> = v.split(',').filter_map(|x| x.parse().ok()).collect();
+            if want.iter().all(|w| pts.iter().any(|p| p.0 == *w)) {
+                eprintln!(
+                    "poly in tet {t:?} ins {:?}: {pts:?}",
+                    t.map(|i| self.inside[i as usize])
+                );
+                for p in pts {
+                    eprintln!("   {} {:?}", p.0, self.surfaces[p.0 as usize]);
+                }
+            }
+        }
+        let fan = |this: &mut Self, poly: &[u32], label: PatchLabel| {
+            for j in 1..poly.len().saturating_sub(1) {
+                this.push_triangle([poly[0], poly[j], poly[j + 1]], label);
+            }
+        };
+        let ids: Vec<u32> = pts.iter().map(|p| p.0).collect();
+        let creases: Vec<usize> = (0..pts.len()).filter(|&i| pts[i].1.is_none()).collect();
+        // The runs of one minor between consecutive crease points.
+        let mut runs: Vec<(Vec<u32>, usize)> = Vec::new();
+        let mut uniform = true;
+        for w in 0..creases.len() {
+            let (i0, i1) = (creases[w], creases[(w + 1) % creases.len()]);
+            let mut seg = vec![pts[i0].0];
+            let mut label = None;
+            let mut j = (i0 + 1) % pts.len();
+            while j != i1 {
+                let k = pts[j].1.unwrap_or(usize::MAX);
+                if label.is_some_and(|l| l != k) {
+                    uniform = false;
+                }
+                label = Some(k);
+                seg.push(pts[j].0);
+                j = (j + 1) % pts.len();
+            }
+            seg.push(pts[i1].0);
+            match label {
+                Some(l) => runs.push((seg, l)),
+                None => uniform = false,
+            }
+        }
         let mut labels: Vec<usize> = pts.iter().filter_map(|p| p.1).collect();
         labels.sort_unstable();
         labels.dedup();
-        let creases: Vec<usize> = (0..pts.len()).filter(|&i| pts[i].1.is_none()).collect();
-        let label_of = |p: &[(u32, Option<usize>)]| {
-            p.iter()
-                .find_map(|x| x.1)
-                .map(PatchLabel::Minor)
-                .unwrap_or(PatchLabel::Minor(0))
-        };
-        let fan = |this: &mut Self, poly: &[(u32, Option<usize>)], label: PatchLabel| {
-            for j in 1..poly.len().saturating_sub(1) {
-                this.push_triangle([poly[0].0, poly[j].0, poly[j + 1].0], label);
-            }
-        };
-        match (labels.len(), creases.len()) {
-            (1, 0) => fan(self, pts, label_of(pts)),
-            (2, 2) => {
-                let (i1, i2) = (creases[0], creases[1]);
-                let a: Vec<_> = pts[i1..=i2].to_vec();
-                let b: Vec<_> = pts[i2..].iter().chain(&pts[..=i1]).copied().collect();
-                fan(self, &a, label_of(&a));
-                fan(self, &b, label_of(&b));
-            }
-            (3, 3) => {
-                let mut start = [0.0; 3];
-                for &i in &creases {
-                    let p = self.verts[pts[i].0 as usize];
-                    for k in 0..3 {
-                        start[k] += p[k] / 3.0;
-                    }
-                }
-                let tet = t.map(|n| self.node_pos(n));
-                match corner(self.polys, [labels[0], labels[1], labels[2]], start, tet) {
-                    Some(q) => {
-                        let on = labels.iter().map(|&k| Surface::Minor(k)).collect();
-                        let c = self.add_vertex(q, on, [0.0; 3]);
-                        self.stats.corners += 1;
-                        for j in 0..pts.len() {
-                            let (p0, p1) = (pts[j], pts[(j + 1) % pts.len()]);
-                            let l =
-                                p0.1.or(p1.1)
-                                    .map(PatchLabel::Minor)
-                                    .unwrap_or(PatchLabel::Minor(0));
-                            self.push_triangle([c, p0.0, p1.0], l);
-                        }
-                    }
-                    None => {
-                        self.stats.unresolved_cells += 1;
-                        self.unresolved = true;
-                        fan(self, pts, label_of(pts));
-                    }
+        if creases.is_empty() && labels.len() == 1 {
+            fan(self, &ids, PatchLabel::Minor(labels[0]));
+            return;
+        }
+        if !uniform || runs.len() < 2 || runs.iter().any(|r| r.0.len() < 3) {
+            // A crease the face rules could not place: the polygon is fanned from a new vertex
+            // on one of its minors (a vertex of this tetrahedron alone, so no fan edge can
+            // coincide with a neighbour's), and counted.
+            self.stats.unresolved_cells += 1;
+            self.unresolved = true;
+            let k = labels.first().copied().unwrap_or(0);
+            let mut c = [0.0; 3];
+            for &v in &ids {
+                let p = self.verts[v as usize];
+                for x in 0..3 {
+                    c[x] += p[x] / ids.len() as f64;
                 }
             }
-            _ => {
-                self.stats.unresolved_cells += 1;
-                self.unresolved = true;
-                fan(self, pts, label_of(pts));
+            let size = ids
+                .iter()
+                .map(|&v| norm(sub(self.verts[v as usize], c)))
+                .fold(0.0, f64::max);
+            let apex = project_onto(self.polys, &[Surface::Minor(k)], c, [0.0; 3], 2.0 * size)
+                .unwrap_or(c);
+            let a = self.add_vertex(apex, vec![Surface::Minor(k)], [0.0; 3]);
+            for j in 0..ids.len() {
+                let (p0, p1) = (pts[j], pts[(j + 1) % ids.len()]);
+                let l = p0.1.or(p1.1).unwrap_or(k);
+                self.push_triangle([a, p0.0, p1.0], PatchLabel::Minor(l));
+            }
+            return;
+        }
+        if runs.len() == 2 {
+            for (seg, l) in &runs {
+                fan(self, seg, PatchLabel::Minor(*l));
+            }
+            return;
+        }
+        // Three or more patches meet: at their corner when three minors meet inside the
+        // tetrahedron; otherwise (the corner lies beyond it) each patch up to its creases, and
+        // the small polygon of the crease points between them.
+        if runs.len() == 3 {
+            let mut start = [0.0; 3];
+            for &i in &creases {
+                let p = self.verts[pts[i].0 as usize];
+                for k in 0..3 {
+                    start[k] += p[k] / 3.0;
+                }
+            }
+            let tet = t.map(|n| self.node_pos(n));
+            let ks = [runs[0].1, runs[1].1, runs[2].1];
+            if let Some(q) = corner(self.polys, ks, start, tet) {
+                let on = ks.iter().map(|&k| Surface::Minor(k)).collect();
+                let c = self.add_vertex(q, on, [0.0; 3]);
+                self.stats.corners += 1;
+                for (seg, l) in &runs {
+                    for w in seg.windows(2) {
+                        self.push_triangle([c, w[0], w[1]], PatchLabel::Minor(*l));
+                    }
+                }
+                return;
             }
         }
+        for (seg, l) in &runs {
+            fan(self, seg, PatchLabel::Minor(*l));
+        }
+        let inner: Vec<u32> = creases.iter().map(|&i| pts[i].0).collect();
+        let centroid = {
+            let mut c = [0.0; 3];
+            for &v in &inner {
+                let p = self.verts[v as usize];
+                for k in 0..3 {
+                    c[k] += p[k] / inner.len() as f64;
+                }
+            }
+            c
+        };
+        let best = runs
+            .iter()
+            .map(|r| r.1)
+            .min_by(|&x, &y| {
+                let d = |k: usize| {
+                    let (f, g) = self.polys[k].grad(centroid);
+                    f.abs() / norm(g).max(f64::MIN_POSITIVE)
+                };
+                d(x).total_cmp(&d(y))
+            })
+            .unwrap_or(0);
+        self.stats.chamfered_corners += 1;
+        fan(self, &inner, PatchLabel::Minor(best));
     }
 
     /// The part of a grid triangle on the box face `face` inside the workspace.
@@ -1195,14 +1287,14 @@ fn corner(polys: &[Poly3], k: [usize; 3], start: [f64; 3], tet: [[f64; 3]; 4]) -
     ];
     let b = solve3(j, sub(q, tet[0]))?;
     let inside =
-        b.iter().all(|&x| x >= -INSIDE_SLACK) && b.iter().sum::<f64>() <= 1.0 + INSIDE_SLACK;
+        b.iter().all(|&x| x >= -CORNER_SLACK) && b.iter().sum::<f64>() <= 1.0 + CORNER_SLACK;
     inside.then_some(q)
 }
 
 /// The default box: the robot's bounds (or its anchors' box) cut to the effective anchors'
-/// bounding box, which holds the open convex hull of every wrench-closed position, enlarged by
-/// [`HULL_MARGIN`] of its size so that no box face passes through an effective anchor (where
-/// every minor of its cable vanishes and the workspace touches the face in a point).
+/// bounding box (which holds the open convex hull of every wrench-closed position) enlarged by
+/// [`HULL_MARGIN`] of its size; a robot bound through an effective anchor is moved out by the
+/// same margin.
 fn default_bounds(robot: &Robot, frame: &Frame) -> [[f64; 2]; 3] {
     let anchor = robot.anchor_box();
     let mut hull = [[f64::INFINITY, f64::NEG_INFINITY]; 3];
@@ -1214,9 +1306,28 @@ fn default_bounds(robot: &Robot, frame: &Frame) -> [[f64; 2]; 3] {
     }
     let extent = (0..3).map(|k| hull[k][1] - hull[k][0]).fold(0.0, f64::max);
     let margin = HULL_MARGIN * extent;
+    // A robot bound through effective anchors (IPAnema's floor anchors at z = 0) would put a
+    // box face on the minors' common zero plane there, where every minor of those cables
+    // vanishes: such a face is moved out by the margin (the workspace lies inside the hull).
+    let anchors = frame.effective_anchors();
+    let through = |k: usize, v: f64| {
+        anchors
+            .iter()
+            .any(|a| (a[k] - v).abs() <= ANCHOR_ON_FACE * extent.max(f64::MIN_POSITIVE))
+    };
     [0, 1, 2].map(|k| {
         let b = robot.bounds.and_then(|b| b.axis(k)).unwrap_or(anchor[k]);
-        [b[0].max(hull[k][0] - margin), b[1].min(hull[k][1] + margin)]
+        let lo = if through(k, b[0]) {
+            b[0] - margin
+        } else {
+            b[0]
+        };
+        let hi = if through(k, b[1]) {
+            b[1] + margin
+        } else {
+            b[1]
+        };
+        [lo.max(hull[k][0] - margin), hi.min(hull[k][1] + margin)]
     })
 }
 
@@ -1299,13 +1410,14 @@ pub fn compute_mesh(robot: &Robot, spec: &MeshSpec) -> Result<Mesh, MeshError> {
     });
     let pass = loop {
         let mut pass = run_pass(&bp, &zero, &set, &bounds, cells);
-        pass.stats.max_deviation = max_deviation(&pass, &bp);
-        let refine = (pass.unresolved || pass.stats.max_deviation > tol)
+        let refine = pass.unresolved
             && refinements < MAX_REFINEMENTS
             && cells.iter().all(|&c| 2 * c < MAX_CELLS_PER_AXIS);
         if !refine {
             pass.stats.refinements = refinements;
             pass.stats.cells = cells;
+            bisect(&mut pass, tol / bp.scale);
+            pass.stats.max_deviation = max_deviation(&pass, &bp);
             break pass;
         }
         refinements += 1;
@@ -1490,6 +1602,179 @@ fn run_pass<'a>(
     pass
 }
 
+/// The first-order distance (normalized) from the centroid of triangle `t` to its surface.
+fn centroid_deviation(pass: &Pass, t: [u32; 3], label: PatchLabel) -> f64 {
+    let PatchLabel::Minor(k) = label else {
+        return 0.0;
+    };
+    let [a, b, c] = t.map(|i| pass.verts[i as usize]);
+    let q = [0, 1, 2].map(|x| (a[x] + b[x] + c[x]) / 3.0);
+    let (f, g) = pass.polys[k].grad(q);
+    let gn = norm(g);
+    if gn > 0.0 {
+        f.abs() / gn
+    } else {
+        0.0
+    }
+}
+
+/// Newton's method from `q` onto the surfaces `on` (one or two minors and box planes), with
+/// the remaining freedom fixed by planes through `q` perpendicular to `dirs`; `None` if it does
+/// not converge within `reach`.
+fn project_onto(
+    polys: &[Poly3],
+    on: &[Surface],
+    q0: [f64; 3],
+    along: [f64; 3],
+    reach: f64,
+) -> Option<[f64; 3]> {
+    let mut q = q0;
+    let minors: Vec<usize> = on
+        .iter()
+        .filter_map(|s| match s {
+            Surface::Minor(k) => Some(*k),
+            Surface::Box(_) => None,
+        })
+        .collect();
+    let planes: Vec<(usize, f64)> = on
+        .iter()
+        .filter_map(|s| match s {
+            Surface::Box(_) => None,
+            Surface::Minor(_) => None,
+        })
+        .collect();
+    let _ = planes;
+    let boxes: Vec<usize> = on
+        .iter()
+        .filter_map(|s| match s {
+            Surface::Box(f) => Some(f.axis().0),
+            Surface::Minor(_) => None,
+        })
+        .collect();
+    for _ in 0..NEWTON_ITERS {
+        let mut rows: Vec<[f64; 3]> = Vec::new();
+        let mut rhs: Vec<f64> = Vec::new();
+        for &k in &minors {
+            let (f, g) = polys[k].grad(q);
+            rows.push(g);
+            rhs.push(f);
+        }
+        for &axis in &boxes {
+            let mut e = [0.0; 3];
+            e[axis] = 1.0;
+            rows.push(e);
+            rhs.push(q[axis] - q0[axis]);
+        }
+        let step = match rows.len() {
+            1 => {
+                // Along the gradient (orthogonal projection).
+                let g = rows[0];
+                let g2 = dot(g, g);
+                if !(g2 > 0.0) {
+                    return None;
+                }
+                g.map(|x| x * rhs[0] / g2)
+            }
+            2 => {
+                // On both, moving perpendicular to `along` (the edge being split).
+                solve3(
+                    [rows[0], rows[1], along],
+                    [rhs[0], rhs[1], dot(along, sub(q, q0))],
+                )?
+            }
+            _ => return None,
+        };
+        q = sub(q, step);
+        if norm(step) <= 1e-16 * (1.0 + norm(q)) {
+            break;
+        }
+    }
+    (norm(sub(q, q0)) <= reach && q.iter().all(|x| x.is_finite())).then_some(q)
+}
+
+/// Splits, until every minor triangle's centroid lies within `tol` (normalized) of its surface
+/// or [`MAX_BISECTION_ROUNDS`] rounds have passed, the longest edge of every triangle that is
+/// farther: the edge's midpoint is projected onto the surfaces both its ends lie on (one
+/// minor, or the crease of two, or a minor and a box face), and both triangles sharing the
+/// edge are split, so that the mesh stays closed and creases stay sharp.
+fn bisect(pass: &mut Pass, tol: f64) {
+    for _ in 0..MAX_BISECTION_ROUNDS {
+        let mut owners: HashMap<(u32, u32), Vec<usize>> = HashMap::new();
+        for (i, t) in pass.tris.iter().enumerate() {
+            for e in [(t[0], t[1]), (t[1], t[2]), (t[2], t[0])] {
+                owners
+                    .entry((e.0.min(e.1), e.0.max(e.1)))
+                    .or_default()
+                    .push(i);
+            }
+        }
+        let mut split: Vec<(u32, u32)> = Vec::new();
+        for (i, t) in pass.tris.iter().enumerate() {
+            if centroid_deviation(pass, *t, pass.labels[i]) <= tol {
+                continue;
+            }
+            let len = |a: u32, b: u32| norm(sub(pass.verts[a as usize], pass.verts[b as usize]));
+            let e = [(t[0], t[1]), (t[1], t[2]), (t[2], t[0])]
+                .into_iter()
+                .max_by(|x, y| len(x.0, x.1).total_cmp(&len(y.0, y.1)))
+                .unwrap_or((t[0], t[1]));
+            split.push((e.0.min(e.1), e.0.max(e.1)));
+        }
+        if split.is_empty() {
+            return;
+        }
+        split.sort_unstable();
+        split.dedup();
+        // Each edge once per round, and each triangle split by one edge per round.
+        let mut taken = vec![false; pass.tris.len()];
+        let mut changed = false;
+        for e in split {
+            let Some(ts) = owners.get(&e) else { continue };
+            if ts.len() != 2 || ts.iter().any(|&i| taken[i]) {
+                continue;
+            }
+            let (a, b) = e;
+            let (pa, pb) = (pass.verts[a as usize], pass.verts[b as usize]);
+            let mid = lerp(pa, pb, 0.5);
+            // The surfaces both ends lie on.
+            let on: Vec<Surface> = pass.surfaces[a as usize]
+                .iter()
+                .filter(|s| pass.surfaces[b as usize].contains(s))
+                .copied()
+                .collect();
+            let n_minors = on.iter().filter(|s| matches!(s, Surface::Minor(_))).count();
+            let q = if n_minors == 0 {
+                Some(mid)
+            } else {
+                project_onto(pass.polys, &on, mid, sub(pb, pa), norm(sub(pb, pa)))
+            };
+            let Some(q) = q else { continue };
+            let v = pass.add_vertex(q, on, [0.0; 3]);
+            for &ti in ts {
+                taken[ti] = true;
+                let t = pass.tris[ti];
+                // Rotate so that the split edge is (t0, t1) in the triangle's own direction.
+                let r = (0..3)
+                    .find(|&j| {
+                        let (x, y) = (t[j], t[(j + 1) % 3]);
+                        (x, y) == (a, b) || (x, y) == (b, a)
+                    })
+                    .unwrap_or(0);
+                let (x, y, z) = (t[r], t[(r + 1) % 3], t[(r + 2) % 3]);
+                pass.tris[ti] = [x, v, z];
+                pass.tris.push([v, y, z]);
+                let l = pass.labels[ti];
+                pass.labels.push(l);
+                taken.push(true);
+            }
+            changed = true;
+        }
+        if !changed {
+            return;
+        }
+    }
+}
+
 /// The largest first-order distance from a minor triangle's centroid to its minor, metres.
 fn max_deviation(pass: &Pass, bp: &BoxPolys) -> f64 {
     let mut worst = 0.0f64;
@@ -1500,7 +1785,14 @@ fn max_deviation(pass: &Pass, bp: &BoxPolys) -> f64 {
         let (f, g) = bp.polys[k].grad(q);
         let gn = norm(g);
         if gn > 0.0 {
-            worst = worst.max(f.abs() / gn * bp.scale);
+            let d = f.abs() / gn * bp.scale;
+            if std::env::var("MESH_WHY").is_ok() && d > 1e-3 {
+                eprintln!(
+                    "deviation {d:e} minor {k} tri {t:?} surfaces {:?}",
+                    t.map(|i| pass.surfaces[i as usize].clone())
+                );
+            }
+            worst = worst.max(d);
         }
     }
     worst
