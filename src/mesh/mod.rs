@@ -14,9 +14,10 @@
 //! where three minors meet in a tetrahedron its corner is found from {Δ_K, Δ_L, Δ_M}. The polygon
 //! is then cut along its creases, so creases stay sharp. The box closes the workspace: on each
 //! box face the triangles of the grid are clipped to the workspace with the same edge and crease
-//! points. If the triangles deviate from their surfaces by more than the tolerance, or a cell
-//! cannot be resolved (an edge crossed several times, a crease that leaves its face), the grid
-//! is refined (up to [`MAX_REFINEMENTS`] times).
+//! points. Triangles farther than the tolerance from their surfaces are refined by edge
+//! bisection, each new vertex projected onto the surfaces its edge lies on (a minor, a crease of
+//! two, or a minor and a box face), both triangles of an edge split together so the mesh stays
+//! closed.
 //!
 //! **Guaranteed**, by construction and checked before anything is returned ([`check_mesh`]):
 //! the mesh is closed and manifold (every edge in exactly two triangles, in opposite
@@ -43,9 +44,6 @@ pub const DEFAULT_MESH_TOLERANCE_FRACTION: f64 = 1e-4;
 pub const MIN_MESH_TOLERANCE_FRACTION: f64 = 1e-8;
 /// Coarsest accepted tolerance, as a fraction of the box diagonal.
 pub const MAX_MESH_TOLERANCE_FRACTION: f64 = 1e-2;
-/// Grid refinements (each doubling the cells per axis) tried when cells cannot be resolved or
-/// triangles deviate from their surfaces by more than the tolerance.
-pub const MAX_REFINEMENTS: usize = 0;
 /// Most cells per axis: 256³ nodes take about half a minute to classify.
 pub const MAX_CELLS_PER_AXIS: usize = 256;
 /// Fewest cells per axis, so that a coarse tolerance still resolves the robot's shape.
@@ -246,8 +244,6 @@ pub enum Surface {
 pub struct MeshStats {
     /// Cells per axis of the final grid.
     pub cells: [usize; 3],
-    /// Grid refinements done.
-    pub refinements: usize,
     /// Tetrahedra that met the surface.
     pub surface_tetrahedra: usize,
     /// Crease vertices (two minors, or a minor and a box face).
@@ -788,12 +784,8 @@ impl Pass<'_> {
             for (x, y) in pairs {
                 let (a, b) = (per[x], per[y]);
                 let crease = if a.minor != b.minor {
-                    let start = lerp(
-                        self.verts[a.vertex as usize],
-                        self.verts[b.vertex as usize],
-                        0.5,
-                    );
-                    self.crease(key, a.minor, b.minor, start)
+                    let ends = [self.verts[a.vertex as usize], self.verts[b.vertex as usize]];
+                    self.crease(key, a.minor, b.minor, ends)
                 } else {
                     None
                 };
@@ -810,33 +802,45 @@ impl Pass<'_> {
 
     /// The crease point on face `key` (sorted) between minors K and L, by Newton's method on
     /// {Δ_K, Δ_L, face plane}; `None` (counted) when it does not converge near the face.
-    fn crease(&mut self, key: [u32; 3], k: usize, l: usize, start: [f64; 3]) -> Option<u32> {
+    fn crease(&mut self, key: [u32; 3], k: usize, l: usize, ends: [[f64; 3]; 2]) -> Option<u32> {
         let p = key.map(|i| self.node_pos(i));
         let normal = cross(sub(p[1], p[0]), sub(p[2], p[0]));
         let nn = norm(normal);
-        let c = (nn > 0.0)
-            .then(|| {
-                let n = normal.map(|x| x / nn);
-                let d = dot(n, p[0]);
-                let mut q = start;
-                for _ in 0..NEWTON_ITERS {
-                    let (fk, gk) = self.polys[k].grad(q);
-                    let (fl, gl) = self.polys[l].grad(q);
-                    let step = solve3([gk, gl, n], [fk, fl, dot(n, q) - d])?;
-                    q = sub(q, step);
-                    if norm(step) <= 1e-16 * (1.0 + norm(q)) {
-                        break;
-                    }
+        let newton = |start: [f64; 3]| -> Option<[f64; 3]> {
+            if !(nn > 0.0) {
+                return None;
+            }
+            let n = normal.map(|x| x / nn);
+            let d = dot(n, p[0]);
+            let mut q = start;
+            for _ in 0..NEWTON_ITERS {
+                let (fk, gk) = self.polys[k].grad(q);
+                let (fl, gl) = self.polys[l].grad(q);
+                let step = solve3([gk, gl, n], [fk, fl, dot(n, q) - d])?;
+                q = sub(q, step);
+                if norm(step) <= 1e-16 * (1.0 + norm(q)) {
+                    break;
                 }
-                // On the face plane exactly when it is a grid plane (one coordinate constant).
-                for axis in 0..3 {
-                    if p[0][axis] == p[1][axis] && p[1][axis] == p[2][axis] {
-                        q[axis] = p[0][axis];
-                    }
+            }
+            // On the face plane exactly when it is a grid plane (one coordinate constant).
+            for axis in 0..3 {
+                if p[0][axis] == p[1][axis] && p[1][axis] == p[2][axis] {
+                    q[axis] = p[0][axis];
                 }
-                inside_triangle(q, p).then_some(q)
-            })
-            .flatten();
+            }
+            let on = |m: usize| {
+                let (f, g) = self.polys[m].grad(q);
+                f.abs() <= MESH_ON_SURFACE * norm(g).max(f64::MIN_POSITIVE)
+            };
+            (on(k) && on(l) && inside_triangle(q, p)).then_some(q)
+        };
+        // Two curves on a face can meet twice: start from several points between the two
+        // crossings and keep the crease nearest their middle.
+        let mid = lerp(ends[0], ends[1], 0.5);
+        let c = [0.5, 0.25, 0.75, 0.0, 1.0]
+            .iter()
+            .filter_map(|&t| newton(lerp(ends[0], ends[1], t)))
+            .min_by(|x, y| norm(sub(*x, mid)).total_cmp(&norm(sub(*y, mid))));
         let Some(q) = c else {
             self.stats.unresolved_cells += 1;
             self.unresolved = true;
@@ -898,12 +902,6 @@ impl Pass<'_> {
             return crossed;
         }
         if !consistent {
-            if std::env::var("MESH_WHY").is_ok() {
-                eprintln!(
-                    "inconsistent tet {t:?} ins {:?}",
-                    t.map(|i| self.inside[i as usize])
-                );
-            }
             self.stats.unresolved_cells += 1;
             self.unresolved = true;
             return crossed;
@@ -934,10 +932,13 @@ impl Pass<'_> {
                 }
                 cur = to;
             }
+            if closed_loop && pts.len() == 2 {
+                // Two crossings joined by the same segment on two faces (a sliver poking
+                // across an edge, with no crease placed): the polygon has no area, and leaving
+                // it out lets the neighbours across those faces meet along the segment.
+                continue;
+            }
             if !closed_loop {
-                if std::env::var("MESH_WHY").is_ok() {
-                    eprintln!("open loop tet {t:?} pts {pts:?}");
-                }
                 self.stats.unresolved_cells += 1;
                 self.unresolved = true;
                 continue;
@@ -959,52 +960,15 @@ impl Pass<'_> {
     }
 
     fn push_triangle(&mut self, tri: [u32; 3], label: PatchLabel) {
-        if let Ok(v) = std::env::var("MESH_DEBUG") {
-            let want: Vec<u32> = v.split(',').filter_map(|x| x.parse().ok()).collect();
-            if want.iter().all(|w| tri.contains(w)) {
-                eprintln!(
-                    "tri {} {:?} {:?} surfaces {:?} pos {:?}",
-                    self.tris.len(),
-                    tri,
-                    label,
-                    tri.map(|i| self.surfaces[i as usize].clone()),
-                    tri.map(|i| self.verts[i as usize])
-                );
-                eprintln!(
-                    "{}",
-                    std::backtrace::Backtrace::force_capture()
-                        .to_string()
-                        .lines()
-                        .filter(|l| l.contains("src/mesh"))
-                        .take(4)
-                        .collect::<Vec<_>>()
-                        .join("\n")
-                );
-            }
-        }
         if tri[0] != tri[1] && tri[1] != tri[2] && tri[0] != tri[2] {
             self.tris.push(tri);
             self.labels.push(label);
-        } else if std::env::var("MESH_WHY").is_ok() {
-            eprintln!("dropped {tri:?} {label:?}");
         }
     }
 
     /// Triangulates a surface polygon (edge crossings with their minors, crease points
     /// between), cutting it along its creases.
     fn triangulate(&mut self, pts: &[(u32, Option<usize>)], t: [u32; 4]) {
-        if let Ok(v) = std::env::var("MESH_POLY") {
-            let want: Vec<u32> = v.split(',').filter_map(|x| x.parse().ok()).collect();
-            if want.iter().all(|w| pts.iter().any(|p| p.0 == *w)) {
-                eprintln!(
-                    "poly in tet {t:?} ins {:?}: {pts:?}",
-                    t.map(|i| self.inside[i as usize])
-                );
-                for p in pts {
-                    eprintln!("   {} {:?}", p.0, self.surfaces[p.0 as usize]);
-                }
-            }
-        }
         let fan = |this: &mut Self, poly: &[u32], label: PatchLabel| {
             for j in 1..poly.len().saturating_sub(1) {
                 this.push_triangle([poly[0], poly[j], poly[j + 1]], label);
@@ -1060,9 +1024,11 @@ impl Pass<'_> {
                 .iter()
                 .map(|&v| norm(sub(self.verts[v as usize], c)))
                 .fold(0.0, f64::max);
-            let apex = project_onto(self.polys, &[Surface::Minor(k)], c, [0.0; 3], 2.0 * size)
-                .unwrap_or(c);
-            let a = self.add_vertex(apex, vec![Surface::Minor(k)], [0.0; 3]);
+            let a = match project_onto(self.polys, &[Surface::Minor(k)], c, [0.0; 3], 2.0 * size) {
+                Some(apex) => self.add_vertex(apex, vec![Surface::Minor(k)], [0.0; 3]),
+                // Not on any surface, and not claimed to be.
+                None => self.add_vertex(c, Vec::new(), [0.0; 3]),
+            };
             for j in 0..ids.len() {
                 let (p0, p1) = (pts[j], pts[(j + 1) % ids.len()]);
                 let l = p0.1.or(p1.1).unwrap_or(k);
@@ -1285,6 +1251,13 @@ fn corner(polys: &[Poly3], k: [usize; 3], start: [f64; 3], tet: [[f64; 3]; 4]) -
         [e[0][1], e[1][1], e[2][1]],
         [e[0][2], e[1][2], e[2][2]],
     ];
+    let on = |m: usize| {
+        let (f, g) = polys[m].grad(q);
+        f.abs() <= MESH_ON_SURFACE * norm(g).max(f64::MIN_POSITIVE)
+    };
+    if !k.iter().all(|&m| on(m)) {
+        return None;
+    }
     let b = solve3(j, sub(q, tet[0]))?;
     let inside =
         b.iter().all(|&x| x >= -CORNER_SLACK) && b.iter().sum::<f64>() <= 1.0 + CORNER_SLACK;
@@ -1404,25 +1377,13 @@ pub fn compute_mesh(robot: &Robot, spec: &MeshSpec) -> Result<Mesh, MeshError> {
     // Cell size from the chord error h²κ/8 ≤ tol with curvature radii about the box's half
     // size: h = sqrt(8·tol·R).
     let h0 = (8.0 * tol * scale).sqrt();
-    let mut refinements = 0;
-    let mut cells = bounds.map(|b| {
+    let cells = bounds.map(|b| {
         (((b[1] - b[0]) / h0).ceil() as usize).clamp(MIN_CELLS_PER_AXIS, MAX_CELLS_PER_AXIS)
     });
-    let pass = loop {
-        let mut pass = run_pass(&bp, &zero, &set, &bounds, cells);
-        let refine = pass.unresolved
-            && refinements < MAX_REFINEMENTS
-            && cells.iter().all(|&c| 2 * c < MAX_CELLS_PER_AXIS);
-        if !refine {
-            pass.stats.refinements = refinements;
-            pass.stats.cells = cells;
-            bisect(&mut pass, tol / bp.scale);
-            pass.stats.max_deviation = max_deviation(&pass, &bp);
-            break pass;
-        }
-        refinements += 1;
-        cells = cells.map(|c| 2 * c + 1);
-    };
+    let mut pass = run_pass(&bp, &zero, &set, &bounds, cells);
+    pass.stats.cells = cells;
+    bisect(&mut pass, tol / bp.scale);
+    pass.stats.max_deviation = max_deviation(&pass, &bp);
     let minor_cables = set
         .minors
         .iter()
@@ -1510,38 +1471,6 @@ fn run_pass<'a>(
         let inward = pass.inward(&[id]);
         pass.signs_at(pass.node_pos(id), inward, &mut signs);
         pass.inside[id as usize] = closed(set, &signs);
-    }
-    if std::env::var("MESH_WHY").is_ok() {
-        let nb = (0..total as u32)
-            .filter(|&i| !pass.node_faces(i).is_empty() && pass.inside[i as usize])
-            .count();
-        eprintln!(
-            "cells {cells:?}: {} inside nodes, {nb} of them on the box",
-            pass.inside.iter().filter(|&&x| x).count()
-        );
-        for i in (0..total as u32)
-            .filter(|&i| !pass.node_faces(i).is_empty() && pass.inside[i as usize])
-            .take(3)
-        {
-            let q = pass.node_pos(i);
-            let inward = pass.inward(&[i]);
-            let vals: Vec<f64> = bp.polys.iter().map(|p| p.eval(q)).collect();
-            let closing = set
-                .sub_robots
-                .iter()
-                .position(|s| s.closed_by_signs(|k| pass.sign(k, q, vals[k], inward)));
-            eprintln!(
-                "  node {i} at {:?} faces {:?} inward {inward:?} closing {:?} terms {:?}",
-                bp.world(q),
-                pass.node_faces(i),
-                closing,
-                closing.map(|c| set.sub_robots[c]
-                    .terms
-                    .iter()
-                    .map(|&(k, _)| (k, vals[k], pass.sign(k, q, vals[k], inward)))
-                    .collect::<Vec<_>>())
-            );
-        }
     }
     // Cells to process: those whose corners disagree or that hold inside nodes on the box;
     // then, until none is left, the neighbours across every cube face the surface crosses (a
@@ -1689,7 +1618,11 @@ fn project_onto(
             break;
         }
     }
-    (norm(sub(q, q0)) <= reach && q.iter().all(|x| x.is_finite())).then_some(q)
+    let on_all = minors.iter().all(|&k| {
+        let (f, g) = polys[k].grad(q);
+        f.abs() <= MESH_ON_SURFACE * norm(g).max(f64::MIN_POSITIVE)
+    });
+    (on_all && norm(sub(q, q0)) <= reach && q.iter().all(|x| x.is_finite())).then_some(q)
 }
 
 /// Splits, until every minor triangle's centroid lies within `tol` (normalized) of its surface
@@ -1786,12 +1719,6 @@ fn max_deviation(pass: &Pass, bp: &BoxPolys) -> f64 {
         let gn = norm(g);
         if gn > 0.0 {
             let d = f.abs() / gn * bp.scale;
-            if std::env::var("MESH_WHY").is_ok() && d > 1e-3 {
-                eprintln!(
-                    "deviation {d:e} minor {k} tri {t:?} surfaces {:?}",
-                    t.map(|i| pass.surfaces[i as usize].clone())
-                );
-            }
             worst = worst.max(d);
         }
     }
@@ -1840,7 +1767,7 @@ pub fn check_mesh(mesh: &Mesh) -> Result<(), MeshError> {
                             .le(&(1e-13 * mesh.polys.magnitude[k]))
                     {
                         return bad(format!(
-                            "vertex ({:.6}, {:.6}, {:.6}) m is {d:e} m from minor {k}",
+                            "vertex ({:.6}, {:.6}, {:.6}) m (on {on:?}) is {d:e} m from minor {k}",
                             v[0], v[1], v[2]
                         ));
                     }

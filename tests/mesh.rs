@@ -1,0 +1,252 @@
+//! The 3-D mesh: analytic volumes, watertightness and orientation, vertices on their surfaces
+//! against determinants of the structure matrix computed directly, and the volume against the
+//! integral of exact slice areas.
+
+use cdpr_boundary::{
+    builtin, check_mesh, compute_mesh, compute_slice, structure_matrix, Mesh, MeshSpec, PatchLabel,
+    Pose, Robot, SliceSpec, Surface,
+};
+use std::process::Command;
+
+fn mesh(robot: &Robot, spec: &MeshSpec) -> Mesh {
+    let m = compute_mesh(robot, spec).unwrap();
+    check_mesh(&m).unwrap();
+    m
+}
+
+/// Every closed surface here is a sphere: one component, Euler characteristic 2.
+fn assert_sphere(m: &Mesh) {
+    assert_eq!(m.components().len(), 1, "{:?}", m.components());
+    assert_eq!(m.components()[0].1, 2);
+}
+
+#[test]
+fn point_cube_has_volume_one() {
+    let m = mesh(&builtin("point-cube").unwrap(), &MeshSpec::default());
+    assert!((m.volume() - 1.0).abs() < 1e-9, "{}", m.volume());
+    assert!((m.area() - 6.0).abs() < 1e-9, "{}", m.area());
+    assert!(m.stats.max_deviation < 1e-12);
+    assert_eq!(m.stats.corners, 8);
+    assert_sphere(&m);
+    // Six planar patches: the vertices of each label lie on one plane x, y or z = ±0.5.
+    let mut planes = std::collections::BTreeSet::new();
+    for (t, l) in m.triangles.iter().zip(&m.labels) {
+        let PatchLabel::Minor(_) = l else {
+            panic!("the cube is inside the box")
+        };
+        let v = t.map(|i| m.vertices[i as usize]);
+        let axis = (0..3)
+            .find(|&k| {
+                v.iter()
+                    .all(|p| (p[k].abs() - 0.5).abs() < 1e-12 && p[k] * v[0][k] > 0.0)
+            })
+            .expect("every triangle on a face of the cube");
+        planes.insert((axis, v[0][axis] > 0.0));
+    }
+    assert_eq!(planes.len(), 6);
+}
+
+#[test]
+fn point_tetra_has_volume_one_sixth() {
+    let m = mesh(&builtin("point-tetra").unwrap(), &MeshSpec::default());
+    assert!((m.volume() - 1.0 / 6.0).abs() < 1e-9, "{}", m.volume());
+    assert_eq!(m.stats.corners, 4);
+    assert_sphere(&m);
+}
+
+#[test]
+fn seven_anchors_give_their_convex_hull() {
+    // The unit cube without its corner (1, 1, 1): the hull is the cube less a corner
+    // tetrahedron, volume 1 − 1/6.
+    let mut toml = String::from("name = \"seven\"\nkind = \"point-spatial\"\n");
+    for c in 0..7 {
+        let p = [c & 1, (c >> 1) & 1, (c >> 2) & 1].map(|b| b as f64);
+        toml.push_str(&format!(
+            "[[cables]]\nbase = [{}, {}, {}]\n",
+            p[0], p[1], p[2]
+        ));
+    }
+    let r = Robot::from_toml_str(&toml, "seven").unwrap();
+    let m = mesh(&r, &MeshSpec::default());
+    assert!((m.volume() - 5.0 / 6.0).abs() < 1e-9, "{}", m.volume());
+    assert_sphere(&m);
+}
+
+/// The volume by Simpson's rule over `levels` (even) exact slices between z0 and z1.
+fn slice_volume(robot: &Robot, orientation: [f64; 3], z0: f64, z1: f64, levels: usize) -> f64 {
+    let h = (z1 - z0) / levels as f64;
+    let mut s = 0.0;
+    for i in 0..=levels {
+        let mut spec = SliceSpec::z(z0 + i as f64 * h);
+        spec.orientation_deg = orientation;
+        let a = compute_slice(robot, &spec).unwrap().workspace.area;
+        let w = if i == 0 || i == levels {
+            1.0
+        } else if i % 2 == 1 {
+            4.0
+        } else {
+            2.0
+        };
+        s += w * a;
+    }
+    s * h / 3.0
+}
+
+/// Vertices on minors, checked with the structure matrix's own determinants: the
+/// first-order distance |Δ|/‖∇Δ‖ (central differences) at most 1e-10 of the box diagonal.
+fn assert_vertices_on_minors(robot: &Robot, m: &Mesh, orientation: [f64; 3]) {
+    let limit = 1e-10 * m.diagonal();
+    let det = |p: [f64; 3], k: usize| {
+        let a = structure_matrix(
+            robot,
+            &Pose {
+                position: p,
+                orientation_deg: orientation,
+            },
+        )
+        .unwrap();
+        let cols: Vec<usize> = m.minor_cables[k].iter().map(|c| c - 1).collect();
+        a.select_columns(&cols).determinant()
+    };
+    let mut checked = 0;
+    for (i, (v, on)) in m.vertices.iter().zip(&m.vertex_surfaces).enumerate() {
+        if i % 7 != 0 {
+            continue;
+        }
+        for s in on {
+            let Surface::Minor(k) = *s else { continue };
+            let h = 1e-5 * m.diagonal();
+            let g: Vec<f64> = (0..3)
+                .map(|x| {
+                    let (mut a, mut b) = (*v, *v);
+                    a[x] += h;
+                    b[x] -= h;
+                    (det(a, k) - det(b, k)) / (2.0 * h)
+                })
+                .collect();
+            let gn = (g[0] * g[0] + g[1] * g[1] + g[2] * g[2]).sqrt();
+            let d = det(*v, k).abs() / gn;
+            assert!(
+                d <= limit,
+                "vertex {v:?} is {d:e} m from minor {k} (limit {limit:e})"
+            );
+            checked += 1;
+        }
+    }
+    assert!(checked > 100, "{checked}");
+}
+
+#[test]
+fn kntu8_is_closed_exact_and_has_the_slices_volume() {
+    let r = builtin("kntu8").unwrap();
+    let m = mesh(&r, &MeshSpec::default());
+    assert_sphere(&m);
+    assert_vertices_on_minors(&r, &m, [0.0; 3]);
+    let z = m.bounds[2];
+    let reference = slice_volume(&r, [0.0; 3], z[0], z[1], 64);
+    let err = (m.volume() - reference).abs() / reference;
+    assert!(
+        err < 5e-3,
+        "mesh {} slices {reference}: {err:e}",
+        m.volume()
+    );
+}
+
+#[test]
+fn kntu8_rotated_is_closed_and_has_the_slices_volume() {
+    let r = builtin("kntu8").unwrap();
+    let o = [10.0, -5.0, 20.0];
+    let m = mesh(
+        &r,
+        &MeshSpec {
+            orientation_deg: o,
+            ..MeshSpec::default()
+        },
+    );
+    assert_sphere(&m);
+    assert_vertices_on_minors(&r, &m, o);
+    let z = m.bounds[2];
+    let reference = slice_volume(&r, o, z[0], z[1], 64);
+    let err = (m.volume() - reference).abs() / reference;
+    assert!(
+        err < 5e-3,
+        "mesh {} slices {reference}: {err:e}",
+        m.volume()
+    );
+}
+
+#[test]
+fn halving_the_tolerance_shrinks_the_volume_error() {
+    let r = builtin("kntu8").unwrap();
+    let run = |t: f64| {
+        mesh(
+            &r,
+            &MeshSpec {
+                tolerance: Some(t),
+                ..MeshSpec::default()
+            },
+        )
+    };
+    let coarse = run(2e-3);
+    let z = coarse.bounds[2];
+    let reference = slice_volume(&r, [0.0; 3], z[0], z[1], 64);
+    let fine = run(5e-4);
+    let (e0, e1) = (
+        (coarse.volume() - reference).abs(),
+        (fine.volume() - reference).abs(),
+    );
+    assert!(e1 < e0, "error {e0:e} at 2e-3 m, {e1:e} at 5e-4 m");
+}
+
+#[test]
+fn planar_robots_are_refused() {
+    let e = compute_mesh(&builtin("kntu-planar").unwrap(), &MeshSpec::default()).unwrap_err();
+    assert!(e.to_string().contains("planar"), "{e}");
+    assert_eq!(e.class(), cdpr_boundary::ErrorClass::BadInput);
+}
+
+#[test]
+fn mesh_command_writes_stl_and_json() {
+    let d = std::env::temp_dir().join(format!("cdpr-mesh-cli-{}", std::process::id()));
+    let _ = std::fs::remove_dir_all(&d);
+    std::fs::create_dir_all(&d).unwrap();
+    let o = Command::new(env!("CARGO_BIN_EXE_cdpr-boundary"))
+        .current_dir(&d)
+        .args(["mesh", "--robot", "point-tetra", "--no-timing"])
+        .output()
+        .unwrap();
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    let stl = std::fs::read(d.join("out/point-tetra.stl")).unwrap();
+    let n = u32::from_le_bytes([stl[80], stl[81], stl[82], stl[83]]) as usize;
+    assert_eq!(stl.len(), 84 + 50 * n, "binary STL layout");
+    let json: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(d.join("out/point-tetra.json")).unwrap())
+            .unwrap();
+    assert_eq!(json["schema"], "cdpr-boundary/mesh/1");
+    assert_eq!(json["triangles"].as_u64().unwrap() as usize, n);
+    assert!((json["volume"].as_f64().unwrap() - 1.0 / 6.0).abs() < 1e-9);
+    assert_eq!(json["components"][0]["euler_characteristic"], 2);
+    // Deterministic: the same request gives the same bytes.
+    let o = Command::new(env!("CARGO_BIN_EXE_cdpr-boundary"))
+        .current_dir(&d)
+        .args([
+            "mesh",
+            "--robot",
+            "point-tetra",
+            "--no-timing",
+            "-o",
+            "again.stl",
+        ])
+        .output()
+        .unwrap();
+    assert!(o.status.success());
+    assert_eq!(std::fs::read(d.join("again.stl")).unwrap(), stl);
+    // A planar robot is bad input, and nothing is written.
+    let o = Command::new(env!("CARGO_BIN_EXE_cdpr-boundary"))
+        .current_dir(&d)
+        .args(["mesh", "--robot", "kntu-planar", "-o", "planar.stl"])
+        .output()
+        .unwrap();
+    assert_eq!(o.status.code(), Some(2));
+    assert!(!d.join("planar.stl").exists());
+}
