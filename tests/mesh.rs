@@ -250,3 +250,70 @@ fn mesh_command_writes_stl_and_json() {
     assert_eq!(o.status.code(), Some(2));
     assert!(!d.join("planar.stl").exists());
 }
+
+#[test]
+fn ipanema1_is_closed_and_has_the_slices_volume() {
+    // Anchors on the floor and the ceiling (z = 0, 2): the workspace spans the open interval,
+    // and each slice inside it has the same area.
+    let r = builtin("ipanema1").unwrap();
+    let m = mesh(&r, &MeshSpec::default());
+    assert_sphere(&m);
+    assert_vertices_on_minors(&r, &m, [0.0; 3]);
+    let reference = slice_volume(&r, [0.0; 3], 1e-6, 2.0 - 1e-6, 64);
+    let err = (m.volume() - reference).abs() / reference;
+    assert!(
+        err < 5e-3,
+        "mesh {} slices {reference}: {err:e}",
+        m.volume()
+    );
+}
+
+mod common;
+
+/// Random spatial robots with 7 to 9 cables, and degenerate designs (shared anchors, anchors on
+/// the box, symmetric frames) of the spatial kinds. Every mesh returned is closed, oriented and
+/// has its vertices on their surfaces (checked here again); where the cell rules cannot place a
+/// sharp feature consistently the library refuses with an internal-inconsistency error (exit 3)
+/// instead of returning a mesh with holes. The share refused is bounded, and reported.
+#[test]
+fn random_and_degenerate_robots_give_closed_meshes_or_refuse() {
+    let mut rng = common::Rng(20261213);
+    let (mut meshed, mut refused, mut total) = (0, Vec::new(), 0);
+    let mut run = |r: &Robot, name: String| {
+        total += 1;
+        match compute_mesh(r, &MeshSpec::default()) {
+            Ok(m) => {
+                check_mesh(&m).unwrap();
+                assert!(m.volume() > 0.0 || m.triangles.is_empty(), "{name}");
+                meshed += 1;
+            }
+            Err(cdpr_boundary::MeshError::Inconsistent(e)) => {
+                if let Ok(dir) = std::env::var("MESH_DUMP") {
+                    std::fs::write(format!("{dir}/{name}.toml"), r.to_toml()).unwrap();
+                }
+                refused.push(format!("{name}: {e}"));
+            }
+            Err(e) => assert!(
+                e.class() == cdpr_boundary::ErrorClass::BadInput,
+                "{name}: {e}"
+            ),
+        }
+    };
+    for i in 0..20 {
+        let r = common::random_spatial(&mut rng, 7 + i % 3);
+        run(&r, format!("random{i}"));
+    }
+    for seed in 0..40u64 {
+        for kind in [1, 3] {
+            let case = common::degenerate::degenerate_case(seed, kind, 0);
+            run(&case.robot(), format!("degenerate{seed}-{kind}"));
+        }
+    }
+    eprintln!("{meshed} of {total} meshed, {} refused", refused.len());
+    assert!(
+        refused.len() * 3 <= total,
+        "{} of {total} refused:\n{}",
+        refused.len(),
+        refused.join("\n")
+    );
+}

@@ -574,6 +574,14 @@ impl Pass<'_> {
         }
     }
 
+    /// Records that vertex `v` also lies on `surface`.
+    fn add_surface(&mut self, v: u32, surface: Surface) {
+        let on = &mut self.surfaces[v as usize];
+        if !on.contains(&surface) {
+            on.push(surface);
+        }
+    }
+
     fn add_vertex(&mut self, q: [f64; 3], on: Vec<Surface>, out_dir: [f64; 3]) -> u32 {
         self.verts.push(q);
         self.surfaces.push(on);
@@ -785,7 +793,20 @@ impl Pass<'_> {
                 let (a, b) = (per[x], per[y]);
                 let crease = if a.minor != b.minor {
                     let ends = [self.verts[a.vertex as usize], self.verts[b.vertex as usize]];
-                    self.crease(key, a.minor, b.minor, ends)
+                    let on = |m: usize, q: [f64; 3]| {
+                        let (f, g) = self.polys[m].grad(q);
+                        f.abs() <= MESH_ON_SURFACE * norm(g).max(f64::MIN_POSITIVE)
+                    };
+                    if on(b.minor, ends[0]) {
+                        // The crease passes through a crossing: that vertex is the crease point.
+                        self.add_surface(a.vertex, Surface::Minor(b.minor));
+                        Some(a.vertex)
+                    } else if on(a.minor, ends[1]) {
+                        self.add_surface(b.vertex, Surface::Minor(a.minor));
+                        Some(b.vertex)
+                    } else {
+                        self.crease(key, a.minor, b.minor, ends)
+                    }
                 } else {
                     None
                 };
