@@ -4,7 +4,7 @@ use anyhow::{bail, Result};
 use cdpr_boundary::{
     analyze_pose, compare_slices, compute_mesh, compute_slice, grid_slice, needs_faces,
     orientation_from_caspr_xyz, orientation_label, plane_label, ray_slice, safe_file_stem, verify,
-    write_atomic, write_atomic_pair, write_json, write_mesh_json, write_pose_json,
+    write_atomic, write_atomic_pair, write_json, write_mesh_json, write_mesh_svg, write_pose_json,
     write_sampled_json, write_sampled_svg, write_slice_json, write_slice_svg, write_stl, Axis,
     Classifier, Comparison, ErrorClass, JsonOptions, LoadOptions, MeshSpec, MinorSet, Pose, Robot,
     RobotKind, SliceFile, SliceResult, SliceSpec, SvgOptions, VerifyReport, BUILTIN_NAMES,
@@ -287,6 +287,12 @@ struct MeshArgs {
     /// out/NAME.stl.
     #[arg(short = 'o', long, value_name = "PATH")]
     output: Option<PathBuf>,
+    /// The preview figure (two views of the mesh); default NAME-mesh.svg beside the STL.
+    #[arg(long, value_name = "PATH")]
+    preview: Option<PathBuf>,
+    /// Write no preview figure.
+    #[arg(long, conflicts_with = "preview")]
+    no_preview: bool,
     /// Write `stats.elapsed_ms` as null, so that the JSON is byte-for-byte reproducible.
     #[arg(long)]
     no_timing: bool,
@@ -880,6 +886,17 @@ fn run_mesh(a: &MeshArgs) -> Result<()> {
     )?;
     info!("wrote {}", stl.display());
     info!("wrote {}", json.display());
+    if !a.no_preview {
+        let preview = a.preview.clone().unwrap_or_else(|| {
+            let name = stl
+                .file_stem()
+                .map(|s| s.to_string_lossy().to_string())
+                .unwrap_or_default();
+            stl.with_file_name(format!("{name}-mesh.svg"))
+        });
+        write_atomic(&preview, |w| write_mesh_svg(&m, w))?;
+        info!("wrote {}", preview.display());
+    }
     Ok(())
 }
 

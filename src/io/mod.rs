@@ -10,7 +10,8 @@ mod read;
 mod svg;
 
 pub use self::svg::{
-    needs_faces, palette, write_sampled_svg, write_slice_svg, SvgOptions, MAX_LEGEND_SUB_ROBOTS,
+    needs_faces, palette, write_mesh_svg, write_sampled_svg, write_slice_svg, SvgOptions,
+    MAX_LEGEND_SUB_ROBOTS,
 };
 pub use files::{safe_file_stem, write_atomic, write_atomic_pair, ExportError};
 pub use json::{

@@ -688,3 +688,244 @@ pub fn write_sampled_svg(s: &SampledSlice, mut w: impl Write) -> io::Result<()> 
     svg::write(&mut w, &doc)?;
     w.write_all(b"\n")
 }
+
+/// Direction the isometric panel of [`write_mesh_svg`] is seen from (a three-quarter view from
+/// the front right, above).
+const VIEW_FROM: [f64; 3] = [1.0, -1.3, 0.9];
+
+/// Writes a preview of a mesh as SVG, the way the paper's Fig. 4 shows a workspace: (a) a
+/// three-quarter view and (b) the top view, faces sorted back to front and shaded by their
+/// normals, each patch (minor or box face) in its colour, creases (edges between patches)
+/// drawn dark; the box in grey with its extent in metres; the title gives robot, orientation
+/// and volume.
+pub fn write_mesh_svg(mesh: &crate::mesh::Mesh, mut w: impl Write) -> io::Result<()> {
+    use crate::mesh::PatchLabel;
+    let norm = |a: [f64; 3]| (a[0] * a[0] + a[1] * a[1] + a[2] * a[2]).sqrt();
+    let unit = |a: [f64; 3]| {
+        let n = norm(a);
+        a.map(|x| x / n)
+    };
+    let dot = |a: [f64; 3], b: [f64; 3]| a[0] * b[0] + a[1] * b[1] + a[2] * b[2];
+    let cross = |a: [f64; 3], b: [f64; 3]| {
+        [
+            a[1] * b[2] - a[2] * b[1],
+            a[2] * b[0] - a[0] * b[2],
+            a[0] * b[1] - a[1] * b[0],
+        ]
+    };
+    let sub = |a: [f64; 3], b: [f64; 3]| [a[0] - b[0], a[1] - b[1], a[2] - b[2]];
+    // Patch colours: by area, largest first.
+    let mut patches = mesh.patch_areas();
+    patches.sort_by(|a, b| b.1.total_cmp(&a.1));
+    let minors: Vec<PatchLabel> = patches
+        .iter()
+        .map(|p| p.0)
+        .filter(|l| matches!(l, PatchLabel::Minor(_)))
+        .collect();
+    let colour = |l: PatchLabel| -> [f64; 3] {
+        match l {
+            PatchLabel::Box(_) => [0.72, 0.72, 0.72],
+            PatchLabel::Minor(_) => {
+                let i = minors.iter().position(|&m| m == l).unwrap_or(0);
+                let hex = palette(i % 10, 10);
+                let c =
+                    |k: usize| u8::from_str_radix(&hex[1 + 2 * k..3 + 2 * k], 16).unwrap_or(128);
+                [c(0), c(1), c(2)].map(|x| x as f64 / 255.0)
+            }
+        }
+    };
+    // Edges between triangles of different patches are creases.
+    let mut owner: std::collections::HashMap<(u32, u32), PatchLabel> = Default::default();
+    for (t, l) in mesh.triangles.iter().zip(&mesh.labels) {
+        for e in [(t[0], t[1]), (t[1], t[2]), (t[2], t[0])] {
+            owner.insert(e, *l);
+        }
+    }
+    let crease = |a: u32, b: u32, l: PatchLabel| owner.get(&(b, a)).is_some_and(|&m| m != l);
+    let b = mesh.bounds;
+    let corners: Vec<[f64; 3]> = (0..8)
+        .map(|c| [b[0][c & 1], b[1][(c >> 1) & 1], b[2][(c >> 2) & 1]])
+        .collect();
+    let side = 440.0;
+    let (ml, mt, gap) = (150.0, 96.0, 150.0);
+    let width = ml + 2.0 * side + gap + 150.0;
+    let height = mt + side + 70.0;
+    let mut doc = canvas(width, height);
+    let orient = orientation_label(&mesh.orientation_deg, "°", "");
+    doc = doc
+        .add(
+            Text::new(format!(
+                "{} — constant-orientation workspace{}",
+                mesh.robot, orient
+            ))
+            .set("x", r2(width / 2.0))
+            .set("y", 30)
+            .set("text-anchor", "middle")
+            .set("font-family", "sans-serif")
+            .set("font-size", FONT_TITLE)
+            .set("font-weight", "bold"),
+        )
+        .add(
+            Text::new(format!(
+                "volume {:.6} m³, surface {:.4} m², {} triangles",
+                mesh.volume(),
+                mesh.area(),
+                mesh.triangles.len()
+            ))
+            .set("x", r2(width / 2.0))
+            .set("y", 56)
+            .set("text-anchor", "middle")
+            .set("font-family", "sans-serif")
+            .set("font-size", FONT_PANEL),
+        );
+    let views: [([f64; 3], [f64; 3], &str); 2] = [
+        (
+            unit(VIEW_FROM),
+            [0.0, 0.0, 1.0],
+            "(a) view from the front right",
+        ),
+        (
+            [0.0, 0.0, 1.0],
+            [0.0, 1.0, 0.0],
+            "(b) top view (x right, y up)",
+        ),
+    ];
+    let light = unit([0.4, -0.5, 1.0]);
+    for (vi, (from, up0, title)) in views.iter().enumerate() {
+        let f = from.map(|x| -x);
+        let right = unit(cross(f, *up0));
+        let up = cross(right, f);
+        let proj = |p: [f64; 3]| (dot(p, right), dot(p, up));
+        let pts: Vec<(f64, f64)> = corners.iter().map(|&c| proj(c)).collect();
+        let (x0, x1) = pts
+            .iter()
+            .fold((f64::MAX, f64::MIN), |a, p| (a.0.min(p.0), a.1.max(p.0)));
+        let (y0, y1) = pts
+            .iter()
+            .fold((f64::MAX, f64::MIN), |a, p| (a.0.min(p.1), a.1.max(p.1)));
+        let k = side / (x1 - x0).max(y1 - y0);
+        let ox = ml + vi as f64 * (side + gap) + (side - (x1 - x0) * k) / 2.0;
+        let oy = mt + (side - (y1 - y0) * k) / 2.0;
+        let px = |p: [f64; 3]| {
+            let (x, y) = proj(p);
+            (r2(ox + (x - x0) * k), r2(oy + (y1 - y) * k))
+        };
+        doc = doc.add(
+            Text::new(*title)
+                .set("x", r2(ml + vi as f64 * (side + gap) + side / 2.0))
+                .set("y", r2(mt - 14.0))
+                .set("text-anchor", "middle")
+                .set("font-family", "sans-serif")
+                .set("font-size", FONT_PANEL),
+        );
+        // The box, behind everything.
+        let mut boxg = Group::new()
+            .set("stroke", "#bbb")
+            .set("stroke-width", 1)
+            .set("fill", "none");
+        for a in 0..8usize {
+            for bit in [1usize, 2, 4] {
+                let c = a | bit;
+                if c != a {
+                    let (p, q) = (px(corners[a]), px(corners[c]));
+                    boxg = boxg.add(
+                        Line::new()
+                            .set("x1", p.0)
+                            .set("y1", p.1)
+                            .set("x2", q.0)
+                            .set("y2", q.1),
+                    );
+                }
+            }
+        }
+        doc = doc.add(boxg);
+        // Faces seen from outside, far to near.
+        let mut order: Vec<(f64, usize)> = mesh
+            .triangles
+            .iter()
+            .enumerate()
+            .filter_map(|(i, t)| {
+                let [a, bb, c] = t.map(|j| mesh.vertices[j as usize]);
+                let n = cross(sub(bb, a), sub(c, a));
+                (dot(n, f) < 0.0).then(|| {
+                    let m = [0, 1, 2].map(|x| (a[x] + bb[x] + c[x]) / 3.0);
+                    (dot(m, f), i)
+                })
+            })
+            .collect();
+        order.sort_by(|x, y| y.0.total_cmp(&x.0).then(x.1.cmp(&y.1)));
+        let mut g = Group::new()
+            .set("stroke-linejoin", "round")
+            .set("stroke-width", 0.3);
+        for (_, i) in order {
+            let t = mesh.triangles[i];
+            let l = mesh.labels[i];
+            let [a, bb, c] = t.map(|j| mesh.vertices[j as usize]);
+            let n = unit(cross(sub(bb, a), sub(c, a)));
+            let shade = 0.45 + 0.55 * dot(n, light).max(0.0);
+            let col = colour(l).map(|x| (x * shade * 255.0).round().clamp(0.0, 255.0) as u8);
+            let hex = format!("#{:02x}{:02x}{:02x}", col[0], col[1], col[2]);
+            let (p0, p1, p2) = (px(a), px(bb), px(c));
+            g = g.add(
+                SvgPath::new()
+                    .set(
+                        "d",
+                        format!("M{} {}L{} {}L{} {}Z", p0.0, p0.1, p1.0, p1.1, p2.0, p2.1),
+                    )
+                    .set("fill", hex.clone())
+                    .set("stroke", hex),
+            );
+            for (u, v) in [(t[0], t[1]), (t[1], t[2]), (t[2], t[0])] {
+                if crease(u, v, l) {
+                    let (p, q) = (px(mesh.vertices[u as usize]), px(mesh.vertices[v as usize]));
+                    g = g.add(
+                        Line::new()
+                            .set("x1", p.0)
+                            .set("y1", p.1)
+                            .set("x2", q.0)
+                            .set("y2", q.1)
+                            .set("stroke", "#222")
+                            .set("stroke-width", 1.1),
+                    );
+                }
+            }
+        }
+        doc = doc.add(g);
+        // The box's extent: each axis named at the end of the box edge along it from the
+        // lower corner, with its range.
+        let mut lg = Group::new()
+            .set("font-family", "sans-serif")
+            .set("font-size", FONT_TICK)
+            .set("fill", "#444");
+        for (axis, name) in ["x", "y", "z"].iter().enumerate() {
+            if vi == 1 && axis == 2 {
+                continue;
+            }
+            let mut hi = corners[0];
+            hi[axis] = b[axis][1];
+            let (p, q) = (px(corners[0]), px(hi));
+            let (dx, dy) = (q.0 - p.0, q.1 - p.1);
+            let len = (dx * dx + dy * dy).sqrt().max(1.0);
+            let anchor = if dx < -1.0 {
+                "end"
+            } else if dx > 1.0 {
+                "start"
+            } else {
+                "middle"
+            };
+            lg = lg.add(
+                Text::new(format!(
+                    "{name} {} … {} m",
+                    fmt_tick(b[axis][0], 0.01),
+                    fmt_tick(b[axis][1], 0.01)
+                ))
+                .set("x", r2(q.0 + 10.0 * dx / len))
+                .set("y", r2(q.1 + 10.0 * dy / len + FONT_TICK / 3.0))
+                .set("text-anchor", anchor),
+            );
+        }
+        doc = doc.add(lg);
+    }
+    svg::write(&mut w, &doc)?;
+    w.write_all(b"\n")
+}

@@ -19,14 +19,21 @@
 //! two, or a minor and a box face), both triangles of an edge split together so the mesh stays
 //! closed.
 //!
-//! **Guaranteed**, by construction and checked before anything is returned ([`check_mesh`]):
-//! the mesh is closed and manifold (every edge in exactly two triangles, in opposite
-//! directions), consistently oriented with a positive volume; every vertex lies on the surfaces
-//! it is labelled with (minors to `|Δ|/‖∇Δ‖ ≤ 1e-10 ×` the box diagonal, box faces exactly).
-//! **Not guaranteed:** features thinner than a grid cell whose nodes all agree (a sliver, a
-//! bubble) are missed; a cell whose creases the rules cannot place is triangulated without its
-//! crease (counted in `stats.unresolved_cells`); nearly shared anchors lose the precision the
-//! slices keep.
+//! **Guaranteed**, and checked before anything is returned ([`check_mesh`]): the mesh is closed
+//! and manifold (every edge in exactly two triangles, in opposite directions), consistently
+//! oriented with a positive volume; every vertex lies on the surfaces it is labelled with
+//! (minors to `|Δ|/‖∇Δ‖ ≤` [`MESH_ON_SURFACE`] × the box diagonal, box faces exactly). A mesh
+//! that cannot be made so is an error ([`MeshError::Inconsistent`]), never a mesh with holes.
+//!
+//! **Not guaranteed**, and counted in [`MeshStats`]: where a face's trace needs more than one
+//! crease (a small patch of a third minor inside a cell), the cell is fanned from a vertex on one
+//! of its minors (`unresolved_cells`), and `max_deviation` reports how far triangle centroids
+//! then lie from their surfaces; a corner just beyond its tetrahedron is closed by the polygon
+//! of its crease points (`chamfered_corners`); features thinner than a cell whose nodes all
+//! agree are missed; on some designs (about one random robot in four, more with nearly shared
+//! anchors) the cell rules cannot place a sharp feature consistently and the result is the
+//! error above. Nearly shared anchors lose the precision the slices keep (the minors are
+//! sampled through the same plans, but not traced).
 
 use crate::kinematics::{effective_orientation, Frame};
 use crate::minors::{BoxPolys, MinorSet, MinorsError};
