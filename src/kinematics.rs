@@ -97,7 +97,8 @@ pub fn orientation_from_caspr_xyz(q_rad: [f64; 3]) -> [f64; 3] {
         // cos b = 0: only g ∓ a is defined; take a = 0, and g from the first two columns.
         (0.0, (-r[(0, 1)]).atan2(r[(1, 1)]))
     };
-    [a.to_degrees(), b.to_degrees(), g.to_degrees()]
+    // `+ 0.0` turns a negative zero into zero.
+    [a, b, g].map(|x| x.to_degrees() + 0.0)
 }
 
 /// Below this cosine of b the angles a and g of `Rz(g)·Ry(b)·Rx(a)` are not separable (gimbal

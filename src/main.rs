@@ -6,9 +6,9 @@ use cdpr_boundary::{
     orientation_from_caspr_xyz, orientation_label, plane_label, ray_slice, safe_file_stem, verify,
     write_atomic, write_atomic_pair, write_json, write_mesh_json, write_mesh_svg, write_pose_json,
     write_sampled_json, write_sampled_svg, write_slice_json, write_slice_svg, write_stl, Axis,
-    Classifier, Comparison, ErrorClass, JsonOptions, LoadOptions, MeshSpec, MinorSet, Pose, Robot,
-    RobotKind, SliceFile, SliceResult, SliceSpec, SvgOptions, VerifyReport, BUILTIN_NAMES,
-    DEFAULT_ROBOT, DEFAULT_SAMPLES, MAX_SAMPLES,
+    Classifier, Comparison, ErrorClass, JsonOptions, LoadOptions, MeshFile, MeshSpec, MinorSet,
+    Pose, Robot, RobotKind, SliceFile, SliceResult, SliceSpec, SvgOptions, VerifyReport,
+    BUILTIN_NAMES, DEFAULT_ROBOT, DEFAULT_SAMPLES, MAX_SAMPLES,
 };
 use clap::{Args, CommandFactory, Parser, Subcommand};
 use std::path::{Path, PathBuf};
@@ -252,6 +252,11 @@ struct VerifyArgs {
     /// --robot, or else the built-in robot the file names.
     #[arg(long, value_name = "FILE", conflicts_with_all = ["x", "y", "z", "orientation", "caspr_orientation", "bounds", "tolerance"])]
     slice: Option<PathBuf>,
+    /// Verify this mesh (an STL written by `mesh`, its JSON summary beside it) instead: random
+    /// points of its box, closure LP against point-in-mesh; its robot is --robot, or else the
+    /// built-in robot the summary names.
+    #[arg(long, value_name = "FILE.stl", conflicts_with_all = ["slice", "x", "y", "z", "orientation", "caspr_orientation", "bounds", "tolerance"])]
+    mesh: Option<PathBuf>,
     /// Number of random points.
     #[arg(long, default_value_t = DEFAULT_SAMPLES)]
     samples: usize,
@@ -638,7 +643,12 @@ fn run_slice(a: &SliceArgs) -> Result<()> {
 }
 
 /// Prints a verification report; returns whether it passed.
-fn report_verify(rep: &VerifyReport, seed: u64) -> bool {
+fn report_verify(rep: &VerifyReport, seed: u64, dim: usize) -> bool {
+    let (what, unit) = if dim == 3 {
+        ("volume", "m^3")
+    } else {
+        ("area", "m^2")
+    };
     info!(
         "LP vs traced at {} random points (seed {seed}): {} agree, {} disagree{}",
         rep.samples,
@@ -651,10 +661,10 @@ fn report_verify(rep: &VerifyReport, seed: u64) -> bool {
         }
     );
     for d in &rep.disagreements {
+        let at: Vec<String> = d.point.iter().map(|x| format!("{x:.9}")).collect();
         info!(
-            "  at ({:.9}, {:.9}) m: LP {} traced {}, {:.3e} m from the traced boundary{}",
-            d.point[0],
-            d.point[1],
+            "  at ({}) m: LP {} traced {}, {:.3e} m from the traced boundary{}",
+            at.join(", "),
             if d.lp { "inside" } else { "outside" },
             if d.traced { "inside" } else { "outside" },
             d.distance,
@@ -666,7 +676,7 @@ fn report_verify(rep: &VerifyReport, seed: u64) -> bool {
         );
     }
     info!(
-        "area: traced {:.9} m^2, LP Monte Carlo {:.6} ± {:.6} m^2 (difference {:.2} standard errors)",
+        "{what}: traced {:.9} {unit}, LP Monte Carlo {:.6} ± {:.6} {unit} (difference {:.2} standard errors)",
         rep.traced,
         rep.estimate,
         rep.std_error,
@@ -695,6 +705,36 @@ fn run_verify(a: &VerifyArgs) -> Result<bool> {
             a.samples
         )));
     }
+    if let Some(path) = &a.mesh {
+        let file = MeshFile::read(path)?;
+        let arg = RobotArg {
+            robot: a
+                .common
+                .robot
+                .robot
+                .clone()
+                .or_else(|| Some(file.robot.clone())),
+            bodies: a.common.robot.bodies.clone(),
+            cable_set: a.common.robot.cable_set.clone(),
+        };
+        let robot = load(&arg)?;
+        if robot.kind != file.kind {
+            bail!(Usage(format!(
+                "{}: the mesh is of a {} robot, but robot `{}` is {}",
+                file.path, file.kind, robot.name, robot.kind
+            )));
+        }
+        info!(
+            "{}: {} mesh, {} triangles, tolerance {:.3e} m, volume {:.9} m^3",
+            file.path,
+            file.robot,
+            file.triangles.len(),
+            file.tolerance,
+            file.volume
+        );
+        let rep = verify(&robot, &file, a.samples, a.seed)?;
+        return Ok(report_verify(&rep, a.seed, 3));
+    }
     if let Some(path) = &a.slice {
         let file = SliceFile::read(path)?;
         let mut arg = RobotArg {
@@ -720,14 +760,14 @@ fn run_verify(a: &VerifyArgs) -> Result<bool> {
             file.measure()
         );
         let rep = verify(&robot, &file, a.samples, a.seed)?;
-        return Ok(report_verify(&rep, a.seed));
+        return Ok(report_verify(&rep, a.seed, 2));
     }
     let robot = load(&a.common.robot)?;
     let sp = spec(&robot, &a.common, false)?;
     let r = compute_slice(&robot, &sp)?;
     summary(&r);
     let rep = verify(&robot, &r, a.samples, a.seed)?;
-    Ok(report_verify(&rep, a.seed))
+    Ok(report_verify(&rep, a.seed, 2))
 }
 
 fn report_compare(c: &Comparison) {

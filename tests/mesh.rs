@@ -317,3 +317,47 @@ fn random_and_degenerate_robots_give_closed_meshes_or_refuse() {
         refused.join("\n")
     );
 }
+
+/// `verify --mesh`: the closure LP at 20 000 random points of the box against point-in-mesh;
+/// every disagreement within 2× the tolerance of the surface, and the volume within 4 standard
+/// errors of the LP's Monte Carlo estimate (fixed seed).
+#[test]
+fn verify_mesh_against_the_lp() {
+    let d = std::env::temp_dir().join(format!("cdpr-mesh-verify-{}", std::process::id()));
+    let _ = std::fs::remove_dir_all(&d);
+    std::fs::create_dir_all(&d).unwrap();
+    let run = |args: &[&str]| {
+        Command::new(env!("CARGO_BIN_EXE_cdpr-boundary"))
+            .current_dir(&d)
+            .args(args)
+            .output()
+            .unwrap()
+    };
+    let o = run(&["mesh", "-q", "--no-preview"]);
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    let o = run(&[
+        "verify",
+        "--mesh",
+        "out/kntu8.stl",
+        "--samples",
+        "20000",
+        "--seed",
+        "11",
+    ]);
+    let out = String::from_utf8_lossy(&o.stdout).to_string();
+    assert_eq!(
+        o.status.code(),
+        Some(0),
+        "{out}{}",
+        String::from_utf8_lossy(&o.stderr)
+    );
+    assert!(out.contains("PASS"), "{out}");
+    let line = out.lines().find(|l| l.starts_with("volume:")).unwrap();
+    let se: f64 = line
+        .split("difference ")
+        .nth(1)
+        .and_then(|s| s.split(' ').next())
+        .and_then(|s| s.parse().ok())
+        .unwrap();
+    assert!(se < 4.0, "{line}");
+}

@@ -6,6 +6,7 @@
 mod files;
 mod json;
 mod mesh;
+mod mesh_file;
 mod read;
 mod svg;
 
@@ -18,4 +19,5 @@ pub use json::{
     write_json, write_pose_json, write_sampled_json, write_slice_json, JsonOptions, SLICE_SCHEMA,
 };
 pub use mesh::{write_mesh_json, write_stl, MESH_SCHEMA};
+pub use mesh_file::MeshFile;
 pub use read::{ReadError, SliceFile, MAX_SLICE_FILE_BYTES};
