@@ -85,9 +85,10 @@ pub use compare::{
 pub use error::ErrorClass;
 pub use io::{
     needs_faces, palette, safe_file_stem, write_atomic, write_atomic_pair, write_json,
-    write_mesh_json, write_mesh_svg, write_pose_json, write_sampled_json, write_sampled_svg,
-    write_slice_json, write_slice_svg, write_stl, ExportError, JsonOptions, MeshFile, ReadError,
-    SliceFile, SvgOptions, MAX_LEGEND_SUB_ROBOTS, MAX_SLICE_FILE_BYTES, MESH_SCHEMA, SLICE_SCHEMA,
+    write_mesh_json, write_mesh_svg, write_ply, write_pose_json, write_sampled_json,
+    write_sampled_svg, write_slice_json, write_slice_svg, write_stl, ExportError, JsonOptions,
+    MeshFile, ReadError, SliceFile, SvgOptions, MAX_LEGEND_SUB_ROBOTS, MAX_SLICE_FILE_BYTES,
+    MESH_SCHEMA, SLICE_SCHEMA,
 };
 pub use kinematics::{
     orientation_from_caspr_xyz, rotation_matrix, structure_matrix, Frame, KinematicsError,

@@ -4,11 +4,11 @@ use anyhow::{bail, Result};
 use cdpr_boundary::{
     analyze_pose, compare_slices, compute_mesh, compute_slice, grid_slice, needs_faces,
     orientation_from_caspr_xyz, orientation_label, plane_label, ray_slice, safe_file_stem, verify,
-    write_atomic, write_atomic_pair, write_json, write_mesh_json, write_mesh_svg, write_pose_json,
-    write_sampled_json, write_sampled_svg, write_slice_json, write_slice_svg, write_stl, Axis,
-    Classifier, Comparison, ErrorClass, JsonOptions, LoadOptions, MeshFile, MeshSpec, MinorSet,
-    Pose, Robot, RobotKind, SliceFile, SliceResult, SliceSpec, SvgOptions, VerifyReport,
-    BUILTIN_NAMES, DEFAULT_ROBOT, DEFAULT_SAMPLES, MAX_SAMPLES,
+    write_atomic, write_atomic_pair, write_json, write_mesh_json, write_mesh_svg, write_ply,
+    write_pose_json, write_sampled_json, write_sampled_svg, write_slice_json, write_slice_svg,
+    write_stl, Axis, Classifier, Comparison, ErrorClass, JsonOptions, LoadOptions, MeshFile,
+    MeshSpec, MinorSet, Pose, Robot, RobotKind, SliceFile, SliceResult, SliceSpec, SvgOptions,
+    VerifyReport, BUILTIN_NAMES, DEFAULT_ROBOT, DEFAULT_SAMPLES, MAX_SAMPLES,
 };
 use clap::{Args, CommandFactory, Parser, Subcommand};
 use std::path::{Path, PathBuf};
@@ -288,8 +288,8 @@ struct MeshArgs {
     /// diagonal).
     #[arg(long, allow_hyphen_values = true)]
     tolerance: Option<f64>,
-    /// Output STL path (the JSON summary goes beside it), or a folder ending in `/`; default
-    /// out/NAME.stl.
+    /// Output STL path, or NAME.ply for binary PLY with f64 vertices and a label per face (the
+    /// JSON summary goes beside it), or a folder ending in `/`; default out/NAME.stl.
     #[arg(short = 'o', long, value_name = "PATH")]
     output: Option<PathBuf>,
     /// The preview figure (two views of the mesh); default NAME-mesh.svg beside the STL.
@@ -883,9 +883,11 @@ fn run_mesh(a: &MeshArgs) -> Result<()> {
         Some(p) if p.as_os_str().to_string_lossy().ends_with(['/', '\\']) || p.is_dir() => {
             p.join(format!("{stem}.stl"))
         }
+        Some(p) if p.extension().is_some_and(|e| e == "ply") => p.clone(),
         Some(p) => p.with_extension("stl"),
         None => PathBuf::from("out").join(format!("{stem}.stl")),
     };
+    let ply = stl.extension().is_some_and(|e| e == "ply");
     let json = stl.with_extension("json");
     info!(
         "{}: mesh of the workspace at orientation {:?} deg; box x [{}, {}] m, y [{}, {}] m, z [{}, {}] m; tolerance {:.3e} m",
@@ -920,7 +922,13 @@ fn run_mesh(a: &MeshArgs) -> Result<()> {
     }
     write_atomic_pair(
         &stl,
-        |w| write_stl(&m, w),
+        |w| {
+            if ply {
+                write_ply(&m, w)
+            } else {
+                write_stl(&m, w)
+            }
+        },
         &json,
         |w| write_mesh_json(&m, w, !a.no_timing, a.pretty),
     )?;

@@ -241,6 +241,35 @@ fn mesh_command_writes_stl_and_json() {
         .unwrap();
     assert!(o.status.success());
     assert_eq!(std::fs::read(d.join("again.stl")).unwrap(), stl);
+    // PLY: f64 vertices and a label per face.
+    let o = Command::new(env!("CARGO_BIN_EXE_cdpr-boundary"))
+        .current_dir(&d)
+        .args([
+            "mesh",
+            "--robot",
+            "point-tetra",
+            "-o",
+            "t.ply",
+            "-q",
+            "--no-preview",
+        ])
+        .output()
+        .unwrap();
+    assert!(o.status.success());
+    let ply = std::fs::read(d.join("t.ply")).unwrap();
+    let end = ply.windows(11).position(|w| w == b"end_header\n").unwrap() + 11;
+    let header = String::from_utf8_lossy(&ply[..end]).to_string();
+    let count = |what: &str| -> usize {
+        header
+            .lines()
+            .find_map(|l| l.strip_prefix(&format!("element {what} ")))
+            .unwrap()
+            .parse()
+            .unwrap()
+    };
+    let (nv, nf) = (count("vertex"), count("face"));
+    assert_eq!(nf, n);
+    assert_eq!(ply.len(), end + 24 * nv + 17 * nf, "{header}");
     // A planar robot is bad input, and nothing is written.
     let o = Command::new(env!("CARGO_BIN_EXE_cdpr-boundary"))
         .current_dir(&d)

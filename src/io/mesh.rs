@@ -147,3 +147,38 @@ pub fn write_mesh_json(mesh: &Mesh, w: impl Write, timing: bool, pretty: bool) -
     };
     write_json(&doc, w, pretty)
 }
+
+/// Writes the mesh as binary little-endian PLY with f64 vertices (metres) and, per face, its
+/// label: the minor's index (0-based, as in the JSON), or −1 … −6 for the box faces xmin, xmax,
+/// ymin, ymax, zmin, zmax.
+pub fn write_ply(mesh: &Mesh, mut w: impl Write) -> io::Result<()> {
+    write!(
+        w,
+        "ply\nformat binary_little_endian 1.0\ncomment cdpr-boundary mesh of {} (metres)\n\
+element vertex {}\nproperty double x\nproperty double y\nproperty double z\n\
+element face {}\nproperty list uchar int vertex_indices\nproperty int label\nend_header\n",
+        mesh.robot.replace(['\n', '\r'], " "),
+        mesh.vertices.len(),
+        mesh.triangles.len()
+    )?;
+    for v in &mesh.vertices {
+        for x in v {
+            w.write_all(&x.to_le_bytes())?;
+        }
+    }
+    for (t, l) in mesh.triangles.iter().zip(&mesh.labels) {
+        w.write_all(&[3u8])?;
+        for &i in t {
+            w.write_all(&(i as i32).to_le_bytes())?;
+        }
+        let label: i32 = match l {
+            PatchLabel::Minor(k) => *k as i32,
+            PatchLabel::Box(f) => {
+                let (axis, hi) = f.axis();
+                -(1 + 2 * axis as i32 + hi as i32)
+            }
+        };
+        w.write_all(&label.to_le_bytes())?;
+    }
+    Ok(())
+}

@@ -18,6 +18,6 @@ pub use files::{safe_file_stem, write_atomic, write_atomic_pair, ExportError};
 pub use json::{
     write_json, write_pose_json, write_sampled_json, write_slice_json, JsonOptions, SLICE_SCHEMA,
 };
-pub use mesh::{write_mesh_json, write_stl, MESH_SCHEMA};
+pub use mesh::{write_mesh_json, write_ply, write_stl, MESH_SCHEMA};
 pub use mesh_file::MeshFile;
 pub use read::{ReadError, SliceFile, MAX_SLICE_FILE_BYTES};
