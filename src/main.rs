@@ -292,6 +292,10 @@ struct MeshArgs {
     /// JSON summary goes beside it), or a folder ending in `/`; default out/NAME.stl.
     #[arg(short = 'o', long, value_name = "PATH")]
     output: Option<PathBuf>,
+    /// Also write one mesh (and its JSON) per nonempty sub-robot, NAME-sub-C1-C2-….stl beside
+    /// the main one (C: the sub-robot's cables).
+    #[arg(long)]
+    sub_robots: bool,
     /// The preview figure (two views of the mesh); default NAME-mesh.svg beside the STL.
     #[arg(long, value_name = "PATH")]
     preview: Option<PathBuf>,
@@ -934,6 +938,53 @@ fn run_mesh(a: &MeshArgs) -> Result<()> {
     )?;
     info!("wrote {}", stl.display());
     info!("wrote {}", json.display());
+    if a.sub_robots {
+        // Each sub-robot is a robot of its own n + 1 cables, meshed in the same box.
+        let set = MinorSet::new(robot.cable_count(), robot.dof())?;
+        let box6 = [0, 1, 2].map(|k| m.bounds[k]);
+        for s in &set.sub_robots {
+            let mut sub = robot.clone();
+            sub.cables = s.cables.iter().map(|&c| robot.cables[c].clone()).collect();
+            let names: Vec<String> = s.cables.iter().map(|c| (c + 1).to_string()).collect();
+            sub.name = format!("{}-sub-{}", robot.name, names.join("-"));
+            let spec = MeshSpec {
+                orientation_deg,
+                bounds: Some([
+                    box6[0][0], box6[0][1], box6[1][0], box6[1][1], box6[2][0], box6[2][1],
+                ]),
+                tolerance: Some(m.tolerance),
+            };
+            let sm = compute_mesh(&sub, &spec)?;
+            if sm.triangles.is_empty() {
+                info!("sub-robot {}: empty", names.join(","));
+                continue;
+            }
+            let path = stl.with_file_name(format!(
+                "{}.{}",
+                safe_file_stem(&sub.name),
+                if ply { "ply" } else { "stl" }
+            ));
+            let sjson = path.with_extension("json");
+            write_atomic_pair(
+                &path,
+                |w| {
+                    if ply {
+                        write_ply(&sm, w)
+                    } else {
+                        write_stl(&sm, w)
+                    }
+                },
+                &sjson,
+                |w| write_mesh_json(&sm, w, !a.no_timing, a.pretty),
+            )?;
+            info!(
+                "sub-robot {}: volume {:.9} m^3; wrote {}",
+                names.join(","),
+                sm.volume(),
+                path.display()
+            );
+        }
+    }
     if !a.no_preview {
         let preview = a.preview.clone().unwrap_or_else(|| {
             let name = stl

@@ -390,3 +390,41 @@ fn verify_mesh_against_the_lp() {
         .unwrap();
     assert!(se < 4.0, "{line}");
 }
+
+/// `--sub-robots`: one closed mesh per nonempty sub-robot, none larger than the union.
+#[test]
+fn sub_robot_meshes_are_inside_the_union() {
+    let d = std::env::temp_dir().join(format!("cdpr-mesh-subs-{}", std::process::id()));
+    let _ = std::fs::remove_dir_all(&d);
+    std::fs::create_dir_all(&d).unwrap();
+    let o = Command::new(env!("CARGO_BIN_EXE_cdpr-boundary"))
+        .current_dir(&d)
+        .args([
+            "mesh",
+            "--sub-robots",
+            "--no-preview",
+            "-q",
+            "--tolerance",
+            "1e-3",
+        ])
+        .output()
+        .unwrap();
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    let volume = |name: &str| -> f64 {
+        let v: serde_json::Value =
+            serde_json::from_str(&std::fs::read_to_string(d.join("out").join(name)).unwrap())
+                .unwrap();
+        v["volume"].as_f64().unwrap()
+    };
+    let union = volume("kntu8-tol1e-3.json");
+    let subs: Vec<String> = std::fs::read_dir(d.join("out"))
+        .unwrap()
+        .map(|e| e.unwrap().file_name().to_string_lossy().to_string())
+        .filter(|n| n.contains("-sub-") && n.ends_with(".json"))
+        .collect();
+    assert_eq!(subs.len(), 8, "{subs:?}");
+    for s in subs {
+        let v = volume(&s);
+        assert!(v > 0.0 && v <= union * (1.0 + 1e-3), "{s}: {v} vs {union}");
+    }
+}
