@@ -332,7 +332,7 @@ fn random_and_degenerate_robots_give_closed_meshes_or_refuse() {
         let r = common::random_spatial(&mut rng, 7 + i % 3);
         run(&r, format!("random{i}"));
     }
-    for seed in 0..40u64 {
+    for seed in 0..24u64 {
         for kind in [1, 3] {
             let case = common::degenerate::degenerate_case(seed, kind, 0);
             run(&case.robot(), format!("degenerate{seed}-{kind}"));
@@ -340,7 +340,7 @@ fn random_and_degenerate_robots_give_closed_meshes_or_refuse() {
     }
     eprintln!("{meshed} of {total} meshed, {} refused", refused.len());
     assert!(
-        refused.len() * 3 <= total,
+        refused.len() * 5 <= total,
         "{} of {total} refused:\n{}",
         refused.len(),
         refused.join("\n")

@@ -67,6 +67,7 @@ struct MeshStatsJson {
     chamfered_corners: usize,
     ambiguous_edges: usize,
     crowded_faces: usize,
+    retries: usize,
     max_deviation: f64,
     elapsed_ms: Option<f64>,
 }
@@ -141,6 +142,7 @@ pub fn write_mesh_json(mesh: &Mesh, w: impl Write, timing: bool, pretty: bool) -
             chamfered_corners: mesh.stats.chamfered_corners,
             ambiguous_edges: mesh.stats.ambiguous_edges,
             crowded_faces: mesh.stats.crowded_faces,
+            retries: mesh.stats.retries,
             max_deviation: mesh.stats.max_deviation,
             elapsed_ms: timing.then_some(mesh.stats.elapsed_ms),
         },

@@ -30,10 +30,11 @@
 //! of its minors (`unresolved_cells`), and `max_deviation` reports how far triangle centroids
 //! then lie from their surfaces; a corner just beyond its tetrahedron is closed by the polygon
 //! of its crease points (`chamfered_corners`); features thinner than a cell whose nodes all
-//! agree are missed; on some designs (about one random robot in four, more with nearly shared
-//! anchors) the cell rules cannot place a sharp feature consistently and the result is the
-//! error above. Nearly shared anchors lose the precision the slices keep (the minors are
-//! sampled through the same plans, but not traced).
+//! agree are missed; where the cell rules cannot join a sharp feature consistently the check
+//! fails, the grid is made one cell finer (up to [`MESH_RETRIES`] times), and if every grid
+//! fails the result is the error above (about one random robot in ten). Nearly shared anchors
+//! lose the precision the slices keep (the minors are sampled through the same plans, but their
+//! zero sets are found on grid edges, not traced).
 
 use crate::kinematics::{effective_orientation, Frame};
 use crate::minors::{BoxPolys, MinorSet, MinorsError};
@@ -89,6 +90,8 @@ const INSIDE_SLACK: f64 = 0.5;
 const CORNER_SLACK: f64 = 1.0;
 /// An effective anchor this close (fraction of the hull's size) to a default box face lies on it.
 const ANCHOR_ON_FACE: f64 = 1e-9;
+/// Grids tried, one cell finer per axis each time, when a mesh fails its check.
+pub const MESH_RETRIES: usize = 3;
 /// Most rounds of edge bisection that bring triangles within the tolerance of their surfaces.
 const MAX_BISECTION_ROUNDS: usize = 12;
 /// Distance from the face's plane (fraction of its size) within which a crease point lies on
@@ -266,6 +269,8 @@ pub struct MeshStats {
     pub ambiguous_edges: usize,
     /// Faces crossed six times or more (next to an effective anchor).
     pub crowded_faces: usize,
+    /// Finer grids tried because a coarser one failed the mesh's check.
+    pub retries: usize,
     /// Largest first-order distance from a triangle's centroid to its surface, metres.
     pub max_deviation: f64,
     /// Wall time, milliseconds.
@@ -1405,51 +1410,63 @@ pub fn compute_mesh(robot: &Robot, spec: &MeshSpec) -> Result<Mesh, MeshError> {
     // Cell size from the chord error h²κ/8 ≤ tol with curvature radii about the box's half
     // size: h = sqrt(8·tol·R).
     let h0 = (8.0 * tol * scale).sqrt();
-    let cells = bounds.map(|b| {
+    let cells0 = bounds.map(|b| {
         (((b[1] - b[0]) / h0).ceil() as usize).clamp(MIN_CELLS_PER_AXIS, MAX_CELLS_PER_AXIS)
     });
-    let mut pass = run_pass(&bp, &zero, &set, &bounds, cells);
-    pass.stats.cells = cells;
-    bisect(&mut pass, tol / bp.scale);
-    pass.stats.max_deviation = max_deviation(&pass, &bp);
-    let minor_cables = set
+    let minor_cables: Vec<Vec<usize>> = set
         .minors
         .iter()
         .map(|k| k.iter().map(|c| c + 1).collect())
         .collect();
-    let mut stats = pass.stats;
-    let vertices: Vec<[f64; 3]> = pass.verts.iter().map(|&q| bp.world(q)).collect();
-    let mesh_bounds = bounds;
-    let mut mesh = Mesh {
-        robot: robot.name.clone(),
-        kind: robot.kind,
-        orientation_deg: match robot.kind {
-            RobotKind::Spatial => orientation.to_vec(),
-            _ => Vec::new(),
-        },
-        bounds: mesh_bounds,
-        tolerance: tol,
-        vertices,
-        vertex_surfaces: pass.surfaces,
-        triangles: pass.tris,
-        labels: pass.labels,
-        minor_cables,
-        stats: MeshStats::default(),
-        polys: bp,
+    let orientation_deg = match robot.kind {
+        RobotKind::Spatial => orientation.to_vec(),
+        _ => Vec::new(),
     };
-    // Box-face vertices exactly on their faces (normalization rounds them by an ulp).
-    for (v, on) in mesh.vertices.iter_mut().zip(&mesh.vertex_surfaces) {
-        for s in on {
-            if let Surface::Box(f) = s {
-                let (axis, hi) = f.axis();
-                v[axis] = mesh_bounds[axis][hi as usize];
+    // Where the cell rules cannot join a sharp feature consistently, the check below fails;
+    // the same request on a slightly finer grid meets the feature with other cells.
+    let mut last_error = None;
+    for retry in 0..=MESH_RETRIES {
+        let cells = cells0.map(|c| (c + retry).min(MAX_CELLS_PER_AXIS));
+        let mut pass = run_pass(&bp, &zero, &set, &bounds, cells);
+        pass.stats.cells = cells;
+        bisect(&mut pass, tol / bp.scale);
+        pass.stats.max_deviation = max_deviation(&pass, &bp);
+        pass.stats.retries = retry;
+        let mut stats = pass.stats;
+        let vertices: Vec<[f64; 3]> = pass.verts.iter().map(|&q| bp.world(q)).collect();
+        let mut mesh = Mesh {
+            robot: robot.name.clone(),
+            kind: robot.kind,
+            orientation_deg: orientation_deg.clone(),
+            bounds,
+            tolerance: tol,
+            vertices,
+            vertex_surfaces: pass.surfaces,
+            triangles: pass.tris,
+            labels: pass.labels,
+            minor_cables: minor_cables.clone(),
+            stats: MeshStats::default(),
+            polys: bp.clone(),
+        };
+        // Box-face vertices exactly on their faces (normalization rounds them by an ulp).
+        for (v, on) in mesh.vertices.iter_mut().zip(&mesh.vertex_surfaces) {
+            for s in on {
+                if let Surface::Box(f) = s {
+                    let (axis, hi) = f.axis();
+                    v[axis] = bounds[axis][hi as usize];
+                }
             }
         }
+        match check_mesh(&mesh) {
+            Ok(()) => {
+                stats.elapsed_ms = t0.elapsed().as_secs_f64() * 1e3;
+                mesh.stats = stats;
+                return Ok(mesh);
+            }
+            Err(e) => last_error = Some(e),
+        }
     }
-    check_mesh(&mesh)?;
-    stats.elapsed_ms = t0.elapsed().as_secs_f64() * 1e3;
-    mesh.stats = stats;
-    Ok(mesh)
+    Err(last_error.unwrap_or_else(|| MeshError::Inconsistent("no grid was tried".into())))
 }
 
 /// One grid pass at `cells` cells per axis.
