@@ -924,18 +924,23 @@ fn run_mesh(a: &MeshArgs) -> Result<()> {
             m.stats.unresolved_cells, m.stats.max_deviation
         );
     }
-    write_atomic_pair(
-        &stl,
-        |w| {
-            if ply {
-                write_ply(&m, w)
-            } else {
-                write_stl(&m, w)
-            }
-        },
-        &json,
-        |w| write_mesh_json(&m, w, !a.no_timing, a.pretty),
-    )?;
+    // The mesh (STL or PLY) and its summary, together or not at all.
+    let write_files = |mesh: &cdpr_boundary::Mesh, path: &Path| -> Result<()> {
+        write_atomic_pair(
+            path,
+            |w| {
+                if ply {
+                    write_ply(mesh, w)
+                } else {
+                    write_stl(mesh, w)
+                }
+            },
+            &path.with_extension("json"),
+            |w| write_mesh_json(mesh, w, !a.no_timing, a.pretty),
+        )?;
+        Ok(())
+    };
+    write_files(&m, &stl)?;
     info!("wrote {}", stl.display());
     info!("wrote {}", json.display());
     if a.sub_robots {
@@ -964,19 +969,7 @@ fn run_mesh(a: &MeshArgs) -> Result<()> {
                 safe_file_stem(&sub.name),
                 if ply { "ply" } else { "stl" }
             ));
-            let sjson = path.with_extension("json");
-            write_atomic_pair(
-                &path,
-                |w| {
-                    if ply {
-                        write_ply(&sm, w)
-                    } else {
-                        write_stl(&sm, w)
-                    }
-                },
-                &sjson,
-                |w| write_mesh_json(&sm, w, !a.no_timing, a.pretty),
-            )?;
+            write_files(&sm, &path)?;
             info!(
                 "sub-robot {}: volume {:.9} m^3; wrote {}",
                 names.join(","),
