@@ -666,6 +666,7 @@ fn every_subcommand_help_ends_with_examples() {
         "slice",
         "verify",
         "compare",
+        "mesh",
         "robots",
         "completions",
         "man",
