@@ -57,8 +57,20 @@ fn readme_figure_commands_write_exactly_out() {
     for name in names(&committed) {
         let want = std::fs::read(committed.join(&name)).unwrap();
         let got = std::fs::read(d.join("out").join(&name)).unwrap();
+        // The README's first command writes the default slice with its timing, into the same
+        // out/ as these: JSON files are compared without `stats.elapsed_ms`.
+        let same = if name.ends_with(".json") {
+            let untimed = |b: &[u8]| {
+                let mut v: serde_json::Value = serde_json::from_slice(b).unwrap();
+                v["stats"]["elapsed_ms"] = serde_json::Value::Null;
+                v
+            };
+            untimed(&want) == untimed(&got)
+        } else {
+            want == got
+        };
         assert!(
-            want == got,
+            same,
             "out/{name} is not what the README's command writes; regenerate it with the commands of the README's figures section"
         );
     }
