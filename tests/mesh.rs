@@ -340,7 +340,7 @@ fn random_and_degenerate_robots_give_closed_meshes_or_refuse() {
     }
     eprintln!("{meshed} of {total} meshed, {} refused", refused.len());
     assert!(
-        refused.len() * 5 <= total,
+        refused.len() * 20 <= total,
         "{} of {total} refused:\n{}",
         refused.len(),
         refused.join("\n")

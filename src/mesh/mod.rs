@@ -25,14 +25,14 @@
 //! (minors to `|Δ|/‖∇Δ‖ ≤` [`MESH_ON_SURFACE`] × the box diagonal, box faces exactly). A mesh
 //! that cannot be made so is an error ([`MeshError::Inconsistent`]), never a mesh with holes.
 //!
-//! **Not guaranteed**, and counted in [`MeshStats`]: where a face's trace needs more than one
-//! crease (a small patch of a third minor inside a cell), the cell is fanned from a vertex on one
-//! of its minors (`unresolved_cells`), and `max_deviation` reports how far triangle centroids
+//! **Not guaranteed**, and counted in [`MeshStats`]: a face whose trace passes a small patch of
+//! a third minor M gets the two creases K∩M and M∩L; where none is found, the cell is fanned from
+//! a vertex on one of its minors (`unresolved_cells`), and `max_deviation` reports how far triangle centroids
 //! then lie from their surfaces; a corner just beyond its tetrahedron is closed by the polygon
 //! of its crease points (`chamfered_corners`); features thinner than a cell whose nodes all
 //! agree are missed; where the cell rules cannot join a sharp feature consistently the check
 //! fails, the grid is made one cell finer (up to [`MESH_RETRIES`] times), and if every grid
-//! fails the result is the error above (about one random robot in ten). Nearly shared anchors
+//! fails the result is the error above (1 of 68 random and degenerate designs in the tests). Nearly shared anchors
 //! lose the precision the slices keep (the minors are sampled through the same plans, but their
 //! zero sets are found on grid edges, not traced).
 
@@ -458,11 +458,12 @@ struct Crossing {
 /// The trace of the surface on a grid face: from the crossing `a` (where the perimeter walk
 /// leaves the workspace) to the crossing `b` (where it re-enters), through a crease point when
 /// their minors differ.
-#[derive(Debug, Clone, Copy)]
+#[derive(Debug, Clone)]
 struct FaceCurve {
     a: u32,
     b: u32,
-    crease: Option<u32>,
+    /// Crease points from `a` to `b`, each with the minor of the piece that follows it.
+    creases: Vec<(u32, usize)>,
 }
 
 /// One perimeter crossing of a face, in walk order.
@@ -803,29 +804,15 @@ impl Pass<'_> {
             }
             for (x, y) in pairs {
                 let (a, b) = (per[x], per[y]);
-                let crease = if a.minor != b.minor {
-                    let ends = [self.verts[a.vertex as usize], self.verts[b.vertex as usize]];
-                    let on = |m: usize, q: [f64; 3]| {
-                        let (f, g) = self.polys[m].grad(q);
-                        f.abs() <= MESH_ON_SURFACE * norm(g).max(f64::MIN_POSITIVE)
-                    };
-                    if on(b.minor, ends[0]) {
-                        // The crease passes through a crossing: that vertex is the crease point.
-                        self.add_surface(a.vertex, Surface::Minor(b.minor));
-                        Some(a.vertex)
-                    } else if on(a.minor, ends[1]) {
-                        self.add_surface(b.vertex, Surface::Minor(a.minor));
-                        Some(b.vertex)
-                    } else {
-                        self.crease(key, a.minor, b.minor, ends)
-                    }
+                let creases = if a.minor != b.minor {
+                    self.creases_between(key, a, b)
                 } else {
-                    None
+                    Vec::new()
                 };
                 curves.push(FaceCurve {
                     a: a.vertex,
                     b: b.vertex,
-                    crease,
+                    creases,
                 });
             }
         }
@@ -833,9 +820,82 @@ impl Pass<'_> {
         curves
     }
 
-    /// The crease point on face `key` (sorted) between minors K and L, by Newton's method on
-    /// {Δ_K, Δ_L, face plane}; `None` (counted) when it does not converge near the face.
-    fn crease(&mut self, key: [u32; 3], k: usize, l: usize, ends: [[f64; 3]; 2]) -> Option<u32> {
+    /// The crease points on face `key` between crossings `a` and `b` on different minors K and
+    /// L: the point of Δ_K = Δ_L = 0 on the face; or, where the trace passes a small patch of a
+    /// third minor M inside the face, the two points K∩M and M∩L; or the crossing itself when
+    /// the crease runs through it. Empty (counted) when none is found.
+    fn creases_between(&mut self, key: [u32; 3], a: Perimeter, b: Perimeter) -> Vec<(u32, usize)> {
+        let (k, l) = (a.minor, b.minor);
+        let ends = [self.verts[a.vertex as usize], self.verts[b.vertex as usize]];
+        let on = |m: usize, q: [f64; 3]| {
+            let (f, g) = self.polys[m].grad(q);
+            f.abs() <= MESH_ON_SURFACE * norm(g).max(f64::MIN_POSITIVE)
+        };
+        if on(l, ends[0]) {
+            // The crease passes through a crossing: that vertex is the crease point.
+            self.add_surface(a.vertex, Surface::Minor(l));
+            return vec![(a.vertex, l)];
+        }
+        if on(k, ends[1]) {
+            self.add_surface(b.vertex, Surface::Minor(k));
+            return vec![(b.vertex, l)];
+        }
+        if let Some(q) = self.crease_point(key, k, l, ends) {
+            return vec![(self.add_crease(key, k, l, q), l)];
+        }
+        // A third minor between them: the shortest path a → K∩M → M∩L → b.
+        let mut best: Option<(f64, usize, [f64; 3], [f64; 3])> = None;
+        for m in 0..self.polys.len() {
+            if m == k || m == l || self.zero[m] {
+                continue;
+            }
+            let Some(c1) = self.crease_point(key, k, m, ends) else {
+                continue;
+            };
+            let Some(c2) = self.crease_point(key, m, l, ends) else {
+                continue;
+            };
+            let len = norm(sub(c1, ends[0])) + norm(sub(c2, c1)) + norm(sub(ends[1], c2));
+            if best.is_none_or(|b| len < b.0) {
+                best = Some((len, m, c1, c2));
+            }
+        }
+        match best {
+            Some((_, m, c1, c2)) => {
+                let v1 = self.add_crease(key, k, m, c1);
+                let v2 = self.add_crease(key, m, l, c2);
+                vec![(v1, m), (v2, l)]
+            }
+            None => {
+                self.stats.unresolved_cells += 1;
+                self.unresolved = true;
+                Vec::new()
+            }
+        }
+    }
+
+    /// A crease vertex of minors K and L at `q` on face `key`.
+    fn add_crease(&mut self, key: [u32; 3], k: usize, l: usize, q: [f64; 3]) -> u32 {
+        let mut on = vec![Surface::Minor(k), Surface::Minor(l)];
+        let faces: Vec<Vec<BoxFace>> = key.iter().map(|&i| self.node_faces(i)).collect();
+        for f in &faces[0] {
+            if faces[1].contains(f) && faces[2].contains(f) {
+                on.push(Surface::Box(*f));
+            }
+        }
+        self.stats.creases += 1;
+        self.add_vertex(q, on, [0.0; 3])
+    }
+
+    /// The point of Δ_K = Δ_L = 0 on face `key` (sorted), by Newton's method on {Δ_K, Δ_L,
+    /// face plane} from several points between `ends`, nearest their middle.
+    fn crease_point(
+        &self,
+        key: [u32; 3],
+        k: usize,
+        l: usize,
+        ends: [[f64; 3]; 2],
+    ) -> Option<[f64; 3]> {
         let p = key.map(|i| self.node_pos(i));
         let normal = cross(sub(p[1], p[0]), sub(p[2], p[0]));
         let nn = norm(normal);
@@ -870,24 +930,10 @@ impl Pass<'_> {
         // Two curves on a face can meet twice: start from several points between the two
         // crossings and keep the crease nearest their middle.
         let mid = lerp(ends[0], ends[1], 0.5);
-        let c = [0.5, 0.25, 0.75, 0.0, 1.0]
+        [0.5, 0.25, 0.75, 0.0, 1.0]
             .iter()
             .filter_map(|&t| newton(lerp(ends[0], ends[1], t)))
-            .min_by(|x, y| norm(sub(*x, mid)).total_cmp(&norm(sub(*y, mid))));
-        let Some(q) = c else {
-            self.stats.unresolved_cells += 1;
-            self.unresolved = true;
-            return None;
-        };
-        let mut on = vec![Surface::Minor(k), Surface::Minor(l)];
-        let faces: Vec<Vec<BoxFace>> = key.iter().map(|&i| self.node_faces(i)).collect();
-        for f in &faces[0] {
-            if faces[1].contains(f) && faces[2].contains(f) {
-                on.push(Surface::Box(*f));
-            }
-        }
-        self.stats.creases += 1;
-        Some(self.add_vertex(q, on, [0.0; 3]))
+            .min_by(|x, y| norm(sub(*x, mid)).total_cmp(&norm(sub(*y, mid))))
     }
 
     /// Processes one tetrahedron: its faces on the box, and the surface inside it.
@@ -909,7 +955,7 @@ impl Pass<'_> {
         // counter-clockwise seen from outside the tetrahedron, a curve runs from the crossing
         // where the walk enters the workspace to the one where it leaves (the curves are stored
         // from exit to entry of the walk in the face's sorted node order).
-        let mut next: HashMap<u32, (u32, Option<u32>)> = HashMap::new();
+        let mut next: HashMap<u32, (u32, Vec<(u32, usize)>)> = HashMap::new();
         let mut consistent = true;
         let mut crossed = Vec::new();
         for (skip, f) in faces.iter().enumerate() {
@@ -925,8 +971,22 @@ impl Pass<'_> {
             let opp = self.node_pos(t[skip]);
             let out_of_t = dot(n, sub(p[0], opp)) > 0.0;
             for c in curves {
-                let (from, to) = if out_of_t { (c.b, c.a) } else { (c.a, c.b) };
-                if next.insert(from, (to, c.crease)).is_some() {
+                let (from, to, creases) = if out_of_t {
+                    // Backwards: each crease is followed by the piece before it going forwards.
+                    let mut labels: Vec<usize> = vec![self.vertex_minor(c.a)];
+                    labels.extend(c.creases.iter().map(|x| x.1));
+                    let rev: Vec<(u32, usize)> = c
+                        .creases
+                        .iter()
+                        .enumerate()
+                        .rev()
+                        .map(|(i, x)| (x.0, labels[i]))
+                        .collect();
+                    (c.b, c.a, rev)
+                } else {
+                    (c.a, c.b, c.creases.clone())
+                };
+                if next.insert(from, (to, creases)).is_some() {
                     consistent = false;
                 }
             }
@@ -948,16 +1008,20 @@ impl Pass<'_> {
                 continue;
             }
             let mut pts: Vec<(u32, Option<usize>)> = Vec::new();
+            // Per entry of `pts`: for a crease point, the minor of the piece after it.
+            let mut after: Vec<Option<usize>> = Vec::new();
             let mut cur = start;
             let mut closed_loop = false;
             for _ in 0..=next.len() {
                 used.insert(cur);
                 pts.push((cur, Some(self.vertex_minor(cur))));
-                let Some(&(to, crease)) = next.get(&cur) else {
+                after.push(None);
+                let Some((to, creases)) = next.get(&cur).cloned() else {
                     break;
                 };
-                if let Some(c) = crease {
+                for (c, l) in creases {
                     pts.push((c, None));
+                    after.push(Some(l));
                 }
                 if to == start {
                     closed_loop = true;
@@ -976,7 +1040,7 @@ impl Pass<'_> {
                 self.unresolved = true;
                 continue;
             }
-            self.triangulate(&pts, t);
+            self.triangulate(&pts, &after, t);
         }
         crossed
     }
@@ -1001,7 +1065,7 @@ impl Pass<'_> {
 
     /// Triangulates a surface polygon (edge crossings with their minors, crease points
     /// between), cutting it along its creases.
-    fn triangulate(&mut self, pts: &[(u32, Option<usize>)], t: [u32; 4]) {
+    fn triangulate(&mut self, pts: &[(u32, Option<usize>)], after: &[Option<usize>], t: [u32; 4]) {
         let fan = |this: &mut Self, poly: &[u32], label: PatchLabel| {
             for j in 1..poly.len().saturating_sub(1) {
                 this.push_triangle([poly[0], poly[j], poly[j + 1]], label);
@@ -1016,6 +1080,7 @@ impl Pass<'_> {
             let (i0, i1) = (creases[w], creases[(w + 1) % creases.len()]);
             let mut seg = vec![pts[i0].0];
             let mut label = None;
+            let hint = after[i0];
             let mut j = (i0 + 1) % pts.len();
             while j != i1 {
                 let k = pts[j].1.unwrap_or(usize::MAX);
@@ -1027,7 +1092,10 @@ impl Pass<'_> {
                 j = (j + 1) % pts.len();
             }
             seg.push(pts[i1].0);
-            match label {
+            if label.is_some() && hint.is_some() && label != hint {
+                uniform = false;
+            }
+            match label.or(hint) {
                 Some(l) => runs.push((seg, l)),
                 None => uniform = false,
             }
@@ -1172,9 +1240,9 @@ impl Pass<'_> {
         } else {
             // From each entry, walk the perimeter to the next exit, then follow the face curve
             // from that exit to its entry, until back at the start.
-            let mut partner: HashMap<u32, (u32, Option<u32>)> = HashMap::new();
+            let mut partner: HashMap<u32, (u32, Vec<(u32, usize)>)> = HashMap::new();
             for c in &curves {
-                partner.insert(c.a, (c.b, c.crease));
+                partner.insert(c.a, (c.b, c.creases.clone()));
             }
             let pos = |v: u32| {
                 items
@@ -1205,12 +1273,10 @@ impl Pass<'_> {
                         }
                     };
                     poly.push(exit);
-                    let Some(&(next, crease)) = partner.get(&exit) else {
+                    let Some((next, creases)) = partner.get(&exit).cloned() else {
                         break;
                     };
-                    if let Some(c) = crease {
-                        poly.push(c);
-                    }
+                    poly.extend(creases.iter().map(|c| c.0));
                     if next == e {
                         break;
                     }
