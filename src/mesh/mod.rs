@@ -87,7 +87,7 @@ const NEWTON_ITERS: usize = 40;
 const INSIDE_SLACK: f64 = 0.5;
 /// Barycentric slack for a corner: where three patches meet just beyond the tetrahedron whose
 /// creases reach them, the corner is still used (by this tetrahedron only), keeping it sharp.
-const CORNER_SLACK: f64 = 1.0;
+const CORNER_SLACK: f64 = 2.0;
 /// An effective anchor this close (fraction of the hull's size) to a default box face lies on it.
 const ANCHOR_ON_FACE: f64 = 1e-9;
 /// Grids tried, one cell finer per axis each time, when a mesh fails its check.
@@ -1107,7 +1107,9 @@ impl Pass<'_> {
             fan(self, &ids, PatchLabel::Minor(labels[0]));
             return;
         }
-        if !uniform || runs.len() < 2 || runs.iter().any(|r| r.0.len() < 3) {
+        // A run of just two crease points is a sliver of a third minor between two creases:
+        // it takes area only from a corner or the crease polygon below.
+        if !uniform || runs.len() < 2 {
             // A crease the face rules could not place: the polygon is fanned from a new vertex
             // on one of its minors (a vertex of this tetrahedron alone, so no fan edge can
             // coincide with a neighbour's), and counted.
@@ -1156,7 +1158,11 @@ impl Pass<'_> {
             }
             let tet = t.map(|n| self.node_pos(n));
             let ks = [runs[0].1, runs[1].1, runs[2].1];
-            if let Some(q) = corner(self.polys, ks, start, tet) {
+            // From the creases' centroid, then from each crease point.
+            let found = std::iter::once(start)
+                .chain(creases.iter().map(|&i| self.verts[pts[i].0 as usize]))
+                .find_map(|q0| corner(self.polys, ks, q0, tet));
+            if let Some(q) = found {
                 let on = ks.iter().map(|&k| Surface::Minor(k)).collect();
                 let c = self.add_vertex(q, on, [0.0; 3]);
                 self.stats.corners += 1;
