@@ -428,3 +428,67 @@ fn sub_robot_meshes_are_inside_the_union() {
         assert!(v > 0.0 && v <= union * (1.0 + 1e-3), "{s}: {v} vs {union}");
     }
 }
+
+/// The mesh cut by a horizontal plane against the exact slice there: the Hausdorff distance
+/// between the cut's segments and the slice's boundary (each side's points to the other's
+/// polylines), at five heights, within 2× the tolerance plus the mesh's reported largest
+/// deviation (its chamfered corners).
+#[test]
+fn kntu8_mesh_cuts_match_the_slices() {
+    let r = builtin("kntu8").unwrap();
+    let m = mesh(&r, &MeshSpec::default());
+    let limit = 2.0 * m.tolerance + m.stats.max_deviation;
+    let seg_dist = |p: [f64; 2], a: [f64; 2], b: [f64; 2]| {
+        let d = [b[0] - a[0], b[1] - a[1]];
+        let l2 = d[0] * d[0] + d[1] * d[1];
+        let t = if l2 > 0.0 {
+            (((p[0] - a[0]) * d[0] + (p[1] - a[1]) * d[1]) / l2).clamp(0.0, 1.0)
+        } else {
+            0.0
+        };
+        ((a[0] + t * d[0] - p[0]).powi(2) + (a[1] + t * d[1] - p[1]).powi(2)).sqrt()
+    };
+    for z in [-0.31, -0.17, 0.02, 0.23, 0.38] {
+        // The cut: one segment per triangle crossing the plane.
+        let mut cut: Vec<([f64; 2], [f64; 2])> = Vec::new();
+        for t in &m.triangles {
+            let v = t.map(|i| m.vertices[i as usize]);
+            let mut pts = Vec::new();
+            for (a, b) in [(v[0], v[1]), (v[1], v[2]), (v[2], v[0])] {
+                if (a[2] - z) * (b[2] - z) < 0.0 {
+                    let s = (z - a[2]) / (b[2] - a[2]);
+                    pts.push([a[0] + s * (b[0] - a[0]), a[1] + s * (b[1] - a[1])]);
+                }
+            }
+            if pts.len() == 2 {
+                cut.push((pts[0], pts[1]));
+            }
+        }
+        assert!(!cut.is_empty(), "z = {z}");
+        let s = compute_slice(&r, &SliceSpec::z(z)).unwrap();
+        let mut worst = 0.0f64;
+        for (a, b) in &cut {
+            for p in [*a, *b] {
+                worst = worst.max(s.boundary_distance(p));
+            }
+        }
+        for reg in &s.workspace.regions {
+            for lp in std::iter::once(&reg.outer).chain(&reg.holes) {
+                for arc in lp {
+                    for p in &arc.points {
+                        let d = cut
+                            .iter()
+                            .map(|(a, b)| seg_dist(*p, *a, *b))
+                            .fold(f64::INFINITY, f64::min);
+                        worst = worst.max(d);
+                    }
+                }
+            }
+        }
+        eprintln!("z = {z}: Hausdorff {worst:e} m (limit {limit:e} m)");
+        assert!(
+            worst <= limit,
+            "z = {z}: Hausdorff {worst:e} m > {limit:e} m"
+        );
+    }
+}

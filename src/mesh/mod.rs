@@ -80,11 +80,12 @@ const ALIAS_SINE: f64 = 1e-6;
 const EDGE_ROOT_MERGE: f64 = 1e-12;
 /// Newton iterations for crease and corner points.
 const NEWTON_ITERS: usize = 40;
-/// Barycentric slack with which a crease (corner) point still counts as belonging to its face
-/// (tetrahedron). Where a crease passes close to a grid edge, the sharp corner of the region can
-/// poke across that edge between two outside nodes; the crease point then lies just outside
-/// the face, and is kept (shared by both tetrahedra of the face) so that the crease stays sharp.
-const INSIDE_SLACK: f64 = 0.5;
+/// Barycentric slack with which a crease point still counts as belonging to its face. Where a
+/// crease passes close to a grid edge, the sharp corner of the region can poke across that edge
+/// between two outside nodes; the crease point then lies just outside the face, and is kept
+/// (shared by both tetrahedra of the face) so that the crease stays sharp. Larger slacks accept
+/// crease points of other parts of the curves and make spikes (a centimetre on kntu8 at 0.25).
+const INSIDE_SLACK: f64 = 0.1;
 /// Barycentric slack for a corner: where three patches meet just beyond the tetrahedron whose
 /// creases reach them, the corner is still used (by this tetrahedron only), keeping it sharp.
 const CORNER_SLACK: f64 = 2.0;
