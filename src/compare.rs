@@ -16,6 +16,7 @@
 //! nothing, intersections, sub-robots.
 
 use crate::io::SliceFile;
+use crate::poly::seg_point_distance;
 use crate::slice::arrangement::{ArcLabel, Regions};
 use serde::Serialize;
 
@@ -153,17 +154,6 @@ fn segments(w: &Regions) -> Vec<[[f64; 2]; 2]> {
     out
 }
 
-fn point_segment(p: [f64; 2], s: &[[f64; 2]; 2]) -> f64 {
-    let d = [s[1][0] - s[0][0], s[1][1] - s[0][1]];
-    let l2 = d[0] * d[0] + d[1] * d[1];
-    let t = if l2 > 0.0 {
-        (((p[0] - s[0][0]) * d[0] + (p[1] - s[0][1]) * d[1]) / l2).clamp(0.0, 1.0)
-    } else {
-        0.0
-    };
-    (s[0][0] + t * d[0] - p[0]).hypot(s[0][1] + t * d[1] - p[1])
-}
-
 /// Segments bucketed in a uniform grid for nearest-segment queries.
 struct SegmentGrid<'a> {
     segs: &'a [[[f64; 2]; 2]],
@@ -222,7 +212,8 @@ impl<'a> SegmentGrid<'a> {
                         continue;
                     }
                     for &i in &self.cells[y * self.n[0] + x] {
-                        best = best.min(point_segment(p, &self.segs[i as usize]));
+                        let s = &self.segs[i as usize];
+                        best = best.min(seg_point_distance(s[0], s[1], p));
                     }
                 }
             }

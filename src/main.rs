@@ -139,14 +139,10 @@ struct RobotArg {
     cable_set: Option<String>,
 }
 
+/// The orientation options every command that takes a pose or a plane shares.
 #[derive(Args)]
-struct PoseArgs {
-    #[command(flatten)]
-    robot: RobotArg,
-    /// Position of the platform frame origin, metres: x,y,z (planar kinds: x,y).
-    #[arg(long, allow_hyphen_values = true, value_name = "X,Y[,Z]")]
-    at: String,
-    /// Orientation in degrees: a,b,g with R = Rz(g)·Ry(b)·Rx(a) (planar: phi).
+struct OrientationArg {
+    /// Orientation in degrees: a,b,g with R = Rz(g)·Ry(b)·Rx(a) (planar: phi). Default 0.
     #[arg(long, allow_hyphen_values = true, value_name = "A,B,G|PHI")]
     orientation: Option<String>,
     /// Orientation as a CASPR model's joint coordinates, radians: SPATIAL_EULER_XYZ alpha,beta,gamma
@@ -158,6 +154,17 @@ struct PoseArgs {
         conflicts_with = "orientation"
     )]
     caspr_orientation: Option<String>,
+}
+
+#[derive(Args)]
+struct PoseArgs {
+    #[command(flatten)]
+    robot: RobotArg,
+    /// Position of the platform frame origin, metres: x,y,z (planar kinds: x,y).
+    #[arg(long, allow_hyphen_values = true, value_name = "X,Y[,Z]")]
+    at: String,
+    #[command(flatten)]
+    orientation: OrientationArg,
     /// External wrench to balance: fx,fy,fz,mx,my,mz (planar: fx,fy,mz; point kinds: forces).
     #[arg(long, allow_hyphen_values = true, value_name = "W,...")]
     wrench: Option<String>,
@@ -182,18 +189,8 @@ struct SliceCommon {
     /// Slice at this z (spatial kinds).
     #[arg(long, allow_hyphen_values = true, conflicts_with_all = ["x", "y"])]
     z: Option<f64>,
-    /// Orientation in degrees: a,b,g with R = Rz(g)·Ry(b)·Rx(a) (planar: phi). Default 0.
-    #[arg(long, allow_hyphen_values = true, value_name = "A,B,G|PHI")]
-    orientation: Option<String>,
-    /// Orientation as a CASPR model's joint coordinates, radians: SPATIAL_EULER_XYZ alpha,beta,gamma
-    /// with R = Rx(alpha)·Ry(beta)·Rz(gamma) (planar: theta); converted to --orientation.
-    #[arg(
-        long,
-        allow_hyphen_values = true,
-        value_name = "ALPHA,BETA,GAMMA|THETA",
-        conflicts_with = "orientation"
-    )]
-    caspr_orientation: Option<String>,
+    #[command(flatten)]
+    orientation: OrientationArg,
     /// Box in the two free axes: min0,max0,min1,max1 (default: the robot's bounds).
     #[arg(long, allow_hyphen_values = true, value_name = "MIN0,MAX0,MIN1,MAX1")]
     bounds: Option<String>,
@@ -269,17 +266,8 @@ struct VerifyArgs {
 struct MeshArgs {
     #[command(flatten)]
     robot: RobotArg,
-    /// Orientation in degrees: a,b,g with R = Rz(g)·Ry(b)·Rx(a). Default 0.
-    #[arg(long, allow_hyphen_values = true, value_name = "A,B,G")]
-    orientation: Option<String>,
-    /// Orientation as a CASPR model's SPATIAL_EULER_XYZ coordinates, radians.
-    #[arg(
-        long,
-        allow_hyphen_values = true,
-        value_name = "ALPHA,BETA,GAMMA",
-        conflicts_with = "orientation"
-    )]
-    caspr_orientation: Option<String>,
+    #[command(flatten)]
+    orientation: OrientationArg,
     /// The box: x0,x1,y0,y1,z0,z1 (default: the robot's bounds cut to the effective anchors'
     /// bounding box, which holds the whole workspace).
     #[arg(long, allow_hyphen_values = true, value_name = "X0,X1,Y0,Y1,Z0,Z1")]
@@ -387,7 +375,8 @@ fn parse_list(what: &str, s: &str, counts: &[usize]) -> Result<Vec<f64>> {
 }
 
 /// The orientation `[a, b, g]` in degrees from `--orientation` or `--caspr-orientation`.
-fn orientation(robot: &Robot, ours: Option<&str>, caspr: Option<&str>) -> Result<[f64; 3]> {
+fn orientation(robot: &Robot, arg: &OrientationArg) -> Result<[f64; 3]> {
+    let (ours, caspr) = (arg.orientation.as_deref(), arg.caspr_orientation.as_deref());
     if let Some(c) = caspr {
         return match robot.kind {
             RobotKind::Spatial => {
@@ -453,11 +442,7 @@ fn spec(robot: &Robot, c: &SliceCommon, faces: bool) -> Result<SliceSpec> {
     };
     Ok(SliceSpec {
         fixed,
-        orientation_deg: orientation(
-            robot,
-            c.orientation.as_deref(),
-            c.caspr_orientation.as_deref(),
-        )?,
+        orientation_deg: orientation(robot, &c.orientation)?,
         bounds,
         tolerance: c.tolerance,
         faces,
@@ -530,16 +515,12 @@ fn default_stem(robot: &Robot, sp: &SliceSpec, count: bool, method: Option<Strin
         (None, RobotKind::Planar) => stem.push_str(&format!("-phi{}", num(o[2]))),
         (None, _) => {}
     }
-    if robot.kind == RobotKind::Spatial && o != [0.0; 3] {
-        stem.push_str(&format!("-rot{}_{}_{}", num(o[0]), num(o[1]), num(o[2])));
-    }
-    if let Some(b) = sp.bounds {
-        let b: Vec<String> = b.iter().map(|&v| num(v)).collect();
-        stem.push_str(&format!("-box{}", b.join("_")));
-    }
-    if let Some(t) = sp.tolerance {
-        stem.push_str(&format!("-tol{t:e}"));
-    }
+    stem.push_str(&request_suffix(
+        robot.kind,
+        o,
+        sp.bounds.as_ref().map(|b| &b[..]),
+        sp.tolerance,
+    ));
     if count {
         stem.push_str("-count");
     }
@@ -548,6 +529,28 @@ fn default_stem(robot: &Robot, sp: &SliceSpec, count: bool, method: Option<Strin
         stem.push_str(&m);
     }
     safe_file_stem(&stem)
+}
+
+/// The part of a default file name for what was given beyond the defaults: an orientation
+/// (`-rot…`, spatial robots), a box (`-box…`) and a tolerance (`-tol…`).
+fn request_suffix(
+    kind: RobotKind,
+    o: [f64; 3],
+    bounds: Option<&[f64]>,
+    tolerance: Option<f64>,
+) -> String {
+    let mut s = String::new();
+    if kind == RobotKind::Spatial && o != [0.0; 3] {
+        s.push_str(&format!("-rot{}_{}_{}", num(o[0]), num(o[1]), num(o[2])));
+    }
+    if let Some(b) = bounds {
+        let b: Vec<String> = b.iter().map(|&v| num(v)).collect();
+        s.push_str(&format!("-box{}", b.join("_")));
+    }
+    if let Some(t) = tolerance {
+        s.push_str(&format!("-tol{t:e}"));
+    }
+    s
 }
 
 /// The SVG and JSON paths: `-o FILE.svg` (or `.json`, or a name without extension), `-o DIR/`
@@ -702,6 +705,30 @@ fn report_verify(rep: &VerifyReport, seed: u64, dim: usize) -> bool {
     ok
 }
 
+/// The robot of a stored slice or mesh: `--robot` if given, else the one the file names; its
+/// kind must be the file's.
+fn file_robot(
+    arg: &RobotArg,
+    named: &str,
+    kind: RobotKind,
+    path: &str,
+    what: &str,
+) -> Result<Robot> {
+    let arg = RobotArg {
+        robot: arg.robot.clone().or_else(|| Some(named.to_string())),
+        bodies: arg.bodies.clone(),
+        cable_set: arg.cable_set.clone(),
+    };
+    let robot = load(&arg)?;
+    if robot.kind != kind {
+        bail!(Usage(format!(
+            "{path}: the {what} is of a {kind} robot, but robot `{}` is {}",
+            robot.name, robot.kind
+        )));
+    }
+    Ok(robot)
+}
+
 fn run_verify(a: &VerifyArgs) -> Result<bool> {
     if !(1..=MAX_SAMPLES).contains(&a.samples) {
         bail!(Usage(format!(
@@ -711,23 +738,7 @@ fn run_verify(a: &VerifyArgs) -> Result<bool> {
     }
     if let Some(path) = &a.mesh {
         let file = MeshFile::read(path)?;
-        let arg = RobotArg {
-            robot: a
-                .common
-                .robot
-                .robot
-                .clone()
-                .or_else(|| Some(file.robot.clone())),
-            bodies: a.common.robot.bodies.clone(),
-            cable_set: a.common.robot.cable_set.clone(),
-        };
-        let robot = load(&arg)?;
-        if robot.kind != file.kind {
-            bail!(Usage(format!(
-                "{}: the mesh is of a {} robot, but robot `{}` is {}",
-                file.path, file.kind, robot.name, robot.kind
-            )));
-        }
+        let robot = file_robot(&a.common.robot, &file.robot, file.kind, &file.path, "mesh")?;
         info!(
             "{}: {} mesh, {} triangles, tolerance {:.3e} m, volume {:.9} m^3",
             file.path,
@@ -741,19 +752,7 @@ fn run_verify(a: &VerifyArgs) -> Result<bool> {
     }
     if let Some(path) = &a.slice {
         let file = SliceFile::read(path)?;
-        let mut arg = RobotArg {
-            robot: a.common.robot.robot.clone(),
-            bodies: a.common.robot.bodies.clone(),
-            cable_set: a.common.robot.cable_set.clone(),
-        };
-        arg.robot.get_or_insert_with(|| file.robot.clone());
-        let robot = load(&arg)?;
-        if robot.kind != file.kind {
-            bail!(Usage(format!(
-                "{}: the slice is of a {} robot, but robot `{}` is {}",
-                file.path, file.kind, robot.name, robot.kind
-            )));
-        }
+        let robot = file_robot(&a.common.robot, &file.robot, file.kind, &file.path, "slice")?;
         info!(
             "{}: {} ({}{}), tolerance {:.3e} m, workspace area {:.9} m^2",
             file.path,
@@ -852,11 +851,7 @@ fn run_mesh(a: &MeshArgs) -> Result<()> {
         // Let the library say it, with its error class.
         compute_mesh(&robot, &MeshSpec::default())?;
     }
-    let orientation_deg = orientation(
-        &robot,
-        a.orientation.as_deref(),
-        a.caspr_orientation.as_deref(),
-    )?;
+    let orientation_deg = orientation(&robot, &a.orientation)?;
     let bounds = match &a.bounds {
         Some(b) => {
             let v = parse_list("bounds", b, &[6])?;
@@ -870,19 +865,16 @@ fn run_mesh(a: &MeshArgs) -> Result<()> {
         tolerance: a.tolerance,
     };
     let m = compute_mesh(&robot, &spec)?;
-    let mut stem = safe_file_stem(&robot.name);
-    if robot.kind == RobotKind::Spatial && orientation_deg != [0.0; 3] {
-        let o = orientation_deg;
-        stem.push_str(&format!("-rot{}_{}_{}", num(o[0]), num(o[1]), num(o[2])));
-    }
-    if let Some(b) = bounds {
-        let b: Vec<String> = b.iter().map(|&v| num(v)).collect();
-        stem.push_str(&format!("-box{}", b.join("_")));
-    }
-    if let Some(t) = a.tolerance {
-        stem.push_str(&format!("-tol{t:e}"));
-    }
-    let stem = safe_file_stem(&stem);
+    let stem = safe_file_stem(&format!(
+        "{}{}",
+        safe_file_stem(&robot.name),
+        request_suffix(
+            robot.kind,
+            orientation_deg,
+            bounds.as_ref().map(|b| &b[..]),
+            a.tolerance
+        )
+    ));
     let stl = match &a.output {
         Some(p) if p.as_os_str().to_string_lossy().ends_with(['/', '\\']) || p.is_dir() => {
             p.join(format!("{stem}.stl"))
@@ -1015,11 +1007,7 @@ fn run_pose(a: &PoseArgs) -> Result<()> {
     position[..dim].copy_from_slice(&at);
     let pose = Pose {
         position,
-        orientation_deg: orientation(
-            &robot,
-            a.orientation.as_deref(),
-            a.caspr_orientation.as_deref(),
-        )?,
+        orientation_deg: orientation(&robot, &a.orientation)?,
     };
     let n = robot.dof();
     let wrench = match &a.wrench {

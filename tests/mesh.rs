@@ -8,6 +8,15 @@ use cdpr_boundary::{
 };
 use std::process::Command;
 
+/// Runs the real binary in `dir`.
+fn bin(dir: &std::path::Path, args: &[&str]) -> std::process::Output {
+    Command::new(env!("CARGO_BIN_EXE_cdpr-boundary"))
+        .current_dir(dir)
+        .args(args)
+        .output()
+        .unwrap()
+}
+
 fn mesh(robot: &Robot, spec: &MeshSpec) -> Mesh {
     let m = compute_mesh(robot, spec).unwrap();
     check_mesh(&m).unwrap();
@@ -210,11 +219,7 @@ fn mesh_command_writes_stl_and_json() {
     let d = std::env::temp_dir().join(format!("cdpr-mesh-cli-{}", std::process::id()));
     let _ = std::fs::remove_dir_all(&d);
     std::fs::create_dir_all(&d).unwrap();
-    let o = Command::new(env!("CARGO_BIN_EXE_cdpr-boundary"))
-        .current_dir(&d)
-        .args(["mesh", "--robot", "point-tetra", "--no-timing"])
-        .output()
-        .unwrap();
+    let o = bin(&d, &["mesh", "--robot", "point-tetra", "--no-timing"]);
     assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
     let stl = std::fs::read(d.join("out/point-tetra.stl")).unwrap();
     let n = u32::from_le_bytes([stl[80], stl[81], stl[82], stl[83]]) as usize;
@@ -227,24 +232,23 @@ fn mesh_command_writes_stl_and_json() {
     assert!((json["volume"].as_f64().unwrap() - 1.0 / 6.0).abs() < 1e-9);
     assert_eq!(json["components"][0]["euler_characteristic"], 2);
     // Deterministic: the same request gives the same bytes.
-    let o = Command::new(env!("CARGO_BIN_EXE_cdpr-boundary"))
-        .current_dir(&d)
-        .args([
+    let o = bin(
+        &d,
+        &[
             "mesh",
             "--robot",
             "point-tetra",
             "--no-timing",
             "-o",
             "again.stl",
-        ])
-        .output()
-        .unwrap();
+        ],
+    );
     assert!(o.status.success());
     assert_eq!(std::fs::read(d.join("again.stl")).unwrap(), stl);
     // PLY: f64 vertices and a label per face.
-    let o = Command::new(env!("CARGO_BIN_EXE_cdpr-boundary"))
-        .current_dir(&d)
-        .args([
+    let o = bin(
+        &d,
+        &[
             "mesh",
             "--robot",
             "point-tetra",
@@ -252,9 +256,8 @@ fn mesh_command_writes_stl_and_json() {
             "t.ply",
             "-q",
             "--no-preview",
-        ])
-        .output()
-        .unwrap();
+        ],
+    );
     assert!(o.status.success());
     let ply = std::fs::read(d.join("t.ply")).unwrap();
     let end = ply.windows(11).position(|w| w == b"end_header\n").unwrap() + 11;
@@ -271,11 +274,7 @@ fn mesh_command_writes_stl_and_json() {
     assert_eq!(nf, n);
     assert_eq!(ply.len(), end + 24 * nv + 17 * nf, "{header}");
     // A planar robot is bad input, and nothing is written.
-    let o = Command::new(env!("CARGO_BIN_EXE_cdpr-boundary"))
-        .current_dir(&d)
-        .args(["mesh", "--robot", "kntu-planar", "-o", "planar.stl"])
-        .output()
-        .unwrap();
+    let o = bin(&d, &["mesh", "--robot", "kntu-planar", "-o", "planar.stl"]);
     assert_eq!(o.status.code(), Some(2));
     assert!(!d.join("planar.stl").exists());
 }
@@ -328,11 +327,17 @@ fn random_and_degenerate_robots_give_closed_meshes_or_refuse() {
             ),
         }
     };
-    for i in 0..20 {
+    // MESH_CASES scales the run for a long hunt (default 20 random robots, 24 degenerate seeds
+    // of each spatial kind).
+    let random: usize = std::env::var("MESH_CASES")
+        .ok()
+        .and_then(|v| v.parse().ok())
+        .unwrap_or(20);
+    for i in 0..random {
         let r = common::random_spatial(&mut rng, 7 + i % 3);
         run(&r, format!("random{i}"));
     }
-    for seed in 0..24u64 {
+    for seed in 0..(random as u64 * 6 / 5) {
         for kind in [1, 3] {
             let case = common::degenerate::degenerate_case(seed, kind, 0);
             run(&case.robot(), format!("degenerate{seed}-{kind}"));
@@ -355,13 +360,7 @@ fn verify_mesh_against_the_lp() {
     let d = std::env::temp_dir().join(format!("cdpr-mesh-verify-{}", std::process::id()));
     let _ = std::fs::remove_dir_all(&d);
     std::fs::create_dir_all(&d).unwrap();
-    let run = |args: &[&str]| {
-        Command::new(env!("CARGO_BIN_EXE_cdpr-boundary"))
-            .current_dir(&d)
-            .args(args)
-            .output()
-            .unwrap()
-    };
+    let run = |args: &[&str]| bin(&d, args);
     let o = run(&["mesh", "-q", "--no-preview"]);
     assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
     let o = run(&[
@@ -397,18 +396,17 @@ fn sub_robot_meshes_are_inside_the_union() {
     let d = std::env::temp_dir().join(format!("cdpr-mesh-subs-{}", std::process::id()));
     let _ = std::fs::remove_dir_all(&d);
     std::fs::create_dir_all(&d).unwrap();
-    let o = Command::new(env!("CARGO_BIN_EXE_cdpr-boundary"))
-        .current_dir(&d)
-        .args([
+    let o = bin(
+        &d,
+        &[
             "mesh",
             "--sub-robots",
             "--no-preview",
             "-q",
             "--tolerance",
             "1e-3",
-        ])
-        .output()
-        .unwrap();
+        ],
+    );
     assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
     let volume = |name: &str| -> f64 {
         let v: serde_json::Value =

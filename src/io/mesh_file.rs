@@ -5,6 +5,7 @@
 //! vertex (a random point's ray meets none but with probability zero). Not guaranteed: the f32
 //! rounding of STL moves the surface by about 1e-7 of the coordinates.
 
+use crate::poly::{cross, dot, sub};
 use crate::robot::RobotKind;
 use crate::verify::{orientation_triple, Classifier};
 use serde::Deserialize;
@@ -171,8 +172,6 @@ impl MeshFile {
 }
 
 fn point_triangle(p: [f64; 3], t: &[[f64; 3]; 3]) -> f64 {
-    let sub = |a: [f64; 3], b: [f64; 3]| [a[0] - b[0], a[1] - b[1], a[2] - b[2]];
-    let dot = |a: [f64; 3], b: [f64; 3]| a[0] * b[0] + a[1] * b[1] + a[2] * b[2];
     let seg = |a: [f64; 3], b: [f64; 3]| {
         let d = sub(b, a);
         let l2 = dot(d, d);
@@ -185,27 +184,15 @@ fn point_triangle(p: [f64; 3], t: &[[f64; 3]; 3]) -> f64 {
         dot(sub(p, q), sub(p, q)).sqrt()
     };
     let [a, b, c] = *t;
-    let (e0, e1) = (sub(b, a), sub(c, a));
-    let n = [
-        e0[1] * e1[2] - e0[2] * e1[1],
-        e0[2] * e1[0] - e0[0] * e1[2],
-        e0[0] * e1[1] - e0[1] * e1[0],
-    ];
+    let n = cross(sub(b, a), sub(c, a));
     let nn = dot(n, n);
     if nn > 0.0 {
         let h = dot(sub(p, a), n) / nn;
         let q = [p[0] - h * n[0], p[1] - h * n[1], p[2] - h * n[2]];
         // Inside the triangle: the distance to the plane.
-        let inside = [(a, b), (b, c), (c, a)].iter().all(|&(x, y)| {
-            let e = sub(y, x);
-            let w = sub(q, x);
-            let cr = [
-                e[1] * w[2] - e[2] * w[1],
-                e[2] * w[0] - e[0] * w[2],
-                e[0] * w[1] - e[1] * w[0],
-            ];
-            dot(cr, n) >= 0.0
-        });
+        let inside = [(a, b), (b, c), (c, a)]
+            .iter()
+            .all(|&(x, y)| dot(cross(sub(y, x), sub(q, x)), n) >= 0.0);
         if inside {
             return h.abs() * nn.sqrt();
         }

@@ -139,6 +139,27 @@ impl Panel {
     }
 }
 
+/// A figure's bold title, centred at `x`, on the first line.
+fn title(text: impl Into<String>, x: f64) -> Text {
+    Text::new(text.into())
+        .set("x", r2(x))
+        .set("y", 30)
+        .set("text-anchor", "middle")
+        .set("font-family", "sans-serif")
+        .set("font-size", FONT_TITLE)
+        .set("font-weight", "bold")
+}
+
+/// A centred line of panel-sized text (panel titles, subtitles).
+fn caption(text: impl Into<String>, x: f64, y: f64) -> Text {
+    Text::new(text.into())
+        .set("x", r2(x))
+        .set("y", r2(y))
+        .set("text-anchor", "middle")
+        .set("font-family", "sans-serif")
+        .set("font-size", FONT_PANEL)
+}
+
 /// Rounds pixel coordinates to 0.01 px: smaller files, same picture.
 fn r2(x: f64) -> f64 {
     (x * 100.0).round() / 100.0
@@ -406,15 +427,10 @@ pub fn write_slice_svg(s: &SliceResult, mut w: impl Write, opts: SvgOptions) -> 
     let mut doc = canvas(width, height);
     let fixed = plane_label(s.fixed, "the (x, y) plane");
     let orient = orientation_label(&s.orientation_deg, "°", "");
-    doc = doc.add(
-        Text::new(format!("{} — {}{}", s.robot, fixed, orient))
-            .set("x", r2(width / 2.0))
-            .set("y", 30)
-            .set("text-anchor", "middle")
-            .set("font-family", "sans-serif")
-            .set("font-size", FONT_TITLE)
-            .set("font-weight", "bold"),
-    );
+    doc = doc.add(title(
+        format!("{} — {}{}", s.robot, fixed, orient),
+        width / 2.0,
+    ));
     let title_a = if map_a {
         format!("(a) faces by number of sub-robots ({nsub} sub-robots)")
     } else {
@@ -426,14 +442,7 @@ pub fn write_slice_svg(s: &SliceResult, mut w: impl Write, opts: SvgOptions) -> 
         "(b) workspace (union)"
     };
     for (pn, t) in [(&pa, title_a.as_str()), (&pb, title_b)] {
-        doc = doc.add(
-            Text::new(t)
-                .set("x", r2(pn.x0 + pn.width() / 2.0))
-                .set("y", r2(mt - 12.0))
-                .set("text-anchor", "middle")
-                .set("font-family", "sans-serif")
-                .set("font-size", FONT_PANEL),
-        );
+        doc = doc.add(caption(t, pn.x0 + pn.width() / 2.0, mt - 12.0));
     }
     let mut any_box = false;
     // (a)
@@ -623,31 +632,13 @@ pub fn write_sampled_svg(s: &SampledSlice, mut w: impl Write) -> io::Result<()> 
         format!("{} rays, spacing {:.3} mm", s.resolution, s.spacing * 1e3)
     };
     let mut doc = canvas(width, height)
-        .add(
-            Text::new(format!("{} — {}", s.robot, fixed))
-                .set("x", r2(width / 2.0))
-                .set("y", 30)
-                .set("text-anchor", "middle")
-                .set("font-family", "sans-serif")
-                .set("font-size", FONT_TITLE)
-                .set("font-weight", "bold"),
-        )
-        .add(
-            Text::new(orient.trim_start_matches(", "))
-                .set("x", r2(width / 2.0))
-                .set("y", 56)
-                .set("text-anchor", "middle")
-                .set("font-family", "sans-serif")
-                .set("font-size", FONT_PANEL),
-        )
-        .add(
-            Text::new(format!("method {}: {method}", s.method))
-                .set("x", r2(width / 2.0))
-                .set("y", 80)
-                .set("text-anchor", "middle")
-                .set("font-family", "sans-serif")
-                .set("font-size", FONT_PANEL),
-        );
+        .add(title(format!("{} — {}", s.robot, fixed), width / 2.0))
+        .add(caption(orient.trim_start_matches(", "), width / 2.0, 56.0))
+        .add(caption(
+            format!("method {}: {method}", s.method),
+            width / 2.0,
+            80.0,
+        ));
     if s.runs.iter().all(|(_, iv)| iv.is_empty()) {
         doc = doc.add(pn.centre_text("empty"));
     }
@@ -700,20 +691,11 @@ const VIEW_FROM: [f64; 3] = [1.0, -1.3, 0.9];
 /// and volume.
 pub fn write_mesh_svg(mesh: &crate::mesh::Mesh, mut w: impl Write) -> io::Result<()> {
     use crate::mesh::PatchLabel;
-    let norm = |a: [f64; 3]| (a[0] * a[0] + a[1] * a[1] + a[2] * a[2]).sqrt();
+    use crate::poly::{cross, dot, norm, sub};
     let unit = |a: [f64; 3]| {
         let n = norm(a);
         a.map(|x| x / n)
     };
-    let dot = |a: [f64; 3], b: [f64; 3]| a[0] * b[0] + a[1] * b[1] + a[2] * b[2];
-    let cross = |a: [f64; 3], b: [f64; 3]| {
-        [
-            a[1] * b[2] - a[2] * b[1],
-            a[2] * b[0] - a[0] * b[2],
-            a[0] * b[1] - a[1] * b[0],
-        ]
-    };
-    let sub = |a: [f64; 3], b: [f64; 3]| [a[0] - b[0], a[1] - b[1], a[2] - b[2]];
     // Patch colours: by area, largest first.
     let mut patches = mesh.patch_areas();
     patches.sort_by(|a, b| b.1.total_cmp(&a.1));
@@ -753,31 +735,20 @@ pub fn write_mesh_svg(mesh: &crate::mesh::Mesh, mut w: impl Write) -> io::Result
     let mut doc = canvas(width, height);
     let orient = orientation_label(&mesh.orientation_deg, "°", "");
     doc = doc
-        .add(
-            Text::new(format!(
-                "{} — constant-orientation workspace{}",
-                mesh.robot, orient
-            ))
-            .set("x", r2(width / 2.0))
-            .set("y", 30)
-            .set("text-anchor", "middle")
-            .set("font-family", "sans-serif")
-            .set("font-size", FONT_TITLE)
-            .set("font-weight", "bold"),
-        )
-        .add(
-            Text::new(format!(
+        .add(title(
+            format!("{} — constant-orientation workspace{}", mesh.robot, orient),
+            width / 2.0,
+        ))
+        .add(caption(
+            format!(
                 "volume {:.6} m³, surface {:.4} m², {} triangles",
                 mesh.volume(),
                 mesh.area(),
                 mesh.triangles.len()
-            ))
-            .set("x", r2(width / 2.0))
-            .set("y", 56)
-            .set("text-anchor", "middle")
-            .set("font-family", "sans-serif")
-            .set("font-size", FONT_PANEL),
-        );
+            ),
+            width / 2.0,
+            56.0,
+        ));
     let views: [([f64; 3], [f64; 3], &str); 2] = [
         (
             unit(VIEW_FROM),
@@ -810,14 +781,11 @@ pub fn write_mesh_svg(mesh: &crate::mesh::Mesh, mut w: impl Write) -> io::Result
             let (x, y) = proj(p);
             (r2(ox + (x - x0) * k), r2(oy + (y1 - y) * k))
         };
-        doc = doc.add(
-            Text::new(*title)
-                .set("x", r2(ml + vi as f64 * (side + gap) + side / 2.0))
-                .set("y", r2(mt - 14.0))
-                .set("text-anchor", "middle")
-                .set("font-family", "sans-serif")
-                .set("font-size", FONT_PANEL),
-        );
+        doc = doc.add(caption(
+            *title,
+            ml + vi as f64 * (side + gap) + side / 2.0,
+            mt - 14.0,
+        ));
         // The box, behind everything.
         let mut boxg = Group::new()
             .set("stroke", "#bbb")

@@ -38,7 +38,7 @@
 
 use crate::kinematics::{effective_orientation, Frame};
 use crate::minors::{BoxPolys, MinorSet, MinorsError};
-use crate::poly::{real_roots_in, sign_of, Poly3};
+use crate::poly::{cross, dot, lerp, norm, real_roots_in, sign_of, sub, Poly3};
 use crate::robot::{Robot, RobotKind};
 use crate::tolerance::{HULL_MARGIN, IDENTICALLY_ZERO};
 use std::collections::HashMap;
@@ -400,37 +400,6 @@ impl Mesh {
     }
 }
 
-#[inline]
-fn sub(a: [f64; 3], b: [f64; 3]) -> [f64; 3] {
-    [a[0] - b[0], a[1] - b[1], a[2] - b[2]]
-}
-#[inline]
-fn dot(a: [f64; 3], b: [f64; 3]) -> f64 {
-    a[0] * b[0] + a[1] * b[1] + a[2] * b[2]
-}
-#[inline]
-fn cross(a: [f64; 3], b: [f64; 3]) -> [f64; 3] {
-    [
-        a[1] * b[2] - a[2] * b[1],
-        a[2] * b[0] - a[0] * b[2],
-        a[0] * b[1] - a[1] * b[0],
-    ]
-}
-#[inline]
-fn norm(a: [f64; 3]) -> f64 {
-    dot(a, a).sqrt()
-}
-#[inline]
-fn lerp(a: [f64; 3], b: [f64; 3], t: f64) -> [f64; 3] {
-    [0, 1, 2].map(|k| {
-        if a[k] == b[k] {
-            a[k]
-        } else {
-            a[k] + t * (b[k] - a[k])
-        }
-    })
-}
-
 /// Solves the 3×3 system `J x = r` by Cramer's rule; `None` when singular.
 fn solve3(j: [[f64; 3]; 3], r: [f64; 3]) -> Option<[f64; 3]> {
     let det = dot(j[0], cross(j[1], j[2]));
@@ -496,8 +465,6 @@ struct Pass<'a> {
     /// Vertices at nodes within rounding of a minor, by node and minor.
     node_minor: HashMap<(u32, usize), u32>,
     stats: MeshStats,
-    /// Something could not be resolved at this resolution.
-    unresolved: bool,
 }
 
 /// Kuhn split of a cube: the six tetrahedra along the diagonal from corner 0 to corner 7
@@ -828,10 +795,7 @@ impl Pass<'_> {
     fn creases_between(&mut self, key: [u32; 3], a: Perimeter, b: Perimeter) -> Vec<(u32, usize)> {
         let (k, l) = (a.minor, b.minor);
         let ends = [self.verts[a.vertex as usize], self.verts[b.vertex as usize]];
-        let on = |m: usize, q: [f64; 3]| {
-            let (f, g) = self.polys[m].grad(q);
-            f.abs() <= MESH_ON_SURFACE * norm(g).max(f64::MIN_POSITIVE)
-        };
+        let on = |m: usize, q: [f64; 3]| on_minor(self.polys, m, q);
         if on(l, ends[0]) {
             // The crease passes through a crossing: that vertex is the crease point.
             self.add_surface(a.vertex, Surface::Minor(l));
@@ -869,7 +833,6 @@ impl Pass<'_> {
             }
             None => {
                 self.stats.unresolved_cells += 1;
-                self.unresolved = true;
                 Vec::new()
             }
         }
@@ -922,11 +885,8 @@ impl Pass<'_> {
                     q[axis] = p[0][axis];
                 }
             }
-            let on = |m: usize| {
-                let (f, g) = self.polys[m].grad(q);
-                f.abs() <= MESH_ON_SURFACE * norm(g).max(f64::MIN_POSITIVE)
-            };
-            (on(k) && on(l) && inside_triangle(q, p)).then_some(q)
+            (on_minor(self.polys, k, q) && on_minor(self.polys, l, q) && inside_triangle(q, p))
+                .then_some(q)
         };
         // Two curves on a face can meet twice: start from several points between the two
         // crossings and keep the crease nearest their middle.
@@ -997,7 +957,6 @@ impl Pass<'_> {
         }
         if !consistent {
             self.stats.unresolved_cells += 1;
-            self.unresolved = true;
             return crossed;
         }
         self.stats.surface_tetrahedra += 1;
@@ -1038,7 +997,6 @@ impl Pass<'_> {
             }
             if !closed_loop {
                 self.stats.unresolved_cells += 1;
-                self.unresolved = true;
                 continue;
             }
             self.triangulate(&pts, &after, t);
@@ -1115,7 +1073,6 @@ impl Pass<'_> {
             // on one of its minors (a vertex of this tetrahedron alone, so no fan edge can
             // coincide with a neighbour's), and counted.
             self.stats.unresolved_cells += 1;
-            self.unresolved = true;
             let k = labels.first().copied().unwrap_or(0);
             let mut c = [0.0; 3];
             for &v in &ids {
@@ -1308,6 +1265,13 @@ impl Pass<'_> {
     }
 }
 
+/// Whether `q` lies on minor `k`'s zero set to [`MESH_ON_SURFACE`] (normalized first-order
+/// distance).
+fn on_minor(polys: &[Poly3], k: usize, q: [f64; 3]) -> bool {
+    let (f, g) = polys[k].grad(q);
+    f.abs() <= MESH_ON_SURFACE * norm(g).max(f64::MIN_POSITIVE)
+}
+
 /// Whether some sub-robot is closed by these minor signs.
 fn closed(set: &MinorSet, signs: &[i8]) -> bool {
     set.sub_robots
@@ -1357,11 +1321,7 @@ fn corner(polys: &[Poly3], k: [usize; 3], start: [f64; 3], tet: [[f64; 3]; 4]) -
         [e[0][1], e[1][1], e[2][1]],
         [e[0][2], e[1][2], e[2][2]],
     ];
-    let on = |m: usize| {
-        let (f, g) = polys[m].grad(q);
-        f.abs() <= MESH_ON_SURFACE * norm(g).max(f64::MIN_POSITIVE)
-    };
-    if !k.iter().all(|&m| on(m)) {
+    if !k.iter().all(|&m| on_minor(polys, m, q)) {
         return None;
     }
     let b = solve3(j, sub(q, tet[0]))?;
@@ -1582,7 +1542,6 @@ fn run_pass<'a>(
         nodes: HashMap::new(),
         node_minor: HashMap::new(),
         stats: MeshStats::default(),
-        unresolved: false,
     };
     let mut signs = vec![0i8; bp.polys.len()];
     for id in 0..total as u32 {
@@ -1665,9 +1624,9 @@ fn centroid_deviation(pass: &Pass, t: [u32; 3], label: PatchLabel) -> f64 {
     }
 }
 
-/// Newton's method from `q` onto the surfaces `on` (one or two minors and box planes), with
-/// the remaining freedom fixed by planes through `q` perpendicular to `dirs`; `None` if it does
-/// not converge within `reach`.
+/// Newton's method from `q0` onto the surfaces `on` (one minor: along its gradient; two
+/// surfaces: moving perpendicular to `along`; a box face keeps its coordinate); `None` if it
+/// does not converge onto every minor within `reach`.
 fn project_onto(
     polys: &[Poly3],
     on: &[Surface],
@@ -1683,14 +1642,6 @@ fn project_onto(
             Surface::Box(_) => None,
         })
         .collect();
-    let planes: Vec<(usize, f64)> = on
-        .iter()
-        .filter_map(|s| match s {
-            Surface::Box(_) => None,
-            Surface::Minor(_) => None,
-        })
-        .collect();
-    let _ = planes;
     let boxes: Vec<usize> = on
         .iter()
         .filter_map(|s| match s {
@@ -1736,10 +1687,7 @@ fn project_onto(
             break;
         }
     }
-    let on_all = minors.iter().all(|&k| {
-        let (f, g) = polys[k].grad(q);
-        f.abs() <= MESH_ON_SURFACE * norm(g).max(f64::MIN_POSITIVE)
-    });
+    let on_all = minors.iter().all(|&k| on_minor(polys, k, q));
     (on_all && norm(sub(q, q0)) <= reach && q.iter().all(|x| x.is_finite())).then_some(q)
 }
 

@@ -14,6 +14,7 @@ mod newton;
 mod poly2;
 mod poly3;
 mod roots;
+mod vec3;
 
 pub use det::{det_columns, det_in_place};
 pub use newton::{
@@ -22,3 +23,4 @@ pub use newton::{
 pub use poly2::{coefficient_count, norm2, sign_of, Jet, Poly2, MONOMIALS};
 pub use poly3::{chebyshev_nodes, Poly3};
 pub use roots::real_roots_in;
+pub use vec3::{cross, dot, lerp, norm, sub};
