@@ -32,6 +32,24 @@ fn main() {
                     println!("  high vertex {v:?} on {s:?}");
                 }
             }
+            if std::env::var("WORST").is_ok() {
+                let mut dev: Vec<(f64, usize)> = Vec::new();
+                for (i, (t, l)) in m.triangles.iter().zip(&m.labels).enumerate() {
+                    if let cdpr_boundary::PatchLabel::Minor(k) = *l {
+                        let p = t.map(|v| m.vertices[v as usize]);
+                        let c = [0, 1, 2].map(|x| (p[0][x] + p[1][x] + p[2][x]) / 3.0);
+                        dev.push((m.minor_distance(k, c), i));
+                    }
+                }
+                dev.sort_by(|a, b| b.0.total_cmp(&a.0));
+                for &(d, i) in dev.iter().take(12) {
+                    let t = m.triangles[i];
+                    println!("dev {d:.3e} tri {i} on {:?}", m.labels[i]);
+                    for v in t {
+                        println!("    {:?} {:?}", m.vertices[v as usize], m.vertex_surfaces[v as usize]);
+                    }
+                }
+            }
             let mut pa = m.patch_areas();
             pa.sort_by(|a, b| b.1.total_cmp(&a.1));
             println!("patches {:?}", &pa[..pa.len().min(12)]);

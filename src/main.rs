@@ -2,13 +2,14 @@
 
 use anyhow::{bail, Result};
 use cdpr_boundary::{
-    analyze_pose, compare_slices, compute_mesh, compute_slice, grid_slice, needs_faces,
-    orientation_from_caspr_xyz, orientation_label, plane_label, ray_slice, safe_file_stem, verify,
-    write_atomic, write_atomic_pair, write_json, write_mesh_json, write_mesh_svg, write_ply,
-    write_pose_json, write_sampled_json, write_sampled_svg, write_slice_json, write_slice_svg,
-    write_stl, Axis, Classifier, Comparison, ErrorClass, JsonOptions, LoadOptions, MeshFile,
-    MeshSpec, MinorSet, Pose, Robot, RobotKind, SliceFile, SliceResult, SliceSpec, SvgOptions,
-    VerifyReport, BUILTIN_NAMES, DEFAULT_ROBOT, DEFAULT_SAMPLES, MAX_SAMPLES,
+    analyze_pose, compare_slices, compute_mesh, compute_mesh_with_progress, compute_slice,
+    grid_slice, needs_faces, orientation_from_caspr_xyz, orientation_label, plane_label, ray_slice,
+    safe_file_stem, verify, write_atomic, write_atomic_pair, write_json, write_mesh_json,
+    write_mesh_svg, write_ply, write_pose_json, write_sampled_json, write_sampled_svg,
+    write_slice_json, write_slice_svg, write_stl, Axis, Classifier, Comparison, ErrorClass,
+    JsonOptions, LoadOptions, MeshFile, MeshProgress, MeshSpec, MinorSet, Pose, Robot, RobotKind,
+    SliceFile, SliceResult, SliceSpec, SvgOptions, VerifyReport, BUILTIN_NAMES, DEFAULT_ROBOT,
+    DEFAULT_SAMPLES, MAX_SAMPLES,
 };
 use clap::{Args, CommandFactory, Parser, Subcommand};
 use std::path::{Path, PathBuf};
@@ -845,6 +846,70 @@ fn run_compare(a: &CompareArgs) -> Result<bool> {
     Ok(c.matches)
 }
 
+/// A mesh run shows a progress bar only once it has taken this long: most runs end sooner.
+const PROGRESS_DELAY: std::time::Duration = std::time::Duration::from_millis(300);
+
+/// A progress bar on stderr for a mesh run, drawn only when stderr is a terminal, `-q` is not
+/// given, and the run has lasted [`PROGRESS_DELAY`].
+struct MeshBar {
+    start: std::time::Instant,
+    bar: Option<indicatif::ProgressBar>,
+    enabled: bool,
+    what: String,
+}
+
+impl MeshBar {
+    fn new(what: &str) -> MeshBar {
+        use std::io::IsTerminal;
+        MeshBar {
+            start: std::time::Instant::now(),
+            bar: None,
+            enabled: std::io::stderr().is_terminal() && !QUIET.load(Ordering::Relaxed),
+            what: what.to_string(),
+        }
+    }
+
+    fn update(&mut self, p: MeshProgress) {
+        if !self.enabled || self.start.elapsed() < PROGRESS_DELAY {
+            return;
+        }
+        let bar = self.bar.get_or_insert_with(|| {
+            let bar = indicatif::ProgressBar::new(p.total as u64);
+            if let Ok(style) = indicatif::ProgressStyle::with_template(
+                "{prefix} {msg:>7} [{bar:30}] {pos}/{len} {elapsed}",
+            ) {
+                bar.set_style(style.progress_chars("=> "));
+            }
+            bar.set_prefix(self.what.clone());
+            bar
+        });
+        let retry = if p.retry > 0 {
+            format!(" (grid {})", p.retry + 1)
+        } else {
+            String::new()
+        };
+        bar.set_message(format!("{}{retry}", p.stage));
+        bar.set_length(p.total as u64);
+        bar.set_position(p.done as u64);
+    }
+}
+
+impl Drop for MeshBar {
+    fn drop(&mut self) {
+        if let Some(bar) = &self.bar {
+            bar.finish_and_clear();
+        }
+    }
+}
+
+/// Meshes with a progress bar (see [`MeshBar`]).
+fn mesh_with_bar(robot: &Robot, spec: &MeshSpec) -> Result<cdpr_boundary::Mesh> {
+    let mut bar = MeshBar::new(&robot.name);
+    Ok(compute_mesh_with_progress(robot, spec, &mut |p| {
+        bar.update(p)
+    })?)
+}
+
 fn run_mesh(a: &MeshArgs) -> Result<()> {
     let robot = load(&a.robot)?;
     if robot.kind.dim() != 3 {
@@ -864,7 +929,7 @@ fn run_mesh(a: &MeshArgs) -> Result<()> {
         bounds,
         tolerance: a.tolerance,
     };
-    let m = compute_mesh(&robot, &spec)?;
+    let m = mesh_with_bar(&robot, &spec)?;
     let stem = safe_file_stem(&format!(
         "{}{}",
         safe_file_stem(&robot.name),
@@ -951,7 +1016,7 @@ fn run_mesh(a: &MeshArgs) -> Result<()> {
                 ]),
                 tolerance: Some(m.tolerance),
             };
-            let sm = compute_mesh(&sub, &spec)?;
+            let sm = mesh_with_bar(&sub, &spec)?;
             if sm.triangles.is_empty() {
                 info!("sub-robot {}: empty", names.join(","));
                 continue;

@@ -224,6 +224,8 @@ fn mesh_command_writes_stl_and_json() {
     let stl = std::fs::read(d.join("out/point-tetra.stl")).unwrap();
     let n = u32::from_le_bytes([stl[80], stl[81], stl[82], stl[83]]) as usize;
     assert_eq!(stl.len(), 84 + 50 * n, "binary STL layout");
+    let read = stl_io::read_stl(&mut std::io::Cursor::new(&stl)).unwrap();
+    assert_eq!(read.faces.len(), n, "stl_io reads every triangle back");
     let json: serde_json::Value =
         serde_json::from_str(&std::fs::read_to_string(d.join("out/point-tetra.json")).unwrap())
             .unwrap();
@@ -361,8 +363,15 @@ fn verify_mesh_against_the_lp() {
     let _ = std::fs::remove_dir_all(&d);
     std::fs::create_dir_all(&d).unwrap();
     let run = |args: &[&str]| bin(&d, args);
-    let o = run(&["mesh", "-q", "--no-preview"]);
+    // `mesh` with no argument: the STL, its JSON and the preview, the STL read back by stl_io.
+    let o = run(&["mesh"]);
     assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    let json: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(d.join("out/kntu8.json")).unwrap()).unwrap();
+    let stl = stl_io::read_stl(&mut std::fs::File::open(d.join("out/kntu8.stl")).unwrap()).unwrap();
+    assert_eq!(stl.faces.len() as u64, json["triangles"].as_u64().unwrap());
+    let svg = std::fs::read_to_string(d.join("out/kntu8-mesh.svg")).unwrap();
+    assert!(svg.contains("kntu8"), "preview names the robot");
     let o = run(&[
         "verify",
         "--mesh",

@@ -2,44 +2,35 @@
 
 use super::json::write_json;
 use crate::mesh::{Mesh, PatchLabel};
+use crate::poly::{cross, norm, sub};
 use serde::Serialize;
 use std::io::{self, Write};
 
 /// The mesh summary JSON schema identifier.
 pub const MESH_SCHEMA: &str = "cdpr-boundary/mesh/1";
 
-/// Writes the mesh as binary STL: an 80-byte header naming the robot, the triangle count, and
-/// per triangle its unit normal and three vertices as little-endian f32 in metres (STL has no
-/// other precision; the vertices are exact in f64, see [`Mesh`]).
+/// Writes the mesh as binary STL by `stl_io`: an 80-byte zero header, the triangle count, and per
+/// triangle its unit normal and three vertices as little-endian f32 in metres. STL has no other
+/// precision: the f64 vertices (exact, see [`Mesh`]) are rounded to about 1e-7 of the
+/// coordinates, and a triangle below `f32::EPSILON` m² can lose its area (so `stl_io`'s
+/// `IndexedMesh::validate` may reject a fine mesh); the PLY writer keeps f64.
 pub fn write_stl(mesh: &Mesh, mut w: impl Write) -> io::Result<()> {
-    let mut header = [b' '; 80];
-    let title = format!("cdpr-boundary mesh of {} (metres)", mesh.robot);
-    for (h, b) in header.iter_mut().zip(title.bytes()) {
-        *h = b;
-    }
-    w.write_all(&header)?;
-    w.write_all(&(mesh.triangles.len() as u32).to_le_bytes())?;
-    for t in &mesh.triangles {
+    let triangles = mesh.triangles.iter().map(|t| {
         let [a, b, c] = t.map(|i| mesh.vertices[i as usize]);
-        let u = [b[0] - a[0], b[1] - a[1], b[2] - a[2]];
-        let v = [c[0] - a[0], c[1] - a[1], c[2] - a[2]];
-        let n = [
-            u[1] * v[2] - u[2] * v[1],
-            u[2] * v[0] - u[0] * v[2],
-            u[0] * v[1] - u[1] * v[0],
-        ];
-        let len = (n[0] * n[0] + n[1] * n[1] + n[2] * n[2]).sqrt();
+        let n = cross(sub(b, a), sub(c, a));
+        let len = norm(n);
         let n = if len > 0.0 {
             n.map(|x| x / len)
         } else {
             [0.0; 3]
         };
-        for x in n.iter().chain(a.iter()).chain(b.iter()).chain(c.iter()) {
-            w.write_all(&(*x as f32).to_le_bytes())?;
+        let f32s = |p: [f64; 3]| stl_io::Vector::new(p.map(|x| x as f32));
+        stl_io::Triangle {
+            normal: f32s(n),
+            vertices: [f32s(a), f32s(b), f32s(c)],
         }
-        w.write_all(&[0, 0])?;
-    }
-    Ok(())
+    });
+    stl_io::write_stl(&mut w, triangles)
 }
 
 #[derive(Serialize)]

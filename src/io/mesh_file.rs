@@ -77,31 +77,19 @@ impl MeshFile {
         }
         let kind = RobotKind::parse(&s.kind)
             .ok_or_else(|| field("kind", format!("`{}` is not a robot kind", s.kind)))?;
-        if stl.len() < 84 {
-            return Err(field("stl", "shorter than a binary STL header".into()));
-        }
-        let n = u32::from_le_bytes([stl[80], stl[81], stl[82], stl[83]]) as usize;
-        if stl.len() != 84 + 50 * n {
-            return Err(field(
-                "stl",
-                format!(
-                    "{} bytes where {n} triangles take {} (not a binary STL)",
-                    stl.len(),
-                    84 + 50 * n
-                ),
-            ));
-        }
-        let f = |o: usize| f32::from_le_bytes([stl[o], stl[o + 1], stl[o + 2], stl[o + 3]]) as f64;
-        let triangles: Vec<[[f64; 3]; 3]> = (0..n)
-            .map(|t| {
-                let o = 84 + 50 * t + 12;
-                [0, 1, 2].map(|v| [0, 1, 2].map(|k| f(o + 12 * v + 4 * k)))
+        // stl_io reads binary and ASCII STL; a truncated file is an I/O error of the reader.
+        let mut cursor = std::io::Cursor::new(&stl);
+        let triangles: Vec<[[f64; 3]; 3]> = stl_io::create_stl_reader(&mut cursor)
+            .and_then(|reader| {
+                reader
+                    .map(|t| t.map(|t| t.vertices.map(|v| v.0.map(f64::from))))
+                    .collect()
             })
-            .collect();
+            .map_err(|e| field("stl", format!("not a readable STL file ({e})")))?;
         if triangles.iter().flatten().flatten().any(|x| !x.is_finite()) {
             return Err(field("stl", "a vertex is not finite".into()));
         }
-        let cells = ((n as f64).sqrt() as usize).clamp(1, 512);
+        let cells = ((triangles.len() as f64).sqrt() as usize).clamp(1, 512);
         let mut m = MeshFile {
             path: name,
             robot: s.robot,

@@ -78,6 +78,10 @@ const ALIAS_SINE: f64 = 1e-6;
 /// Roots on one edge closer than this (edge parameter) are one breakpoint: roots are accurate to
 /// about 1e-15, and minors sharing a zero set have the same root.
 const EDGE_ROOT_MERGE: f64 = 1e-12;
+/// A vertex whose minor's value is below this fraction of the minor's magnitude is on it whatever
+/// the gradient (at a singular point of the zero set the distance estimate `|Δ|/‖∇Δ‖` fails):
+/// about a thousand roundings of the cubic's evaluation.
+const ON_MINOR_VALUE: f64 = 1e-13;
 /// Newton iterations for crease and corner points.
 const NEWTON_ITERS: usize = 40;
 /// Barycentric slack with which a crease point still counts as belonging to its face. Where a
@@ -179,6 +183,24 @@ impl Default for MeshSpec {
         }
     }
 }
+
+/// How far a mesh run has come, for a progress display: `done` of `total` units of `stage`
+/// (a stage's total can grow while it runs, as cells the surface crosses are found).
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub struct MeshProgress {
+    /// What is being done: `"nodes"`, `"cells"`, `"refine"` or `"check"`.
+    pub stage: &'static str,
+    /// Units done.
+    pub done: usize,
+    /// Units known so far.
+    pub total: usize,
+    /// The grid being tried (0 for the first; see [`MESH_RETRIES`]).
+    pub retry: usize,
+}
+
+/// Nodes or cells between two progress reports: rare enough to cost nothing, frequent enough for
+/// a display to move every few milliseconds.
+const PROGRESS_EVERY: usize = 4096;
 
 /// A face of the box.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Hash, PartialOrd, Ord)]
@@ -1380,6 +1402,16 @@ fn default_bounds(robot: &Robot, frame: &Frame) -> [[f64; 2]; 3] {
 /// assert!((mesh.volume() - 1.0).abs() < 1e-9);
 /// ```
 pub fn compute_mesh(robot: &Robot, spec: &MeshSpec) -> Result<Mesh, MeshError> {
+    compute_mesh_with_progress(robot, spec, &mut |_| {})
+}
+
+/// [`compute_mesh`], reporting how far it has come to `progress` (called from this thread, every
+/// [`PROGRESS_EVERY`] nodes or cells and at every stage).
+pub fn compute_mesh_with_progress(
+    robot: &Robot,
+    spec: &MeshSpec,
+    progress: &mut dyn FnMut(MeshProgress),
+) -> Result<Mesh, MeshError> {
     let t0 = Instant::now();
     if robot.kind.dim() != 3 {
         return Err(MeshError::NotSpatial {
@@ -1460,9 +1492,18 @@ pub fn compute_mesh(robot: &Robot, spec: &MeshSpec) -> Result<Mesh, MeshError> {
     let mut last_error = None;
     for retry in 0..=MESH_RETRIES {
         let cells = cells0.map(|c| (c + retry).min(MAX_CELLS_PER_AXIS));
-        let mut pass = run_pass(&bp, &zero, &set, &bounds, cells);
+        let mut report = |stage, done, total| {
+            progress(MeshProgress {
+                stage,
+                done,
+                total,
+                retry,
+            })
+        };
+        let mut pass = run_pass(&bp, &zero, &set, &bounds, cells, &mut report);
         pass.stats.cells = cells;
-        bisect(&mut pass, tol / bp.scale);
+        bisect(&mut pass, tol / bp.scale, &mut report);
+        report("check", 0, 1);
         pass.stats.max_deviation = max_deviation(&pass, &bp);
         pass.stats.retries = retry;
         let mut stats = pass.stats;
@@ -1509,6 +1550,7 @@ fn run_pass<'a>(
     set: &'a MinorSet,
     bounds: &[[f64; 2]; 3],
     cells: [usize; 3],
+    report: &mut dyn FnMut(&'static str, usize, usize),
 ) -> Pass<'a> {
     let axes = [0, 1, 2].map(|k| {
         let (lo, hi) = (
@@ -1545,6 +1587,9 @@ fn run_pass<'a>(
     };
     let mut signs = vec![0i8; bp.polys.len()];
     for id in 0..total as u32 {
+        if id as usize % PROGRESS_EVERY == 0 {
+            report("nodes", id as usize, total);
+        }
         let inward = pass.inward(&[id]);
         pass.signs_at(pass.node_pos(id), inward, &mut signs);
         pass.inside[id as usize] = closed(set, &signs);
@@ -1576,7 +1621,12 @@ fn run_pass<'a>(
             }
         }
     }
+    let mut done = 0;
     while let Some(c) = queue.pop_front() {
+        if done % PROGRESS_EVERY == 0 {
+            report("cells", done, done + queue.len() + 1);
+        }
+        done += 1;
         let corners: [u32; 8] = std::array::from_fn(|x| {
             pass.node_id([c[0] + (x & 1), c[1] + ((x >> 1) & 1), c[2] + ((x >> 2) & 1)])
         });
@@ -1696,8 +1746,9 @@ fn project_onto(
 /// farther: the edge's midpoint is projected onto the surfaces both its ends lie on (one
 /// minor, or the crease of two, or a minor and a box face), and both triangles sharing the
 /// edge are split, so that the mesh stays closed and creases stay sharp.
-fn bisect(pass: &mut Pass, tol: f64) {
-    for _ in 0..MAX_BISECTION_ROUNDS {
+fn bisect(pass: &mut Pass, tol: f64, report: &mut dyn FnMut(&'static str, usize, usize)) {
+    for round in 0..MAX_BISECTION_ROUNDS {
+        report("refine", round, MAX_BISECTION_ROUNDS);
         let mut owners: HashMap<(u32, u32), Vec<usize>> = HashMap::new();
         for (i, t) in pass.tris.iter().enumerate() {
             for e in [(t[0], t[1]), (t[1], t[2]), (t[2], t[0])] {
@@ -1796,27 +1847,83 @@ fn max_deviation(pass: &Pass, bp: &BoxPolys) -> f64 {
 /// volume when not empty. An error names the first violation.
 pub fn check_mesh(mesh: &Mesh) -> Result<(), MeshError> {
     let bad = |s: String| Err(MeshError::Inconsistent(s));
-    let mut directed: HashMap<(u32, u32), u32> = HashMap::new();
+    let at = |v: u32| {
+        let p = mesh.vertices[v as usize];
+        format!("({:.6}, {:.6}, {:.6}) m", p[0], p[1], p[2])
+    };
     for (i, t) in mesh.triangles.iter().enumerate() {
-        if t[0] == t[1] || t[1] == t[2] || t[0] == t[2] {
-            return bad(format!("triangle {i} repeats a vertex"));
-        }
-        for e in [(t[0], t[1]), (t[1], t[2]), (t[2], t[0])] {
-            if let Some(j) = directed.insert(e, i as u32) {
-                let p = mesh.vertices[e.0 as usize];
-                return bad(format!(
-                    "edge ({}, {}) at ({:.6}, {:.6}, {:.6}) m is used twice in the same direction (triangles {j} on {:?} and {i} on {:?}): not manifold or not oriented",
-                    e.0, e.1, p[0], p[1], p[2], mesh.labels[j as usize], mesh.labels[i]
-                ));
-            }
+        let [a, b, c] = t.map(|v| mesh.vertices[v as usize]);
+        if !(norm(cross(sub(b, a), sub(c, a))) > 0.0) {
+            return bad(format!(
+                "triangle {i} at {} on {:?} is degenerate (no area)",
+                at(t[0]),
+                mesh.labels[i]
+            ));
         }
     }
-    for &(a, b) in directed.keys() {
-        if !directed.contains_key(&(b, a)) {
-            let p = mesh.vertices[a as usize];
+    if mesh.triangles.is_empty() {
+        return Ok(());
+    }
+    // Topology by parry: `TriMesh::new`, then `set_flags`, which reports what `with_flags` would
+    // swallow (repeated vertices, edges used twice in one direction).
+    let vertices = mesh
+        .vertices
+        .iter()
+        .map(|p| parry3d_f64::math::Vector::new(p[0], p[1], p[2]))
+        .collect();
+    let mut trimesh = parry3d_f64::shape::TriMesh::new(vertices, mesh.triangles.clone())
+        .map_err(|e| MeshError::Inconsistent(format!("parry refuses the mesh: {e}")))?;
+    use parry3d_f64::shape::{TopologyError, TriMeshFlags};
+    if let Err(e) = trimesh.set_flags(TriMeshFlags::HALF_EDGE_TOPOLOGY | TriMeshFlags::ORIENTED) {
+        return bad(match e {
+            TopologyError::BadAdjacentTrianglesOrientation {
+                edge,
+                triangle1,
+                triangle2,
+            } => format!(
+                "edge {edge:?} at {} is used twice in the same direction (triangles {triangle1} on {:?} and {triangle2} on {:?}): not manifold or not oriented",
+                at(edge.0),
+                mesh.labels[triangle1 as usize],
+                mesh.labels[triangle2 as usize]
+            ),
+            e => format!("parry's topology check fails: {e}"),
+        });
+    }
+    let Some(topology) = trimesh.topology() else {
+        return bad("parry computed no topology".into());
+    };
+    // parry leaves a half-edge without a twin (a hole) unreported.
+    let half_edges = &topology.half_edges;
+    if let Some(h) = half_edges.iter().find(|h| h.twin == u32::MAX) {
+        let next = half_edges[h.next as usize].vertex;
+        return bad(format!(
+            "edge ({}, {next}) at {} has no twin: the mesh has a hole",
+            h.vertex,
+            at(h.vertex)
+        ));
+    }
+    // Every vertex star one fan: turning about a vertex (twin, then next) from one of its
+    // outgoing half-edges visits all of them.
+    let mut degree = vec![0u32; mesh.vertices.len()];
+    for h in half_edges {
+        degree[h.vertex as usize] += 1;
+    }
+    for (v, tv) in topology.vertices.iter().enumerate() {
+        if degree[v] == 0 {
+            continue;
+        }
+        let (start, mut h, mut turns) = (tv.half_edge, tv.half_edge, 0u32);
+        loop {
+            h = half_edges[half_edges[h as usize].twin as usize].next;
+            turns += 1;
+            if h == start || turns > degree[v] {
+                break;
+            }
+        }
+        if turns != degree[v] {
             return bad(format!(
-                "edge ({a}, {b}) at ({:.6}, {:.6}, {:.6}) m has no twin: the mesh has a hole",
-                p[0], p[1], p[2]
+                "vertex {v} at {} is shared by separate fans of triangles: not manifold",
+                at(v as u32)
             ));
         }
     }
@@ -1830,7 +1937,7 @@ pub fn check_mesh(mesh: &Mesh) -> Result<(), MeshError> {
                         && !mesh.polys.polys[k]
                             .eval(mesh.polys.normalized(*v))
                             .abs()
-                            .le(&(1e-13 * mesh.polys.magnitude[k]))
+                            .le(&(ON_MINOR_VALUE * mesh.polys.magnitude[k]))
                     {
                         return bad(format!(
                             "vertex ({:.6}, {:.6}, {:.6}) m (on {on:?}) is {d:e} m from minor {k}",
@@ -1854,4 +1961,78 @@ pub fn check_mesh(mesh: &Mesh) -> Result<(), MeshError> {
         ));
     }
     Ok(())
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::robot::builtin;
+
+    fn cube() -> Mesh {
+        let spec = MeshSpec {
+            tolerance: Some(0.02),
+            ..MeshSpec::default()
+        };
+        compute_mesh(&builtin("point-cube").unwrap(), &spec).unwrap()
+    }
+
+    fn refusal(m: &Mesh) -> String {
+        match check_mesh(m) {
+            Err(MeshError::Inconsistent(s)) => s,
+            other => panic!("expected a refusal, got {other:?}"),
+        }
+    }
+
+    #[test]
+    fn a_removed_triangle_is_a_hole() {
+        let mut m = cube();
+        check_mesh(&m).unwrap();
+        m.triangles.pop();
+        m.labels.pop();
+        assert!(refusal(&m).contains("hole"), "{}", refusal(&m));
+    }
+
+    #[test]
+    fn a_flipped_triangle_is_not_oriented() {
+        let mut m = cube();
+        m.triangles[3].swap(0, 1);
+        assert!(refusal(&m).contains("same direction"), "{}", refusal(&m));
+    }
+
+    #[test]
+    fn a_degenerate_triangle_is_refused() {
+        let mut m = cube();
+        let t = m.triangles[0];
+        m.vertices[t[2] as usize] = m.vertices[t[0] as usize];
+        assert!(refusal(&m).contains("degenerate"), "{}", refusal(&m));
+    }
+
+    /// Two cubes touching at one vertex: every edge has its twin, the volume is positive, but the
+    /// shared vertex's star is two fans.
+    #[test]
+    fn two_fans_at_a_vertex_are_not_manifold() {
+        let mut m = cube();
+        let n = m.vertices.len() as u32;
+        let sum = |i: usize| m.vertices[i].iter().sum::<f64>();
+        let order = |a: &usize, b: &usize| sum(*a).total_cmp(&sum(*b));
+        let lo = (0..n as usize).min_by(order).unwrap();
+        let hi = (0..n as usize).max_by(order).unwrap();
+        let shift = sub(m.vertices[hi], m.vertices[lo]);
+        let (lo, hi) = (lo as u32, hi as u32);
+        let copy: Vec<[f64; 3]> = m
+            .vertices
+            .iter()
+            .map(|v| [v[0] + shift[0], v[1] + shift[1], v[2] + shift[2]])
+            .collect();
+        m.vertices.extend(copy);
+        m.vertex_surfaces.extend(vec![Vec::new(); n as usize]);
+        let tris: Vec<[u32; 3]> = m
+            .triangles
+            .iter()
+            .map(|t| t.map(|v| if v == lo { hi } else { v + n }))
+            .collect();
+        m.triangles.extend(tris);
+        m.labels.extend(m.labels.clone());
+        assert!(refusal(&m).contains("separate fans"), "{}", refusal(&m));
+    }
 }
