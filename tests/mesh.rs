@@ -473,10 +473,13 @@ fn kntu8_mesh_cuts_match_the_slices() {
         }
         assert!(!cut.is_empty(), "z = {z}");
         let s = compute_slice(&r, &SliceSpec::z(z)).unwrap();
-        let mut worst = 0.0f64;
+        let (mut worst, mut at) = (0.0f64, ([0.0; 2], "mesh"));
         for (a, b) in &cut {
             for p in [*a, *b] {
-                worst = worst.max(s.boundary_distance(p));
+                let d = s.boundary_distance(p);
+                if d > worst {
+                    (worst, at) = (d, (p, "mesh cut"));
+                }
             }
         }
         for reg in &s.workspace.regions {
@@ -487,12 +490,17 @@ fn kntu8_mesh_cuts_match_the_slices() {
                             .iter()
                             .map(|(a, b)| seg_dist(*p, *a, *b))
                             .fold(f64::INFINITY, f64::min);
-                        worst = worst.max(d);
+                        if d > worst {
+                            (worst, at) = (d, (*p, "slice"));
+                        }
                     }
                 }
             }
         }
-        eprintln!("z = {z}: Hausdorff {worst:e} m (limit {limit:e} m)");
+        eprintln!(
+            "z = {z}: Hausdorff {worst:e} m (limit {limit:e} m), at {:?} of the {}",
+            at.0, at.1
+        );
         assert!(
             worst <= limit,
             "z = {z}: Hausdorff {worst:e} m > {limit:e} m"

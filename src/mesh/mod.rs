@@ -10,31 +10,40 @@
 //! switches and the minor responsible are found exactly. Inside a tetrahedron the surface is the
 //! polygon through its edge points; where two consecutive edge points lie on different minors K
 //! and L, the crease point `Δ_K = Δ_L = 0` on the face between them is found by Newton's method
-//! on {Δ_K, Δ_L, face plane}, once per face and shared by the two tetrahedra of that face, and
-//! where three minors meet in a tetrahedron its corner is found from {Δ_K, Δ_L, Δ_M}. The polygon
-//! is then cut along its creases, so creases stay sharp. The box closes the workspace: on each
-//! box face the triangles of the grid are clipped to the workspace with the same edge and crease
-//! points. Triangles farther than the tolerance from their surfaces are refined by edge
+//! on {Δ_K, Δ_L, face plane}, once per face and shared by the two tetrahedra of that face. Roots
+//! beyond the face (a point where many minors vanish, such as an effective anchor in the face's
+//! plane, attracts Newton's method) are deflated and the search repeated; where the Jacobian is
+//! singular at the root (two minors sharing a plane of their zero sets) a damped Gauss-Newton
+//! step takes over. The polygon is then cut along its creases, so creases stay sharp: a run of
+//! one minor whose neighbours lie on the same minor is a tongue cut off along its crease chord;
+//! three patches left meet at the corner {Δ_K, Δ_L, Δ_M}; four meet at two corners joined by a
+//! crease. The box closes the workspace: on each box face the triangles of the grid are clipped
+//! to the workspace with the same edge and crease points. Triangles whose centroids, and crease
+//! edges whose midpoints, are farther than the tolerance from their surfaces are refined by edge
 //! bisection, each new vertex projected onto the surfaces its edge lies on (a minor, a crease of
 //! two, or a minor and a box face), both triangles of an edge split together so the mesh stays
-//! closed.
+//! closed. Edges of zero length (a corner found exactly at a crease point) are collapsed, and
+//! triangles of zero area flipped away, before the check.
 //!
-//! **Guaranteed**, and checked before anything is returned ([`check_mesh`]): the mesh is closed
-//! and manifold (every edge in exactly two triangles, in opposite directions), consistently
-//! oriented with a positive volume; every vertex lies on the surfaces it is labelled with
-//! (minors to `|Δ|/‖∇Δ‖ ≤` [`MESH_ON_SURFACE`] × the box diagonal, box faces exactly). A mesh
-//! that cannot be made so is an error ([`MeshError::Inconsistent`]), never a mesh with holes.
+//! **Guaranteed**, and checked before anything is returned ([`check_mesh`], with parry's
+//! half-edge topology): the mesh is closed and manifold (every edge in exactly two triangles, in
+//! opposite directions; every vertex star one fan), has no triangle of zero area, is
+//! consistently oriented with a positive volume; every vertex lies on the surfaces it is labelled
+//! with (minors to `|Δ|/‖∇Δ‖ ≤` [`MESH_ON_SURFACE`] × the box diagonal, box faces exactly). A
+//! mesh that cannot be made so is an error ([`MeshError::Inconsistent`]), never a mesh with
+//! holes. Self-intersection is not checked.
 //!
 //! **Not guaranteed**, and counted in [`MeshStats`]: a face whose trace passes a small patch of
 //! a third minor M gets the two creases K∩M and M∩L; where none is found, the cell is fanned from
-//! a vertex on one of its minors (`unresolved_cells`), and `max_deviation` reports how far triangle centroids
-//! then lie from their surfaces; a corner just beyond its tetrahedron is closed by the polygon
-//! of its crease points (`chamfered_corners`); features thinner than a cell whose nodes all
-//! agree are missed; where the cell rules cannot join a sharp feature consistently the check
-//! fails, the grid is made one cell finer (up to [`MESH_RETRIES`] times), and if every grid
-//! fails the result is the error above (1 of 68 random and degenerate designs in the tests). Nearly shared anchors
-//! lose the precision the slices keep (the minors are sampled through the same plans, but their
-//! zero sets are found on grid edges, not traced).
+//! a vertex on one of its minors (`unresolved_cells`); a corner beyond its tetrahedron, or five
+//! patches meeting in one, is closed by the polygon of its crease points (`chamfered_corners`);
+//! `max_deviation` reports how far triangle centroids lie from their surfaces (within the
+//! tolerance when both counts are zero). Features thinner than a cell whose nodes all agree are
+//! missed; where the cell rules cannot join a sharp feature consistently the check fails, the
+//! grid is made one cell finer (up to [`MESH_RETRIES`] times), and if every grid fails the result
+//! is the error above (1 of 68 random and degenerate designs in the tests). Within about a cell of
+//! an effective anchor, where many minors vanish, the patches' labels can differ from the
+//! slice's and the surface can be off by a few tolerances (0.41 mm against 0.17 mm on kntu8).
 
 use crate::kinematics::{effective_orientation, Frame};
 use crate::minors::{BoxPolys, MinorSet, MinorsError};
@@ -82,6 +91,27 @@ const EDGE_ROOT_MERGE: f64 = 1e-12;
 /// the gradient (at a singular point of the zero set the distance estimate `|Δ|/‖∇Δ‖` fails):
 /// about a thousand roundings of the cubic's evaluation.
 const ON_MINOR_VALUE: f64 = 1e-13;
+/// Edge parameters between two crossings from which Newton's method seeks their crease point,
+/// the middle first.
+const CREASE_STARTS: [f64; 5] = [0.5, 0.25, 0.75, 0.0, 1.0];
+/// Rounds of deflation for a crease or corner point whose Newton iterates all land beyond its
+/// face or tetrahedron.
+const DEFLATIONS: usize = 3;
+/// Initial damping of the Levenberg-Marquardt fallback (relative to JᵀJ's diagonal).
+const LM_DAMPING: f64 = 1e-3;
+/// Damping is multiplied by this after a rejected step and divided after an accepted one.
+const LM_FACTOR: f64 = 10.0;
+/// Smallest damping (Gauss-Newton, quadratic where the root is regular).
+const LM_MIN_DAMPING: f64 = 1e-9;
+/// Damping beyond which no step lowers the residual: a local minimum that is not a root.
+const LM_MAX_DAMPING: f64 = 1e12;
+/// Iterations of the Levenberg-Marquardt fallback: it converges linearly at singular roots.
+const LM_ITERS: usize = 200;
+/// Damping floor, relative to JᵀJ's largest diagonal entry, so that a zero diagonal (an equation
+/// with no gradient in some direction) still gives a regular system.
+const LM_FLOOR: f64 = 1e-12;
+/// Newton's method stops when a step is below this fraction of the point's size (rounding).
+const NEWTON_STEP: f64 = 1e-16;
 /// Newton iterations for crease and corner points.
 const NEWTON_ITERS: usize = 40;
 /// Barycentric slack with which a crease point still counts as belonging to its face. Where a
@@ -97,6 +127,10 @@ const CORNER_SLACK: f64 = 2.0;
 const ANCHOR_ON_FACE: f64 = 1e-9;
 /// Grids tried, one cell finer per axis each time, when a mesh fails its check.
 pub const MESH_RETRIES: usize = 3;
+/// Most rounds of edge flips that remove triangles without area (each round flips every sliver
+/// whose neighbour is untouched; a flip can make a new sliver only where four vertices are
+/// collinear).
+const MAX_SLIVER_ROUNDS: usize = 8;
 /// Most rounds of edge bisection that bring triangles within the tolerance of their surfaces.
 const MAX_BISECTION_ROUNDS: usize = 12;
 /// Distance from the face's plane (fraction of its size) within which a crease point lies on
@@ -194,7 +228,7 @@ pub struct MeshProgress {
     pub done: usize,
     /// Units known so far.
     pub total: usize,
-    /// The grid being tried (0 for the first; see [`MESH_RETRIES`]).
+    /// The grid being tried: 0 for the first, then one cell finer per retry.
     pub retry: usize,
 }
 
@@ -885,38 +919,34 @@ impl Pass<'_> {
         let p = key.map(|i| self.node_pos(i));
         let normal = cross(sub(p[1], p[0]), sub(p[2], p[0]));
         let nn = norm(normal);
-        let newton = |start: [f64; 3]| -> Option<[f64; 3]> {
-            if !(nn > 0.0) {
-                return None;
-            }
-            let n = normal.map(|x| x / nn);
-            let d = dot(n, p[0]);
-            let mut q = start;
-            for _ in 0..NEWTON_ITERS {
-                let (fk, gk) = self.polys[k].grad(q);
-                let (fl, gl) = self.polys[l].grad(q);
-                let step = solve3([gk, gl, n], [fk, fl, dot(n, q) - d])?;
-                q = sub(q, step);
-                if norm(step) <= 1e-16 * (1.0 + norm(q)) {
-                    break;
-                }
-            }
-            // On the face plane exactly when it is a grid plane (one coordinate constant).
+        if !(nn > 0.0) {
+            return None;
+        }
+        let n = normal.map(|x| x / nn);
+        let d = dot(n, p[0]);
+        let system = |q: [f64; 3]| {
+            let (fk, gk) = self.polys[k].grad(q);
+            let (fl, gl) = self.polys[l].grad(q);
+            ([fk, fl, dot(n, q) - d], [gk, gl, n])
+        };
+        // On the face plane exactly when it is a grid plane (one coordinate constant).
+        let snap = |mut q: [f64; 3]| {
             for axis in 0..3 {
                 if p[0][axis] == p[1][axis] && p[1][axis] == p[2][axis] {
                     q[axis] = p[0][axis];
                 }
             }
-            (on_minor(self.polys, k, q) && on_minor(self.polys, l, q) && inside_triangle(q, p))
-                .then_some(q)
+            q
+        };
+        let on = |q: [f64; 3]| {
+            let q = snap(q);
+            on_minor(self.polys, k, q) && on_minor(self.polys, l, q)
         };
         // Two curves on a face can meet twice: start from several points between the two
         // crossings and keep the crease nearest their middle.
+        let starts = CREASE_STARTS.map(|t| lerp(ends[0], ends[1], t));
         let mid = lerp(ends[0], ends[1], 0.5);
-        [0.5, 0.25, 0.75, 0.0, 1.0]
-            .iter()
-            .filter_map(|&t| newton(lerp(ends[0], ends[1], t)))
-            .min_by(|x, y| norm(sub(*x, mid)).total_cmp(&norm(sub(*y, mid))))
+        deflated_roots(system, &starts, on, |q| inside_triangle(snap(q), p), mid).map(snap)
     }
 
     /// Processes one tetrahedron: its faces on the box, and the surface inside it.
@@ -1119,61 +1149,147 @@ impl Pass<'_> {
             }
             return;
         }
-        if runs.len() == 2 {
-            for (seg, l) in &runs {
-                fan(self, seg, PatchLabel::Minor(*l));
+        // A run whose neighbours lie on one minor X is a tongue of its minor L across the
+        // polygon, bounded by the crease X∩L between its two crease points: it is cut off along
+        // that chord, and its neighbours become one run of X. Repeated, this leaves two runs (no
+        // corner), three (one corner) or four (two corners joined by a crease).
+        while runs.len() > 2 {
+            let m = runs.len();
+            let Some(i) = (0..m).find(|&i| {
+                runs[(i + m - 1) % m].1 == runs[(i + 1) % m].1 && runs[i].1 != runs[(i + 1) % m].1
+            }) else {
+                break;
+            };
+            let (seg, l) = runs.remove(i);
+            fan(self, &seg, PatchLabel::Minor(l));
+            let m = runs.len();
+            let (before, after) = ((i + m - 1) % m, i % m);
+            if before == after {
+                break;
             }
-            return;
+            // The chord joins the end of the run before to the start of the run after.
+            let (tail, _) = runs.remove(after);
+            let before = if after < before { before - 1 } else { before };
+            runs[before].0.extend(tail);
         }
-        // Three or more patches meet: at their corner when three minors meet inside the
-        // tetrahedron; otherwise (the corner lies beyond it) each patch up to its creases, and
-        // the small polygon of the crease points between them.
-        if runs.len() == 3 {
-            let mut start = [0.0; 3];
-            for &i in &creases {
-                let p = self.verts[pts[i].0 as usize];
-                for k in 0..3 {
-                    start[k] += p[k] / 3.0;
-                }
-            }
-            let tet = t.map(|n| self.node_pos(n));
-            let ks = [runs[0].1, runs[1].1, runs[2].1];
-            // From the creases' centroid, then from each crease point.
-            let found = std::iter::once(start)
-                .chain(creases.iter().map(|&i| self.verts[pts[i].0 as usize]))
-                .find_map(|q0| corner(self.polys, ks, q0, tet));
-            if let Some(q) = found {
-                let on = ks.iter().map(|&k| Surface::Minor(k)).collect();
-                let c = self.add_vertex(q, on, [0.0; 3]);
-                self.stats.corners += 1;
-                for (seg, l) in &runs {
-                    for w in seg.windows(2) {
-                        self.push_triangle([c, w[0], w[1]], PatchLabel::Minor(*l));
-                    }
-                }
-                return;
-            }
-        }
-        for (seg, l) in &runs {
-            fan(self, seg, PatchLabel::Minor(*l));
-        }
-        let inner: Vec<u32> = creases.iter().map(|&i| pts[i].0).collect();
-        let centroid = {
+        let tet = t.map(|n| self.node_pos(n));
+        let crease_of = |this: &Self, r: usize| this.verts[runs[r].0[0] as usize];
+        let centroid = |pts: &[[f64; 3]]| {
             let mut c = [0.0; 3];
-            for &v in &inner {
-                let p = self.verts[v as usize];
+            for p in pts {
                 for k in 0..3 {
-                    c[k] += p[k] / inner.len() as f64;
+                    c[k] += p[k] / pts.len() as f64;
                 }
             }
             c
         };
+        match runs.len() {
+            0 => return,
+            1 | 2 => {
+                for (seg, l) in &runs {
+                    fan(self, seg, PatchLabel::Minor(*l));
+                }
+                return;
+            }
+            3 => {
+                // Three patches meet at their corner.
+                let cs: Vec<[f64; 3]> = (0..3).map(|r| crease_of(self, r)).collect();
+                let mut starts = vec![centroid(&cs)];
+                starts.extend(&cs);
+                let ks = [runs[0].1, runs[1].1, runs[2].1];
+                if let Some(q) = corner(self.polys, ks, &starts, tet) {
+                    let on = ks.iter().map(|&k| Surface::Minor(k)).collect();
+                    let c = self.add_vertex(q, on, [0.0; 3]);
+                    self.stats.corners += 1;
+                    for (seg, l) in &runs {
+                        for w in seg.windows(2) {
+                            self.push_triangle([c, w[0], w[1]], PatchLabel::Minor(*l));
+                        }
+                    }
+                    return;
+                }
+            }
+            4 => {
+                // Four patches A, B, C, D: two corners joined by the crease B∩D (corners DAB
+                // and BCD) or A∩C (corners ABC and CDA), whichever pair is found.
+                let cs: Vec<[f64; 3]> = (0..4).map(|r| crease_of(self, r)).collect();
+                let ls: Vec<usize> = runs.iter().map(|r| r.1).collect();
+                let mut found = None;
+                for shift in 0..2 {
+                    // Corner P at run `shift`'s start side, Q opposite.
+                    let (a, b, c, d) = (shift, shift + 1, (shift + 2) % 4, (shift + 3) % 4);
+                    let kp = [ls[d], ls[a], ls[b]];
+                    let kq = [ls[b], ls[c], ls[d]];
+                    let sp = [centroid(&[cs[a], cs[b]]), cs[a], cs[b]];
+                    let sq = [centroid(&[cs[c], cs[d]]), cs[c], cs[d]];
+                    if kp.iter().chain(&kq).any(|&k| self.zero[k]) || ls[b] == ls[d] {
+                        continue;
+                    }
+                    if let (Some(p), Some(q)) = (
+                        corner(self.polys, kp, &sp, tet),
+                        corner(self.polys, kq, &sq, tet),
+                    ) {
+                        if norm(sub(p, q)) > 0.0 {
+                            found = Some((shift, p, q, kp, kq));
+                            break;
+                        }
+                    }
+                }
+                if let Some((shift, p, q, kp, kq)) = found {
+                    let vp = self.add_vertex(
+                        p,
+                        kp.iter().map(|&k| Surface::Minor(k)).collect(),
+                        [0.0; 3],
+                    );
+                    let vq = self.add_vertex(
+                        q,
+                        kq.iter().map(|&k| Surface::Minor(k)).collect(),
+                        [0.0; 3],
+                    );
+                    self.stats.corners += 2;
+                    let (a, b, c, d) = (shift, shift + 1, (shift + 2) % 4, (shift + 3) % 4);
+                    let fan_to = |this: &mut Self, r: usize, apex: u32| {
+                        for w in runs[r].0.windows(2) {
+                            this.push_triangle([apex, w[0], w[1]], PatchLabel::Minor(runs[r].1));
+                        }
+                    };
+                    fan_to(self, a, vp);
+                    fan_to(self, c, vq);
+                    // B runs from crease AB (next to P) to crease BC (next to Q); D the other way.
+                    for (r, first, last) in [(b, vq, vp), (d, vp, vq)] {
+                        let mut poly = runs[r].0.clone();
+                        poly.push(first);
+                        poly.push(last);
+                        for j in 1..poly.len() - 1 {
+                            self.push_triangle(
+                                [poly[0], poly[j], poly[j + 1]],
+                                PatchLabel::Minor(runs[r].1),
+                            );
+                        }
+                    }
+                    return;
+                }
+            }
+            _ => {}
+        }
+        // The corner lies beyond this tetrahedron: each patch up to its creases, and the small
+        // polygon of the crease points between them.
+        for (seg, l) in &runs {
+            fan(self, seg, PatchLabel::Minor(*l));
+        }
+        let inner: Vec<u32> = runs.iter().map(|r| r.0[0]).collect();
+        let c = centroid(
+            &inner
+                .iter()
+                .map(|&v| self.verts[v as usize])
+                .collect::<Vec<_>>(),
+        );
         let best = runs
             .iter()
             .map(|r| r.1)
             .min_by(|&x, &y| {
                 let d = |k: usize| {
-                    let (f, g) = self.polys[k].grad(centroid);
+                    let (f, g) = self.polys[k].grad(c);
                     f.abs() / norm(g).max(f64::MIN_POSITIVE)
                 };
                 d(x).total_cmp(&d(y))
@@ -1319,20 +1435,137 @@ fn inside_triangle(q: [f64; 3], p: [[f64; 3]; 3]) -> bool {
     })
 }
 
-/// The point where minors K, L, M meet inside the tetrahedron `tet`, by Newton's method.
-fn corner(polys: &[Poly3], k: [usize; 3], start: [f64; 3], tet: [[f64; 3]; 4]) -> Option<[f64; 3]> {
+/// Newton's method for three equations in three unknowns (`system` gives their values and
+/// gradients), deflated at the roots in `found` so that it converges elsewhere: the system is
+/// multiplied by Π (1/‖q − r‖² + 1), which turns the step into J' δ = F with J' = J + F wᵀ,
+/// w the logarithmic gradient of that product.
+fn deflated_newton(
+    system: impl Fn([f64; 3]) -> ([f64; 3], [[f64; 3]; 3]),
+    start: [f64; 3],
+    found: &[[f64; 3]],
+) -> Option<[f64; 3]> {
     let mut q = start;
     for _ in 0..NEWTON_ITERS {
-        let (f0, g0) = polys[k[0]].grad(q);
-        let (f1, g1) = polys[k[1]].grad(q);
-        let (f2, g2) = polys[k[2]].grad(q);
-        let step = solve3([g0, g1, g2], [f0, f1, f2])?;
+        let (f, j) = system(q);
+        let mut w = [0.0; 3];
+        for r in found {
+            let e = sub(q, *r);
+            let e2 = dot(e, e).max(f64::MIN_POSITIVE);
+            let m = 1.0 / e2 + 1.0;
+            for x in 0..3 {
+                w[x] += -2.0 * e[x] / (e2 * e2) / m;
+            }
+        }
+        let row = |i: usize| [0, 1, 2].map(|x| j[i][x] + f[i] * w[x]);
+        let step = solve3([row(0), row(1), row(2)], f)?;
         q = sub(q, step);
-        if norm(step) <= 1e-16 * (1.0 + norm(q)) {
+        if norm(step) <= NEWTON_STEP * (1.0 + norm(q)) {
             break;
         }
     }
-    // Barycentric coordinates in the tetrahedron.
+    Some(q)
+}
+
+/// Roots of `system` from `starts`, accepted by `accept`, deflating the rejected ones for up to
+/// [`DEFLATIONS`] more rounds (a point where many minors vanish, such as an effective anchor,
+/// attracts Newton's method from everywhere near it). The accepted root nearest `target`.
+fn deflated_roots(
+    system: impl Fn([f64; 3]) -> ([f64; 3], [[f64; 3]; 3]),
+    starts: &[[f64; 3]],
+    on: impl Fn([f64; 3]) -> bool,
+    accept: impl Fn([f64; 3]) -> bool,
+    target: [f64; 3],
+) -> Option<[f64; 3]> {
+    let mut rejected: Vec<[f64; 3]> = Vec::new();
+    for _ in 0..=DEFLATIONS {
+        let roots: Vec<[f64; 3]> = starts
+            .iter()
+            .filter_map(|&q0| deflated_newton(&system, q0, &rejected))
+            .filter(|&q| on(q))
+            .collect();
+        let best = roots
+            .iter()
+            .filter(|q| accept(**q))
+            .min_by(|x, y| norm(sub(**x, target)).total_cmp(&norm(sub(**y, target))));
+        if let Some(q) = best {
+            return Some(*q);
+        }
+        let before = rejected.len();
+        for q in roots {
+            if rejected.iter().all(|r| norm(sub(q, *r)) > ON_PLANE_SLACK) {
+                rejected.push(q);
+            }
+        }
+        if rejected.len() == before {
+            break;
+        }
+    }
+    // Newton's method fails where the Jacobian is singular at the roots.
+    starts
+        .iter()
+        .filter_map(|&q0| levenberg(&system, q0))
+        .filter(|&q| on(q) && accept(q))
+        .min_by(|x, y| norm(sub(*x, target)).total_cmp(&norm(sub(*y, target))))
+}
+
+/// Damped Gauss-Newton (Levenberg-Marquardt) for three equations: converges, more slowly, where
+/// the Jacobian is singular at the root, as where two minors share a plane of their zero sets
+/// (a plane through several effective anchors) and a whole curve of points solves the system;
+/// it then ends at a solution near `start`.
+fn levenberg(
+    system: impl Fn([f64; 3]) -> ([f64; 3], [[f64; 3]; 3]),
+    start: [f64; 3],
+) -> Option<[f64; 3]> {
+    let cost = |f: [f64; 3]| dot(f, f);
+    let mut q = start;
+    let (mut f, mut j) = system(q);
+    let mut lambda = LM_DAMPING;
+    for _ in 0..LM_ITERS {
+        if cost(f) == 0.0 {
+            break;
+        }
+        // (JᵀJ + λ diag(JᵀJ) + λ·tiny I) δ = Jᵀ F
+        let mut a = [[0.0; 3]; 3];
+        let mut g = [0.0; 3];
+        for r in 0..3 {
+            for c in 0..3 {
+                a[r][c] = (0..3).map(|i| j[i][r] * j[i][c]).sum();
+            }
+            g[r] = (0..3).map(|i| j[i][r] * f[i]).sum();
+        }
+        let scale = (0..3)
+            .map(|d| a[d][d])
+            .fold(0.0, f64::max)
+            .max(f64::MIN_POSITIVE);
+        for (d, row) in a.iter_mut().enumerate() {
+            row[d] += lambda * (row[d] + LM_FLOOR * scale);
+        }
+        let Some(step) = solve3(a, g) else {
+            lambda *= LM_FACTOR;
+            continue;
+        };
+        let trial = sub(q, step);
+        let (ft, jt) = system(trial);
+        if cost(ft) < cost(f) {
+            q = trial;
+            f = ft;
+            j = jt;
+            lambda = (lambda / LM_FACTOR).max(LM_MIN_DAMPING);
+            if norm(step) <= NEWTON_STEP * (1.0 + norm(q)) {
+                break;
+            }
+        } else {
+            lambda *= LM_FACTOR;
+            if lambda > LM_MAX_DAMPING {
+                break;
+            }
+        }
+    }
+    q.iter().all(|x| x.is_finite()).then_some(q)
+}
+
+/// Whether `q` lies in the tetrahedron `tet` within [`CORNER_SLACK`] (barycentric).
+fn in_tetrahedron(q: [f64; 3], tet: [[f64; 3]; 4]) -> bool {
     let e = [
         sub(tet[1], tet[0]),
         sub(tet[2], tet[0]),
@@ -1343,13 +1576,33 @@ fn corner(polys: &[Poly3], k: [usize; 3], start: [f64; 3], tet: [[f64; 3]; 4]) -
         [e[0][1], e[1][1], e[2][1]],
         [e[0][2], e[1][2], e[2][2]],
     ];
-    if !k.iter().all(|&m| on_minor(polys, m, q)) {
-        return None;
-    }
-    let b = solve3(j, sub(q, tet[0]))?;
-    let inside =
-        b.iter().all(|&x| x >= -CORNER_SLACK) && b.iter().sum::<f64>() <= 1.0 + CORNER_SLACK;
-    inside.then_some(q)
+    solve3(j, sub(q, tet[0])).is_some_and(|b| {
+        b.iter().all(|&x| x >= -CORNER_SLACK) && b.iter().sum::<f64>() <= 1.0 + CORNER_SLACK
+    })
+}
+
+/// The point where minors K, L, M meet in (or just beyond) the tetrahedron `tet`, by Newton's
+/// method from `starts`, nearest the first start.
+fn corner(
+    polys: &[Poly3],
+    k: [usize; 3],
+    starts: &[[f64; 3]],
+    tet: [[f64; 3]; 4],
+) -> Option<[f64; 3]> {
+    let system = |q: [f64; 3]| {
+        let (f0, g0) = polys[k[0]].grad(q);
+        let (f1, g1) = polys[k[1]].grad(q);
+        let (f2, g2) = polys[k[2]].grad(q);
+        ([f0, f1, f2], [g0, g1, g2])
+    };
+    let on = |q: [f64; 3]| k.iter().all(|&m| on_minor(polys, m, q));
+    deflated_roots(
+        system,
+        starts,
+        on,
+        |q| in_tetrahedron(q, tet),
+        *starts.first()?,
+    )
 }
 
 /// The default box: the robot's bounds (or its anchors' box) cut to the effective anchors'
@@ -1405,8 +1658,8 @@ pub fn compute_mesh(robot: &Robot, spec: &MeshSpec) -> Result<Mesh, MeshError> {
     compute_mesh_with_progress(robot, spec, &mut |_| {})
 }
 
-/// [`compute_mesh`], reporting how far it has come to `progress` (called from this thread, every
-/// [`PROGRESS_EVERY`] nodes or cells and at every stage).
+/// [`compute_mesh`], reporting how far it has come to `progress` (called from this thread every
+/// few thousand nodes or cells and at every stage).
 pub fn compute_mesh_with_progress(
     robot: &Robot,
     spec: &MeshSpec,
@@ -1531,6 +1784,7 @@ pub fn compute_mesh_with_progress(
                 }
             }
         }
+        flip_slivers(&mut mesh);
         match check_mesh(&mesh) {
             Ok(()) => {
                 stats.elapsed_ms = t0.elapsed().as_secs_f64() * 1e3;
@@ -1770,6 +2024,30 @@ fn bisect(pass: &mut Pass, tol: f64, report: &mut dyn FnMut(&'static str, usize,
                 .unwrap_or((t[0], t[1]));
             split.push((e.0.min(e.1), e.0.max(e.1)));
         }
+        // Crease edges (both ends on two surfaces, one of them a minor) farther than the
+        // tolerance from their crease at the midpoint: the triangles' centroids do not see them.
+        for &(a, b) in owners.keys() {
+            let (sa, sb) = (&pass.surfaces[a as usize], &pass.surfaces[b as usize]);
+            let shared: Vec<usize> = sa
+                .iter()
+                .filter(|s| sb.contains(s))
+                .filter_map(|s| match s {
+                    Surface::Minor(k) => Some(*k),
+                    Surface::Box(_) => None,
+                })
+                .collect();
+            if shared.is_empty() || sa.iter().filter(|s| sb.contains(s)).count() < 2 {
+                continue;
+            }
+            let mid = lerp(pass.verts[a as usize], pass.verts[b as usize], 0.5);
+            let off = shared.iter().any(|&k| {
+                let (f, g) = pass.polys[k].grad(mid);
+                f.abs() > tol * norm(g)
+            });
+            if off {
+                split.push((a, b));
+            }
+        }
         if split.is_empty() {
             return;
         }
@@ -1786,12 +2064,18 @@ fn bisect(pass: &mut Pass, tol: f64, report: &mut dyn FnMut(&'static str, usize,
             let (a, b) = e;
             let (pa, pb) = (pass.verts[a as usize], pass.verts[b as usize]);
             let mid = lerp(pa, pb, 0.5);
-            // The surfaces both ends lie on.
-            let on: Vec<Surface> = pass.surfaces[a as usize]
+            // The surfaces both ends lie on; where they share none (a polygon fanned across a
+            // corner it could not place), the surface of the two triangles when they agree.
+            let mut on: Vec<Surface> = pass.surfaces[a as usize]
                 .iter()
                 .filter(|s| pass.surfaces[b as usize].contains(s))
                 .copied()
                 .collect();
+            if on.is_empty() && pass.labels[ts[0]] == pass.labels[ts[1]] {
+                if let PatchLabel::Minor(k) = pass.labels[ts[0]] {
+                    on.push(Surface::Minor(k));
+                }
+            }
             let n_minors = on.iter().filter(|s| matches!(s, Surface::Minor(_))).count();
             let q = if n_minors == 0 {
                 Some(mid)
@@ -1840,6 +2124,139 @@ fn max_deviation(pass: &Pass, bp: &BoxPolys) -> f64 {
         }
     }
     worst
+}
+
+/// Merges the ends of edges of zero length (a corner found exactly at a crease point): the
+/// vertex keeps the surfaces of both, the two triangles of the edge go, and vertices no triangle
+/// uses any more are dropped.
+fn collapse_coincident(mesh: &mut Mesh) {
+    let mut target: Vec<u32> = (0..mesh.vertices.len() as u32).collect();
+    let mut merged = false;
+    for t in &mesh.triangles {
+        for (a, b) in [(t[0], t[1]), (t[1], t[2]), (t[2], t[0])] {
+            let (a, b) = (resolve(&target, a), resolve(&target, b));
+            if a != b && mesh.vertices[a as usize] == mesh.vertices[b as usize] {
+                let (keep, gone) = (a.min(b), a.max(b));
+                target[gone as usize] = keep;
+                merged = true;
+            }
+        }
+    }
+    if !merged {
+        return;
+    }
+    fn resolve(target: &[u32], mut v: u32) -> u32 {
+        while target[v as usize] != v {
+            v = target[v as usize];
+        }
+        v
+    }
+    for v in 0..target.len() as u32 {
+        let r = resolve(&target, v);
+        if r != v {
+            let extra = std::mem::take(&mut mesh.vertex_surfaces[v as usize]);
+            for s in extra {
+                if !mesh.vertex_surfaces[r as usize].contains(&s) {
+                    mesh.vertex_surfaces[r as usize].push(s);
+                }
+            }
+        }
+    }
+    let mut triangles = Vec::with_capacity(mesh.triangles.len());
+    let mut labels = Vec::with_capacity(mesh.labels.len());
+    for (t, l) in mesh.triangles.iter().zip(&mesh.labels) {
+        let t = t.map(|v| resolve(&target, v));
+        if t[0] != t[1] && t[1] != t[2] && t[0] != t[2] {
+            triangles.push(t);
+            labels.push(*l);
+        }
+    }
+    // Renumber the vertices still used, in their order.
+    let mut used = vec![false; mesh.vertices.len()];
+    for t in &triangles {
+        for &v in t {
+            used[v as usize] = true;
+        }
+    }
+    let mut index = vec![u32::MAX; mesh.vertices.len()];
+    let (mut vertices, mut surfaces) = (Vec::new(), Vec::new());
+    for v in 0..mesh.vertices.len() {
+        if used[v] {
+            index[v] = vertices.len() as u32;
+            vertices.push(mesh.vertices[v]);
+            surfaces.push(std::mem::take(&mut mesh.vertex_surfaces[v]));
+        }
+    }
+    mesh.vertices = vertices;
+    mesh.vertex_surfaces = surfaces;
+    mesh.triangles = triangles
+        .into_iter()
+        .map(|t| t.map(|v| index[v as usize]))
+        .collect();
+    mesh.labels = labels;
+}
+
+/// Removes triangles without area whose third vertex lies on their longest edge (three crossings
+/// of one grid edge, or a crease point on a grid line), by flipping that edge with the triangle
+/// across it: the surface is unchanged, the neighbour is split at the vertex.
+fn flip_slivers(mesh: &mut Mesh) {
+    collapse_coincident(mesh);
+    let area = |m: &Mesh, t: [u32; 3]| {
+        let [a, b, c] = t.map(|v| m.vertices[v as usize]);
+        norm(cross(sub(b, a), sub(c, a)))
+    };
+    for _ in 0..MAX_SLIVER_ROUNDS {
+        let slivers: Vec<usize> = (0..mesh.triangles.len())
+            .filter(|&i| !(area(mesh, mesh.triangles[i]) > 0.0))
+            .collect();
+        if slivers.is_empty() {
+            return;
+        }
+        let mut owner: HashMap<(u32, u32), usize> = HashMap::new();
+        for (i, t) in mesh.triangles.iter().enumerate() {
+            for e in [(t[0], t[1]), (t[1], t[2]), (t[2], t[0])] {
+                owner.insert(e, i);
+            }
+        }
+        let mut touched = vec![false; mesh.triangles.len()];
+        let mut changed = false;
+        for i in slivers {
+            let t = mesh.triangles[i];
+            let p = t.map(|v| mesh.vertices[v as usize]);
+            let len = |j: usize| norm(sub(p[(j + 1) % 3], p[j]));
+            // The longest edge (a, b), the vertex c on it.
+            let j = (0..3)
+                .max_by(|&x, &y| len(x).total_cmp(&len(y)))
+                .unwrap_or(0);
+            let (a, b, c) = (t[j], t[(j + 1) % 3], t[(j + 2) % 3]);
+            if p[(j + 2) % 3] == p[j] || p[(j + 2) % 3] == p[(j + 1) % 3] {
+                continue;
+            }
+            let Some(&n) = owner.get(&(b, a)) else {
+                continue;
+            };
+            if touched[i] || touched[n] || n == i {
+                continue;
+            }
+            let tn = mesh.triangles[n];
+            let Some(d) = tn.iter().copied().find(|&v| v != a && v != b) else {
+                continue;
+            };
+            if d == c {
+                continue;
+            }
+            touched[i] = true;
+            touched[n] = true;
+            let label = mesh.labels[n];
+            mesh.triangles[i] = [a, d, c];
+            mesh.triangles[n] = [d, b, c];
+            mesh.labels[i] = label;
+            changed = true;
+        }
+        if !changed {
+            return;
+        }
+    }
 }
 
 /// Checks a mesh: closed and manifold (every directed edge once, with its reverse once),
