@@ -161,6 +161,25 @@ fn kntu8_is_closed_exact_and_has_the_slices_volume() {
     );
 }
 
+/// Regression: on kntu8 a crease point's Newton iteration was drawn to an effective anchor lying
+/// in a diagonal face's plane (3 cells fanned), corners on the anchors' plane z = −0.45, where
+/// most minors vanish, had a singular Jacobian, and tongues and four-patch corners were
+/// chamfered (9): the mesh was 4.7 mm off its surfaces at a 0.17 mm tolerance. Now every cell
+/// is resolved, every corner sharp, and every triangle within the tolerance.
+#[test]
+fn kntu8_mesh_is_within_its_tolerance_everywhere() {
+    let m = mesh(&builtin("kntu8").unwrap(), &MeshSpec::default());
+    let s = &m.stats;
+    assert_eq!((s.unresolved_cells, s.chamfered_corners), (0, 0), "{s:?}");
+    assert!(s.corners >= 12, "{s:?}");
+    assert!(
+        s.max_deviation <= m.tolerance * (1.0 + 1e-9),
+        "{} > {}",
+        s.max_deviation,
+        m.tolerance
+    );
+}
+
 #[test]
 fn kntu8_rotated_is_closed_and_has_the_slices_volume() {
     let r = builtin("kntu8").unwrap();
@@ -287,6 +306,9 @@ fn ipanema1_is_closed_and_has_the_slices_volume() {
     // and each slice inside it has the same area.
     let r = builtin("ipanema1").unwrap();
     let m = mesh(&r, &MeshSpec::default());
+    // Regression: a corner found exactly at a crease point left an edge of zero length (two
+    // triangles without area) and cost a retry; it is collapsed now.
+    assert_eq!(m.stats.retries, 0, "{:?}", m.stats);
     assert_sphere(&m);
     assert_vertices_on_minors(&r, &m, [0.0; 3]);
     let reference = slice_volume(&r, [0.0; 3], 1e-6, 2.0 - 1e-6, 64);

@@ -84,9 +84,16 @@ const ON_BOX_TRANSVERSAL: f64 = 1e-6;
 const ALIAS_DISTANCE: f64 = 1e-10;
 /// ... with a tangent plane within this sine of the crossing's.
 const ALIAS_SINE: f64 = 1e-6;
-/// Roots on one edge closer than this (edge parameter) are one breakpoint: roots are accurate to
-/// about 1e-15, and minors sharing a zero set have the same root.
-const EDGE_ROOT_MERGE: f64 = 1e-12;
+/// Roots on one edge closer than this (edge parameter) are one breakpoint, and roots this close
+/// to an end are the node's: simple roots are accurate to about 1e-15, but minors sharing a
+/// zero set (a plane through several anchors, or a box face through them) have roots there
+/// spread by rounding to about 1e-11. A crossing moved to a node by this is still on its minor
+/// to [`MESH_ON_SURFACE`]: an edge is at most an eighth of the box diagonal.
+const EDGE_ROOT_MERGE: f64 = 5e-10;
+/// Roots of one minor on one edge closer than this (edge parameter) are a multiple root split by
+/// rounding (a double root by about the square root of the rounding, 1e-8): an even number of
+/// them is no sign change and dropped, an odd number one root at their median.
+const ROOT_CLUSTER: f64 = 1e-7;
 /// A vertex whose minor's value is below this fraction of the minor's magnitude is on it whatever
 /// the gradient (at a singular point of the zero set the distance estimate `|Δ|/‖∇Δ‖` fails):
 /// about a thousand roundings of the cubic's evaluation.
@@ -127,6 +134,9 @@ const CORNER_SLACK: f64 = 2.0;
 const ANCHOR_ON_FACE: f64 = 1e-9;
 /// Grids tried, one cell finer per axis each time, when a mesh fails its check.
 pub const MESH_RETRIES: usize = 3;
+/// Most patches meeting in one tetrahedron that are joined at corners (a hexagon has 14
+/// triangulations to try); more are closed by the polygon of their crease points.
+const MAX_CORNER_PATCHES: usize = 6;
 /// Most rounds of edge flips that remove triangles without area (each round flips every sliver
 /// whose neighbour is untouched; a flip can make a new sliver only where four vertices are
 /// collinear).
@@ -652,12 +662,29 @@ impl Pass<'_> {
                 continue;
             }
             let c = self.polys[k].on_segment(qa, qb);
-            for t in real_roots_in(&c, 0.0, 1.0) {
+            let mut ts = real_roots_in(&c, -ROOT_CLUSTER, 1.0 + ROOT_CLUSTER);
+            ts.sort_by(f64::total_cmp);
+            let mut i = 0;
+            while i < ts.len() {
+                let mut j = i + 1;
+                while j < ts.len() && ts[j] - ts[j - 1] <= ROOT_CLUSTER {
+                    j += 1;
+                }
+                // A cluster of one minor's roots: its parity decides.
+                let (t, margin) = match j - i {
+                    1 => (ts[i], EDGE_ROOT_MERGE),
+                    n if n % 2 == 0 => {
+                        i = j;
+                        continue;
+                    }
+                    n => (ts[i + n / 2], ROOT_CLUSTER),
+                };
                 // Roots at the ends are the nodes' own (a minor vanishing on a box face, or
                 // through a node): the nodes' verdicts account for them.
-                if t > EDGE_ROOT_MERGE && t < 1.0 - EDGE_ROOT_MERGE {
+                if t > margin && t < 1.0 - margin {
                     roots.push((t, k));
                 }
+                i = j;
             }
             cubics.push(c);
         }
@@ -1183,94 +1210,100 @@ impl Pass<'_> {
             }
             c
         };
-        match runs.len() {
-            0 => return,
-            1 | 2 => {
-                for (seg, l) in &runs {
-                    fan(self, seg, PatchLabel::Minor(*l));
+        if runs.len() <= 2 {
+            for (seg, l) in &runs {
+                fan(self, seg, PatchLabel::Minor(*l));
+            }
+            return;
+        }
+        // m ≥ 3 patches meet in this tetrahedron at m − 2 corners joined by creases: a
+        // triangulation of the m-gon of patches (each triangle a corner of its three minors,
+        // each diagonal an inner crease). The first triangulation whose corners are all found
+        // near the tetrahedron is used.
+        if runs.len() <= MAX_CORNER_PATCHES {
+            let m = runs.len();
+            let cs: Vec<[f64; 3]> = (0..m).map(|r| crease_of(self, r)).collect();
+            let all = centroid(&cs);
+            let ls: Vec<usize> = runs.iter().map(|r| r.1).collect();
+            let mut cache: HashMap<[usize; 3], Option<[f64; 3]>> = HashMap::new();
+            let mut chosen = None;
+            for tri in polygon_triangulations(m) {
+                let mut points = Vec::with_capacity(tri.len());
+                for &[a, b, c] in &tri {
+                    let ks = [ls[a], ls[b], ls[c]];
+                    if ks[0] == ks[1] || ks[1] == ks[2] || ks[0] == ks[2] {
+                        break;
+                    }
+                    let q = *cache.entry([a, b, c]).or_insert_with(|| {
+                        // Near the creases of the polygon's sides this corner has.
+                        let near: Vec<[f64; 3]> = [(a, b), (b, c), (a, c)]
+                            .iter()
+                            .filter(|&&(x, y)| y == (x + 1) % m || x == (y + 1) % m)
+                            .map(|&(x, y)| if y == (x + 1) % m { cs[y] } else { cs[x] })
+                            .collect();
+                        let mut starts = Vec::new();
+                        if !near.is_empty() {
+                            starts.push(centroid(&near));
+                        }
+                        starts.push(all);
+                        starts.extend(&near);
+                        corner(self.polys, ks, &starts, tet)
+                    });
+                    match q {
+                        Some(q) => points.push(q),
+                        None => break,
+                    }
+                }
+                let distinct = points
+                    .iter()
+                    .enumerate()
+                    .all(|(x, p)| points[..x].iter().all(|q| q != p));
+                if points.len() == tri.len() && distinct {
+                    chosen = Some((tri, points));
+                    break;
+                }
+            }
+            if let Some((tri, points)) = chosen {
+                let ids: Vec<u32> = tri
+                    .iter()
+                    .zip(&points)
+                    .map(|(t3, q)| {
+                        let on = t3.iter().map(|&r| Surface::Minor(ls[r])).collect();
+                        self.add_vertex(*q, on, [0.0; 3])
+                    })
+                    .collect();
+                self.stats.corners += ids.len();
+                for (r, (seg, l)) in runs.iter().enumerate() {
+                    // The corners around patch r, from the one at its side with patch r + 1 to
+                    // the one at its side with patch r − 1.
+                    let mut around: Vec<(usize, u32)> = tri
+                        .iter()
+                        .zip(&ids)
+                        .filter(|(t3, _)| t3.contains(&r))
+                        .map(|(t3, &v)| {
+                            let first = t3
+                                .iter()
+                                .filter(|&&x| x != r)
+                                .map(|&x| (x + m - r) % m)
+                                .min()
+                                .unwrap_or(0);
+                            (first, v)
+                        })
+                        .collect();
+                    around.sort_unstable();
+                    let apex = around[0].1;
+                    for w in seg.windows(2) {
+                        self.push_triangle([apex, w[0], w[1]], PatchLabel::Minor(*l));
+                    }
+                    // Back from the last corner to the run's start, fanned from the first.
+                    let mut chain: Vec<u32> = around.iter().map(|x| x.1).collect();
+                    chain.push(seg[0]);
+                    for w in chain.windows(2).skip(1) {
+                        self.push_triangle([apex, w[0], w[1]], PatchLabel::Minor(*l));
+                    }
                 }
                 return;
             }
-            3 => {
-                // Three patches meet at their corner.
-                let cs: Vec<[f64; 3]> = (0..3).map(|r| crease_of(self, r)).collect();
-                let mut starts = vec![centroid(&cs)];
-                starts.extend(&cs);
-                let ks = [runs[0].1, runs[1].1, runs[2].1];
-                if let Some(q) = corner(self.polys, ks, &starts, tet) {
-                    let on = ks.iter().map(|&k| Surface::Minor(k)).collect();
-                    let c = self.add_vertex(q, on, [0.0; 3]);
-                    self.stats.corners += 1;
-                    for (seg, l) in &runs {
-                        for w in seg.windows(2) {
-                            self.push_triangle([c, w[0], w[1]], PatchLabel::Minor(*l));
-                        }
-                    }
-                    return;
-                }
-            }
-            4 => {
-                // Four patches A, B, C, D: two corners joined by the crease B∩D (corners DAB
-                // and BCD) or A∩C (corners ABC and CDA), whichever pair is found.
-                let cs: Vec<[f64; 3]> = (0..4).map(|r| crease_of(self, r)).collect();
-                let ls: Vec<usize> = runs.iter().map(|r| r.1).collect();
-                let mut found = None;
-                for shift in 0..2 {
-                    // Corner P at run `shift`'s start side, Q opposite.
-                    let (a, b, c, d) = (shift, shift + 1, (shift + 2) % 4, (shift + 3) % 4);
-                    let kp = [ls[d], ls[a], ls[b]];
-                    let kq = [ls[b], ls[c], ls[d]];
-                    let sp = [centroid(&[cs[a], cs[b]]), cs[a], cs[b]];
-                    let sq = [centroid(&[cs[c], cs[d]]), cs[c], cs[d]];
-                    if kp.iter().chain(&kq).any(|&k| self.zero[k]) || ls[b] == ls[d] {
-                        continue;
-                    }
-                    if let (Some(p), Some(q)) = (
-                        corner(self.polys, kp, &sp, tet),
-                        corner(self.polys, kq, &sq, tet),
-                    ) {
-                        if norm(sub(p, q)) > 0.0 {
-                            found = Some((shift, p, q, kp, kq));
-                            break;
-                        }
-                    }
-                }
-                if let Some((shift, p, q, kp, kq)) = found {
-                    let vp = self.add_vertex(
-                        p,
-                        kp.iter().map(|&k| Surface::Minor(k)).collect(),
-                        [0.0; 3],
-                    );
-                    let vq = self.add_vertex(
-                        q,
-                        kq.iter().map(|&k| Surface::Minor(k)).collect(),
-                        [0.0; 3],
-                    );
-                    self.stats.corners += 2;
-                    let (a, b, c, d) = (shift, shift + 1, (shift + 2) % 4, (shift + 3) % 4);
-                    let fan_to = |this: &mut Self, r: usize, apex: u32| {
-                        for w in runs[r].0.windows(2) {
-                            this.push_triangle([apex, w[0], w[1]], PatchLabel::Minor(runs[r].1));
-                        }
-                    };
-                    fan_to(self, a, vp);
-                    fan_to(self, c, vq);
-                    // B runs from crease AB (next to P) to crease BC (next to Q); D the other way.
-                    for (r, first, last) in [(b, vq, vp), (d, vp, vq)] {
-                        let mut poly = runs[r].0.clone();
-                        poly.push(first);
-                        poly.push(last);
-                        for j in 1..poly.len() - 1 {
-                            self.push_triangle(
-                                [poly[0], poly[j], poly[j + 1]],
-                                PatchLabel::Minor(runs[r].1),
-                            );
-                        }
-                    }
-                    return;
-                }
-            }
-            _ => {}
         }
         // The corner lies beyond this tetrahedron: each patch up to its creases, and the small
         // polygon of the crease points between them.
@@ -1562,6 +1595,31 @@ fn levenberg(
         }
     }
     q.iter().all(|x| x.is_finite()).then_some(q)
+}
+
+/// Every triangulation of the convex polygon 0, 1, …, m − 1, each as its triangles (vertex
+/// indices ascending): Catalan(m − 2) of them, 14 for a hexagon.
+fn polygon_triangulations(m: usize) -> Vec<Vec<[usize; 3]>> {
+    fn of(v: &[usize]) -> Vec<Vec<[usize; 3]>> {
+        if v.len() < 3 {
+            return vec![Vec::new()];
+        }
+        let (first, last) = (v[0], v[v.len() - 1]);
+        let mut out = Vec::new();
+        // The triangle on the side (first, last) has its apex at some v[j].
+        for j in 1..v.len() - 1 {
+            for left in of(&v[..=j]) {
+                for right in of(&v[j..]) {
+                    let mut t = vec![[first, v[j], last]];
+                    t.extend(left.iter().copied());
+                    t.extend(right.iter().copied());
+                    out.push(t);
+                }
+            }
+        }
+        out
+    }
+    of(&(0..m).collect::<Vec<_>>())
 }
 
 /// Whether `q` lies in the tetrahedron `tet` within [`CORNER_SLACK`] (barycentric).
@@ -2398,6 +2456,55 @@ mod tests {
             Err(MeshError::Inconsistent(s)) => s,
             other => panic!("expected a refusal, got {other:?}"),
         }
+    }
+
+    #[test]
+    fn polygons_have_catalan_many_triangulations() {
+        for (m, count) in [(3, 1), (4, 2), (5, 5), (6, 14)] {
+            let all = polygon_triangulations(m);
+            assert_eq!(all.len(), count, "{m}-gon");
+            for t in &all {
+                assert_eq!(t.len(), m - 2);
+                // Every side of the polygon is in exactly one triangle.
+                for i in 0..m {
+                    let side = [i, (i + 1) % m];
+                    let n = t
+                        .iter()
+                        .filter(|x| x.contains(&side[0]) && x.contains(&side[1]))
+                        .count();
+                    assert_eq!(n, 1, "{m}-gon {t:?} side {side:?}");
+                }
+            }
+        }
+    }
+
+    /// Deflation finds the second root of x² − 1 (with y = z = 0) after the first is rejected.
+    #[test]
+    fn deflation_finds_the_other_root() {
+        let system = |q: [f64; 3]| {
+            (
+                [q[0] * q[0] - 1.0, q[1], q[2]],
+                [[2.0 * q[0], 0.0, 0.0], [0.0, 1.0, 0.0], [0.0, 0.0, 1.0]],
+            )
+        };
+        let starts = [[2.0, 0.1, 0.1]];
+        let root = deflated_roots(system, &starts, |_| true, |q| q[0] < 0.0, [0.0; 3]).unwrap();
+        assert!((root[0] + 1.0).abs() < 1e-12, "{root:?}");
+    }
+
+    /// Where the Jacobian is singular on a whole curve of roots (x·y = 0, x·z = 0, y·z = 0 has
+    /// the three axes), the Levenberg-Marquardt fallback still ends on a root.
+    #[test]
+    fn levenberg_reaches_a_singular_root() {
+        let system = |q: [f64; 3]| {
+            (
+                [q[0] * q[1], q[0] * q[2], q[1] * q[2]],
+                [[q[1], q[0], 0.0], [q[2], 0.0, q[0]], [0.0, q[2], q[1]]],
+            )
+        };
+        let q = levenberg(system, [0.3, 0.2, 0.1]).unwrap();
+        let (f, _) = system(q);
+        assert!(f.iter().all(|x| x.abs() < 1e-12), "{q:?} {f:?}");
     }
 
     #[test]
