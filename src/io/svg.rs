@@ -859,24 +859,37 @@ pub fn write_mesh_svg(mesh: &crate::mesh::Mesh, mut w: impl Write) -> io::Result
             }
         }
         doc = doc.add(g);
-        // The box's extent: each axis named at the end of the box edge along it from the
-        // lower corner, with its range.
+        // The box's extent: each axis named beside the middle of the box edge along it that
+        // lies farthest out in the view (on the box's outline, so clear of the mesh), with its
+        // range.
         let mut lg = Group::new()
             .set("font-family", "sans-serif")
             .set("font-size", FONT_TICK)
             .set("fill", "#444");
+        let mid_box = [0, 1, 2].map(|k| (b[k][0] + b[k][1]) / 2.0);
+        let c = px(mid_box);
         for (axis, name) in ["x", "y", "z"].iter().enumerate() {
             if vi == 1 && axis == 2 {
                 continue;
             }
-            let mut hi = corners[0];
-            hi[axis] = b[axis][1];
-            let (p, q) = (px(corners[0]), px(hi));
-            let (dx, dy) = (q.0 - p.0, q.1 - p.1);
+            let (u, v) = ((axis + 1) % 3, (axis + 2) % 3);
+            let mut best = (f64::MIN, (0.0, 0.0));
+            for (iu, iv) in [(0, 0), (0, 1), (1, 0), (1, 1)] {
+                let mut m = mid_box;
+                m[u] = b[u][iu];
+                m[v] = b[v][iv];
+                let q = px(m);
+                let d = (q.0 - c.0).powi(2) + (q.1 - c.1).powi(2);
+                if d > best.0 + 1e-6 {
+                    best = (d, q);
+                }
+            }
+            let q = best.1;
+            let (dx, dy) = (q.0 - c.0, q.1 - c.1);
             let len = (dx * dx + dy * dy).sqrt().max(1.0);
-            let anchor = if dx < -1.0 {
+            let anchor = if dx < -len / 4.0 {
                 "end"
-            } else if dx > 1.0 {
+            } else if dx > len / 4.0 {
                 "start"
             } else {
                 "middle"
@@ -887,8 +900,11 @@ pub fn write_mesh_svg(mesh: &crate::mesh::Mesh, mut w: impl Write) -> io::Result
                     fmt_tick(b[axis][0], 0.01),
                     fmt_tick(b[axis][1], 0.01)
                 ))
-                .set("x", r2(q.0 + 10.0 * dx / len))
-                .set("y", r2(q.1 + 10.0 * dy / len + FONT_TICK / 3.0))
+                .set("x", r2(q.0 + 8.0 * dx / len))
+                .set(
+                    "y",
+                    r2(q.1 + 8.0 * dy / len + FONT_TICK / 3.0 + 4.0 * dy.signum()),
+                )
                 .set("text-anchor", anchor),
             );
         }
