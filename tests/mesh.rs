@@ -394,31 +394,44 @@ fn verify_mesh_against_the_lp() {
     assert_eq!(stl.faces.len() as u64, json["triangles"].as_u64().unwrap());
     let svg = std::fs::read_to_string(d.join("out/kntu8-mesh.svg")).unwrap();
     assert!(svg.contains("kntu8"), "preview names the robot");
+    let verify = |stl: &str, extra: &[&str]| {
+        let mut args = vec!["verify", "--mesh", stl, "--samples", "20000", "--seed", "11"];
+        args.extend(extra);
+        let o = run(&args);
+        let out = String::from_utf8_lossy(&o.stdout).to_string();
+        assert_eq!(
+            o.status.code(),
+            Some(0),
+            "{stl}: {out}{}",
+            String::from_utf8_lossy(&o.stderr)
+        );
+        assert!(out.contains("PASS"), "{out}");
+        let line = out.lines().find(|l| l.starts_with("volume:")).unwrap();
+        let se: f64 = line
+            .split("difference ")
+            .nth(1)
+            .and_then(|s| s.split(' ').next())
+            .and_then(|s| s.parse().ok())
+            .unwrap();
+        eprintln!("{stl}: {line}");
+        assert!(se < 4.0, "{stl}: {line}");
+    };
+    verify("out/kntu8.stl", &[]);
+    // ipanema1, and kntu8 at (10°, −5°, 20°).
+    let o = run(&["mesh", "--robot", "ipanema1", "-q", "--no-preview"]);
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    verify("out/ipanema1.stl", &[]);
     let o = run(&[
-        "verify",
-        "--mesh",
-        "out/kntu8.stl",
-        "--samples",
-        "20000",
-        "--seed",
-        "11",
+        "mesh",
+        "--orientation",
+        "10,-5,20",
+        "-o",
+        "out/kntu8-rotated.stl",
+        "-q",
+        "--no-preview",
     ]);
-    let out = String::from_utf8_lossy(&o.stdout).to_string();
-    assert_eq!(
-        o.status.code(),
-        Some(0),
-        "{out}{}",
-        String::from_utf8_lossy(&o.stderr)
-    );
-    assert!(out.contains("PASS"), "{out}");
-    let line = out.lines().find(|l| l.starts_with("volume:")).unwrap();
-    let se: f64 = line
-        .split("difference ")
-        .nth(1)
-        .and_then(|s| s.split(' ').next())
-        .and_then(|s| s.parse().ok())
-        .unwrap();
-    assert!(se < 4.0, "{line}");
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    verify("out/kntu8-rotated.stl", &[]);
 }
 
 /// `--sub-robots`: one closed mesh per nonempty sub-robot, none larger than the union.
@@ -458,15 +471,14 @@ fn sub_robot_meshes_are_inside_the_union() {
     }
 }
 
-/// The mesh cut by a horizontal plane against the exact slice there: the Hausdorff distance
-/// between the cut's segments and the slice's boundary (each side's points to the other's
-/// polylines), at five heights, within 2× the tolerance plus the mesh's reported largest
-/// deviation (its chamfered corners).
-#[test]
-fn kntu8_mesh_cuts_match_the_slices() {
-    let r = builtin("kntu8").unwrap();
-    let m = mesh(&r, &MeshSpec::default());
-    let limit = 2.0 * m.tolerance + m.stats.max_deviation;
+/// The Hausdorff distance between the mesh cut by the plane z and the exact slice there (each
+/// side's points to the other's polylines), with the point where it is attained.
+fn cut_hausdorff(
+    r: &Robot,
+    m: &Mesh,
+    orientation: [f64; 3],
+    z: f64,
+) -> (f64, [f64; 2], &'static str) {
     let seg_dist = |p: [f64; 2], a: [f64; 2], b: [f64; 2]| {
         let d = [b[0] - a[0], b[1] - a[1]];
         let l2 = d[0] * d[0] + d[1] * d[1];
@@ -477,55 +489,95 @@ fn kntu8_mesh_cuts_match_the_slices() {
         };
         ((a[0] + t * d[0] - p[0]).powi(2) + (a[1] + t * d[1] - p[1]).powi(2)).sqrt()
     };
-    for z in [-0.31, -0.17, 0.02, 0.23, 0.38] {
-        // The cut: one segment per triangle crossing the plane.
-        let mut cut: Vec<([f64; 2], [f64; 2])> = Vec::new();
-        for t in &m.triangles {
-            let v = t.map(|i| m.vertices[i as usize]);
-            let mut pts = Vec::new();
-            for (a, b) in [(v[0], v[1]), (v[1], v[2]), (v[2], v[0])] {
-                if (a[2] - z) * (b[2] - z) < 0.0 {
-                    let s = (z - a[2]) / (b[2] - a[2]);
-                    pts.push([a[0] + s * (b[0] - a[0]), a[1] + s * (b[1] - a[1])]);
-                }
-            }
-            if pts.len() == 2 {
-                cut.push((pts[0], pts[1]));
+    // The cut: one segment per triangle crossing the plane.
+    let mut cut: Vec<([f64; 2], [f64; 2])> = Vec::new();
+    for t in &m.triangles {
+        let v = t.map(|i| m.vertices[i as usize]);
+        let mut pts = Vec::new();
+        for (a, b) in [(v[0], v[1]), (v[1], v[2]), (v[2], v[0])] {
+            if (a[2] - z) * (b[2] - z) < 0.0 {
+                let s = (z - a[2]) / (b[2] - a[2]);
+                pts.push([a[0] + s * (b[0] - a[0]), a[1] + s * (b[1] - a[1])]);
             }
         }
-        assert!(!cut.is_empty(), "z = {z}");
-        let s = compute_slice(&r, &SliceSpec::z(z)).unwrap();
-        let (mut worst, mut at) = (0.0f64, ([0.0; 2], "mesh"));
-        for (a, b) in &cut {
-            for p in [*a, *b] {
-                let d = s.boundary_distance(p);
-                if d > worst {
-                    (worst, at) = (d, (p, "mesh cut"));
-                }
+        if pts.len() == 2 {
+            cut.push((pts[0], pts[1]));
+        }
+    }
+    assert!(!cut.is_empty(), "z = {z}");
+    let b = m.bounds;
+    let spec = SliceSpec {
+        orientation_deg: orientation,
+        bounds: Some([b[0][0], b[0][1], b[1][0], b[1][1]]),
+        ..SliceSpec::z(z)
+    };
+    let s = compute_slice(r, &spec).unwrap();
+    let (mut worst, mut at) = (0.0f64, ([0.0; 2], "mesh cut"));
+    for (a, b) in &cut {
+        for p in [*a, *b] {
+            let d = s.boundary_distance(p);
+            if d > worst {
+                (worst, at) = (d, (p, "mesh cut"));
             }
         }
-        for reg in &s.workspace.regions {
-            for lp in std::iter::once(&reg.outer).chain(&reg.holes) {
-                for arc in lp {
-                    for p in &arc.points {
-                        let d = cut
-                            .iter()
-                            .map(|(a, b)| seg_dist(*p, *a, *b))
-                            .fold(f64::INFINITY, f64::min);
-                        if d > worst {
-                            (worst, at) = (d, (*p, "slice"));
-                        }
+    }
+    for reg in &s.workspace.regions {
+        for lp in std::iter::once(&reg.outer).chain(&reg.holes) {
+            for arc in lp {
+                for p in &arc.points {
+                    let d = cut
+                        .iter()
+                        .map(|(a, b)| seg_dist(*p, *a, *b))
+                        .fold(f64::INFINITY, f64::min);
+                    if d > worst {
+                        (worst, at) = (d, (*p, "slice"));
                     }
                 }
             }
         }
+    }
+    (worst, at.0, at.1)
+}
+
+/// The mesh cut by horizontal planes against the exact slices there, within 2× the tolerance
+/// (the mesh's and the slice's chords) wherever the mesh reports no chamfered corner or
+/// unresolved cell, else within 2× the tolerance plus its reported largest deviation.
+/// Regression: long thin triangles had centroids within the tolerance and edges 0.41 mm off
+/// (kntu8, z = −0.17); edges are now refined at their midpoints too.
+fn assert_cuts_match(r: &Robot, orientation: [f64; 3], heights: &[f64]) {
+    let spec = MeshSpec {
+        orientation_deg: orientation,
+        ..MeshSpec::default()
+    };
+    let m = mesh(r, &spec);
+    let exact = m.stats.chamfered_corners + m.stats.unresolved_cells == 0;
+    let limit = 2.0 * m.tolerance + if exact { 0.0 } else { m.stats.max_deviation };
+    for &z in heights {
+        let (worst, at, side) = cut_hausdorff(r, &m, orientation, z);
         eprintln!(
-            "z = {z}: Hausdorff {worst:e} m (limit {limit:e} m), at {:?} of the {}",
-            at.0, at.1
+            "{} {orientation:?} z = {z}: Hausdorff {worst:e} m (limit {limit:e} m), at {at:?} of the {side}",
+            r.name
         );
         assert!(
             worst <= limit,
-            "z = {z}: Hausdorff {worst:e} m > {limit:e} m"
+            "{} z = {z}: Hausdorff {worst:e} m > {limit:e} m at {at:?} of the {side}",
+            r.name
         );
     }
+}
+
+#[test]
+fn kntu8_mesh_cuts_match_the_slices() {
+    let r = builtin("kntu8").unwrap();
+    assert_cuts_match(&r, [0.0; 3], &[-0.31, -0.17, 0.02, 0.23, 0.38]);
+    let m = mesh(&r, &MeshSpec::default());
+    assert_eq!(m.stats.chamfered_corners + m.stats.unresolved_cells, 0);
+}
+
+#[test]
+fn rotated_kntu8_and_ipanema1_mesh_cuts_match_the_slices() {
+    let r = builtin("kntu8").unwrap();
+    assert_cuts_match(&r, [10.0, -5.0, 20.0], &[-0.27, -0.08, 0.07, 0.19, 0.33]);
+    let r = builtin("ipanema1").unwrap();
+    assert_cuts_match(&r, [0.0; 3], &[0.23, 0.61, 1.07, 1.52, 1.88]);
 }

@@ -101,6 +101,12 @@ const ON_MINOR_VALUE: f64 = 1e-13;
 /// Edge parameters between two crossings from which Newton's method seeks their crease point,
 /// the middle first.
 const CREASE_STARTS: [f64; 5] = [0.5, 0.25, 0.75, 0.0, 1.0];
+/// Steps between two crossings when a crease point is followed along one minor's curve.
+const CREASE_MARCH_STEPS: usize = 24;
+/// Distance (normalized, the box's half size is 1) at which membership is probed around a crease
+/// or corner point to tell it is on the workspace's boundary: far above rounding (minors change
+/// by about 1e-6 of their gradient there) and far below a cell (1e-2).
+const BOUNDARY_PROBE: f64 = 1e-6;
 /// Rounds of deflation for a crease or corner point whose Newton iterates all land beyond its
 /// face or tetrahedron.
 const DEFLATIONS: usize = 3;
@@ -615,6 +621,51 @@ impl Pass<'_> {
         d
     }
 
+    /// Whether the workspace's boundary passes through `q`: membership differs among points at
+    /// [`BOUNDARY_PROBE`] around it, on a circle in the plane spanned by `plane`'s two unit
+    /// vectors, or (`None`) in 14 directions in space. A crease or corner point where the zero
+    /// sets meet away from the boundary (inside or outside alike) fails.
+    fn mixed_around(&self, q: [f64; 3], plane: Option<([f64; 3], [f64; 3])>) -> bool {
+        let dirs: Vec<[f64; 3]> = match plane {
+            Some((u, v)) => (0..8)
+                .map(|i| {
+                    let a = std::f64::consts::FRAC_PI_4 * i as f64;
+                    [0, 1, 2].map(|x| a.cos() * u[x] + a.sin() * v[x])
+                })
+                .collect(),
+            None => {
+                let mut d: Vec<[f64; 3]> = Vec::new();
+                for x in 0..3 {
+                    for s in [-1.0, 1.0] {
+                        let mut e = [0.0; 3];
+                        e[x] = s;
+                        d.push(e);
+                    }
+                }
+                let c = 1.0 / 3f64.sqrt();
+                for i in 0..8 {
+                    d.push([0, 1, 2].map(|x| if i >> x & 1 == 1 { c } else { -c }));
+                }
+                d
+            }
+        };
+        let mut signs = vec![0i8; self.polys.len()];
+        let (mut inside, mut outside) = (false, false);
+        for d in dirs {
+            let r = [0, 1, 2].map(|x| q[x] + BOUNDARY_PROBE * d[x]);
+            self.signs_at(r, [0.0; 3], &mut signs);
+            if closed(self.set, &signs) {
+                inside = true;
+            } else {
+                outside = true;
+            }
+            if inside && outside {
+                return true;
+            }
+        }
+        false
+    }
+
     fn signs_at(&self, q: [f64; 3], inward: [f64; 3], signs: &mut [i8]) {
         for (k, p) in self.polys.iter().enumerate() {
             signs[k] = self.sign(k, q, p.eval(q), inward);
@@ -973,7 +1024,76 @@ impl Pass<'_> {
         // crossings and keep the crease nearest their middle.
         let starts = CREASE_STARTS.map(|t| lerp(ends[0], ends[1], t));
         let mid = lerp(ends[0], ends[1], 0.5);
-        deflated_roots(system, &starts, on, |q| inside_triangle(snap(q), p), mid).map(snap)
+        let u = sub(p[1], p[0]);
+        let u = u.map(|x| x / norm(u));
+        let plane = Some((u, cross(n, u)));
+        let accept = |q: [f64; 3]| {
+            let q = snap(q);
+            inside_triangle(q, p) && self.mixed_around(q, plane)
+        };
+        if let Some(q) = deflated_roots(system, &starts, on, accept, mid) {
+            return Some(snap(q));
+        }
+        // Where K and L share a curve of zeros in the face (a plane through several anchors
+        // cutting it), Newton's method lands on that curve: follow K's curve from its crossing
+        // (or L's from its own) until L changes sign, and solve there.
+        let steps = |from: [f64; 3], toward: [f64; 3], along: usize, other: usize| {
+            let h = norm(sub(toward, from)) / CREASE_MARCH_STEPS as f64;
+            if !(h > 0.0) {
+                return None;
+            }
+            let project = |mut q: [f64; 3]| {
+                for _ in 0..NEWTON_ITERS {
+                    let (f, g) = self.polys[along].grad(q);
+                    let gp = sub(g, n.map(|x| x * dot(g, n)));
+                    let gg = dot(gp, gp);
+                    if !(gg > 0.0) {
+                        return None;
+                    }
+                    let step = gp.map(|x| x * f / gg);
+                    q = sub(q, step);
+                    if norm(step) <= NEWTON_STEP * (1.0 + norm(q)) {
+                        break;
+                    }
+                }
+                Some(q)
+            };
+            let mut q = from;
+            let mut dir = sub(toward, from);
+            let mut fo = self.polys[other].eval(q);
+            for _ in 0..CREASE_MARCH_STEPS * 4 {
+                let (_, g) = self.polys[along].grad(q);
+                let mut t = cross(n, g);
+                let tn = norm(t);
+                if !(tn > 0.0) {
+                    return None;
+                }
+                t = t.map(|x| x / tn);
+                if dot(t, dir) < 0.0 {
+                    t = t.map(|x| -x);
+                }
+                let next = project([0, 1, 2].map(|x| q[x] + h * t[x]))?;
+                if !inside_triangle(next, p) {
+                    return None;
+                }
+                let fn_ = self.polys[other].eval(next);
+                if sign_of(fn_) != sign_of(fo) {
+                    let bracket = [lerp(q, next, 0.5), q, next];
+                    return deflated_roots(system, &bracket, on, accept, bracket[0]);
+                }
+                dir = sub(next, q);
+                q = next;
+                fo = fn_;
+            }
+            None
+        };
+        if let Some(q) = steps(ends[0], ends[1], k, l).or_else(|| steps(ends[1], ends[0], l, k)) {
+            return Some(snap(q));
+        }
+        // No point of K∩L on the face with the boundary through it: the nearest point of K∩L
+        // in the face (where the two share a plane of zeros, a point of that plane's line).
+        let in_face = |q: [f64; 3]| inside_triangle(snap(q), p);
+        deflated_roots(system, &starts, on, in_face, mid).map(snap)
     }
 
     /// Processes one tetrahedron: its faces on the box, and the surface inside it.
@@ -1247,7 +1367,7 @@ impl Pass<'_> {
                         }
                         starts.push(all);
                         starts.extend(&near);
-                        corner(self.polys, ks, &starts, tet)
+                        corner(self.polys, ks, &starts, tet, |q| self.mixed_around(q, None))
                     });
                     match q {
                         Some(q) => points.push(q),
@@ -1646,6 +1766,7 @@ fn corner(
     k: [usize; 3],
     starts: &[[f64; 3]],
     tet: [[f64; 3]; 4],
+    on_boundary: impl Fn([f64; 3]) -> bool,
 ) -> Option<[f64; 3]> {
     let system = |q: [f64; 3]| {
         let (f0, g0) = polys[k[0]].grad(q);
@@ -1654,13 +1775,17 @@ fn corner(
         ([f0, f1, f2], [g0, g1, g2])
     };
     let on = |q: [f64; 3]| k.iter().all(|&m| on_minor(polys, m, q));
+    // A corner with the boundary through it first; else where the three zero sets meet (the
+    // boundary test fails where they share a plane, along which the corner then lies).
+    let target = *starts.first()?;
     deflated_roots(
         system,
         starts,
         on,
-        |q| in_tetrahedron(q, tet),
-        *starts.first()?,
+        |q| in_tetrahedron(q, tet) && on_boundary(q),
+        target,
     )
+    .or_else(|| deflated_roots(system, starts, on, |q| in_tetrahedron(q, tet), target))
 }
 
 /// The default box: the robot's bounds (or its anchors' box) cut to the effective anchors'
@@ -2082,8 +2207,9 @@ fn bisect(pass: &mut Pass, tol: f64, report: &mut dyn FnMut(&'static str, usize,
                 .unwrap_or((t[0], t[1]));
             split.push((e.0.min(e.1), e.0.max(e.1)));
         }
-        // Crease edges (both ends on two surfaces, one of them a minor) farther than the
-        // tolerance from their crease at the midpoint: the triangles' centroids do not see them.
+        // Edges whose ends share a minor (patch edges, and crease edges of two surfaces) farther
+        // than the tolerance from it at the midpoint: the centroid of a long thin triangle, or
+        // of the two triangles of a crease, does not see that.
         for &(a, b) in owners.keys() {
             let (sa, sb) = (&pass.surfaces[a as usize], &pass.surfaces[b as usize]);
             let shared: Vec<usize> = sa
@@ -2094,7 +2220,7 @@ fn bisect(pass: &mut Pass, tol: f64, report: &mut dyn FnMut(&'static str, usize,
                     Surface::Box(_) => None,
                 })
                 .collect();
-            if shared.is_empty() || sa.iter().filter(|s| sb.contains(s)).count() < 2 {
+            if shared.is_empty() {
                 continue;
             }
             let mid = lerp(pass.verts[a as usize], pass.verts[b as usize], 0.5);
