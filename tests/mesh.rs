@@ -395,7 +395,15 @@ fn verify_mesh_against_the_lp() {
     let svg = std::fs::read_to_string(d.join("out/kntu8-mesh.svg")).unwrap();
     assert!(svg.contains("kntu8"), "preview names the robot");
     let verify = |stl: &str, extra: &[&str]| {
-        let mut args = vec!["verify", "--mesh", stl, "--samples", "20000", "--seed", "11"];
+        let mut args = vec![
+            "verify",
+            "--mesh",
+            stl,
+            "--samples",
+            "20000",
+            "--seed",
+            "11",
+        ];
         args.extend(extra);
         let o = run(&args);
         let out = String::from_utf8_lossy(&o.stdout).to_string();

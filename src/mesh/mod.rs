@@ -10,20 +10,23 @@
 //! switches and the minor responsible are found exactly. Inside a tetrahedron the surface is the
 //! polygon through its edge points; where two consecutive edge points lie on different minors K
 //! and L, the crease point `Δ_K = Δ_L = 0` on the face between them is found by Newton's method
-//! on {Δ_K, Δ_L, face plane}, once per face and shared by the two tetrahedra of that face. Roots
-//! beyond the face (a point where many minors vanish, such as an effective anchor in the face's
-//! plane, attracts Newton's method) are deflated and the search repeated; where the Jacobian is
-//! singular at the root (two minors sharing a plane of their zero sets) a damped Gauss-Newton
-//! step takes over. The polygon is then cut along its creases, so creases stay sharp: a run of
-//! one minor whose neighbours lie on the same minor is a tongue cut off along its crease chord;
-//! three patches left meet at the corner {Δ_K, Δ_L, Δ_M}; four meet at two corners joined by a
-//! crease. The box closes the workspace: on each box face the triangles of the grid are clipped
-//! to the workspace with the same edge and crease points. Triangles whose centroids, and crease
-//! edges whose midpoints, are farther than the tolerance from their surfaces are refined by edge
-//! bisection, each new vertex projected onto the surfaces its edge lies on (a minor, a crease of
-//! two, or a minor and a box face), both triangles of an edge split together so the mesh stays
-//! closed. Edges of zero length (a corner found exactly at a crease point) are collapsed, and
-//! triangles of zero area flipped away, before the check.
+//! on {Δ_K, Δ_L, face plane}, once per face and shared by the two tetrahedra of that face. A
+//! crease point counts only if the workspace's boundary passes through it (membership differs
+//! around it). Roots beyond the face (a point where many minors vanish, such as an effective
+//! anchor in the face's plane, attracts Newton's method) are deflated and the search repeated;
+//! where two minors share a plane of zeros the crease is followed along one minor's curve until
+//! the other changes sign; where the Jacobian is singular at the root a damped Gauss-Newton step
+//! takes over. The polygon is then cut along its creases, so creases stay sharp: a run of one
+//! minor whose neighbours lie on the same minor is a tongue cut off along its crease chord; m
+//! patches left (up to [`MAX_CORNER_PATCHES`]) meet at m − 2 corners {Δ_K, Δ_L, Δ_M} joined by
+//! creases, the first triangulation of the polygon of patches whose corners are all found. The
+//! box closes the workspace: on each box face the triangles of the grid are clipped to the
+//! workspace with the same edge and crease points. Triangles whose centroids, and edges whose
+//! midpoints, are farther than the tolerance from their surfaces are refined by edge bisection,
+//! each new vertex projected onto the surfaces its edge lies on (a minor, a crease of two, or a
+//! minor and a box face), both triangles of an edge split together so the mesh stays closed.
+//! Edges of zero length (a corner found exactly at a crease point) are collapsed, and triangles of
+//! zero area flipped away, before the check.
 //!
 //! **Guaranteed**, and checked before anything is returned ([`check_mesh`], with parry's
 //! half-edge topology): the mesh is closed and manifold (every edge in exactly two triangles, in
@@ -35,15 +38,15 @@
 //!
 //! **Not guaranteed**, and counted in [`MeshStats`]: a face whose trace passes a small patch of
 //! a third minor M gets the two creases K∩M and M∩L; where none is found, the cell is fanned from
-//! a vertex on one of its minors (`unresolved_cells`); a corner beyond its tetrahedron, or five
-//! patches meeting in one, is closed by the polygon of its crease points (`chamfered_corners`);
-//! `max_deviation` reports how far triangle centroids lie from their surfaces (within the
-//! tolerance when both counts are zero). Features thinner than a cell whose nodes all agree are
-//! missed; where the cell rules cannot join a sharp feature consistently the check fails, the
-//! grid is made one cell finer (up to [`MESH_RETRIES`] times), and if every grid fails the result
-//! is the error above (1 of 68 random and degenerate designs in the tests). Within about a cell of
-//! an effective anchor, where many minors vanish, the patches' labels can differ from the
-//! slice's and the surface can be off by a few tolerances (0.41 mm against 0.17 mm on kntu8).
+//! a vertex on one of its minors (`unresolved_cells`); a corner beyond its tetrahedron, or more
+//! patches than [`MAX_CORNER_PATCHES`] meeting in one, is closed by the polygon of its crease
+//! points (`chamfered_corners`); `max_deviation` reports how far triangle centroids lie from
+//! their surfaces (within the tolerance when both counts are zero, as on kntu8; 8 mm on kntu8 at
+//! (10°, −5°, 20°), at the tips of needle-thin parts of its workspace near effective anchors).
+//! Features thinner than a cell whose nodes all agree are missed; where the cell rules cannot
+//! join a sharp feature consistently the check fails, the grid is made one cell finer (up to
+//! [`MESH_RETRIES`] times), and if every grid fails the result is the error above (1 of 68
+//! random and degenerate designs in the tests, 5 of 340 in the long run).
 
 use crate::kinematics::{effective_orientation, Frame};
 use crate::minors::{BoxPolys, MinorSet, MinorsError};
@@ -90,6 +93,9 @@ const ALIAS_SINE: f64 = 1e-6;
 /// spread by rounding to about 1e-11. A crossing moved to a node by this is still on its minor
 /// to [`MESH_ON_SURFACE`]: an edge is at most an eighth of the box diagonal.
 const EDGE_ROOT_MERGE: f64 = 5e-10;
+/// A cubic's Bernstein coefficients on an edge must clear this fraction of its coefficients' sum
+/// (rounding of the conversion) to prove it has no root there.
+const BERNSTEIN_MARGIN: f64 = 1e-12;
 /// Roots of one minor on one edge closer than this (edge parameter) are a multiple root split by
 /// rounding (a double root by about the square root of the rounding, 1e-8): an even number of
 /// them is no sign change and dropped, an odd number one root at their median.
@@ -713,6 +719,18 @@ impl Pass<'_> {
                 continue;
             }
             let c = self.polys[k].on_segment(qa, qb);
+            // Bernstein coefficients on [0, 1] of one strict sign: no root on the edge.
+            let bern = [
+                c[0],
+                c[0] + c[1] / 3.0,
+                c[0] + (2.0 * c[1] + c[2]) / 3.0,
+                c[0] + c[1] + c[2] + c[3],
+            ];
+            let bound = c.iter().map(|x| x.abs()).sum::<f64>() * BERNSTEIN_MARGIN;
+            if bern.iter().all(|&b| b > bound) || bern.iter().all(|&b| b < -bound) {
+                cubics.push(c);
+                continue;
+            }
             let mut ts = real_roots_in(&c, -ROOT_CLUSTER, 1.0 + ROOT_CLUSTER);
             ts.sort_by(f64::total_cmp);
             let mut i = 0;
