@@ -75,6 +75,13 @@ pub const MESH_ON_SURFACE: f64 = 1e-10;
 /// the symmetry planes of a robot hold no node and no crease line of a symmetric robot lies in
 /// the diagonal faces of the tetrahedra.
 const GRID_SHIFT: [f64; 3] = [0.0907, 0.1307, 0.0539];
+/// How far (fraction of a cell) each retry moves the interior planes further: fractional parts
+/// of irrational numbers, so that no retry repeats an earlier grid's planes.
+const RETRY_SHIFT: [f64; 3] = [
+    0.381_966_011_250_105,
+    0.236_067_977_499_790,
+    0.414_213_562_373_095,
+];
 /// On the box, a minor whose value is below this fraction of its magnitude is taken to vanish
 /// there, and its sign just inside the box is used.
 const ON_BOX_VALUE: f64 = 1e-12;
@@ -107,6 +114,9 @@ const ON_MINOR_VALUE: f64 = 1e-13;
 /// Edge parameters between two crossings from which Newton's method seeks their crease point,
 /// the middle first.
 const CREASE_STARTS: [f64; 5] = [0.5, 0.25, 0.75, 0.0, 1.0];
+/// Corrector iterations per step of a crease march: a step of a 24th of the distance starts
+/// close to the curve, so Newton's method converges in a few.
+const MARCH_CORRECTOR_ITERS: usize = 8;
 /// Steps between two crossings when a crease point is followed along one minor's curve.
 const CREASE_MARCH_STEPS: usize = 24;
 /// Distance (normalized, the box's half size is 1) at which membership is probed around a crease
@@ -129,6 +139,13 @@ const LM_ITERS: usize = 200;
 /// Damping floor, relative to JᵀJ's largest diagonal entry, so that a zero diagonal (an equation
 /// with no gradient in some direction) still gives a regular system.
 const LM_FLOOR: f64 = 1e-12;
+/// A third minor is tried between two crossings only if its first-order distance from their
+/// middle is within this many times the face's reach from there (a cubic's zero set bends, so
+/// the estimate is given room).
+const THIRD_MINOR_REACH: f64 = 4.0;
+/// Newton's method gives up once an iterate is this far from the box's centre (normalized; the
+/// box's corners are at √3): crease and corner points are wanted inside the box.
+const NEWTON_ESCAPE: f64 = 4.0;
 /// Newton's method stops when a step is below this fraction of the point's size (rounding).
 const NEWTON_STEP: f64 = 1e-16;
 /// Newton iterations for crease and corner points.
@@ -957,19 +974,30 @@ impl Pass<'_> {
             self.add_surface(b.vertex, Surface::Minor(k));
             return vec![(b.vertex, l)];
         }
-        if let Some(q) = self.crease_point(key, k, l, ends) {
+        if let Some(q) = self.crease_point(key, k, l, ends, THOROUGH) {
             return vec![(self.add_crease(key, k, l, q), l)];
         }
         // A third minor between them: the shortest path a → K∩M → M∩L → b.
         let mut best: Option<(f64, usize, [f64; 3], [f64; 3])> = None;
+        let corners = key.map(|i| self.node_pos(i));
+        let mid = lerp(ends[0], ends[1], 0.5);
+        let reach = corners
+            .iter()
+            .map(|c| norm(sub(*c, mid)))
+            .fold(0.0, f64::max);
         for m in 0..self.polys.len() {
             if m == k || m == l || self.zero[m] {
                 continue;
             }
-            let Some(c1) = self.crease_point(key, k, m, ends) else {
+            // Only a minor whose zero set comes near the face can hold the path.
+            let (f, g) = self.polys[m].grad(mid);
+            if f.abs() > THIRD_MINOR_REACH * reach * norm(g) {
+                continue;
+            }
+            let Some(c1) = self.crease_point(key, k, m, ends, QUICK) else {
                 continue;
             };
-            let Some(c2) = self.crease_point(key, m, l, ends) else {
+            let Some(c2) = self.crease_point(key, m, l, ends, QUICK) else {
                 continue;
             };
             let len = norm(sub(c1, ends[0])) + norm(sub(c2, c1)) + norm(sub(ends[1], c2));
@@ -1011,6 +1039,7 @@ impl Pass<'_> {
         k: usize,
         l: usize,
         ends: [[f64; 3]; 2],
+        effort: Effort,
     ) -> Option<[f64; 3]> {
         let p = key.map(|i| self.node_pos(i));
         let normal = cross(sub(p[1], p[0]), sub(p[2], p[0]));
@@ -1049,7 +1078,7 @@ impl Pass<'_> {
             let q = snap(q);
             inside_triangle(q, p) && self.mixed_around(q, plane)
         };
-        if let Some(q) = deflated_roots(system, &starts, on, accept, mid) {
+        if let Some(q) = deflated_roots(system, &starts, on, accept, mid, effort) {
             return Some(snap(q));
         }
         // Where K and L share a curve of zeros in the face (a plane through several anchors
@@ -1061,7 +1090,7 @@ impl Pass<'_> {
                 return None;
             }
             let project = |mut q: [f64; 3]| {
-                for _ in 0..NEWTON_ITERS {
+                for _ in 0..MARCH_CORRECTOR_ITERS {
                     let (f, g) = self.polys[along].grad(q);
                     let gp = sub(g, n.map(|x| x * dot(g, n)));
                     let gg = dot(gp, gp);
@@ -1079,7 +1108,7 @@ impl Pass<'_> {
             let mut q = from;
             let mut dir = sub(toward, from);
             let mut fo = self.polys[other].eval(q);
-            for _ in 0..CREASE_MARCH_STEPS * 4 {
+            for _ in 0..CREASE_MARCH_STEPS * 2 {
                 let (_, g) = self.polys[along].grad(q);
                 let mut t = cross(n, g);
                 let tn = norm(t);
@@ -1097,7 +1126,7 @@ impl Pass<'_> {
                 let fn_ = self.polys[other].eval(next);
                 if sign_of(fn_) != sign_of(fo) {
                     let bracket = [lerp(q, next, 0.5), q, next];
-                    return deflated_roots(system, &bracket, on, accept, bracket[0]);
+                    return deflated_roots(system, &bracket, on, accept, bracket[0], effort);
                 }
                 dir = sub(next, q);
                 q = next;
@@ -1105,13 +1134,16 @@ impl Pass<'_> {
             }
             None
         };
-        if let Some(q) = steps(ends[0], ends[1], k, l).or_else(|| steps(ends[1], ends[0], l, k)) {
-            return Some(snap(q));
+        if effort.levenberg {
+            if let Some(q) = steps(ends[0], ends[1], k, l).or_else(|| steps(ends[1], ends[0], l, k))
+            {
+                return Some(snap(q));
+            }
         }
         // No point of K∩L on the face with the boundary through it: the nearest point of K∩L
         // in the face (where the two share a plane of zeros, a point of that plane's line).
         let in_face = |q: [f64; 3]| inside_triangle(snap(q), p);
-        deflated_roots(system, &starts, on, in_face, mid).map(snap)
+        deflated_roots(system, &starts, on, in_face, mid, effort).map(snap)
     }
 
     /// Processes one tetrahedron: its faces on the box, and the surface inside it.
@@ -1630,6 +1662,10 @@ fn deflated_newton(
         let row = |i: usize| [0, 1, 2].map(|x| j[i][x] + f[i] * w[x]);
         let step = solve3([row(0), row(1), row(2)], f)?;
         q = sub(q, step);
+        if !(norm(q) <= NEWTON_ESCAPE) {
+            // Far outside the box (whose half size is 1): no root wanted there.
+            return None;
+        }
         if norm(step) <= NEWTON_STEP * (1.0 + norm(q)) {
             break;
         }
@@ -1646,9 +1682,10 @@ fn deflated_roots(
     on: impl Fn([f64; 3]) -> bool,
     accept: impl Fn([f64; 3]) -> bool,
     target: [f64; 3],
+    effort: Effort,
 ) -> Option<[f64; 3]> {
     let mut rejected: Vec<[f64; 3]> = Vec::new();
-    for _ in 0..=DEFLATIONS {
+    for _ in 0..=effort.deflations {
         let roots: Vec<[f64; 3]> = starts
             .iter()
             .filter_map(|&q0| deflated_newton(&system, q0, &rejected))
@@ -1671,6 +1708,9 @@ fn deflated_roots(
             break;
         }
     }
+    if !effort.levenberg {
+        return None;
+    }
     // Newton's method fails where the Jacobian is singular at the roots.
     starts
         .iter()
@@ -1678,6 +1718,26 @@ fn deflated_roots(
         .filter(|&q| on(q) && accept(q))
         .min_by(|x, y| norm(sub(*x, target)).total_cmp(&norm(sub(*y, target))))
 }
+
+/// How hard [`deflated_roots`] tries.
+#[derive(Debug, Clone, Copy)]
+struct Effort {
+    /// Rounds of deflation after the first.
+    deflations: usize,
+    /// Whether the Levenberg-Marquardt fallback runs.
+    levenberg: bool,
+}
+
+/// For a point that must be found (a crease between two crossings, a corner).
+const THOROUGH: Effort = Effort {
+    deflations: DEFLATIONS,
+    levenberg: true,
+};
+/// For candidates among many (a third minor between two crossings): Newton's method once.
+const QUICK: Effort = Effort {
+    deflations: 0,
+    levenberg: false,
+};
 
 /// Damped Gauss-Newton (Levenberg-Marquardt) for three equations: converges, more slowly, where
 /// the Jacobian is singular at the root, as where two minors share a plane of their zero sets
@@ -1802,8 +1862,18 @@ fn corner(
         on,
         |q| in_tetrahedron(q, tet) && on_boundary(q),
         target,
+        THOROUGH,
     )
-    .or_else(|| deflated_roots(system, starts, on, |q| in_tetrahedron(q, tet), target))
+    .or_else(|| {
+        deflated_roots(
+            system,
+            starts,
+            on,
+            |q| in_tetrahedron(q, tet),
+            target,
+            THOROUGH,
+        )
+    })
 }
 
 /// The default box: the robot's bounds (or its anchors' box) cut to the effective anchors'
@@ -1954,7 +2024,10 @@ pub fn compute_mesh_with_progress(
                 retry,
             })
         };
-        let mut pass = run_pass(&bp, &zero, &set, &bounds, cells, &mut report);
+        // Each retry also moves the interior planes (by an irrational step of a cell), so that a
+        // coincidence of the grid with the robot's geometry is not met again.
+        let shift = [0, 1, 2].map(|k| (GRID_SHIFT[k] + retry as f64 * RETRY_SHIFT[k]).fract());
+        let mut pass = run_pass(&bp, &zero, &set, &bounds, cells, shift, &mut report);
         pass.stats.cells = cells;
         bisect(&mut pass, tol / bp.scale, &mut report);
         report("check", 0, 1);
@@ -2005,6 +2078,7 @@ fn run_pass<'a>(
     set: &'a MinorSet,
     bounds: &[[f64; 2]; 3],
     cells: [usize; 3],
+    shift: [f64; 3],
     report: &mut dyn FnMut(&'static str, usize, usize),
 ) -> Pass<'a> {
     let axes = [0, 1, 2].map(|k| {
@@ -2017,7 +2091,7 @@ fn run_pass<'a>(
             .map(|i| match i {
                 0 => lo,
                 _ if i == n => hi,
-                _ => lo + (hi - lo) * (i as f64 + GRID_SHIFT[k]) / n as f64,
+                _ => lo + (hi - lo) * (i as f64 + shift[k]) / n as f64,
             })
             .collect::<Vec<f64>>()
     });
@@ -2632,7 +2706,15 @@ mod tests {
             )
         };
         let starts = [[2.0, 0.1, 0.1]];
-        let root = deflated_roots(system, &starts, |_| true, |q| q[0] < 0.0, [0.0; 3]).unwrap();
+        let root = deflated_roots(
+            system,
+            &starts,
+            |_| true,
+            |q| q[0] < 0.0,
+            [0.0; 3],
+            THOROUGH,
+        )
+        .unwrap();
         assert!((root[0] + 1.0).abs() < 1e-12, "{root:?}");
     }
 
