@@ -368,8 +368,15 @@ fn random_and_degenerate_robots_give_closed_meshes_or_refuse() {
         }
     }
     eprintln!("{meshed} of {total} meshed, {} refused", refused.len());
+    // The default set is meshed in full; a long hunt (MESH_CASES) may find refusals (exit 3,
+    // never a mesh with holes), at most 5 % (3 of 340 at MESH_CASES=100).
+    let allowed = if std::env::var("MESH_CASES").is_ok() {
+        total / 20
+    } else {
+        0
+    };
     assert!(
-        refused.len() * 20 <= total,
+        refused.len() <= allowed,
         "{} of {total} refused:\n{}",
         refused.len(),
         refused.join("\n")

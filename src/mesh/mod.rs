@@ -40,13 +40,16 @@
 //! a third minor M gets the two creases K∩M and M∩L; where none is found, the cell is fanned from
 //! a vertex on one of its minors (`unresolved_cells`); a corner beyond its tetrahedron, or more
 //! patches than [`MAX_CORNER_PATCHES`] meeting in one, is closed by the polygon of its crease
-//! points (`chamfered_corners`); `max_deviation` reports how far triangle centroids lie from
-//! their surfaces (within the tolerance when both counts are zero, as on kntu8; 8 mm on kntu8 at
-//! (10°, −5°, 20°), at the tips of needle-thin parts of its workspace near effective anchors).
+//! points (`chamfered_corners`); a sharp edge where one minor's zero set has two sheets (two
+//! planes of one minor meeting, as along ipanema1's top edges) is not a crease and is cut off;
+//! `max_deviation` reports how far triangle centroids lie from their surfaces (within the
+//! tolerance on kntu8; 8 mm on kntu8 at (10°, −5°, 20°), at the tips of needle-thin parts of its
+//! workspace near effective anchors; 2.6 mm on ipanema1's top edges).
 //! Features thinner than a cell whose nodes all agree are missed; where the cell rules cannot
 //! join a sharp feature consistently the check fails, the grid is made one cell finer (up to
-//! [`MESH_RETRIES`] times), and if every grid fails the result is the error above (1 of 68
-//! random and degenerate designs in the tests, 5 of 340 in the long run).
+//! [`MESH_RETRIES`] times, each also moving the grid's planes), and if every grid fails the
+//! result is the error above (none of the 68 random and degenerate designs of the tests; 3 of
+//! 340 in the long run, each with four to six anchors in one plane).
 
 use crate::kinematics::{effective_orientation, Frame};
 use crate::minors::{BoxPolys, MinorSet, MinorsError};
