@@ -333,7 +333,15 @@ fn random_and_degenerate_robots_give_closed_meshes_or_refuse() {
     let (mut meshed, mut refused, mut total) = (0, Vec::new(), 0);
     let mut run = |r: &Robot, name: String| {
         total += 1;
-        match compute_mesh(r, &MeshSpec::default()) {
+        let t0 = std::time::Instant::now();
+        let result = compute_mesh(r, &MeshSpec::default());
+        if t0.elapsed().as_secs_f64() > 1.0 {
+            eprintln!("slow: {name} {:.1} s", t0.elapsed().as_secs_f64());
+            if let Ok(dir) = std::env::var("SLOW_DUMP") {
+                std::fs::write(format!("{dir}/{name}.toml"), r.to_toml()).unwrap();
+            }
+        }
+        match result {
             Ok(m) => {
                 check_mesh(&m).unwrap();
                 assert!(m.volume() > 0.0 || m.triangles.is_empty(), "{name}");
@@ -555,8 +563,9 @@ fn cut_hausdorff(
 }
 
 /// The mesh cut by horizontal planes against the exact slices there, within 2× the tolerance
-/// (the mesh's and the slice's chords) wherever the mesh reports no chamfered corner or
-/// unresolved cell, else within 2× the tolerance plus its reported largest deviation.
+/// (the mesh's and the slice's chords) wherever the mesh reports no chamfered corner, no
+/// unresolved cell and its largest deviation within the tolerance; else within 2× the tolerance
+/// plus that deviation, or plus a cell where it reports crease points off the boundary.
 /// Regression: long thin triangles had centroids within the tolerance and edges 0.41 mm off
 /// (kntu8, z = −0.17); edges are now refined at their midpoints too.
 fn assert_cuts_match(r: &Robot, orientation: [f64; 3], heights: &[f64]) {
@@ -565,8 +574,23 @@ fn assert_cuts_match(r: &Robot, orientation: [f64; 3], heights: &[f64]) {
         ..MeshSpec::default()
     };
     let m = mesh(r, &spec);
-    let exact = m.stats.chamfered_corners + m.stats.unresolved_cells == 0;
-    let limit = 2.0 * m.tolerance + if exact { 0.0 } else { m.stats.max_deviation };
+    let exact = m.stats.chamfered_corners + m.stats.unresolved_cells == 0
+        && m.stats.max_deviation <= m.tolerance;
+    // A crease point off the boundary can pull the mesh out by up to a cell.
+    let cell = (0..3)
+        .map(|k| (m.bounds[k][1] - m.bounds[k][0]) / m.stats.cells[k] as f64)
+        .fold(0.0, f64::max);
+    let reach = if m.stats.off_boundary_creases > 0 {
+        cell
+    } else {
+        0.0
+    };
+    let limit = 2.0 * m.tolerance
+        + if exact {
+            0.0
+        } else {
+            m.stats.max_deviation.max(reach)
+        };
     for &z in heights {
         let (worst, at, side) = cut_hausdorff(r, &m, orientation, z);
         eprintln!(

@@ -173,8 +173,11 @@ const MAX_CORNER_PATCHES: usize = 6;
 /// whose neighbour is untouched; a flip can make a new sliver only where four vertices are
 /// collinear).
 const MAX_SLIVER_ROUNDS: usize = 8;
+/// Edge bisection stops once it has made the mesh this many times larger than the grid's
+/// triangles (a guard; on kntu8 it grows by about 1.6).
+const MAX_REFINEMENT_GROWTH: usize = 16;
 /// Most rounds of edge bisection that bring triangles within the tolerance of their surfaces.
-const MAX_BISECTION_ROUNDS: usize = 12;
+const MAX_BISECTION_ROUNDS: usize = 24;
 /// Distance from the face's plane (fraction of its size) within which a crease point lies on
 /// it: Newton's method puts it there to rounding.
 const ON_PLANE_SLACK: f64 = 1e-9;
@@ -364,6 +367,11 @@ pub struct MeshStats {
     pub chamfered_corners: usize,
     /// Tetrahedra whose creases could not be placed (triangulated without them).
     pub unresolved_cells: usize,
+    /// Crease points where two minors meet on a face but the workspace's boundary does not pass
+    /// through them, used as a last resort. Where the two share a plane of zeros they lie on
+    /// that plane's line and the mesh stays within the tolerance (kntu8's anchor plane: 20);
+    /// elsewhere the mesh can reach out to them by up to a cell.
+    pub off_boundary_creases: usize,
     /// Edges crossed more than once (a sharp part of the workspace poking across them).
     pub ambiguous_edges: usize,
     /// Faces crossed six times or more (next to an effective anchor).
@@ -652,6 +660,11 @@ impl Pass<'_> {
     /// vectors, or (`None`) in 14 directions in space. A crease or corner point where the zero
     /// sets meet away from the boundary (inside or outside alike) fails.
     fn mixed_around(&self, q: [f64; 3], plane: Option<([f64; 3], [f64; 3])>) -> bool {
+        self.mixed_within(q, plane, BOUNDARY_PROBE)
+    }
+
+    /// [`Pass::mixed_around`] at distance `radius`.
+    fn mixed_within(&self, q: [f64; 3], plane: Option<([f64; 3], [f64; 3])>, radius: f64) -> bool {
         let dirs: Vec<[f64; 3]> = match plane {
             Some((u, v)) => (0..8)
                 .map(|i| {
@@ -678,7 +691,7 @@ impl Pass<'_> {
         let mut signs = vec![0i8; self.polys.len()];
         let (mut inside, mut outside) = (false, false);
         for d in dirs {
-            let r = [0, 1, 2].map(|x| q[x] + BOUNDARY_PROBE * d[x]);
+            let r = [0, 1, 2].map(|x| q[x] + radius * d[x]);
             self.signs_at(r, [0.0; 3], &mut signs);
             if closed(self.set, &signs) {
                 inside = true;
@@ -978,6 +991,13 @@ impl Pass<'_> {
             return vec![(b.vertex, l)];
         }
         if let Some(q) = self.crease_point(key, k, l, ends, THOROUGH) {
+            // Counted when only the last resort found it (the boundary not through it).
+            let p = key.map(|i| self.node_pos(i));
+            let (u, n) = (sub(p[1], p[0]), cross(sub(p[1], p[0]), sub(p[2], p[0])));
+            let (u, n) = (u.map(|x| x / norm(u)), n.map(|x| x / norm(n)));
+            if !self.mixed_around(q, Some((u, cross(n, u)))) {
+                self.stats.off_boundary_creases += 1;
+            }
             return vec![(self.add_crease(key, k, l, q), l)];
         }
         // A third minor between them: the shortest path a → K∩M → M∩L → b.
@@ -2195,12 +2215,26 @@ fn centroid_deviation(pass: &Pass, t: [u32; 3], label: PatchLabel) -> f64 {
     let PatchLabel::Minor(k) = label else {
         return 0.0;
     };
-    let [a, b, c] = t.map(|i| pass.verts[i as usize]);
-    let q = [0, 1, 2].map(|x| (a[x] + b[x] + c[x]) / 3.0);
+    let p = t.map(|i| pass.verts[i as usize]);
+    let q = [0, 1, 2].map(|x| (p[0][x] + p[1][x] + p[2][x]) / 3.0);
     let (f, g) = pass.polys[k].grad(q);
     let gn = norm(g);
-    if gn > 0.0 {
+    let estimate = if gn > 0.0 {
         f.abs() / gn
+    } else {
+        f64::INFINITY
+    };
+    // A vertex on the minor bounds the true distance from above: the first-order estimate
+    // overstates it near a singular point of the zero set (an effective anchor).
+    let bound = t
+        .iter()
+        .zip(&p)
+        .filter(|(v, _)| pass.surfaces[**v as usize].contains(&Surface::Minor(k)))
+        .map(|(_, x)| norm(sub(*x, q)))
+        .fold(f64::INFINITY, f64::min);
+    let d = estimate.min(bound);
+    if d.is_finite() {
+        d
     } else {
         0.0
     }
@@ -2279,52 +2313,74 @@ fn project_onto(
 /// minor, or the crease of two, or a minor and a box face), and both triangles sharing the
 /// edge are split, so that the mesh stays closed and creases stay sharp.
 fn bisect(pass: &mut Pass, tol: f64, report: &mut dyn FnMut(&'static str, usize, usize)) {
+    let key = |a: u32, b: u32| (a.min(b), a.max(b));
+    let mut owners: HashMap<(u32, u32), Vec<usize>> = HashMap::new();
+    for (i, t) in pass.tris.iter().enumerate() {
+        for e in [(t[0], t[1]), (t[1], t[2]), (t[2], t[0])] {
+            owners.entry(key(e.0, e.1)).or_default().push(i);
+        }
+    }
+    // Triangles to look at: all at first, then those changed or still too far.
+    let mut active: Vec<usize> = (0..pass.tris.len()).collect();
+    let budget = pass.tris.len().saturating_mul(MAX_REFINEMENT_GROWTH);
     for round in 0..MAX_BISECTION_ROUNDS {
         report("refine", round, MAX_BISECTION_ROUNDS);
-        let mut owners: HashMap<(u32, u32), Vec<usize>> = HashMap::new();
-        for (i, t) in pass.tris.iter().enumerate() {
-            for e in [(t[0], t[1]), (t[1], t[2]), (t[2], t[0])] {
-                owners
-                    .entry((e.0.min(e.1), e.0.max(e.1)))
-                    .or_default()
-                    .push(i);
-            }
-        }
         let mut split: Vec<(u32, u32)> = Vec::new();
-        for (i, t) in pass.tris.iter().enumerate() {
-            if centroid_deviation(pass, *t, pass.labels[i]) <= tol {
+        let mut again: Vec<usize> = Vec::new();
+        if pass.tris.len() > budget {
+            // Refinement that does not converge (near a singular point of a minor).
+            return;
+        }
+        for &i in &active {
+            let t = pass.tris[i];
+            // Only a triangle whose vertices all lie on its minor comes closer to it when split
+            // (one fanned or chamfered across a feature it could not place does not).
+            let on_label = match pass.labels[i] {
+                PatchLabel::Minor(k) => t
+                    .iter()
+                    .all(|&v| pass.surfaces[v as usize].contains(&Surface::Minor(k))),
+                PatchLabel::Box(_) => false,
+            };
+            if !on_label || centroid_deviation(pass, t, pass.labels[i]) <= tol {
                 continue;
             }
+            again.push(i);
             let len = |a: u32, b: u32| norm(sub(pass.verts[a as usize], pass.verts[b as usize]));
             let e = [(t[0], t[1]), (t[1], t[2]), (t[2], t[0])]
                 .into_iter()
                 .max_by(|x, y| len(x.0, x.1).total_cmp(&len(y.0, y.1)))
                 .unwrap_or((t[0], t[1]));
-            split.push((e.0.min(e.1), e.0.max(e.1)));
+            split.push(key(e.0, e.1));
         }
         // Edges whose ends share a minor (patch edges, and crease edges of two surfaces) farther
         // than the tolerance from it at the midpoint: the centroid of a long thin triangle, or
         // of the two triangles of a crease, does not see that.
-        for &(a, b) in owners.keys() {
-            let (sa, sb) = (&pass.surfaces[a as usize], &pass.surfaces[b as usize]);
-            let shared: Vec<usize> = sa
-                .iter()
-                .filter(|s| sb.contains(s))
-                .filter_map(|s| match s {
-                    Surface::Minor(k) => Some(*k),
-                    Surface::Box(_) => None,
-                })
-                .collect();
-            if shared.is_empty() {
-                continue;
-            }
-            let mid = lerp(pass.verts[a as usize], pass.verts[b as usize], 0.5);
-            let off = shared.iter().any(|&k| {
-                let (f, g) = pass.polys[k].grad(mid);
-                f.abs() > tol * norm(g)
-            });
-            if off {
-                split.push((a, b));
+        let mut seen: std::collections::HashSet<(u32, u32)> = Default::default();
+        for &i in &active {
+            let t = pass.tris[i];
+            for (a, b) in [(t[0], t[1]), (t[1], t[2]), (t[2], t[0])] {
+                let (a, b) = key(a, b);
+                if !seen.insert((a, b)) {
+                    continue;
+                }
+                let (sa, sb) = (&pass.surfaces[a as usize], &pass.surfaces[b as usize]);
+                let (pa, pb) = (pass.verts[a as usize], pass.verts[b as usize]);
+                // The midpoint is within half the edge of the surface its ends lie on.
+                if norm(sub(pb, pa)) <= 2.0 * tol {
+                    continue;
+                }
+                let mid = lerp(pa, pb, 0.5);
+                let off = sa.iter().filter(|s| sb.contains(s)).any(|s| match *s {
+                    Surface::Minor(k) => {
+                        let (f, g) = pass.polys[k].grad(mid);
+                        f.abs() > tol * norm(g)
+                    }
+                    Surface::Box(_) => false,
+                });
+                if off {
+                    split.push((a, b));
+                    again.push(i);
+                }
             }
         }
         if split.is_empty() {
@@ -2336,7 +2392,9 @@ fn bisect(pass: &mut Pass, tol: f64, report: &mut dyn FnMut(&'static str, usize,
         let mut taken = vec![false; pass.tris.len()];
         let mut changed = false;
         for e in split {
-            let Some(ts) = owners.get(&e) else { continue };
+            let Some(ts) = owners.get(&e).cloned() else {
+                continue;
+            };
             if ts.len() != 2 || ts.iter().any(|&i| taken[i]) {
                 continue;
             }
@@ -2363,7 +2421,8 @@ fn bisect(pass: &mut Pass, tol: f64, report: &mut dyn FnMut(&'static str, usize,
             };
             let Some(q) = q else { continue };
             let v = pass.add_vertex(q, on, [0.0; 3]);
-            for &ti in ts {
+            owners.remove(&e);
+            for &ti in &ts {
                 taken[ti] = true;
                 let t = pass.tris[ti];
                 // Rotate so that the split edge is (t0, t1) in the triangle's own direction.
@@ -2374,35 +2433,41 @@ fn bisect(pass: &mut Pass, tol: f64, report: &mut dyn FnMut(&'static str, usize,
                     })
                     .unwrap_or(0);
                 let (x, y, z) = (t[r], t[(r + 1) % 3], t[(r + 2) % 3]);
+                let tn = pass.tris.len();
                 pass.tris[ti] = [x, v, z];
                 pass.tris.push([v, y, z]);
                 let l = pass.labels[ti];
                 pass.labels.push(l);
                 taken.push(true);
+                // Edge owners: (y, z) passes to the new triangle; (x, v), (v, z), (v, y) are new.
+                if let Some(o) = owners.get_mut(&key(y, z)) {
+                    for w in o.iter_mut().filter(|w| **w == ti) {
+                        *w = tn;
+                    }
+                }
+                owners.entry(key(x, v)).or_default().push(ti);
+                owners.entry(key(v, z)).or_default().extend([ti, tn]);
+                owners.entry(key(v, y)).or_default().push(tn);
+                again.extend([ti, tn]);
             }
             changed = true;
         }
         if !changed {
             return;
         }
+        again.sort_unstable();
+        again.dedup();
+        active = again;
     }
 }
 
 /// The largest first-order distance from a minor triangle's centroid to its minor, metres.
 fn max_deviation(pass: &Pass, bp: &BoxPolys) -> f64 {
-    let mut worst = 0.0f64;
-    for (t, l) in pass.tris.iter().zip(&pass.labels) {
-        let PatchLabel::Minor(k) = *l else { continue };
-        let [a, b, c] = t.map(|i| pass.verts[i as usize]);
-        let q = [0, 1, 2].map(|x| (a[x] + b[x] + c[x]) / 3.0);
-        let (f, g) = bp.polys[k].grad(q);
-        let gn = norm(g);
-        if gn > 0.0 {
-            let d = f.abs() / gn * bp.scale;
-            worst = worst.max(d);
-        }
-    }
-    worst
+    pass.tris
+        .iter()
+        .zip(&pass.labels)
+        .map(|(t, l)| centroid_deviation(pass, *t, *l) * bp.scale)
+        .fold(0.0, f64::max)
 }
 
 /// Merges the ends of edges of zero length (a corner found exactly at a crease point): the
