@@ -309,6 +309,15 @@ fn ipanema1_is_closed_and_has_the_slices_volume() {
     // Regression: a corner found exactly at a crease point left an edge of zero length (two
     // triangles without area) and cost a retry; it is collapsed now.
     assert_eq!(m.stats.retries, 0, "{:?}", m.stats);
+    // Regression: along the top edges one minor's zero set has two sheets (the planes x = 1.94
+    // and z = 2 meet), which is no crease; 12 rounds of bisection left a 2.6 mm chamfer there
+    // (tolerance 0.58 mm).
+    assert!(
+        m.stats.max_deviation <= m.tolerance,
+        "{} > {}",
+        m.stats.max_deviation,
+        m.tolerance
+    );
     assert_sphere(&m);
     assert_vertices_on_minors(&r, &m, [0.0; 3]);
     let reference = slice_volume(&r, [0.0; 3], 1e-6, 2.0 - 1e-6, 64);

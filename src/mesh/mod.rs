@@ -40,11 +40,13 @@
 //! a third minor M gets the two creases K∩M and M∩L; where none is found, the cell is fanned from
 //! a vertex on one of its minors (`unresolved_cells`); a corner beyond its tetrahedron, or more
 //! patches than [`MAX_CORNER_PATCHES`] meeting in one, is closed by the polygon of its crease
-//! points (`chamfered_corners`); a sharp edge where one minor's zero set has two sheets (two
-//! planes of one minor meeting, as along ipanema1's top edges) is not a crease and is cut off;
-//! `max_deviation` reports how far triangle centroids lie from their surfaces (within the
-//! tolerance on kntu8; 8 mm on kntu8 at (10°, −5°, 20°), at the tips of needle-thin parts of its
-//! workspace near effective anchors; 2.6 mm on ipanema1's top edges).
+//! points (`chamfered_corners`); where no crease point with the boundary through it is found,
+//! the nearest common zero on the face is used (`off_boundary_creases`: harmless on a plane of
+//! zeros two minors share, elsewhere the mesh can reach out to it by up to a cell).
+//! `max_deviation` reports how far triangle centroids lie from their surfaces (first-order,
+//! bounded by the nearest vertex on the surface): within the tolerance on kntu8 and ipanema1,
+//! 4.6 mm on kntu8 at (10°, −5°, 20°), next to needle-thin parts of its workspace near
+//! effective anchors. Edge bisection refines only triangles whose vertices lie on their minor.
 //! Features thinner than a cell whose nodes all agree are missed; where the cell rules cannot
 //! join a sharp feature consistently the check fails, the grid is made one cell finer (up to
 //! [`MESH_RETRIES`] times, each also moving the grid's planes), and if every grid fails the
