@@ -161,9 +161,11 @@ const NEWTON_ITERS: usize = 40;
 /// (shared by both tetrahedra of the face) so that the crease stays sharp. Larger slacks accept
 /// crease points of other parts of the curves and make spikes (a centimetre on kntu8 at 0.25).
 const INSIDE_SLACK: f64 = 0.1;
-/// Barycentric slack for a corner: where three patches meet just beyond the tetrahedron whose
-/// creases reach them, the corner is still used (by this tetrahedron only), keeping it sharp.
-const CORNER_SLACK: f64 = 2.0;
+/// Barycentric slack for a corner: where three patches meet beyond the tetrahedron whose creases
+/// reach them (a crease leaving through a face twice, next to an effective anchor), the corner
+/// is still used (by this tetrahedron only, and only inside the box), keeping it sharp: 2 left
+/// 7 corners of kntu8 at (10°, −5°, 20°) chamfered, 4 none.
+const CORNER_SLACK: f64 = 4.0;
 /// An effective anchor this close (fraction of the hull's size) to a default box face lies on it.
 const ANCHOR_ON_FACE: f64 = 1e-9;
 /// Grids tried, one cell finer per axis each time, when a mesh fails its check.
@@ -655,6 +657,15 @@ impl Pass<'_> {
             d[axis] += if hi { -1.0 } else { 1.0 };
         }
         d
+    }
+
+    /// Whether `q` lies in the box (normalized), where the minors' cubics are exact to rounding
+    /// (beyond it their recovered coefficients extrapolate).
+    fn in_box(&self, q: [f64; 3]) -> bool {
+        (0..3).all(|k| {
+            let a = &self.axes[k];
+            q[k] >= a[0] && q[k] <= a[a.len() - 1]
+        })
     }
 
     /// Whether the workspace's boundary passes through `q`: membership differs among points at
@@ -1442,7 +1453,14 @@ impl Pass<'_> {
                         }
                         starts.push(all);
                         starts.extend(&near);
-                        corner(self.polys, ks, &starts, tet, |q| self.mixed_around(q, None))
+                        corner(
+                            self.polys,
+                            ks,
+                            &starts,
+                            tet,
+                            |q| self.in_box(q),
+                            |q| self.mixed_around(q, None),
+                        )
                     });
                     match q {
                         Some(q) => points.push(q),
@@ -1869,6 +1887,7 @@ fn corner(
     k: [usize; 3],
     starts: &[[f64; 3]],
     tet: [[f64; 3]; 4],
+    in_box: impl Fn([f64; 3]) -> bool,
     on_boundary: impl Fn([f64; 3]) -> bool,
 ) -> Option<[f64; 3]> {
     let system = |q: [f64; 3]| {
@@ -1885,7 +1904,7 @@ fn corner(
         system,
         starts,
         on,
-        |q| in_tetrahedron(q, tet) && on_boundary(q),
+        |q| in_tetrahedron(q, tet) && in_box(q) && on_boundary(q),
         target,
         THOROUGH,
     )
@@ -1894,7 +1913,7 @@ fn corner(
             system,
             starts,
             on,
-            |q| in_tetrahedron(q, tet),
+            |q| in_tetrahedron(q, tet) && in_box(q),
             target,
             THOROUGH,
         )
