@@ -45,7 +45,7 @@
 //! zeros two minors share, elsewhere the mesh can reach out to it by up to a cell).
 //! `max_deviation` reports how far triangle centroids lie from their surfaces (first-order,
 //! bounded by the nearest vertex on the surface): within the tolerance on kntu8 and ipanema1,
-//! 4.6 mm on kntu8 at (10°, −5°, 20°), next to needle-thin parts of its workspace near
+//! 2.0 mm on kntu8 at (10°, −5°, 20°), next to needle-thin parts of its workspace near
 //! effective anchors. Edge bisection refines only triangles whose vertices lie on their minor.
 //! Features thinner than a cell whose nodes all agree are missed; where the cell rules cannot
 //! join a sharp feature consistently the check fails, the grid is made one cell finer (up to
@@ -164,7 +164,7 @@ const INSIDE_SLACK: f64 = 0.1;
 /// Barycentric slack for a corner: where three patches meet beyond the tetrahedron whose creases
 /// reach them (a crease leaving through a face twice, next to an effective anchor), the corner
 /// is still used (by this tetrahedron only, and only inside the box), keeping it sharp: 2 left
-/// 7 corners of kntu8 at (10°, −5°, 20°) chamfered, 4 none.
+/// 7 corners of kntu8 at (10°, −5°, 20°) chamfered, 4 leaves 3 (beyond the box).
 const CORNER_SLACK: f64 = 4.0;
 /// An effective anchor this close (fraction of the hull's size) to a default box face lies on it.
 const ANCHOR_ON_FACE: f64 = 1e-9;
