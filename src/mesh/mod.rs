@@ -47,7 +47,9 @@
 //! bounded by the nearest vertex on the surface): within the tolerance on kntu8 and ipanema1,
 //! 2.0 mm on kntu8 at (10°, −5°, 20°), next to needle-thin parts of its workspace near
 //! effective anchors. Edge bisection refines only triangles whose vertices lie on their minor.
-//! Features thinner than a cell whose nodes all agree are missed; where the cell rules cannot
+//! Features thinner than a cell whose nodes all agree are missed (a wedge along kntu8's anchor
+//! plane z = −0.45, where most minors vanish: its cut 1 mm above the plane is 5.8 mm from the
+//! slice there, while cuts 5 mm above and higher are within 2× the tolerance); where the cell rules cannot
 //! join a sharp feature consistently the check fails, the grid is made one cell finer (up to
 //! [`MESH_RETRIES`] times, each also moving the grid's planes), and if every grid fails the
 //! result is the error above (none of the 68 random and degenerate designs of the tests; 3 of
