@@ -629,3 +629,43 @@ fn rotated_kntu8_and_ipanema1_mesh_cuts_match_the_slices() {
     let r = builtin("ipanema1").unwrap();
     assert_cuts_match(&r, [0.0; 3], &[0.23, 0.61, 1.07, 1.52, 1.88]);
 }
+
+fn data_robot(name: &str) -> Robot {
+    let path = concat!(env!("CARGO_MANIFEST_DIR"), "/tests/data/").to_string() + name;
+    Robot::load(&path).unwrap()
+}
+
+/// Regression: anchors 1e-10 m apart in a 100 m box (degenerate seed 19): every grid one cell
+/// finer failed the check; a retry that also moves the grid's planes meshes it.
+#[test]
+fn nearly_shared_anchors_mesh_on_a_shifted_grid() {
+    let r = data_robot("mesh-nearly-shared-anchors.toml");
+    let m = compute_mesh(&r, &MeshSpec::default()).unwrap();
+    check_mesh(&m).unwrap();
+    assert!(m.volume() > 0.0);
+}
+
+/// Regression: five anchors on one plane of the hull (degenerate seed 71) failed on every grid
+/// one cell finer; a shifted grid meshes it.
+#[test]
+fn anchor_plane_design_meshes_on_a_shifted_grid() {
+    let r = data_robot("mesh-anchor-plane-retry.toml");
+    let m = compute_mesh(&r, &MeshSpec::default()).unwrap();
+    check_mesh(&m).unwrap();
+    assert!(m.volume() > 0.0);
+}
+
+/// Regression: triangles fanned across features they could not place (vertices off their minor)
+/// were bisected in every round without coming closer: 2.8 million triangles and 17 s (degenerate
+/// seed 23). Only triangles on their minor are refined now: about 8 000.
+#[test]
+fn bisection_does_not_run_away() {
+    let r = data_robot("mesh-bisection-runaway.toml");
+    let m = compute_mesh(&r, &MeshSpec::default()).unwrap();
+    check_mesh(&m).unwrap();
+    assert!(
+        m.triangles.len() < 50_000,
+        "{} triangles",
+        m.triangles.len()
+    );
+}
