@@ -630,18 +630,19 @@ fn rotated_kntu8_and_ipanema1_mesh_cuts_match_the_slices() {
     assert_cuts_match(&r, [0.0; 3], &[0.23, 0.61, 1.07, 1.52, 1.88]);
 }
 
-fn data_robot(name: &str) -> Robot {
+/// The mesh of a robot file under `tests/data/`, checked.
+fn data_mesh(name: &str) -> Mesh {
     let path = concat!(env!("CARGO_MANIFEST_DIR"), "/tests/data/").to_string() + name;
-    Robot::load(&path).unwrap()
+    let m = compute_mesh(&Robot::load(&path).unwrap(), &MeshSpec::default()).unwrap();
+    check_mesh(&m).unwrap();
+    m
 }
 
 /// Regression: anchors 1e-10 m apart in a 100 m box (degenerate seed 19): every grid one cell
 /// finer failed the check; a retry that also moves the grid's planes meshes it.
 #[test]
 fn nearly_shared_anchors_mesh_on_a_shifted_grid() {
-    let r = data_robot("mesh-nearly-shared-anchors.toml");
-    let m = compute_mesh(&r, &MeshSpec::default()).unwrap();
-    check_mesh(&m).unwrap();
+    let m = data_mesh("mesh-nearly-shared-anchors.toml");
     assert!(m.volume() > 0.0);
 }
 
@@ -649,9 +650,7 @@ fn nearly_shared_anchors_mesh_on_a_shifted_grid() {
 /// one cell finer; a shifted grid meshes it.
 #[test]
 fn anchor_plane_design_meshes_on_a_shifted_grid() {
-    let r = data_robot("mesh-anchor-plane-retry.toml");
-    let m = compute_mesh(&r, &MeshSpec::default()).unwrap();
-    check_mesh(&m).unwrap();
+    let m = data_mesh("mesh-anchor-plane-retry.toml");
     assert!(m.volume() > 0.0);
 }
 
@@ -660,9 +659,7 @@ fn anchor_plane_design_meshes_on_a_shifted_grid() {
 /// seed 23). Only triangles on their minor are refined now: about 8 000.
 #[test]
 fn bisection_does_not_run_away() {
-    let r = data_robot("mesh-bisection-runaway.toml");
-    let m = compute_mesh(&r, &MeshSpec::default()).unwrap();
-    check_mesh(&m).unwrap();
+    let m = data_mesh("mesh-bisection-runaway.toml");
     assert!(
         m.triangles.len() < 50_000,
         "{} triangles",
