@@ -382,7 +382,8 @@ pub struct MeshStats {
     pub ambiguous_edges: usize,
     /// Faces crossed six times or more (next to an effective anchor).
     pub crowded_faces: usize,
-    /// Finer grids tried because a coarser one failed the mesh's check.
+    /// Attempts that failed the mesh's check before this one (each grid is tried with both
+    /// orders of the crease fallbacks, then the grid is made one cell finer and shifted).
     pub retries: usize,
     /// Largest first-order distance from a triangle's centroid to its surface, metres.
     pub max_deviation: f64,
@@ -577,6 +578,9 @@ struct Pass<'a> {
     /// Vertices at nodes within rounding of a minor, by node and minor.
     node_minor: HashMap<(u32, usize), u32>,
     stats: MeshStats,
+    /// Whether a path through a third minor is sought before a common zero of the two minors
+    /// that the boundary does not pass through (the other order on a second attempt).
+    third_minor_first: bool,
 }
 
 /// Kuhn split of a cube: the six tetrahedra along the diagonal from corner 0 to corner 7
@@ -1006,14 +1010,13 @@ impl Pass<'_> {
             return vec![(b.vertex, l)];
         }
         if let Some(q) = self.crease_point(key, k, l, ends, THOROUGH) {
-            // Counted when only the last resort found it (the boundary not through it).
-            let p = key.map(|i| self.node_pos(i));
-            let (u, n) = (sub(p[1], p[0]), cross(sub(p[1], p[0]), sub(p[2], p[0])));
-            let (u, n) = (u.map(|x| x / norm(u)), n.map(|x| x / norm(n)));
-            if !self.mixed_around(q, Some((u, cross(n, u)))) {
-                self.stats.off_boundary_creases += 1;
-            }
             return vec![(self.add_crease(key, k, l, q), l)];
+        }
+        if !self.third_minor_first {
+            if let Some(q) = self.crease_point(key, k, l, ends, LAST_RESORT) {
+                self.stats.off_boundary_creases += 1;
+                return vec![(self.add_crease(key, k, l, q), l)];
+            }
         }
         // A third minor between them: the shortest path a → K∩M → M∩L → b.
         let mut best: Option<(f64, usize, [f64; 3], [f64; 3])> = None;
@@ -1032,10 +1035,20 @@ impl Pass<'_> {
             if f.abs() > THIRD_MINOR_REACH * reach * norm(g) {
                 continue;
             }
-            let Some(c1) = self.crease_point(key, k, m, ends, QUICK) else {
+            // With the fallbacks' second order, candidates may be common zeros off the boundary
+            // too (as before that order's last resort).
+            let lenient = !self.third_minor_first;
+            let find = |this: &Self, x: usize, y: usize| {
+                this.crease_point(key, x, y, ends, QUICK).or_else(|| {
+                    lenient
+                        .then(|| this.crease_point(key, x, y, ends, QUICK_LAST_RESORT))
+                        .flatten()
+                })
+            };
+            let Some(c1) = find(self, k, m) else {
                 continue;
             };
-            let Some(c2) = self.crease_point(key, m, l, ends, QUICK) else {
+            let Some(c2) = find(self, m, l) else {
                 continue;
             };
             let len = norm(sub(c1, ends[0])) + norm(sub(c2, c1)) + norm(sub(ends[1], c2));
@@ -1050,6 +1063,14 @@ impl Pass<'_> {
                 vec![(v1, m), (v2, l)]
             }
             None => {
+                // Last: a common zero of K and L on the face the boundary does not pass through
+                // (counted).
+                if self.third_minor_first {
+                    if let Some(q) = self.crease_point(key, k, l, ends, LAST_RESORT) {
+                        self.stats.off_boundary_creases += 1;
+                        return vec![(self.add_crease(key, k, l, q), l)];
+                    }
+                }
                 self.stats.unresolved_cells += 1;
                 Vec::new()
             }
@@ -1116,6 +1137,13 @@ impl Pass<'_> {
             let q = snap(q);
             inside_triangle(q, p) && self.mixed_around(q, plane)
         };
+        if effort.last_resort {
+            // No point of K∩L on the face with the boundary through it: the nearest point of
+            // K∩L in the face (where the two share a plane of zeros, a point of that plane's
+            // line).
+            let in_face = |q: [f64; 3]| inside_triangle(snap(q), p);
+            return deflated_roots(system, &starts, on, in_face, mid, effort).map(snap);
+        }
         if let Some(q) = deflated_roots(system, &starts, on, accept, mid, effort) {
             return Some(snap(q));
         }
@@ -1178,10 +1206,7 @@ impl Pass<'_> {
                 return Some(snap(q));
             }
         }
-        // No point of K∩L on the face with the boundary through it: the nearest point of K∩L
-        // in the face (where the two share a plane of zeros, a point of that plane's line).
-        let in_face = |q: [f64; 3]| inside_triangle(snap(q), p);
-        deflated_roots(system, &starts, on, in_face, mid, effort).map(snap)
+        None
     }
 
     /// Processes one tetrahedron: its faces on the box, and the surface inside it.
@@ -1771,17 +1796,34 @@ struct Effort {
     deflations: usize,
     /// Whether the Levenberg-Marquardt fallback runs.
     levenberg: bool,
+    /// For a crease point: only the last resort, a common zero of the two minors in the face
+    /// whether or not the boundary passes through it.
+    last_resort: bool,
 }
 
 /// For a point that must be found (a crease between two crossings, a corner).
 const THOROUGH: Effort = Effort {
     deflations: DEFLATIONS,
     levenberg: true,
+    last_resort: false,
 };
 /// For candidates among many (a third minor between two crossings): Newton's method once.
 const QUICK: Effort = Effort {
     deflations: 0,
     levenberg: false,
+    last_resort: false,
+};
+/// A third minor's candidate's last resort, with the fallbacks' second order.
+const QUICK_LAST_RESORT: Effort = Effort {
+    deflations: 0,
+    levenberg: false,
+    last_resort: true,
+};
+/// A crease point's last resort (see [`Effort::last_resort`]).
+const LAST_RESORT: Effort = Effort {
+    deflations: DEFLATIONS,
+    levenberg: true,
+    last_resort: true,
 };
 
 /// Damped Gauss-Newton (Levenberg-Marquardt) for three equations: converges, more slowly, where
@@ -2060,7 +2102,9 @@ pub fn compute_mesh_with_progress(
     // Where the cell rules cannot join a sharp feature consistently, the check below fails;
     // the same request on a slightly finer grid meets the feature with other cells.
     let mut last_error = None;
-    for retry in 0..=MESH_RETRIES {
+    for attempt in 0..2 * (MESH_RETRIES + 1) {
+        // Each grid is tried with both orders of the crease fallbacks (see below).
+        let retry = attempt / 2;
         let cells = cells0.map(|c| (c + retry).min(MAX_CELLS_PER_AXIS));
         let mut report = |stage, done, total| {
             progress(MeshProgress {
@@ -2073,12 +2117,21 @@ pub fn compute_mesh_with_progress(
         // Each retry also moves the interior planes (by an irrational step of a cell), so that a
         // coincidence of the grid with the robot's geometry is not met again.
         let shift = [0, 1, 2].map(|k| (GRID_SHIFT[k] + retry as f64 * RETRY_SHIFT[k]).fract());
-        let mut pass = run_pass(&bp, &zero, &set, &bounds, cells, shift, &mut report);
+        // A third minor's path is sought before a crease point off the boundary (no spikes to
+        // such points); where that joins inconsistently (many minors vanishing together), the
+        // same grid is tried with the other order.
+        let third_minor_first = attempt % 2 == 0;
+        let grid = GridChoice {
+            cells,
+            shift,
+            third_minor_first,
+        };
+        let mut pass = run_pass(&bp, &zero, &set, &bounds, grid, &mut report);
         pass.stats.cells = cells;
         bisect(&mut pass, tol / bp.scale, &mut report);
         report("check", 0, 1);
         pass.stats.max_deviation = max_deviation(&pass, &bp);
-        pass.stats.retries = retry;
+        pass.stats.retries = attempt;
         let mut stats = pass.stats;
         let vertices: Vec<[f64; 3]> = pass.verts.iter().map(|&q| bp.world(q)).collect();
         let mut mesh = Mesh {
@@ -2117,16 +2170,29 @@ pub fn compute_mesh_with_progress(
     Err(last_error.unwrap_or_else(|| MeshError::Inconsistent("no grid was tried".into())))
 }
 
-/// One grid pass at `cells` cells per axis.
+/// What one grid pass tries: its cells per axis, the shift of its interior planes (fractions of a
+/// cell), and the order of the crease fallbacks.
+#[derive(Debug, Clone, Copy)]
+struct GridChoice {
+    cells: [usize; 3],
+    shift: [f64; 3],
+    third_minor_first: bool,
+}
+
+/// One grid pass.
 fn run_pass<'a>(
     bp: &'a BoxPolys,
     zero: &'a [bool],
     set: &'a MinorSet,
     bounds: &[[f64; 2]; 3],
-    cells: [usize; 3],
-    shift: [f64; 3],
+    grid: GridChoice,
     report: &mut dyn FnMut(&'static str, usize, usize),
 ) -> Pass<'a> {
+    let GridChoice {
+        cells,
+        shift,
+        third_minor_first,
+    } = grid;
     let axes = [0, 1, 2].map(|k| {
         let (lo, hi) = (
             (bounds[k][0] - bp.center[k]) / bp.scale,
@@ -2159,6 +2225,7 @@ fn run_pass<'a>(
         nodes: HashMap::new(),
         node_minor: HashMap::new(),
         stats: MeshStats::default(),
+        third_minor_first,
     };
     let mut signs = vec![0i8; bp.polys.len()];
     for id in 0..total as u32 {
