@@ -572,9 +572,9 @@ fn cut_hausdorff(
 }
 
 /// The mesh cut by horizontal planes against the exact slices there, within 2× the tolerance
-/// (the mesh's and the slice's chords) wherever the mesh reports no chamfered corner, no
-/// unresolved cell and its largest deviation within the tolerance; else within 2× the tolerance
-/// plus that deviation, or plus a cell where it reports crease points off the boundary.
+/// (the mesh's and the slice's chords). Regression: rotated kntu8 was 7.5 and 8.5 mm off at
+/// z = −0.27 and 0.07, where a common zero of two minors off the boundary was used before a
+/// third minor's path.
 /// Regression: long thin triangles had centroids within the tolerance and edges 0.41 mm off
 /// (kntu8, z = −0.17); edges are now refined at their midpoints too.
 fn assert_cuts_match(r: &Robot, orientation: [f64; 3], heights: &[f64]) {
@@ -583,23 +583,7 @@ fn assert_cuts_match(r: &Robot, orientation: [f64; 3], heights: &[f64]) {
         ..MeshSpec::default()
     };
     let m = mesh(r, &spec);
-    let exact = m.stats.chamfered_corners + m.stats.unresolved_cells == 0
-        && m.stats.max_deviation <= m.tolerance;
-    // A crease point off the boundary can pull the mesh out by up to a cell.
-    let cell = (0..3)
-        .map(|k| (m.bounds[k][1] - m.bounds[k][0]) / m.stats.cells[k] as f64)
-        .fold(0.0, f64::max);
-    let reach = if m.stats.off_boundary_creases > 0 {
-        cell
-    } else {
-        0.0
-    };
-    let limit = 2.0 * m.tolerance
-        + if exact {
-            0.0
-        } else {
-            m.stats.max_deviation.max(reach)
-        };
+    let limit = 2.0 * m.tolerance;
     for &z in heights {
         let (worst, at, side) = cut_hausdorff(r, &m, orientation, z);
         eprintln!(

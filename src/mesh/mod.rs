@@ -40,13 +40,15 @@
 //! a third minor M gets the two creases K∩M and M∩L; where none is found, the cell is fanned from
 //! a vertex on one of its minors (`unresolved_cells`); a corner beyond its tetrahedron, or more
 //! patches than [`MAX_CORNER_PATCHES`] meeting in one, is closed by the polygon of its crease
-//! points (`chamfered_corners`); where no crease point with the boundary through it is found,
-//! the nearest common zero on the face is used (`off_boundary_creases`: harmless on a plane of
-//! zeros two minors share, elsewhere the mesh can reach out to it by up to a cell).
+//! points (`chamfered_corners`); where neither a crease point with the boundary through it nor a
+//! third minor's path is found, the nearest common zero on the face is used
+//! (`off_boundary_creases`: harmless on a plane of zeros two minors share, elsewhere the mesh
+//! can reach out to it by up to a cell); a grid whose check fails is tried again with that
+//! fallback before the third minor.
 //! `max_deviation` reports how far triangle centroids lie from their surfaces (first-order,
 //! bounded by the nearest vertex on the surface): within the tolerance on kntu8 and ipanema1,
-//! 2.0 mm on kntu8 at (10°, −5°, 20°), next to needle-thin parts of its workspace near
-//! effective anchors. Edge bisection refines only triangles whose vertices lie on their minor.
+//! 2.2 mm on kntu8 at (10°, −5°, 20°), next to effective anchors (2 chamfered corners, 3
+//! unresolved cells there; its cuts are still within twice the tolerance of the slices). Edge bisection refines only triangles whose vertices lie on their minor.
 //! Features thinner than a cell whose nodes all agree are missed (a wedge along kntu8's anchor
 //! plane z = −0.45, where most minors vanish: its cut 1 mm above the plane is 5.8 mm from the
 //! slice there, while cuts 5 mm above and higher are within 2× the tolerance); where the cell rules cannot
@@ -166,7 +168,7 @@ const INSIDE_SLACK: f64 = 0.1;
 /// Barycentric slack for a corner: where three patches meet beyond the tetrahedron whose creases
 /// reach them (a crease leaving through a face twice, next to an effective anchor), the corner
 /// is still used (by this tetrahedron only, and only inside the box), keeping it sharp: 2 left
-/// 7 corners of kntu8 at (10°, −5°, 20°) chamfered, 4 leaves 3 (beyond the box).
+/// 7 corners of kntu8 at (10°, −5°, 20°) chamfered, 4 leaves 2 (beyond the box).
 const CORNER_SLACK: f64 = 4.0;
 /// An effective anchor this close (fraction of the hull's size) to a default box face lies on it.
 const ANCHOR_ON_FACE: f64 = 1e-9;
@@ -375,7 +377,7 @@ pub struct MeshStats {
     pub unresolved_cells: usize,
     /// Crease points where two minors meet on a face but the workspace's boundary does not pass
     /// through them, used as a last resort. Where the two share a plane of zeros they lie on
-    /// that plane's line and the mesh stays within the tolerance (kntu8's anchor plane: 20);
+    /// that plane's line and the mesh stays within the tolerance (kntu8's anchor plane: 10);
     /// elsewhere the mesh can reach out to them by up to a cell.
     pub off_boundary_creases: usize,
     /// Edges crossed more than once (a sharp part of the workspace poking across them).
