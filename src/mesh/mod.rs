@@ -376,9 +376,9 @@ pub struct MeshStats {
     /// Tetrahedra whose creases could not be placed (triangulated without them).
     pub unresolved_cells: usize,
     /// Crease points where two minors meet on a face but the workspace's boundary does not pass
-    /// through them, used as a last resort. Where the two share a plane of zeros they lie on
-    /// that plane's line and the mesh stays within the tolerance (kntu8's anchor plane: 10);
-    /// elsewhere the mesh can reach out to them by up to a cell.
+    /// through them, used as a last resort (10 on kntu8, 4 of them on its anchor plane, where
+    /// two minors share a plane of zeros; its mesh stays within the tolerance). In general the
+    /// mesh can reach out to such a point by up to a cell.
     pub off_boundary_creases: usize,
     /// Edges crossed more than once (a sharp part of the workspace poking across them).
     pub ambiguous_edges: usize,
