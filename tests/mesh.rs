@@ -145,20 +145,32 @@ fn assert_vertices_on_minors(robot: &Robot, m: &Mesh, orientation: [f64; 3]) {
     assert!(checked > 100, "{checked}");
 }
 
-#[test]
-fn kntu8_is_closed_exact_and_has_the_slices_volume() {
-    let r = builtin("kntu8").unwrap();
-    let m = mesh(&r, &MeshSpec::default());
-    assert_sphere(&m);
-    assert_vertices_on_minors(&r, &m, [0.0; 3]);
-    let z = m.bounds[2];
-    let reference = slice_volume(&r, [0.0; 3], z[0], z[1], 64);
+/// A sphere (closed, one component, χ = 2), every vertex on its minors by determinants computed
+/// directly, and the volume within 0.5 % of the integral of exact slice areas over `z`
+/// (Simpson, 65 levels).
+fn assert_closed_exact_with_the_slices_volume(
+    r: &Robot,
+    m: &Mesh,
+    orientation: [f64; 3],
+    z: [f64; 2],
+) {
+    assert_sphere(m);
+    assert_vertices_on_minors(r, m, orientation);
+    let reference = slice_volume(r, orientation, z[0], z[1], 64);
     let err = (m.volume() - reference).abs() / reference;
     assert!(
         err < 5e-3,
         "mesh {} slices {reference}: {err:e}",
         m.volume()
     );
+}
+
+#[test]
+fn kntu8_is_closed_exact_and_has_the_slices_volume() {
+    let r = builtin("kntu8").unwrap();
+    let m = mesh(&r, &MeshSpec::default());
+    let z = m.bounds[2];
+    assert_closed_exact_with_the_slices_volume(&r, &m, [0.0; 3], z);
 }
 
 /// Regression: on kntu8 a crease point's Newton iteration was drawn to an effective anchor lying
@@ -191,16 +203,8 @@ fn kntu8_rotated_is_closed_and_has_the_slices_volume() {
             ..MeshSpec::default()
         },
     );
-    assert_sphere(&m);
-    assert_vertices_on_minors(&r, &m, o);
     let z = m.bounds[2];
-    let reference = slice_volume(&r, o, z[0], z[1], 64);
-    let err = (m.volume() - reference).abs() / reference;
-    assert!(
-        err < 5e-3,
-        "mesh {} slices {reference}: {err:e}",
-        m.volume()
-    );
+    assert_closed_exact_with_the_slices_volume(&r, &m, o, z);
 }
 
 #[test]
@@ -318,15 +322,7 @@ fn ipanema1_is_closed_and_has_the_slices_volume() {
         m.stats.max_deviation,
         m.tolerance
     );
-    assert_sphere(&m);
-    assert_vertices_on_minors(&r, &m, [0.0; 3]);
-    let reference = slice_volume(&r, [0.0; 3], 1e-6, 2.0 - 1e-6, 64);
-    let err = (m.volume() - reference).abs() / reference;
-    assert!(
-        err < 5e-3,
-        "mesh {} slices {reference}: {err:e}",
-        m.volume()
-    );
+    assert_closed_exact_with_the_slices_volume(&r, &m, [0.0; 3], [1e-6, 2.0 - 1e-6]);
 }
 
 mod common;

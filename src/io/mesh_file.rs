@@ -13,6 +13,10 @@ use std::path::Path;
 
 use super::read::ReadError;
 
+/// Most buckets per axis of the (y, z) grid that point containment casts its rays through: about
+/// √n for n triangles, capped so that the grid stays small next to the mesh.
+const MAX_GRID_CELLS: usize = 512;
+
 #[derive(Deserialize)]
 struct SummaryIn {
     schema: String,
@@ -89,7 +93,7 @@ impl MeshFile {
         if triangles.iter().flatten().flatten().any(|x| !x.is_finite()) {
             return Err(field("stl", "a vertex is not finite".into()));
         }
-        let cells = ((triangles.len() as f64).sqrt() as usize).clamp(1, 512);
+        let cells = ((triangles.len() as f64).sqrt() as usize).clamp(1, MAX_GRID_CELLS);
         let mut m = MeshFile {
             path: name,
             robot: s.robot,

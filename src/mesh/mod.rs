@@ -681,11 +681,6 @@ impl Pass<'_> {
     /// vectors, or (`None`) in 14 directions in space. A crease or corner point where the zero
     /// sets meet away from the boundary (inside or outside alike) fails.
     fn mixed_around(&self, q: [f64; 3], plane: Option<([f64; 3], [f64; 3])>) -> bool {
-        self.mixed_within(q, plane, BOUNDARY_PROBE)
-    }
-
-    /// [`Pass::mixed_around`] at distance `radius`.
-    fn mixed_within(&self, q: [f64; 3], plane: Option<([f64; 3], [f64; 3])>, radius: f64) -> bool {
         let dirs: Vec<[f64; 3]> = match plane {
             Some((u, v)) => (0..8)
                 .map(|i| {
@@ -712,7 +707,7 @@ impl Pass<'_> {
         let mut signs = vec![0i8; self.polys.len()];
         let (mut inside, mut outside) = (false, false);
         for d in dirs {
-            let r = [0, 1, 2].map(|x| q[x] + radius * d[x]);
+            let r = [0, 1, 2].map(|x| q[x] + BOUNDARY_PROBE * d[x]);
             self.signs_at(r, [0.0; 3], &mut signs);
             if closed(self.set, &signs) {
                 inside = true;
@@ -1015,9 +1010,8 @@ impl Pass<'_> {
             return vec![(self.add_crease(key, k, l, q), l)];
         }
         if !self.third_minor_first {
-            if let Some(q) = self.crease_point(key, k, l, ends, LAST_RESORT) {
-                self.stats.off_boundary_creases += 1;
-                return vec![(self.add_crease(key, k, l, q), l)];
+            if let Some(c) = self.off_boundary_crease(key, k, l, ends) {
+                return c;
             }
         }
         // A third minor between them: the shortest path a → K∩M → M∩L → b.
@@ -1068,15 +1062,28 @@ impl Pass<'_> {
                 // Last: a common zero of K and L on the face the boundary does not pass through
                 // (counted).
                 if self.third_minor_first {
-                    if let Some(q) = self.crease_point(key, k, l, ends, LAST_RESORT) {
-                        self.stats.off_boundary_creases += 1;
-                        return vec![(self.add_crease(key, k, l, q), l)];
+                    if let Some(c) = self.off_boundary_crease(key, k, l, ends) {
+                        return c;
                     }
                 }
                 self.stats.unresolved_cells += 1;
                 Vec::new()
             }
         }
+    }
+
+    /// The last resort for the crease between crossings on K and L: a common zero of the two in
+    /// the face that the boundary does not pass through (counted).
+    fn off_boundary_crease(
+        &mut self,
+        key: [u32; 3],
+        k: usize,
+        l: usize,
+        ends: [[f64; 3]; 2],
+    ) -> Option<Vec<(u32, usize)>> {
+        let q = self.crease_point(key, k, l, ends, LAST_RESORT)?;
+        self.stats.off_boundary_creases += 1;
+        Some(vec![(self.add_crease(key, k, l, q), l)])
     }
 
     /// A crease vertex of minors K and L at `q` on face `key`.
@@ -1202,7 +1209,7 @@ impl Pass<'_> {
             }
             None
         };
-        if effort.levenberg {
+        if effort.thorough {
             if let Some(q) = steps(ends[0], ends[1], k, l).or_else(|| steps(ends[1], ends[0], l, k))
             {
                 return Some(snap(q));
@@ -1780,7 +1787,7 @@ fn deflated_roots(
             break;
         }
     }
-    if !effort.levenberg {
+    if !effort.thorough {
         return None;
     }
     // Newton's method fails where the Jacobian is singular at the roots.
@@ -1796,8 +1803,9 @@ fn deflated_roots(
 struct Effort {
     /// Rounds of deflation after the first.
     deflations: usize,
-    /// Whether the Levenberg-Marquardt fallback runs.
-    levenberg: bool,
+    /// Whether the Levenberg-Marquardt fallback runs (and, for a crease point, the march
+    /// along one minor's curve).
+    thorough: bool,
     /// For a crease point: only the last resort, a common zero of the two minors in the face
     /// whether or not the boundary passes through it.
     last_resort: bool,
@@ -1806,25 +1814,25 @@ struct Effort {
 /// For a point that must be found (a crease between two crossings, a corner).
 const THOROUGH: Effort = Effort {
     deflations: DEFLATIONS,
-    levenberg: true,
+    thorough: true,
     last_resort: false,
 };
 /// For candidates among many (a third minor between two crossings): Newton's method once.
 const QUICK: Effort = Effort {
     deflations: 0,
-    levenberg: false,
+    thorough: false,
     last_resort: false,
 };
 /// A third minor's candidate's last resort, with the fallbacks' second order.
 const QUICK_LAST_RESORT: Effort = Effort {
     deflations: 0,
-    levenberg: false,
+    thorough: false,
     last_resort: true,
 };
 /// A crease point's last resort (see [`Effort::last_resort`]).
 const LAST_RESORT: Effort = Effort {
     deflations: DEFLATIONS,
-    levenberg: true,
+    thorough: true,
     last_resort: true,
 };
 
@@ -2391,7 +2399,7 @@ fn project_onto(
             _ => return None,
         };
         q = sub(q, step);
-        if norm(step) <= 1e-16 * (1.0 + norm(q)) {
+        if norm(step) <= NEWTON_STEP * (1.0 + norm(q)) {
             break;
         }
     }
