@@ -209,25 +209,30 @@ fn kntu8_rotated_is_closed_and_has_the_slices_volume() {
 
 #[test]
 fn halving_the_tolerance_shrinks_the_volume_error() {
-    let r = builtin("kntu8").unwrap();
-    let run = |t: f64| {
-        mesh(
-            &r,
-            &MeshSpec {
-                tolerance: Some(t),
+    // kntu8 and ipanema1: the volume error against the slices' integral (over the box's z, or
+    // ipanema1's open interval between its floor and ceiling anchors) at a tolerance of 1e-3 and
+    // of 2.5e-4 times the box diagonal.
+    for (name, z) in [("kntu8", None), ("ipanema1", Some([1e-6, 2.0 - 1e-6]))] {
+        let r = builtin(name).unwrap();
+        let diagonal = mesh(&r, &MeshSpec::default()).diagonal();
+        let run = |fraction: f64| {
+            let spec = MeshSpec {
+                tolerance: Some(fraction * diagonal),
                 ..MeshSpec::default()
-            },
-        )
-    };
-    let coarse = run(2e-3);
-    let z = coarse.bounds[2];
-    let reference = slice_volume(&r, [0.0; 3], z[0], z[1], 64);
-    let fine = run(5e-4);
-    let (e0, e1) = (
-        (coarse.volume() - reference).abs(),
-        (fine.volume() - reference).abs(),
-    );
-    assert!(e1 < e0, "error {e0:e} at 2e-3 m, {e1:e} at 5e-4 m");
+            };
+            mesh(&r, &spec)
+        };
+        let coarse = run(1e-3);
+        let z = z.unwrap_or(coarse.bounds[2]);
+        let reference = slice_volume(&r, [0.0; 3], z[0], z[1], 64);
+        let fine = run(2.5e-4);
+        let (e0, e1) = (
+            (coarse.volume() - reference).abs(),
+            (fine.volume() - reference).abs(),
+        );
+        eprintln!("{name}: error {e0:e} m^3 at 1e-3 of the diagonal, {e1:e} m^3 at 2.5e-4");
+        assert!(e1 < e0, "{name}: error {e0:e} at 1e-3, {e1:e} at 2.5e-4");
+    }
 }
 
 #[test]
