@@ -32,6 +32,16 @@ fn main() {
                     println!("  high vertex {v:?} on {s:?}");
                 }
             }
+            if let Ok(p) = std::env::var("NEAR") {
+                let p: Vec<f64> = p.split(',').map(|x| x.parse().unwrap()).collect();
+                for (i, (v, s)) in m.vertices.iter().zip(&m.vertex_surfaces).enumerate() {
+                    let d = ((v[0] - p[0]).powi(2) + (v[1] - p[1]).powi(2) + (v[2] - p[2]).powi(2))
+                        .sqrt();
+                    if d < 1e-3 {
+                        println!("  near vertex {i} {v:?} on {s:?} ({d:e} away)");
+                    }
+                }
+            }
             if std::env::var("WORST").is_ok() {
                 let mut dev: Vec<(f64, usize)> = Vec::new();
                 for (i, (t, l)) in m.triangles.iter().zip(&m.labels).enumerate() {

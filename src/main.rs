@@ -976,10 +976,12 @@ fn run_mesh(a: &MeshArgs) -> Result<()> {
         m.stats.elapsed_ms
     );
     let s = &m.stats;
-    if s.unresolved_cells + s.chamfered_corners > 0 || s.max_deviation > m.tolerance {
+    if s.unresolved_cells + s.chamfered_corners + s.distant_corners > 0
+        || s.max_deviation > m.tolerance
+    {
         info!(
-            "note: not within the tolerance everywhere: {} cell(s) triangulated across a crease they could not place, {} corner(s) chamfered, {} crease point(s) off the boundary; largest deviation from the surfaces {:.3e} m; the mesh is closed, oriented and its vertices lie on their surfaces",
-            s.unresolved_cells, s.chamfered_corners, s.off_boundary_creases, s.max_deviation
+            "note: not within the tolerance everywhere: {} cell(s) triangulated across a crease they could not place, {} corner(s) chamfered, {} taken from beyond their cell, {} crease point(s) off the boundary; largest deviation from the surfaces {:.3e} m; the mesh is closed, oriented and its vertices lie on their surfaces",
+            s.unresolved_cells, s.chamfered_corners, s.distant_corners, s.off_boundary_creases, s.max_deviation
         );
     }
     // The mesh (STL or PLY) and its summary, together or not at all.

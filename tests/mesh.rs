@@ -3,8 +3,8 @@
 //! integral of exact slice areas.
 
 use cdpr_boundary::{
-    builtin, check_mesh, compute_mesh, compute_slice, structure_matrix, Mesh, MeshSpec, PatchLabel,
-    Pose, Robot, SliceSpec, Surface,
+    builtin, check_mesh, compute_mesh, compute_slice, rotation_matrix, structure_matrix, Mesh,
+    MeshSpec, PatchLabel, Pose, Robot, SliceSpec, Surface,
 };
 use std::process::Command;
 
@@ -102,9 +102,27 @@ fn slice_volume(robot: &Robot, orientation: [f64; 3], z0: f64, z1: f64, levels: 
 }
 
 /// Vertices on minors, checked with the structure matrix's own determinants: the
-/// first-order distance |Δ|/‖∇Δ‖ (central differences) at most 1e-10 of the box diagonal.
+/// first-order distance |Δ|/‖∇Δ‖ (central differences) at most 1e-10 of the box diagonal. At an
+/// effective anchor a_i − R b_i of one of the minor's cables the cable's column (scaled by its
+/// length) vanishes, so every such minor does: there the gradient vanishes too and the estimate
+/// means nothing, and the vertex counts as on the minor when it is within the limit of it.
 fn assert_vertices_on_minors(robot: &Robot, m: &Mesh, orientation: [f64; 3]) {
     let limit = 1e-10 * m.diagonal();
+    let rot = rotation_matrix(orientation);
+    let anchors: Vec<[f64; 3]> = robot
+        .cables
+        .iter()
+        .map(|c| {
+            let b = rot * nalgebra::Vector3::from(c.platform);
+            [0, 1, 2].map(|x| c.base[x] - b[x])
+        })
+        .collect();
+    let at_anchor = |v: [f64; 3], k: usize| {
+        m.minor_cables[k].iter().any(|&c| {
+            let a = anchors[c - 1];
+            (0..3).map(|x| (v[x] - a[x]).powi(2)).sum::<f64>().sqrt() <= limit
+        })
+    };
     let det = |p: [f64; 3], k: usize| {
         let a = structure_matrix(
             robot,
@@ -124,6 +142,10 @@ fn assert_vertices_on_minors(robot: &Robot, m: &Mesh, orientation: [f64; 3]) {
         }
         for s in on {
             let Surface::Minor(k) = *s else { continue };
+            if at_anchor(*v, k) {
+                checked += 1;
+                continue;
+            }
             let h = 1e-5 * m.diagonal();
             let g: Vec<f64> = (0..3)
                 .map(|x| {
@@ -207,32 +229,75 @@ fn kntu8_rotated_is_closed_and_has_the_slices_volume() {
     assert_closed_exact_with_the_slices_volume(&r, &m, o, z);
 }
 
+/// Regression: halving the tolerance made the volume error of kntu8 at (10°, −5°, 20°) grow
+/// (1.3e-6 → 3.6e-5 m³ against a 65-level slice integral), for two reasons: that integral was
+/// itself 5e-5 m³ off (the slice area has kinks in z, where Simpson's rule converges slowly; 1024
+/// intervals agree with 2048 to 3e-8 m³), and the mesh took a corner of its tip from seven cells
+/// away (2.2 mm off at the default tolerance). Now each halving of the tolerance, from 1e-3 of the
+/// box diagonal to 1.25e-4, shrinks the error against an accurate integral, on kntu8, ipanema1
+/// (whose slices between its floor and ceiling anchors all have one area) and rotated kntu8.
 #[test]
 fn halving_the_tolerance_shrinks_the_volume_error() {
-    // kntu8 and ipanema1: the volume error against the slices' integral (over the box's z, or
-    // ipanema1's open interval between its floor and ceiling anchors) at a tolerance of 1e-3 and
-    // of 2.5e-4 times the box diagonal.
-    for (name, z) in [("kntu8", None), ("ipanema1", Some([1e-6, 2.0 - 1e-6]))] {
+    // Robot, orientation, the z range of the integral (default the box's), and its intervals.
+    type Case = (&'static str, [f64; 3], Option<[f64; 2]>, usize);
+    let cases: [Case; 3] = [
+        ("kntu8", [0.0; 3], None, 1024),
+        ("kntu8", [10.0, -5.0, 20.0], None, 1024),
+        ("ipanema1", [0.0; 3], Some([1e-6, 2.0 - 1e-6]), 64),
+    ];
+    for (name, o, z, levels) in cases {
         let r = builtin(name).unwrap();
-        let diagonal = mesh(&r, &MeshSpec::default()).diagonal();
-        let run = |fraction: f64| {
+        let run = |fraction: Option<f64>| {
             let spec = MeshSpec {
-                tolerance: Some(fraction * diagonal),
+                orientation_deg: o,
                 ..MeshSpec::default()
             };
-            mesh(&r, &spec)
+            let diagonal = mesh(&r, &spec).diagonal();
+            mesh(
+                &r,
+                &MeshSpec {
+                    tolerance: fraction.map(|f| f * diagonal),
+                    ..spec
+                },
+            )
         };
-        let coarse = run(1e-3);
-        let z = z.unwrap_or(coarse.bounds[2]);
-        let reference = slice_volume(&r, [0.0; 3], z[0], z[1], 64);
-        let fine = run(2.5e-4);
-        let (e0, e1) = (
-            (coarse.volume() - reference).abs(),
-            (fine.volume() - reference).abs(),
-        );
-        eprintln!("{name}: error {e0:e} m^3 at 1e-3 of the diagonal, {e1:e} m^3 at 2.5e-4");
-        assert!(e1 < e0, "{name}: error {e0:e} at 1e-3, {e1:e} at 2.5e-4");
+        let z = z.unwrap_or(run(None).bounds[2]);
+        let reference = slice_volume(&r, o, z[0], z[1], levels);
+        let errors: Vec<f64> = [1e-3, 5e-4, 2.5e-4, 1.25e-4]
+            .iter()
+            .map(|&f| (run(Some(f)).volume() - reference).abs())
+            .collect();
+        eprintln!("{name} {o:?}: errors {errors:?} m^3 at 1e-3 .. 1.25e-4 of the diagonal");
+        for w in errors.windows(2) {
+            assert!(w[1] < w[0], "{name} {o:?}: errors {errors:?}");
+        }
     }
+}
+
+/// Regression: on kntu8 at (10°, −5°, 20°) five patches meet within a centimetre at the tip of
+/// the workspace near (−0.48, −0.47, −0.46), a third of a cell: 2 corners were chamfered, 3 cells
+/// unresolved, and a corner taken from seven cells away (2.2 mm off at a 0.17 mm tolerance).
+/// The tetrahedra there are refined now, and every triangle is within the tolerance.
+#[test]
+fn rotated_kntu8_mesh_is_within_its_tolerance_everywhere() {
+    let spec = MeshSpec {
+        orientation_deg: [10.0, -5.0, 20.0],
+        ..MeshSpec::default()
+    };
+    let m = mesh(&builtin("kntu8").unwrap(), &spec);
+    let s = &m.stats;
+    assert_eq!(
+        (s.unresolved_cells, s.chamfered_corners, s.distant_corners),
+        (0, 0, 0),
+        "{s:?}"
+    );
+    assert!(s.refined_tetrahedra > 0, "{s:?}");
+    assert!(
+        s.max_deviation <= m.tolerance * (1.0 + 1e-9),
+        "{} > {}",
+        s.max_deviation,
+        m.tolerance
+    );
 }
 
 #[test]

@@ -54,8 +54,10 @@ struct ComponentJson {
 struct MeshStatsJson {
     cells: [usize; 3],
     surface_tetrahedra: usize,
+    refined_tetrahedra: usize,
     unresolved_cells: usize,
     chamfered_corners: usize,
+    distant_corners: usize,
     off_boundary_creases: usize,
     ambiguous_edges: usize,
     crowded_faces: usize,
@@ -130,8 +132,10 @@ pub fn write_mesh_json(mesh: &Mesh, w: impl Write, timing: bool, pretty: bool) -
         stats: MeshStatsJson {
             cells: mesh.stats.cells,
             surface_tetrahedra: mesh.stats.surface_tetrahedra,
+            refined_tetrahedra: mesh.stats.refined_tetrahedra,
             unresolved_cells: mesh.stats.unresolved_cells,
             chamfered_corners: mesh.stats.chamfered_corners,
+            distant_corners: mesh.stats.distant_corners,
             off_boundary_creases: mesh.stats.off_boundary_creases,
             ambiguous_edges: mesh.stats.ambiguous_edges,
             crowded_faces: mesh.stats.crowded_faces,

@@ -65,6 +65,8 @@ use crate::tolerance::{HULL_MARGIN, IDENTICALLY_ZERO};
 use std::collections::HashMap;
 use std::time::Instant;
 
+mod refine;
+
 /// The default tolerance, as a fraction of the box diagonal: 1e-4 gives about 40 cells per
 /// axis on a robot with curvature radii of the order of its size.
 pub const DEFAULT_MESH_TOLERANCE_FRACTION: f64 = 1e-4;
@@ -170,6 +172,12 @@ const INSIDE_SLACK: f64 = 0.1;
 /// is still used (by this tetrahedron only, and only inside the box), keeping it sharp: 2 left
 /// 7 corners of kntu8 at (10°, −5°, 20°) chamfered, 4 leaves 2 (beyond the box).
 const CORNER_SLACK: f64 = 4.0;
+/// A corner farther than this fraction of a grid cell from every node of its tetrahedron is
+/// counted as distant, and its tetrahedron refined: the creases inside it were not placed as
+/// they run (on kntu8 at (10°, −5°, 20°) a corner of its tip was taken from 7 cells away). A
+/// fixed fraction of the grid's cell, not of the refined tetrahedron, so that a corner just
+/// across a face (where four patches nearly meet at one point) does not refine without end.
+const CORNER_NEAR: f64 = 0.5;
 /// An effective anchor this close (fraction of the hull's size) to a default box face lies on it.
 const ANCHOR_ON_FACE: f64 = 1e-9;
 /// Grids tried, one cell finer per axis each time, when a mesh fails its check.
@@ -373,6 +381,9 @@ pub struct MeshStats {
     /// Corners where three patches meet just outside the tetrahedron whose creases reach
     /// them, closed by the small polygon of their crease points.
     pub chamfered_corners: usize,
+    /// Corners found beyond their tetrahedron (by more than half its size, up to four), where
+    /// refinement did not bring them in.
+    pub distant_corners: usize,
     /// Tetrahedra whose creases could not be placed (triangulated without them).
     pub unresolved_cells: usize,
     /// Crease points where two minors meet on a face but the workspace's boundary does not pass
@@ -384,6 +395,9 @@ pub struct MeshStats {
     pub ambiguous_edges: usize,
     /// Faces crossed six times or more (next to an effective anchor).
     pub crowded_faces: usize,
+    /// Tetrahedra bisected where the cell rules could not place the surface (see
+    /// [`compute_mesh`]'s refinement).
+    pub refined_tetrahedra: usize,
     /// Attempts that failed the mesh's check before this one (each grid is tried with both
     /// orders of the crease fallbacks, then the grid is made one cell finer and shifted).
     pub retries: usize,
@@ -583,6 +597,28 @@ struct Pass<'a> {
     /// Whether a path through a third minor is sought before a common zero of the two minors
     /// that the boundary does not pass through (the other order on a second attempt).
     third_minor_first: bool,
+    /// Cells per axis of the grid.
+    cells: [usize; 3],
+    /// The grid's nodes have ids below this; midpoints made by refinement follow.
+    coarse_nodes: u32,
+    /// Midpoint nodes: position (normalized) and the box faces they lie on.
+    extra: Vec<([f64; 3], Vec<BoxFace>)>,
+    /// Midpoint node of each bisected edge.
+    midpoints: HashMap<(u32, u32), u32>,
+    /// The tetrahedra made so far (grid cells on first use, then bisections).
+    tets: Vec<refine::Tet>,
+    /// A cell's first tetrahedron in `tets`.
+    cell_tets: HashMap<usize, u32>,
+    /// The unsplit tetrahedra around each edge, once refinement needs them.
+    edge_tets: HashMap<(u32, u32), Vec<u32>>,
+    edge_index: bool,
+    /// The counts made while computing each edge's crossings, and each face's trace.
+    edge_counts: HashMap<(u32, u32), MeshStats>,
+    face_counts: HashMap<[u32; 3], MeshStats>,
+    /// Triangles of split tetrahedra, to drop.
+    dead: Vec<std::ops::Range<usize>>,
+    /// The grid's own mesh, while refinement is tried.
+    unrefined: Option<refine::Unrefined>,
 }
 
 /// Kuhn split of a cube: the six tetrahedra along the diagonal from corner 0 to corner 7
@@ -596,7 +632,58 @@ const KUHN: [[usize; 4]; 6] = [
     [0, 4, 6, 7],
 ];
 
-impl Pass<'_> {
+impl<'a> Pass<'a> {
+    /// What edge bisection and the check need of this pass: its mesh, moved out, or copied
+    /// while the grid's own mesh may still be wanted (see `refine`).
+    fn finishing(&mut self) -> Pass<'a> {
+        let keep = self.unrefined.is_some();
+        let take = |this: &mut Self| {
+            if keep {
+                (
+                    this.verts.clone(),
+                    this.surfaces.clone(),
+                    this.out_dir.clone(),
+                    this.tris.clone(),
+                    this.labels.clone(),
+                )
+            } else {
+                (
+                    std::mem::take(&mut this.verts),
+                    std::mem::take(&mut this.surfaces),
+                    std::mem::take(&mut this.out_dir),
+                    std::mem::take(&mut this.tris),
+                    std::mem::take(&mut this.labels),
+                )
+            }
+        };
+        let (verts, surfaces, out_dir, tris, labels) = take(self);
+        let mut work = new_pass_on(
+            self.polys,
+            self.magnitude,
+            self.zero,
+            self.set,
+            self.axes.clone(),
+            self.third_minor_first,
+        );
+        work.verts = verts;
+        work.surfaces = surfaces;
+        work.out_dir = out_dir;
+        work.tris = tris;
+        work.labels = labels;
+        work.stats = self.stats.clone();
+        work
+    }
+
+    /// The grid's smallest cell edge (normalized).
+    fn cell_size(&self) -> f64 {
+        (0..3)
+            .map(|k| {
+                let a = &self.axes[k];
+                (a[a.len() - 1] - a[0]) / (a.len() - 1) as f64
+            })
+            .fold(f64::INFINITY, f64::min)
+    }
+
     fn n(&self, k: usize) -> usize {
         self.axes[k].len()
     }
@@ -612,12 +699,18 @@ impl Pass<'_> {
     }
 
     fn node_pos(&self, id: u32) -> [f64; 3] {
+        if id >= self.coarse_nodes {
+            return self.extra[(id - self.coarse_nodes) as usize].0;
+        }
         let i = self.node_index(id);
         [self.axes[0][i[0]], self.axes[1][i[1]], self.axes[2][i[2]]]
     }
 
     /// The box faces a node lies on.
     fn node_faces(&self, id: u32) -> Vec<BoxFace> {
+        if id >= self.coarse_nodes {
+            return self.extra[(id - self.coarse_nodes) as usize].1.clone();
+        }
         let i = self.node_index(id);
         let mut out = Vec::new();
         for (k, &ik) in i.iter().enumerate() {
@@ -746,8 +839,14 @@ impl Pass<'_> {
     fn crossings(&mut self, a: u32, b: u32) -> Vec<Crossing> {
         let key = (a.min(b), a.max(b));
         if !self.edges.contains_key(&key) {
+            // Counts made here are kept with the edge (see `refine`).
+            let before = std::mem::take(&mut self.stats);
             let c = self.compute_crossings(key.0, key.1);
+            let counts = std::mem::replace(&mut self.stats, before);
             self.edges.insert(key, c);
+            if counts != MeshStats::default() {
+                self.edge_counts.insert(key, counts);
+            }
         }
         let mut c = self.edges[&key].clone();
         if a > b {
@@ -944,6 +1043,8 @@ impl Pass<'_> {
             return c.clone();
         }
         let per = self.perimeter(key);
+        // Counts made here are kept with the face (see `refine`).
+        let before = std::mem::take(&mut self.stats);
         let n = per.len();
         let mut curves = Vec::new();
         if n > 0 {
@@ -986,6 +1087,10 @@ impl Pass<'_> {
             }
         }
         self.faces.insert(key, curves.clone());
+        let counts = std::mem::replace(&mut self.stats, before);
+        if counts != MeshStats::default() {
+            self.face_counts.insert(key, counts);
+        }
         curves
     }
 
@@ -1522,6 +1627,11 @@ impl Pass<'_> {
                     })
                     .collect();
                 self.stats.corners += ids.len();
+                let near = CORNER_NEAR * self.cell_size();
+                self.stats.distant_corners += points
+                    .iter()
+                    .filter(|q| tet.iter().all(|p| norm(sub(**q, *p)) > near))
+                    .count();
                 for (r, (seg, l)) in runs.iter().enumerate() {
                     // The corners around patch r, from the one at its side with patch r + 1 to
                     // the one at its side with patch r − 1.
@@ -1919,6 +2029,11 @@ fn polygon_triangulations(m: usize) -> Vec<Vec<[usize; 3]>> {
 
 /// Whether `q` lies in the tetrahedron `tet` within [`CORNER_SLACK`] (barycentric).
 fn in_tetrahedron(q: [f64; 3], tet: [[f64; 3]; 4]) -> bool {
+    within_tetrahedron(q, tet, CORNER_SLACK)
+}
+
+/// Whether `q` lies in the tetrahedron `tet` within `slack` (barycentric).
+fn within_tetrahedron(q: [f64; 3], tet: [[f64; 3]; 4], slack: f64) -> bool {
     let e = [
         sub(tet[1], tet[0]),
         sub(tet[2], tet[0]),
@@ -1929,9 +2044,8 @@ fn in_tetrahedron(q: [f64; 3], tet: [[f64; 3]; 4]) -> bool {
         [e[0][1], e[1][1], e[2][1]],
         [e[0][2], e[1][2], e[2][2]],
     ];
-    solve3(j, sub(q, tet[0])).is_some_and(|b| {
-        b.iter().all(|&x| x >= -CORNER_SLACK) && b.iter().sum::<f64>() <= 1.0 + CORNER_SLACK
-    })
+    solve3(j, sub(q, tet[0]))
+        .is_some_and(|b| b.iter().all(|&x| x >= -slack) && b.iter().sum::<f64>() <= 1.0 + slack)
 }
 
 /// The point where minors K, L, M meet in (or just beyond) the tetrahedron `tet`, by Newton's
@@ -2136,45 +2250,52 @@ pub fn compute_mesh_with_progress(
             shift,
             third_minor_first,
         };
-        let mut pass = run_pass(&bp, &zero, &set, &bounds, grid, &mut report);
-        pass.stats.cells = cells;
-        bisect(&mut pass, tol / bp.scale, &mut report);
-        report("check", 0, 1);
-        pass.stats.max_deviation = max_deviation(&pass, &bp);
-        pass.stats.retries = attempt;
-        let mut stats = pass.stats;
-        let vertices: Vec<[f64; 3]> = pass.verts.iter().map(|&q| bp.world(q)).collect();
-        let mut mesh = Mesh {
-            robot: robot.name.clone(),
-            kind: robot.kind,
-            orientation_deg: orientation_deg.clone(),
-            bounds,
-            tolerance: tol,
-            vertices,
-            vertex_surfaces: pass.surfaces,
-            triangles: pass.tris,
-            labels: pass.labels,
-            minor_cables: minor_cables.clone(),
-            stats: MeshStats::default(),
-            polys: bp.clone(),
-        };
-        // Box-face vertices exactly on their faces (normalization rounds them by an ulp).
-        for (v, on) in mesh.vertices.iter_mut().zip(&mesh.vertex_surfaces) {
-            for s in on {
-                if let Surface::Box(f) = s {
-                    let (axis, hi) = f.axis();
-                    v[axis] = bounds[axis][hi as usize];
+        let mut pass = run_pass(&bp, &zero, &set, &bounds, grid, tol / bp.scale, &mut report);
+        // The refined mesh first; if it fails its check, the grid's own.
+        loop {
+            pass.stats.cells = cells;
+            let mut work = pass.finishing();
+            bisect(&mut work, tol / bp.scale, &mut report);
+            report("check", 0, 1);
+            work.stats.max_deviation = max_deviation(&work, &bp);
+            work.stats.retries = attempt;
+            let mut stats = work.stats.clone();
+            let vertices: Vec<[f64; 3]> = work.verts.iter().map(|&q| bp.world(q)).collect();
+            let mut mesh = Mesh {
+                robot: robot.name.clone(),
+                kind: robot.kind,
+                orientation_deg: orientation_deg.clone(),
+                bounds,
+                tolerance: tol,
+                vertices,
+                vertex_surfaces: work.surfaces,
+                triangles: work.tris,
+                labels: work.labels,
+                minor_cables: minor_cables.clone(),
+                stats: MeshStats::default(),
+                polys: bp.clone(),
+            };
+            // Box-face vertices exactly on their faces (normalization rounds them by an ulp).
+            for (v, on) in mesh.vertices.iter_mut().zip(&mesh.vertex_surfaces) {
+                for s in on {
+                    if let Surface::Box(f) = s {
+                        let (axis, hi) = f.axis();
+                        v[axis] = bounds[axis][hi as usize];
+                    }
                 }
             }
-        }
-        flip_slivers(&mut mesh);
-        match check_mesh(&mesh) {
-            Ok(()) => {
-                stats.elapsed_ms = t0.elapsed().as_secs_f64() * 1e3;
-                mesh.stats = stats;
-                return Ok(mesh);
+            flip_slivers(&mut mesh);
+            match check_mesh(&mesh) {
+                Ok(()) => {
+                    stats.elapsed_ms = t0.elapsed().as_secs_f64() * 1e3;
+                    mesh.stats = stats;
+                    return Ok(mesh);
+                }
+                Err(e) => last_error = Some(e),
             }
-            Err(e) => last_error = Some(e),
+            if !pass.undo_refinement() {
+                break;
+            }
         }
     }
     Err(last_error.unwrap_or_else(|| MeshError::Inconsistent("no grid was tried".into())))
@@ -2196,6 +2317,7 @@ fn run_pass<'a>(
     set: &'a MinorSet,
     bounds: &[[f64; 2]; 3],
     grid: GridChoice,
+    tol: f64,
     report: &mut dyn FnMut(&'static str, usize, usize),
 ) -> Pass<'a> {
     let GridChoice {
@@ -2217,26 +2339,8 @@ fn run_pass<'a>(
             })
             .collect::<Vec<f64>>()
     });
-    let total = axes.iter().map(|a| a.len()).product();
-    let mut pass = Pass {
-        polys: &bp.polys,
-        magnitude: &bp.magnitude,
-        zero,
-        set,
-        axes,
-        inside: vec![false; total],
-        verts: Vec::new(),
-        surfaces: Vec::new(),
-        out_dir: Vec::new(),
-        tris: Vec::new(),
-        labels: Vec::new(),
-        edges: HashMap::new(),
-        faces: HashMap::new(),
-        nodes: HashMap::new(),
-        node_minor: HashMap::new(),
-        stats: MeshStats::default(),
-        third_minor_first,
-    };
+    let mut pass = new_pass(bp, zero, set, axes, third_minor_first);
+    let total = pass.coarse_nodes as usize;
     let mut signs = vec![0i8; bp.polys.len()];
     for id in 0..total as u32 {
         if id as usize % PROGRESS_EVERY == 0 {
@@ -2279,11 +2383,9 @@ fn run_pass<'a>(
             report("cells", done, done + queue.len() + 1);
         }
         done += 1;
-        let corners: [u32; 8] = std::array::from_fn(|x| {
-            pass.node_id([c[0] + (x & 1), c[1] + ((x >> 1) & 1), c[2] + ((x >> 2) & 1)])
-        });
-        for tet in KUHN {
-            for f in pass.tetra(tet.map(|x| corners[x])) {
+        let base = pass.materialize_cell(c);
+        for k in 0..KUHN.len() as u32 {
+            for f in pass.process_tet(base + k) {
                 // A face on a side of the cube: the cell across it must be processed too.
                 let idx = f.map(|n| pass.node_index(n));
                 for axis in 0..3 {
@@ -2307,7 +2409,63 @@ fn run_pass<'a>(
             }
         }
     }
+    report("cells", 1, 1);
+    pass.refine_troubled(tol);
     pass
+}
+
+/// A pass over the grid with these node coordinates (normalized), nothing computed yet.
+fn new_pass<'a>(
+    bp: &'a BoxPolys,
+    zero: &'a [bool],
+    set: &'a MinorSet,
+    axes: [Vec<f64>; 3],
+    third_minor_first: bool,
+) -> Pass<'a> {
+    new_pass_on(&bp.polys, &bp.magnitude, zero, set, axes, third_minor_first)
+}
+
+fn new_pass_on<'a>(
+    polys: &'a [Poly3],
+    magnitude: &'a [f64],
+    zero: &'a [bool],
+    set: &'a MinorSet,
+    axes: [Vec<f64>; 3],
+    third_minor_first: bool,
+) -> Pass<'a> {
+    let total: usize = axes.iter().map(|a| a.len()).product();
+    let cells = [0, 1, 2].map(|k| axes[k].len() - 1);
+    Pass {
+        polys,
+        magnitude,
+        zero,
+        set,
+        axes,
+        inside: vec![false; total],
+        verts: Vec::new(),
+        surfaces: Vec::new(),
+        out_dir: Vec::new(),
+        tris: Vec::new(),
+        labels: Vec::new(),
+        edges: HashMap::new(),
+        faces: HashMap::new(),
+        nodes: HashMap::new(),
+        node_minor: HashMap::new(),
+        stats: MeshStats::default(),
+        third_minor_first,
+        cells,
+        coarse_nodes: total as u32,
+        extra: Vec::new(),
+        midpoints: HashMap::new(),
+        tets: Vec::new(),
+        cell_tets: HashMap::new(),
+        edge_tets: HashMap::new(),
+        edge_index: false,
+        edge_counts: HashMap::new(),
+        face_counts: HashMap::new(),
+        dead: Vec::new(),
+        unrefined: None,
+    }
 }
 
 /// The first-order distance (normalized) from the centroid of triangle `t` to its surface.
@@ -2572,22 +2730,17 @@ fn max_deviation(pass: &Pass, bp: &BoxPolys) -> f64 {
 
 /// Merges the ends of edges of zero length (a corner found exactly at a crease point): the
 /// vertex keeps the surfaces of both, the two triangles of the edge go, and vertices no triangle
-/// uses any more are dropped.
+/// uses (any more, or since their tetrahedron was refined) are dropped.
 fn collapse_coincident(mesh: &mut Mesh) {
     let mut target: Vec<u32> = (0..mesh.vertices.len() as u32).collect();
-    let mut merged = false;
     for t in &mesh.triangles {
         for (a, b) in [(t[0], t[1]), (t[1], t[2]), (t[2], t[0])] {
             let (a, b) = (resolve(&target, a), resolve(&target, b));
             if a != b && mesh.vertices[a as usize] == mesh.vertices[b as usize] {
                 let (keep, gone) = (a.min(b), a.max(b));
                 target[gone as usize] = keep;
-                merged = true;
             }
         }
-    }
-    if !merged {
-        return;
     }
     fn resolve(target: &[u32], mut v: u32) -> u32 {
         while target[v as usize] != v {
