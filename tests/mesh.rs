@@ -292,6 +292,9 @@ fn rotated_kntu8_mesh_is_within_its_tolerance_everywhere() {
         "{s:?}"
     );
     assert!(s.refined_tetrahedra > 0, "{s:?}");
+    // Cuts through the tip (0.24, 0.21 and 0.26 mm from the slices).
+    let r = builtin("kntu8").unwrap();
+    assert_cuts_match(&r, spec.orientation_deg, &[-0.47, -0.46, -0.455]);
     assert!(
         s.max_deviation <= m.tolerance * (1.0 + 1e-9),
         "{} > {}",
@@ -420,6 +423,14 @@ fn random_and_degenerate_robots_give_closed_meshes_or_refuse() {
             Ok(m) => {
                 check_mesh(&m).unwrap();
                 assert!(m.volume() > 0.0 || m.triangles.is_empty(), "{name}");
+                // Regression: a grid tried without refinement (after refinement had been seen not
+                // to mend the design) reported no counts at all (degenerate seed 46 of the long
+                // run: 313 898 triangles from "0 surface tetrahedra").
+                assert!(
+                    m.triangles.is_empty() || m.stats.surface_tetrahedra > 0,
+                    "{name}: {:?}",
+                    m.stats
+                );
                 meshed += 1;
             }
             Err(cdpr_boundary::MeshError::Inconsistent(e)) => {

@@ -21,10 +21,17 @@
 //! patches left (up to [`MAX_CORNER_PATCHES`]) meet at m − 2 corners {Δ_K, Δ_L, Δ_M} joined by
 //! creases, the first triangulation of the polygon of patches whose corners are all found. The
 //! box closes the workspace: on each box face the triangles of the grid are clipped to the
-//! workspace with the same edge and crease points. Triangles whose centroids, and edges whose
-//! midpoints, are farther than the tolerance from their surfaces are refined by edge bisection,
-//! each new vertex projected onto the surfaces its edge lies on (a minor, a crease of two, or a
-//! minor and a box face), both triangles of an edge split together so the mesh stays closed.
+//! workspace with the same edge and crease points. Where the cell rules cannot place the surface
+//! in a tetrahedron (a crease not found on a face, a polygon that cannot be cut along its
+//! creases, a corner beyond reach or taken from more than half a cell away, a crease edge with
+//! no point of its crease across its midpoint), that tetrahedron is bisected by Maubach's rule
+//! (see `refine`: the partition stays conforming, every face shared whole by two tetrahedra),
+//! its triangles dropped and its descendants processed afresh, up to three levels of half-size
+//! cubes; if the refined mesh fails the check below, the grid's own mesh is used. Triangles
+//! whose centroids, and edges whose midpoints, are farther than the tolerance from their
+//! surfaces are refined by edge bisection, each new vertex projected onto the surfaces its edge
+//! lies on (a minor, a crease of two, or a minor and a box face), both triangles of an edge
+//! split together so the mesh stays closed.
 //! Edges of zero length (a corner found exactly at a crease point) are collapsed, and triangles of
 //! zero area flipped away, before the check.
 //!
@@ -36,26 +43,31 @@
 //! mesh that cannot be made so is an error ([`MeshError::Inconsistent`]), never a mesh with
 //! holes. Self-intersection is not checked.
 //!
-//! **Not guaranteed**, and counted in [`MeshStats`]: a face whose trace passes a small patch of
-//! a third minor M gets the two creases K∩M and M∩L; where none is found, the cell is fanned from
-//! a vertex on one of its minors (`unresolved_cells`); a corner beyond its tetrahedron, or more
-//! patches than [`MAX_CORNER_PATCHES`] meeting in one, is closed by the polygon of its crease
-//! points (`chamfered_corners`); where neither a crease point with the boundary through it nor a
-//! third minor's path is found, the nearest common zero on the face is used
-//! (`off_boundary_creases`: harmless on a plane of zeros two minors share, elsewhere the mesh
-//! can reach out to it by up to a cell); a grid whose check fails is tried again with that
-//! fallback before the third minor.
-//! `max_deviation` reports how far triangle centroids lie from their surfaces (first-order,
-//! bounded by the nearest vertex on the surface): within the tolerance on kntu8 and ipanema1,
-//! 2.2 mm on kntu8 at (10°, −5°, 20°), next to effective anchors (2 chamfered corners, 3
-//! unresolved cells there; its cuts are still within twice the tolerance of the slices). Edge bisection refines only triangles whose vertices lie on their minor.
-//! Features thinner than a cell whose nodes all agree are missed (a wedge along kntu8's anchor
-//! plane z = −0.45, where most minors vanish: its cut 1 mm above the plane is 5.8 mm from the
-//! slice there, while cuts 5 mm above and higher are within 2× the tolerance); where the cell rules cannot
-//! join a sharp feature consistently the check fails, the grid is made one cell finer (up to
+//! **Not guaranteed**, and counted in [`MeshStats`] (for what is left after refinement): a face
+//! whose trace passes a small patch of a third minor M gets the two creases K∩M and M∩L; where
+//! none is found, the cell is fanned from a vertex on one of its minors (`unresolved_cells`); a
+//! corner beyond reach, or more patches than [`MAX_CORNER_PATCHES`] meeting in one tetrahedron,
+//! is closed by the polygon of its crease points (`chamfered_corners`); a corner more than half a
+//! cell beyond its tetrahedron is used all the same (`distant_corners`); where neither a crease
+//! point with the boundary through it nor a third minor's path is found, the nearest common zero
+//! on the face is used (`off_boundary_creases`: harmless on a plane of zeros two minors share,
+//! elsewhere the mesh can reach out to it by up to a cell); a grid whose check fails is tried
+//! again with that fallback before the third minor. `max_deviation` reports how far triangle
+//! centroids lie from their surfaces (first-order, bounded by the nearest vertex on the surface):
+//! within the tolerance on kntu8, ipanema1 and kntu8 at (10°, −5°, 20°) at the default
+//! tolerance, whose tip, where five patches meet within a third of a cell, is refined. Edge
+//! bisection refines only triangles whose vertices lie on their minor, and moves a crease vertex
+//! at most the edge's length: where two minors meet at a shallow angle (2° on rotated kntu8 at
+//! 1.25e-4 of the diagonal) the crease can lie farther from its chord, and a triangle stays up to
+//! 1.2× the tolerance from its surface. Refinement does not separate patches next to an
+//! effective anchor or along a plane through several anchors, where many minors vanish
+//! together. Features thinner than a cell whose nodes all agree are missed (a wedge along kntu8's
+//! anchor plane z = −0.45: its cut 1 mm above the plane is 5.8 mm from the slice there, while
+//! cuts 5 mm above and higher are within 2× the tolerance). Where the cell rules cannot join a
+//! sharp feature consistently the check fails, the grid is made one cell finer (up to
 //! [`MESH_RETRIES`] times, each also moving the grid's planes), and if every grid fails the
-//! result is the error above (none of the 68 random and degenerate designs of the tests; 3 of
-//! 340 in the long run, each with four to six anchors in one plane).
+//! result is the error above (none of the 68 random and degenerate designs of the tests; 3 of 340
+//! in the long run, each with four to six anchors in one plane).
 
 use crate::kinematics::{effective_orientation, Frame};
 use crate::minors::{BoxPolys, MinorSet, MinorsError};
@@ -573,6 +585,15 @@ struct Perimeter {
     entering: bool,
 }
 
+/// A pass's mesh: vertices, their surfaces and outward directions, triangles and their labels.
+type MeshParts = (
+    Vec<[f64; 3]>,
+    Vec<Vec<Surface>>,
+    Vec<[f64; 3]>,
+    Vec<[u32; 3]>,
+    Vec<PatchLabel>,
+);
+
 /// The shared state of one grid pass.
 struct Pass<'a> {
     polys: &'a [Poly3],
@@ -609,9 +630,8 @@ struct Pass<'a> {
     tets: Vec<refine::Tet>,
     /// A cell's first tetrahedron in `tets`.
     cell_tets: HashMap<usize, u32>,
-    /// The unsplit tetrahedra around each edge, once refinement needs them.
+    /// The unsplit children of bisections around each edge.
     edge_tets: HashMap<(u32, u32), Vec<u32>>,
-    edge_index: bool,
     /// The counts made while computing each edge's crossings, and each face's trace.
     edge_counts: HashMap<(u32, u32), MeshStats>,
     face_counts: HashMap<[u32; 3], MeshStats>,
@@ -619,6 +639,8 @@ struct Pass<'a> {
     dead: Vec<std::ops::Range<usize>>,
     /// The grid's own mesh, while refinement is tried.
     unrefined: Option<refine::Unrefined>,
+    /// The mesh's tolerance (normalized).
+    tol: f64,
 }
 
 /// Kuhn split of a cube: the six tetrahedra along the diagonal from corner 0 to corner 7
@@ -633,30 +655,8 @@ const KUHN: [[usize; 4]; 6] = [
 ];
 
 impl<'a> Pass<'a> {
-    /// What edge bisection and the check need of this pass: its mesh, moved out, or copied
-    /// while the grid's own mesh may still be wanted (see `refine`).
-    fn finishing(&mut self) -> Pass<'a> {
-        let keep = self.unrefined.is_some();
-        let take = |this: &mut Self| {
-            if keep {
-                (
-                    this.verts.clone(),
-                    this.surfaces.clone(),
-                    this.out_dir.clone(),
-                    this.tris.clone(),
-                    this.labels.clone(),
-                )
-            } else {
-                (
-                    std::mem::take(&mut this.verts),
-                    std::mem::take(&mut this.surfaces),
-                    std::mem::take(&mut this.out_dir),
-                    std::mem::take(&mut this.tris),
-                    std::mem::take(&mut this.labels),
-                )
-            }
-        };
-        let (verts, surfaces, out_dir, tris, labels) = take(self);
+    /// A pass holding just this mesh (what edge bisection and the check need).
+    fn finishing(&self, mesh: MeshParts, stats: MeshStats) -> Pass<'a> {
         let mut work = new_pass_on(
             self.polys,
             self.magnitude,
@@ -665,12 +665,14 @@ impl<'a> Pass<'a> {
             self.axes.clone(),
             self.third_minor_first,
         );
-        work.verts = verts;
-        work.surfaces = surfaces;
-        work.out_dir = out_dir;
-        work.tris = tris;
-        work.labels = labels;
-        work.stats = self.stats.clone();
+        (
+            work.verts,
+            work.surfaces,
+            work.out_dir,
+            work.tris,
+            work.labels,
+        ) = mesh;
+        work.stats = stats;
         work
     }
 
@@ -2226,6 +2228,9 @@ pub fn compute_mesh_with_progress(
     // Where the cell rules cannot join a sharp feature consistently, the check below fails;
     // the same request on a slightly finer grid meets the feature with other cells.
     let mut last_error = None;
+    // Once refinement has been seen not to mend a design (troubles multiplying), later grids are
+    // not refined.
+    let mut refine_mended = true;
     for attempt in 0..2 * (MESH_RETRIES + 1) {
         // Each grid is tried with both orders of the crease fallbacks (see below).
         let retry = attempt / 2;
@@ -2249,12 +2254,16 @@ pub fn compute_mesh_with_progress(
             cells,
             shift,
             third_minor_first,
+            tol: tol / bp.scale,
+            refine: refine_mended,
         };
-        let mut pass = run_pass(&bp, &zero, &set, &bounds, grid, tol / bp.scale, &mut report);
-        // The refined mesh first; if it fails its check, the grid's own.
-        loop {
-            pass.stats.cells = cells;
-            let mut work = pass.finishing();
+        let (mut pass, mended) = run_pass(&bp, &zero, &set, &bounds, grid, &mut report);
+        refine_mended &= mended;
+        // The refined mesh and the grid's own, the one with fewer troubles first: if it fails
+        // its check, the other.
+        pass.stats.cells = cells;
+        for mut work in pass.candidates() {
+            work.stats.cells = cells;
             bisect(&mut work, tol / bp.scale, &mut report);
             report("check", 0, 1);
             work.stats.max_deviation = max_deviation(&work, &bp);
@@ -2293,37 +2302,40 @@ pub fn compute_mesh_with_progress(
                 }
                 Err(e) => last_error = Some(e),
             }
-            if !pass.undo_refinement() {
-                break;
-            }
         }
     }
     Err(last_error.unwrap_or_else(|| MeshError::Inconsistent("no grid was tried".into())))
 }
 
 /// What one grid pass tries: its cells per axis, the shift of its interior planes (fractions of a
-/// cell), and the order of the crease fallbacks.
+/// cell), the order of the crease fallbacks, and whether it refines.
 #[derive(Debug, Clone, Copy)]
 struct GridChoice {
     cells: [usize; 3],
     shift: [f64; 3],
     third_minor_first: bool,
+    /// The mesh's tolerance, normalized.
+    tol: f64,
+    /// Whether troubled tetrahedra are refined.
+    refine: bool,
 }
 
-/// One grid pass.
+/// One grid pass, with its troubled tetrahedra refined if `grid.refine`; `false` with it when
+/// refinement was stopped because it did not mend them.
 fn run_pass<'a>(
     bp: &'a BoxPolys,
     zero: &'a [bool],
     set: &'a MinorSet,
     bounds: &[[f64; 2]; 3],
     grid: GridChoice,
-    tol: f64,
     report: &mut dyn FnMut(&'static str, usize, usize),
-) -> Pass<'a> {
+) -> (Pass<'a>, bool) {
     let GridChoice {
         cells,
         shift,
         third_minor_first,
+        tol,
+        refine,
     } = grid;
     let axes = [0, 1, 2].map(|k| {
         let (lo, hi) = (
@@ -2340,6 +2352,7 @@ fn run_pass<'a>(
             .collect::<Vec<f64>>()
     });
     let mut pass = new_pass(bp, zero, set, axes, third_minor_first);
+    pass.tol = tol;
     let total = pass.coarse_nodes as usize;
     let mut signs = vec![0i8; bp.polys.len()];
     for id in 0..total as u32 {
@@ -2410,8 +2423,13 @@ fn run_pass<'a>(
         }
     }
     report("cells", 1, 1);
-    pass.refine_troubled(tol);
-    pass
+    let mended = if refine {
+        pass.refine_troubled()
+    } else {
+        pass.stats = pass.totals();
+        true
+    };
+    (pass, mended)
 }
 
 /// A pass over the grid with these node coordinates (normalized), nothing computed yet.
@@ -2460,11 +2478,11 @@ fn new_pass_on<'a>(
         tets: Vec::new(),
         cell_tets: HashMap::new(),
         edge_tets: HashMap::new(),
-        edge_index: false,
         edge_counts: HashMap::new(),
         face_counts: HashMap::new(),
         dead: Vec::new(),
         unrefined: None,
+        tol: 0.0,
     }
 }
 

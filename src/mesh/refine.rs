@@ -10,21 +10,38 @@
 //! half-size cubes, so refinement never degrades the tetrahedra's shapes.
 //!
 //! A tetrahedron is refined (up to [`MAX_REFINE_DEPTH`] bisections) when its surface was not
-//! placed by the cell rules: a crease not found on one of its faces, a face crossed six times or
-//! more, a polygon that could not be cut along its creases, or a corner beyond it. Its triangles
-//! are dropped and its descendants processed afresh (with the neighbours that the closure
-//! split), and so are the neighbours across every face its descendants' surface crosses.
-//! What is still unresolved at the greatest depth (next to an effective anchor, where a finer
-//! grid does not separate the patches) is counted in [`MeshStats`] as before.
+//! placed by the cell rules: a crease not found on one of its faces, a polygon that could not be
+//! cut along its creases, a corner beyond reach or more than half a grid cell beyond it, or a
+//! crease edge farther than the tolerance from its crease with no point of the crease across
+//! its midpoint. Its triangles are dropped and its descendants processed afresh (with the
+//! neighbours that the closure split), and so are the unprocessed neighbours across every face
+//! their surface crosses. Faces crossed six times or more (next to an effective anchor) are not
+//! a reason: a finer grid does not separate the patches there. What is still unresolved at the
+//! greatest depth is counted in [`MeshStats`] as before.
+//!
+//! **Guaranteed:** the partition stays conforming (a unit test refines a grid at random and
+//! checks that every inner face is shared by exactly two tetrahedra and that their volumes fill
+//! the box); refinement only happens where a tetrahedron is troubled, so a design the grid
+//! meshes cleanly is meshed exactly as without it. **Not guaranteed:** that refinement mends
+//! what it refines; the refined mesh is checked like any other, and if it fails, the grid's own
+//! mesh (kept aside) is finished and checked instead.
 
 use super::{closed, lerp, norm, project_onto, sub, BoxFace, MeshStats, Pass, Surface, KUHN};
-use std::collections::HashSet;
 use std::ops::Range;
 
-/// Most bisections of a grid tetrahedron (two levels of half-size cubes): on kntu8 at
+/// Most bisections of a grid tetrahedron (three levels of half-size cubes): on kntu8 at
 /// (10°, −5°, 20°), five patches meet within a centimetre at its tip, a third of its 2.6 cm
-/// cells, and refinement to a quarter places every corner there.
-pub(super) const MAX_REFINE_DEPTH: u8 = 6;
+/// cells at the default tolerance (a seventh at 1e-3 of the diagonal); refinement to an eighth
+/// places every corner there at both.
+pub(super) const MAX_REFINE_DEPTH: u8 = 9;
+
+/// Refinement stops when the troubled tetrahedra outnumber the first round's by more than this
+/// (on kntu8 at (10°, −5°, 20°) their number goes 6, 7, 5, 3, 7, 3; along a plane through five
+/// anchors 137, 181, 227, … and every round costs more).
+const REFINE_GROWTH_SLACK: usize = 16;
+
+/// ... or when it has made more tetrahedra than this many times the grid's processed ones.
+const REFINE_BUDGET: usize = 1;
 
 /// Guard on the recursion that makes the neighbours around a refinement edge share it (Maubach's
 /// rule on the Kuhn split needs a few levels; an exhausted guard stops refining, the partition
@@ -53,6 +70,8 @@ struct TetRecord {
     tris: Range<usize>,
     /// Its own counts (its faces' and edges' are kept with them).
     counts: MeshStats,
+    /// Whether the cell rules did not place its surface (see the module docs).
+    troubled: bool,
 }
 
 /// The grid's own mesh, kept while its troubled tetrahedra are refined.
@@ -95,7 +114,7 @@ fn edge_key(a: u32, b: u32) -> (u32, u32) {
     (a.min(b), a.max(b))
 }
 
-impl Pass<'_> {
+impl<'a> Pass<'a> {
     /// The arena index of the first of cell `c`'s six tetrahedra, made on first use.
     pub(super) fn materialize_cell(&mut self, c: [usize; 3]) -> u32 {
         let id = c[0] + self.cells[0] * (c[1] + self.cells[1] * c[2]);
@@ -115,7 +134,8 @@ impl Pass<'_> {
 
     fn push_tet(&mut self, v: [u32; 4], tag: u8, depth: u8) -> u32 {
         let i = self.tets.len() as u32;
-        if self.edge_index {
+        // The grid's own tetrahedra are found from their cells (see `tets_with_edge`).
+        if depth > 0 {
             for e in edges_of(v) {
                 self.edge_tets.entry(e).or_default().push(i);
             }
@@ -140,29 +160,19 @@ impl Pass<'_> {
         self.tets[i as usize].record = Some(TetRecord {
             tris: start..self.tris.len(),
             counts,
+            troubled: false,
         });
+        let troubled = self.troubled(i);
+        if let Some(r) = &mut self.tets[i as usize].record {
+            r.troubled = troubled;
+        }
         crossed
     }
 
-    /// Indexes the unsplit tetrahedra by their edges (from now on, kept up to date).
-    fn index_edges(&mut self) {
-        if self.edge_index {
-            return;
-        }
-        self.edge_index = true;
-        for (i, t) in self.tets.iter().enumerate() {
-            if !t.split {
-                for e in edges_of(t.v) {
-                    self.edge_tets.entry(e).or_default().push(i as u32);
-                }
-            }
-        }
-    }
-
-    /// The tetrahedra of the partition having edge (a, b); around an edge of the grid, the cells
-    /// there are made first.
+    /// The tetrahedra of the partition having edge (a, b): around an edge of the grid, the
+    /// unsplit tetrahedra of the cells there (made first), and the bisections' children.
     fn tets_with_edge(&mut self, a: u32, b: u32) -> Vec<u32> {
-        self.index_edges();
+        let mut out = Vec::new();
         if a < self.coarse_nodes && b < self.coarse_nodes {
             let (ia, ib) = (self.node_index(a), self.node_index(b));
             // Along the Kuhn path from the lower node: d has components 0 or 1.
@@ -179,14 +189,20 @@ impl Pass<'_> {
                 }
                 let c = [0, 1, 2].map(|k| lo[k] - s[k]);
                 if (0..3).all(|k| c[k] < self.cells[k]) {
-                    self.materialize_cell(c);
+                    let base = self.materialize_cell(c);
+                    for i in base..base + KUHN.len() as u32 {
+                        let t = &self.tets[i as usize];
+                        if !t.split && t.v.contains(&a) && t.v.contains(&b) {
+                            out.push(i);
+                        }
+                    }
                 }
             }
         }
-        self.edge_tets
-            .get(&edge_key(a, b))
-            .cloned()
-            .unwrap_or_default()
+        if let Some(list) = self.edge_tets.get(&edge_key(a, b)) {
+            out.extend(list);
+        }
+        out
     }
 
     fn refinement_edge(&self, i: u32) -> (u32, u32) {
@@ -269,9 +285,10 @@ impl Pass<'_> {
         }
     }
 
-    /// Whether tetrahedron `i`'s surface was not placed by the cell rules (see the module docs);
-    /// `tol` (normalized) is the mesh's tolerance.
-    fn troubled(&self, i: u32, tol: f64) -> bool {
+    /// Whether tetrahedron `i` (just processed) has its surface not placed by the cell rules
+    /// (see the module docs).
+    fn troubled(&self, i: u32) -> bool {
+        let tol = self.tol;
         let t = &self.tets[i as usize];
         let Some(r) = &t.record else {
             return false;
@@ -293,12 +310,18 @@ impl Pass<'_> {
         self.tris[r.tris.clone()].iter().any(|tri| {
             [(0, 1), (1, 2), (2, 0)].iter().any(|&(x, y)| {
                 let (a, b) = (tri[x] as usize, tri[y] as usize);
-                let shared: Vec<Surface> = self.surfaces[a]
-                    .iter()
-                    .filter(|s| matches!(s, Surface::Minor(_)) && self.surfaces[b].contains(s))
-                    .copied()
-                    .collect();
-                if shared.len() != 2 {
+                let mut shared = [Surface::Minor(0); 2];
+                let mut n = 0;
+                for s in &self.surfaces[a] {
+                    if matches!(s, Surface::Minor(_)) && self.surfaces[b].contains(s) {
+                        if n == 2 {
+                            return false;
+                        }
+                        shared[n] = *s;
+                        n += 1;
+                    }
+                }
+                if n != 2 {
                     return false;
                 }
                 let (pa, pb) = (self.verts[a], self.verts[b]);
@@ -314,18 +337,29 @@ impl Pass<'_> {
         })
     }
 
-    /// Refines troubled tetrahedra (see the module docs), processing the new ones and their
-    /// unprocessed neighbours across crossed faces; then drops the replaced triangles and
-    /// totals the counts of the partition's tetrahedra, faces and edges.
-    pub(super) fn refine_troubled(&mut self, tol: f64) {
+    /// `false` when the troubled tetrahedra grew in number or in work beyond
+    /// [`REFINE_GROWTH_SLACK`] and [`REFINE_BUDGET`] (refinement does not mend them: many minors
+    /// vanish together there), and it was stopped.
+    pub(super) fn refine_troubled(&mut self) -> bool {
+        let processed = self.tets.iter().filter(|t| t.record.is_some()).count();
+        let mut first = None;
+        let mut mended = true;
         for round in 0..MAX_REFINE_DEPTH {
             let bad: Vec<u32> = (0..self.tets.len() as u32)
                 .filter(|&i| {
                     let t = &self.tets[i as usize];
-                    !t.split && t.depth < MAX_REFINE_DEPTH && self.troubled(i, tol)
+                    !t.split
+                        && t.depth < MAX_REFINE_DEPTH
+                        && t.record.as_ref().is_some_and(|r| r.troubled)
                 })
                 .collect();
             if bad.is_empty() {
+                break;
+            }
+            let initial = *first.get_or_insert(bad.len());
+            let made = self.tets.len() - processed;
+            if bad.len() > initial + REFINE_GROWTH_SLACK || made > REFINE_BUDGET * processed {
+                mended = false;
                 break;
             }
             if round == 0 {
@@ -390,47 +424,75 @@ impl Pass<'_> {
         }
         self.stats = self.totals();
         self.stats.refined_tetrahedra = self.tets.iter().filter(|t| t.split).count();
+        mended
     }
 
     /// The counts of the partition's processed tetrahedra, their faces and their edges.
-    fn totals(&self) -> MeshStats {
+    pub(super) fn totals(&self) -> MeshStats {
+        // A face or edge is gone once one of its edges is split (every tetrahedron around that
+        // edge is bisected at once); the others are all in the partition.
+        let split = |a: u32, b: u32| self.midpoints.contains_key(&edge_key(a, b));
         let mut total = MeshStats::default();
-        let mut faces: HashSet<[u32; 3]> = HashSet::new();
-        let mut edges: HashSet<(u32, u32)> = HashSet::new();
         for t in &self.tets {
-            let Some(r) = &t.record else { continue };
-            if t.split {
-                continue;
+            if let (Some(r), false) = (&t.record, t.split) {
+                add_counts(&mut total, &r.counts);
             }
-            add_counts(&mut total, &r.counts);
-            faces.extend(faces_of(t.v));
-            edges.extend(edges_of(t.v));
         }
-        for f in &faces {
-            if let Some(c) = self.face_counts.get(f) {
+        for (f, c) in &self.face_counts {
+            if !(split(f[0], f[1]) || split(f[1], f[2]) || split(f[0], f[2])) {
                 add_counts(&mut total, c);
             }
         }
-        for e in &edges {
-            if let Some(c) = self.edge_counts.get(e) {
+        for (e, c) in &self.edge_counts {
+            if !split(e.0, e.1) {
                 add_counts(&mut total, c);
             }
         }
         total
     }
 
-    /// Goes back to the grid's own mesh (before refinement); `false` if there was no refinement.
-    pub(super) fn undo_refinement(&mut self) -> bool {
+    /// The meshes to finish: this pass's, and the grid's own if refinement changed it, the one
+    /// with fewer unresolved cells and chamfered or distant corners first (refinement can leave
+    /// more of them where many minors vanish together).
+    pub(super) fn candidates(&mut self) -> Vec<Pass<'a>> {
+        let troubles = |s: &MeshStats| s.unresolved_cells + s.chamfered_corners + s.distant_corners;
         let Some(u) = self.unrefined.take() else {
-            return false;
+            let mesh = (
+                std::mem::take(&mut self.verts),
+                std::mem::take(&mut self.surfaces),
+                std::mem::take(&mut self.out_dir),
+                std::mem::take(&mut self.tris),
+                std::mem::take(&mut self.labels),
+            );
+            return vec![self.finishing(mesh, self.stats.clone())];
         };
-        self.tris = u.tris;
-        self.labels = u.labels;
-        self.verts.truncate(u.verts);
-        self.surfaces.truncate(u.verts);
-        self.out_dir.truncate(u.verts);
-        self.stats = u.stats;
-        true
+        let n = u.verts;
+        let grid = self.finishing(
+            (
+                self.verts[..n].to_vec(),
+                self.surfaces[..n].to_vec(),
+                self.out_dir[..n].to_vec(),
+                u.tris,
+                u.labels,
+            ),
+            MeshStats {
+                cells: self.stats.cells,
+                ..u.stats
+            },
+        );
+        let mesh = (
+            std::mem::take(&mut self.verts),
+            std::mem::take(&mut self.surfaces),
+            std::mem::take(&mut self.out_dir),
+            std::mem::take(&mut self.tris),
+            std::mem::take(&mut self.labels),
+        );
+        let refined = self.finishing(mesh, self.stats.clone());
+        if troubles(&refined.stats) <= troubles(&grid.stats) {
+            vec![refined, grid]
+        } else {
+            vec![grid, refined]
+        }
     }
 }
 
