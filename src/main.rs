@@ -976,6 +976,12 @@ fn run_mesh(a: &MeshArgs) -> Result<()> {
         m.stats.elapsed_ms
     );
     let s = &m.stats;
+    if s.crossing_pairs > 0 {
+        info!(
+            "note: {} pair(s) of triangles cross (self-intersection; a CAD import may need them repaired)",
+            s.crossing_pairs
+        );
+    }
     if s.unresolved_cells + s.chamfered_corners + s.distant_corners > 0
         || s.max_deviation > m.tolerance
     {

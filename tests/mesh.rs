@@ -727,3 +727,103 @@ fn bisection_does_not_run_away() {
         m.triangles.len()
     );
 }
+
+/// Whether segment (p, q) passes through triangle `t` away from its boundary, by the signs of
+/// tetrahedra volumes (independent of the library's plane-distance test): p and q farther than
+/// `h` from the triangle's plane on either side, and the segment's line on the inner side of
+/// each edge by more than `h` (volumes divided by the lengths that make them distances).
+fn segment_pierces(p: [f64; 3], q: [f64; 3], t: [[f64; 3]; 3], h: f64) -> bool {
+    let d = |a: [f64; 3], b: [f64; 3]| [b[0] - a[0], b[1] - a[1], b[2] - a[2]];
+    let crs = |u: [f64; 3], v: [f64; 3]| {
+        [
+            u[1] * v[2] - u[2] * v[1],
+            u[2] * v[0] - u[0] * v[2],
+            u[0] * v[1] - u[1] * v[0],
+        ]
+    };
+    let dt = |u: [f64; 3], v: [f64; 3]| u[0] * v[0] + u[1] * v[1] + u[2] * v[2];
+    let len = |u: [f64; 3]| dt(u, u).sqrt();
+    let vol =
+        |a: [f64; 3], b: [f64; 3], c: [f64; 3], e: [f64; 3]| dt(d(a, b), crs(d(a, c), d(a, e)));
+    let twice_area = len(crs(d(t[0], t[1]), d(t[0], t[2])));
+    let (s1, s2) = (
+        vol(t[0], t[1], t[2], p) / twice_area,
+        vol(t[0], t[1], t[2], q) / twice_area,
+    );
+    if !((s1 > h && s2 < -h) || (s1 < -h && s2 > h)) {
+        return false;
+    }
+    let pq = len(d(p, q));
+    let e = [0, 1, 2].map(|k| {
+        let (a, b) = (t[k], t[(k + 1) % 3]);
+        vol(p, q, a, b) / (pq * len(d(a, b)))
+    });
+    e.iter().all(|&x| x > h) || e.iter().all(|&x| x < -h)
+}
+
+/// The pairs of triangles of `m` that cross by brute force: bounding boxes, then an edge of one
+/// through the other (margin `h`), pairs sharing an edge left out.
+fn brute_force_crossings(m: &Mesh, h: f64) -> usize {
+    let tri = |i: usize| m.triangles[i].map(|v| m.vertices[v as usize]);
+    let bbox = |t: [[f64; 3]; 3]| {
+        [0, 1, 2].map(|k| {
+            [
+                t[0][k].min(t[1][k]).min(t[2][k]),
+                t[0][k].max(t[1][k]).max(t[2][k]),
+            ]
+        })
+    };
+    let boxes: Vec<[[f64; 2]; 3]> = (0..m.triangles.len()).map(|i| bbox(tri(i))).collect();
+    let mut count = 0;
+    for i in 0..m.triangles.len() {
+        for j in i + 1..m.triangles.len() {
+            let (a, b) = (boxes[i], boxes[j]);
+            if (0..3).any(|k| a[k][1] < b[k][0] || b[k][1] < a[k][0]) {
+                continue;
+            }
+            let shared = m.triangles[i]
+                .iter()
+                .filter(|v| m.triangles[j].contains(v))
+                .count();
+            if shared >= 2 {
+                continue;
+            }
+            let (ti, tj) = (tri(i), tri(j));
+            if (0..3).any(|e| segment_pierces(ti[e], ti[(e + 1) % 3], tj, h))
+                || (0..3).any(|e| segment_pierces(tj[e], tj[(e + 1) % 3], ti, h))
+            {
+                count += 1;
+            }
+        }
+    }
+    count
+}
+
+/// The mesh's count of crossing triangle pairs lies between what brute force finds with margins
+/// of 1e-12 (rounding) and 1e-5 of the diagonal (the library's is 1e-7), on rotated kntu8 at a
+/// coarse tolerance; and none cross on the point-mass cube.
+#[test]
+fn crossing_pairs_are_counted() {
+    let cube = mesh(&builtin("point-cube").unwrap(), &MeshSpec::default());
+    assert_eq!(cube.stats.crossing_pairs, 0);
+    assert_eq!(brute_force_crossings(&cube, 1e-12 * cube.diagonal()), 0);
+    let r = builtin("kntu8").unwrap();
+    let diagonal = mesh(&r, &MeshSpec::default()).diagonal();
+    let m = mesh(
+        &r,
+        &MeshSpec {
+            tolerance: Some(1e-3 * diagonal),
+            orientation_deg: [10.0, -5.0, 20.0],
+            ..MeshSpec::default()
+        },
+    );
+    let (strict, loose) = (
+        brute_force_crossings(&m, 1e-12 * diagonal),
+        brute_force_crossings(&m, 1e-5 * diagonal),
+    );
+    eprintln!(
+        "rotated kntu8 at 1e-3 of the diagonal: {loose} to {strict} crossing pairs by brute force, {} reported",
+        m.stats.crossing_pairs
+    );
+    assert!(loose <= m.stats.crossing_pairs && m.stats.crossing_pairs <= strict);
+}

@@ -41,7 +41,9 @@
 //! consistently oriented with a positive volume; every vertex lies on the surfaces it is labelled
 //! with (minors to `|Δ|/‖∇Δ‖ ≤` [`MESH_ON_SURFACE`] × the box diagonal, box faces exactly). A
 //! mesh that cannot be made so is an error ([`MeshError::Inconsistent`]), never a mesh with
-//! holes. Self-intersection is not checked.
+//! holes. Self-intersection is counted, not refused (`crossing_pairs`, see `crossing`): the cell
+//! rules can fold the surface next to a corner or an effective anchor (6 pairs on kntu8 at the
+//! default tolerance, 29 on it at (10°, −5°, 20°), 18 on ipanema1).
 //!
 //! **Not guaranteed**, and counted in [`MeshStats`] (for what is left after refinement): a face
 //! whose trace passes a small patch of a third minor M gets the two creases K∩M and M∩L; where
@@ -77,6 +79,7 @@ use crate::tolerance::{HULL_MARGIN, IDENTICALLY_ZERO};
 use std::collections::HashMap;
 use std::time::Instant;
 
+mod crossing;
 mod refine;
 
 /// The default tolerance, as a fraction of the box diagonal: 1e-4 gives about 40 cells per
@@ -410,6 +413,10 @@ pub struct MeshStats {
     /// Tetrahedra bisected where the cell rules could not place the surface (see
     /// [`compute_mesh`]'s refinement).
     pub refined_tetrahedra: usize,
+    /// Pairs of triangles that cross (self-intersection: an edge of one passes through the
+    /// other by more than 1e-7 of the box diagonal), left where a fold of the cell rules is not
+    /// mended.
+    pub crossing_pairs: usize,
     /// Attempts that failed the mesh's check before this one (each grid is tried with both
     /// orders of the crease fallbacks, then the grid is made one cell finer and shifted).
     pub retries: usize,
@@ -2296,6 +2303,8 @@ pub fn compute_mesh_with_progress(
             flip_slivers(&mut mesh);
             match check_mesh(&mesh) {
                 Ok(()) => {
+                    stats.crossing_pairs =
+                        crossing::crossings(&mesh.vertices, &mesh.triangles, mesh.diagonal()).len();
                     stats.elapsed_ms = t0.elapsed().as_secs_f64() * 1e3;
                     mesh.stats = stats;
                     return Ok(mesh);
