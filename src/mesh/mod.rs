@@ -41,9 +41,11 @@
 //! consistently oriented with a positive volume; every vertex lies on the surfaces it is labelled
 //! with (minors to `|Δ|/‖∇Δ‖ ≤` [`MESH_ON_SURFACE`] × the box diagonal, box faces exactly). A
 //! mesh that cannot be made so is an error ([`MeshError::Inconsistent`]), never a mesh with
-//! holes. Self-intersection is counted, not refused (`crossing_pairs`, see `crossing`): the cell
-//! rules can fold the surface next to a corner or an effective anchor (6 pairs on kntu8 at the
-//! default tolerance, 29 on it at (10°, −5°, 20°), 18 on ipanema1).
+//! holes. Self-intersection is counted, not refused (`crossing_pairs`, see `crossing`): where
+//! four or more minors meet at one point, neighbouring tetrahedra each take a corner there (the
+//! same point for different triples) and their triangles can fold over one another, and edge
+//! bisection next to an effective anchor can fold too (6 pairs on kntu8 at the default
+//! tolerance, 29 on it at (10°, −5°, 20°), 18 on ipanema1).
 //!
 //! **Not guaranteed**, and counted in [`MeshStats`] (for what is left after refinement): a face
 //! whose trace passes a small patch of a third minor M gets the two creases K∩M and M∩L; where
@@ -2038,11 +2040,7 @@ fn polygon_triangulations(m: usize) -> Vec<Vec<[usize; 3]>> {
 
 /// Whether `q` lies in the tetrahedron `tet` within [`CORNER_SLACK`] (barycentric).
 fn in_tetrahedron(q: [f64; 3], tet: [[f64; 3]; 4]) -> bool {
-    within_tetrahedron(q, tet, CORNER_SLACK)
-}
-
-/// Whether `q` lies in the tetrahedron `tet` within `slack` (barycentric).
-fn within_tetrahedron(q: [f64; 3], tet: [[f64; 3]; 4], slack: f64) -> bool {
+    let slack = CORNER_SLACK;
     let e = [
         sub(tet[1], tet[0]),
         sub(tet[2], tet[0]),

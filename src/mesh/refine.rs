@@ -456,42 +456,35 @@ impl<'a> Pass<'a> {
     /// more of them where many minors vanish together).
     pub(super) fn candidates(&mut self) -> Vec<Pass<'a>> {
         let troubles = |s: &MeshStats| s.unresolved_cells + s.chamfered_corners + s.distant_corners;
-        let Some(u) = self.unrefined.take() else {
-            let mesh = (
-                std::mem::take(&mut self.verts),
-                std::mem::take(&mut self.surfaces),
-                std::mem::take(&mut self.out_dir),
-                std::mem::take(&mut self.tris),
-                std::mem::take(&mut self.labels),
-            );
-            return vec![self.finishing(mesh, self.stats.clone())];
-        };
-        let n = u.verts;
-        let grid = self.finishing(
-            (
+        let unrefined = self.unrefined.take();
+        // The grid's own mesh uses the vertices made before refinement.
+        let grid = unrefined.map(|u| {
+            let n = u.verts;
+            let parts = (
                 self.verts[..n].to_vec(),
                 self.surfaces[..n].to_vec(),
                 self.out_dir[..n].to_vec(),
                 u.tris,
                 u.labels,
-            ),
-            MeshStats {
+            );
+            let stats = MeshStats {
                 cells: self.stats.cells,
                 ..u.stats
-            },
-        );
-        let mesh = (
+            };
+            self.finishing(parts, stats)
+        });
+        let parts = (
             std::mem::take(&mut self.verts),
             std::mem::take(&mut self.surfaces),
             std::mem::take(&mut self.out_dir),
             std::mem::take(&mut self.tris),
             std::mem::take(&mut self.labels),
         );
-        let refined = self.finishing(mesh, self.stats.clone());
-        if troubles(&refined.stats) <= troubles(&grid.stats) {
-            vec![refined, grid]
-        } else {
-            vec![grid, refined]
+        let this = self.finishing(parts, self.stats.clone());
+        match grid {
+            None => vec![this],
+            Some(grid) if troubles(&this.stats) <= troubles(&grid.stats) => vec![this, grid],
+            Some(grid) => vec![grid, this],
         }
     }
 }
