@@ -43,9 +43,11 @@
 //! mesh that cannot be made so is an error ([`MeshError::Inconsistent`]), never a mesh with
 //! holes. Self-intersection is counted, not refused (`crossing_pairs`, see `crossing`): where
 //! four or more minors meet at one point, neighbouring tetrahedra each take a corner there (the
-//! same point for different triples) and their triangles can fold over one another, and edge
-//! bisection next to an effective anchor can fold too (6 pairs on kntu8 at the default
-//! tolerance, 29 on it at (10°, −5°, 20°), 18 on ipanema1).
+//! same point for different triples) and their triangles can fold over one another. Such
+//! corners are merged into one vertex (and the pockets of no volume this leaves removed) when
+//! the result passes the check with fewer crossings: on kntu8 at the default tolerance this
+//! removes all 6 crossing pairs; 17 remain on it at (10°, −5°, 20°) (29 before), and 18 on
+//! ipanema1, where edge bisection folds next to its effective anchors.
 //!
 //! **Not guaranteed**, and counted in [`MeshStats`] (for what is left after refinement): a face
 //! whose trace passes a small patch of a third minor M gets the two creases K∩M and M∩L; where
@@ -199,6 +201,10 @@ const CORNER_NEAR: f64 = 0.5;
 const ANCHOR_ON_FACE: f64 = 1e-9;
 /// Grids tried, one cell finer per axis each time, when a mesh fails its check.
 pub const MESH_RETRIES: usize = 3;
+/// Corners closer than this fraction of the box diagonal are one point (Newton's method puts a
+/// corner on its surfaces to about 1e-15; merged, a corner stays on the others' surfaces well
+/// within [`MESH_ON_SURFACE`]).
+const CORNER_MERGE: f64 = 1e-12;
 /// Most patches meeting in one tetrahedron that are joined at corners (a hexagon has 14
 /// triangulations to try); more are closed by the polygon of their crease points.
 const MAX_CORNER_PATCHES: usize = 6;
@@ -2301,8 +2307,24 @@ pub fn compute_mesh_with_progress(
             flip_slivers(&mut mesh);
             match check_mesh(&mesh) {
                 Ok(()) => {
-                    stats.crossing_pairs =
-                        crossing::crossings(&mesh.vertices, &mesh.triangles, mesh.diagonal()).len();
+                    let count = |m: &Mesh| {
+                        crossing::crossings(&m.vertices, &m.triangles, m.diagonal()).len()
+                    };
+                    stats.crossing_pairs = count(&mesh);
+                    // Where four or more minors meet, neighbouring tetrahedra take the same
+                    // point as corners of different triples: one vertex there, with the pockets
+                    // that leaves cancelled, if that passes the check with fewer crossings.
+                    if stats.crossing_pairs > 0 {
+                        if let Some(merged) = merge_coincident_corners(&mesh) {
+                            if check_mesh(&merged).is_ok() {
+                                let c = count(&merged);
+                                if c < stats.crossing_pairs {
+                                    stats.crossing_pairs = c;
+                                    mesh = merged;
+                                }
+                            }
+                        }
+                    }
                     stats.elapsed_ms = t0.elapsed().as_secs_f64() * 1e3;
                     mesh.stats = stats;
                     return Ok(mesh);
@@ -2751,6 +2773,87 @@ fn max_deviation(pass: &Pass, bp: &BoxPolys) -> f64 {
         .zip(&pass.labels)
         .map(|(t, l)| centroid_deviation(pass, *t, *l) * bp.scale)
         .fold(0.0, f64::max)
+}
+
+/// The mesh with its corner vertices (three surfaces or more) at the same point (within
+/// [`CORNER_MERGE`]) made one,
+/// labelled with all their surfaces, and each pair of triangles that became one triangle in both
+/// orientations (a pocket of no volume) removed; `None` when no corners coincide.
+fn merge_coincident_corners(mesh: &Mesh) -> Option<Mesh> {
+    let mut target: Vec<u32> = (0..mesh.vertices.len() as u32).collect();
+    let corners: Vec<usize> = (0..mesh.vertices.len())
+        .filter(|&v| mesh.vertex_surfaces[v].len() >= 3)
+        .collect();
+    let near = CORNER_MERGE * mesh.diagonal();
+    let mut merged = false;
+    for (x, &v) in corners.iter().enumerate() {
+        if target[v] as usize != v {
+            continue;
+        }
+        for &w in &corners[x + 1..] {
+            if target[w] as usize == w && norm(sub(mesh.vertices[v], mesh.vertices[w])) <= near {
+                target[w] = v as u32;
+                merged = true;
+            }
+        }
+    }
+    if !merged {
+        return None;
+    }
+    let mut out = mesh.clone();
+    for (v, &t) in target.iter().enumerate() {
+        let t = t as usize;
+        if t != v {
+            let extra = std::mem::take(&mut out.vertex_surfaces[v]);
+            for s in extra {
+                if !out.vertex_surfaces[t].contains(&s) {
+                    out.vertex_surfaces[t].push(s);
+                }
+            }
+        }
+    }
+    let tris: Vec<[u32; 3]> = mesh
+        .triangles
+        .iter()
+        .map(|t| t.map(|v| target[v as usize]))
+        .collect();
+    // A triangle's vertex set with its orientation (rotated to start at its least vertex).
+    let canonical = |t: [u32; 3]| {
+        let r = (0..3).min_by_key(|&k| t[k]).unwrap_or(0);
+        [t[r], t[(r + 1) % 3], t[(r + 2) % 3]]
+    };
+    let mut seen: HashMap<[u32; 3], usize> = HashMap::new();
+    let mut keep = vec![true; tris.len()];
+    for (i, t) in tris.iter().enumerate() {
+        if t[0] == t[1] || t[1] == t[2] || t[0] == t[2] {
+            keep[i] = false;
+            continue;
+        }
+        let c = canonical(*t);
+        let opposite = canonical([t[0], t[2], t[1]]);
+        match seen.remove(&opposite) {
+            Some(j) => {
+                keep[i] = false;
+                keep[j] = false;
+            }
+            None => {
+                seen.insert(c, i);
+            }
+        }
+    }
+    let mut triangles = Vec::new();
+    let mut labels = Vec::new();
+    for (i, t) in tris.iter().enumerate() {
+        if keep[i] {
+            triangles.push(*t);
+            labels.push(mesh.labels[i]);
+        }
+    }
+    out.triangles = triangles;
+    out.labels = labels;
+    // Renumbers the vertices still used.
+    collapse_coincident(&mut out);
+    Some(out)
 }
 
 /// Merges the ends of edges of zero length (a corner found exactly at a crease point): the
