@@ -2305,26 +2305,18 @@ pub fn compute_mesh_with_progress(
                 }
             }
             flip_slivers(&mut mesh);
+            // Where four or more minors meet, neighbouring tetrahedra take the same point as
+            // corners of different triples: one vertex there, with the pockets that leaves
+            // removed, if that passes the check (it folds less: on kntu8 no crossing is left).
+            if let Some(merged) = merge_coincident_corners(&mesh) {
+                if check_mesh(&merged).is_ok() {
+                    mesh = merged;
+                }
+            }
             match check_mesh(&mesh) {
                 Ok(()) => {
-                    let count = |m: &Mesh| {
-                        crossing::crossings(&m.vertices, &m.triangles, m.diagonal()).len()
-                    };
-                    stats.crossing_pairs = count(&mesh);
-                    // Where four or more minors meet, neighbouring tetrahedra take the same
-                    // point as corners of different triples: one vertex there, with the pockets
-                    // that leaves cancelled, if that passes the check with fewer crossings.
-                    if stats.crossing_pairs > 0 {
-                        if let Some(merged) = merge_coincident_corners(&mesh) {
-                            if check_mesh(&merged).is_ok() {
-                                let c = count(&merged);
-                                if c < stats.crossing_pairs {
-                                    stats.crossing_pairs = c;
-                                    mesh = merged;
-                                }
-                            }
-                        }
-                    }
+                    stats.crossing_pairs =
+                        crossing::crossings(&mesh.vertices, &mesh.triangles, mesh.diagonal()).len();
                     stats.elapsed_ms = t0.elapsed().as_secs_f64() * 1e3;
                     mesh.stats = stats;
                     return Ok(mesh);
