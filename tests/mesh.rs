@@ -234,18 +234,28 @@ fn kntu8_rotated_is_closed_and_has_the_slices_volume() {
 /// itself 5e-5 m³ off (the slice area has kinks in z, where Simpson's rule converges slowly; 1024
 /// intervals agree with 2048 to 3e-8 m³), and the mesh took a corner of its tip from seven cells
 /// away (2.2 mm off at the default tolerance). Now each halving of the tolerance, from 1e-3 of the
-/// box diagonal to 1.25e-4, shrinks the error against an accurate integral, on kntu8, ipanema1
-/// (whose slices between its floor and ceiling anchors all have one area) and rotated kntu8.
+/// box diagonal to 6.25e-5, shrinks the error against an accurate reference: the integral over
+/// 1024 slice intervals for kntu8 and rotated kntu8, and for ipanema1, whose slices between its
+/// floor and ceiling anchors (z = 0 and 2 m) all have one area, that area times 2 m.
 #[test]
 fn halving_the_tolerance_shrinks_the_volume_error() {
-    // Robot, orientation, the z range of the integral (default the box's), and its intervals.
-    type Case = (&'static str, [f64; 3], Option<[f64; 2]>, usize);
-    let cases: [Case; 3] = [
-        ("kntu8", [0.0; 3], None, 1024),
-        ("kntu8", [10.0, -5.0, 20.0], None, 1024),
-        ("ipanema1", [0.0; 3], Some([1e-6, 2.0 - 1e-6]), 64),
+    let ipanema1 = builtin("ipanema1").unwrap();
+    let area = |z: f64| {
+        compute_slice(&ipanema1, &SliceSpec::z(z))
+            .unwrap()
+            .workspace
+            .area
+    };
+    let a = area(1.0);
+    for z in [1e-3, 0.37, 1.61, 2.0 - 1e-3] {
+        assert!((area(z) - a).abs() <= 1e-12 * a, "ipanema1 at z = {z}");
+    }
+    let cases = [
+        ("kntu8", [0.0; 3], None),
+        ("kntu8", [10.0, -5.0, 20.0], None),
+        ("ipanema1", [0.0; 3], Some(2.0 * a)),
     ];
-    for (name, o, z, levels) in cases {
+    for (name, o, exact) in cases {
         let r = builtin(name).unwrap();
         let run = |fraction: Option<f64>| {
             let spec = MeshSpec {
@@ -261,13 +271,15 @@ fn halving_the_tolerance_shrinks_the_volume_error() {
                 },
             )
         };
-        let z = z.unwrap_or(run(None).bounds[2]);
-        let reference = slice_volume(&r, o, z[0], z[1], levels);
-        let errors: Vec<f64> = [1e-3, 5e-4, 2.5e-4, 1.25e-4]
+        let reference = exact.unwrap_or_else(|| {
+            let z = run(None).bounds[2];
+            slice_volume(&r, o, z[0], z[1], 1024)
+        });
+        let errors: Vec<f64> = [1e-3, 5e-4, 2.5e-4, 1.25e-4, 6.25e-5]
             .iter()
             .map(|&f| (run(Some(f)).volume() - reference).abs())
             .collect();
-        eprintln!("{name} {o:?}: errors {errors:?} m^3 at 1e-3 .. 1.25e-4 of the diagonal");
+        eprintln!("{name} {o:?}: errors {errors:?} m^3 at 1e-3 .. 6.25e-5 of the diagonal");
         for w in errors.windows(2) {
             assert!(w[1] < w[0], "{name} {o:?}: errors {errors:?}");
         }
