@@ -129,7 +129,10 @@ pub(super) fn crossings(
                     continue;
                 }
                 let (ti, tj) = (pts(&triangles[i]), pts(&triangles[j]));
-                if let Some(q) = edge_through(ti, tj, eps).or_else(|| edge_through(tj, ti, eps)) {
+                let (ni, nj) = (planes[i].0, planes[j].0);
+                if let Some(q) =
+                    edge_through(ti, tj, nj, eps).or_else(|| edge_through(tj, ti, ni, eps))
+                {
                     found.push((i, j, q));
                 }
             }
@@ -140,14 +143,9 @@ pub(super) fn crossings(
     found
 }
 
-/// A point where an edge of `a` passes strictly through triangle `b` (by more than `eps`).
-fn edge_through(a: [[f64; 3]; 3], b: [[f64; 3]; 3], eps: f64) -> Option<[f64; 3]> {
-    let n = cross(sub(b[1], b[0]), sub(b[2], b[0]));
-    let nn = norm(n);
-    if !(nn > 0.0) {
-        return None;
-    }
-    let n = n.map(|x| x / nn);
+/// A point where an edge of `a` passes strictly through triangle `b` (unit normal `n`, by more
+/// than `eps`).
+fn edge_through(a: [[f64; 3]; 3], b: [[f64; 3]; 3], n: [f64; 3], eps: f64) -> Option<[f64; 3]> {
     let d = a.map(|p| dot(n, sub(p, b[0])));
     for (s, e) in [(0, 1), (1, 2), (2, 0)] {
         if !((d[s] > eps && d[e] < -eps) || (d[s] < -eps && d[e] > eps)) {

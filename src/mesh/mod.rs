@@ -404,8 +404,8 @@ pub struct MeshStats {
     /// Corners where three patches meet just outside the tetrahedron whose creases reach
     /// them, closed by the small polygon of their crease points.
     pub chamfered_corners: usize,
-    /// Corners found beyond their tetrahedron (by more than half its size, up to four), where
-    /// refinement did not bring them in.
+    /// Corners used farther than half a grid cell from every node of their tetrahedron (within
+    /// the barycentric slack of four), where refinement did not bring them in.
     pub distant_corners: usize,
     /// Tetrahedra whose creases could not be placed (triangulated without them).
     pub unresolved_cells: usize,
@@ -762,15 +762,27 @@ impl<'a> Pass<'a> {
         sign_of(value)
     }
 
-    /// The sum of the inward normals of the box faces shared by the given nodes.
-    fn inward(&self, nodes: &[u32]) -> [f64; 3] {
+    /// The box faces all the given nodes lie on.
+    fn common_faces(&self, nodes: &[u32]) -> Vec<BoxFace> {
         let mut faces = self.node_faces(nodes[0]);
         for &n in &nodes[1..] {
             let f = self.node_faces(n);
             faces.retain(|x| f.contains(x));
         }
+        faces
+    }
+
+    /// Whether node `id` is in the workspace (`signs` is scratch space, one per minor).
+    fn node_inside(&self, id: u32, signs: &mut [i8]) -> bool {
+        let inward = self.inward(&[id]);
+        self.signs_at(self.node_pos(id), inward, signs);
+        closed(self.set, signs)
+    }
+
+    /// The sum of the inward normals of the box faces shared by the given nodes.
+    fn inward(&self, nodes: &[u32]) -> [f64; 3] {
         let mut d = [0.0; 3];
-        for f in faces {
+        for f in self.common_faces(nodes) {
             let (axis, hi) = f.axis();
             d[axis] += if hi { -1.0 } else { 1.0 };
         }
@@ -837,6 +849,13 @@ impl<'a> Pass<'a> {
         }
     }
 
+    /// What `f` returns, with the counts it made (kept out of `self.stats`).
+    fn counted<T>(&mut self, f: impl FnOnce(&mut Self) -> T) -> (T, MeshStats) {
+        let before = std::mem::take(&mut self.stats);
+        let out = f(self);
+        (out, std::mem::replace(&mut self.stats, before))
+    }
+
     /// Records that vertex `v` also lies on `surface`.
     fn add_surface(&mut self, v: u32, surface: Surface) {
         let on = &mut self.surfaces[v as usize];
@@ -857,9 +876,7 @@ impl<'a> Pass<'a> {
         let key = (a.min(b), a.max(b));
         if !self.edges.contains_key(&key) {
             // Counts made here are kept with the edge (see `refine`).
-            let before = std::mem::take(&mut self.stats);
-            let c = self.compute_crossings(key.0, key.1);
-            let counts = std::mem::replace(&mut self.stats, before);
+            let (c, counts) = self.counted(|this| this.compute_crossings(key.0, key.1));
             self.edges.insert(key, c);
             if counts != MeshStats::default() {
                 self.edge_counts.insert(key, counts);
@@ -969,12 +986,7 @@ impl<'a> Pass<'a> {
             self.stats.ambiguous_edges += 1;
         }
         let dir = sub(qb, qa);
-        let fa = self.node_faces(a);
-        let on_box: Vec<BoxFace> = self
-            .node_faces(b)
-            .into_iter()
-            .filter(|f| fa.contains(f))
-            .collect();
+        let on_box = self.common_faces(&[a, b]);
         let mut out = Vec::with_capacity(changes.len());
         for (t, k, after) in changes {
             // Towards the outside along the edge: forward when the walk a → b leaves.
@@ -1061,7 +1073,16 @@ impl<'a> Pass<'a> {
         }
         let per = self.perimeter(key);
         // Counts made here are kept with the face (see `refine`).
-        let before = std::mem::take(&mut self.stats);
+        let (curves, counts) = self.counted(|this| this.trace_face(key, &per));
+        self.faces.insert(key, curves.clone());
+        if counts != MeshStats::default() {
+            self.face_counts.insert(key, counts);
+        }
+        curves
+    }
+
+    /// The curves of face `key` (sorted) between its perimeter crossings `per`.
+    fn trace_face(&mut self, key: [u32; 3], per: &[Perimeter]) -> Vec<FaceCurve> {
         let n = per.len();
         let mut curves = Vec::new();
         if n > 0 {
@@ -1102,11 +1123,6 @@ impl<'a> Pass<'a> {
                     creases,
                 });
             }
-        }
-        self.faces.insert(key, curves.clone());
-        let counts = std::mem::replace(&mut self.stats, before);
-        if counts != MeshStats::default() {
-            self.face_counts.insert(key, counts);
         }
         curves
     }
@@ -1211,12 +1227,7 @@ impl<'a> Pass<'a> {
     /// A crease vertex of minors K and L at `q` on face `key`.
     fn add_crease(&mut self, key: [u32; 3], k: usize, l: usize, q: [f64; 3]) -> u32 {
         let mut on = vec![Surface::Minor(k), Surface::Minor(l)];
-        let faces: Vec<Vec<BoxFace>> = key.iter().map(|&i| self.node_faces(i)).collect();
-        for f in &faces[0] {
-            if faces[1].contains(f) && faces[2].contains(f) {
-                on.push(Surface::Box(*f));
-            }
-        }
+        on.extend(self.common_faces(&key).into_iter().map(Surface::Box));
         self.stats.creases += 1;
         self.add_vertex(q, on, [0.0; 3])
     }
@@ -1349,9 +1360,7 @@ impl<'a> Pass<'a> {
             [t[0], t[1], t[2]],
         ];
         for f in faces {
-            let fa = self.node_faces(f[0]);
-            let (fb, fc) = (self.node_faces(f[1]), self.node_faces(f[2]));
-            if let Some(&bf) = fa.iter().find(|x| fb.contains(x) && fc.contains(x)) {
+            if let Some(&bf) = self.common_faces(&f).first() {
                 self.box_triangle(f, bf);
             }
         }
@@ -2046,7 +2055,6 @@ fn polygon_triangulations(m: usize) -> Vec<Vec<[usize; 3]>> {
 
 /// Whether `q` lies in the tetrahedron `tet` within [`CORNER_SLACK`] (barycentric).
 fn in_tetrahedron(q: [f64; 3], tet: [[f64; 3]; 4]) -> bool {
-    let slack = CORNER_SLACK;
     let e = [
         sub(tet[1], tet[0]),
         sub(tet[2], tet[0]),
@@ -2057,8 +2065,9 @@ fn in_tetrahedron(q: [f64; 3], tet: [[f64; 3]; 4]) -> bool {
         [e[0][1], e[1][1], e[2][1]],
         [e[0][2], e[1][2], e[2][2]],
     ];
-    solve3(j, sub(q, tet[0]))
-        .is_some_and(|b| b.iter().all(|&x| x >= -slack) && b.iter().sum::<f64>() <= 1.0 + slack)
+    solve3(j, sub(q, tet[0])).is_some_and(|b| {
+        b.iter().all(|&x| x >= -CORNER_SLACK) && b.iter().sum::<f64>() <= 1.0 + CORNER_SLACK
+    })
 }
 
 /// The point where minors K, L, M meet in (or just beyond) the tetrahedron `tet`, by Newton's
@@ -2272,7 +2281,6 @@ pub fn compute_mesh_with_progress(
         refine_mended &= mended;
         // The refined mesh and the grid's own, the one with fewer troubles first: if it fails
         // its check, the other.
-        pass.stats.cells = cells;
         for mut work in pass.candidates() {
             work.stats.cells = cells;
             bisect(&mut work, tol / bp.scale, &mut report);
@@ -2308,13 +2316,13 @@ pub fn compute_mesh_with_progress(
             // Where four or more minors meet, neighbouring tetrahedra take the same point as
             // corners of different triples: one vertex there, with the pockets that leaves
             // removed, if that passes the check (it folds less: on kntu8 no crossing is left).
-            if let Some(merged) = merge_coincident_corners(&mesh) {
-                if check_mesh(&merged).is_ok() {
-                    mesh = merged;
-                }
-            }
-            match check_mesh(&mesh) {
-                Ok(()) => {
+            // Each mesh is checked once.
+            let checked = match merge_coincident_corners(&mesh) {
+                Some(merged) if check_mesh(&merged).is_ok() => Ok(merged),
+                _ => check_mesh(&mesh).map(|()| mesh),
+            };
+            match checked {
+                Ok(mut mesh) => {
                     stats.crossing_pairs =
                         crossing::crossings(&mesh.vertices, &mesh.triangles, mesh.diagonal()).len();
                     stats.elapsed_ms = t0.elapsed().as_secs_f64() * 1e3;
@@ -2380,9 +2388,7 @@ fn run_pass<'a>(
         if id as usize % PROGRESS_EVERY == 0 {
             report("nodes", id as usize, total);
         }
-        let inward = pass.inward(&[id]);
-        pass.signs_at(pass.node_pos(id), inward, &mut signs);
-        pass.inside[id as usize] = closed(set, &signs);
+        pass.inside[id as usize] = pass.node_inside(id, &mut signs);
     }
     // Cells to process: those whose corners disagree or that hold inside nodes on the box;
     // then, until none is left, the neighbours across every cube face the surface crosses (a
@@ -2461,9 +2467,12 @@ fn new_pass<'a>(
     axes: [Vec<f64>; 3],
     third_minor_first: bool,
 ) -> Pass<'a> {
-    new_pass_on(&bp.polys, &bp.magnitude, zero, set, axes, third_minor_first)
+    let mut pass = new_pass_on(&bp.polys, &bp.magnitude, zero, set, axes, third_minor_first);
+    pass.inside = vec![false; pass.coarse_nodes as usize];
+    pass
 }
 
+/// A pass with no node membership computed (what edge bisection and the check need).
 fn new_pass_on<'a>(
     polys: &'a [Poly3],
     magnitude: &'a [f64],
@@ -2480,7 +2489,8 @@ fn new_pass_on<'a>(
         zero,
         set,
         axes,
-        inside: vec![false; total],
+        // Node membership: only a pass over the grid needs it (see `new_pass`).
+        inside: Vec::new(),
         verts: Vec::new(),
         surfaces: Vec::new(),
         out_dir: Vec::new(),

@@ -26,7 +26,7 @@
 //! what it refines; the refined mesh is checked like any other, and if it fails, the grid's own
 //! mesh (kept aside) is finished and checked instead.
 
-use super::{closed, lerp, norm, project_onto, sub, BoxFace, MeshStats, Pass, Surface, KUHN};
+use super::{lerp, norm, project_onto, sub, MeshStats, Pass, Surface, KUHN};
 use std::ops::Range;
 
 /// Most bisections of a grid tetrahedron (three levels of half-size cubes): on kntu8 at
@@ -153,19 +153,16 @@ impl<'a> Pass<'a> {
     /// Processes tetrahedron `i` (its faces on the box and the surface inside it), keeping its
     /// triangles and counts with it; returns the faces its surface crosses.
     pub(super) fn process_tet(&mut self, i: u32) -> Vec<[u32; 3]> {
-        let before = std::mem::take(&mut self.stats);
         let start = self.tris.len();
-        let crossed = self.tetra(self.tets[i as usize].v);
-        let counts = std::mem::replace(&mut self.stats, before);
+        let v = self.tets[i as usize].v;
+        let (crossed, counts) = self.counted(|this| this.tetra(v));
+        let tris = start..self.tris.len();
+        let troubled = self.troubled(v, &counts, tris.clone());
         self.tets[i as usize].record = Some(TetRecord {
-            tris: start..self.tris.len(),
+            tris,
             counts,
-            troubled: false,
+            troubled,
         });
-        let troubled = self.troubled(i);
-        if let Some(r) = &mut self.tets[i as usize].record {
-            r.troubled = troubled;
-        }
         crossed
     }
 
@@ -217,18 +214,12 @@ impl<'a> Pass<'a> {
             return z;
         }
         let q = lerp(self.node_pos(key.0), self.node_pos(key.1), 0.5);
-        let fa = self.node_faces(key.0);
-        let faces: Vec<BoxFace> = self
-            .node_faces(key.1)
-            .into_iter()
-            .filter(|f| fa.contains(f))
-            .collect();
+        let faces = self.common_faces(&[key.0, key.1]);
         let z = self.coarse_nodes + self.extra.len() as u32;
         self.extra.push((q, faces));
-        let inward = self.inward(&[z]);
         let mut signs = vec![0i8; self.polys.len()];
-        self.signs_at(q, inward, &mut signs);
-        self.inside.push(closed(self.set, &signs));
+        let inside = self.node_inside(z, &mut signs);
+        self.inside.push(inside);
         self.midpoints.insert(key, z);
         z
     }
@@ -285,19 +276,14 @@ impl<'a> Pass<'a> {
         }
     }
 
-    /// Whether tetrahedron `i` (just processed) has its surface not placed by the cell rules
-    /// (see the module docs).
-    fn troubled(&self, i: u32) -> bool {
+    /// Whether the tetrahedron with nodes `v`, just processed (its own counts `c`, its triangles
+    /// `tris`), has its surface not placed by the cell rules (see the module docs).
+    fn troubled(&self, v: [u32; 4], c: &MeshStats, tris: Range<usize>) -> bool {
         let tol = self.tol;
-        let t = &self.tets[i as usize];
-        let Some(r) = &t.record else {
-            return false;
-        };
-        let c = &r.counts;
         if c.unresolved_cells > 0 || c.chamfered_corners > 0 || c.distant_corners > 0 {
             return true;
         }
-        if faces_of(t.v).iter().any(|f| {
+        if faces_of(v).iter().any(|f| {
             self.face_counts
                 .get(f)
                 .is_some_and(|c| c.unresolved_cells > 0)
@@ -307,7 +293,7 @@ impl<'a> Pass<'a> {
         // A crease edge farther than the tolerance from its crease at the midpoint, where no
         // point of the crease lies across it (its ends on two branches of the crease, or a
         // crease leaving and re-entering the tetrahedron): edge bisection cannot mend it.
-        self.tris[r.tris.clone()].iter().any(|tri| {
+        self.tris[tris].iter().any(|tri| {
             [(0, 1), (1, 2), (2, 0)].iter().any(|&(x, y)| {
                 let (a, b) = (tri[x] as usize, tri[y] as usize);
                 let mut shared = [Surface::Minor(0); 2];
@@ -410,16 +396,16 @@ impl<'a> Pass<'a> {
                     keep[k] = false;
                 }
             }
-            let mut k = 0;
-            self.tris.retain(|_| {
-                k += 1;
-                keep[k - 1]
-            });
-            let mut k = 0;
-            self.labels.retain(|_| {
-                k += 1;
-                keep[k - 1]
-            });
+            let tris = std::mem::take(&mut self.tris);
+            let labels = std::mem::take(&mut self.labels);
+            (self.tris, self.labels) = tris
+                .into_iter()
+                .zip(labels)
+                .zip(keep)
+                .filter_map(|(t, k)| k.then_some(t))
+                .unzip();
+            // (The records' triangle ranges refer to the list before this; nothing reads them
+            // after refinement.)
             self.dead.clear();
         }
         self.stats = self.totals();
@@ -467,11 +453,7 @@ impl<'a> Pass<'a> {
                 u.tris,
                 u.labels,
             );
-            let stats = MeshStats {
-                cells: self.stats.cells,
-                ..u.stats
-            };
-            self.finishing(parts, stats)
+            self.finishing(parts, u.stats)
         });
         let parts = (
             std::mem::take(&mut self.verts),
