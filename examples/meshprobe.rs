@@ -1,48 +1,43 @@
-//! Prints a mesh's counts, extent and largest patches: `cargo run --release --example meshprobe -- ROBOT [TOL [A B G]]`.
+//! Prints a mesh's counts and measures: `cargo run --release --example meshprobe -- ROBOT [TOL [A B G]]`
+//! (`ROBOT` a built-in name or a robot file; `TOL` in metres, `-` for the default).
 use cdpr_boundary::{builtin, compute_mesh, MeshSpec, Robot};
 fn main() {
     let args: Vec<String> = std::env::args().collect();
     let robot = builtin(&args[1]).unwrap_or_else(|| Robot::load(&args[1]).unwrap());
     let mut spec = MeshSpec::default();
-    if args.len() > 2 {
+    if args.len() > 2 && args[2] != "-" {
         spec.tolerance = Some(args[2].parse().unwrap());
     }
     if args.len() > 5 {
         spec.orientation_deg = [3, 4, 5].map(|i| args[i].parse().unwrap());
     }
+    let t = std::time::Instant::now();
     match compute_mesh(&robot, &spec) {
         Ok(m) => {
-            let (mut lo, mut hi) = ([f64::MAX; 3], [f64::MIN; 3]);
-            for v in &m.vertices {
-                for k in 0..3 {
-                    lo[k] = lo[k].min(v[k]);
-                    hi[k] = hi[k].max(v[k]);
-                }
-            }
-            println!("extent {lo:?} {hi:?} bounds {:?}", m.bounds);
-            if let Ok(z) = std::env::var("ZABOVE") {
-                let z: f64 = z.parse().unwrap();
-                for (v, s) in m
-                    .vertices
-                    .iter()
-                    .zip(&m.vertex_surfaces)
-                    .filter(|(v, _)| v[2] > z)
-                    .take(10)
-                {
-                    println!("  high vertex {v:?} on {s:?}");
-                }
-            }
-            if let Ok(p) = std::env::var("NEAR") {
-                let p: Vec<f64> = p.split(',').map(|x| x.parse().unwrap()).collect();
-                for (i, (v, s)) in m.vertices.iter().zip(&m.vertex_surfaces).enumerate() {
-                    let d = ((v[0] - p[0]).powi(2) + (v[1] - p[1]).powi(2) + (v[2] - p[2]).powi(2))
-                        .sqrt();
-                    if d < 1e-3 {
-                        println!("  near vertex {i} {v:?} on {s:?} ({d:e} away)");
-                    }
-                }
-            }
-            if std::env::var("WORST").is_ok() {
+            let s = &m.stats;
+            println!(
+                "{}: volume {:.9} m^3, {} triangles, {} vertices, {:.1} ms (run {:.1} ms)",
+                m.robot,
+                m.volume(),
+                m.triangles.len(),
+                m.vertices.len(),
+                s.elapsed_ms,
+                t.elapsed().as_secs_f64() * 1e3
+            );
+            println!(
+                "  surfaces {} ({} planes), tetrahedra {}, surface {}, bisections {}, moves {}, fallback {}",
+                s.surfaces, s.planes, s.tetrahedra, s.surface_tetrahedra, s.bisections, s.node_moves, s.fallback_cells
+            );
+            println!(
+                "  max_deviation {:.3e} (tol {:.3e}), min angle {:.3} deg, min edge {:.3e} ({:.2e} diag), min vertex distance {:.3e}",
+                s.max_deviation,
+                m.tolerance,
+                s.min_angle_deg,
+                s.min_edge,
+                s.min_edge / m.diagonal(),
+                s.min_vertex_distance
+            );
+            if std::env::var_os("WORST").is_some() {
                 let mut dev: Vec<(f64, usize)> = Vec::new();
                 for (i, (t, l)) in m.triangles.iter().zip(&m.labels).enumerate() {
                     if let cdpr_boundary::PatchLabel::Minor(k) = *l {
@@ -52,30 +47,26 @@ fn main() {
                     }
                 }
                 dev.sort_by(|a, b| b.0.total_cmp(&a.0));
-                for &(d, i) in dev.iter().take(12) {
+                for &(d, i) in dev.iter().take(5) {
                     let t = m.triangles[i];
                     println!("dev {d:.3e} tri {i} on {:?}", m.labels[i]);
                     for v in t {
-                        println!(
-                            "    {:?} {:?}",
-                            m.vertices[v as usize], m.vertex_surfaces[v as usize]
-                        );
+                        println!("    {:?} {:?}", m.vertices[v as usize], m.vertex_surfaces[v as usize]);
                     }
                 }
             }
-            let mut pa = m.patch_areas();
-            pa.sort_by(|a, b| b.1.total_cmp(&a.1));
-            println!("patches {:?}", &pa[..pa.len().min(12)]);
-            println!(
-                "{}: V={} T={} vol={:.12} area={:.6} stats={:?} comps={:?}",
-                m.robot,
-                m.vertices.len(),
-                m.triangles.len(),
-                m.volume(),
-                m.area(),
-                m.stats,
-                m.components()
-            )
+            for c in &s.cuts {
+                println!(
+                    "  cut z {:.5}: mesh {:.6} slice {:.6} diff {:.2e} allow {:.2e} regions {} {}",
+                    c.z,
+                    c.mesh_area,
+                    c.slice_area,
+                    (c.mesh_area - c.slice_area).abs(),
+                    c.allowance,
+                    c.mesh_regions,
+                    c.slice_regions
+                );
+            }
         }
         Err(e) => println!("error: {e}"),
     }

@@ -95,8 +95,8 @@ pub use kinematics::{
     MomentPoint, Pose,
 };
 pub use mesh::{
-    check_mesh, compute_mesh, compute_mesh_with_progress, BoxFace, Mesh, MeshError, MeshProgress,
-    MeshSpec, MeshStats, PatchLabel, Surface, DEFAULT_MESH_TOLERANCE_FRACTION,
+    check_mesh, compute_mesh, compute_mesh_with_progress, BoxFace, Mesh, MeshCut, MeshError,
+    MeshProgress, MeshSpec, MeshStats, PatchLabel, Surface, DEFAULT_MESH_TOLERANCE_FRACTION,
 };
 pub use minors::{MinorSet, MinorsError, SubRobot, MAX_MINORS, MAX_SUB_ROBOTS};
 pub use robot::{

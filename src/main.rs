@@ -962,33 +962,37 @@ fn run_mesh(a: &MeshArgs) -> Result<()> {
         m.bounds[2][1],
         m.tolerance
     );
-    info!(
-        "volume {:.9} m^3, surface {:.6} m^2; {} vertices, {} triangles, {} creases, {} corners; grid {}×{}×{}; {:.1} ms",
-        m.volume(),
-        m.area(),
-        m.vertices.len(),
-        m.triangles.len(),
-        m.stats.creases,
-        m.stats.corners,
-        m.stats.cells[0],
-        m.stats.cells[1],
-        m.stats.cells[2],
-        m.stats.elapsed_ms
-    );
     let s = &m.stats;
-    if s.crossing_pairs > 0 {
+    if m.is_empty() {
+        eprintln!("workspace: empty in this box");
+    } else {
         info!(
-            "note: {} pair(s) of triangles cross (self-intersection; a CAD import may need them repaired)",
-            s.crossing_pairs
+            "volume {:.9} m^3, surface {:.6} m^2; {} vertices, {} triangles, {} creases, {} corners; {} tetrahedra ({} bisections, {} node moves); {:.1} ms",
+            m.volume(),
+            m.area(),
+            m.vertices.len(),
+            m.triangles.len(),
+            s.creases,
+            s.corners,
+            s.tetrahedra,
+            s.bisections,
+            s.node_moves,
+            s.elapsed_ms
         );
-    }
-    if s.unresolved_cells + s.chamfered_corners + s.distant_corners > 0
-        || s.max_deviation > m.tolerance
-    {
         info!(
-            "note: not within the tolerance everywhere: {} cell(s) triangulated across a crease they could not place, {} corner(s) chamfered, {} taken from beyond their cell, {} crease point(s) off the boundary; largest deviation from the surfaces {:.3e} m; the mesh is closed, oriented and its vertices lie on their surfaces",
-            s.unresolved_cells, s.chamfered_corners, s.distant_corners, s.off_boundary_creases, s.max_deviation
+            "checked: closed, oriented, no crossing triangles; largest deviation {:.3e} m (tolerance {:.3e} m); smallest angle {:.2} deg, shortest edge {:.3e} m; {} cuts agree with the exact slices",
+            s.max_deviation,
+            m.tolerance,
+            s.min_angle_deg,
+            s.min_edge,
+            s.cuts.len()
         );
+        if s.fallback_cells > 0 {
+            info!(
+                "note: {} cell(s) at the floor (smaller than the tolerance) triangulated from their crossings where the cell rules could not place the surface",
+                s.fallback_cells
+            );
+        }
     }
     // The mesh (STL or PLY) and its summary, together or not at all.
     let write_files = |mesh: &cdpr_boundary::Mesh, path: &Path| -> Result<()> {
@@ -1006,9 +1010,15 @@ fn run_mesh(a: &MeshArgs) -> Result<()> {
         )?;
         Ok(())
     };
-    write_files(&m, &stl)?;
-    info!("wrote {}", stl.display());
-    info!("wrote {}", json.display());
+    if m.is_empty() {
+        // Nothing to write as a surface: the summary says so.
+        write_atomic(&json, |w| write_mesh_json(&m, w, !a.no_timing, a.pretty))?;
+        info!("wrote {}", json.display());
+    } else {
+        write_files(&m, &stl)?;
+        info!("wrote {}", stl.display());
+        info!("wrote {}", json.display());
+    }
     if a.sub_robots {
         // Each sub-robot is a robot of its own n + 1 cables, meshed in the same box.
         let set = MinorSet::new(robot.cable_count(), robot.dof())?;

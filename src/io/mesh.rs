@@ -7,7 +7,7 @@ use serde::Serialize;
 use std::io::{self, Write};
 
 /// The mesh summary JSON schema identifier.
-pub const MESH_SCHEMA: &str = "cdpr-boundary/mesh/1";
+pub const MESH_SCHEMA: &str = "cdpr-boundary/mesh/2";
 
 /// Writes the mesh as binary STL by `stl_io`: an 80-byte zero header, the triangle count, and per
 /// triangle its unit normal and three vertices as little-endian f32 in metres. STL has no other
@@ -51,19 +51,31 @@ struct ComponentJson {
 }
 
 #[derive(Serialize)]
+struct CutJson {
+    z: f64,
+    mesh_area: f64,
+    slice_area: f64,
+    allowance: f64,
+    mesh_regions: usize,
+    slice_regions: usize,
+}
+
+#[derive(Serialize)]
 struct MeshStatsJson {
     cells: [usize; 3],
+    surfaces: usize,
+    planes: usize,
+    tetrahedra: usize,
     surface_tetrahedra: usize,
-    refined_tetrahedra: usize,
-    unresolved_cells: usize,
-    chamfered_corners: usize,
-    distant_corners: usize,
+    bisections: usize,
+    node_moves: usize,
+    fallback_cells: usize,
     crossing_pairs: usize,
-    off_boundary_creases: usize,
-    ambiguous_edges: usize,
-    crowded_faces: usize,
-    retries: usize,
     max_deviation: f64,
+    min_angle_deg: f64,
+    min_edge: f64,
+    min_vertex_distance: f64,
+    cuts: Vec<CutJson>,
     elapsed_ms: Option<f64>,
 }
 
@@ -75,6 +87,7 @@ struct MeshJson<'a> {
     orientation_deg: &'a [f64],
     bounds: [[f64; 2]; 3],
     tolerance: f64,
+    empty: bool,
     volume: f64,
     surface_area: f64,
     vertices: usize,
@@ -98,6 +111,7 @@ pub fn write_mesh_json(mesh: &Mesh, w: impl Write, timing: bool, pretty: bool) -
         orientation_deg: &mesh.orientation_deg,
         bounds: mesh.bounds,
         tolerance: mesh.tolerance,
+        empty: mesh.is_empty(),
         volume: mesh.volume(),
         surface_area: mesh.area(),
         vertices: mesh.vertices.len(),
@@ -132,17 +146,31 @@ pub fn write_mesh_json(mesh: &Mesh, w: impl Write, timing: bool, pretty: bool) -
             .collect(),
         stats: MeshStatsJson {
             cells: mesh.stats.cells,
+            surfaces: mesh.stats.surfaces,
+            planes: mesh.stats.planes,
+            tetrahedra: mesh.stats.tetrahedra,
             surface_tetrahedra: mesh.stats.surface_tetrahedra,
-            refined_tetrahedra: mesh.stats.refined_tetrahedra,
-            unresolved_cells: mesh.stats.unresolved_cells,
-            chamfered_corners: mesh.stats.chamfered_corners,
-            distant_corners: mesh.stats.distant_corners,
+            bisections: mesh.stats.bisections,
+            node_moves: mesh.stats.node_moves,
+            fallback_cells: mesh.stats.fallback_cells,
             crossing_pairs: mesh.stats.crossing_pairs,
-            off_boundary_creases: mesh.stats.off_boundary_creases,
-            ambiguous_edges: mesh.stats.ambiguous_edges,
-            crowded_faces: mesh.stats.crowded_faces,
-            retries: mesh.stats.retries,
             max_deviation: mesh.stats.max_deviation,
+            min_angle_deg: mesh.stats.min_angle_deg,
+            min_edge: mesh.stats.min_edge,
+            min_vertex_distance: mesh.stats.min_vertex_distance,
+            cuts: mesh
+                .stats
+                .cuts
+                .iter()
+                .map(|c| CutJson {
+                    z: c.z,
+                    mesh_area: c.mesh_area,
+                    slice_area: c.slice_area,
+                    allowance: c.allowance,
+                    mesh_regions: c.mesh_regions,
+                    slice_regions: c.slice_regions,
+                })
+                .collect(),
             elapsed_ms: timing.then_some(mesh.stats.elapsed_ms),
         },
     };

@@ -21,6 +21,6 @@ pub use newton::{
     critical_point, curve_distance, find_node, on_curve, project, seg_point_distance,
 };
 pub use poly2::{coefficient_count, norm2, sign_of, Jet, Poly2, MONOMIALS};
-pub use poly3::{chebyshev_nodes, Poly3};
+pub use poly3::{chebyshev_nodes, Poly3, MONOMIALS3};
 pub use roots::real_roots_in;
 pub use vec3::{cross, dot, lerp, norm, sub};

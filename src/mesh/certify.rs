@@ -1,0 +1,406 @@
+//! Certification of one tetrahedron: which surfaces keep one sign on it (proved by their
+//! Bernstein coefficients), and whether membership can change inside it at all.
+//!
+//! Each surface certified on the parent keeps its sign on the children (they lie inside it);
+//! the others are certified afresh. Membership depends only on the signs of the surfaces that
+//! appear in some still-possible sub-robot (one whose certified terms do not already disagree),
+//! the set `Z`; it is tabulated over all `2^|Z|` sign patterns (for `|Z|` ≤ [`MAX_UNDECIDED`]).
+//!
+//! **Guaranteed**: a tetrahedron is declared uniformly inside (outside) only when every sign
+//! pattern of `Z` gives inside (outside), so no point of it, however thin the feature, is
+//! otherwise; a surface is *relevant* when flipping its sign flips membership for some pattern.
+//! **Not guaranteed**: that every pattern occurs in the tetrahedron (a relevant surface may
+//! bound nothing there; later rules tell).
+
+use super::bernstein::{sign_of_coefficients, Tensor};
+use super::surfaces::Surfaces;
+
+/// Most undecided surfaces for which the exact test that proper sub-robot regions cover every
+/// sign pattern is run (`2^20` patterns, 64 at a time); beyond it such a tetrahedron is not
+/// certified and is refined. (Membership and relevance need no enumeration: along a line where
+/// two cables are collinear, kntu8's x = y on its anchor plane, fifteen minors vanish
+/// together.)
+pub(super) const MAX_UNDECIDED: usize = 20;
+
+/// A sub-robot reduced to a tetrahedron: its terms' certified signs folded in.
+#[derive(Debug, Clone)]
+struct Reduced {
+    /// The terms whose factors are all certified all have this sign (0: no such term).
+    fixed: i8,
+    /// The other terms: constant sign and the bits (in `Z`) of their undecided factors.
+    open: Vec<(i8, u64)>,
+}
+
+/// What certification found in a tetrahedron.
+#[derive(Debug, Clone)]
+pub(super) enum Class {
+    /// Every point is inside (`true`) or outside.
+    Uniform(bool),
+    /// Not certified: too many undecided surfaces for the exact covering test (or more than 63:
+    /// membership by direct evaluation).
+    Unknown(Local),
+    /// Membership depends on the surfaces of `local`.
+    Surface(Local),
+}
+
+/// Membership in one tetrahedron as a function of its undecided surfaces: a pattern (bit i set
+/// when `z[i]` is negative) is inside when it solves one of `systems`, each a sub-robot closed
+/// with one sign of its terms, reduced to parity equations over GF(2).
+#[derive(Debug, Clone)]
+pub(super) struct Local {
+    /// The undecided surfaces membership depends on.
+    pub z: Vec<u16>,
+    /// Per closing sub-robot and sign: rows `(mask, rhs)` meaning `parity(mask & x) = rhs`.
+    systems: Vec<Vec<(u64, bool)>>,
+    /// For direct evaluation (more than 63 undecided surfaces): every surface's certified sign.
+    direct: Vec<i8>,
+    /// The surfaces of `z` whose sign may flip membership (those some system involves; a
+    /// superset of the exact set).
+    pub relevant: Vec<u16>,
+    /// The Bernstein coefficients on the tetrahedron of each surface of `z`.
+    pub bernstein: Vec<[f64; 20]>,
+}
+
+impl Local {
+    /// Membership for a pattern of signs of `z` (`sign(i)` is the sign of `z[i]`, ±1).
+    #[inline]
+    pub(super) fn member(&self, s: &Surfaces, sign: impl Fn(usize) -> i8) -> bool {
+        if !self.direct.is_empty() {
+            let mut signs = self.direct.clone();
+            for (i, &f) in self.z.iter().enumerate() {
+                signs[f as usize] = sign(i);
+            }
+            return s.closed(&signs);
+        }
+        let mut x = 0u64;
+        for i in 0..self.z.len() {
+            if sign(i) < 0 {
+                x |= 1 << i;
+            }
+        }
+        self.systems.iter().any(|rows| {
+            rows.iter()
+                .all(|&(m, b)| ((m & x).count_ones() % 2 == 1) == b)
+        })
+    }
+
+    /// The position of surface `s` in `z`.
+    pub(super) fn index(&self, s: u16) -> Option<usize> {
+        self.z.iter().position(|&x| x == s)
+    }
+}
+
+/// Certifies the surfaces left undecided in `signs` (those with sign 0) on the tetrahedron `v`,
+/// updating `signs`, and classifies it. `undecided` receives every surface still undecided
+/// (also those membership does not depend on).
+pub(super) fn classify(
+    s: &Surfaces,
+    v: &[[f64; 3]; 4],
+    signs: &mut [i8],
+    undecided: &mut Vec<u16>,
+) -> Class {
+    undecided.clear();
+    let mut bern: Vec<(u16, [f64; 20])> = Vec::new();
+    for (i, sign) in signs.iter_mut().enumerate() {
+        if *sign != 0 {
+            continue;
+        }
+        if s.fixed[i] != 0 {
+            *sign = s.fixed[i];
+            continue;
+        }
+        let t: &Tensor = &s.tensors[i];
+        let b = t.cubic(v);
+        let sg = sign_of_coefficients(&b, t.error());
+        *sign = sg;
+        if sg == 0 {
+            undecided.push(i as u16);
+            bern.push((i as u16, b));
+        }
+    }
+    // The sub-robots reduced by the certified signs.
+    let mut z: Vec<u16> = Vec::new();
+    let mut reduced: Vec<Reduced> = Vec::new();
+    for terms in &s.subs {
+        let mut fixed = 0i8;
+        let mut open = Vec::new();
+        let mut possible = true;
+        for t in terms {
+            let mut c = t.sign;
+            let mut mask = 0u64;
+            for &f in &t.factors {
+                let sg = signs[f as usize];
+                if sg == 0 {
+                    let bit = match z.iter().position(|&x| x == f) {
+                        Some(b) => b,
+                        None => {
+                            z.push(f);
+                            z.len() - 1
+                        }
+                    };
+                    mask |= 1 << bit.min(63);
+                } else {
+                    c *= sg;
+                }
+            }
+            if mask == 0 {
+                if fixed == 0 {
+                    fixed = c;
+                } else if fixed != c {
+                    possible = false;
+                    break;
+                }
+            } else {
+                open.push((c, mask));
+            }
+        }
+        if !possible {
+            continue;
+        }
+        if open.is_empty() {
+            // Every term certified, all of one sign: closed throughout.
+            return Class::Uniform(true);
+        }
+        reduced.push(Reduced { fixed, open });
+    }
+    if reduced.is_empty() {
+        return Class::Uniform(false);
+    }
+    // Only the surfaces of possible sub-robots count (z was grown by impossible ones too).
+    let mut used = 0u64;
+    for r in &reduced {
+        for &(_, m) in &r.open {
+            used |= m;
+        }
+    }
+    if z.len() > 63 {
+        // Direct evaluation over every undecided surface.
+        let bernstein = bern.iter().map(|(_, b)| *b).collect();
+        let z: Vec<u16> = bern.iter().map(|(f, _)| *f).collect();
+        return Class::Unknown(Local {
+            relevant: z.clone(),
+            z,
+            systems: Vec::new(),
+            direct: signs.to_vec(),
+            bernstein,
+        });
+    }
+    // Renumber the used bits densely.
+    let old = z.clone();
+    let map: Vec<Option<usize>> = (0..old.len())
+        .scan(0usize, |n, b| {
+            Some(if used >> b & 1 == 1 {
+                *n += 1;
+                Some(*n - 1)
+            } else {
+                None
+            })
+        })
+        .collect();
+    z = old
+        .iter()
+        .enumerate()
+        .filter(|(b, _)| map[*b].is_some())
+        .map(|(_, &f)| f)
+        .collect();
+    let remap = |m: u64| -> u64 {
+        let mut out = 0u64;
+        for (b, nb) in map.iter().enumerate() {
+            if let Some(nb) = nb {
+                if m >> b & 1 == 1 {
+                    out |= 1 << nb;
+                }
+            }
+        }
+        out
+    };
+    let n = z.len();
+    // Each sub-robot closed with one sign: parity equations, reduced.
+    let mut systems: Vec<Vec<(u64, bool)>> = Vec::new();
+    for r in &reduced {
+        let targets: &[i8] = if r.fixed != 0 {
+            &[r.fixed][..]
+        } else {
+            &[1, -1][..]
+        };
+        for &sigma in targets {
+            let rows: Vec<(u64, bool)> = r
+                .open
+                .iter()
+                .map(|&(c, m)| (remap(m), c != sigma))
+                .collect();
+            if let Some(red) = reduce(&rows) {
+                if red.is_empty() {
+                    // No constraint left: closed for every pattern.
+                    return Class::Uniform(true);
+                }
+                systems.push(red);
+            }
+        }
+    }
+    if systems.is_empty() {
+        return Class::Uniform(false);
+    }
+    // Proper subspaces can cover every pattern only if their sizes add up to it.
+    let total: f64 = systems
+        .iter()
+        .map(|r| 2f64.powi((n - r.len()) as i32))
+        .sum();
+    if total >= 2f64.powi(n as i32) {
+        if n > MAX_UNDECIDED {
+            return Class::Unknown(Local {
+                relevant: z.clone(),
+                z,
+                systems,
+                direct: Vec::new(),
+                bernstein: Vec::new(),
+            });
+        }
+        if covers_everything(&systems, n) {
+            return Class::Uniform(true);
+        }
+    }
+    let involved = systems
+        .iter()
+        .flat_map(|r| r.iter().map(|&(m, _)| m))
+        .fold(0u64, |a, m| a | m);
+    let relevant: Vec<u16> = (0..n)
+        .filter(|&b| involved >> b & 1 == 1)
+        .map(|b| z[b])
+        .collect();
+    let bernstein = z
+        .iter()
+        .map(|f| {
+            bern.iter()
+                .find(|(g, _)| g == f)
+                .map(|(_, b)| *b)
+                .unwrap_or([0.0; 20])
+        })
+        .collect();
+    Class::Surface(Local {
+        z,
+        systems,
+        direct: Vec::new(),
+        relevant,
+        bernstein,
+    })
+}
+
+/// The rows `parity(mask & x) = rhs` reduced by Gaussian elimination over GF(2) (each pivot
+/// bit in one row only); `None` when inconsistent.
+fn reduce(rows: &[(u64, bool)]) -> Option<Vec<(u64, bool)>> {
+    let mut piv: Vec<(u64, bool)> = Vec::with_capacity(rows.len());
+    for &(mut m, mut b) in rows {
+        for &(pm, pb) in &piv {
+            if m >> pm.trailing_zeros() & 1 == 1 {
+                m ^= pm;
+                b ^= pb;
+            }
+        }
+        if m == 0 {
+            if b {
+                return None;
+            }
+            continue;
+        }
+        let bit = m.trailing_zeros();
+        for p in piv.iter_mut() {
+            if p.0 >> bit & 1 == 1 {
+                p.0 ^= m;
+                p.1 ^= b;
+            }
+        }
+        piv.push((m, b));
+    }
+    Some(piv)
+}
+
+/// Whether the systems' solution sets cover all `2^n` patterns: membership is evaluated 64
+/// patterns at a time (the parity of a row's low six bits is a fixed word, its high bits a
+/// constant per word).
+fn covers_everything(systems: &[Vec<(u64, bool)>], n: usize) -> bool {
+    let words = (1usize << n).div_ceil(64);
+    let used = if n >= 6 {
+        u64::MAX
+    } else {
+        (1u64 << (1 << n)) - 1
+    };
+    (0..words).all(|w| {
+        let hi = (w as u64) << 6;
+        let mut word = 0u64;
+        for rows in systems {
+            let mut sat = u64::MAX;
+            for &(m, b) in rows {
+                let low = LOW_PARITY[(m & 63) as usize];
+                let flip = ((m & hi).count_ones() % 2 == 1) != b;
+                // Bit j: parity(m & (hi | j)) = b.
+                sat &= if flip { low } else { !low };
+            }
+            word |= sat;
+            if word & used == used {
+                break;
+            }
+        }
+        word & used == used
+    })
+}
+
+/// `LOW_PARITY[m]` has bit j set when `m & j` has odd parity (j < 64).
+const LOW_PARITY: [u64; 64] = {
+    let mut t = [0u64; 64];
+    let mut m = 0usize;
+    while m < 64 {
+        let mut j = 0usize;
+        while j < 64 {
+            if (m & j).count_ones() % 2 == 1 {
+                t[m] |= 1 << j;
+            }
+            j += 1;
+        }
+        m += 1;
+    }
+    t
+};
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn solves(rows: &[(u64, bool)], x: u64) -> bool {
+        rows.iter()
+            .all(|&(m, b)| ((m & x).count_ones() % 2 == 1) == b)
+    }
+
+    #[test]
+    fn reduction_keeps_the_solutions_and_covering_is_exact() {
+        let mut seed = 99u64;
+        for _ in 0..300 {
+            seed = seed
+                .wrapping_mul(6364136223846793005)
+                .wrapping_add(1442695040888963407);
+            let n = 2 + (seed >> 60) as usize % 9;
+            let k = (seed >> 40) as usize % 3 + 1;
+            let mut systems = Vec::new();
+            for s in 0..k {
+                let rows: Vec<(u64, bool)> = (0..1 + (seed >> (20 + s)) as usize % 3)
+                    .map(|i| {
+                        let r = seed.rotate_left(7 * (i + 3 * s) as u32 + 3);
+                        (r & ((1 << n) - 1), r >> 63 == 1)
+                    })
+                    .collect();
+                let red = reduce(&rows);
+                for x in 0..1u64 << n {
+                    assert_eq!(red.as_ref().is_some_and(|r| solves(r, x)), solves(&rows, x));
+                }
+                if let Some(r) = red {
+                    systems.push(r);
+                }
+            }
+            if systems.is_empty() {
+                continue;
+            }
+            let want = (0..1u64 << n).all(|x| systems.iter().any(|r| solves(r, x)));
+            assert_eq!(covers_everything(&systems, n), want, "{systems:?} n {n}");
+        }
+    }
+}

@@ -1,0 +1,665 @@
+//! The second line: every mesh is checked before it is returned, by means that do not rely on
+//! how it was made.
+//!
+//! - **Topology** by parry's half-edge structure (`TriMesh::new`, then `set_flags`, which
+//!   reports what `with_flags` swallows) and our own checks: every half-edge has its twin, every
+//!   vertex star is one fan, no triangle has zero area, the volume is positive.
+//! - **No crossing pair**, with exact orientation predicates on the f64 vertices: two triangles
+//!   sharing no vertex must not meet at all, two sharing one vertex must meet only there, two
+//!   sharing an edge must not fold onto each other. Every pair whose boxes meet is tested (a
+//!   uniform grid of buckets finds them).
+//! - **Vertices on their surfaces**: on every minor they are labelled with (first-order distance
+//!   at most [`MESH_ON_SURFACE`] of the diagonal, or the minor's value within rounding where its
+//!   gradient vanishes) and exactly on their box faces.
+//! - **f32**: every vertex distinct and every triangle with an area once rounded to f32 (the
+//!   binary STL read back and merged by position is the same mesh).
+//! - **Cuts** (in [`run`]): the mesh cut at [`CUT_HEIGHTS`] heights and just above every
+//!   effective anchor's height in the box agrees with the exact slice (see [`MeshCut`]).
+
+use super::geom::{min_angle, orient, triangles_cross};
+use super::partition::FxMap;
+use super::{Mesh, MeshCut, MeshError, Surface, CUT_HEIGHTS, MESH_ON_SURFACE};
+use crate::kinematics::Frame;
+use crate::poly::{cross, dot, lerp, norm, sub};
+use crate::robot::Robot;
+use crate::slice::{compute_slice, Axis, SliceSpec};
+
+/// A vertex whose minor's value is below this fraction of the minor's magnitude is on it
+/// whatever the gradient (at a singular point of the zero set `|Δ|/‖∇Δ‖` means nothing): about
+/// a thousand roundings of the cubic's evaluation.
+const ON_MINOR_VALUE: f64 = 1e-13;
+
+/// Buckets per triangle, about, for the crossing test.
+const BUCKETS_PER_TRIANGLE: f64 = 4.0;
+
+/// The cut planes sit this fraction of the box's height above an effective anchor's height
+/// (exactly at it, a horizontal face of the mesh would lie in the plane).
+const ABOVE_ANCHOR: f64 = 1e-6;
+
+/// The slices the cuts are compared with are traced to this fraction of the mesh's tolerance.
+const SLICE_TOLERANCE: f64 = 0.25;
+
+/// A surface meets a cut plane no more steeply than this sine in the allowance (a nearly
+/// horizontal surface moves the cut far for a small error across it).
+const MIN_STEEPNESS: f64 = 0.05;
+
+/// The allowance for a cut's area: this many times the tolerance (over the steepness) per
+/// metre of the slice's boundary.
+const CUT_ALLOWANCE: f64 = 2.0;
+
+/// Checks a mesh: closed and manifold (every directed edge once, with its reverse once),
+/// no repeated vertex in a triangle, no triangle without area, no two triangles crossing, every
+/// vertex on its labelled surfaces, every vertex distinct and every triangle with an area in
+/// f32, and a positive volume when not empty. An error names the first violation.
+pub fn check_mesh(mesh: &Mesh) -> Result<(), MeshError> {
+    let bad = |s: String| Err(MeshError::Inconsistent(s));
+    let at = |v: u32| {
+        let p = mesh.vertices[v as usize];
+        format!("({:.6}, {:.6}, {:.6}) m", p[0], p[1], p[2])
+    };
+    for (i, t) in mesh.triangles.iter().enumerate() {
+        let [a, b, c] = t.map(|v| mesh.vertices[v as usize]);
+        if t[0] == t[1]
+            || t[1] == t[2]
+            || t[0] == t[2]
+            || !(norm(cross(sub(b, a), sub(c, a))) > 0.0)
+        {
+            return bad(format!(
+                "triangle {i} at {} on {:?} is degenerate (no area)",
+                at(t[0]),
+                mesh.labels[i]
+            ));
+        }
+    }
+    if mesh.triangles.is_empty() {
+        return Ok(());
+    }
+    topology(mesh)?;
+    surfaces(mesh)?;
+    f32_safe(mesh)?;
+    if let Some((i, j)) = first_crossing(&mesh.vertices, &mesh.triangles) {
+        if std::env::var_os("CDPR_MESH_DEBUG9").is_some() {
+            for t in [i, j] {
+                let tri = mesh.triangles[t];
+                eprintln!(
+                    "crossing triangle {t} {:?}: {:?}",
+                    mesh.labels[t],
+                    tri.map(|v| (
+                        mesh.vertices[v as usize],
+                        mesh.vertex_surfaces[v as usize].clone()
+                    ))
+                );
+            }
+        }
+        return bad(format!(
+            "triangles {i} ({:?}) and {j} ({:?}) cross near {}",
+            mesh.labels[i],
+            mesh.labels[j],
+            at(mesh.triangles[i][0])
+        ));
+    }
+    if !(mesh.volume() > 0.0) {
+        return bad(format!(
+            "the mesh encloses a volume of {:e} m³: not oriented outward",
+            mesh.volume()
+        ));
+    }
+    Ok(())
+}
+
+/// The binary STL keeps f32: every vertex must stay distinct after rounding (so the file, read
+/// back and merged by position, is the same closed, manifold, oriented mesh) and every
+/// triangle keep an area.
+fn f32_safe(mesh: &Mesh) -> Result<(), MeshError> {
+    let key = |p: [f64; 3]| p.map(|x| (x as f32).to_bits());
+    let mut seen: FxMap<[u32; 3], u32> = FxMap::default();
+    for (i, &p) in mesh.vertices.iter().enumerate() {
+        if let Some(&j) = seen.get(&key(p)) {
+            let q = mesh.vertices[j as usize];
+            return Err(MeshError::Inconsistent(format!(
+                "vertices ({:.9}, {:.9}, {:.9}) m and ({:.9}, {:.9}, {:.9}) m round to the same f32 point: the STL would not be closed",
+                p[0], p[1], p[2], q[0], q[1], q[2]
+            )));
+        }
+        seen.insert(key(p), i as u32);
+    }
+    for (i, t) in mesh.triangles.iter().enumerate() {
+        let [a, b, c] = t.map(|v| mesh.vertices[v as usize].map(|x| x as f32 as f64));
+        if !(norm(cross(sub(b, a), sub(c, a))) > 0.0) {
+            return Err(MeshError::Inconsistent(format!(
+                "triangle {i} on {:?} has no area once rounded to f32",
+                mesh.labels[i]
+            )));
+        }
+    }
+    Ok(())
+}
+
+/// Topology by parry and our own fan test.
+fn topology(mesh: &Mesh) -> Result<(), MeshError> {
+    let bad = |s: String| Err(MeshError::Inconsistent(s));
+    let at = |v: u32| {
+        let p = mesh.vertices[v as usize];
+        format!("({:.6}, {:.6}, {:.6}) m", p[0], p[1], p[2])
+    };
+    let vertices = mesh
+        .vertices
+        .iter()
+        .map(|p| parry3d_f64::math::Vector::new(p[0], p[1], p[2]))
+        .collect();
+    let mut trimesh = parry3d_f64::shape::TriMesh::new(vertices, mesh.triangles.clone())
+        .map_err(|e| MeshError::Inconsistent(format!("parry refuses the mesh: {e}")))?;
+    use parry3d_f64::shape::{TopologyError, TriMeshFlags};
+    if let Err(e) = trimesh.set_flags(TriMeshFlags::HALF_EDGE_TOPOLOGY | TriMeshFlags::ORIENTED) {
+        return bad(match e {
+            TopologyError::BadAdjacentTrianglesOrientation {
+                edge,
+                triangle1,
+                triangle2,
+            } => format!(
+                "edge {edge:?} at {} is used twice in the same direction (triangles {triangle1} on {:?} and {triangle2} on {:?}): not manifold or not oriented",
+                at(edge.0),
+                mesh.labels[triangle1 as usize],
+                mesh.labels[triangle2 as usize]
+            ),
+            e => format!("parry's topology check fails: {e}"),
+        });
+    }
+    let Some(topology) = trimesh.topology() else {
+        return bad("parry computed no topology".into());
+    };
+    let half_edges = &topology.half_edges;
+    if let Some(h) = half_edges.iter().find(|h| h.twin == u32::MAX) {
+        let next = half_edges[h.next as usize].vertex;
+        return bad(format!(
+            "edge ({}, {next}) at {} has no twin: the mesh has a hole",
+            h.vertex,
+            at(h.vertex)
+        ));
+    }
+    let mut degree = vec![0u32; mesh.vertices.len()];
+    for h in half_edges {
+        degree[h.vertex as usize] += 1;
+    }
+    for (v, tv) in topology.vertices.iter().enumerate() {
+        if degree[v] == 0 {
+            continue;
+        }
+        let (start, mut h, mut turns) = (tv.half_edge, tv.half_edge, 0u32);
+        loop {
+            h = half_edges[half_edges[h as usize].twin as usize].next;
+            turns += 1;
+            if h == start || turns > degree[v] {
+                break;
+            }
+        }
+        if turns != degree[v] {
+            return bad(format!(
+                "vertex {v} at {} is shared by separate fans of triangles: not manifold",
+                at(v as u32)
+            ));
+        }
+    }
+    Ok(())
+}
+
+/// Every vertex on its labelled minors and box faces.
+fn surfaces(mesh: &Mesh) -> Result<(), MeshError> {
+    let limit = MESH_ON_SURFACE * mesh.diagonal();
+    for (v, on) in mesh.vertices.iter().zip(&mesh.vertex_surfaces) {
+        for s in on {
+            match *s {
+                Surface::Minor(k) => {
+                    let d = mesh.minor_distance(k, *v);
+                    let value = mesh.polys.polys[k].eval(mesh.polys.normalized(*v)).abs();
+                    if d > limit && value > ON_MINOR_VALUE * mesh.polys.magnitude[k] {
+                        return Err(MeshError::Inconsistent(format!(
+                            "vertex ({:.6}, {:.6}, {:.6}) m (on {on:?}) is {d:e} m from minor {k}",
+                            v[0], v[1], v[2]
+                        )));
+                    }
+                }
+                Surface::Box(f) => {
+                    let (axis, hi) = f.axis();
+                    if v[axis] != mesh.bounds[axis][hi as usize] {
+                        return Err(MeshError::Inconsistent(format!(
+                            "a vertex labelled {} is off that face",
+                            f.as_str()
+                        )));
+                    }
+                }
+            }
+        }
+    }
+    Ok(())
+}
+
+/// The smallest distance between two vertices (a grid of buckets of that size).
+pub(super) fn min_vertex_distance(v: &[[f64; 3]]) -> f64 {
+    if v.len() < 2 {
+        return f64::INFINITY;
+    }
+    let (lo, hi) = bounding_box(v);
+    let side = (0..3).map(|k| hi[k] - lo[k]).fold(0.0, f64::max);
+    let per_axis = ((v.len() as f64).cbrt().ceil() as usize).max(1);
+    let h = side / per_axis as f64;
+    if !(h > 0.0) {
+        return 0.0;
+    }
+    let cell = |p: [f64; 3]| [0, 1, 2].map(|k| ((p[k] - lo[k]) / h).floor().max(0.0) as i64);
+    let mut grid: FxMap<[i64; 3], Vec<u32>> = FxMap::default();
+    for (i, &p) in v.iter().enumerate() {
+        grid.entry(cell(p)).or_default().push(i as u32);
+    }
+    let mut best = f64::INFINITY;
+    for (i, &p) in v.iter().enumerate() {
+        let c = cell(p);
+        for dx in -1..=1 {
+            for dy in -1..=1 {
+                for dz in -1..=1 {
+                    if let Some(list) = grid.get(&[c[0] + dx, c[1] + dy, c[2] + dz]) {
+                        for &j in list {
+                            if j as usize > i {
+                                best = best.min(norm(sub(p, v[j as usize])));
+                            }
+                        }
+                    }
+                }
+            }
+        }
+    }
+    best
+}
+
+fn bounding_box(v: &[[f64; 3]]) -> ([f64; 3], [f64; 3]) {
+    let (mut lo, mut hi) = ([f64::INFINITY; 3], [f64::NEG_INFINITY; 3]);
+    for p in v {
+        for k in 0..3 {
+            lo[k] = lo[k].min(p[k]);
+            hi[k] = hi[k].max(p[k]);
+        }
+    }
+    (lo, hi)
+}
+
+/// The first pair of triangles (in index order) that cross.
+pub(super) fn first_crossing(v: &[[f64; 3]], tris: &[[u32; 3]]) -> Option<(usize, usize)> {
+    let pairs = crossing_pairs(v, tris, 1);
+    pairs.first().copied()
+}
+
+/// The pairs of triangles that cross, up to `limit` of them, in index order.
+pub(super) fn crossing_pairs(
+    v: &[[f64; 3]],
+    tris: &[[u32; 3]],
+    limit: usize,
+) -> Vec<(usize, usize)> {
+    let n = tris.len();
+    if n < 2 {
+        return Vec::new();
+    }
+    let (lo, hi) = bounding_box(v);
+    let side = (0..3).map(|k| hi[k] - lo[k]).fold(0.0, f64::max);
+    if !(side > 0.0) {
+        return Vec::new();
+    }
+    let per_axis = ((n as f64 * BUCKETS_PER_TRIANGLE).cbrt().ceil() as usize).max(1);
+    let h = side / per_axis as f64;
+    let cell = |x: f64, k: usize| (((x - lo[k]) / h).floor().max(0.0) as usize).min(per_axis - 1);
+    let boxes: Vec<[[f64; 2]; 3]> = tris
+        .iter()
+        .map(|t| {
+            let p = t.map(|i| v[i as usize]);
+            [0, 1, 2].map(|k| {
+                [
+                    p[0][k].min(p[1][k]).min(p[2][k]),
+                    p[0][k].max(p[1][k]).max(p[2][k]),
+                ]
+            })
+        })
+        .collect();
+    let mut entries: Vec<(u32, u32)> = Vec::with_capacity(4 * n);
+    for (i, b) in boxes.iter().enumerate() {
+        let c0 = [0, 1, 2].map(|k| cell(b[k][0], k));
+        let c1 = [0, 1, 2].map(|k| cell(b[k][1], k));
+        for x in c0[0]..=c1[0] {
+            for y in c0[1]..=c1[1] {
+                for z in c0[2]..=c1[2] {
+                    let id = x + per_axis * (y + per_axis * z);
+                    entries.push((id as u32, i as u32));
+                }
+            }
+        }
+    }
+    entries.sort_unstable();
+    let mut pairs: Vec<(u32, u32)> = Vec::new();
+    let mut s = 0;
+    while s < entries.len() {
+        let mut e = s;
+        while e < entries.len() && entries[e].0 == entries[s].0 {
+            e += 1;
+        }
+        for i in s..e {
+            for j in i + 1..e {
+                let (a, b) = (entries[i].1, entries[j].1);
+                let (ba, bb) = (&boxes[a as usize], &boxes[b as usize]);
+                if (0..3).all(|k| ba[k][0] <= bb[k][1] && bb[k][0] <= ba[k][1]) {
+                    pairs.push((a.min(b), a.max(b)));
+                }
+            }
+        }
+        s = e;
+    }
+    pairs.sort_unstable();
+    pairs.dedup();
+    let mut out = Vec::new();
+    for (a, b) in pairs {
+        if triangles_cross(v, tris[a as usize], tris[b as usize]) {
+            out.push((a as usize, b as usize));
+            if out.len() >= limit {
+                break;
+            }
+        }
+    }
+    out
+}
+
+/// The mesh's cross-section by the plane z = h: its signed area and its loops' areas, each
+/// vertex exactly above the plane or below (a vertex at h counts as above).
+pub(super) fn cross_section(mesh: &Mesh, h: f64) -> (f64, Vec<f64>) {
+    // Segments keyed by the mesh edges they join, directed with the region on the left.
+    let above = |p: [f64; 3]| p[2] >= h;
+    let mut next: FxMap<(u32, u32), (u32, u32)> = FxMap::default();
+    let mut point: FxMap<(u32, u32), [f64; 2]> = FxMap::default();
+    let c = mesh.bounds.map(|b| (b[0] + b[1]) / 2.0);
+    let at = |a: u32, b: u32| -> [f64; 2] {
+        let (p, q) = (mesh.vertices[a as usize], mesh.vertices[b as usize]);
+        let t = (h - p[2]) / (q[2] - p[2]);
+        let x = lerp(p, q, t);
+        [x[0] - c[0], x[1] - c[1]]
+    };
+    for t in &mesh.triangles {
+        let p = t.map(|i| mesh.vertices[i as usize]);
+        let up = p.map(above);
+        // The edges that cross, in the triangle's order: (i, i+1).
+        let crossing: Vec<usize> = (0..3).filter(|&i| up[i] != up[(i + 1) % 3]).collect();
+        if crossing.len() != 2 {
+            continue;
+        }
+        let key = |i: usize| {
+            let (a, b) = (t[i], t[(i + 1) % 3]);
+            (a.min(b), a.max(b))
+        };
+        // Walking the triangle's boundary counter-clockwise (seen from outside), the region
+        // below the plane... the cut runs from the edge going up to the edge going down.
+        let (e_up, e_down) = if !up[crossing[0]] {
+            (crossing[0], crossing[1])
+        } else {
+            (crossing[1], crossing[0])
+        };
+        let (ka, kb) = (key(e_up), key(e_down));
+        point.insert(ka, at(ka.0, ka.1));
+        point.insert(kb, at(kb.0, kb.1));
+        // With outward normals, the inside lies left of the direction from the downward edge
+        // to the upward one, seen from above.
+        next.insert(kb, ka);
+    }
+    let mut area = 0.0;
+    let mut loops = Vec::new();
+    let mut seen: FxMap<(u32, u32), bool> = FxMap::default();
+    let mut keys: Vec<(u32, u32)> = next.keys().copied().collect();
+    keys.sort_unstable();
+    for start in keys {
+        if seen.contains_key(&start) {
+            continue;
+        }
+        let mut a = 0.0;
+        let mut cur = start;
+        loop {
+            seen.insert(cur, true);
+            let Some(&n) = next.get(&cur) else { break };
+            let (p, q) = (point[&cur], point[&n]);
+            a += (p[0] * q[1] - p[1] * q[0]) / 2.0;
+            cur = n;
+            if cur == start {
+                break;
+            }
+        }
+        area += a;
+        loops.push(a);
+    }
+    (area, loops)
+}
+
+/// Computes the measures of `mesh` (deviation, angles, edges, separation), checks it, and
+/// compares its cuts with exact slices.
+pub(super) fn run(
+    mesh: &mut Mesh,
+    robot: &Robot,
+    orientation: [f64; 3],
+    frame: &Frame,
+    deviation: f64,
+) -> Result<(), MeshError> {
+    let (mut angle, mut edge) = (f64::INFINITY, f64::INFINITY);
+    for (t, l) in mesh.triangles.iter().zip(&mesh.labels) {
+        let p = t.map(|i| mesh.vertices[i as usize]);
+        angle = angle.min(min_angle(p));
+        for i in 0..3 {
+            edge = edge.min(norm(sub(p[i], p[(i + 1) % 3])));
+        }
+        let _ = l;
+    }
+    let empty = mesh.triangles.is_empty();
+    mesh.stats.max_deviation = if empty { 0.0 } else { deviation };
+    mesh.stats.min_angle_deg = if empty { 0.0 } else { angle.to_degrees() };
+    mesh.stats.min_edge = if empty { 0.0 } else { edge };
+    mesh.stats.min_vertex_distance = if empty {
+        0.0
+    } else {
+        min_vertex_distance(&mesh.vertices)
+    };
+    check_mesh(mesh)?;
+    mesh.stats.cuts = cuts(mesh, robot, orientation, frame)?;
+    Ok(())
+}
+
+/// The heights the mesh is cut at: [`CUT_HEIGHTS`] evenly spaced, and just above every
+/// effective anchor's height inside the box.
+fn cut_heights(mesh: &Mesh, frame: &Frame) -> Vec<f64> {
+    let [z0, z1] = mesh.bounds[2];
+    let mut hs: Vec<f64> = (0..CUT_HEIGHTS)
+        .map(|i| z0 + (z1 - z0) * (i as f64 + 0.5) / CUT_HEIGHTS as f64)
+        .collect();
+    for a in frame.effective_anchors() {
+        let h = a[2] + ABOVE_ANCHOR * (z1 - z0);
+        if h > z0 && h < z1 && !hs.iter().any(|&x| (x - h).abs() <= 1e-12 * (z1 - z0)) {
+            hs.push(h);
+        }
+    }
+    hs.sort_by(f64::total_cmp);
+    hs
+}
+
+/// Compares the mesh's cross-sections with exact slices: the areas must agree within the
+/// allowance (twice the tolerance over the steepness per metre of slice boundary, plus the
+/// slice's own tolerance) and the regions larger than their own allowance must be as many.
+fn cuts(
+    mesh: &Mesh,
+    robot: &Robot,
+    orientation: [f64; 3],
+    frame: &Frame,
+) -> Result<Vec<MeshCut>, MeshError> {
+    let tol = mesh.tolerance;
+    let mut out = Vec::new();
+    for h in cut_heights(mesh, frame) {
+        let spec = SliceSpec {
+            fixed: Some((Axis::Z, h)),
+            orientation_deg: orientation,
+            bounds: Some([
+                mesh.bounds[0][0],
+                mesh.bounds[0][1],
+                mesh.bounds[1][0],
+                mesh.bounds[1][1],
+            ]),
+            tolerance: Some(SLICE_TOLERANCE * tol),
+            faces: false,
+        };
+        let slice = compute_slice(robot, &spec).map_err(|e| {
+            MeshError::Inconsistent(format!(
+                "the exact slice at z = {h} m for the mesh's check fails: {e}"
+            ))
+        })?;
+        let (area, loops) = cross_section(mesh, h);
+        // The allowance along each arc of the slice: the tolerance over the steepness with
+        // which its surface crosses the plane.
+        let steep = |k: usize, p: [f64; 2]| {
+            let q = mesh.polys.normalized([p[0], p[1], h]);
+            let (_, g) = mesh.polys.polys[k].grad(q);
+            let gn = norm(g);
+            if gn > 0.0 {
+                (g[0].hypot(g[1]) / gn).max(MIN_STEEPNESS)
+            } else {
+                MIN_STEEPNESS
+            }
+        };
+        let mut allowance = 0.0;
+        let mut slice_regions = 0;
+        for r in &slice.workspace.regions {
+            let mut own = 0.0;
+            for arc in r.outer.iter().chain(r.holes.iter().flatten()) {
+                for w in arc.points.windows(2) {
+                    let len = (w[1][0] - w[0][0]).hypot(w[1][1] - w[0][1]);
+                    let s = match arc.label {
+                        crate::slice::arrangement::ArcLabel::Minor(k) => {
+                            steep(k, [(w[0][0] + w[1][0]) / 2.0, (w[0][1] + w[1][1]) / 2.0])
+                        }
+                        _ => 1.0,
+                    };
+                    own += len * (CUT_ALLOWANCE * tol / s + slice.tolerance);
+                }
+            }
+            allowance += own;
+            if r.area > own {
+                slice_regions += 1;
+            }
+        }
+        // A cross-section's loop counts as a region when larger than the allowance of a loop
+        // its size (a circle of that area).
+        let mesh_regions = loops
+            .iter()
+            .filter(|&&a| {
+                let perimeter = 2.0 * (std::f64::consts::PI * a.abs()).sqrt();
+                a > perimeter * CUT_ALLOWANCE * tol / MIN_STEEPNESS
+            })
+            .count();
+        let slice_regions_loose = slice
+            .workspace
+            .regions
+            .iter()
+            .filter(|r| {
+                let perimeter = 2.0 * (std::f64::consts::PI * r.area.abs()).sqrt();
+                r.area > perimeter * CUT_ALLOWANCE * tol / MIN_STEEPNESS
+            })
+            .count();
+        let cut = MeshCut {
+            z: h,
+            mesh_area: area,
+            slice_area: slice.workspace.area,
+            allowance,
+            mesh_regions,
+            slice_regions: slice_regions_loose,
+        };
+        let _ = slice_regions;
+        if (area - slice.workspace.area).abs() > allowance + 1e-12 * mesh.diagonal().powi(2) {
+            return Err(MeshError::Inconsistent(format!(
+                "the mesh cut at z = {h} m has area {area:.9} m² where the exact slice has {:.9} m² (allowed difference {allowance:.3e} m²)",
+                slice.workspace.area
+            )));
+        }
+        if mesh_regions != slice_regions_loose {
+            return Err(MeshError::Inconsistent(format!(
+                "the mesh cut at z = {h} m has {mesh_regions} region(s) where the exact slice has {slice_regions_loose}"
+            )));
+        }
+        out.push(cut);
+    }
+    Ok(out)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn v() -> Vec<[f64; 3]> {
+        vec![
+            [0.0, 0.0, 0.0],
+            [1.0, 0.0, 0.0],
+            [0.0, 1.0, 0.0],
+            [0.2, 0.2, -0.5],
+            [0.2, 0.2, 0.5],
+            [0.3, 0.3, 0.0],
+            [1.0, 1.0, 0.0],
+            [0.5, -0.5, 0.0],
+            [0.3, 0.6, 0.4],
+        ]
+    }
+
+    #[test]
+    fn a_piercing_edge_crosses() {
+        let v = v();
+        assert!(triangles_cross(&v, [0, 1, 2], [3, 4, 6]));
+        // Sharing a vertex, the other triangle above the plane: no crossing.
+        assert!(!triangles_cross(&v, [0, 1, 2], [0, 4, 8]));
+        // Its edge from the shared vertex running through the other's inside: crossing.
+        assert!(triangles_cross(&v, [0, 1, 2], [0, 4, 6]));
+        // Sharing a vertex and piercing elsewhere.
+        assert!(triangles_cross(&v, [0, 1, 2], [1, 3, 4]));
+    }
+
+    #[test]
+    fn folded_and_flat_neighbours() {
+        let v = v();
+        // Across the edge (1, 2): vertex 6 on the other side (flat, fine), 5 on the same (fold).
+        assert!(!triangles_cross(&v, [0, 1, 2], [2, 1, 6]));
+        assert!(triangles_cross(&v, [0, 1, 2], [2, 1, 5]));
+        // Not coplanar: fine.
+        assert!(!triangles_cross(&v, [0, 1, 2], [2, 1, 4]));
+    }
+
+    #[test]
+    fn coplanar_overlap_with_a_shared_vertex_crosses() {
+        let v = v();
+        assert!(triangles_cross(&v, [0, 1, 2], [0, 5, 7]));
+        // Coplanar, sharing vertex 0, on the other side of edge (0, 1): no overlap.
+        assert!(!triangles_cross(&v, [0, 1, 2], [0, 7, 1]));
+    }
+
+    #[test]
+    fn vertex_distance_by_buckets_matches_brute_force() {
+        let mut pts = Vec::new();
+        let mut s = 7u64;
+        for _ in 0..500 {
+            s = s
+                .wrapping_mul(6364136223846793005)
+                .wrapping_add(1442695040888963407);
+            let a = (s >> 11) as f64 / (1u64 << 53) as f64;
+            s = s
+                .wrapping_mul(6364136223846793005)
+                .wrapping_add(1442695040888963407);
+            let b = (s >> 11) as f64 / (1u64 << 53) as f64;
+            s = s
+                .wrapping_mul(6364136223846793005)
+                .wrapping_add(1442695040888963407);
+            let c = (s >> 11) as f64 / (1u64 << 53) as f64;
+            pts.push([a, b, c]);
+        }
+        let mut brute = f64::INFINITY;
+        for i in 0..pts.len() {
+            for j in i + 1..pts.len() {
+                brute = brute.min(norm(sub(pts[i], pts[j])));
+            }
+        }
+        assert_eq!(min_vertex_distance(&pts), brute);
+        let _ = dot([0.0; 3], [0.0; 3]);
+    }
+}

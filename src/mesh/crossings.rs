@@ -1,0 +1,115 @@
+//! Edge crossings: where membership changes along an edge, found exactly.
+//!
+//! Restricted to an edge, each undecided surface is a univariate cubic; its Bernstein
+//! coefficients on the edge rule most out at once, and the real roots of the others split the
+//! edge into intervals of constant signs. Membership on each interval (the tetrahedron's table
+//! at the interval's middle) shows where it switches and on which surface.
+//!
+//! **Guaranteed**: every switch of membership along the edge is found (the roots are every sign
+//! change of every surface membership depends on), at its exact root (Brent's method to two
+//! ulps of the parameter), and the result is shared by all tetrahedra at the edge. Roots of
+//! several surfaces within [`BREAK_MERGE`] are one breakpoint (a crease or corner on the edge)
+//! and the crossing lies on all of them.
+
+use super::bernstein::sign_of_coefficients;
+use super::certify::Local;
+use super::geom::lerp;
+use super::mesher::{EdgeResult, Mesher, Switch};
+use super::partition::edge_key;
+use crate::poly::real_roots_in;
+use std::rc::Rc;
+
+/// Roots on one edge closer than this (edge parameter) are one breakpoint: simple roots are
+/// accurate to about 1e-16, so only surfaces meeting on the edge come this close.
+pub(super) const BREAK_MERGE: f64 = 1e-12;
+
+impl Mesher<'_> {
+    /// The membership changes along edge `(a, b)`, computed once (with `local`, the table of a
+    /// tetrahedron at the edge), from the lower node to the higher.
+    pub(super) fn edge(&mut self, a: u32, b: u32, local: &Local) -> Rc<EdgeResult> {
+        let key = edge_key(a, b);
+        let gens = self.generations([key.0, key.1]);
+        if let Some((g, r)) = self.edges.get(&key) {
+            if *g == gens {
+                return r.clone();
+            }
+        }
+        let r = Rc::new(self.compute_edge(key.0, key.1, local));
+        self.edges.insert(key, (gens, r.clone()));
+        r
+    }
+
+    fn compute_edge(&mut self, a: u32, b: u32, local: &Local) -> EdgeResult {
+        let (qa, qb) = (self.p.q(a), self.p.q(b));
+        let faces = self.p.common_faces(&[a, b]);
+        let (ma, mb) = (self.node_member(a, local), self.node_member(b, local));
+        let mut roots: Vec<(f64, u16)> = Vec::new();
+        for &s in &local.z {
+            let t = &self.s.tensors[s as usize];
+            if sign_of_coefficients(&t.cubic_edge(qa, qb), t.error()) != 0 {
+                continue;
+            }
+            let c = self.s.polys[s as usize].on_segment(qa, qb);
+            for r in real_roots_in(&c, 0.0, 1.0) {
+                if r > 0.0 && r < 1.0 {
+                    roots.push((r, s));
+                }
+            }
+        }
+        roots.sort_by(|x, y| x.0.total_cmp(&y.0).then(x.1.cmp(&y.1)));
+        // Breakpoints: roots within BREAK_MERGE of each other are one.
+        let mut breaks: Vec<(f64, Vec<u16>)> = Vec::new();
+        for (t, s) in roots {
+            match breaks.last_mut() {
+                Some((t0, ss)) if t - *t0 <= BREAK_MERGE => {
+                    if !ss.contains(&s) {
+                        ss.push(s);
+                    }
+                }
+                _ => breaks.push((t, vec![s])),
+            }
+        }
+        let mut member = Vec::with_capacity(breaks.len() + 1);
+        for w in 0..=breaks.len() {
+            let t0 = if w == 0 { 0.0 } else { breaks[w - 1].0 };
+            let t1 = if w < breaks.len() { breaks[w].0 } else { 1.0 };
+            member.push(self.member_at(local, lerp(qa, qb, (t0 + t1) / 2.0), faces));
+        }
+        let end_mismatch = member[0] != ma || member[breaks.len()] != mb;
+        let mut switches = Vec::new();
+        for (w, (t, ss)) in breaks.into_iter().enumerate() {
+            if member[w] != member[w + 1] {
+                let q = lerp(qa, qb, t);
+                if std::env::var_os("CDPR_MESH_DEBUG11").is_some()
+                    && (q[0] + 0.8).abs() < 1e-5
+                    && (q[1] + 0.61973).abs() < 1e-4
+                    && (q[2] - 0.8).abs() < 1e-5
+                {
+                    eprintln!("crossing t {t} on {ss:?} edge {a} {qa:?} (moves {}) - {b} {qb:?} (moves {}) member {:?}", self.p.nodes[a as usize].moves, self.p.nodes[b as usize].moves, member);
+                }
+                let point = self.point(q, ss.clone(), faces);
+                switches.push(Switch {
+                    t,
+                    surfaces: ss,
+                    point,
+                });
+            }
+        }
+        EdgeResult {
+            switches,
+            end_mismatch,
+        }
+    }
+
+    /// Whether surface `s` has a root on edge `(a, b)` (exact: Bernstein exclusion, then the
+    /// cubic's real roots).
+    pub(super) fn has_root(&self, s: u16, a: u32, b: u32) -> bool {
+        let (qa, qb) = (self.p.q(a), self.p.q(b));
+        let t = &self.s.tensors[s as usize];
+        if sign_of_coefficients(&t.cubic_edge(qa, qb), t.error()) != 0 {
+            return false;
+        }
+        let c = self.s.polys[s as usize].on_segment(qa, qb);
+        !real_roots_in(&c, 0.0, 1.0).is_empty()
+    }
+}

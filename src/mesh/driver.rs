@@ -1,0 +1,313 @@
+//! The refinement loop: every tetrahedron is certified uniform, meshed by the cell rules, or
+//! bisected (its neighbours with it) until one of the two holds or it reaches the floor; a node
+//! a crossing comes too close to is moved away and its star processed afresh.
+
+use super::cells::Outcome;
+use super::certify::{classify, Class, Local};
+use super::geom::{lerp, norm, scale};
+use super::mesher::{Mesher, State};
+use super::MeshProgress;
+
+/// Most bisections of a grid tetrahedron (a guard; the floor stops refinement well before).
+const MAX_DEPTH: u8 = 90;
+
+/// Edge parameters tried for a new node, the midpoint first: the one farthest (relative to the
+/// edge) from the surfaces of the tetrahedron being refined is used, if any is at least
+/// [`NODE_CLEARANCE`] away.
+const PLACEMENTS: [f64; 1] = [0.5];
+
+/// A new node this far (fraction of its edge) from every surface stays at the first placement
+/// that reaches it.
+const NODE_CLEARANCE: f64 = 0.15;
+
+/// Where the floor's fallback cannot make an embedded cell, refinement goes on to this fraction
+/// of the floor (two more halvings).
+const BELOW_FLOOR: f64 = 0.25;
+
+/// Tetrahedra between two progress reports.
+const PROGRESS_EVERY: usize = 4096;
+
+impl Mesher<'_> {
+    /// Processes the queue to the end.
+    pub(super) fn run(&mut self, progress: &mut dyn FnMut(MeshProgress)) {
+        let mut undecided = Vec::new();
+        let mut done = 0usize;
+        while let Some(t) = self.queue.pop_front() {
+            if done % PROGRESS_EVERY == 0 {
+                progress(MeshProgress {
+                    stage: "cells",
+                    done,
+                    total: done + self.queue.len() + 1,
+                    retry: 0,
+                });
+            }
+            done += 1;
+            if std::env::var_os("CDPR_MESH_DEBUG").is_some() && done % 20000 == 0 {
+                eprintln!(
+                    "processed {done}, queue {}, tets {}, {:?}",
+                    self.queue.len(),
+                    self.p.tets.len(),
+                    self.counters
+                );
+            }
+            self.process(t, &mut undecided);
+        }
+    }
+
+    fn process(&mut self, t: u32, undecided: &mut Vec<u16>) {
+        let ti = t as usize;
+        if !self.p.tets[ti].alive || !matches!(self.state[ti], State::Pending) {
+            return;
+        }
+        self.counters.processed += 1;
+        let pos = self.p.pos(self.p.tets[ti].v);
+        let range = ti * self.ns..(ti + 1) * self.ns;
+        let mut signs = self.signs[range.clone()].to_vec();
+        let class = classify(self.s, &pos, &mut signs, undecided);
+        self.signs[range].copy_from_slice(&signs);
+        let can_refine = self.p.tets[ti].depth < MAX_DEPTH && self.p.longest_edge(t) > self.floor;
+        if can_refine
+            && self.p.tets[ti].depth > 42
+            && std::env::var_os("CDPR_MESH_DEBUG6").is_some()
+        {
+            eprintln!(
+                "deep refine candidate depth {} edge {:e} floor {:e} pos {:?}",
+                self.p.tets[ti].depth,
+                self.p.longest_edge(t),
+                self.floor,
+                pos
+            );
+        }
+        let local = match class {
+            Class::Uniform(inside) => {
+                self.state[ti] = State::Uniform(inside);
+                return;
+            }
+            Class::Unknown(local) => {
+                self.counters.unknown += 1;
+                if can_refine {
+                    self.refine(t, &local.z);
+                    return;
+                }
+                local
+            }
+            Class::Surface(local) => local,
+        };
+        let strict = can_refine;
+        match self.build(t, &local, strict) {
+            Outcome::Accept(cell) => {
+                self.state[ti] = State::Surface {
+                    cell,
+                    fallback: !strict,
+                }
+            }
+            Outcome::Empty(inside) => self.state[ti] = State::Uniform(inside),
+            Outcome::Beyond => {
+                if self.p.tets[ti].depth < MAX_DEPTH
+                    && self.p.longest_edge(t) > BELOW_FLOOR * self.floor
+                {
+                    self.refine(t, &local.z);
+                } else {
+                    self.counters.fallbacks += 1;
+                    self.state[ti] = State::Surface {
+                        cell: Default::default(),
+                        fallback: true,
+                    }
+                }
+            }
+            Outcome::Refine => self.refine(t, &local.z),
+            Outcome::Move {
+                node,
+                dir,
+                step,
+                graze,
+            } => {
+                if !self.move_node(node, dir, step, graze) {
+                    // It cannot move: never ask again; this tetrahedron is processed anew.
+                    self.p.nodes[node as usize].last_step = 0.0;
+                    self.queue.push_front(t);
+                }
+            }
+        }
+    }
+
+    /// Bisects `t` (and whatever the closure needs), placing new nodes away from surfaces `z`.
+    fn refine(&mut self, t: u32, z: &[u16]) {
+        self.counters.reasons[15] += 1000;
+        let (mut dead, mut born) = (Vec::new(), Vec::new());
+        let s = self.s;
+        let mut place = |p: &super::partition::Partition, a: u32, b: u32| -> f64 {
+            let (qa, qb) = (p.q(a), p.q(b));
+            let len = norm(super::geom::sub(qb, qa));
+            let mut best = (f64::NEG_INFINITY, 0.5);
+            for &u in &PLACEMENTS {
+                let q = lerp(qa, qb, u);
+                let clear = z
+                    .iter()
+                    .map(|&f| {
+                        let (v, g) = s.polys[f as usize].grad(q);
+                        v.abs() / norm(g).max(f64::MIN_POSITIVE)
+                    })
+                    .fold(f64::INFINITY, f64::min)
+                    / len;
+                if clear >= NODE_CLEARANCE {
+                    return u;
+                }
+                if clear > best.0 {
+                    best = (clear, u);
+                }
+            }
+            best.1
+        };
+        let ok = self.p.bisect(t, &mut place, &mut dead, &mut born);
+        if !ok {
+            // The closure's guard: leave the tetrahedron to the floor's fallback.
+            self.p.tets[t as usize].depth = MAX_DEPTH;
+            self.queue.push_front(t);
+            return;
+        }
+        self.counters.bisections += dead.len();
+        let ns = self.ns;
+        for (i, &d) in dead.iter().enumerate() {
+            self.state[d as usize] = State::Pending;
+            let parent = self.signs[d as usize * ns..(d as usize + 1) * ns].to_vec();
+            for &c in &born[2 * i..2 * i + 2] {
+                debug_assert_eq!(c as usize * ns, self.signs.len());
+                self.signs.extend_from_slice(&parent);
+                self.state.push(State::Pending);
+                self.queue.push_back(c);
+            }
+        }
+        if self.node_in.len() < self.p.nodes.len() {
+            self.node_in.resize(self.p.nodes.len(), None);
+        }
+    }
+
+    /// Moves node `n` about `step` away from the surfaces near it: among the suggested
+    /// direction `dir` and the directions away from each surface undecided in its star, at
+    /// full, half and quarter step, the position farthest (first order) from
+    /// all those surfaces that keeps every tetrahedron at the node valid and on its box faces.
+    /// Its star's tetrahedra are then certified and processed afresh. `false` when no
+    /// candidate improves on where the node is. A `graze` move goes along `dir` as it is (full,
+    /// half or quarter step).
+    fn move_node(&mut self, n: u32, dir: [f64; 3], step: f64, graze: bool) -> bool {
+        let node = self.p.nodes[n as usize].clone();
+        let star: Vec<u32> = self.p.tets_at(n).to_vec();
+        let ns = self.ns;
+        let mut near: Vec<u16> = Vec::new();
+        for &t in &star {
+            for (i, &sg) in self.signs[t as usize * ns..(t as usize + 1) * ns]
+                .iter()
+                .enumerate()
+            {
+                if sg == 0 && !near.contains(&(i as u16)) {
+                    near.push(i as u16);
+                }
+            }
+        }
+        let clear = |q: [f64; 3]| -> f64 {
+            near.iter()
+                .map(|&s| {
+                    let (f, g) = self.s.polys[s as usize].grad(q);
+                    f.abs() / norm(g).max(f64::MIN_POSITIVE)
+                })
+                .fold(f64::INFINITY, f64::min)
+        };
+        let project = |d: [f64; 3]| -> Option<[f64; 3]> {
+            let mut d = d;
+            for (axis, dk) in d.iter_mut().enumerate() {
+                if node.faces & (0b11 << (2 * axis)) != 0 {
+                    *dk = 0.0;
+                }
+            }
+            let dn = norm(d);
+            (dn > 1e-6).then(|| scale(d, 1.0 / dn))
+        };
+        if graze {
+            let Some(d) = project(dir) else {
+                return false;
+            };
+            for f in [1.0, 0.5, 0.25] {
+                let q = [0, 1, 2].map(|k| node.q[k] + f * step * d[k]);
+                if self.p.try_move(n, q) {
+                    self.counters.moves += 1;
+                    self.invalidate(&star);
+                    return true;
+                }
+            }
+            return false;
+        }
+        let mut dirs: Vec<[f64; 3]> = project(dir).into_iter().collect();
+        let away: Vec<[f64; 3]> = near
+            .iter()
+            .filter_map(|&s| {
+                let (f, g) = self.s.polys[s as usize].grad(node.q);
+                let side = if f >= 0.0 { 1.0 } else { -1.0 };
+                project(scale(g, side))
+            })
+            .collect();
+        // Away from one surface at a time: away from two at once would seek their bisector,
+        // where edges through the node cross their crease.
+        dirs.extend(away.iter().copied());
+        let now = clear(node.q);
+        let mut best: Option<([f64; 3], f64)> = None;
+        for &d in &dirs {
+            for f in [1.0, 0.5, 0.25] {
+                let q = [0, 1, 2].map(|k| node.q[k] + f * step * d[k]);
+                let c = clear(q);
+                if c > now && best.is_none_or(|b| c > b.1) && self.p.can_move(n, q) {
+                    best = Some((q, c));
+                }
+            }
+        }
+        let Some((q, _)) = best else {
+            return false;
+        };
+        if !self.p.try_move(n, q) {
+            return false;
+        }
+        self.counters.moves += 1;
+        self.invalidate(&star);
+        true
+    }
+
+    /// Resets the tetrahedra of a moved node's star: every surface undecided in any of them is
+    /// certified afresh in all (the star as a whole is unchanged, so the others keep their
+    /// signs), and they are processed again.
+    fn invalidate(&mut self, star: &[u32]) {
+        let ns = self.ns;
+        let mut reset = vec![false; ns];
+        for &t in star {
+            for (i, &sg) in self.signs[t as usize * ns..(t as usize + 1) * ns]
+                .iter()
+                .enumerate()
+            {
+                if sg == 0 {
+                    reset[i] = true;
+                }
+            }
+        }
+        for &t in star {
+            let row = &mut self.signs[t as usize * ns..(t as usize + 1) * ns];
+            for i in 0..ns {
+                if reset[i] && self.s.fixed[i] == 0 {
+                    row[i] = 0;
+                }
+            }
+            self.state[t as usize] = State::Pending;
+            self.queue.push_back(t);
+        }
+    }
+}
+
+/// The local table of a tetrahedron (for code that has only its index): recomputed.
+#[allow(dead_code)]
+pub(super) fn local_of(m: &Mesher<'_>, t: u32) -> Option<Local> {
+    let pos = m.p.pos(m.p.tets[t as usize].v);
+    let mut signs = m.signs_of(t).to_vec();
+    let mut und = Vec::new();
+    match classify(m.s, &pos, &mut signs, &mut und) {
+        Class::Surface(l) | Class::Unknown(l) => Some(l),
+        Class::Uniform(_) => None,
+    }
+}

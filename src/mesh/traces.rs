@@ -1,0 +1,544 @@
+//! Face traces: the workspace's boundary on one face of the partition, from the crossings on
+//! its edges, with the crease point where it passes from one surface to another.
+//!
+//! A face whose nodes differ has exactly two crossings (each edge at most one, or the face is
+//! unresolved). When both lie on a common surface the trace is one arc of it; otherwise it
+//! turns at a crease point where the two surfaces meet on the face, found by Newton's method
+//! on `{Δ_K = Δ_L = 0}` in the face's plane.
+//!
+//! An edge may be crossed twice when its nodes agree: the boundary then enters the face across
+//! the edge and leaves it across the same edge, turning at a crease inside the face (a sharp
+//! edge of the workspace passing by the edge).
+//!
+//! **Guaranteed**: a crease point is used only when it lies strictly inside the face (every
+//! barycentric coordinate at least [`CREASE_NEAR`]), on both surfaces to rounding, and when
+//! the boundary really turns there from one surface to the other (on a small circle around it
+//! in the face, membership changes exactly twice, once across each surface); else the face is
+//! unresolved and its tetrahedra are refined. Both tetrahedra of a face use the same
+//! trace. **Not guaranteed**: that the trace has only one crease (a wiggle of a third surface
+//! along it is caught by the tetrahedron's rules, not here).
+
+use super::certify::Local;
+use super::geom::{add, dot, lerp, norm, scale, solve2, sub};
+use super::mesher::{Arc, Graze, Mesher, Trace};
+use super::partition::face_key;
+use std::rc::Rc;
+
+/// Smallest barycentric coordinate of an accepted crease point: closer to one of the face's
+/// edges, the crease grazes that edge (triangles there would be needles, vertices on the faces
+/// around the edge crowd together) and a node of the edge is moved away from it instead.
+pub(super) const CREASE_NEAR: f64 = 0.01;
+
+/// Smallest barycentric coordinate of a crease point used where the grazing edge's nodes cannot
+/// move: strictly inside the face, far above rounding.
+const CREASE_MIN: f64 = 1e-6;
+
+/// Newton iterations for crease points.
+pub(super) const NEWTON_ITERS: usize = 40;
+
+/// Newton's method has converged when a step is below this (normalized: the box spans about
+/// 2) or the residuals are within the surfaces' rounding: quadratic convergence makes the next
+/// step rounding.
+pub(super) const NEWTON_STEP: f64 = 1e-14;
+
+/// A point counts as on a surface when its first-order distance is below this (normalized;
+/// Newton's method reaches about 1e-16).
+pub(super) const ON_SURFACE: f64 = 1e-12;
+
+impl Mesher<'_> {
+    /// The trace on face `f` (any order), computed once with `local` (the table of a
+    /// tetrahedron at the face).
+    pub(super) fn trace(&mut self, f: [u32; 3], local: &Local) -> Rc<Trace> {
+        let key = face_key(f);
+        let gens = self.generations(key);
+        if let Some((g, t)) = self.faces.get(&key) {
+            if *g == gens {
+                return t.clone();
+            }
+        }
+        let t = Rc::new(self.compute_trace(key, local));
+        self.faces.insert(key, (gens, t.clone()));
+        t
+    }
+
+    fn compute_trace(&mut self, f: [u32; 3], local: &Local) -> Trace {
+        let [a, b, c] = f;
+        // The crossings in order around the face (a → b → c → a): point, surfaces, edge. An
+        // edge crossed more often than its nodes allow keeps its middle crossing, or none, by
+        // parity (as every user of the edge does).
+        let mut ends: Vec<(u32, Vec<u16>, usize)> = Vec::with_capacity(4);
+        let mut consistent = true;
+        for (i, (x, y)) in [(a, b), (b, c), (c, a)].into_iter().enumerate() {
+            let e = self.edge(x.min(y), x.max(y), local);
+            let (mx, my) = (self.node_member(x, local), self.node_member(y, local));
+            let n = e.switches.len();
+            let ok = !e.end_mismatch && n <= 2 && (n % 2 == 1) == (mx != my);
+            consistent &= ok;
+            let mut sw: Vec<_> = if n <= 2 && (n % 2 == 1) == (mx != my) {
+                e.switches.iter().collect()
+            } else if mx != my {
+                e.switches.get(n / 2).into_iter().collect()
+            } else {
+                Vec::new()
+            };
+            if x > y {
+                sw.reverse();
+            }
+            for s in sw {
+                ends.push((s.point, s.surfaces.clone(), i));
+            }
+        }
+        if !consistent {
+            self.counters.reasons[9] += 1;
+        }
+        let mut graze = None;
+        let resolved = if !consistent {
+            None
+        } else {
+            match ends.len() {
+                0 => Some(Vec::new()),
+                2 => match self.arc(f, &ends[0], &ends[1], local) {
+                    Ok(a) => Some(vec![a]),
+                    Err(g) => {
+                        graze = g;
+                        None
+                    }
+                },
+                4 => {
+                    // Two arcs, each on one surface: the pairing of neighbours around the face
+                    // whose pairs share a surface (the other pairing would cross).
+                    let pair = |i: usize, j: usize| -> Option<Arc> {
+                        let (p, q) = (&ends[i], &ends[j]);
+                        let label = *p.1.iter().filter(|s| q.1.contains(s)).min()?;
+                        (p.2 != q.2).then(|| Arc {
+                            ends: [p.0, q.0],
+                            mid: Vec::new(),
+                            labels: vec![label],
+                        })
+                    };
+                    match (pair(0, 1).zip(pair(2, 3)), pair(3, 0).zip(pair(1, 2))) {
+                        (Some((x, y)), None) | (None, Some((x, y))) => Some(vec![x, y]),
+                        _ => None,
+                    }
+                }
+                _ => None,
+            }
+        };
+        match resolved {
+            Some(arcs) => Trace {
+                arcs,
+                resolved: true,
+                graze: None,
+            },
+            None => {
+                self.counters.reasons[10] += 1;
+                Trace {
+                    arcs: self.fallback_arcs(f, &ends, local),
+                    resolved: false,
+                    graze,
+                }
+            }
+        }
+    }
+
+    /// The floor's arcs for a face the rules cannot resolve: neighbouring crossings paired
+    /// around the face (the first with the second, the third with the fourth, …), each pair
+    /// joined at a crease point where one is found, else by a plain segment, or, when both lie
+    /// on one edge, through a point just inside the face (on no surface).
+    fn fallback_arcs(
+        &mut self,
+        f: [u32; 3],
+        ends: &[(u32, Vec<u16>, usize)],
+        local: &Local,
+    ) -> Vec<Arc> {
+        let mut arcs = Vec::with_capacity(ends.len() / 2);
+        for pair in ends.chunks(2) {
+            let [p, q] = pair else { break };
+            if p.2 == q.2 {
+                // Both on edge `p.2`: through a point a tenth of the way to the third node.
+                let opposite = f[(p.2 + 2) % 3];
+                let mid = lerp(
+                    self.points[p.0 as usize].q,
+                    self.points[q.0 as usize].q,
+                    0.5,
+                );
+                let x = lerp(mid, self.p.q(opposite), 0.1);
+                let crease = self.point(x, Vec::new(), self.p.common_faces(&f));
+                arcs.push(Arc {
+                    ends: [p.0, q.0],
+                    mid: vec![crease],
+                    labels: vec![p.1[0], q.1[0]],
+                });
+                continue;
+            }
+            let arc = self.arc(f, p, q, local).ok().unwrap_or(Arc {
+                ends: [p.0, q.0],
+                mid: Vec::new(),
+                labels: vec![p.1[0]],
+            });
+
+            arcs.push(arc);
+        }
+        arcs
+    }
+
+    /// The arc between two crossings of face `f`: one surface they share, or a crease; else
+    /// the node to move if the crease grazes one of the face's edges.
+    fn arc(
+        &mut self,
+        f: [u32; 3],
+        p: &(u32, Vec<u16>, usize),
+        q: &(u32, Vec<u16>, usize),
+        local: &Local,
+    ) -> Result<Arc, Option<Graze>> {
+        let (p1, l1, e1) = p;
+        let (p2, l2, e2) = q;
+        if let Some(&label) = l1.iter().filter(|s| l2.contains(s)).min() {
+            // One surface leaving and re-entering the same edge: its arc bulges into the face
+            // from a chord along the edge; a finer face is needed.
+            if e1 == e2 {
+                self.counters.reasons[11] += 1;
+                return Err(None);
+            }
+            return Ok(Arc {
+                ends: [*p1, *p2],
+                mid: Vec::new(),
+                labels: vec![label],
+            });
+        }
+        let mut graze = None;
+        let (q1, q2) = (self.points[*p1 as usize].q, self.points[*p2 as usize].q);
+        let faces = self.p.common_faces(&f);
+        for &k in l1 {
+            for &l in l2 {
+                match self.crease_on_face(f, k, l, [q1, q2], [q1, q2], local) {
+                    Ok(x) => {
+                        let crease = self.point(x, vec![k, l], faces);
+                        return Ok(Arc {
+                            ends: [*p1, *p2],
+                            mid: vec![crease],
+                            labels: vec![k, l],
+                        });
+                    }
+                    Err(g) => graze = graze.or(g),
+                }
+            }
+        }
+        // Passing a third surface on the way: two creases, K|M then M|L, in order along the
+        // trace (the first nearer the first crossing).
+        for &k in l1 {
+            for &l in l2 {
+                for &m in &local.relevant {
+                    if m == k || m == l {
+                        continue;
+                    }
+                    let Ok(x1) = self.crease_on_face(f, k, m, [q1, q2], [q1, q2], local) else {
+                        continue;
+                    };
+                    let Ok(x2) = self.crease_on_face(f, m, l, [x1, q2], [x1, q2], local) else {
+                        continue;
+                    };
+                    // Re-check the first with the M ray pointing at the second crease.
+                    if self.crease_on_face(f, k, m, [x1, x1], [q1, x2], local).is_err()
+                        || norm(sub(x1, q1)) >= norm(sub(x2, q1))
+                    {
+                        continue;
+                    }
+                    let c1 = self.point(x1, vec![k, m], faces);
+                    let c2 = self.point(x2, vec![m, l], faces);
+                    return Ok(Arc {
+                        ends: [*p1, *p2],
+                        mid: vec![c1, c2],
+                        labels: vec![k, m, l],
+                    });
+                }
+            }
+        }
+        self.counters.reasons[12] += 1;
+        if std::env::var_os("CDPR_MESH_DEBUG2").is_some() {
+            eprintln!(
+                "no crease on face {:?} between {l1:?} at {:?} and {l2:?} at {:?} graze {graze:?}",
+                f.map(|n| self.p.q(n)),
+                self.points[*p1 as usize].q,
+                self.points[*p2 as usize].q
+            );
+        }
+        Err(graze)
+    }
+
+    /// The point of face `f` where surfaces `k` and `l` meet and the boundary turns from one to
+    /// the other, sought from between the crossings `p1` and `p2`.
+    /// `between` are two points the crease is sought between (Newton's starts), `hints` a
+    /// point of each surface's arc (which way its ray points).
+    fn crease_on_face(
+        &self,
+        f: [u32; 3],
+        k: u16,
+        l: u16,
+        between: [[f64; 3]; 2],
+        hints: [[f64; 3]; 2],
+        local: &Local,
+    ) -> Result<[f64; 3], Option<Graze>> {
+        let mut graze = None;
+        let v = f.map(|n| self.p.q(n));
+        let (e1, e2) = (sub(v[1], v[0]), sub(v[2], v[0]));
+        let to_uv = |x: [f64; 3]| -> [f64; 2] {
+            // Least squares in the face's plane.
+            let d = sub(x, v[0]);
+            let (a11, a12, a22) = (dot(e1, e1), dot(e1, e2), dot(e2, e2));
+            let (b1, b2) = (dot(d, e1), dot(d, e2));
+            let det = a11 * a22 - a12 * a12;
+            [(b1 * a22 - b2 * a12) / det, (a11 * b2 - a12 * b1) / det]
+        };
+        let at = |uv: [f64; 2]| add(v[0], add(scale(e1, uv[0]), scale(e2, uv[1])));
+        let (u1, u2) = (to_uv(between[0]), to_uv(between[1]));
+        let starts = [
+            [(u1[0] + u2[0]) / 2.0, (u1[1] + u2[1]) / 2.0],
+            [1.0 / 3.0, 1.0 / 3.0],
+            [(2.0 * u1[0] + u2[0]) / 3.0, (2.0 * u1[1] + u2[1]) / 3.0],
+            [(u1[0] + 2.0 * u2[0]) / 3.0, (u1[1] + 2.0 * u2[1]) / 3.0],
+        ];
+        let (pk, pl) = (&self.s.polys[k as usize], &self.s.polys[l as usize]);
+        for start in starts {
+            let mut uv = start;
+            let mut ok = false;
+            for _ in 0..NEWTON_ITERS {
+                let x = at(uv);
+                let (fk, gk) = pk.grad(x);
+                let (fl, gl) = pl.grad(x);
+                let j = [[dot(gk, e1), dot(gk, e2)], [dot(gl, e1), dot(gl, e2)]];
+                let Some(step) = solve2(j, [-fk, -fl]) else {
+                    break;
+                };
+                uv = [uv[0] + step[0], uv[1] + step[1]];
+                if !(uv[0].abs() < 4.0 && uv[1].abs() < 4.0) {
+                    break;
+                }
+                // Converged when the step (in the box's units) or the residual is rounding.
+                let moved = norm(add(scale(e1, step[0]), scale(e2, step[1])));
+                let (ek, el) = (
+                    self.s.tensors[k as usize].error(),
+                    self.s.tensors[l as usize].error(),
+                );
+                if moved <= NEWTON_STEP || (fk.abs() <= ek && fl.abs() <= el) {
+                    ok = true;
+                    break;
+                }
+            }
+            let dbg = std::env::var_os("CDPR_MESH_DEBUG2").is_some();
+            if !ok {
+                if dbg {
+                    eprintln!("  newton from {start:?} fails");
+                }
+                continue;
+            }
+            let bary = [1.0 - uv[0] - uv[1], uv[0], uv[1]];
+            if dbg {
+                eprintln!("  newton from {start:?} -> bary {bary:?}");
+            }
+            let x = at(uv);
+            if !self.on_surfaces(x, &[k, l]) {
+                continue;
+            }
+            let least = bary.iter().fold(f64::INFINITY, |m, &b| m.min(b));
+            if least < -CREASE_NEAR {
+                continue;
+            }
+            let n = super::geom::cross(e1, e2);
+            let size = norm(e1).max(norm(e2));
+            if !self.crease_turns(x, k, l, n, hints, size, local, self.p.common_faces(&f)) {
+                continue;
+            }
+            if least >= CREASE_NEAR {
+                return Ok(x);
+            }
+            // Grazing the edge opposite the vertex of the least coordinate: move its nearer
+            // end away from the crease line; where it cannot move, the point is used as it is
+            // (strictly inside the face).
+            let i = (0..3)
+                .min_by(|&a, &b| bary[a].total_cmp(&bary[b]))
+                .unwrap_or(0);
+            let (a, b) = (f[(i + 1) % 3], f[(i + 2) % 3]);
+            let near = if norm(sub(self.p.q(a), x)) <= norm(sub(self.p.q(b), x)) {
+                a
+            } else {
+                b
+            };
+            match self.away_from_crease(near, x, k, l) {
+                Some(g) if self.p.may_move(g.node, super::cells::MOVE_STEP * size) => {
+                    graze = graze.or(Some(g));
+                }
+                _ if least >= CREASE_MIN => return Ok(x),
+                _ => {}
+            }
+        }
+        Err(graze)
+    }
+
+    /// The move of node `n` away from the crease of `k` and `l` through `x` (perpendicular to
+    /// the crease), if the node may still move.
+    pub(super) fn away_from_crease(&self, n: u32, x: [f64; 3], k: u16, l: u16) -> Option<Graze> {
+        if self.p.nodes[n as usize].last_step == 0.0 {
+            return None;
+        }
+        let (_, gk) = self.s.polys[k as usize].grad(x);
+        let (_, gl) = self.s.polys[l as usize].grad(x);
+        let c = super::geom::cross(gk, gl);
+        let cn = norm(c);
+        if !(cn > 0.0) {
+            return None;
+        }
+        let c = scale(c, 1.0 / cn);
+        let d = sub(self.p.q(n), x);
+        let perp = sub(d, scale(c, dot(d, c)));
+        let pn = norm(perp);
+        (pn > 0.0).then(|| Graze {
+            node: n,
+            dir: scale(perp, 1.0 / pn),
+        })
+    }
+
+    /// Whether `x` lies on every surface of `on` (first-order distance below [`ON_SURFACE`]).
+    pub(super) fn on_surfaces(&self, x: [f64; 3], on: &[u16]) -> bool {
+        on.iter().all(|&s| {
+            let (f, g) = self.s.polys[s as usize].grad(x);
+            let gn = norm(g);
+            gn > 0.0 && f.abs() <= ON_SURFACE * gn
+        })
+    }
+
+    /// Whether the boundary turns at `x` from surface `k` to surface `l` in the plane through
+    /// `x` with normal `n`: near `x` each surface's trace in the plane is a ray (the one
+    /// pointing towards `hint_k`, `hint_l`), and probes at a small distance ([`PROBE`] of
+    /// `size`) show membership constant in each of the two sectors the rays bound, different
+    /// between them, and `k` (`l`) changing sign across its own ray only.
+    #[allow(clippy::too_many_arguments)]
+    pub(super) fn crease_turns(
+        &self,
+        x: [f64; 3],
+        k: u16,
+        l: u16,
+        n: [f64; 3],
+        hints: [[f64; 3]; 2],
+        size: f64,
+        local: &Local,
+        faces: u8,
+    ) -> bool {
+        let nn = norm(n);
+        if !(nn > 0.0) {
+            return false;
+        }
+        let n = scale(n, 1.0 / nn);
+        let ray = |s: u16, hint: [f64; 3]| -> Option<[f64; 3]> {
+            let (_, g) = self.s.polys[s as usize].grad(x);
+            let t = super::geom::cross(n, g);
+            let tn = norm(t);
+            if !(tn > 0.0) {
+                return None;
+            }
+            let t = scale(t, 1.0 / tn);
+            Some(if dot(t, sub(hint, x)) >= 0.0 {
+                t
+            } else {
+                scale(t, -1.0)
+            })
+        };
+        let (Some(tk), Some(tl)) = (ray(k, hints[0]), ray(l, hints[1])) else {
+            return false;
+        };
+        let e2 = super::geom::cross(n, tk);
+        let phi = dot(tl, e2).atan2(dot(tl, tk));
+        // The two lines make four rays; probes beside a ray stay clear of the other line's.
+        let gap = phi.abs().min(std::f64::consts::PI - phi.abs());
+        if !(gap > MIN_CREASE_ANGLE) {
+            return false;
+        }
+        let d = gap / 4.0;
+        let sg = phi.signum();
+        let r = PROBE * size;
+        let at = |a: f64| add(x, add(scale(tk, r * a.cos()), scale(e2, r * a.sin())));
+        let member = |a: f64| self.member_at(local, at(a), faces);
+        let sign = |s: u16, a: f64| self.sign_at(s, at(a), faces);
+        let (in_a, in_b) = (phi / 2.0, phi / 2.0 + std::f64::consts::PI);
+        let (ma, mb) = (member(in_a), member(in_b));
+        if ma == mb {
+            if std::env::var_os("CDPR_MESH_DEBUG3").is_some() {
+                eprintln!(
+                    "crease {k} {l} at {x:?}: phi {phi} both {ma}; z {:?}",
+                    local.z
+                );
+            }
+            return false;
+        }
+        let (ka, kb, la, lb) = (sg * d, -sg * d, phi - sg * d, phi + sg * d);
+        if std::env::var_os("CDPR_MESH_DEBUG3").is_some() {
+            eprintln!(
+                "crease {k} {l} at {x:?}: phi {phi} ma {ma} mb {mb} ka {} kb {} la {} lb {} sk {} {} sl {} {} | {} {}",
+                member(ka), member(kb), member(la), member(lb),
+                sign(k, ka), sign(k, kb), sign(l, la), sign(l, lb), sign(l, ka) == sign(l, kb), sign(k, la) == sign(k, lb)
+            );
+        }
+        member(ka) == ma
+            && member(kb) == mb
+            && member(la) == ma
+            && member(lb) == mb
+            && sign(k, ka) != sign(k, kb)
+            && sign(l, ka) == sign(l, kb)
+            && sign(l, la) != sign(l, lb)
+            && sign(k, la) == sign(k, lb)
+    }
+
+    /// Whether three patches meet at `x` (surfaces `on`): on a small sphere around it (radius
+    /// [`PROBE`] of `size`) membership is mixed, and each surface changes sign between two
+    /// neighbouring probes where membership changes.
+    pub(super) fn corner_turns(&self, x: [f64; 3], on: &[u16], size: f64, local: &Local) -> bool {
+        let r = PROBE * size;
+        let dirs = sphere_directions();
+        let probes: Vec<[f64; 3]> = dirs.iter().map(|&d| add(x, scale(d, r))).collect();
+        let member: Vec<bool> = probes
+            .iter()
+            .map(|&p| self.member_at(local, p, 0))
+            .collect();
+        if member.iter().all(|&m| m == member[0]) {
+            return false;
+        }
+        on.iter().all(|&s| {
+            let sg: Vec<i8> = probes.iter().map(|&p| self.sign_at(s, p, 0)).collect();
+            (0..dirs.len()).any(|i| {
+                (i + 1..dirs.len()).any(|j| {
+                    dot(dirs[i], dirs[j]) > NEIGHBOUR_COS
+                        && member[i] != member[j]
+                        && sg[i] != sg[j]
+                })
+            })
+        })
+    }
+}
+
+/// Probes around a crease or corner point sit this fraction of the cell's size away: far above
+/// rounding (the surfaces' values there are about 1e-6 of the cell's scale), far below any
+/// other feature the cell rules accept.
+pub(super) const PROBE: f64 = 1e-6;
+
+/// Two surfaces meeting at a smaller angle (radians) in a plane give no crease point there:
+/// the probes could not tell the sectors apart.
+const MIN_CREASE_ANGLE: f64 = 1e-4;
+
+/// Probes on a sphere around a corner.
+const SPHERE_PROBES: usize = 96;
+
+/// Two sphere probes are neighbours when their directions are this close (cosine).
+const NEIGHBOUR_COS: f64 = 0.85;
+
+/// Directions spread evenly on the unit sphere (a Fibonacci lattice).
+fn sphere_directions() -> Vec<[f64; 3]> {
+    let golden = std::f64::consts::PI * (3.0 - 5f64.sqrt());
+    (0..SPHERE_PROBES)
+        .map(|i| {
+            let z = 1.0 - 2.0 * (i as f64 + 0.5) / SPHERE_PROBES as f64;
+            let r = (1.0 - z * z).sqrt();
+            let a = golden * i as f64;
+            [r * a.cos(), r * a.sin(), z]
+        })
+        .collect()
+}
