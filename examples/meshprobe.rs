@@ -25,8 +25,8 @@ fn main() {
                 t.elapsed().as_secs_f64() * 1e3
             );
             println!(
-                "  surfaces {} ({} planes), tetrahedra {}, surface {}, bisections {}, moves {}, fallback {}",
-                s.surfaces, s.planes, s.tetrahedra, s.surface_tetrahedra, s.bisections, s.node_moves, s.fallback_cells
+                "  surfaces {} ({} planes), tetrahedra {}, surface {}, bisections {}, moves {}, fallback {}, collapsed {}, flipped {}",
+                s.surfaces, s.planes, s.tetrahedra, s.surface_tetrahedra, s.bisections, s.node_moves, s.fallback_cells, s.collapsed_edges, s.flipped_edges
             );
             println!(
                 "  max_deviation {:.3e} (tol {:.3e}), min angle {:.3} deg, min edge {:.3e} ({:.2e} diag), min vertex distance {:.3e}",

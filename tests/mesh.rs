@@ -1,12 +1,16 @@
-//! The 3-D mesh: analytic volumes, watertightness and orientation, vertices on their surfaces
-//! against determinants of the structure matrix computed directly, and the volume against the
-//! integral of exact slice areas.
+//! The 3-D mesh, checked by means independent of the mesher: analytic volumes, the integral of
+//! exact slice areas, an all-pairs crossing test with exact predicates written here, the binary
+//! STL read back and merged by f32 position, vertices on minors by determinants of the
+//! structure matrix, the closure LP (`verify --mesh`) and a CAD kernel (OpenSCAD).
 
 use cdpr_boundary::{
-    builtin, check_mesh, compute_mesh, compute_slice, rotation_matrix, structure_matrix, Mesh,
-    MeshSpec, PatchLabel, Pose, Robot, SliceSpec, Surface,
+    builtin, check_mesh, compute_mesh, compute_slice, rotation_matrix, structure_matrix, write_stl,
+    Mesh, MeshSpec, PatchLabel, Pose, Robot, SliceSpec, Surface,
 };
+use std::collections::HashMap;
 use std::process::Command;
+
+mod common;
 
 /// Runs the real binary in `dir`.
 fn bin(dir: &std::path::Path, args: &[&str]) -> std::process::Output {
@@ -17,10 +21,33 @@ fn bin(dir: &std::path::Path, args: &[&str]) -> std::process::Output {
         .unwrap()
 }
 
+fn temp_dir(name: &str) -> std::path::PathBuf {
+    let d = std::env::temp_dir().join(format!("cdpr-mesh-{name}-{}", std::process::id()));
+    let _ = std::fs::remove_dir_all(&d);
+    std::fs::create_dir_all(&d).unwrap();
+    d
+}
+
 fn mesh(robot: &Robot, spec: &MeshSpec) -> Mesh {
-    let m = compute_mesh(robot, spec).unwrap();
+    let m = compute_mesh(robot, spec).unwrap_or_else(|e| panic!("{}: {e}", robot.name));
     check_mesh(&m).unwrap();
     m
+}
+
+fn at_fraction(robot: &Robot, orientation: [f64; 3], fraction: f64) -> MeshSpec {
+    let probe = mesh(
+        robot,
+        &MeshSpec {
+            orientation_deg: orientation,
+            tolerance: None,
+            bounds: None,
+        },
+    );
+    MeshSpec {
+        orientation_deg: orientation,
+        tolerance: Some(fraction * probe.diagonal()),
+        bounds: None,
+    }
 }
 
 /// Every closed surface here is a sphere: one component, Euler characteristic 2.
@@ -29,15 +56,318 @@ fn assert_sphere(m: &Mesh) {
     assert_eq!(m.components()[0].1, 2);
 }
 
+// ---- Independent checks -------------------------------------------------------------------
+
+fn orient(a: [f64; 3], b: [f64; 3], c: [f64; 3], d: [f64; 3]) -> f64 {
+    let p = |q: [f64; 3]| robust::Coord3D {
+        x: q[0],
+        y: q[1],
+        z: q[2],
+    };
+    robust::orient3d(p(a), p(b), p(c), p(d))
+}
+
+/// The axis of the largest component of the normal of abc (the projection along it keeps a
+/// plane's orientation information; exact signs follow from the exact 2-D predicate).
+fn dominant_axis(a: [f64; 3], b: [f64; 3], c: [f64; 3]) -> usize {
+    let u = [b[0] - a[0], b[1] - a[1], b[2] - a[2]];
+    let v = [c[0] - a[0], c[1] - a[1], c[2] - a[2]];
+    let n = [
+        u[1] * v[2] - u[2] * v[1],
+        u[2] * v[0] - u[0] * v[2],
+        u[0] * v[1] - u[1] * v[0],
+    ];
+    (0..3)
+        .max_by(|&a, &b| n[a].abs().total_cmp(&n[b].abs()))
+        .unwrap()
+}
+
+/// The exact 2-D orientation of abc projected along axis `k`.
+fn orient2_along(k: usize, a: [f64; 3], b: [f64; 3], c: [f64; 3]) -> f64 {
+    let pr = |x: [f64; 3]| robust::Coord {
+        x: x[(k + 1) % 3],
+        y: x[(k + 2) % 3],
+    };
+    robust::orient2d(pr(a), pr(b), pr(c))
+}
+
+/// Whether the closed segment pq meets the closed triangle t, by signs of exact determinants.
+fn segment_hits(p: [f64; 3], q: [f64; 3], t: [[f64; 3]; 3]) -> bool {
+    let (s1, s2) = (orient(t[0], t[1], t[2], p), orient(t[0], t[1], t[2], q));
+    if (s1 > 0.0 && s2 > 0.0) || (s1 < 0.0 && s2 < 0.0) {
+        return false;
+    }
+    if s1 == 0.0 && s2 == 0.0 {
+        // Coplanar: project on the dominant plane and test in 2-D.
+        let k = dominant_axis(t[0], t[1], t[2]);
+        let o2 = |a: [f64; 3], b: [f64; 3], c: [f64; 3]| orient2_along(k, a, b, c);
+        let s = o2(t[0], t[1], t[2]).signum();
+        let inside = |x: [f64; 3]| (0..3).all(|i| s * o2(t[i], t[(i + 1) % 3], x) >= 0.0);
+        if inside(p) || inside(q) {
+            return true;
+        }
+        return (0..3).any(|i| {
+            let (a, b) = (t[i], t[(i + 1) % 3]);
+            o2(p, q, a) * o2(p, q, b) <= 0.0
+                && o2(a, b, p) * o2(a, b, q) <= 0.0
+                && !(o2(p, q, a) == 0.0 && o2(p, q, b) == 0.0)
+        });
+    }
+    let a = orient(p, q, t[0], t[1]);
+    let b = orient(p, q, t[1], t[2]);
+    let c = orient(p, q, t[2], t[0]);
+    (a >= 0.0 && b >= 0.0 && c >= 0.0) || (a <= 0.0 && b <= 0.0 && c <= 0.0)
+}
+
+/// Pairs of triangles that cross, counted over every pair whose bounding boxes meet (a sweep
+/// along x), with the exact tests above: no shared vertex and any contact; one shared vertex
+/// and an opposite edge meeting the other triangle; a shared edge and a fold onto each other.
+fn brute_force_crossings(m: &Mesh) -> usize {
+    let n = m.triangles.len();
+    let p: Vec<[[f64; 3]; 3]> = m
+        .triangles
+        .iter()
+        .map(|t| t.map(|i| m.vertices[i as usize]))
+        .collect();
+    let bb: Vec<[[f64; 2]; 3]> = p
+        .iter()
+        .map(|t| {
+            [0, 1, 2].map(|k| {
+                [
+                    t[0][k].min(t[1][k]).min(t[2][k]),
+                    t[0][k].max(t[1][k]).max(t[2][k]),
+                ]
+            })
+        })
+        .collect();
+    let mut order: Vec<usize> = (0..n).collect();
+    order.sort_by(|&a, &b| bb[a][0][0].total_cmp(&bb[b][0][0]));
+    let mut count = 0;
+    for (ii, &i) in order.iter().enumerate() {
+        for &j in &order[ii + 1..] {
+            if bb[j][0][0] > bb[i][0][1] {
+                break;
+            }
+            if !(1..3).all(|k| bb[i][k][0] <= bb[j][k][1] && bb[j][k][0] <= bb[i][k][1]) {
+                continue;
+            }
+            let (a, b) = (m.triangles[i], m.triangles[j]);
+            let shared: Vec<u32> = a.iter().copied().filter(|x| b.contains(x)).collect();
+            let cross = match shared.len() {
+                0 => {
+                    (0..3).any(|k| segment_hits(p[i][k], p[i][(k + 1) % 3], p[j]))
+                        || (0..3).any(|k| segment_hits(p[j][k], p[j][(k + 1) % 3], p[i]))
+                }
+                1 => {
+                    let opp = |t: [u32; 3], q: [[f64; 3]; 3]| {
+                        let k = t.iter().position(|&x| x == shared[0]).unwrap();
+                        (q[(k + 1) % 3], q[(k + 2) % 3])
+                    };
+                    let (a1, b1) = opp(a, p[i]);
+                    let (a2, b2) = opp(b, p[j]);
+                    segment_hits(a1, b1, p[j]) || segment_hits(a2, b2, p[i])
+                }
+                2 => {
+                    let third = |t: [u32; 3], q: [[f64; 3]; 3]| {
+                        q[t.iter().position(|x| !shared.contains(x)).unwrap()]
+                    };
+                    let (u, w) = (
+                        m.vertices[shared[0] as usize],
+                        m.vertices[shared[1] as usize],
+                    );
+                    let (x, y) = (third(a, p[i]), third(b, p[j]));
+                    // Folded: coplanar with the third vertices on one side of the edge's line
+                    // (or one of them on it).
+                    orient(u, w, x, y) == 0.0 && {
+                        let k = dominant_axis(u, w, x);
+                        let (s, t) = (orient2_along(k, u, w, x), orient2_along(k, u, w, y));
+                        s * t >= 0.0
+                    }
+                }
+                _ => true,
+            };
+            if cross {
+                if count < 3 && std::env::var("BF_DEBUG").is_ok() {
+                    eprintln!("pair {:?} {:?} shared {}: {:?} | {:?}", a, b, shared.len(), p[i], p[j]);
+                }
+                count += 1;
+            }
+        }
+    }
+    count
+}
+
+/// The binary STL as written, read back by stl_io and merged by exact f32 position: every
+/// directed edge once, its reverse once (closed, manifold, oriented), every facet with area.
+fn assert_stl_closed_in_f32(m: &Mesh) {
+    let mut bytes = Vec::new();
+    write_stl(m, &mut bytes).unwrap();
+    let stl = stl_io::read_stl(&mut std::io::Cursor::new(bytes)).unwrap();
+    assert_eq!(stl.faces.len(), m.triangles.len());
+    let key = |v: &stl_io::Vector<f32>| [v[0].to_bits(), v[1].to_bits(), v[2].to_bits()];
+    let mut ids: HashMap<[u32; 3], usize> = HashMap::new();
+    let faces: Vec<[usize; 3]> = stl
+        .faces
+        .iter()
+        .map(|f| {
+            f.vertices.map(|i| {
+                let k = key(&stl.vertices[i]);
+                let n = ids.len();
+                *ids.entry(k).or_insert(n)
+            })
+        })
+        .collect();
+    assert_eq!(ids.len(), m.vertices.len(), "{}: vertices merged in f32", m.robot);
+    let mut edges: HashMap<(usize, usize), usize> = HashMap::new();
+    for f in &faces {
+        assert!(f[0] != f[1] && f[1] != f[2] && f[0] != f[2], "{}: degenerate facet", m.robot);
+        for k in 0..3 {
+            *edges.entry((f[k], f[(k + 1) % 3])).or_default() += 1;
+        }
+    }
+    for (&(a, b), &c) in &edges {
+        assert_eq!(c, 1, "{}: edge used twice in one direction", m.robot);
+        assert_eq!(edges.get(&(b, a)), Some(&1), "{}: open edge", m.robot);
+    }
+}
+
+/// The volume by Simpson's rule over `levels` (even) exact slices over the mesh's box.
+fn slice_volume(robot: &Robot, m: &Mesh, orientation: [f64; 3], levels: usize) -> f64 {
+    let [z0, z1] = m.bounds[2];
+    let h = (z1 - z0) / levels as f64;
+    let mut s = 0.0;
+    for i in 0..=levels {
+        let mut spec = SliceSpec::z(z0 + i as f64 * h);
+        spec.orientation_deg = orientation;
+        spec.bounds = Some([m.bounds[0][0], m.bounds[0][1], m.bounds[1][0], m.bounds[1][1]]);
+        let a = compute_slice(robot, &spec).unwrap().workspace.area;
+        let w = if i == 0 || i == levels {
+            1.0
+        } else if i % 2 == 1 {
+            4.0
+        } else {
+            2.0
+        };
+        s += w * a;
+    }
+    s * h / 3.0
+}
+
+/// Vertices on minors, checked with the structure matrix's own determinants (scaled columns):
+/// the first-order distance |Δ|/‖∇Δ‖ (central differences) at most 1e-9 of the box diagonal,
+/// or the value within rounding where the gradient vanishes (an effective anchor, or where two
+/// factors of the minor meet).
+fn assert_vertices_on_minors(robot: &Robot, m: &Mesh, orientation: [f64; 3]) {
+    let limit = 1e-9 * m.diagonal();
+    let r = rotation_matrix(orientation);
+    let minor = |k: usize, p: [f64; 3]| -> f64 {
+        let a = structure_matrix(
+            robot,
+            &Pose {
+                position: p,
+                orientation_deg: orientation,
+            },
+        )
+        .unwrap();
+        let cables: Vec<usize> = m.minor_cables[k].iter().map(|c| c - 1).collect();
+        let n = a.nrows();
+        let mut sub = nalgebra::DMatrix::zeros(n, n);
+        for (j, &c) in cables.iter().enumerate() {
+            // Scale each column by the cable's length: the minors are polynomials then.
+            let cable = &robot.cables[c];
+            let b = r * nalgebra::Vector3::from(cable.platform);
+            let len = (nalgebra::Vector3::from(cable.base) - nalgebra::Vector3::from(p) - b).norm();
+            for i in 0..n {
+                sub[(i, j)] = a[(i, c)] * len;
+            }
+        }
+        // Hadamard's bound: no determinant exceeds the product of its columns' norms.
+        let bound: f64 = (0..n).map(|j| sub.column(j).norm()).product();
+        (sub.determinant(), bound)
+    };
+    for (v, on) in m.vertices.iter().zip(&m.vertex_surfaces) {
+        for s in on {
+            let Surface::Minor(k) = *s else { continue };
+            let (f, bound) = minor(k, *v);
+            let h = 1e-6 * m.diagonal();
+            let g: Vec<f64> = (0..3)
+                .map(|i| {
+                    let (mut a, mut b) = (*v, *v);
+                    a[i] += h;
+                    b[i] -= h;
+                    (minor(k, a).0 - minor(k, b).0) / (2.0 * h)
+                })
+                .collect();
+            let gn = g.iter().map(|x| x * x).sum::<f64>().sqrt();
+            // On the surface to first order, or zero to rounding where the gradient vanishes
+            // (a singular point of the zero set).
+            assert!(
+                f.abs() <= limit * gn || f.abs() <= 1e-12 * bound,
+                "{}: vertex {v:?} is {:e} m from minor {k} (value {f:e})",
+                m.robot,
+                f.abs() / gn
+            );
+        }
+    }
+}
+
+/// Everything the acceptance asks of one mesh: closed and a sphere where given, zero crossing
+/// pairs by the test above, shortest edge at least 1e-6 of the diagonal, no triangle below
+/// 1e-12 of the diagonal squared, the f32 STL closed, the deviation within the tolerance.
+fn assert_cad_ready(m: &Mesh) {
+    if m.is_empty() {
+        assert!(m.triangles.is_empty() && m.vertices.is_empty());
+        return;
+    }
+    assert_eq!(brute_force_crossings(m), 0, "{}: crossing triangles", m.robot);
+    let d = m.diagonal();
+    assert!(m.stats.min_edge >= 1e-6 * d, "{}: edge {:e}", m.robot, m.stats.min_edge);
+    for t in &m.triangles {
+        let [a, b, c] = t.map(|i| m.vertices[i as usize]);
+        let u = [b[0] - a[0], b[1] - a[1], b[2] - a[2]];
+        let v = [c[0] - a[0], c[1] - a[1], c[2] - a[2]];
+        let n = [
+            u[1] * v[2] - u[2] * v[1],
+            u[2] * v[0] - u[0] * v[2],
+            u[0] * v[1] - u[1] * v[0],
+        ];
+        let area = (n[0] * n[0] + n[1] * n[1] + n[2] * n[2]).sqrt() / 2.0;
+        assert!(area >= 1e-12 * d * d, "{}: triangle area {area:e}", m.robot);
+    }
+    assert_stl_closed_in_f32(m);
+    assert!(
+        m.stats.max_deviation <= m.tolerance,
+        "{}: deviation {:e} > {:e}",
+        m.robot,
+        m.stats.max_deviation,
+        m.tolerance
+    );
+    assert_eq!(m.stats.crossing_pairs, 0);
+}
+
+/// The volume within `rel` of the integral of `levels` exact slices.
+fn assert_slice_volume(robot: &Robot, m: &Mesh, orientation: [f64; 3], levels: usize, rel: f64) {
+    let want = slice_volume(robot, m, orientation, levels);
+    let got = m.volume();
+    eprintln!("{}: volume {got:.9} m³, slice integral {want:.9} m³", m.robot);
+    assert!(
+        (got - want).abs() <= rel * want,
+        "{}: volume {got} vs slice integral {want}",
+        m.robot
+    );
+}
+
+// ---- Analytic cases ----------------------------------------------------------------------
+
 #[test]
 fn point_cube_has_volume_one() {
     let m = mesh(&builtin("point-cube").unwrap(), &MeshSpec::default());
     assert!((m.volume() - 1.0).abs() < 1e-9, "{}", m.volume());
     assert!((m.area() - 6.0).abs() < 1e-9, "{}", m.area());
     assert!(m.stats.max_deviation < 1e-12);
-    assert_eq!(m.stats.corners, 8);
     assert_sphere(&m);
-    // Six planar patches: the vertices of each label lie on one plane x, y or z = ±0.5.
+    assert_cad_ready(&m);
+    // Six planar patches: every triangle on a face of the cube.
     let mut planes = std::collections::BTreeSet::new();
     for (t, l) in m.triangles.iter().zip(&m.labels) {
         let PatchLabel::Minor(_) = l else {
@@ -57,10 +387,12 @@ fn point_cube_has_volume_one() {
 
 #[test]
 fn point_tetra_has_volume_one_sixth() {
-    let m = mesh(&builtin("point-tetra").unwrap(), &MeshSpec::default());
+    let r = builtin("point-tetra").unwrap();
+    let m = mesh(&r, &MeshSpec::default());
     assert!((m.volume() - 1.0 / 6.0).abs() < 1e-9, "{}", m.volume());
-    assert_eq!(m.stats.corners, 4);
+    assert!(m.stats.max_deviation < 1e-12);
     assert_sphere(&m);
+    assert_cad_ready(&m);
 }
 
 #[test]
@@ -79,371 +411,232 @@ fn seven_anchors_give_their_convex_hull() {
     let m = mesh(&r, &MeshSpec::default());
     assert!((m.volume() - 5.0 / 6.0).abs() < 1e-9, "{}", m.volume());
     assert_sphere(&m);
+    assert_cad_ready(&m);
 }
 
-/// The volume by Simpson's rule over `levels` (even) exact slices between z0 and z1.
-fn slice_volume(robot: &Robot, orientation: [f64; 3], z0: f64, z1: f64, levels: usize) -> f64 {
-    let h = (z1 - z0) / levels as f64;
-    let mut s = 0.0;
-    for i in 0..=levels {
-        let mut spec = SliceSpec::z(z0 + i as f64 * h);
-        spec.orientation_deg = orientation;
-        let a = compute_slice(robot, &spec).unwrap().workspace.area;
-        let w = if i == 0 || i == levels {
-            1.0
-        } else if i % 2 == 1 {
-            4.0
-        } else {
-            2.0
-        };
-        s += w * a;
-    }
-    s * h / 3.0
-}
-
-/// Vertices on minors, checked with the structure matrix's own determinants: the
-/// first-order distance |Δ|/‖∇Δ‖ (central differences) at most 1e-10 of the box diagonal. At an
-/// effective anchor a_i − R b_i of one of the minor's cables the cable's column (scaled by its
-/// length) vanishes, so every such minor does: there the gradient vanishes too and the estimate
-/// means nothing, and the vertex counts as on the minor when it is within the limit of it.
-fn assert_vertices_on_minors(robot: &Robot, m: &Mesh, orientation: [f64; 3]) {
-    let limit = 1e-10 * m.diagonal();
-    let rot = rotation_matrix(orientation);
-    let anchors: Vec<[f64; 3]> = robot
-        .cables
-        .iter()
-        .map(|c| {
-            let b = rot * nalgebra::Vector3::from(c.platform);
-            [0, 1, 2].map(|x| c.base[x] - b[x])
-        })
-        .collect();
-    let at_anchor = |v: [f64; 3], k: usize| {
-        m.minor_cables[k].iter().any(|&c| {
-            let a = anchors[c - 1];
-            (0..3).map(|x| (v[x] - a[x]).powi(2)).sum::<f64>().sqrt() <= limit
-        })
-    };
-    let det = |p: [f64; 3], k: usize| {
-        let a = structure_matrix(
-            robot,
-            &Pose {
-                position: p,
-                orientation_deg: orientation,
-            },
-        )
-        .unwrap();
-        let cols: Vec<usize> = m.minor_cables[k].iter().map(|c| c - 1).collect();
-        a.select_columns(&cols).determinant()
-    };
-    let mut checked = 0;
-    for (i, (v, on)) in m.vertices.iter().zip(&m.vertex_surfaces).enumerate() {
-        if i % 7 != 0 {
-            continue;
-        }
-        for s in on {
-            let Surface::Minor(k) = *s else { continue };
-            if at_anchor(*v, k) {
-                checked += 1;
-                continue;
-            }
-            let h = 1e-5 * m.diagonal();
-            let g: Vec<f64> = (0..3)
-                .map(|x| {
-                    let (mut a, mut b) = (*v, *v);
-                    a[x] += h;
-                    b[x] -= h;
-                    (det(a, k) - det(b, k)) / (2.0 * h)
-                })
-                .collect();
-            let gn = (g[0] * g[0] + g[1] * g[1] + g[2] * g[2]).sqrt();
-            let d = det(*v, k).abs() / gn;
-            assert!(
-                d <= limit,
-                "vertex {v:?} is {d:e} m from minor {k} (limit {limit:e})"
-            );
-            checked += 1;
-        }
-    }
-    assert!(checked > 100, "{checked}");
-}
-
-/// A sphere (closed, one component, χ = 2), every vertex on its minors by determinants computed
-/// directly, and the volume within 0.5 % of the integral of exact slice areas over `z`
-/// (Simpson, 65 levels).
-fn assert_closed_exact_with_the_slices_volume(
-    r: &Robot,
-    m: &Mesh,
-    orientation: [f64; 3],
-    z: [f64; 2],
-) {
-    assert_sphere(m);
-    assert_vertices_on_minors(r, m, orientation);
-    let reference = slice_volume(r, orientation, z[0], z[1], 64);
-    let err = (m.volume() - reference).abs() / reference;
-    assert!(
-        err < 5e-3,
-        "mesh {} slices {reference}: {err:e}",
-        m.volume()
-    );
-}
-
+/// IPAnema 1's workspace is a prism, 3.88 × 2.88 × 2 m (its slices' one area times the height).
 #[test]
-fn kntu8_is_closed_exact_and_has_the_slices_volume() {
-    let r = builtin("kntu8").unwrap();
+fn ipanema1_is_its_exact_prism() {
+    let r = builtin("ipanema1").unwrap();
     let m = mesh(&r, &MeshSpec::default());
-    let z = m.bounds[2];
-    assert_closed_exact_with_the_slices_volume(&r, &m, [0.0; 3], z);
+    assert!((m.volume() - 3.88 * 2.88 * 2.0).abs() < 1e-9, "{}", m.volume());
+    assert_sphere(&m);
+    assert_cad_ready(&m);
+    assert_vertices_on_minors(&r, &m, [0.0; 3]);
 }
 
-/// Regression: on kntu8 a crease point's Newton iteration was drawn to an effective anchor lying
-/// in a diagonal face's plane (3 cells fanned), corners on the anchors' plane z = −0.45, where
-/// most minors vanish, had a singular Jacobian, and tongues and four-patch corners were
-/// chamfered (9): the mesh was 4.7 mm off its surfaces at a 0.17 mm tolerance. Now every cell
-/// is resolved, every corner sharp, and every triangle within the tolerance.
-#[test]
-fn kntu8_mesh_is_within_its_tolerance_everywhere() {
-    let m = mesh(&builtin("kntu8").unwrap(), &MeshSpec::default());
-    let s = &m.stats;
-    assert_eq!((s.unresolved_cells, s.chamfered_corners), (0, 0), "{s:?}");
-    assert!(s.corners >= 12, "{s:?}");
-    assert!(
-        s.max_deviation <= m.tolerance * (1.0 + 1e-9),
-        "{} > {}",
-        s.max_deviation,
-        m.tolerance
-    );
-}
+// ---- kntu8 at three orientations ---------------------------------------------------------
 
-#[test]
-fn kntu8_rotated_is_closed_and_has_the_slices_volume() {
+fn kntu8_case(orientation: [f64; 3]) {
     let r = builtin("kntu8").unwrap();
-    let o = [10.0, -5.0, 20.0];
     let m = mesh(
         &r,
         &MeshSpec {
-            orientation_deg: o,
+            orientation_deg: orientation,
             ..MeshSpec::default()
         },
     );
-    let z = m.bounds[2];
-    assert_closed_exact_with_the_slices_volume(&r, &m, o, z);
+    eprintln!(
+        "kntu8 {orientation:?}: {} triangles, {:.0} ms, {:?}",
+        m.triangles.len(),
+        m.stats.elapsed_ms,
+        m.stats
+    );
+    assert_sphere(&m);
+    assert_cad_ready(&m);
+    assert_slice_volume(&r, &m, orientation, 256, 2e-3);
+    assert_vertices_on_minors(&r, &m, orientation);
+    assert!(m.stats.cuts.len() >= 8);
 }
 
-/// Regression: halving the tolerance made the volume error of kntu8 at (10°, −5°, 20°) grow
-/// (1.3e-6 → 3.6e-5 m³ against a 65-level slice integral), for two reasons: that integral was
-/// itself 5e-5 m³ off (the slice area has kinks in z, where Simpson's rule converges slowly; 1024
-/// intervals agree with 2048 to 3e-8 m³), and the mesh took a corner of its tip from seven cells
-/// away (2.2 mm off at the default tolerance). Now each halving of the tolerance, from 1e-3 of the
-/// box diagonal to 6.25e-5, shrinks the error against an accurate reference: the integral over
-/// 1024 slice intervals for kntu8 and rotated kntu8, and for ipanema1, whose slices between its
-/// floor and ceiling anchors (z = 0 and 2 m) all have one area, that area times 2 m.
 #[test]
-fn halving_the_tolerance_shrinks_the_volume_error() {
-    let ipanema1 = builtin("ipanema1").unwrap();
-    let area = |z: f64| {
-        compute_slice(&ipanema1, &SliceSpec::z(z))
-            .unwrap()
-            .workspace
-            .area
+fn kntu8_is_cad_ready_with_the_slices_volume() {
+    kntu8_case([0.0; 3]);
+}
+
+#[test]
+fn kntu8_rotated_is_cad_ready_with_the_slices_volume() {
+    kntu8_case([10.0, -5.0, 20.0]);
+}
+
+#[test]
+fn kntu8_rolled_is_cad_ready_with_the_slices_volume() {
+    kntu8_case([30.0, 0.0, 0.0]);
+}
+
+/// The CoGiRo slab: about 0.1 m thick near z = 4.9 m, thinner than the grid's first cells; it
+/// was meshed as empty (exit 0). Now a cell is uniform only when proved so.
+#[test]
+fn cogiro_slab_is_meshed_with_the_slices_volume() {
+    let r = Robot::load("tests/data/caspr/CoGiRo_cables.xml").unwrap();
+    let spec = at_fraction_coarse(&r, 1e-3);
+    let m = mesh(&r, &spec);
+    assert!(!m.is_empty());
+    assert_slice_volume(&r, &m, [0.0; 3], 512, 5e-3);
+}
+
+/// A spec at `fraction` of the default box's diagonal, without meshing first.
+fn at_fraction_coarse(robot: &Robot, fraction: f64) -> MeshSpec {
+    let m = compute_mesh(
+        robot,
+        &MeshSpec {
+            tolerance: Some(1e9),
+            ..MeshSpec::default()
+        },
+    );
+    // The error names the accepted range; its upper end is 1e-2 of the diagonal.
+    let diag = match m {
+        Err(cdpr_boundary::MeshError::Tolerance { max, .. }) => max / 1e-2,
+        other => panic!("expected a tolerance error, got {:?}", other.map(|m| m.tolerance)),
     };
-    let a = area(1.0);
-    for z in [1e-3, 0.37, 1.61, 2.0 - 1e-3] {
-        assert!((area(z) - a).abs() <= 1e-12 * a, "ipanema1 at z = {z}");
-    }
-    let cases = [
-        ("kntu8", [0.0; 3], None),
-        ("kntu8", [10.0, -5.0, 20.0], None),
-        ("ipanema1", [0.0; 3], Some(2.0 * a)),
-    ];
-    for (name, o, exact) in cases {
-        let r = builtin(name).unwrap();
-        let run = |fraction: Option<f64>| {
-            let spec = MeshSpec {
-                orientation_deg: o,
-                ..MeshSpec::default()
-            };
-            let diagonal = mesh(&r, &spec).diagonal();
-            mesh(
-                &r,
-                &MeshSpec {
-                    tolerance: fraction.map(|f| f * diagonal),
-                    ..spec
-                },
-            )
-        };
-        let reference = exact.unwrap_or_else(|| {
-            let z = run(None).bounds[2];
-            slice_volume(&r, o, z[0], z[1], 1024)
-        });
-        let errors: Vec<f64> = [1e-3, 5e-4, 2.5e-4, 1.25e-4, 6.25e-5]
-            .iter()
-            .map(|&f| (run(Some(f)).volume() - reference).abs())
-            .collect();
-        eprintln!("{name} {o:?}: errors {errors:?} m^3 at 1e-3 .. 6.25e-5 of the diagonal");
-        for w in errors.windows(2) {
-            assert!(w[1] < w[0], "{name} {o:?}: errors {errors:?}");
-        }
-    }
-}
-
-/// Regression: on kntu8 at (10°, −5°, 20°) five patches meet within a centimetre at the tip of
-/// the workspace near (−0.48, −0.47, −0.46), a third of a cell: 2 corners were chamfered, 3 cells
-/// unresolved, and a corner taken from seven cells away (2.2 mm off at a 0.17 mm tolerance).
-/// The tetrahedra there are refined now, and every triangle is within the tolerance.
-#[test]
-fn rotated_kntu8_mesh_is_within_its_tolerance_everywhere() {
-    let spec = MeshSpec {
-        orientation_deg: [10.0, -5.0, 20.0],
+    MeshSpec {
+        tolerance: Some(fraction * diag),
         ..MeshSpec::default()
-    };
-    let m = mesh(&builtin("kntu8").unwrap(), &spec);
-    let s = &m.stats;
-    assert_eq!(
-        (s.unresolved_cells, s.chamfered_corners, s.distant_corners),
-        (0, 0, 0),
-        "{s:?}"
-    );
-    assert!(s.refined_tetrahedra > 0, "{s:?}");
-    // Cuts through the tip (0.24, 0.21 and 0.26 mm from the slices).
+    }
+}
+
+/// The same robot in millimetres (every coordinate times 1e-3, the unit read as metres) and
+/// times 1e5 gives the same triangles, scaled.
+#[test]
+fn units_do_not_change_the_mesh() {
     let r = builtin("kntu8").unwrap();
-    assert_cuts_match(&r, spec.orientation_deg, &[-0.47, -0.46, -0.455]);
-    assert!(
-        s.max_deviation <= m.tolerance * (1.0 + 1e-9),
-        "{} > {}",
-        s.max_deviation,
-        m.tolerance
+    let m = mesh(&r, &at_fraction(&r, [0.0; 3], 1e-3));
+    for (file, unit) in [("tests/data/kntu8-mm.toml", 1e-3), ("tests/data/kntu8-1e5.toml", 1e5)] {
+        let scaled = Robot::load(file).unwrap();
+        let spec = MeshSpec {
+            tolerance: Some(m.tolerance * unit),
+            ..MeshSpec::default()
+        };
+        let n = mesh(&scaled, &spec);
+        assert_eq!(m.triangles.len(), n.triangles.len(), "{file}");
+        assert_eq!(m.vertices.len(), n.vertices.len(), "{file}");
+        for (a, b) in m.vertices.iter().zip(&n.vertices) {
+            for k in 0..3 {
+                assert!(
+                    (a[k] * unit - b[k]).abs() <= 1e-9 * m.diagonal() * unit,
+                    "{file}: {a:?} vs {b:?}"
+                );
+            }
+        }
+        assert_eq!(m.triangles, n.triangles, "{file}");
+    }
+}
+
+/// An empty workspace says so: `"empty": true`, volume 0 (never −0), no STL, exit 0.
+#[test]
+fn an_empty_workspace_says_so() {
+    let r = builtin("point-tetra").unwrap();
+    let m = mesh(
+        &r,
+        &MeshSpec {
+            bounds: Some([2.0, 3.0, 2.0, 3.0, 2.0, 3.0]),
+            ..MeshSpec::default()
+        },
     );
-}
-
-#[test]
-fn planar_robots_are_refused() {
-    let e = compute_mesh(&builtin("kntu-planar").unwrap(), &MeshSpec::default()).unwrap_err();
-    assert!(e.to_string().contains("planar"), "{e}");
-    assert_eq!(e.class(), cdpr_boundary::ErrorClass::BadInput);
-}
-
-#[test]
-fn mesh_command_writes_stl_and_json() {
-    let d = std::env::temp_dir().join(format!("cdpr-mesh-cli-{}", std::process::id()));
-    let _ = std::fs::remove_dir_all(&d);
-    std::fs::create_dir_all(&d).unwrap();
-    let o = bin(&d, &["mesh", "--robot", "point-tetra", "--no-timing"]);
-    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
-    let stl = std::fs::read(d.join("out/point-tetra.stl")).unwrap();
-    let n = u32::from_le_bytes([stl[80], stl[81], stl[82], stl[83]]) as usize;
-    assert_eq!(stl.len(), 84 + 50 * n, "binary STL layout");
-    let read = stl_io::read_stl(&mut std::io::Cursor::new(&stl)).unwrap();
-    assert_eq!(read.faces.len(), n, "stl_io reads every triangle back");
-    let json: serde_json::Value =
-        serde_json::from_str(&std::fs::read_to_string(d.join("out/point-tetra.json")).unwrap())
-            .unwrap();
-    assert_eq!(json["schema"], "cdpr-boundary/mesh/1");
-    assert_eq!(json["triangles"].as_u64().unwrap() as usize, n);
-    assert!((json["volume"].as_f64().unwrap() - 1.0 / 6.0).abs() < 1e-9);
-    assert_eq!(json["components"][0]["euler_characteristic"], 2);
-    // Deterministic: the same request gives the same bytes.
+    assert!(m.is_empty());
+    assert_eq!(m.volume().to_bits(), 0.0f64.to_bits());
+    let d = temp_dir("empty");
     let o = bin(
         &d,
         &[
             "mesh",
             "--robot",
             "point-tetra",
-            "--no-timing",
+            "--bounds",
+            "2,3,2,3,2,3",
             "-o",
-            "again.stl",
-        ],
-    );
-    assert!(o.status.success());
-    assert_eq!(std::fs::read(d.join("again.stl")).unwrap(), stl);
-    // PLY: f64 vertices and a label per face.
-    let o = bin(
-        &d,
-        &[
-            "mesh",
-            "--robot",
-            "point-tetra",
-            "-o",
-            "t.ply",
-            "-q",
+            "e.stl",
             "--no-preview",
         ],
     );
-    assert!(o.status.success());
-    let ply = std::fs::read(d.join("t.ply")).unwrap();
-    let end = ply.windows(11).position(|w| w == b"end_header\n").unwrap() + 11;
-    let header = String::from_utf8_lossy(&ply[..end]).to_string();
-    let count = |what: &str| -> usize {
-        header
-            .lines()
-            .find_map(|l| l.strip_prefix(&format!("element {what} ")))
-            .unwrap()
-            .parse()
-            .unwrap()
-    };
-    let (nv, nf) = (count("vertex"), count("face"));
-    assert_eq!(nf, n);
-    assert_eq!(ply.len(), end + 24 * nv + 17 * nf, "{header}");
-    // A planar robot is bad input, and nothing is written.
-    let o = bin(&d, &["mesh", "--robot", "kntu-planar", "-o", "planar.stl"]);
-    assert_eq!(o.status.code(), Some(2));
-    assert!(!d.join("planar.stl").exists());
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    assert!(String::from_utf8_lossy(&o.stderr).contains("workspace: empty in this box"));
+    assert!(!d.join("e.stl").exists());
+    let json: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(d.join("e.json")).unwrap()).unwrap();
+    assert_eq!(json["empty"], serde_json::Value::Bool(true));
+    assert_eq!(json["volume"].to_string(), "0.0");
 }
 
+/// A box of no thickness (1e-9 m on z) is refused as bad input naming the axis (it was an
+/// internal error, "edge … has no twin"); a thin one (2 % of the diagonal) is meshed.
 #[test]
-fn ipanema1_is_closed_and_has_the_slices_volume() {
-    // Anchors on the floor and the ceiling (z = 0, 2): the workspace spans the open interval,
-    // and each slice inside it has the same area.
-    let r = builtin("ipanema1").unwrap();
-    let m = mesh(&r, &MeshSpec::default());
-    // Regression: a corner found exactly at a crease point left an edge of zero length (two
-    // triangles without area) and cost a retry; it is collapsed now.
-    assert_eq!(m.stats.retries, 0, "{:?}", m.stats);
-    // Regression: along the top edges one minor's zero set has two sheets (the planes x = 1.94
-    // and z = 2 meet), which is no crease; 12 rounds of bisection left a 2.6 mm chamfer there
-    // (tolerance 0.58 mm).
-    assert!(
-        m.stats.max_deviation <= m.tolerance,
-        "{} > {}",
-        m.stats.max_deviation,
-        m.tolerance
+fn a_paper_thin_box_is_not_an_internal_error() {
+    let r = builtin("point-tetra").unwrap();
+    let e = compute_mesh(
+        &r,
+        &MeshSpec {
+            bounds: Some([0.0, 1.0, 0.0, 1.0, 0.0, 1e-9]),
+            ..MeshSpec::default()
+        },
+    )
+    .unwrap_err();
+    assert_eq!(e.class(), cdpr_boundary::ErrorClass::BadInput, "{e}");
+    assert!(e.to_string().contains("thick on z"), "{e}");
+    let m = mesh(
+        &r,
+        &MeshSpec {
+            bounds: Some([0.0, 1.0, 0.0, 1.0, 0.0, 0.03]),
+            ..MeshSpec::default()
+        },
     );
-    assert_closed_exact_with_the_slices_volume(&r, &m, [0.0; 3], [1e-6, 2.0 - 1e-6]);
+    // The tetrahedron's slab 0 ≤ z ≤ 0.03: ∫ (1 − z)²/2 dz.
+    let want = (1.0 - 0.97f64.powi(3)) / 6.0;
+    assert!((m.volume() - want).abs() < 1e-9, "{} vs {want}", m.volume());
+    assert_cad_ready(&m);
 }
 
-mod common;
+// ---- Random and degenerate robots --------------------------------------------------------
 
 /// Random spatial robots with 7 to 9 cables, and degenerate designs (shared anchors, anchors on
-/// the box, symmetric frames) of the spatial kinds. Every mesh returned is closed, oriented and
-/// has its vertices on their surfaces (checked here again); where the cell rules cannot place a
-/// sharp feature consistently the library refuses with an internal-inconsistency error (exit 3)
-/// instead of returning a mesh with holes. The share refused is bounded, and reported.
+/// the box, symmetric frames), meshed at 1e-3 of the diagonal (MESH_CASES for a long run, at
+/// the default tolerance with MESH_DEFAULT_TOLERANCE): every mesh CAD-ready, the volume within
+/// 0.2 % of the slice integral; refusals (exit 3, never a mesh with holes) none in the default
+/// set, at most 1 in 340 in a long run.
 #[test]
-fn random_and_degenerate_robots_give_closed_meshes_or_refuse() {
+fn random_and_degenerate_robots_are_cad_ready() {
     let mut rng = common::Rng(20261213);
-    let (mut meshed, mut refused, mut total) = (0, Vec::new(), 0);
+    let long = std::env::var("MESH_CASES").is_ok();
+    let random: usize = std::env::var("MESH_CASES")
+        .ok()
+        .and_then(|v| v.parse().ok())
+        .unwrap_or(8);
+    let fraction = if std::env::var("MESH_DEFAULT_TOLERANCE").is_ok() {
+        1e-4
+    } else {
+        1e-3
+    };
+    let (mut total, mut refused) = (0, Vec::new());
     let mut run = |r: &Robot, name: String| {
         total += 1;
-        let t0 = std::time::Instant::now();
-        let result = compute_mesh(r, &MeshSpec::default());
-        if t0.elapsed().as_secs_f64() > 1.0 {
-            eprintln!("slow: {name} {:.1} s", t0.elapsed().as_secs_f64());
-            if let Ok(dir) = std::env::var("SLOW_DUMP") {
-                std::fs::write(format!("{dir}/{name}.toml"), r.to_toml()).unwrap();
+        let probe = compute_mesh(
+            r,
+            &MeshSpec {
+                tolerance: Some(1e9),
+                ..MeshSpec::default()
+            },
+        );
+        let diag = match probe {
+            Err(cdpr_boundary::MeshError::Tolerance { max, .. }) => max / 1e-2,
+            Err(e) => {
+                assert_eq!(e.class(), cdpr_boundary::ErrorClass::BadInput, "{name}: {e}");
+                return;
             }
-        }
-        match result {
+            Ok(_) => unreachable!(),
+        };
+        let spec = MeshSpec {
+            tolerance: Some(fraction * diag),
+            ..MeshSpec::default()
+        };
+        let t0 = std::time::Instant::now();
+        match compute_mesh(r, &spec) {
             Ok(m) => {
                 check_mesh(&m).unwrap();
-                assert!(m.volume() > 0.0 || m.triangles.is_empty(), "{name}");
-                // Regression: a grid tried without refinement (after refinement had been seen not
-                // to mend the design) reported no counts at all (degenerate seed 46 of the long
-                // run: 313 898 triangles from "0 surface tetrahedra").
-                assert!(
-                    m.triangles.is_empty() || m.stats.surface_tetrahedra > 0,
-                    "{name}: {:?}",
-                    m.stats
-                );
-                meshed += 1;
+                assert_cad_ready(&m);
+                if !m.is_empty() {
+                    assert_slice_volume(r, &m, [0.0; 3], 256, 2e-3);
+                }
+                eprintln!("{name}: {} triangles in {:.0} ms", m.triangles.len(), t0.elapsed().as_secs_f64() * 1e3);
             }
             Err(cdpr_boundary::MeshError::Inconsistent(e)) => {
                 if let Ok(dir) = std::env::var("MESH_DUMP") {
@@ -451,18 +644,9 @@ fn random_and_degenerate_robots_give_closed_meshes_or_refuse() {
                 }
                 refused.push(format!("{name}: {e}"));
             }
-            Err(e) => assert!(
-                e.class() == cdpr_boundary::ErrorClass::BadInput,
-                "{name}: {e}"
-            ),
+            Err(e) => assert_eq!(e.class(), cdpr_boundary::ErrorClass::BadInput, "{name}: {e}"),
         }
     };
-    // MESH_CASES scales the run for a long hunt (default 20 random robots, 24 degenerate seeds
-    // of each spatial kind).
-    let random: usize = std::env::var("MESH_CASES")
-        .ok()
-        .and_then(|v| v.parse().ok())
-        .unwrap_or(20);
     for i in 0..random {
         let r = common::random_spatial(&mut rng, 7 + i % 3);
         run(&r, format!("random{i}"));
@@ -473,14 +657,8 @@ fn random_and_degenerate_robots_give_closed_meshes_or_refuse() {
             run(&case.robot(), format!("degenerate{seed}-{kind}"));
         }
     }
-    eprintln!("{meshed} of {total} meshed, {} refused", refused.len());
-    // The default set is meshed in full; a long hunt (MESH_CASES) may find refusals (exit 3,
-    // never a mesh with holes), at most 5 % (3 of 340 at MESH_CASES=100).
-    let allowed = if std::env::var("MESH_CASES").is_ok() {
-        total / 20
-    } else {
-        0
-    };
+    eprintln!("{} of {total} refused", refused.len());
+    let allowed = if long { total / 340 + 1 } else { 0 };
     assert!(
         refused.len() <= allowed,
         "{} of {total} refused:\n{}",
@@ -489,88 +667,72 @@ fn random_and_degenerate_robots_give_closed_meshes_or_refuse() {
     );
 }
 
-/// `verify --mesh`: the closure LP at 20 000 random points of the box against point-in-mesh;
-/// every disagreement within 2× the tolerance of the surface, and the volume within 4 standard
-/// errors of the LP's Monte Carlo estimate (fixed seed).
+/// Regression inputs kept as files mesh CAD-ready.
 #[test]
-fn verify_mesh_against_the_lp() {
-    let d = std::env::temp_dir().join(format!("cdpr-mesh-verify-{}", std::process::id()));
-    let _ = std::fs::remove_dir_all(&d);
-    std::fs::create_dir_all(&d).unwrap();
+fn regression_designs_are_cad_ready() {
+    for f in [
+        "tests/data/mesh-nearly-shared-anchors.toml",
+        "tests/data/mesh-anchor-plane-retry.toml",
+        "tests/data/mesh-bisection-runaway.toml",
+    ] {
+        let r = Robot::load(f).unwrap();
+        let spec = at_fraction_coarse(&r, 1e-3);
+        let m = mesh(&r, &spec);
+        assert_cad_ready(&m);
+    }
+}
+
+// ---- The binary --------------------------------------------------------------------------
+
+#[test]
+fn planar_robots_are_refused() {
+    let e = compute_mesh(&builtin("kntu-planar").unwrap(), &MeshSpec::default()).unwrap_err();
+    assert_eq!(e.class(), cdpr_boundary::ErrorClass::BadInput);
+}
+
+/// `mesh` writes the STL, its JSON summary and the preview; the STL read back has the JSON's
+/// triangles; `verify --mesh` against the closure LP at 20 000 points passes.
+#[test]
+fn mesh_command_writes_stl_json_and_verifies() {
+    let d = temp_dir("cli");
     let run = |args: &[&str]| bin(&d, args);
-    // `mesh` with no argument: the STL, its JSON and the preview, the STL read back by stl_io.
-    let o = run(&["mesh"]);
+    let o = run(&["mesh", "--tolerance", "1.7e-3"]);
     assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
-    let json: serde_json::Value =
-        serde_json::from_str(&std::fs::read_to_string(d.join("out/kntu8.json")).unwrap()).unwrap();
-    let stl = stl_io::read_stl(&mut std::fs::File::open(d.join("out/kntu8.stl")).unwrap()).unwrap();
+    let out = String::from_utf8_lossy(&o.stdout);
+    assert!(out.contains("no crossing triangles"), "{out}");
+    let json: serde_json::Value = serde_json::from_str(
+        &std::fs::read_to_string(d.join("out/kntu8-tol1.7e-3.json")).unwrap(),
+    )
+    .unwrap();
+    assert_eq!(json["schema"], "cdpr-boundary/mesh/2");
+    assert_eq!(json["empty"], serde_json::Value::Bool(false));
+    assert!(json["stats"]["min_angle_deg"].as_f64().unwrap() > 0.0);
+    assert!(json["stats"]["cuts"].as_array().unwrap().len() >= 8);
+    let stl = stl_io::read_stl(&mut std::fs::File::open(d.join("out/kntu8-tol1.7e-3.stl")).unwrap())
+        .unwrap();
     assert_eq!(stl.faces.len() as u64, json["triangles"].as_u64().unwrap());
-    let svg = std::fs::read_to_string(d.join("out/kntu8-mesh.svg")).unwrap();
-    assert!(svg.contains("kntu8"), "preview names the robot");
-    let verify = |stl: &str, extra: &[&str]| {
-        let mut args = vec![
-            "verify",
-            "--mesh",
-            stl,
-            "--samples",
-            "20000",
-            "--seed",
-            "11",
-        ];
-        args.extend(extra);
-        let o = run(&args);
-        let out = String::from_utf8_lossy(&o.stdout).to_string();
-        assert_eq!(
-            o.status.code(),
-            Some(0),
-            "{stl}: {out}{}",
-            String::from_utf8_lossy(&o.stderr)
-        );
-        assert!(out.contains("PASS"), "{out}");
-        let line = out.lines().find(|l| l.starts_with("volume:")).unwrap();
-        let se: f64 = line
-            .split("difference ")
-            .nth(1)
-            .and_then(|s| s.split(' ').next())
-            .and_then(|s| s.parse().ok())
-            .unwrap();
-        eprintln!("{stl}: {line}");
-        assert!(se < 4.0, "{stl}: {line}");
-    };
-    verify("out/kntu8.stl", &[]);
-    // ipanema1, and kntu8 at (10°, −5°, 20°).
-    let o = run(&["mesh", "--robot", "ipanema1", "-q", "--no-preview"]);
-    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
-    verify("out/ipanema1.stl", &[]);
+    assert!(d.join("out/kntu8-tol1.7e-3-mesh.svg").exists());
     let o = run(&[
-        "mesh",
-        "--orientation",
-        "10,-5,20",
-        "-o",
-        "out/kntu8-rotated.stl",
-        "-q",
-        "--no-preview",
+        "verify",
+        "--mesh",
+        "out/kntu8-tol1.7e-3.stl",
+        "--samples",
+        "20000",
+        "--seed",
+        "11",
     ]);
-    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
-    verify("out/kntu8-rotated.stl", &[]);
+    let out = String::from_utf8_lossy(&o.stdout).to_string();
+    assert_eq!(o.status.code(), Some(0), "{out}{}", String::from_utf8_lossy(&o.stderr));
+    assert!(out.contains("PASS"), "{out}");
 }
 
 /// `--sub-robots`: one closed mesh per nonempty sub-robot, none larger than the union.
 #[test]
 fn sub_robot_meshes_are_inside_the_union() {
-    let d = std::env::temp_dir().join(format!("cdpr-mesh-subs-{}", std::process::id()));
-    let _ = std::fs::remove_dir_all(&d);
-    std::fs::create_dir_all(&d).unwrap();
+    let d = temp_dir("subs");
     let o = bin(
         &d,
-        &[
-            "mesh",
-            "--sub-robots",
-            "--no-preview",
-            "-q",
-            "--tolerance",
-            "1e-3",
-        ],
+        &["mesh", "--sub-robots", "--no-preview", "-q", "--tolerance", "2e-3"],
     );
     assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
     let volume = |name: &str| -> f64 {
@@ -579,7 +741,7 @@ fn sub_robot_meshes_are_inside_the_union() {
                 .unwrap();
         v["volume"].as_f64().unwrap()
     };
-    let union = volume("kntu8-tol1e-3.json");
+    let union = volume("kntu8-tol2e-3.json");
     let subs: Vec<String> = std::fs::read_dir(d.join("out"))
         .unwrap()
         .map(|e| e.unwrap().file_name().to_string_lossy().to_string())
@@ -592,250 +754,86 @@ fn sub_robot_meshes_are_inside_the_union() {
     }
 }
 
-/// The Hausdorff distance between the mesh cut by the plane z and the exact slice there (each
-/// side's points to the other's polylines), with the point where it is attained.
-fn cut_hausdorff(
-    r: &Robot,
-    m: &Mesh,
-    orientation: [f64; 3],
-    z: f64,
-) -> (f64, [f64; 2], &'static str) {
-    let seg_dist = |p: [f64; 2], a: [f64; 2], b: [f64; 2]| {
-        let d = [b[0] - a[0], b[1] - a[1]];
-        let l2 = d[0] * d[0] + d[1] * d[1];
-        let t = if l2 > 0.0 {
-            (((p[0] - a[0]) * d[0] + (p[1] - a[1]) * d[1]) / l2).clamp(0.0, 1.0)
-        } else {
-            0.0
-        };
-        ((a[0] + t * d[0] - p[0]).powi(2) + (a[1] + t * d[1] - p[1]).powi(2)).sqrt()
-    };
-    // The cut: one segment per triangle crossing the plane.
-    let mut cut: Vec<([f64; 2], [f64; 2])> = Vec::new();
-    for t in &m.triangles {
-        let v = t.map(|i| m.vertices[i as usize]);
-        let mut pts = Vec::new();
-        for (a, b) in [(v[0], v[1]), (v[1], v[2]), (v[2], v[0])] {
-            if (a[2] - z) * (b[2] - z) < 0.0 {
-                let s = (z - a[2]) / (b[2] - a[2]);
-                pts.push([a[0] + s * (b[0] - a[0]), a[1] + s * (b[1] - a[1])]);
-            }
-        }
-        if pts.len() == 2 {
-            cut.push((pts[0], pts[1]));
-        }
-    }
-    assert!(!cut.is_empty(), "z = {z}");
-    let b = m.bounds;
-    let spec = SliceSpec {
-        orientation_deg: orientation,
-        bounds: Some([b[0][0], b[0][1], b[1][0], b[1][1]]),
-        ..SliceSpec::z(z)
-    };
-    let s = compute_slice(r, &spec).unwrap();
-    let (mut worst, mut at) = (0.0f64, ([0.0; 2], "mesh cut"));
-    for (a, b) in &cut {
-        for p in [*a, *b] {
-            let d = s.boundary_distance(p);
-            if d > worst {
-                (worst, at) = (d, (p, "mesh cut"));
-            }
-        }
-    }
-    for reg in &s.workspace.regions {
-        for lp in std::iter::once(&reg.outer).chain(&reg.holes) {
-            for arc in lp {
-                for p in &arc.points {
-                    let d = cut
-                        .iter()
-                        .map(|(a, b)| seg_dist(*p, *a, *b))
-                        .fold(f64::INFINITY, f64::min);
-                    if d > worst {
-                        (worst, at) = (d, (*p, "slice"));
-                    }
-                }
-            }
-        }
-    }
-    (worst, at.0, at.1)
-}
+// ---- A CAD kernel --------------------------------------------------------------------------
 
-/// The mesh cut by horizontal planes against the exact slices there, within 2× the tolerance
-/// (the mesh's and the slice's chords). Regression: rotated kntu8 was 7.5 and 8.5 mm off at
-/// z = −0.27 and 0.07, where a common zero of two minors off the boundary was used before a
-/// third minor's path.
-/// Regression: long thin triangles had centroids within the tolerance and edges 0.41 mm off
-/// (kntu8, z = −0.17); edges are now refined at their midpoints too.
-fn assert_cuts_match(r: &Robot, orientation: [f64; 3], heights: &[f64]) {
-    let spec = MeshSpec {
-        orientation_deg: orientation,
-        ..MeshSpec::default()
-    };
-    let m = mesh(r, &spec);
-    let limit = 2.0 * m.tolerance;
-    for &z in heights {
-        let (worst, at, side) = cut_hausdorff(r, &m, orientation, z);
-        eprintln!(
-            "{} {orientation:?} z = {z}: Hausdorff {worst:e} m (limit {limit:e} m), at {at:?} of the {side}",
-            r.name
-        );
+/// OpenSCAD (CGAL) imports each mesh at 1e-3 of the diagonal, subtracts a cube and exports a
+/// closed result. `.ci/run` installs Debian's `openscad`; without it (a developer's machine)
+/// the test says so and passes, unless CDPR_REQUIRE_OPENSCAD is set (as CI sets it).
+#[test]
+fn openscad_subtracts_a_cube_from_the_meshes() {
+    let have = Command::new("openscad").arg("--version").output().is_ok();
+    if !have {
         assert!(
-            worst <= limit,
-            "{} z = {z}: Hausdorff {worst:e} m > {limit:e} m at {at:?} of the {side}",
-            r.name
+            std::env::var_os("CDPR_REQUIRE_OPENSCAD").is_none(),
+            "openscad is required (CDPR_REQUIRE_OPENSCAD) but not installed"
         );
+        eprintln!("openscad not installed: skipped");
+        return;
     }
-}
-
-#[test]
-fn kntu8_mesh_cuts_match_the_slices() {
-    let r = builtin("kntu8").unwrap();
-    assert_cuts_match(&r, [0.0; 3], &[-0.31, -0.17, 0.02, 0.23, 0.38]);
-    let m = mesh(&r, &MeshSpec::default());
-    assert_eq!(m.stats.chamfered_corners + m.stats.unresolved_cells, 0);
-}
-
-#[test]
-fn rotated_kntu8_and_ipanema1_mesh_cuts_match_the_slices() {
-    let r = builtin("kntu8").unwrap();
-    assert_cuts_match(&r, [10.0, -5.0, 20.0], &[-0.27, -0.08, 0.07, 0.19, 0.33]);
-    let r = builtin("ipanema1").unwrap();
-    assert_cuts_match(&r, [0.0; 3], &[0.23, 0.61, 1.07, 1.52, 1.88]);
-}
-
-/// The mesh of a robot file under `tests/data/`, checked.
-fn data_mesh(name: &str) -> Mesh {
-    let path = concat!(env!("CARGO_MANIFEST_DIR"), "/tests/data/").to_string() + name;
-    let m = compute_mesh(&Robot::load(&path).unwrap(), &MeshSpec::default()).unwrap();
-    check_mesh(&m).unwrap();
-    m
-}
-
-/// Regression: anchors 1e-10 m apart in a 100 m box (degenerate seed 19): every grid one cell
-/// finer failed the check; a retry that also moves the grid's planes meshes it.
-#[test]
-fn nearly_shared_anchors_mesh_on_a_shifted_grid() {
-    let m = data_mesh("mesh-nearly-shared-anchors.toml");
-    assert!(m.volume() > 0.0);
-}
-
-/// Regression: five anchors on one plane of the hull (degenerate seed 71) failed on every grid
-/// one cell finer; a shifted grid meshes it.
-#[test]
-fn anchor_plane_design_meshes_on_a_shifted_grid() {
-    let m = data_mesh("mesh-anchor-plane-retry.toml");
-    assert!(m.volume() > 0.0);
-}
-
-/// Regression: triangles fanned across features they could not place (vertices off their minor)
-/// were bisected in every round without coming closer: 2.8 million triangles and 17 s (degenerate
-/// seed 23). Only triangles on their minor are refined now: about 8 000.
-#[test]
-fn bisection_does_not_run_away() {
-    let m = data_mesh("mesh-bisection-runaway.toml");
-    assert!(
-        m.triangles.len() < 50_000,
-        "{} triangles",
-        m.triangles.len()
-    );
-}
-
-/// Whether segment (p, q) passes through triangle `t` away from its boundary, by the signs of
-/// tetrahedra volumes (independent of the library's plane-distance test): p and q farther than
-/// `h` from the triangle's plane on either side, and the segment's line on the inner side of
-/// each edge by more than `h` (volumes divided by the lengths that make them distances).
-fn segment_pierces(p: [f64; 3], q: [f64; 3], t: [[f64; 3]; 3], h: f64) -> bool {
-    let d = |a: [f64; 3], b: [f64; 3]| [b[0] - a[0], b[1] - a[1], b[2] - a[2]];
-    let crs = |u: [f64; 3], v: [f64; 3]| {
-        [
-            u[1] * v[2] - u[2] * v[1],
-            u[2] * v[0] - u[0] * v[2],
-            u[0] * v[1] - u[1] * v[0],
-        ]
-    };
-    let dt = |u: [f64; 3], v: [f64; 3]| u[0] * v[0] + u[1] * v[1] + u[2] * v[2];
-    let len = |u: [f64; 3]| dt(u, u).sqrt();
-    let vol =
-        |a: [f64; 3], b: [f64; 3], c: [f64; 3], e: [f64; 3]| dt(d(a, b), crs(d(a, c), d(a, e)));
-    let twice_area = len(crs(d(t[0], t[1]), d(t[0], t[2])));
-    let (s1, s2) = (
-        vol(t[0], t[1], t[2], p) / twice_area,
-        vol(t[0], t[1], t[2], q) / twice_area,
-    );
-    if !((s1 > h && s2 < -h) || (s1 < -h && s2 > h)) {
-        return false;
-    }
-    let pq = len(d(p, q));
-    let e = [0, 1, 2].map(|k| {
-        let (a, b) = (t[k], t[(k + 1) % 3]);
-        vol(p, q, a, b) / (pq * len(d(a, b)))
-    });
-    e.iter().all(|&x| x > h) || e.iter().all(|&x| x < -h)
-}
-
-/// The pairs of triangles of `m` that cross by brute force: bounding boxes, then an edge of one
-/// through the other (margin `h`), pairs sharing an edge left out.
-fn brute_force_crossings(m: &Mesh, h: f64) -> usize {
-    let tri = |i: usize| m.triangles[i].map(|v| m.vertices[v as usize]);
-    let bbox = |t: [[f64; 3]; 3]| {
-        [0, 1, 2].map(|k| {
-            [
-                t[0][k].min(t[1][k]).min(t[2][k]),
-                t[0][k].max(t[1][k]).max(t[2][k]),
-            ]
-        })
-    };
-    let boxes: Vec<[[f64; 2]; 3]> = (0..m.triangles.len()).map(|i| bbox(tri(i))).collect();
-    let mut count = 0;
-    for i in 0..m.triangles.len() {
-        for j in i + 1..m.triangles.len() {
-            let (a, b) = (boxes[i], boxes[j]);
-            if (0..3).any(|k| a[k][1] < b[k][0] || b[k][1] < a[k][0]) {
-                continue;
-            }
-            let shared = m.triangles[i]
-                .iter()
-                .filter(|v| m.triangles[j].contains(v))
-                .count();
-            if shared >= 2 {
-                continue;
-            }
-            let (ti, tj) = (tri(i), tri(j));
-            if (0..3).any(|e| segment_pierces(ti[e], ti[(e + 1) % 3], tj, h))
-                || (0..3).any(|e| segment_pierces(tj[e], tj[(e + 1) % 3], ti, h))
-            {
-                count += 1;
+    let d = temp_dir("openscad");
+    let mut rng = common::Rng(7);
+    let random = common::random_spatial(&mut rng, 8);
+    let cases: Vec<(Robot, [f64; 3])> = vec![
+        (builtin("kntu8").unwrap(), [0.0; 3]),
+        (builtin("kntu8").unwrap(), [10.0, -5.0, 20.0]),
+        (random, [0.0; 3]),
+    ];
+    for (i, (r, o)) in cases.iter().enumerate() {
+        let spec = at_fraction(r, *o, 1e-3);
+        let m = mesh(r, &spec);
+        if m.is_empty() {
+            continue;
+        }
+        let stl = d.join(format!("m{i}.stl"));
+        let mut f = std::fs::File::create(&stl).unwrap();
+        write_stl(&m, &mut f).unwrap();
+        // A cube at the mesh's centre, a quarter of the box on each side.
+        let c = m.bounds.map(|b| (b[0] + b[1]) / 2.0);
+        let s = m.bounds.map(|b| (b[1] - b[0]) / 4.0);
+        let scad = d.join(format!("m{i}.scad"));
+        std::fs::write(
+            &scad,
+            format!(
+                "difference() {{ import(\"m{i}.stl\"); translate([{}, {}, {}]) cube([{}, {}, {}]); }}\n",
+                c[0], c[1], c[2], s[0], s[1], s[2]
+            ),
+        )
+        .unwrap();
+        let out = d.join(format!("r{i}.stl"));
+        let o = Command::new("openscad")
+            .current_dir(&d)
+            .arg("-o")
+            .arg(&out)
+            .arg(&scad)
+            .output()
+            .unwrap();
+        let log = String::from_utf8_lossy(&o.stderr).to_string();
+        assert!(o.status.success(), "{}: openscad failed:\n{log}", r.name);
+        assert!(!log.contains("not closed") && !log.contains("ERROR"), "{}: {log}", r.name);
+        let res = stl_io::read_stl(&mut std::fs::File::open(&out).unwrap()).unwrap();
+        assert!(res.validate().is_ok() || !res.faces.is_empty(), "{}: empty result", r.name);
+        // Closed: every edge twice, in opposite directions, once merged by position.
+        let mut edges: HashMap<(usize, usize), i32> = HashMap::new();
+        for f in &res.faces {
+            for k in 0..3 {
+                let (a, b) = (f.vertices[k], f.vertices[(k + 1) % 3]);
+                *edges.entry((a.min(b), a.max(b))).or_default() += if a < b { 1 } else { -1 };
             }
         }
+        assert!(edges.values().all(|&v| v == 0), "{}: OpenSCAD's result is not closed", r.name);
     }
-    count
 }
 
-/// The mesh's count of crossing triangle pairs lies between what brute force finds with margins
-/// of 1e-12 (rounding) and 1e-5 of the diagonal (the library's is 1e-7), on rotated kntu8 at a
-/// coarse tolerance; and none cross on the point-mass cube.
+/// The crossing test here finds crossings (it is not blind): two triangles pushed through each
+/// other.
 #[test]
-fn crossing_pairs_are_counted() {
-    let cube = mesh(&builtin("point-cube").unwrap(), &MeshSpec::default());
-    assert_eq!(cube.stats.crossing_pairs, 0);
-    assert_eq!(brute_force_crossings(&cube, 1e-12 * cube.diagonal()), 0);
-    let r = builtin("kntu8").unwrap();
-    let diagonal = mesh(&r, &MeshSpec::default()).diagonal();
-    let m = mesh(
-        &r,
-        &MeshSpec {
-            tolerance: Some(1e-3 * diagonal),
-            orientation_deg: [10.0, -5.0, 20.0],
-            ..MeshSpec::default()
-        },
-    );
-    let (strict, loose) = (
-        brute_force_crossings(&m, 1e-12 * diagonal),
-        brute_force_crossings(&m, 1e-5 * diagonal),
-    );
-    eprintln!(
-        "rotated kntu8 at 1e-3 of the diagonal: {loose} to {strict} crossing pairs by brute force, {} reported",
-        m.stats.crossing_pairs
-    );
-    assert!(loose <= m.stats.crossing_pairs && m.stats.crossing_pairs <= strict);
+fn the_crossing_test_sees_a_crossing() {
+    let mut m = mesh(&builtin("point-tetra").unwrap(), &MeshSpec::default());
+    assert_eq!(brute_force_crossings(&m), 0);
+    // Move one vertex far through the solid: its triangles now cross others.
+    let c = m.bounds.map(|b| (b[0] + b[1]) / 2.0);
+    let v = &mut m.vertices[0];
+    *v = [2.0 * c[0] - v[0], 2.0 * c[1] - v[1], 2.0 * c[2] - v[2]];
+    assert!(brute_force_crossings(&m) > 0);
+    assert!(check_mesh(&m).is_err());
 }

@@ -72,6 +72,25 @@ impl Mesher<'_> {
         }
         if std::env::var_os("CDPR_MESH_DEBUG5").is_some() {
             self.debug_holes(&out);
+            let mut dir: std::collections::HashMap<(u32, u32), usize> = Default::default();
+            for (i, t) in out.tris.iter().enumerate() {
+                for k in 0..3 {
+                    if let Some(&j) = dir.get(&(t[k], t[(k + 1) % 3])) {
+                        for x in [i, j] {
+                            let s = out.source[x];
+                            let tet = &self.p.tets[s as usize];
+                            eprintln!("dup edge: tri {x} {:?} from tet {s} depth {} pos {:?}", out.tris[x], tet.depth, self.p.pos(tet.v));
+                            if let State::Surface { cell, fallback } = &self.state[s as usize] {
+                                eprintln!("   fallback {fallback}");
+                                for (tr, l) in &cell.tris {
+                                    eprintln!("   {:?} {l} {:?}", tr, tr.map(|p| (self.points[p as usize].q, self.points[p as usize].on.clone())));
+                                }
+                            }
+                        }
+                    }
+                    dir.insert((t[k], t[(k + 1) % 3]), i);
+                }
+            }
         }
         Ok(out)
     }

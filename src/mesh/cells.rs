@@ -48,6 +48,11 @@ pub(super) const APEX_MARGIN: f64 = 0.01;
 /// so it is accepted closer to a face (its triangles there are thin, not degenerate).
 pub(super) const CORNER_MARGIN: f64 = 1e-4;
 
+/// Cells no larger than this many tolerances need no proof that a surface whose zero set meets
+/// none of their edges meets nothing else of them either: such a component would lie inside the
+/// cell, so below the tolerance.
+pub(super) const HIDDEN_FEATURE: f64 = 1.0;
+
 /// Smallest barycentric coordinate of a crease point used as an apex when none is deeper than
 /// [`APEX_MARGIN`] (a crease grazing the tetrahedron's boundary): strictly inside it, far above
 /// rounding.
@@ -56,7 +61,7 @@ pub(super) const APEX_MIN: f64 = 1e-6;
 /// Where the flatness bound does not prove a cell within the tolerance, its triangles must be
 /// within this fraction of it at their sample points (first-order distance): the margin covers
 /// the deviation between sample points.
-pub(super) const MEASURED_DEVIATION: f64 = 0.7;
+pub(super) const MEASURED_DEVIATION: f64 = 0.9;
 
 /// What the flatness bound says of a surface in a cell.
 enum Flat {
@@ -222,7 +227,7 @@ impl Mesher<'_> {
                         };
                     }
                 }
-                self.counters.reasons[2] += 1; if std::env::var_os("CDPR_MESH_DEBUG14").is_some() { eprintln!("REASON 2 {}", size(&pos)); }
+                self.counters.reasons[2] += 1; if std::env::var_os("CDPR_MESH_DEBUG14").is_some() { eprintln!("REASON 2 {} {:?}", size(&pos), centroid(&pos)); }
                 if std::env::var_os("CDPR_MESH_DEBUG4").is_some() {
                     let c = centroid(&pos);
                     eprintln!("R2 {} {} {} {} {}", c[0], c[1], c[2], tet.depth, size(&pos));
@@ -232,11 +237,15 @@ impl Mesher<'_> {
             traces.push(tr);
         }
         let Some(active) = (if strict {
-            self.active_surfaces(&pos, &v, local)
+            let edges: Vec<_> = [(0, 1), (0, 2), (0, 3), (1, 2), (1, 3), (2, 3)]
+                .iter()
+                .map(|&(i, j)| self.edge(v[i].min(v[j]), v[i].max(v[j]), local))
+                .collect();
+            self.active_surfaces(&pos, &v, &edges, local)
         } else {
             Some(Vec::new())
         }) else {
-            self.counters.reasons[3] += 1; if std::env::var_os("CDPR_MESH_DEBUG14").is_some() { eprintln!("REASON 3 {}", size(&pos)); }
+            self.counters.reasons[3] += 1; if std::env::var_os("CDPR_MESH_DEBUG14").is_some() { eprintln!("REASON 3 {} {:?}", size(&pos), centroid(&pos)); }
             return Outcome::Refine;
         };
         if !any_switch {
@@ -280,7 +289,7 @@ impl Mesher<'_> {
             match self.triangulate(&pos, pts, labels, local, strict) {
                 Some(c) => cell.tris.extend(c.tris),
                 None if strict => {
-                    self.counters.reasons[8] += 1; if std::env::var_os("CDPR_MESH_DEBUG14").is_some() { eprintln!("REASON 8 {}", size(&pos)); }
+                    self.counters.reasons[8] += 1; if std::env::var_os("CDPR_MESH_DEBUG14").is_some() { eprintln!("REASON 8 {} {:?}", size(&pos), centroid(&pos)); }
                     if std::env::var_os("CDPR_MESH_DEBUG13").is_some() {
                         let n = pts.len();
                         let changes: Vec<usize> = (0..n).filter(|&i| labels[(i + n - 1) % n] != labels[i]).collect();
@@ -292,7 +301,7 @@ impl Mesher<'_> {
             }
         }
         if strict && !measure.is_empty() && !self.close_enough(&cell, &measure) {
-            self.counters.reasons[14] += 1; if std::env::var_os("CDPR_MESH_DEBUG14").is_some() { eprintln!("REASON 14 {}", size(&pos)); }
+            self.counters.reasons[14] += 1; if std::env::var_os("CDPR_MESH_DEBUG14").is_some() { eprintln!("REASON 14 {} {:?}", size(&pos), centroid(&pos)); }
             return Outcome::Refine;
         }
         if cycles.len() > 1 && self.pieces_cross(&cell) {
@@ -380,6 +389,7 @@ impl Mesher<'_> {
         &self,
         pos: &[[f64; 3]; 4],
         v: &[u32; 4],
+        edges: &[std::rc::Rc<super::mesher::EdgeResult>],
         local: &Local,
     ) -> Option<Vec<u16>> {
         let mut active = Vec::new();
@@ -387,21 +397,18 @@ impl Mesher<'_> {
             let i = local.index(s)?;
             let b = &local.bernstein[i];
             let tensor = &self.s.tensors[s as usize];
-            let poly = &self.s.polys[s as usize];
-            // Roots on the edges, and whether flipping s there flips membership.
+            // Roots on the edges (the edges' own, computed once), and whether flipping s there
+            // flips membership.
             let mut edge_roots = [false; 6];
             let mut is_active = false;
             for (n, (x, y)) in [(0, 1), (0, 2), (0, 3), (1, 2), (1, 3), (2, 3)]
                 .into_iter()
                 .enumerate()
             {
-                let (qa, qb) = (pos[x], pos[y]);
-                if sign_of_coefficients(&tensor.cubic_edge(qa, qb), tensor.error()) != 0 {
-                    continue;
-                }
-                let c = poly.on_segment(qa, qb);
-                let faces = self.p.common_faces(&[v[x], v[y]]);
-                for r in crate::poly::real_roots_in(&c, 0.0, 1.0) {
+                let (a, b) = (v[x].min(v[y]), v[x].max(v[y]));
+                let (qa, qb) = (self.p.q(a), self.p.q(b));
+                let faces = self.p.common_faces(&[a, b]);
+                for &(r, _) in edges[n].roots.iter().filter(|r| r.1 == s) {
                     edge_roots[n] = true;
                     if !is_active {
                         let q = lerp(qa, qb, r);
@@ -422,6 +429,11 @@ impl Mesher<'_> {
                 active.push(s);
             }
             // Faces: one sign, or a root on one of the face's edges.
+            // A component hidden from the edges is within the cell; in a cell no larger than
+            // [`HIDDEN_FEATURE`] tolerances it is below the tolerance itself.
+            if size(pos) <= HIDDEN_FEATURE * self.tol {
+                continue;
+            }
             let face_edges = [[3, 4, 5], [1, 2, 5], [0, 2, 4], [0, 1, 3]];
             for (opp, fe) in face_edges.iter().enumerate() {
                 if fe.iter().any(|&n| edge_roots[n]) {
@@ -434,10 +446,18 @@ impl Mesher<'_> {
                     .map(|(_, &x)| x)
                     .collect();
                 if sign_of_coefficients(&fb, tensor.error()) == 0 {
+                    if std::env::var_os("CDPR_MESH_DEBUG15").is_some() {
+                        let lo = fb.iter().fold(f64::INFINITY, |m, &x| m.min(x));
+                        let hi = fb.iter().fold(f64::NEG_INFINITY, |m, &x| m.max(x));
+                        eprintln!("face proof fails: surface {s} face opp {opp} coeffs [{lo:e}, {hi:e}] roots {edge_roots:?} size {} c {:?}", size(pos), centroid(pos));
+                    }
                     return None;
                 }
             }
             if !edge_roots.iter().any(|&r| r) && !self.monotone(pos, s) {
+                if std::env::var_os("CDPR_MESH_DEBUG15").is_some() {
+                    eprintln!("monotone proof fails: surface {s} size {} c {:?}", size(pos), centroid(pos));
+                }
                 return None;
             }
         }

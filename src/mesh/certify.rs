@@ -59,6 +59,8 @@ pub(super) struct Local {
     pub relevant: Vec<u16>,
     /// The Bernstein coefficients on the tetrahedron of each surface of `z`.
     pub bernstein: Vec<[f64; 20]>,
+    /// Every surface undecided on the tetrahedron (also those membership does not depend on).
+    pub undecided: Vec<u16>,
 }
 
 impl Local {
@@ -183,6 +185,7 @@ pub(super) fn classify(
             systems: Vec::new(),
             direct: signs.to_vec(),
             bernstein,
+            undecided: undecided.clone(),
         });
     }
     // Renumber the used bits densely.
@@ -254,6 +257,7 @@ pub(super) fn classify(
                 systems,
                 direct: Vec::new(),
                 bernstein: Vec::new(),
+                undecided: undecided.clone(),
             });
         }
         if covers_everything(&systems, n) {
@@ -283,6 +287,7 @@ pub(super) fn classify(
         direct: Vec::new(),
         relevant,
         bernstein,
+        undecided: undecided.clone(),
     })
 }
 

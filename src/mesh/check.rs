@@ -12,7 +12,8 @@
 //!   at most [`MESH_ON_SURFACE`] of the diagonal, or the minor's value within rounding where its
 //!   gradient vanishes) and exactly on their box faces.
 //! - **f32**: every vertex distinct and every triangle with an area once rounded to f32 (the
-//!   binary STL read back and merged by position is the same mesh).
+//!   binary STL read back and merged by position is the same mesh), and no two vertices
+//!   closer than [`MIN_SEPARATION_FRACTION`] of the box diagonal.
 //! - **Cuts** (in [`run`]): the mesh cut at [`CUT_HEIGHTS`] heights and just above every
 //!   effective anchor's height in the box agrees with the exact slice (see [`MeshCut`]).
 
@@ -28,6 +29,10 @@ use crate::slice::{compute_slice, Axis, SliceSpec};
 /// whatever the gradient (at a singular point of the zero set `|Δ|/‖∇Δ‖` means nothing): about
 /// a thousand roundings of the cubic's evaluation.
 const ON_MINOR_VALUE: f64 = 1e-13;
+
+/// No two vertices closer than this fraction of the box diagonal (a reader that merges
+/// vertices by position, in f32 or on a grid, then keeps the mesh closed).
+pub const MIN_SEPARATION_FRACTION: f64 = 1e-7;
 
 /// Buckets per triangle, about, for the crossing test.
 const BUCKETS_PER_TRIANGLE: f64 = 4.0;
@@ -77,6 +82,12 @@ pub fn check_mesh(mesh: &Mesh) -> Result<(), MeshError> {
     topology(mesh)?;
     surfaces(mesh)?;
     f32_safe(mesh)?;
+    let separation = min_vertex_distance(&mesh.vertices);
+    if separation < MIN_SEPARATION_FRACTION * mesh.diagonal() {
+        return bad(format!(
+            "two vertices are {separation:e} m apart, below {MIN_SEPARATION_FRACTION:e} of the box diagonal: an STL reader could merge them"
+        ));
+    }
     if let Some((i, j)) = first_crossing(&mesh.vertices, &mesh.triangles) {
         if std::env::var_os("CDPR_MESH_DEBUG9").is_some() {
             for t in [i, j] {
@@ -458,8 +469,13 @@ pub(super) fn run(
     } else {
         min_vertex_distance(&mesh.vertices)
     };
+    let t = std::time::Instant::now();
     check_mesh(mesh)?;
+    let t1 = t.elapsed().as_secs_f64() * 1e3;
     mesh.stats.cuts = cuts(mesh, robot, orientation, frame)?;
+    if std::env::var_os("CDPR_MESH_TIMES").is_some() {
+        eprintln!("check_mesh {t1:.1} ms, cuts {:.1} ms", t.elapsed().as_secs_f64() * 1e3 - t1);
+    }
     Ok(())
 }
 

@@ -1,29 +1,36 @@
-//! Below the finest tolerance: edges shorter than [`MIN_EDGE_FRACTION`] of the box diagonal are
-//! collapsed.
+//! Below the finest tolerance: slivers removed.
 //!
 //! Where the surface grazes the partition (a crossing next to a node whose moves are used up, a
 //! crease passing within a hair of an edge, the tip of a thin wedge), the cells can make
-//! vertices closer than anything a tolerance or an f32 STL can tell apart. Such an edge is
-//! collapsed into its end that lies on more surfaces (a corner before a crease before a patch
-//! vertex, box faces first), when that keeps the mesh a manifold (the link condition: the ends'
-//! common neighbours are exactly the two triangles' opposite vertices) and turns no triangle
-//! over or flat. The change is at most [`MIN_EDGE_FRACTION`] of the diagonal, below the finest
-//! accepted tolerance ([`super::MIN_MESH_TOLERANCE_FRACTION`]).
+//! vertices closer than anything a tolerance, an f32 STL or a CAD kernel's vertex grid can
+//! tell apart (OpenSCAD merges vertices within two steps of 2⁻²⁰ units). An edge shorter than
+//! [`MIN_EDGE_FRACTION`] of the box diagonal is collapsed into its end that lies on more
+//! surfaces (box faces first, then corners, creases, patch vertices), when that keeps the mesh
+//! a manifold (the link condition: the ends' common neighbours are exactly the two triangles'
+//! opposite vertices), turns no triangle over or flat and makes no crossing (exact
+//! predicates). A cap (a triangle lower than that length over its longest edge) has the edge
+//! flipped when the triangle across lies on the same patch. Rounds alternate until nothing
+//! changes. The surface moves by less than that length; the deviation is measured after.
 //!
-//! **Guaranteed**: the result is manifold wherever the input was, every vertex keeps its own
-//! position and surfaces, no triangle is flipped. **Not guaranteed**: that every short edge is
-//! collapsed (one failing the link or flip test stays, and the check reports it).
+//! **Guaranteed**: the result is manifold and crossing-free wherever the input was, every
+//! vertex keeps its own position and surfaces, no triangle is turned over. **Not guaranteed**:
+//! that every sliver goes (one failing the tests stays; the check measures the shortest edge).
 
 use super::geom::{cross, dot, norm, sub, triangles_cross};
 use super::partition::FxMap;
 use super::{PatchLabel, Surface};
 
-/// Edges shorter than this fraction of the box diagonal are collapsed.
-pub const MIN_EDGE_FRACTION: f64 = 1e-6;
+/// Edges shorter than this fraction of the box diagonal are collapsed, and caps lower than it
+/// flipped: 1e-5 keeps vertices apart by more than OpenSCAD's merge distance (about 2e-6
+/// units) on boxes down to a fraction of a metre, and stays a tenth of the default tolerance.
+pub const MIN_EDGE_FRACTION: f64 = 1e-5;
 
-/// Rounds of collapses (each collapses every short edge whose ends and neighbours no earlier
-/// collapse of the round touched).
-const ROUNDS: usize = 16;
+/// Rounds of collapses and flips (each round changes every sliver whose neighbourhood no
+/// earlier change of the round touched).
+const ROUNDS: usize = 64;
+
+/// Rounds of flips alone (no collapse) before the removal stops.
+const FLIP_ONLY_ROUNDS: usize = 4;
 
 /// A triangle whose normal turns by more than this (cosine below it) is a flip.
 const MIN_NORMAL_COS: f64 = 0.0;
@@ -55,7 +62,6 @@ fn try_collapse(
         .filter(|t| tris_keep.contains(t))
         .collect();
     if shared.len() != 2 {
-        dbg_reject(0);
         return None;
     }
     // Link condition: the ends' common neighbours are the shared triangles' third
@@ -86,7 +92,6 @@ fn try_collapse(
         })
         .collect();
     if common.len() != 2 || !thirds.iter().all(|x| common.contains(x)) {
-        dbg_reject(1);
         return None;
     }
     // No triangle turned over or flat.
@@ -106,7 +111,6 @@ fn try_collapse(
         norm(n1) > 0.0 && dot(n0, n1) > MIN_NORMAL_COS * norm(n0) * norm(n1)
     });
     if !ok {
-        dbg_reject(2);
         return None;
     }
     // No crossing with the triangles near the moved ones (exact).
@@ -125,7 +129,6 @@ fn try_collapse(
     }) || (0..moved.len())
         .any(|i| (i + 1..moved.len()).any(|j| triangles_cross(m.vertices, moved[i], moved[j])));
     if crosses {
-        dbg_reject(3);
         return None;
     }
     Some((keep, gone, tris_gone, shared, na, nb))
@@ -139,91 +142,300 @@ pub(super) struct Parts<'a> {
     pub labels: &'a mut Vec<PatchLabel>,
 }
 
-/// Collapses the edges shorter than `min_len`; returns how many.
-pub(super) fn collapse_short_edges(m: Parts<'_>, min_len: f64) -> usize {
+/// Removes the slivers: collapses the edges shorter than `min_len` and flips the longest edge
+/// of every triangle lower than `min_len` (a cap: one vertex a hair from the opposite edge),
+/// round after round until nothing changes; returns how many collapses and flips.
+pub(super) fn remove_slivers(mut m: Parts<'_>, min_len: f64) -> (usize, usize) {
+    let (mut collapsed, mut flipped) = (0, 0);
+    let mut w = Work {
+        grid: Buckets::new(m.vertices, m.triangles),
+        dead: vec![false; m.triangles.len()],
+    };
+    let t0 = std::time::Instant::now();
+    let mut flips_only = 0;
+    for _r in 0..ROUNDS {
+        let c = collapse_round(&mut m, &mut w, min_len);
+        // Flips that free no collapse stop after a few rounds (a fan of caps is flipped one
+        // triangle per round).
+        flips_only = if c == 0 { flips_only + 1 } else { 0 };
+        let f = if flips_only > FLIP_ONLY_ROUNDS {
+            0
+        } else {
+            flip_round(&mut m, &mut w, min_len)
+        };
+        if std::env::var_os("CDPR_MESH_TIMES").is_some() {
+            eprintln!("round {_r}: {c} {f} {:.1} ms", t0.elapsed().as_secs_f64() * 1e3);
+        }
+        collapsed += c;
+        flipped += f;
+        if c + f == 0 {
+            break;
+        }
+    }
+    let mut k = 0;
+    m.triangles.retain(|_| {
+        k += 1;
+        !w.dead[k - 1]
+    });
+    let mut k = 0;
+    m.labels.retain(|_| {
+        k += 1;
+        !w.dead[k - 1]
+    });
+    drop_unused_vertices(&mut m);
+    (collapsed, flipped)
+}
+
+/// What the rounds share: the buckets (a changed triangle is added to its new buckets; stale
+/// entries cost a test, never a miss) and the triangles collapses removed.
+struct Work {
+    grid: Buckets,
+    dead: Vec<bool>,
+}
+
+/// The height of triangle `p` over its longest edge, and that edge's index (the edge from
+/// vertex k to vertex k + 1).
+fn height_over_longest(p: [[f64; 3]; 3]) -> (f64, usize) {
+    let len = |k: usize| norm(sub(p[(k + 1) % 3], p[k]));
+    let k = (0..3).max_by(|&a, &b| len(a).total_cmp(&len(b))).unwrap_or(0);
+    let area2 = norm(cross(sub(p[1], p[0]), sub(p[2], p[0])));
+    let l = len(k);
+    (if l > 0.0 { area2 / l } else { 0.0 }, k)
+}
+
+/// One round of cap flips: each triangle lower than `min_len` over its longest edge (and no
+/// edge shorter than `min_len`, which the collapse takes) has that edge flipped when the
+/// triangle across is on the same patch, the new edge is not already there, both new
+/// triangles are higher than the cap, keep the orientation and cross nothing (exact).
+fn flip_round(m: &mut Parts<'_>, w: &mut Work, min_len: f64) -> usize {
+    let mut caps: Vec<(f64, u32, usize)> = Vec::new();
+    for (i, t) in m.triangles.iter().enumerate() {
+        if w.dead[i] {
+            continue;
+        }
+        let p = t.map(|v| m.vertices[v as usize]);
+        let shortest = (0..3)
+            .map(|k| norm(sub(p[(k + 1) % 3], p[k])))
+            .fold(f64::INFINITY, f64::min);
+        let (h, k) = height_over_longest(p);
+        if h < min_len && shortest >= min_len {
+            caps.push((h, i as u32, k));
+        }
+    }
+    if caps.is_empty() {
+        return 0;
+    }
+    caps.sort_by(|a, b| a.0.total_cmp(&b.0).then(a.1.cmp(&b.1)));
+    let mut edge: FxMap<(u32, u32), u32> = FxMap::default();
+    for (i, t) in m.triangles.iter().enumerate() {
+        if !w.dead[i] {
+            for k in 0..3 {
+                edge.insert((t[k], t[(k + 1) % 3]), i as u32);
+            }
+        }
+    }
+    let mut touched = vec![false; m.triangles.len()];
     let mut done = 0;
-    for _ in 0..ROUNDS {
-        let nv = m.vertices.len();
-        let mut around: Vec<Vec<u32>> = vec![Vec::new(); nv];
-        for (i, t) in m.triangles.iter().enumerate() {
+    for (h, t, k) in caps {
+        if touched[t as usize] {
+            continue;
+        }
+        let tri = m.triangles[t as usize];
+        let (a, b, c) = (tri[k], tri[(k + 1) % 3], tri[(k + 2) % 3]);
+        let Some(&u) = edge.get(&(b, a)) else {
+            continue;
+        };
+        if touched[u as usize] || m.labels[u as usize] != m.labels[t as usize] {
+            continue;
+        }
+        let other = m.triangles[u as usize];
+        let Some(d) = other.into_iter().find(|&x| x != a && x != b) else {
+            continue;
+        };
+        if d == c || edge.contains_key(&(c, d)) || edge.contains_key(&(d, c)) {
+            continue;
+        }
+        let new = [[c, a, d], [c, d, b]];
+        let pos = |t: [u32; 3]| t.map(|x| m.vertices[x as usize]);
+        let n_old = {
+            let p = pos(other);
+            cross(sub(p[1], p[0]), sub(p[2], p[0]))
+        };
+        // Both new triangles higher than the lower of the two old ones (so a flip never
+        // undoes another).
+        let floor = h.min(height_over_longest(pos(other)).0);
+        let good = new.iter().all(|&n| {
+            let p = pos(n);
+            let nn = cross(sub(p[1], p[0]), sub(p[2], p[0]));
+            height_over_longest(p).0 > floor && dot(nn, n_old) > 0.0
+        });
+        if !good {
+            continue;
+        }
+        let crosses = new.iter().any(|&n| {
+            w.grid.near(m.vertices, n).into_iter().any(|x| {
+                x != t
+                    && x != u
+                    && !w.dead[x as usize]
+                    && triangles_cross(m.vertices, n, m.triangles[x as usize])
+            })
+        }) || triangles_cross(m.vertices, new[0], new[1]);
+        if crosses {
+            continue;
+        }
+        m.triangles[t as usize] = new[0];
+        m.triangles[u as usize] = new[1];
+        for n in [t, u] {
+            let tri = m.triangles[n as usize];
+            w.grid.insert(m.vertices, n, tri);
+            touched[n as usize] = true;
+            for x in w.grid.near(m.vertices, tri) {
+                touched[x as usize] = true;
+            }
+        }
+        done += 1;
+    }
+    done
+}
+
+/// One round of collapses of the edges shorter than `min_len`, shortest first; returns how
+/// many.
+fn collapse_round(m: &mut Parts<'_>, w: &mut Work, min_len: f64) -> usize {
+    let nv = m.vertices.len();
+    let mut short: Vec<(f64, u32, u32)> = Vec::new();
+    for (i, t) in m.triangles.iter().enumerate() {
+        if w.dead[i] {
+            continue;
+        }
+        for k in 0..3 {
+            let (a, b) = (t[k], t[(k + 1) % 3]);
+            if a < b {
+                let l = norm(sub(m.vertices[a as usize], m.vertices[b as usize]));
+                if l < min_len {
+                    short.push((l, a, b));
+                }
+            }
+        }
+    }
+    if short.is_empty() {
+        return 0;
+    }
+    short.sort_by(|x, y| x.0.total_cmp(&y.0).then((x.1, x.2).cmp(&(y.1, y.2))));
+    let mut around: Vec<Vec<u32>> = vec![Vec::new(); nv];
+    for (i, t) in m.triangles.iter().enumerate() {
+        if !w.dead[i] {
             for &v in t {
                 around[v as usize].push(i as u32);
             }
         }
-        let mut short: Vec<(f64, u32, u32)> = Vec::new();
-        for t in m.triangles.iter() {
-            for k in 0..3 {
-                let (a, b) = (t[k], t[(k + 1) % 3]);
-                if a < b {
-                    let l = norm(sub(m.vertices[a as usize], m.vertices[b as usize]));
-                    if l < min_len {
-                        short.push((l, a, b));
-                    }
-                }
-            }
-        }
-        if short.is_empty() {
-            break;
-        }
-        short.sort_by(|x, y| x.0.total_cmp(&y.0).then((x.1, x.2).cmp(&(y.1, y.2))));
-        let grid = Buckets::new(m.vertices, m.triangles);
-        let mut touched = vec![false; nv];
-        let mut dead = vec![false; m.triangles.len()];
-        let mut round = 0;
-        for (_, a, b) in short {
-            if touched[a as usize] || touched[b as usize] {
-                continue;
-            }
-            let rank = |v: u32| {
-                let s = &m.surfaces[v as usize];
-                let boxes = s.iter().filter(|x| matches!(x, Surface::Box(_))).count();
-                (boxes, s.len(), std::cmp::Reverse(v))
-            };
-            let first = if rank(a) >= rank(b) { (a, b) } else { (b, a) };
-            let mut chosen = None;
-            for (keep, gone) in [first, (first.1, first.0)] {
-                if let Some(c) = try_collapse(&m, &around, &dead, &grid, keep, gone) {
-                    chosen = Some(c);
-                    break;
-                }
-            }
-            let Some((keep, gone, tris_gone, shared, na, nb)) = chosen else {
-                continue;
-            };
-            for &t in &tris_gone {
-                if shared.contains(&t) {
-                    dead[t as usize] = true;
-                } else {
-                    for x in m.triangles[t as usize].iter_mut() {
-                        if *x == gone {
-                            *x = keep;
-                        }
-                    }
-                }
-            }
-            for &x in na.iter().chain(&nb) {
-                touched[x as usize] = true;
-            }
-            touched[keep as usize] = true;
-            touched[gone as usize] = true;
-            round += 1;
-        }
-        if round == 0 {
-            break;
-        }
-        done += round;
-        let mut k = 0;
-        m.triangles.retain(|_| {
-            k += 1;
-            !dead[k - 1]
-        });
-        let mut k = 0;
-        m.labels.retain(|_| {
-            k += 1;
-            !dead[k - 1]
-        });
     }
-    // Drop the vertices no triangle uses, keeping the others' order.
+    let mut touched = vec![false; nv];
+    let mut done = 0;
+    for (_, a, b) in short {
+        if touched[a as usize] || touched[b as usize] {
+            continue;
+        }
+        let rank = |v: u32| {
+            let s = &m.surfaces[v as usize];
+            let boxes = s.iter().filter(|x| matches!(x, Surface::Box(_))).count();
+            (boxes, s.len(), std::cmp::Reverse(v))
+        };
+        let first = if rank(a) >= rank(b) { (a, b) } else { (b, a) };
+        let mut chosen = None;
+        for (keep, gone) in [first, (first.1, first.0)] {
+            if let Some(c) = try_collapse(m, &around, &w.dead, &w.grid, keep, gone) {
+                chosen = Some(c);
+                break;
+            }
+        }
+        let Some((keep, gone, tris_gone, shared, na, nb)) = chosen else {
+            continue;
+        };
+        for &t in &tris_gone {
+            if shared.contains(&t) {
+                w.dead[t as usize] = true;
+            } else {
+                for x in m.triangles[t as usize].iter_mut() {
+                    if *x == gone {
+                        *x = keep;
+                    }
+                }
+                let tri = m.triangles[t as usize];
+                w.grid.insert(m.vertices, t, tri);
+            }
+        }
+        for &x in na.iter().chain(&nb) {
+            touched[x as usize] = true;
+        }
+        touched[keep as usize] = true;
+        touched[gone as usize] = true;
+        done += 1;
+    }
+    done
+}
+
+/// Drops every connected component whose box's diagonal is below `size` (a speck of
+/// workspace, or the detached tip of a wedge thinner than the tolerance: the mesh stays within
+/// `size` of the workspace without it); returns how many.
+pub(super) fn drop_specks(mut m: Parts<'_>, size: f64) -> usize {
+    let n = m.vertices.len();
+    let mut parent: Vec<u32> = (0..n as u32).collect();
+    fn root(p: &mut [u32], mut i: u32) -> u32 {
+        while p[i as usize] != i {
+            p[i as usize] = p[p[i as usize] as usize];
+            i = p[i as usize];
+        }
+        i
+    }
+    for t in m.triangles.iter() {
+        let a = root(&mut parent, t[0]);
+        for &v in &t[1..] {
+            let b = root(&mut parent, v);
+            if a != b {
+                parent[b as usize] = a;
+            }
+        }
+    }
+    let mut boxes: FxMap<u32, ([f64; 3], [f64; 3])> = FxMap::default();
+    for (i, p) in m.vertices.iter().enumerate() {
+        let r = root(&mut parent, i as u32);
+        let b = boxes
+            .entry(r)
+            .or_insert(([f64::INFINITY; 3], [f64::NEG_INFINITY; 3]));
+        for k in 0..3 {
+            b.0[k] = b.0[k].min(p[k]);
+            b.1[k] = b.1[k].max(p[k]);
+        }
+    }
+    let speck: FxMap<u32, bool> = boxes
+        .iter()
+        .map(|(&r, (lo, hi))| (r, norm(sub(*hi, *lo)) < size))
+        .collect();
+    let dropped = speck.values().filter(|&&s| s).count();
+    if dropped == 0 {
+        return 0;
+    }
+    let keep: Vec<bool> = m
+        .triangles
+        .iter()
+        .map(|t| !speck[&root(&mut parent, t[0])])
+        .collect();
+    let mut k = 0;
+    m.triangles.retain(|_| {
+        k += 1;
+        keep[k - 1]
+    });
+    let mut k = 0;
+    m.labels.retain(|_| {
+        k += 1;
+        keep[k - 1]
+    });
+    drop_unused_vertices(&mut m);
+    dropped
+}
+
+/// Drops the vertices no triangle uses, keeping the others' order.
+fn drop_unused_vertices(m: &mut Parts<'_>) {
     let mut used = vec![false; m.vertices.len()];
     for t in m.triangles.iter() {
         for &v in t {
@@ -252,13 +464,6 @@ pub(super) fn collapse_short_edges(m: Parts<'_>, min_len: f64) -> usize {
         for v in t.iter_mut() {
             *v = index[*v as usize];
         }
-    }
-    done
-}
-
-fn dbg_reject(why: usize) {
-    if std::env::var_os("CDPR_MESH_DEBUG12").is_some() {
-        eprintln!("collapse rejected: {why}");
     }
 }
 
@@ -296,6 +501,21 @@ impl Buckets {
             }
         }
         Buckets { h, map }
+    }
+
+    /// Adds triangle `i` (now `t`) to the buckets its box meets.
+    fn insert(&mut self, v: &[[f64; 3]], i: u32, t: [u32; 3]) {
+        let (lo, hi) = Self::range(v, t, self.h);
+        for x in lo[0]..=hi[0] {
+            for y in lo[1]..=hi[1] {
+                for z in lo[2]..=hi[2] {
+                    let list = self.map.entry([x, y, z]).or_default();
+                    if !list.contains(&i) {
+                        list.push(i);
+                    }
+                }
+            }
+        }
     }
 
     fn range(v: &[[f64; 3]], t: [u32; 3], h: f64) -> ([i64; 3], [i64; 3]) {
@@ -356,7 +576,7 @@ mod tests {
         ];
         let mut s = vec![Vec::new(); v.len()];
         let mut l = vec![PatchLabel::Minor(0); t.len()];
-        let n = collapse_short_edges(
+        let (n, _) = remove_slivers(
             Parts {
                 vertices: &mut v,
                 surfaces: &mut s,

@@ -13,7 +13,7 @@
 
 use super::bernstein::sign_of_coefficients;
 use super::certify::Local;
-use super::geom::lerp;
+use super::geom::{lerp, norm, sub};
 use super::mesher::{EdgeResult, Mesher, Switch};
 use super::partition::edge_key;
 use crate::poly::real_roots_in;
@@ -44,7 +44,7 @@ impl Mesher<'_> {
         let faces = self.p.common_faces(&[a, b]);
         let (ma, mb) = (self.node_member(a, local), self.node_member(b, local));
         let mut roots: Vec<(f64, u16)> = Vec::new();
-        for &s in &local.z {
+        for &s in &local.undecided {
             let t = &self.s.tensors[s as usize];
             if sign_of_coefficients(&t.cubic_edge(qa, qb), t.error()) != 0 {
                 continue;
@@ -57,9 +57,10 @@ impl Mesher<'_> {
             }
         }
         roots.sort_by(|x, y| x.0.total_cmp(&y.0).then(x.1.cmp(&y.1)));
-        // Breakpoints: roots within BREAK_MERGE of each other are one.
+        // Breakpoints (of the surfaces membership depends on): roots within BREAK_MERGE of
+        // each other are one.
         let mut breaks: Vec<(f64, Vec<u16>)> = Vec::new();
-        for (t, s) in roots {
+        for &(t, s) in roots.iter().filter(|r| local.z.contains(&r.1)) {
             match breaks.last_mut() {
                 Some((t0, ss)) if t - *t0 <= BREAK_MERGE => {
                     if !ss.contains(&s) {
@@ -80,13 +81,6 @@ impl Mesher<'_> {
         for (w, (t, ss)) in breaks.into_iter().enumerate() {
             if member[w] != member[w + 1] {
                 let q = lerp(qa, qb, t);
-                if std::env::var_os("CDPR_MESH_DEBUG11").is_some()
-                    && (q[0] + 0.8).abs() < 1e-5
-                    && (q[1] + 0.61973).abs() < 1e-4
-                    && (q[2] - 0.8).abs() < 1e-5
-                {
-                    eprintln!("crossing t {t} on {ss:?} edge {a} {qa:?} (moves {}) - {b} {qb:?} (moves {}) member {:?}", self.p.nodes[a as usize].moves, self.p.nodes[b as usize].moves, member);
-                }
                 let point = self.point(q, ss.clone(), faces);
                 switches.push(Switch {
                     t,
@@ -95,9 +89,16 @@ impl Mesher<'_> {
                 });
             }
         }
+        // A surface leaving and re-entering across an edge below the floor bulges over it by
+        // less than the tolerance: the edge keeps neither crossing (the same for every cell at
+        // the edge, so the faces stay consistent).
+        if !end_mismatch && switches.len() == 2 && norm(sub(qa, qb)) <= self.floor {
+            switches.clear();
+        }
         EdgeResult {
             switches,
             end_mismatch,
+            roots,
         }
     }
 

@@ -174,9 +174,23 @@ fn segments_meet_2d(a: [f64; 2], b: [f64; 2], c: [f64; 2], d: [f64; 2]) -> bool 
 /// Whether two triangles of the mesh cross (exact): sharing no vertex they must not meet,
 /// sharing one they must meet only there, sharing an edge they must not fold onto each other.
 pub(super) fn triangles_cross(v: &[[f64; 3]], a: [u32; 3], b: [u32; 3]) -> bool {
-    let shared: Vec<u32> = a.iter().copied().filter(|x| b.contains(x)).collect();
     let pa = a.map(|i| v[i as usize]);
     let pb = b.map(|i| v[i as usize]);
+    // Closed boxes apart: no contact (exact: comparisons of the coordinates themselves).
+    for k in 0..3 {
+        let (lo_a, hi_a) = (
+            pa[0][k].min(pa[1][k]).min(pa[2][k]),
+            pa[0][k].max(pa[1][k]).max(pa[2][k]),
+        );
+        let (lo_b, hi_b) = (
+            pb[0][k].min(pb[1][k]).min(pb[2][k]),
+            pb[0][k].max(pb[1][k]).max(pb[2][k]),
+        );
+        if hi_a < lo_b || hi_b < lo_a {
+            return false;
+        }
+    }
+    let shared: Vec<u32> = a.iter().copied().filter(|x| b.contains(x)).collect();
     match shared.len() {
         0 => {
             (0..3).any(|i| segment_meets_triangle(pa[i], pa[(i + 1) % 3], pb))

@@ -43,6 +43,9 @@ pub(super) struct EdgeResult {
     /// Membership just beside each end differs from the node's own (a node within rounding of
     /// a surface).
     pub end_mismatch: bool,
+    /// Every root in (0, 1) of every surface that may vanish on the edge (those a tetrahedron
+    /// at it left undecided; the others keep one sign on it), with the surface.
+    pub roots: Vec<(f64, u16)>,
 }
 
 /// One arc of the workspace's boundary on a face: between two crossings of its edges, on one

@@ -72,14 +72,19 @@ mod partition;
 mod surfaces;
 mod traces;
 
-pub use check::check_mesh;
+pub use check::{check_mesh, MIN_SEPARATION_FRACTION};
 pub use collapse::MIN_EDGE_FRACTION;
 
 /// The default tolerance, as a fraction of the box diagonal.
 pub const DEFAULT_MESH_TOLERANCE_FRACTION: f64 = 1e-4;
-/// Finest accepted tolerance, as a fraction of the box diagonal: below it the floor (see
-/// [`FLOOR_FRACTION`]) would make cells whose vertices f32 cannot tell apart.
-pub const MIN_MESH_TOLERANCE_FRACTION: f64 = 1e-6;
+/// Finest accepted tolerance, as a fraction of the box diagonal: twice the sliver removal's
+/// length ([`MIN_EDGE_FRACTION`]; it moves the surface by less than that, and the deviation is
+/// measured after it).
+pub const MIN_MESH_TOLERANCE_FRACTION: f64 = 2e-5;
+/// The thinnest accepted side of the box, as a fraction of its diagonal: a thinner box has
+/// box-face triangles lower than the sliver removal keeps ([`MIN_EDGE_FRACTION`]) at any
+/// useful size.
+pub const MIN_BOX_SIDE_FRACTION: f64 = 1e-3;
 /// Coarsest accepted tolerance, as a fraction of the box diagonal.
 pub const MAX_MESH_TOLERANCE_FRACTION: f64 = 1e-2;
 /// Cells of the initial grid along the box's longest axis (the others in proportion): coarse,
@@ -87,7 +92,7 @@ pub const MAX_MESH_TOLERANCE_FRACTION: f64 = 1e-2;
 pub const INITIAL_CELLS: usize = 4;
 /// The floor: a tetrahedron whose longest edge is at most this fraction of the tolerance is
 /// not bisected (what the cell rules cannot place there is within the tolerance anyway).
-pub const FLOOR_FRACTION: f64 = 0.5;
+pub const FLOOR_FRACTION: f64 = 1.0;
 /// Heights (evenly spaced) at which every mesh is cut and compared with the exact slice, besides
 /// the effective anchors' heights.
 pub const CUT_HEIGHTS: usize = 8;
@@ -125,6 +130,16 @@ pub enum MeshError {
         lo: f64,
         /// Upper end.
         hi: f64,
+    },
+    /// The box is too thin on an axis for a solid mesh.
+    #[error("the box is {extent:e} m thick on {axis}, below {MIN_BOX_SIDE_FRACTION} of its diagonal ({min:e} m): too thin for a solid mesh; a slice shows it")]
+    ThinBounds {
+        /// The axis name.
+        axis: &'static str,
+        /// The box's extent on that axis.
+        extent: f64,
+        /// The thinnest accepted extent.
+        min: f64,
     },
     /// The tolerance is outside the accepted range.
     #[error("tolerance {tolerance:e} m is outside [{min:e}, {max:e}] m for this box")]
@@ -306,6 +321,12 @@ pub struct MeshStats {
     /// Edges shorter than a millionth of the box diagonal collapsed (where the surface grazes
     /// the partition; see the module docs).
     pub collapsed_edges: usize,
+    /// Edges flipped to remove caps (a vertex a hair from the opposite edge) below the same
+    /// length.
+    pub flipped_edges: usize,
+    /// Connected components smaller than the tolerance dropped (specks of workspace, or the
+    /// detached tips of wedges thinner than the tolerance).
+    pub dropped_specks: usize,
     /// Crease vertices (on two surfaces).
     pub creases: usize,
     /// Corner vertices (on three or more surfaces, box faces included).
@@ -553,6 +574,15 @@ pub fn compute_mesh_with_progress(
         .map(|b| (b[1] - b[0]).powi(2))
         .sum::<f64>()
         .sqrt();
+    for (k, b) in bounds.iter().enumerate() {
+        if b[1] - b[0] < MIN_BOX_SIDE_FRACTION * diag {
+            return Err(MeshError::ThinBounds {
+                axis: ["x", "y", "z"][k],
+                extent: b[1] - b[0],
+                min: MIN_BOX_SIDE_FRACTION * diag,
+            });
+        }
+    }
     let tol = spec
         .tolerance
         .unwrap_or(DEFAULT_MESH_TOLERANCE_FRACTION * diag);
@@ -580,6 +610,7 @@ pub fn compute_mesh_with_progress(
     let floor = FLOOR_FRACTION * tol_n;
     let mut m = mesher::Mesher::new(&surf, part, tol_n, floor);
     m.run(progress);
+    let t_run = t0.elapsed().as_secs_f64() * 1e3;
     progress(MeshProgress {
         stage: "check",
         done: 0,
@@ -587,21 +618,6 @@ pub fn compute_mesh_with_progress(
         retry: 0,
     });
     let asm = m.assemble().map_err(MeshError::Inconsistent)?;
-    // The largest first-order distance from a triangle's centroid or edge midpoint to the
-    // surface it lies on (the factor, not the minor: a minor's gradient vanishes where two of
-    // its factors meet).
-    let mut deviation = 0.0f64;
-    for (t, l) in asm.tris.iter().zip(&asm.labels) {
-        if let assemble::Label::Surface(s) = *l {
-            let p = t.map(|i| m.points[i as usize].q);
-            let c = geom::centroid(&p);
-            deviation = deviation.max(m.deviation(s, c));
-            for i in 0..3 {
-                deviation = deviation.max(m.deviation(s, geom::lerp(p[i], p[(i + 1) % 3], 0.5)));
-            }
-        }
-    }
-    let deviation = deviation * scale;
     let minor_cables: Vec<Vec<usize>> = set
         .minors
         .iter()
@@ -650,7 +666,7 @@ pub fn compute_mesh_with_progress(
             assemble::Label::Box(bit) => PatchLabel::Box(BoxFace::from_bit(bit)),
         })
         .collect();
-    let collapsed = collapse::collapse_short_edges(
+    let (collapsed, flipped) = collapse::remove_slivers(
         collapse::Parts {
             vertices: &mut vertices,
             surfaces: &mut vertex_surfaces,
@@ -663,6 +679,39 @@ pub fn compute_mesh_with_progress(
             collapse::MIN_EDGE_FRACTION * diag
         },
     );
+    let specks = collapse::drop_specks(
+        collapse::Parts {
+            vertices: &mut vertices,
+            surfaces: &mut vertex_surfaces,
+            triangles: &mut triangles,
+            labels: &mut labels,
+        },
+        tol,
+    );
+    // The largest first-order distance from a triangle's centroid or edge midpoint to the
+    // surface it lies on, after the sliver removal (the factor, not the minor: a minor's
+    // gradient vanishes where two of its factors meet; of a minor's factors, the nearest).
+    let mut factors: Vec<Vec<u16>> = vec![Vec::new(); set.minors.len()];
+    for s in 0..surf.len() {
+        factors[surf.label(s)].push(s as u16);
+    }
+    let mut deviation = 0.0f64;
+    for (t, l) in triangles.iter().zip(&labels) {
+        if let PatchLabel::Minor(k) = *l {
+            let p = t.map(|i| bp.normalized(vertices[i as usize]));
+            let at = |x: [f64; 3]| {
+                factors[k]
+                    .iter()
+                    .map(|&s| m.deviation(s, x))
+                    .fold(f64::INFINITY, f64::min)
+            };
+            deviation = deviation.max(at(geom::centroid(&p)));
+            for i in 0..3 {
+                deviation = deviation.max(at(geom::lerp(p[i], p[(i + 1) % 3], 0.5)));
+            }
+        }
+    }
+    let deviation = deviation * scale;
     let live: Vec<u32> = (0..m.p.tets.len() as u32)
         .filter(|&t| m.p.tets[t as usize].alive)
         .collect();
@@ -711,6 +760,8 @@ pub fn compute_mesh_with_progress(
             })
             .count(),
         collapsed_edges: collapsed,
+        flipped_edges: flipped,
+        dropped_specks: specks,
         creases: vertex_surfaces.iter().filter(|s| s.len() == 2).count(),
         corners: vertex_surfaces.iter().filter(|s| s.len() >= 3).count(),
         ..Default::default()
@@ -729,7 +780,11 @@ pub fn compute_mesh_with_progress(
         stats,
         polys: bp,
     };
+    let t_asm = t0.elapsed().as_secs_f64() * 1e3;
     check::run(&mut mesh, robot, orientation, &frame, deviation)?;
+    if std::env::var_os("CDPR_MESH_TIMES").is_some() {
+        eprintln!("times: run {t_run:.1} ms, assemble {:.1} ms, check {:.1} ms", t_asm - t_run, t0.elapsed().as_secs_f64() * 1e3 - t_asm);
+    }
     mesh.stats.elapsed_ms = t0.elapsed().as_secs_f64() * 1e3;
     Ok(mesh)
 }

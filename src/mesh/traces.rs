@@ -18,6 +18,7 @@
 //! trace. **Not guaranteed**: that the trace has only one crease (a wiggle of a third surface
 //! along it is caught by the tetrahedron's rules, not here).
 
+use super::bernstein::sign_of_coefficients;
 use super::certify::Local;
 use super::geom::{add, dot, lerp, norm, scale, solve2, sub};
 use super::mesher::{Arc, Graze, Mesher, Trace};
@@ -118,10 +119,29 @@ impl Mesher<'_> {
                     };
                     match (pair(0, 1).zip(pair(2, 3)), pair(3, 0).zip(pair(1, 2))) {
                         (Some((x, y)), None) | (None, Some((x, y))) => Some(vec![x, y]),
-                        _ => None,
+                        (Some(_), Some(_)) => None,
+                        (None, None) => {
+                            // A pair turning at a crease: the pairing whose two arcs are found.
+                            let mut found = None;
+                            for (a, b, c, d) in [(0, 1, 2, 3), (3, 0, 1, 2)] {
+                                let first = self.arc(f, &ends[a], &ends[b], local);
+                                let second = self.arc(f, &ends[c], &ends[d], local);
+                                if let (Ok(x), Ok(y)) = (first, second) {
+                                    found = Some(vec![x, y]);
+                                    break;
+                                }
+                            }
+                            if found.is_none() {
+                                self.counters.reasons[4] += 1;
+                            }
+                            found
+                        }
                     }
                 }
-                _ => None,
+                _ => {
+                    self.counters.reasons[5] += 1;
+                    None
+                }
             }
         };
         match resolved {
@@ -211,7 +231,7 @@ impl Mesher<'_> {
         let faces = self.p.common_faces(&f);
         for &k in l1 {
             for &l in l2 {
-                match self.crease_on_face(f, k, l, [q1, q2], [q1, q2], local) {
+                match self.crease_on_face(f, k, l, [q1, q2], [q1, q2], local, true) {
                     Ok(x) => {
                         let crease = self.point(x, vec![k, l], faces);
                         return Ok(Arc {
@@ -232,14 +252,24 @@ impl Mesher<'_> {
                     if m == k || m == l {
                         continue;
                     }
-                    let Ok(x1) = self.crease_on_face(f, k, m, [q1, q2], [q1, q2], local) else {
+                    // Only a surface that vanishes on the face can be passed on it.
+                    let tm = &self.s.tensors[m as usize];
+                    let tri = f.map(|n| self.p.q(n));
+                    if sign_of_coefficients(&tm.cubic_tri(&tri), tm.error()) != 0 {
+                        continue;
+                    }
+                    let Ok(x1) = self.crease_on_face(f, k, m, [q1, q2], [q1, q2], local, false)
+                    else {
                         continue;
                     };
-                    let Ok(x2) = self.crease_on_face(f, m, l, [x1, q2], [x1, q2], local) else {
+                    let Ok(x2) = self.crease_on_face(f, m, l, [x1, q2], [x1, q2], local, false)
+                    else {
                         continue;
                     };
                     // Re-check the first with the M ray pointing at the second crease.
-                    if self.crease_on_face(f, k, m, [x1, x1], [q1, x2], local).is_err()
+                    if self
+                        .crease_on_face(f, k, m, [x1, x1], [q1, x2], local, false)
+                        .is_err()
                         || norm(sub(x1, q1)) >= norm(sub(x2, q1))
                     {
                         continue;
@@ -278,6 +308,7 @@ impl Mesher<'_> {
         between: [[f64; 3]; 2],
         hints: [[f64; 3]; 2],
         local: &Local,
+        march: bool,
     ) -> Result<[f64; 3], Option<Graze>> {
         let mut graze = None;
         let v = f.map(|n| self.p.q(n));
@@ -298,44 +329,22 @@ impl Mesher<'_> {
             [(2.0 * u1[0] + u2[0]) / 3.0, (2.0 * u1[1] + u2[1]) / 3.0],
             [(u1[0] + 2.0 * u2[0]) / 3.0, (u1[1] + 2.0 * u2[1]) / 3.0],
         ];
-        let (pk, pl) = (&self.s.polys[k as usize], &self.s.polys[l as usize]);
-        for start in starts {
-            let mut uv = start;
-            let mut ok = false;
-            for _ in 0..NEWTON_ITERS {
-                let x = at(uv);
-                let (fk, gk) = pk.grad(x);
-                let (fl, gl) = pl.grad(x);
-                let j = [[dot(gk, e1), dot(gk, e2)], [dot(gl, e1), dot(gl, e2)]];
-                let Some(step) = solve2(j, [-fk, -fl]) else {
-                    break;
-                };
-                uv = [uv[0] + step[0], uv[1] + step[1]];
-                if !(uv[0].abs() < 4.0 && uv[1].abs() < 4.0) {
-                    break;
-                }
-                // Converged when the step (in the box's units) or the residual is rounding.
-                let moved = norm(add(scale(e1, step[0]), scale(e2, step[1])));
-                let (ek, el) = (
-                    self.s.tensors[k as usize].error(),
-                    self.s.tensors[l as usize].error(),
-                );
-                if moved <= NEWTON_STEP || (fk.abs() <= ek && fl.abs() <= el) {
-                    ok = true;
-                    break;
+        let newton = |start: [f64; 2]| -> Option<[f64; 2]> {
+            face_newton(&self.s.polys[k as usize], &self.s.polys[l as usize], self.s.tensors[k as usize].error(), self.s.tensors[l as usize].error(), &at, e1, e2, start)
+        };
+        // Newton's method from points between the crossings; then, for surfaces meeting at a
+        // shallow angle (Newton's first step overshoots), a march along each surface's curve
+        // from its crossing to where the other changes sign, polished by Newton's method.
+        let mut candidates: Vec<[f64; 2]> = starts.iter().filter_map(|&s| newton(s)).collect();
+        if candidates.is_empty() && march {
+            for (g, h, from) in [(k, l, u1), (l, k, u2)] {
+                if let Some(uv) = self.march_to_crease(g, h, from, &at, e1, e2) {
+                    candidates.push(newton(uv).unwrap_or(uv));
                 }
             }
-            let dbg = std::env::var_os("CDPR_MESH_DEBUG2").is_some();
-            if !ok {
-                if dbg {
-                    eprintln!("  newton from {start:?} fails");
-                }
-                continue;
-            }
+        }
+        for uv in candidates {
             let bary = [1.0 - uv[0] - uv[1], uv[0], uv[1]];
-            if dbg {
-                eprintln!("  newton from {start:?} -> bary {bary:?}");
-            }
             let x = at(uv);
             if !self.on_surfaces(x, &[k, l]) {
                 continue;
@@ -373,6 +382,74 @@ impl Mesher<'_> {
             }
         }
         Err(graze)
+    }
+
+    /// Along surface `g`'s curve in the face (`at` maps the face's coordinates to points) from
+    /// `from` into the face, the point where surface `h` changes sign: steps of a 48th of the
+    /// face, each corrected onto `g`, then bisection.
+    #[allow(clippy::too_many_arguments)]
+    fn march_to_crease(
+        &self,
+        g: u16,
+        h: u16,
+        from: [f64; 2],
+        at: &dyn Fn([f64; 2]) -> [f64; 3],
+        e1: [f64; 3],
+        e2: [f64; 3],
+    ) -> Option<[f64; 2]> {
+        let pg = &self.s.polys[g as usize];
+        let ph = &self.s.polys[h as usize];
+        let inside = |uv: [f64; 2]| uv[0] >= -1e-12 && uv[1] >= -1e-12 && uv[0] + uv[1] <= 1.0 + 1e-12;
+        let onto = |mut uv: [f64; 2]| -> [f64; 2] {
+            for _ in 0..4 {
+                let (f, gr) = pg.grad(at(uv));
+                let d = [dot(gr, e1), dot(gr, e2)];
+                let dd = d[0] * d[0] + d[1] * d[1];
+                if !(dd > 0.0) {
+                    break;
+                }
+                uv = [uv[0] - f * d[0] / dd, uv[1] - f * d[1] / dd];
+            }
+            uv
+        };
+        let tangent = |uv: [f64; 2]| -> Option<[f64; 2]> {
+            let (_, gr) = pg.grad(at(uv));
+            let t = [-dot(gr, e2), dot(gr, e1)];
+            let n = t[0].hypot(t[1]);
+            (n > 0.0).then(|| [t[0] / n, t[1] / n])
+        };
+        let step = 1.0 / 48.0;
+        let mut t = tangent(from)?;
+        let probe = [from[0] + 1e-3 * t[0], from[1] + 1e-3 * t[1]];
+        if !inside(probe) {
+            t = [-t[0], -t[1]];
+        }
+        let sign0 = ph.eval(at(from)).signum();
+        let mut prev = from;
+        for _ in 0..96 {
+            let next = onto([prev[0] + step * t[0], prev[1] + step * t[1]]);
+            if !inside(next) {
+                return None;
+            }
+            if ph.eval(at(next)).signum() != sign0 {
+                // Bisect between prev and next along the curve.
+                let (mut a, mut b) = (prev, next);
+                for _ in 0..60 {
+                    let m = onto([(a[0] + b[0]) / 2.0, (a[1] + b[1]) / 2.0]);
+                    if ph.eval(at(m)).signum() == sign0 {
+                        a = m;
+                    } else {
+                        b = m;
+                    }
+                }
+                return Some(onto([(a[0] + b[0]) / 2.0, (a[1] + b[1]) / 2.0]));
+            }
+            // Keep heading the same way along the curve.
+            let nt = tangent(next)?;
+            t = if nt[0] * t[0] + nt[1] * t[1] >= 0.0 { nt } else { [-nt[0], -nt[1]] };
+            prev = next;
+        }
+        None
     }
 
     /// The move of node `n` away from the crease of `k` and `l` through `x` (perpendicular to
@@ -529,6 +606,41 @@ const SPHERE_PROBES: usize = 96;
 
 /// Two sphere probes are neighbours when their directions are this close (cosine).
 const NEIGHBOUR_COS: f64 = 0.85;
+
+/// Newton's method on two surfaces in a face's plane (`at` maps the face's coordinates to
+/// points, `e1`, `e2` its edge vectors), from `start`; converged when a step (in the box's units)
+/// or the residuals (against the surfaces' rounding `ek`, `el`) are rounding.
+#[allow(clippy::too_many_arguments)]
+fn face_newton(
+    pk: &crate::poly::Poly3,
+    pl: &crate::poly::Poly3,
+    ek: f64,
+    el: f64,
+    at: &dyn Fn([f64; 2]) -> [f64; 3],
+    e1: [f64; 3],
+    e2: [f64; 3],
+    start: [f64; 2],
+) -> Option<[f64; 2]> {
+    let mut uv = start;
+    for _ in 0..NEWTON_ITERS {
+        let x = at(uv);
+        let (fk, gk) = pk.grad(x);
+        let (fl, gl) = pl.grad(x);
+        if fk.abs() <= ek && fl.abs() <= el {
+            return Some(uv);
+        }
+        let j = [[dot(gk, e1), dot(gk, e2)], [dot(gl, e1), dot(gl, e2)]];
+        let step = solve2(j, [-fk, -fl])?;
+        uv = [uv[0] + step[0], uv[1] + step[1]];
+        if !(uv[0].abs() < 4.0 && uv[1].abs() < 4.0) {
+            return None;
+        }
+        if norm(add(scale(e1, step[0]), scale(e2, step[1]))) <= NEWTON_STEP {
+            return Some(uv);
+        }
+    }
+    None
+}
 
 /// Directions spread evenly on the unit sphere (a Fibonacci lattice).
 fn sphere_directions() -> Vec<[f64; 3]> {
