@@ -46,13 +46,13 @@ fn main() {
         .unwrap();
         let s = &m.stats;
         println!(
-            "{fraction:e}: volume {:.9} error {:.2e} triangles {} refined {} unresolved {} chamfered {} max_deviation {:.3e} m (tolerance {:.3e})",
+            "{fraction:e}: volume {:.9} error {:.2e} triangles {} tetrahedra {} fallback cells {} collapsed {} max_deviation {:.3e} m (tolerance {:.3e})",
             m.volume(),
             (m.volume() - reference).abs(),
             m.triangles.len(),
-            s.refined_tetrahedra,
-            s.unresolved_cells,
-            s.chamfered_corners,
+            s.tetrahedra,
+            s.fallback_cells,
+            s.collapsed_edges,
             s.max_deviation,
             m.tolerance
         );

@@ -51,7 +51,10 @@ fn main() {
                     let t = m.triangles[i];
                     println!("dev {d:.3e} tri {i} on {:?}", m.labels[i]);
                     for v in t {
-                        println!("    {:?} {:?}", m.vertices[v as usize], m.vertex_surfaces[v as usize]);
+                        println!(
+                            "    {:?} {:?}",
+                            m.vertices[v as usize], m.vertex_surfaces[v as usize]
+                        );
                     }
                 }
             }

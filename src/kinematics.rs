@@ -138,6 +138,26 @@ pub struct Frame {
 }
 
 impl Frame {
+    /// The same frame in the coordinates `(p − center)/scale`, every coordinate rounded by
+    /// `round` (the mesher's unit-free problem: the same robot in other units, or shifted,
+    /// gives the same rounded frame).
+    pub fn normalized(&self, center: [f64; 3], scale: f64, round: impl Fn(f64) -> f64) -> Frame {
+        let c = Vector3::from(center);
+        Frame {
+            kind: self.kind,
+            anchors: self
+                .anchors
+                .iter()
+                .map(|a| ((a - c) / scale).map(&round))
+                .collect(),
+            attach: self
+                .attach
+                .iter()
+                .map(|b| (b / scale).map(&round))
+                .collect(),
+        }
+    }
+
     /// Rotates the attachments of `robot` by the orientation `deg` (see [`Pose`]).
     pub fn new(robot: &Robot, deg: [f64; 3]) -> Frame {
         let r = rotation_matrix(effective_orientation(robot.kind, deg));

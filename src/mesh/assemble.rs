@@ -70,70 +70,7 @@ impl Mesher<'_> {
                 }
             }
         }
-        if std::env::var_os("CDPR_MESH_DEBUG5").is_some() {
-            self.debug_holes(&out);
-            let mut dir: std::collections::HashMap<(u32, u32), usize> = Default::default();
-            for (i, t) in out.tris.iter().enumerate() {
-                for k in 0..3 {
-                    if let Some(&j) = dir.get(&(t[k], t[(k + 1) % 3])) {
-                        for x in [i, j] {
-                            let s = out.source[x];
-                            let tet = &self.p.tets[s as usize];
-                            eprintln!("dup edge: tri {x} {:?} from tet {s} depth {} pos {:?}", out.tris[x], tet.depth, self.p.pos(tet.v));
-                            if let State::Surface { cell, fallback } = &self.state[s as usize] {
-                                eprintln!("   fallback {fallback}");
-                                for (tr, l) in &cell.tris {
-                                    eprintln!("   {:?} {l} {:?}", tr, tr.map(|p| (self.points[p as usize].q, self.points[p as usize].on.clone())));
-                                }
-                            }
-                        }
-                    }
-                    dir.insert((t[k], t[(k + 1) % 3]), i);
-                }
-            }
-        }
         Ok(out)
-    }
-
-    /// Prints the triangles around every edge without its twin (debugging).
-    fn debug_holes(&self, out: &Assembled) {
-        let mut dir: std::collections::HashMap<(u32, u32), usize> = Default::default();
-        for (i, t) in out.tris.iter().enumerate() {
-            for k in 0..3 {
-                dir.insert((t[k], t[(k + 1) % 3]), i);
-            }
-        }
-        for (&(a, b), &i) in &dir {
-            if dir.contains_key(&(b, a)) {
-                continue;
-            }
-            let t = out.source[i];
-            let tet = &self.p.tets[t as usize];
-            for f in outward_faces(tet.v, tet.orient) {
-                let key = face_key(f);
-                let nb: Vec<u32> = self.p.tets_with_face(key);
-                eprintln!(
-                    "   face {key:?} members {:?} trace {:?} tets {nb:?} states {:?}",
-                    key.map(|n| self.known_member(n)),
-                    self.faces.get(&key).map(|x| x.1.clone()),
-                    nb.iter()
-                        .map(|&u| match &self.state[u as usize] {
-                            State::Surface { cell, fallback } =>
-                                format!("surface({}, fb {fallback})", cell.tris.len()),
-                            s => format!("{s:?}"),
-                        })
-                        .collect::<Vec<_>>()
-                );
-            }
-            eprintln!(
-                "open edge {:?} -> {:?} of triangle {i} {:?} from tet {t} depth {} state {:?}",
-                self.points[a as usize],
-                self.points[b as usize],
-                out.labels[i],
-                tet.depth,
-                self.state[t as usize]
-            );
-        }
     }
 
     /// The part of box face triangle `f` (outward order) inside the workspace.

@@ -78,9 +78,6 @@ pub(super) const TRI_TRIPLES: [[usize; 3]; 10] = {
     out
 };
 
-/// The 6 sorted vertex pairs of a triangle (quadratic coefficients on a face).
-pub(super) const TRI_PAIRS: [[usize; 2]; 6] = [[0, 0], [0, 1], [0, 2], [1, 1], [1, 2], [2, 2]];
-
 /// Rounding of one coefficient, in units of `ε · ‖T‖₁`: each is a sum of 64 products of tensor
 /// entries with coordinates of magnitude ≤ 1 (about 70 roundings), doubled for safety.
 const COEFF_ROUNDING: f64 = 128.0 * f64::EPSILON;
@@ -221,25 +218,6 @@ impl Tensor {
         let dmax = d.iter().fold(0.0f64, |m, x| m.max(x.abs()));
         (out, 3.0 * COEFF_ROUNDING * self.l1 * dmax)
     }
-
-    /// The 6 Bernstein coefficients (in [`TRI_PAIRS`] order) on the triangle `v` of the
-    /// derivative along `d`, with their rounding bound.
-    pub(super) fn derivative_tri(&self, v: &[[f64; 3]; 3], d: [f64; 3]) -> ([f64; 6], f64) {
-        let h = v.map(homogeneous);
-        let md = self.contract(&[d[0], d[1], d[2], 0.0]);
-        let mut out = [0.0; 6];
-        for (n, &[i, j]) in TRI_PAIRS.iter().enumerate() {
-            let mut s = 0.0;
-            for b in 0..4 {
-                for c in 0..4 {
-                    s += md[b][c] * h[i][b] * h[j][c];
-                }
-            }
-            out[n] = 3.0 * s;
-        }
-        let dmax = d.iter().fold(0.0f64, |m, x| m.max(x.abs()));
-        (out, 3.0 * COEFF_ROUNDING * self.l1 * dmax)
-    }
 }
 
 #[inline]
@@ -282,40 +260,7 @@ pub(super) fn flatness(b: &[f64; 20]) -> f64 {
         .fold(0.0, f64::max)
 }
 
-/// The product of two quadratics on a triangle in Bernstein form ([`TRI_PAIRS`] order): the 15
-/// quartic coefficients (indexed by sorted 4-multisets of the vertices, in the order of
-/// [`quartic_tri_multisets`]), exact up to rounding.
-pub(super) fn product_tri(a: &[f64; 6], b: &[f64; 6]) -> Vec<f64> {
-    product(&TRI_PAIRS.map(|p| p.to_vec()), a, b, 3)
-}
-
-/// The product of two quadratics on a tetrahedron in Bernstein form ([`PAIRS`] order): the 35
-/// quartic coefficients.
-pub(super) fn product_tet(a: &[f64; 10], b: &[f64; 10]) -> Vec<f64> {
-    product(&PAIRS.map(|p| p.to_vec()), a, b, 4)
-}
-
-/// The sorted 4-multisets of `n` vertices in lexicographic order.
-fn quartic_multisets(n: usize) -> Vec<[usize; 4]> {
-    let mut out = Vec::new();
-    for i in 0..n {
-        for j in i..n {
-            for k in j..n {
-                for l in k..n {
-                    out.push([i, j, k, l]);
-                }
-            }
-        }
-    }
-    out
-}
-
-/// The sorted 4-multisets of a triangle's vertices (the quartic coefficients' order).
 #[cfg(test)]
-pub(super) fn quartic_tri_multisets() -> Vec<[usize; 4]> {
-    quartic_multisets(3)
-}
-
 /// `n!/α!` for the multiplicities α of a sorted multiset.
 fn multinomial(set: &[usize]) -> f64 {
     let mut f = (1..=set.len()).product::<usize>() as f64;
@@ -329,24 +274,6 @@ fn multinomial(set: &[usize]) -> f64 {
         i = j;
     }
     f
-}
-
-fn product(pairs: &[Vec<usize>], a: &[f64], b: &[f64], n: usize) -> Vec<f64> {
-    let quads = quartic_multisets(n);
-    let mut out = vec![0.0; quads.len()];
-    for (ia, pa) in pairs.iter().enumerate() {
-        for (ib, pb) in pairs.iter().enumerate() {
-            let mut g: Vec<usize> = pa.iter().chain(pb).copied().collect();
-            g.sort_unstable();
-            let w = multinomial(pa) * multinomial(pb) / multinomial(&g);
-            let idx = quads
-                .iter()
-                .position(|q| q[..] == g[..])
-                .unwrap_or_default();
-            out[idx] += w * a[ia] * b[ib];
-        }
-    }
-    out
 }
 
 #[cfg(test)]
@@ -434,8 +361,6 @@ mod tests {
         let (_, g) = p.grad(TET[2]);
         let want = g[0] * d[0] + g[1] * d[1] + g[2] * d[2];
         assert!((b[pair_index(2, 2)] - want).abs() < 1e-13);
-        let (bt, _) = t.derivative_tri(&[TET[0], TET[2], TET[3]], d);
-        assert!((bt[3] - want).abs() < 1e-13);
     }
 
     #[test]
@@ -455,34 +380,5 @@ mod tests {
         assert!(flatness(&t.cubic(&TET)) < 1e-14);
         let t = Tensor::new(&poly(|q| q[0] * q[0]));
         assert!(flatness(&t.cubic(&TET)) > 0.01);
-    }
-
-    #[test]
-    fn products_multiply() {
-        // Quadratics on a triangle from their values: take two cubic tensors' derivatives.
-        let f = Tensor::new(&poly(|q| q[0] * q[0] * q[1] + q[2]));
-        let g = Tensor::new(&poly(|q| q[1] * q[1] * q[2] - q[0]));
-        let tri = [TET[0], TET[1], TET[3]];
-        let (a, _) = f.derivative_tri(&tri, [1.0, 0.0, 0.0]);
-        let (b, _) = g.derivative_tri(&tri, [0.0, 1.0, 0.0]);
-        let c = product_tri(&a, &b);
-        let quads = quartic_tri_multisets();
-        let eval2 = |co: &[f64; 6], l: [f64; 3]| -> f64 {
-            TRI_PAIRS
-                .iter()
-                .zip(co)
-                .map(|(p, &x)| x * multinomial(p) * l[p[0]] * l[p[1]])
-                .sum()
-        };
-        let eval4 = |l: [f64; 3]| -> f64 {
-            quads
-                .iter()
-                .zip(&c)
-                .map(|(q, &x)| x * multinomial(q) * q.iter().map(|&i| l[i]).product::<f64>())
-                .sum()
-        };
-        for l in [[0.2, 0.3, 0.5], [1.0, 0.0, 0.0], [0.6, 0.1, 0.3]] {
-            assert!((eval4(l) - eval2(&a, l) * eval2(&b, l)).abs() < 1e-12);
-        }
     }
 }

@@ -40,10 +40,6 @@ pub(super) const MOVE_TARGET: f64 = 0.25;
 /// A node moved away from a crease that grazes its edge moves this fraction of its cell.
 pub(super) const MOVE_STEP: f64 = 0.15;
 
-/// Smallest barycentric coordinate of an apex or corner in its tetrahedron: keeps the fan's
-/// triangles away from flat.
-pub(super) const APEX_MARGIN: f64 = 0.01;
-
 /// Smallest barycentric coordinate of a corner: a corner is a point the cell does not choose,
 /// so it is accepted closer to a face (its triangles there are thin, not degenerate).
 pub(super) const CORNER_MARGIN: f64 = 1e-4;
@@ -53,8 +49,8 @@ pub(super) const CORNER_MARGIN: f64 = 1e-4;
 /// cell, so below the tolerance.
 pub(super) const HIDDEN_FEATURE: f64 = 1.0;
 
-/// Smallest barycentric coordinate of a crease point used as an apex when none is deeper than
-/// [`APEX_MARGIN`] (a crease grazing the tetrahedron's boundary): strictly inside it, far above
+/// Smallest barycentric coordinate of a crease point used as an apex (a crease grazing
+/// the tetrahedron's boundary): strictly inside it, far above
 /// rounding.
 pub(super) const APEX_MIN: f64 = 1e-6;
 
@@ -147,7 +143,6 @@ impl Mesher<'_> {
                 );
                 any_switch |= !e.switches.is_empty();
                 if e.end_mismatch {
-                    self.counters.reasons[0] += 1;
                     if let Some(mv) = self.mismatch_move(a, b, ma, local) {
                         return mv;
                     }
@@ -158,7 +153,6 @@ impl Mesher<'_> {
                 let consistent = e.switches.len() <= 2 && (e.switches.len() % 2 == 1) == (ma != mb);
                 if !consistent {
                     if strict {
-                        self.counters.reasons[1] += 1;
                         return Outcome::Refine;
                     }
                     continue;
@@ -176,7 +170,6 @@ impl Mesher<'_> {
                         if let Some(mv) = self.surface_move(n, sw.surfaces[0], len) {
                             return mv;
                         }
-                        self.counters.reasons[15] += 1;
                     }
                 }
                 if let [s1, s2] = &e.switches[..] {
@@ -227,11 +220,6 @@ impl Mesher<'_> {
                         };
                     }
                 }
-                self.counters.reasons[2] += 1; if std::env::var_os("CDPR_MESH_DEBUG14").is_some() { eprintln!("REASON 2 {} {:?}", size(&pos), centroid(&pos)); }
-                if std::env::var_os("CDPR_MESH_DEBUG4").is_some() {
-                    let c = centroid(&pos);
-                    eprintln!("R2 {} {} {} {} {}", c[0], c[1], c[2], tet.depth, size(&pos));
-                }
                 return Outcome::Refine;
             }
             traces.push(tr);
@@ -245,12 +233,10 @@ impl Mesher<'_> {
         } else {
             Some(Vec::new())
         }) else {
-            self.counters.reasons[3] += 1; if std::env::var_os("CDPR_MESH_DEBUG14").is_some() { eprintln!("REASON 3 {} {:?}", size(&pos), centroid(&pos)); }
             return Outcome::Refine;
         };
         if !any_switch {
             if strict && !active.is_empty() {
-                self.counters.reasons[4] += 1;
                 return Outcome::Refine;
             }
             return Outcome::Empty(m[0]);
@@ -258,7 +244,6 @@ impl Mesher<'_> {
         let mut measure: Vec<u16> = Vec::new();
         let Some(cycles) = self.polygons(&faces, &traces, local) else {
             if strict {
-                self.counters.reasons[5] += 1;
                 return Outcome::Refine;
             }
             return Outcome::Beyond;
@@ -270,7 +255,6 @@ impl Mesher<'_> {
             on.sort_unstable();
             on.dedup();
             if active.iter().any(|s| !on.contains(s)) {
-                self.counters.reasons[6] += 1;
                 return Outcome::Refine;
             }
             for &s in &on {
@@ -278,7 +262,6 @@ impl Mesher<'_> {
                     Flat::Bounded => {}
                     Flat::Measure => measure.push(s),
                     Flat::Fails => {
-                        self.counters.reasons[7] += 1;
                         return Outcome::Refine;
                     }
                 }
@@ -289,23 +272,15 @@ impl Mesher<'_> {
             match self.triangulate(&pos, pts, labels, local, strict) {
                 Some(c) => cell.tris.extend(c.tris),
                 None if strict => {
-                    self.counters.reasons[8] += 1; if std::env::var_os("CDPR_MESH_DEBUG14").is_some() { eprintln!("REASON 8 {} {:?}", size(&pos), centroid(&pos)); }
-                    if std::env::var_os("CDPR_MESH_DEBUG13").is_some() {
-                        let n = pts.len();
-                        let changes: Vec<usize> = (0..n).filter(|&i| labels[(i + n - 1) % n] != labels[i]).collect();
-                        eprintln!("triangulate fails: labels {labels:?} changes {changes:?} size {} centroid {:?}", size(&pos), centroid(&pos));
-                    }
                     return Outcome::Refine;
                 }
                 None => cell.tris.extend(self.free_fan(&pos, pts, labels).tris),
             }
         }
         if strict && !measure.is_empty() && !self.close_enough(&cell, &measure) {
-            self.counters.reasons[14] += 1; if std::env::var_os("CDPR_MESH_DEBUG14").is_some() { eprintln!("REASON 14 {} {:?}", size(&pos), centroid(&pos)); }
             return Outcome::Refine;
         }
         if cycles.len() > 1 && self.pieces_cross(&cell) {
-            self.counters.reasons[13] += 1;
             return if strict {
                 Outcome::Refine
             } else {
@@ -446,18 +421,10 @@ impl Mesher<'_> {
                     .map(|(_, &x)| x)
                     .collect();
                 if sign_of_coefficients(&fb, tensor.error()) == 0 {
-                    if std::env::var_os("CDPR_MESH_DEBUG15").is_some() {
-                        let lo = fb.iter().fold(f64::INFINITY, |m, &x| m.min(x));
-                        let hi = fb.iter().fold(f64::NEG_INFINITY, |m, &x| m.max(x));
-                        eprintln!("face proof fails: surface {s} face opp {opp} coeffs [{lo:e}, {hi:e}] roots {edge_roots:?} size {} c {:?}", size(pos), centroid(pos));
-                    }
                     return None;
                 }
             }
             if !edge_roots.iter().any(|&r| r) && !self.monotone(pos, s) {
-                if std::env::var_os("CDPR_MESH_DEBUG15").is_some() {
-                    eprintln!("monotone proof fails: surface {s} size {} c {:?}", size(pos), centroid(pos));
-                }
                 return None;
             }
         }
@@ -623,16 +590,6 @@ impl Mesher<'_> {
         Some(out)
     }
 
-    /// The crossing on edge `(a, b)` whose ends differ: the one switch, or at the floor the
-    /// middle one of an odd number.
-    fn crossing_point(&mut self, a: u32, b: u32, local: &Local) -> Option<u32> {
-        let e = self.edge(a.min(b), a.max(b), local);
-        match e.switches.len() {
-            0 => None,
-            n => Some(e.switches[n / 2].point),
-        }
-    }
-
     /// The fan of the polygon: marching tetrahedra's split for one surface, from a crease point
     /// for two, from the corner for three.
     fn triangulate(
@@ -689,15 +646,6 @@ impl Mesher<'_> {
                 if strict && !self.crease_edges_close(apex, &[x1, x2], &[[k, l], [k, l]]) {
                     return None;
                 }
-                if std::env::var_os("CDPR_MESH_DEBUG10").is_some()
-                    && (apex[1] - 0.79057).abs() < 1e-5
-                {
-                    eprintln!(
-                        "apex in tet {pos:?} size {} bary {:?} x1 {x1:?} x2 {x2:?} strict {strict}",
-                        size(pos),
-                        barycentric(*pos, apex)
-                    );
-                }
                 let a = self.point(apex, vec![k, l], 0);
                 Some(fan(a, pts, labels))
             }
@@ -742,7 +690,8 @@ impl Mesher<'_> {
         let n = pts.len();
         // Rotate so that the run starting at changes[0] is K and the twice-seen label is L.
         let run = |j: usize| labels[changes[j]];
-        let start = (0..4).find(|&j| run((j + 1) % 4) == run((j + 3) % 4) && run(j) != run((j + 2) % 4))?;
+        let start =
+            (0..4).find(|&j| run((j + 1) % 4) == run((j + 3) % 4) && run(j) != run((j + 2) % 4))?;
         let c: Vec<usize> = (0..4).map(|j| changes[(start + j) % 4]).collect();
         let (k, l, m) = (labels[c[0]], labels[c[1]], labels[c[2]]);
         let q = |i: usize, this: &Self| this.points[pts[i % n] as usize].q;
@@ -959,16 +908,5 @@ fn fan(apex: u32, pts: &[u32], labels: &[u16]) -> Cell {
         tris: (0..n)
             .map(|i| ([apex, pts[i], pts[(i + 1) % n]], labels[i]))
             .collect(),
-    }
-}
-
-/// The unit normal of a triangle (zero when degenerate).
-pub(super) fn normal(p: [[f64; 3]; 3]) -> [f64; 3] {
-    let n = cross(sub(p[1], p[0]), sub(p[2], p[0]));
-    let l = norm(n);
-    if l > 0.0 {
-        scale(n, 1.0 / l)
-    } else {
-        [0.0; 3]
     }
 }

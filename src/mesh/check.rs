@@ -17,11 +17,11 @@
 //! - **Cuts** (in [`run`]): the mesh cut at [`CUT_HEIGHTS`] heights and just above every
 //!   effective anchor's height in the box agrees with the exact slice (see [`MeshCut`]).
 
-use super::geom::{min_angle, orient, triangles_cross};
+use super::geom::{min_angle, triangles_cross};
 use super::partition::FxMap;
 use super::{Mesh, MeshCut, MeshError, Surface, CUT_HEIGHTS, MESH_ON_SURFACE};
 use crate::kinematics::Frame;
-use crate::poly::{cross, dot, lerp, norm, sub};
+use crate::poly::{cross, lerp, norm, sub};
 use crate::robot::Robot;
 use crate::slice::{compute_slice, Axis, SliceSpec};
 
@@ -89,19 +89,6 @@ pub fn check_mesh(mesh: &Mesh) -> Result<(), MeshError> {
         ));
     }
     if let Some((i, j)) = first_crossing(&mesh.vertices, &mesh.triangles) {
-        if std::env::var_os("CDPR_MESH_DEBUG9").is_some() {
-            for t in [i, j] {
-                let tri = mesh.triangles[t];
-                eprintln!(
-                    "crossing triangle {t} {:?}: {:?}",
-                    mesh.labels[t],
-                    tri.map(|v| (
-                        mesh.vertices[v as usize],
-                        mesh.vertex_surfaces[v as usize].clone()
-                    ))
-                );
-            }
-        }
         return bad(format!(
             "triangles {i} ({:?}) and {j} ({:?}) cross near {}",
             mesh.labels[i],
@@ -469,13 +456,8 @@ pub(super) fn run(
     } else {
         min_vertex_distance(&mesh.vertices)
     };
-    let t = std::time::Instant::now();
     check_mesh(mesh)?;
-    let t1 = t.elapsed().as_secs_f64() * 1e3;
     mesh.stats.cuts = cuts(mesh, robot, orientation, frame)?;
-    if std::env::var_os("CDPR_MESH_TIMES").is_some() {
-        eprintln!("check_mesh {t1:.1} ms, cuts {:.1} ms", t.elapsed().as_secs_f64() * 1e3 - t1);
-    }
     Ok(())
 }
 
@@ -561,13 +543,18 @@ fn cuts(
         }
         // A cross-section's loop counts as a region when larger than the allowance of a loop
         // its size (a circle of that area).
-        let mesh_regions = loops
+        let region = |a: f64| {
+            let perimeter = 2.0 * (std::f64::consts::PI * a.abs()).sqrt();
+            a > perimeter * CUT_ALLOWANCE * tol / MIN_STEEPNESS
+        };
+        let mesh_regions = loops.iter().filter(|&&a| region(a)).count();
+        // A loop too small to count as a region (a wedge thinner than the tolerance, cut just
+        // above an anchor plane) is within the tolerance of nothing: its area is allowed too.
+        allowance += loops
             .iter()
-            .filter(|&&a| {
-                let perimeter = 2.0 * (std::f64::consts::PI * a.abs()).sqrt();
-                a > perimeter * CUT_ALLOWANCE * tol / MIN_STEEPNESS
-            })
-            .count();
+            .filter(|&&a| !region(a))
+            .map(|a| a.abs())
+            .sum::<f64>();
         let slice_regions_loose = slice
             .workspace
             .regions
@@ -605,6 +592,7 @@ fn cuts(
 #[cfg(test)]
 mod tests {
     use super::*;
+    use crate::poly::dot;
 
     fn v() -> Vec<[f64; 3]> {
         vec![

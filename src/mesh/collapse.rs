@@ -45,6 +45,7 @@ fn try_collapse(
     grid: &Buckets,
     keep: u32,
     gone: u32,
+    min_len: f64,
 ) -> Option<(u32, u32, Vec<u32>, Vec<u32>, Vec<u32>, Vec<u32>)> {
     let tris_gone: Vec<u32> = around[gone as usize]
         .iter()
@@ -94,7 +95,9 @@ fn try_collapse(
     if common.len() != 2 || !thirds.iter().all(|x| common.contains(x)) {
         return None;
     }
-    // No triangle turned over or flat.
+    // No triangle turned over or flat. A triangle with an edge below `min_len` has no normal
+    // at the scale of the move (a cluster of vertices a hair apart): only flatness is
+    // refused there, and a fold it makes is caught by the exact crossing test below.
     let pk = m.vertices[keep as usize];
     let ok = tris_gone.iter().filter(|t| !shared.contains(t)).all(|&t| {
         let tri = m.triangles[t as usize];
@@ -108,7 +111,10 @@ fn try_collapse(
         });
         let n0 = cross(sub(p[1], p[0]), sub(p[2], p[0]));
         let n1 = cross(sub(q[1], q[0]), sub(q[2], q[0]));
-        norm(n1) > 0.0 && dot(n0, n1) > MIN_NORMAL_COS * norm(n0) * norm(n1)
+        let shortest = (0..3)
+            .map(|i| norm(sub(p[(i + 1) % 3], p[i])))
+            .fold(f64::INFINITY, f64::min);
+        norm(n1) > 0.0 && (shortest < min_len || dot(n0, n1) > MIN_NORMAL_COS * norm(n0) * norm(n1))
     });
     if !ok {
         return None;
@@ -151,9 +157,8 @@ pub(super) fn remove_slivers(mut m: Parts<'_>, min_len: f64) -> (usize, usize) {
         grid: Buckets::new(m.vertices, m.triangles),
         dead: vec![false; m.triangles.len()],
     };
-    let t0 = std::time::Instant::now();
     let mut flips_only = 0;
-    for _r in 0..ROUNDS {
+    for _ in 0..ROUNDS {
         let c = collapse_round(&mut m, &mut w, min_len);
         // Flips that free no collapse stop after a few rounds (a fan of caps is flipped one
         // triangle per round).
@@ -163,9 +168,6 @@ pub(super) fn remove_slivers(mut m: Parts<'_>, min_len: f64) -> (usize, usize) {
         } else {
             flip_round(&mut m, &mut w, min_len)
         };
-        if std::env::var_os("CDPR_MESH_TIMES").is_some() {
-            eprintln!("round {_r}: {c} {f} {:.1} ms", t0.elapsed().as_secs_f64() * 1e3);
-        }
         collapsed += c;
         flipped += f;
         if c + f == 0 {
@@ -197,7 +199,9 @@ struct Work {
 /// vertex k to vertex k + 1).
 fn height_over_longest(p: [[f64; 3]; 3]) -> (f64, usize) {
     let len = |k: usize| norm(sub(p[(k + 1) % 3], p[k]));
-    let k = (0..3).max_by(|&a, &b| len(a).total_cmp(&len(b))).unwrap_or(0);
+    let k = (0..3)
+        .max_by(|&a, &b| len(a).total_cmp(&len(b)))
+        .unwrap_or(0);
     let area2 = norm(cross(sub(p[1], p[0]), sub(p[2], p[0])));
     let l = len(k);
     (if l > 0.0 { area2 / l } else { 0.0 }, k)
@@ -343,7 +347,7 @@ fn collapse_round(m: &mut Parts<'_>, w: &mut Work, min_len: f64) -> usize {
         let first = if rank(a) >= rank(b) { (a, b) } else { (b, a) };
         let mut chosen = None;
         for (keep, gone) in [first, (first.1, first.0)] {
-            if let Some(c) = try_collapse(m, &around, &w.dead, &w.grid, keep, gone) {
+            if let Some(c) = try_collapse(m, &around, &w.dead, &w.grid, keep, gone, min_len) {
                 chosen = Some(c);
                 break;
             }
@@ -402,9 +406,9 @@ pub(super) fn drop_specks(mut m: Parts<'_>, size: f64) -> usize {
         let b = boxes
             .entry(r)
             .or_insert(([f64::INFINITY; 3], [f64::NEG_INFINITY; 3]));
-        for k in 0..3 {
-            b.0[k] = b.0[k].min(p[k]);
-            b.1[k] = b.1[k].max(p[k]);
+        for (k, &x) in p.iter().enumerate() {
+            b.0[k] = b.0[k].min(x);
+            b.1[k] = b.1[k].max(x);
         }
     }
     let speck: FxMap<u32, bool> = boxes

@@ -101,16 +101,4 @@ impl Mesher<'_> {
             roots,
         }
     }
-
-    /// Whether surface `s` has a root on edge `(a, b)` (exact: Bernstein exclusion, then the
-    /// cubic's real roots).
-    pub(super) fn has_root(&self, s: u16, a: u32, b: u32) -> bool {
-        let (qa, qb) = (self.p.q(a), self.p.q(b));
-        let t = &self.s.tensors[s as usize];
-        if sign_of_coefficients(&t.cubic_edge(qa, qb), t.error()) != 0 {
-            return false;
-        }
-        let c = self.s.polys[s as usize].on_segment(qa, qb);
-        !real_roots_in(&c, 0.0, 1.0).is_empty()
-    }
 }

@@ -42,14 +42,6 @@ impl Mesher<'_> {
                 });
             }
             done += 1;
-            if std::env::var_os("CDPR_MESH_DEBUG").is_some() && done % 20000 == 0 {
-                eprintln!(
-                    "processed {done}, queue {}, tets {}, {:?}",
-                    self.queue.len(),
-                    self.p.tets.len(),
-                    self.counters
-                );
-            }
             self.process(t, &mut undecided);
         }
     }
@@ -66,18 +58,6 @@ impl Mesher<'_> {
         let class = classify(self.s, &pos, &mut signs, undecided);
         self.signs[range].copy_from_slice(&signs);
         let can_refine = self.p.tets[ti].depth < MAX_DEPTH && self.p.longest_edge(t) > self.floor;
-        if can_refine
-            && self.p.tets[ti].depth > 42
-            && std::env::var_os("CDPR_MESH_DEBUG6").is_some()
-        {
-            eprintln!(
-                "deep refine candidate depth {} edge {:e} floor {:e} pos {:?}",
-                self.p.tets[ti].depth,
-                self.p.longest_edge(t),
-                self.floor,
-                pos
-            );
-        }
         let local = match class {
             Class::Uniform(inside) => {
                 self.state[ti] = State::Uniform(inside);
@@ -133,7 +113,6 @@ impl Mesher<'_> {
 
     /// Bisects `t` (and whatever the closure needs), placing new nodes away from surfaces `z`.
     fn refine(&mut self, t: u32, z: &[u16]) {
-        self.counters.reasons[15] += 1000;
         let (mut dead, mut born) = (Vec::new(), Vec::new());
         let s = self.s;
         let mut place = |p: &super::partition::Partition, a: u32, b: u32| -> f64 {

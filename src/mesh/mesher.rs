@@ -122,8 +122,6 @@ pub(super) struct Counters {
     pub processed: usize,
     /// Tetrahedra at the floor that the cell rules could not mesh.
     pub fallbacks: usize,
-    /// Why tetrahedra were refined (debugging).
-    pub reasons: [usize; 16],
     /// Unknown (too many undecided surfaces).
     pub unknown: usize,
 }
@@ -203,22 +201,6 @@ impl<'a> Mesher<'a> {
 
     /// Adds a vertex.
     pub(super) fn point(&mut self, q: [f64; 3], on: Vec<u16>, faces: u8) -> u32 {
-        if let Some(v) = std::env::var_os("CDPR_MESH_DEBUG10") {
-            let y: f64 = v.to_string_lossy().parse().unwrap_or(0.0);
-            if (q[1] - y).abs() < 1e-5 && on.len() >= 2 {
-                eprintln!(
-                    "point {} at {q:?} on {on:?}: {}",
-                    self.points.len(),
-                    std::backtrace::Backtrace::force_capture()
-                        .to_string()
-                        .lines()
-                        .filter(|l| l.contains("cdpr_boundary::mesh"))
-                        .take(3)
-                        .collect::<Vec<_>>()
-                        .join(" | ")
-                );
-            }
-        }
         self.points.push(Point { q, on, faces });
         (self.points.len() - 1) as u32
     }

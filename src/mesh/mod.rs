@@ -24,10 +24,18 @@
 //!    tolerance (a Bernstein bound on each surface's flatness), is bisected, down to a floor; a
 //!    node that a crossing comes too close to is moved away from the surface within its star.
 //! 9. `assemble`: the triangles, and the box faces clipped to the workspace (ear clipping).
-//! 10. `check`: the second line (below); the STL/JSON writers are in `io`.
+//! 10. `collapse`: edges shorter than [`MIN_EDGE_FRACTION`] of the diagonal collapsed and caps
+//!     flipped, each change kept only if it keeps the mesh manifold and crossing-free (exact
+//!     predicates); components smaller than the tolerance dropped.
+//! 11. `check`: the second line (below); the STL/JSON writers are in `io`.
 //!
-//! **Guaranteed by construction**: every vertex lies in the closed tetrahedron that made it
-//! and every triangle inside one tetrahedron; inside a tetrahedron the fan from an interior
+//! The whole construction runs in box units (the box's half-side is 1) on the robot's geometry
+//! rounded to [`UNIT_QUANTUM`], so the same robot in millimetres gives the same triangles,
+//! scaled.
+//!
+//! **Guaranteed by construction** (before the sliver removal, which moves no vertex and
+//! keeps what it changes crossing-free by exact tests): every vertex lies in the closed
+//! tetrahedron that made it and every triangle inside one tetrahedron; inside a tetrahedron the fan from an interior
 //! point over a simple polygon on its boundary is embedded; so no two triangles cross. Each
 //! face's trace is computed once for both its tetrahedra, so the mesh is closed. A cell is
 //! uniform only when proved so. Every triangle on a surface is within the tolerance of it to
@@ -48,8 +56,12 @@
 //! **Not guaranteed**: where the cell rules fail down to the floor (a point where many minors
 //! vanish, such as an effective anchor inside the box), the floor's fallback triangulates what
 //! the crossings give (counted, `fallback_cells`; such a cell is smaller than the tolerance, so
-//! the mesh stays within it); a crossing next to a node whose moves are used up makes a short
-//! edge (reported as `min_edge` and `min_angle_deg`).
+//! the mesh stays within it; the fan of such a cell is not proved embedded, and the check
+//! refuses it when it is not); a crossing next to a node whose moves are used up makes a short
+//! edge (reported as `min_edge` and `min_angle_deg`) that the sliver removal may not be allowed
+//! to collapse, and then the check refuses the mesh. Speed: the floor is the tolerance, and
+//! along singular curves (an anchor plane, near-coincident anchors) many cells reach it (kntu8
+//! at the default tolerance: about 3 s, not the 0.3 s wanted).
 
 use crate::kinematics::{effective_orientation, Frame};
 use crate::minors::{BoxPolys, MinorSet, MinorsError};
@@ -140,6 +152,18 @@ pub enum MeshError {
         extent: f64,
         /// The thinnest accepted extent.
         min: f64,
+    },
+    /// A face of the requested box passes through an effective anchor.
+    #[error("the box face {axis} = {face} passes within the tolerance ({tolerance:e} m) of the effective anchor ({}, {}, {}): every minor vanishes there, and the mesher does not place a box face through that point; move the face by more than the tolerance", anchor[0], anchor[1], anchor[2])]
+    AnchorOnBoxFace {
+        /// The axis name.
+        axis: &'static str,
+        /// The face's coordinate.
+        face: f64,
+        /// The effective anchor.
+        anchor: [f64; 3],
+        /// The tolerance.
+        tolerance: f64,
     },
     /// The tolerance is outside the accepted range.
     #[error("tolerance {tolerance:e} m is outside [{min:e}, {max:e}] m for this box")]
@@ -318,7 +342,7 @@ pub struct MeshStats {
     /// Tetrahedra at the floor whose surface the cell rules could not place (triangulated from
     /// their crossings; each is smaller than the tolerance).
     pub fallback_cells: usize,
-    /// Edges shorter than a millionth of the box diagonal collapsed (where the surface grazes
+    /// Edges shorter than `MIN_EDGE_FRACTION` of the box diagonal collapsed (where the surface grazes
     /// the partition; see the module docs).
     pub collapsed_edges: usize,
     /// Edges flipped to remove caps (a vertex a hair from the opposite edge) below the same
@@ -519,6 +543,47 @@ fn default_bounds(robot: &Robot, frame: &Frame) -> [[f64; 2]; 3] {
     })
 }
 
+/// Refuses a requested box with a face through an effective anchor inside the face (within
+/// `tol`): every minor vanishes at the anchor, so the box face meets all the surfaces in one
+/// point, which the cell rules do not place (the default box moves such faces out).
+fn anchor_off_faces(frame: &Frame, bounds: &[[f64; 2]; 3], tol: f64) -> Result<(), MeshError> {
+    for a in frame.effective_anchors() {
+        let inside = (0..3).all(|k| a[k] >= bounds[k][0] - tol && a[k] <= bounds[k][1] + tol);
+        if !inside {
+            continue;
+        }
+        for k in 0..3 {
+            for face in bounds[k] {
+                if (a[k] - face).abs() <= tol {
+                    return Err(MeshError::AnchorOnBoxFace {
+                        axis: ["x", "y", "z"][k],
+                        face,
+                        anchor: a,
+                        tolerance: tol,
+                    });
+                }
+            }
+        }
+    }
+    Ok(())
+}
+
+/// The grid the normalized problem is rounded to (box units; the box's half-side is 1): far
+/// below every tolerance (at least [`MIN_MESH_TOLERANCE_FRACTION`] of the diagonal, about
+/// 3.5e-5 units), far above the rounding of a change of units (about 1e-16 units).
+pub const UNIT_QUANTUM: f64 = 1.0 / (1u64 << 40) as f64;
+
+/// Rounds a normalized coordinate to [`UNIT_QUANTUM`].
+fn quantize(x: f64) -> f64 {
+    (x / UNIT_QUANTUM).round() * UNIT_QUANTUM
+}
+
+/// Rounds a positive normalized length (a tolerance) to 30 significant bits.
+fn quantize_relative(x: f64) -> f64 {
+    let b = x.to_bits();
+    f64::from_bits((b + (1 << 21)) & !((1u64 << 22) - 1))
+}
+
 /// Computes the mesh of the constant-orientation workspace of `robot`.
 ///
 /// ```
@@ -597,20 +662,30 @@ pub fn compute_mesh_with_progress(
             max: tmax,
         });
     }
+    if spec.bounds.is_some() {
+        anchor_off_faces(&frame, &bounds, tol)?;
+    }
     let center = bounds.map(|b| (b[0] + b[1]) / 2.0);
     let half = bounds.map(|b| (b[1] - b[0]) / 2.0);
     let scale = half.iter().fold(0.0f64, |m, &x| m.max(x));
-    let bp = BoxPolys::new(&frame, &set, center, scale);
-    let bounds_n = [0, 1, 2].map(|k| [-half[k] / scale, half[k] / scale]);
+    // The problem in box units, rounded to UNIT_QUANTUM: the same robot in other units gives
+    // bit-identical inputs, so the same decisions and the same triangles.
+    let nframe = frame.normalized(center, scale, quantize);
+    let mut bp = BoxPolys::new(&nframe, &set, [0.0; 3], 1.0);
+    bp.center = center;
+    bp.scale = scale;
+    let bounds_n = [0, 1, 2].map(|k| {
+        let h = quantize(half[k] / scale);
+        [-h, h]
+    });
     let surf = surfaces::Surfaces::new(&bp, &set, &bounds_n);
     let longest = half.iter().fold(0.0f64, |m, &x| m.max(x));
     let cells = half.map(|h| ((INITIAL_CELLS as f64 * h / longest).round() as usize).max(1));
     let part = partition::Partition::grid(bounds_n, cells);
-    let tol_n = tol / scale;
+    let tol_n = quantize_relative(tol / scale);
     let floor = FLOOR_FRACTION * tol_n;
     let mut m = mesher::Mesher::new(&surf, part, tol_n, floor);
     m.run(progress);
-    let t_run = t0.elapsed().as_secs_f64() * 1e3;
     progress(MeshProgress {
         stage: "check",
         done: 0,
@@ -637,7 +712,7 @@ pub fn compute_mesh_with_progress(
             if index[p as usize] == u32::MAX {
                 index[p as usize] = vertices.len() as u32;
                 let pt = &m.points[p as usize];
-                let mut w = bp.world(pt.q);
+                let mut w = pt.q;
                 let mut on: Vec<Surface> = pt
                     .on
                     .iter()
@@ -647,8 +722,8 @@ pub fn compute_mesh_with_progress(
                     if pt.faces & (1 << bit) != 0 {
                         let f = BoxFace::from_bit(bit);
                         let (axis, hi) = f.axis();
-                        // Exactly on the face (normalization rounds by an ulp).
-                        w[axis] = bounds[axis][hi as usize];
+                        // Exactly on the face.
+                        w[axis] = bounds_n[axis][hi as usize];
                         on.push(Surface::Box(f));
                     }
                 }
@@ -666,6 +741,12 @@ pub fn compute_mesh_with_progress(
             assemble::Label::Box(bit) => PatchLabel::Box(BoxFace::from_bit(bit)),
         })
         .collect();
+    // Slivers go in box units too (the same decisions in any unit).
+    let diag_n = bounds_n
+        .iter()
+        .map(|b| (b[1] - b[0]) * (b[1] - b[0]))
+        .sum::<f64>()
+        .sqrt();
     let (collapsed, flipped) = collapse::remove_slivers(
         collapse::Parts {
             vertices: &mut vertices,
@@ -673,11 +754,7 @@ pub fn compute_mesh_with_progress(
             triangles: &mut triangles,
             labels: &mut labels,
         },
-        if std::env::var_os("CDPR_MESH_NOCOLLAPSE").is_some() {
-            0.0
-        } else {
-            collapse::MIN_EDGE_FRACTION * diag
-        },
+        collapse::MIN_EDGE_FRACTION * diag_n,
     );
     let specks = collapse::drop_specks(
         collapse::Parts {
@@ -686,7 +763,7 @@ pub fn compute_mesh_with_progress(
             triangles: &mut triangles,
             labels: &mut labels,
         },
-        tol,
+        tol_n,
     );
     // The largest first-order distance from a triangle's centroid or edge midpoint to the
     // surface it lies on, after the sliver removal (the factor, not the minor: a minor's
@@ -698,7 +775,7 @@ pub fn compute_mesh_with_progress(
     let mut deviation = 0.0f64;
     for (t, l) in triangles.iter().zip(&labels) {
         if let PatchLabel::Minor(k) = *l {
-            let p = t.map(|i| bp.normalized(vertices[i as usize]));
+            let p = t.map(|i| vertices[i as usize]);
             let at = |x: [f64; 3]| {
                 factors[k]
                     .iter()
@@ -712,33 +789,20 @@ pub fn compute_mesh_with_progress(
         }
     }
     let deviation = deviation * scale;
+    // World coordinates, box vertices exactly on the box.
+    for (v, on) in vertices.iter_mut().zip(&vertex_surfaces) {
+        let mut w = bp.world(*v);
+        for s in on {
+            if let Surface::Box(f) = *s {
+                let (axis, hi) = f.axis();
+                w[axis] = bounds[axis][hi as usize];
+            }
+        }
+        *v = w;
+    }
     let live: Vec<u32> = (0..m.p.tets.len() as u32)
         .filter(|&t| m.p.tets[t as usize].alive)
         .collect();
-    if std::env::var_os("CDPR_MESH_DUMP").is_some() {
-        for &t in &live {
-            let p = m.p.pos(m.p.tets[t as usize].v);
-            let c = geom::centroid(&p);
-            let st = match &m.state[t as usize] {
-                mesher::State::Uniform(true) => 1,
-                mesher::State::Uniform(false) => 0,
-                mesher::State::Surface {
-                    fallback: false, ..
-                } => 2,
-                mesher::State::Surface { fallback: true, .. } => 3,
-                mesher::State::Pending => 9,
-            };
-            eprintln!(
-                "TET {} {} {} {} {} {}",
-                c[0],
-                c[1],
-                c[2],
-                m.p.longest_edge(t),
-                st,
-                m.p.tets[t as usize].depth
-            );
-        }
-    }
     let stats = MeshStats {
         cells,
         surfaces: surf.len(),
@@ -780,11 +844,7 @@ pub fn compute_mesh_with_progress(
         stats,
         polys: bp,
     };
-    let t_asm = t0.elapsed().as_secs_f64() * 1e3;
     check::run(&mut mesh, robot, orientation, &frame, deviation)?;
-    if std::env::var_os("CDPR_MESH_TIMES").is_some() {
-        eprintln!("times: run {t_run:.1} ms, assemble {:.1} ms, check {:.1} ms", t_asm - t_run, t0.elapsed().as_secs_f64() * 1e3 - t_asm);
-    }
     mesh.stats.elapsed_ms = t0.elapsed().as_secs_f64() * 1e3;
     Ok(mesh)
 }

@@ -255,15 +255,6 @@ impl Partition {
         &self.node_tets[n as usize]
     }
 
-    /// The live tetrahedra having face `f` (one or two).
-    pub(super) fn tets_with_face(&self, f: [u32; 3]) -> Vec<u32> {
-        self.tets_with_edge(f[0], f[1])
-            .iter()
-            .copied()
-            .filter(|&t| self.tets[t as usize].v.contains(&f[2]))
-            .collect()
-    }
-
     /// The refinement edge of tetrahedron `t`.
     #[inline]
     pub(super) fn refinement_edge(&self, t: u32) -> (u32, u32) {

@@ -268,7 +268,7 @@ fn probe_lines(set: usize) -> [([f64; 3], [f64; 3]); 3] {
         [[0.1234, -0.2345, 0.0456], [0.8012, 0.3517, 0.4841]],
         [[-0.3141, 0.1592, -0.2653], [-0.2718, 0.8281, 0.4901]],
         [[0.2236, 0.3606, -0.1414], [0.4472, -0.3162, 0.8367]],
-        [[-0.0577, -0.1732, 0.3317], [0.6931, 0.5772, -0.4323]],
+        [[-0.0577, -0.1732, 0.3317], [0.6932, 0.5772, -0.4323]],
         [[0.4142, -0.0316, -0.2449], [-0.1618, -0.6180, 0.7693]],
         [[-0.1732, 0.2646, 0.1000], [0.9000, -0.3000, -0.3162]],
     ];
@@ -564,46 +564,5 @@ mod tests {
         assert_eq!(degree(&parts[1]), 2);
         let (n, c) = linear_part(&parts[0]);
         assert!((c / n[2] - 0.3).abs() < 1e-12 && n[0].abs() < 1e-12);
-    }
-}
-
-#[cfg(test)]
-mod probe {
-    use super::*;
-    use crate::kinematics::Frame;
-    use crate::robot::builtin;
-    #[test]
-    #[ignore]
-    fn print_kntu8_factors() {
-        let r = builtin("kntu8").unwrap();
-        let frame = Frame::new(&r, [0.0; 3]);
-        let set = MinorSet::new(r.cable_count(), r.dof()).unwrap();
-        let bp = BoxPolys::new(&frame, &set, [0.0, 0.0, 0.0], 0.5);
-        let s = Surfaces::new(&bp, &set, &[[-1.0, 1.0]; 3]);
-        for (k, f) in s.minor_factors.iter().enumerate() {
-            let d: Vec<(usize, bool)> = f
-                .iter()
-                .map(|&i| (degree(&s.polys[i as usize]), s.plane[i as usize]))
-                .collect();
-            println!("minor {k} {:?}: factors {f:?} {d:?}", set.minors[k]);
-        }
-        for (i, p) in s.polys.iter().enumerate() {
-            if s.plane[i] {
-                println!("plane {i}: {:?} fixed {}", linear_part(p), s.fixed[i]);
-            }
-        }
-        // Values of minors along z = -1.
-        for (k, p) in bp.polys.iter().enumerate() {
-            let v: Vec<f64> = [
-                [0.1, 0.2, -0.9],
-                [-0.5, 0.3, -0.9],
-                [0.7, -0.6, -0.9],
-                [0.1, 0.2, -0.8],
-            ]
-            .iter()
-            .map(|&q| p.eval(q) / bp.magnitude[k])
-            .collect();
-            println!("minor {k} {:?} at z=-0.9: {v:?}", set.minors[k]);
-        }
     }
 }

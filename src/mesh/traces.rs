@@ -89,9 +89,6 @@ impl Mesher<'_> {
                 ends.push((s.point, s.surfaces.clone(), i));
             }
         }
-        if !consistent {
-            self.counters.reasons[9] += 1;
-        }
         let mut graze = None;
         let resolved = if !consistent {
             None
@@ -131,17 +128,11 @@ impl Mesher<'_> {
                                     break;
                                 }
                             }
-                            if found.is_none() {
-                                self.counters.reasons[4] += 1;
-                            }
                             found
                         }
                     }
                 }
-                _ => {
-                    self.counters.reasons[5] += 1;
-                    None
-                }
+                _ => None,
             }
         };
         match resolved {
@@ -150,14 +141,11 @@ impl Mesher<'_> {
                 resolved: true,
                 graze: None,
             },
-            None => {
-                self.counters.reasons[10] += 1;
-                Trace {
-                    arcs: self.fallback_arcs(f, &ends, local),
-                    resolved: false,
-                    graze,
-                }
-            }
+            None => Trace {
+                arcs: self.fallback_arcs(f, &ends, local),
+                resolved: false,
+                graze,
+            },
         }
     }
 
@@ -217,7 +205,6 @@ impl Mesher<'_> {
             // One surface leaving and re-entering the same edge: its arc bulges into the face
             // from a chord along the edge; a finer face is needed.
             if e1 == e2 {
-                self.counters.reasons[11] += 1;
                 return Err(None);
             }
             return Ok(Arc {
@@ -284,15 +271,7 @@ impl Mesher<'_> {
                 }
             }
         }
-        self.counters.reasons[12] += 1;
-        if std::env::var_os("CDPR_MESH_DEBUG2").is_some() {
-            eprintln!(
-                "no crease on face {:?} between {l1:?} at {:?} and {l2:?} at {:?} graze {graze:?}",
-                f.map(|n| self.p.q(n)),
-                self.points[*p1 as usize].q,
-                self.points[*p2 as usize].q
-            );
-        }
+
         Err(graze)
     }
 
@@ -300,6 +279,7 @@ impl Mesher<'_> {
     /// the other, sought from between the crossings `p1` and `p2`.
     /// `between` are two points the crease is sought between (Newton's starts), `hints` a
     /// point of each surface's arc (which way its ray points).
+    #[allow(clippy::too_many_arguments)]
     fn crease_on_face(
         &self,
         f: [u32; 3],
@@ -330,7 +310,16 @@ impl Mesher<'_> {
             [(u1[0] + 2.0 * u2[0]) / 3.0, (u1[1] + 2.0 * u2[1]) / 3.0],
         ];
         let newton = |start: [f64; 2]| -> Option<[f64; 2]> {
-            face_newton(&self.s.polys[k as usize], &self.s.polys[l as usize], self.s.tensors[k as usize].error(), self.s.tensors[l as usize].error(), &at, e1, e2, start)
+            face_newton(
+                &self.s.polys[k as usize],
+                &self.s.polys[l as usize],
+                self.s.tensors[k as usize].error(),
+                self.s.tensors[l as usize].error(),
+                &at,
+                e1,
+                e2,
+                start,
+            )
         };
         // Newton's method from points between the crossings; then, for surfaces meeting at a
         // shallow angle (Newton's first step overshoots), a march along each surface's curve
@@ -399,7 +388,8 @@ impl Mesher<'_> {
     ) -> Option<[f64; 2]> {
         let pg = &self.s.polys[g as usize];
         let ph = &self.s.polys[h as usize];
-        let inside = |uv: [f64; 2]| uv[0] >= -1e-12 && uv[1] >= -1e-12 && uv[0] + uv[1] <= 1.0 + 1e-12;
+        let inside =
+            |uv: [f64; 2]| uv[0] >= -1e-12 && uv[1] >= -1e-12 && uv[0] + uv[1] <= 1.0 + 1e-12;
         let onto = |mut uv: [f64; 2]| -> [f64; 2] {
             for _ in 0..4 {
                 let (f, gr) = pg.grad(at(uv));
@@ -446,7 +436,11 @@ impl Mesher<'_> {
             }
             // Keep heading the same way along the curve.
             let nt = tangent(next)?;
-            t = if nt[0] * t[0] + nt[1] * t[1] >= 0.0 { nt } else { [-nt[0], -nt[1]] };
+            t = if nt[0] * t[0] + nt[1] * t[1] >= 0.0 {
+                nt
+            } else {
+                [-nt[0], -nt[1]]
+            };
             prev = next;
         }
         None
@@ -539,22 +533,9 @@ impl Mesher<'_> {
         let (in_a, in_b) = (phi / 2.0, phi / 2.0 + std::f64::consts::PI);
         let (ma, mb) = (member(in_a), member(in_b));
         if ma == mb {
-            if std::env::var_os("CDPR_MESH_DEBUG3").is_some() {
-                eprintln!(
-                    "crease {k} {l} at {x:?}: phi {phi} both {ma}; z {:?}",
-                    local.z
-                );
-            }
             return false;
         }
         let (ka, kb, la, lb) = (sg * d, -sg * d, phi - sg * d, phi + sg * d);
-        if std::env::var_os("CDPR_MESH_DEBUG3").is_some() {
-            eprintln!(
-                "crease {k} {l} at {x:?}: phi {phi} ma {ma} mb {mb} ka {} kb {} la {} lb {} sk {} {} sl {} {} | {} {}",
-                member(ka), member(kb), member(la), member(lb),
-                sign(k, ka), sign(k, kb), sign(l, la), sign(l, lb), sign(l, ka) == sign(l, kb), sign(k, la) == sign(k, lb)
-            );
-        }
         member(ka) == ma
             && member(kb) == mb
             && member(la) == ma
