@@ -25,6 +25,12 @@ use super::{PatchLabel, Surface};
 /// units) on boxes down to a fraction of a metre, and stays a tenth of the default tolerance.
 pub const MIN_EDGE_FRACTION: f64 = 1e-5;
 
+/// Clusters of vertices closer than this fraction of the box diagonal are welded (when the
+/// weld keeps the mesh manifold and crossing-free), before and after the sliver removal: ten
+/// times the separation the check requires (`MIN_SEPARATION_FRACTION`, 1e-7), and the
+/// shortest edge CAD-ready meshes promise.
+pub const WELD_FRACTION: f64 = 1e-6;
+
 /// Rounds of collapses and flips (each round changes every sliver whose neighbourhood no
 /// earlier change of the round touched).
 const ROUNDS: usize = 64;
@@ -151,7 +157,7 @@ pub(super) struct Parts<'a> {
 /// Removes the slivers: collapses the edges shorter than `min_len` and flips the longest edge
 /// of every triangle lower than `min_len` (a cap: one vertex a hair from the opposite edge),
 /// round after round until nothing changes; returns how many collapses and flips.
-pub(super) fn remove_slivers(mut m: Parts<'_>, min_len: f64) -> (usize, usize) {
+pub(super) fn remove_slivers(m: &mut Parts<'_>, min_len: f64) -> (usize, usize) {
     let (mut collapsed, mut flipped) = (0, 0);
     let mut w = Work {
         grid: Buckets::new(m.vertices, m.triangles),
@@ -159,14 +165,14 @@ pub(super) fn remove_slivers(mut m: Parts<'_>, min_len: f64) -> (usize, usize) {
     };
     let mut flips_only = 0;
     for _ in 0..ROUNDS {
-        let c = collapse_round(&mut m, &mut w, min_len);
+        let c = collapse_round(m, &mut w, min_len);
         // Flips that free no collapse stop after a few rounds (a fan of caps is flipped one
         // triangle per round).
         flips_only = if c == 0 { flips_only + 1 } else { 0 };
         let f = if flips_only > FLIP_ONLY_ROUNDS {
             0
         } else {
-            flip_round(&mut m, &mut w, min_len)
+            flip_round(m, &mut w, min_len)
         };
         collapsed += c;
         flipped += f;
@@ -184,7 +190,7 @@ pub(super) fn remove_slivers(mut m: Parts<'_>, min_len: f64) -> (usize, usize) {
         k += 1;
         !w.dead[k - 1]
     });
-    drop_unused_vertices(&mut m);
+    drop_unused_vertices(m);
     (collapsed, flipped)
 }
 
@@ -378,10 +384,232 @@ fn collapse_round(m: &mut Parts<'_>, w: &mut Work, min_len: f64) -> usize {
     done
 }
 
+/// Welds each cluster of vertices closer than `radius` to one another (joined by an edge or
+/// not: crossings a hair apart around one node of the partition) into its vertex on most
+/// surfaces, one cluster at a time: the triangles that lose their area go, coincident opposite
+/// pairs cancel (a fin of no volume), and the weld is kept only when every directed edge it
+/// makes is new and has its twin, the welded vertex's star is one fan and no new triangle
+/// crosses another (exact). Returns how many vertices went.
+pub(super) fn weld_clusters(m: &mut Parts<'_>, radius: f64) -> usize {
+    let n = m.vertices.len();
+    if n < 2 || !(radius > 0.0) {
+        return 0;
+    }
+    let cell = |p: [f64; 3]| p.map(|x| (x / radius).floor() as i64);
+    let mut grid: FxMap<[i64; 3], Vec<u32>> = FxMap::default();
+    for (i, &p) in m.vertices.iter().enumerate() {
+        grid.entry(cell(p)).or_default().push(i as u32);
+    }
+    let mut parent: Vec<u32> = (0..n as u32).collect();
+    fn root(p: &mut [u32], mut i: u32) -> u32 {
+        while p[i as usize] != i {
+            p[i as usize] = p[p[i as usize] as usize];
+            i = p[i as usize];
+        }
+        i
+    }
+    let mut any = false;
+    for (i, &p) in m.vertices.iter().enumerate() {
+        let c = cell(p);
+        for d in 0..27i64 {
+            let key = [c[0] + d % 3 - 1, c[1] + (d / 3) % 3 - 1, c[2] + d / 9 - 1];
+            for &j in grid.get(&key).map(|v| &v[..]).unwrap_or(&[]) {
+                if (j as usize) < i && norm(sub(p, m.vertices[j as usize])) < radius {
+                    let (a, b) = (root(&mut parent, i as u32), root(&mut parent, j));
+                    if a != b {
+                        parent[a.max(b) as usize] = a.min(b);
+                        any = true;
+                    }
+                }
+            }
+        }
+    }
+    if !any {
+        return 0;
+    }
+    let mut clusters: FxMap<u32, Vec<u32>> = FxMap::default();
+    for v in 0..n as u32 {
+        let r = root(&mut parent, v);
+        clusters.entry(r).or_default().push(v);
+    }
+    let mut clusters: Vec<Vec<u32>> = clusters.into_values().filter(|c| c.len() > 1).collect();
+    clusters.sort_unstable();
+    let mut around: Vec<Vec<u32>> = vec![Vec::new(); n];
+    let mut directed: FxMap<(u32, u32), u32> = FxMap::default();
+    for (i, t) in m.triangles.iter().enumerate() {
+        for k in 0..3 {
+            around[t[k] as usize].push(i as u32);
+            directed.insert((t[k], t[(k + 1) % 3]), i as u32);
+        }
+    }
+    let mut dead = vec![false; m.triangles.len()];
+    let buckets = Buckets::new(m.vertices, m.triangles);
+    let mut welded = 0;
+    for cluster in clusters {
+        let rank = |v: u32| {
+            let s = &m.surfaces[v as usize];
+            let boxes = s.iter().filter(|x| matches!(x, Surface::Box(_))).count();
+            (boxes, s.len(), std::cmp::Reverse(v))
+        };
+        let Some(&rep) = cluster.iter().max_by_key(|&&v| rank(v)) else {
+            continue;
+        };
+        let mut star: Vec<u32> = cluster
+            .iter()
+            .flat_map(|&v| around[v as usize].iter().copied())
+            .filter(|&t| !dead[t as usize])
+            .collect();
+        star.sort_unstable();
+        star.dedup();
+        let map = |x: u32| if cluster.contains(&x) { rep } else { x };
+        // The star remapped: degenerate triangles go, opposite coincident pairs cancel.
+        let mut new: Vec<(u32, [u32; 3])> = Vec::new();
+        for &t in &star {
+            let tri = m.triangles[t as usize].map(map);
+            if tri[0] != tri[1] && tri[1] != tri[2] && tri[2] != tri[0] {
+                new.push((t, tri));
+            }
+        }
+        let canon = |t: [u32; 3]| {
+            let k = (0..3).min_by_key(|&i| t[i]).unwrap_or(0);
+            [t[k], t[(k + 1) % 3], t[(k + 2) % 3]]
+        };
+        let mut cancel = vec![false; new.len()];
+        for i in 0..new.len() {
+            for j in i + 1..new.len() {
+                if cancel[i] || cancel[j] {
+                    continue;
+                }
+                let (a, b) = (canon(new[i].1), canon(new[j].1));
+                if a == [b[0], b[2], b[1]] {
+                    cancel[i] = true;
+                    cancel[j] = true;
+                }
+            }
+        }
+        let kept: Vec<(u32, [u32; 3])> = new
+            .iter()
+            .zip(&cancel)
+            .filter(|(_, &c)| !c)
+            .map(|(x, _)| *x)
+            .collect();
+        // Directed edges: those of the star go, the kept ones come; each must be unique and
+        // have its twin.
+        let mut edges: FxMap<(u32, u32), u32> = FxMap::default();
+        let mut ok = true;
+        for &(t, tri) in &kept {
+            for k in 0..3 {
+                let e = (tri[k], tri[(k + 1) % 3]);
+                let elsewhere = directed
+                    .get(&e)
+                    .is_some_and(|&u| !dead[u as usize] && !star.contains(&u));
+                if elsewhere || edges.insert(e, t).is_some() {
+                    ok = false;
+                }
+            }
+        }
+        if ok {
+            for &(a, b) in edges.keys() {
+                let twin_here = edges.contains_key(&(b, a));
+                let twin_there = directed
+                    .get(&(b, a))
+                    .is_some_and(|&u| !dead[u as usize] && !star.contains(&u));
+                if !(twin_here || twin_there) {
+                    ok = false;
+                    break;
+                }
+            }
+        }
+        // The welded vertex's star is one fan: its link edges (b → c for each (rep, b, c))
+        // form one cycle.
+        if ok {
+            let link: FxMap<u32, u32> = kept
+                .iter()
+                .filter_map(|&(_, tri)| {
+                    let k = tri.iter().position(|&x| x == rep)?;
+                    Some((tri[(k + 1) % 3], tri[(k + 2) % 3]))
+                })
+                .collect();
+            if let Some((&start, _)) = link.iter().next() {
+                let (mut at, mut steps) = (start, 0);
+                while let Some(&next) = link.get(&at) {
+                    steps += 1;
+                    at = next;
+                    if at == start || steps > link.len() {
+                        break;
+                    }
+                }
+                ok = at == start && steps == link.len();
+            }
+        }
+        if ok {
+            // Try the weld in place (the cluster's other vertices go unused if it is kept).
+            let saved: Vec<[f64; 3]> = cluster.iter().map(|&v| m.vertices[v as usize]).collect();
+            let at = m.vertices[rep as usize];
+            for &v in &cluster {
+                m.vertices[v as usize] = at;
+            }
+            let verts: &[[f64; 3]] = m.vertices;
+            let crosses = kept.iter().any(|&(t, a)| {
+                buckets.near(verts, a).into_iter().any(|u| {
+                    if u == t || dead[u as usize] || star.contains(&u) {
+                        return false;
+                    }
+                    triangles_cross(verts, a, m.triangles[u as usize])
+                })
+            }) || (0..kept.len())
+                .any(|i| (i + 1..kept.len()).any(|j| triangles_cross(verts, kept[i].1, kept[j].1)));
+            ok = !crosses;
+            if !ok {
+                for (&v, &p) in cluster.iter().zip(&saved) {
+                    m.vertices[v as usize] = p;
+                }
+            }
+        }
+        if !ok {
+            continue;
+        }
+        for &t in &star {
+            let old = m.triangles[t as usize];
+            for k in 0..3 {
+                if directed.get(&(old[k], old[(k + 1) % 3])) == Some(&t) {
+                    directed.remove(&(old[k], old[(k + 1) % 3]));
+                }
+            }
+            dead[t as usize] = true;
+        }
+        for &(t, tri) in &kept {
+            dead[t as usize] = false;
+            m.triangles[t as usize] = tri;
+            for k in 0..3 {
+                directed.insert((tri[k], tri[(k + 1) % 3]), t);
+                if !around[tri[k] as usize].contains(&t) {
+                    around[tri[k] as usize].push(t);
+                }
+            }
+        }
+        welded += cluster.len() - 1;
+    }
+    if welded > 0 {
+        let mut k = 0;
+        m.labels.retain(|_| {
+            k += 1;
+            !dead[k - 1]
+        });
+        let mut k = 0;
+        m.triangles.retain(|_| {
+            k += 1;
+            !dead[k - 1]
+        });
+        drop_unused_vertices(m);
+    }
+    welded
+}
+
 /// Drops every connected component whose box's diagonal is below `size` (a speck of
 /// workspace, or the detached tip of a wedge thinner than the tolerance: the mesh stays within
 /// `size` of the workspace without it); returns how many.
-pub(super) fn drop_specks(mut m: Parts<'_>, size: f64) -> usize {
+pub(super) fn drop_specks(m: &mut Parts<'_>, size: f64) -> usize {
     let n = m.vertices.len();
     let mut parent: Vec<u32> = (0..n as u32).collect();
     fn root(p: &mut [u32], mut i: u32) -> u32 {
@@ -434,7 +662,7 @@ pub(super) fn drop_specks(mut m: Parts<'_>, size: f64) -> usize {
         k += 1;
         keep[k - 1]
     });
-    drop_unused_vertices(&mut m);
+    drop_unused_vertices(m);
     dropped
 }
 
@@ -581,7 +809,7 @@ mod tests {
         let mut s = vec![Vec::new(); v.len()];
         let mut l = vec![PatchLabel::Minor(0); t.len()];
         let (n, _) = remove_slivers(
-            Parts {
+            &mut Parts {
                 vertices: &mut v,
                 surfaces: &mut s,
                 triangles: &mut t,
@@ -598,6 +826,48 @@ mod tests {
                 assert!(t
                     .iter()
                     .any(|b| (0..3).any(|j| b[j] == y && b[(j + 1) % 3] == x)));
+            }
+        }
+    }
+
+    #[test]
+    fn a_vertex_a_hair_from_another_is_welded() {
+        // A tetrahedron with edge 0-1 split by vertex 4, a hair from vertex 0.
+        let mut v = vec![
+            [0.0, 0.0, 0.0],
+            [1.0, 0.0, 0.0],
+            [0.0, 1.0, 0.0],
+            [0.0, 0.0, 1.0],
+            [1e-9, 0.0, 0.0],
+        ];
+        // Outward faces (0,2,1), (0,1,3), (0,3,2), (1,2,3), with 0-1 split at 4.
+        let mut t: Vec<[u32; 3]> = vec![
+            [0, 2, 4],
+            [4, 2, 1],
+            [0, 4, 3],
+            [4, 1, 3],
+            [0, 3, 2],
+            [1, 2, 3],
+        ];
+        let mut s = vec![Vec::new(); v.len()];
+        let mut l = vec![PatchLabel::Minor(0); t.len()];
+        let n = weld_clusters(
+            &mut Parts {
+                vertices: &mut v,
+                surfaces: &mut s,
+                triangles: &mut t,
+                labels: &mut l,
+            },
+            1e-6,
+        );
+        assert_eq!(n, 1);
+        assert_eq!((v.len(), t.len(), l.len()), (4, 4, 4));
+        for a in &t {
+            for k in 0..3 {
+                let (x, y) = (a[k], a[(k + 1) % 3]);
+                assert!(t
+                    .iter()
+                    .any(|b| (0..3).any(|m| b[m] == y && b[(m + 1) % 3] == x)));
             }
         }
     }

@@ -24,9 +24,10 @@
 //!    tolerance (a Bernstein bound on each surface's flatness), is bisected, down to a floor; a
 //!    node that a crossing comes too close to is moved away from the surface within its star.
 //! 9. `assemble`: the triangles, and the box faces clipped to the workspace (ear clipping).
-//! 10. `collapse`: edges shorter than [`MIN_EDGE_FRACTION`] of the diagonal collapsed and caps
-//!     flipped, each change kept only if it keeps the mesh manifold and crossing-free (exact
-//!     predicates); components smaller than the tolerance dropped.
+//! 10. `collapse`: clusters of vertices closer than `WELD_FRACTION` of the diagonal welded,
+//!     edges shorter than [`MIN_EDGE_FRACTION`] collapsed and caps flipped, each change kept
+//!     only if it keeps the mesh manifold and crossing-free (exact predicates); components
+//!     smaller than the tolerance dropped.
 //! 11. `check`: the second line (below); the STL/JSON writers are in `io`.
 //!
 //! The whole construction runs in box units (the box's half-side is 1) on the robot's geometry
@@ -351,6 +352,8 @@ pub struct MeshStats {
     /// Connected components smaller than the tolerance dropped (specks of workspace, or the
     /// detached tips of wedges thinner than the tolerance).
     pub dropped_specks: usize,
+    /// Vertices welded into a neighbour closer than `WELD_FRACTION` of the box diagonal.
+    pub welded_vertices: usize,
     /// Crease vertices (on two surfaces).
     pub creases: usize,
     /// Corner vertices (on three or more surfaces, box faces included).
@@ -747,24 +750,17 @@ pub fn compute_mesh_with_progress(
         .map(|b| (b[1] - b[0]) * (b[1] - b[0]))
         .sum::<f64>()
         .sqrt();
-    let (collapsed, flipped) = collapse::remove_slivers(
-        collapse::Parts {
-            vertices: &mut vertices,
-            surfaces: &mut vertex_surfaces,
-            triangles: &mut triangles,
-            labels: &mut labels,
-        },
-        collapse::MIN_EDGE_FRACTION * diag_n,
-    );
-    let specks = collapse::drop_specks(
-        collapse::Parts {
-            vertices: &mut vertices,
-            surfaces: &mut vertex_surfaces,
-            triangles: &mut triangles,
-            labels: &mut labels,
-        },
-        tol_n,
-    );
+    let mut parts = collapse::Parts {
+        vertices: &mut vertices,
+        surfaces: &mut vertex_surfaces,
+        triangles: &mut triangles,
+        labels: &mut labels,
+    };
+    let mut welded = collapse::weld_clusters(&mut parts, collapse::WELD_FRACTION * diag_n);
+    let (collapsed, flipped) =
+        collapse::remove_slivers(&mut parts, collapse::MIN_EDGE_FRACTION * diag_n);
+    welded += collapse::weld_clusters(&mut parts, collapse::WELD_FRACTION * diag_n);
+    let specks = collapse::drop_specks(&mut parts, tol_n);
     // The largest first-order distance from a triangle's centroid or edge midpoint to the
     // surface it lies on, after the sliver removal (the factor, not the minor: a minor's
     // gradient vanishes where two of its factors meet; of a minor's factors, the nearest).
@@ -826,6 +822,7 @@ pub fn compute_mesh_with_progress(
         collapsed_edges: collapsed,
         flipped_edges: flipped,
         dropped_specks: specks,
+        welded_vertices: welded,
         creases: vertex_surfaces.iter().filter(|s| s.len() == 2).count(),
         corners: vertex_surfaces.iter().filter(|s| s.len() >= 3).count(),
         ..Default::default()
