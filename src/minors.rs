@@ -91,23 +91,29 @@ pub struct SubRobot {
     pub terms: Vec<(usize, f64)>,
 }
 
+/// Whether every sign (−1, 0 or 1) is the same strict sign: a Cramer null vector is then of one
+/// strict sign. True for none.
+#[inline]
+pub fn one_strict_sign(signs: impl IntoIterator<Item = i8>) -> bool {
+    let mut first = 0i8;
+    for v in signs {
+        if v == 0 || (first != 0 && v != first) {
+            return false;
+        }
+        first = v;
+    }
+    true
+}
+
 impl SubRobot {
     /// Whether the null vector has one strict sign, given each minor's sign (-1, 0 or 1).
     #[inline]
     pub fn closed_by_signs(&self, sign: impl Fn(usize) -> i8) -> bool {
-        let mut first = 0i8;
-        for &(k, s) in &self.terms {
-            let v = sign(k) * if s > 0.0 { 1 } else { -1 };
-            if v == 0 {
-                return false;
-            }
-            if first == 0 {
-                first = v;
-            } else if v != first {
-                return false;
-            }
-        }
-        true
+        one_strict_sign(
+            self.terms
+                .iter()
+                .map(|&(k, s)| sign(k) * if s > 0.0 { 1 } else { -1 }),
+        )
     }
 
     /// The cables removed from the full robot to get this sub-robot (0-based).

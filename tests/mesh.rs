@@ -624,27 +624,21 @@ fn an_empty_workspace_says_so() {
 #[test]
 fn a_paper_thin_box_is_not_an_internal_error() {
     let r = builtin("point-tetra").unwrap();
-    let e = compute_mesh(
-        &r,
-        &MeshSpec {
-            bounds: Some([0.0, 1.0, 0.0, 1.0, 0.0, 1e-9]),
-            ..MeshSpec::default()
-        },
-    )
-    .unwrap_err();
-    assert_eq!(e.class(), cdpr_boundary::ErrorClass::BadInput, "{e}");
-    assert!(e.to_string().contains("thick on z"), "{e}");
+    let refused = |bounds: [f64; 6], reason: &str| {
+        let e = compute_mesh(
+            &r,
+            &MeshSpec {
+                bounds: Some(bounds),
+                ..MeshSpec::default()
+            },
+        )
+        .unwrap_err();
+        assert_eq!(e.class(), cdpr_boundary::ErrorClass::BadInput, "{e}");
+        assert!(e.to_string().contains(reason), "{e}");
+    };
+    refused([0.0, 1.0, 0.0, 1.0, 0.0, 1e-9], "thick on z");
     // A box face through an anchor (every minor vanishes there) is refused with a reason.
-    let e = compute_mesh(
-        &r,
-        &MeshSpec {
-            bounds: Some([0.0, 1.0, 0.0, 1.0, 0.0, 0.03]),
-            ..MeshSpec::default()
-        },
-    )
-    .unwrap_err();
-    assert_eq!(e.class(), cdpr_boundary::ErrorClass::BadInput, "{e}");
-    assert!(e.to_string().contains("effective anchor"), "{e}");
+    refused([0.0, 1.0, 0.0, 1.0, 0.0, 0.03], "effective anchor");
     let m = mesh(
         &r,
         &MeshSpec {

@@ -18,19 +18,19 @@
 
 use crate::poly::{Poly3, MONOMIALS3};
 
-/// The 20 sorted vertex triples `i ≤ j ≤ k` of a tetrahedron: the multisets indexing the cubic
-/// Bernstein coefficients.
-pub(super) const TRIPLES: [[usize; 3]; 20] = {
-    let mut out = [[0usize; 3]; 20];
-    let mut n = 0;
+/// The sorted vertex triples `i ≤ j ≤ k` of a simplex with `n` vertices, in lexicographic
+/// order (`M` of them: 20 for a tetrahedron, 10 for a triangle).
+const fn sorted_triples<const M: usize>(n: usize) -> [[usize; 3]; M] {
+    let mut out = [[0usize; 3]; M];
+    let mut m = 0;
     let mut i = 0;
-    while i < 4 {
+    while i < n {
         let mut j = i;
-        while j < 4 {
+        while j < n {
             let mut k = j;
-            while k < 4 {
-                out[n] = [i, j, k];
-                n += 1;
+            while k < n {
+                out[m] = [i, j, k];
+                m += 1;
                 k += 1;
             }
             j += 1;
@@ -38,7 +38,11 @@ pub(super) const TRIPLES: [[usize; 3]; 20] = {
         i += 1;
     }
     out
-};
+}
+
+/// The 20 sorted vertex triples `i ≤ j ≤ k` of a tetrahedron: the multisets indexing the cubic
+/// Bernstein coefficients.
+pub(super) const TRIPLES: [[usize; 3]; 20] = sorted_triples(4);
 
 /// The 10 sorted vertex pairs `i ≤ j` of a tetrahedron (quadratic coefficients).
 pub(super) const PAIRS: [[usize; 2]; 10] = {
@@ -58,25 +62,7 @@ pub(super) const PAIRS: [[usize; 2]; 10] = {
 };
 
 /// The 10 sorted vertex triples of a triangle (cubic coefficients on a face).
-pub(super) const TRI_TRIPLES: [[usize; 3]; 10] = {
-    let mut out = [[0usize; 3]; 10];
-    let mut n = 0;
-    let mut i = 0;
-    while i < 3 {
-        let mut j = i;
-        while j < 3 {
-            let mut k = j;
-            while k < 3 {
-                out[n] = [i, j, k];
-                n += 1;
-                k += 1;
-            }
-            j += 1;
-        }
-        i += 1;
-    }
-    out
-};
+pub(super) const TRI_TRIPLES: [[usize; 3]; 10] = sorted_triples(3);
 
 /// Rounding of one coefficient, in units of `ε · ‖T‖₁`: each is a sum of 64 products of tensor
 /// entries with coordinates of magnitude ≤ 1 (about 70 roundings), doubled for safety.

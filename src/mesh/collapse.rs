@@ -345,11 +345,7 @@ fn collapse_round(m: &mut Parts<'_>, w: &mut Work, min_len: f64) -> usize {
         if touched[a as usize] || touched[b as usize] {
             continue;
         }
-        let rank = |v: u32| {
-            let s = &m.surfaces[v as usize];
-            let boxes = s.iter().filter(|x| matches!(x, Surface::Box(_))).count();
-            (boxes, s.len(), std::cmp::Reverse(v))
-        };
+        let rank = |v: u32| rank(m.surfaces, v);
         let first = if rank(a) >= rank(b) { (a, b) } else { (b, a) };
         let mut chosen = None;
         for (keep, gone) in [first, (first.1, first.0)] {
@@ -401,13 +397,6 @@ pub(super) fn weld_clusters(m: &mut Parts<'_>, radius: f64) -> usize {
         grid.entry(cell(p)).or_default().push(i as u32);
     }
     let mut parent: Vec<u32> = (0..n as u32).collect();
-    fn root(p: &mut [u32], mut i: u32) -> u32 {
-        while p[i as usize] != i {
-            p[i as usize] = p[p[i as usize] as usize];
-            i = p[i as usize];
-        }
-        i
-    }
     let mut any = false;
     for (i, &p) in m.vertices.iter().enumerate() {
         let c = cell(p);
@@ -446,11 +435,7 @@ pub(super) fn weld_clusters(m: &mut Parts<'_>, radius: f64) -> usize {
     let buckets = Buckets::new(m.vertices, m.triangles);
     let mut welded = 0;
     for cluster in clusters {
-        let rank = |v: u32| {
-            let s = &m.surfaces[v as usize];
-            let boxes = s.iter().filter(|x| matches!(x, Surface::Box(_))).count();
-            (boxes, s.len(), std::cmp::Reverse(v))
-        };
+        let rank = |v: u32| rank(m.surfaces, v);
         let Some(&rep) = cluster.iter().max_by_key(|&&v| rank(v)) else {
             continue;
         };
@@ -612,13 +597,6 @@ pub(super) fn weld_clusters(m: &mut Parts<'_>, radius: f64) -> usize {
 pub(super) fn drop_specks(m: &mut Parts<'_>, size: f64) -> usize {
     let n = m.vertices.len();
     let mut parent: Vec<u32> = (0..n as u32).collect();
-    fn root(p: &mut [u32], mut i: u32) -> u32 {
-        while p[i as usize] != i {
-            p[i as usize] = p[p[i as usize] as usize];
-            i = p[i as usize];
-        }
-        i
-    }
     for t in m.triangles.iter() {
         let a = root(&mut parent, t[0]);
         for &v in &t[1..] {
@@ -664,6 +642,23 @@ pub(super) fn drop_specks(m: &mut Parts<'_>, size: f64) -> usize {
     });
     drop_unused_vertices(m);
     dropped
+}
+
+/// The root of `i` in the union-find forest `p` (halving the path on the way).
+fn root(p: &mut [u32], mut i: u32) -> u32 {
+    while p[i as usize] != i {
+        p[i as usize] = p[p[i as usize] as usize];
+        i = p[i as usize];
+    }
+    i
+}
+
+/// Which end of a short edge, or which vertex of a cluster, is kept: the one on most box faces,
+/// then on most surfaces, then the lowest index (deterministic).
+fn rank(surfaces: &[Vec<Surface>], v: u32) -> (usize, usize, std::cmp::Reverse<u32>) {
+    let s = &surfaces[v as usize];
+    let boxes = s.iter().filter(|x| matches!(x, Surface::Box(_))).count();
+    (boxes, s.len(), std::cmp::Reverse(v))
 }
 
 /// Drops the vertices no triangle uses, keeping the others' order.
@@ -780,6 +775,18 @@ impl Buckets {
 mod tests {
     use super::*;
 
+    /// Closed: every directed edge's reverse is there.
+    fn assert_closed(t: &[[u32; 3]]) {
+        for a in t {
+            for k in 0..3 {
+                let (x, y) = (a[k], a[(k + 1) % 3]);
+                assert!(t
+                    .iter()
+                    .any(|b| (0..3).any(|j| b[j] == y && b[(j + 1) % 3] == x)));
+            }
+        }
+    }
+
     /// An octahedron with one vertex split into two a hair apart (an extra vertex on an edge
     /// fan): collapsing gives the octahedron back.
     #[test]
@@ -819,15 +826,7 @@ mod tests {
         );
         assert_eq!(n, 1);
         assert_eq!((v.len(), t.len(), l.len()), (6, 8, 8));
-        // Closed: every directed edge's reverse is there.
-        for a in &t {
-            for k in 0..3 {
-                let (x, y) = (a[k], a[(k + 1) % 3]);
-                assert!(t
-                    .iter()
-                    .any(|b| (0..3).any(|j| b[j] == y && b[(j + 1) % 3] == x)));
-            }
-        }
+        assert_closed(&t);
     }
 
     #[test]
@@ -862,13 +861,6 @@ mod tests {
         );
         assert_eq!(n, 1);
         assert_eq!((v.len(), t.len(), l.len()), (4, 4, 4));
-        for a in &t {
-            for k in 0..3 {
-                let (x, y) = (a[k], a[(k + 1) % 3]);
-                assert!(t
-                    .iter()
-                    .any(|b| (0..3).any(|m| b[m] == y && b[(m + 1) % 3] == x)));
-            }
-        }
+        assert_closed(&t);
     }
 }

@@ -18,7 +18,7 @@
 //! surface); nearly shared factors (1e-9 apart) stay distinct surfaces.
 
 use super::bernstein::Tensor;
-use crate::minors::{BoxPolys, MinorSet};
+use crate::minors::{one_strict_sign, BoxPolys, MinorSet};
 use crate::poly::{real_roots_in, Poly3, MONOMIALS3};
 use crate::tolerance::IDENTICALLY_ZERO;
 use nalgebra::{DMatrix, DVector};
@@ -171,22 +171,11 @@ impl Surfaces {
 /// Whether a sub-robot's terms all have one strict sign.
 #[inline]
 pub(super) fn closed_by(terms: &[Term], signs: &[i8]) -> bool {
-    let mut first = 0i8;
-    for t in terms {
-        let mut v = t.sign;
-        for &f in &t.factors {
-            v *= signs[f as usize];
-        }
-        if v == 0 {
-            return false;
-        }
-        if first == 0 {
-            first = v;
-        } else if v != first {
-            return false;
-        }
-    }
-    true
+    one_strict_sign(
+        terms
+            .iter()
+            .map(|t| t.factors.iter().fold(t.sign, |v, &f| v * signs[f as usize])),
+    )
 }
 
 /// `p` divided by its largest coefficient.
