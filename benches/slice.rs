@@ -6,6 +6,7 @@ use std::hint::black_box;
 fn bench(c: &mut Criterion) {
     let cube10 =
         Robot::from_toml_str(include_str!("../examples/robots/cube10.toml"), "cube10").unwrap();
+    let random10 = Robot::from_toml_str(include_str!("data/random10.toml"), "random10").unwrap();
     let cases = [
         (
             "kntu8 z=-0.05",
@@ -23,6 +24,7 @@ fn bench(c: &mut Criterion) {
             SliceSpec::planar(),
         ),
         ("cube10 z=-0.05 (210 minors)", cube10, SliceSpec::z(-0.05)),
+        ("random10 z=0 (210 minors)", random10, SliceSpec::z(0.0)),
     ];
     let mut g = c.benchmark_group("slice");
     g.sample_size(30);

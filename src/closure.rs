@@ -17,7 +17,7 @@ use crate::error::ErrorClass;
 use crate::kinematics::{structure_matrix, KinematicsError, Pose};
 use crate::minors::{MinorSet, MinorsError};
 use crate::robot::Robot;
-use crate::tolerance::{MARGIN_TOL, RANK_TOL, RESIDUAL_TOL, TENSION_RIDGE};
+use crate::tolerance::{LP_RESOLUTION, MARGIN_TOL, RANK_TOL, RESIDUAL_TOL, TENSION_RIDGE};
 use clarabel::algebra::CscMatrix;
 use clarabel::solver::{
     DefaultSettings, DefaultSettingsBuilder, DefaultSolver, IPSolver, NonnegativeConeT,
@@ -222,6 +222,26 @@ pub fn lp_closed(a: &DMatrix<f64>) -> Result<bool, ClosureError> {
         return Ok(false);
     }
     Ok(closure_margin(&a)?.is_some_and(|(t, _)| t > MARGIN_TOL))
+}
+
+/// The closure LP's verdict where it is certain: `Some(true)` when it found tensions
+/// `f ≥ t > 0` that stay positive after the least correction making `A f = 0` exact
+/// (`t > 2 ‖A f‖ / σ_min(A)`, so an exactly balanced strictly positive f exists for this matrix);
+/// `Some(false)` when the margin is at most [`MARGIN_TOL`] on a matrix not nearly rank-deficient
+/// (condition above [`LP_RESOLUTION`]); `None` otherwise (the LP's tolerances cannot decide, as
+/// for cables nearly through one point). `a` should be row-equilibrated ([`equilibrated`]).
+pub fn certified_closure(a: &DMatrix<f64>) -> Result<Option<bool>, ClosureError> {
+    let sv = a.clone().singular_values();
+    let (smin, smax) = (sv.min(), sv.max());
+    let well_posed = a.nrows() <= a.ncols() && smin > LP_RESOLUTION * smax;
+    match closure_margin(a)? {
+        Some((t, f)) if t > MARGIN_TOL => {
+            let f = nalgebra::DVector::from_vec(f);
+            let residual = (a * &f).norm();
+            Ok((smin > 0.0 && t > 2.0 * residual / smin).then_some(true))
+        }
+        _ => Ok(well_posed.then_some(false)),
+    }
 }
 
 /// The fundamental-wrench analysis: column i of T* (the least-norm nonnegative τ with

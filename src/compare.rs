@@ -47,6 +47,8 @@ pub struct CompareSide {
     pub file: String,
     /// Robot name.
     pub robot: String,
+    /// The robot's fingerprint, when the file carries its robot.
+    pub fingerprint: Option<String>,
     /// The plane in words (`slice z = -0.05 m` or `planar`) with the orientation.
     pub plane: String,
     /// Workspace area, m².
@@ -82,6 +84,10 @@ pub struct Comparison {
     pub same_plane: bool,
     /// Same regions, holes and label cycles.
     pub same_topology: bool,
+    /// Both files carry their robot and it is the same one (same fingerprint); `None` when either
+    /// file is older and carries none. A different robot is reported, not failed: comparing a
+    /// changed design with its pinned slice is what the comparison is for.
+    pub same_robot: Option<bool>,
     /// Everything within tolerance.
     pub matches: bool,
 }
@@ -278,6 +284,7 @@ fn side(f: &SliceFile) -> CompareSide {
     CompareSide {
         file: f.path.clone(),
         robot: f.robot.clone(),
+        fingerprint: f.embedded.as_ref().map(|e| e.1.clone()),
         plane: format!(
             "{}{}",
             crate::slice::plane_label(f.fixed, "planar"),
@@ -343,6 +350,10 @@ pub fn compare_slices(a: &SliceFile, b: &SliceFile, tolerance: Option<f64>) -> C
         area_limit,
         same_plane,
         same_topology,
+        same_robot: match (&a.embedded, &b.embedded) {
+            (Some((_, x)), Some((_, y))) => Some(x == y),
+            _ => None,
+        },
         matches,
     }
 }

@@ -230,12 +230,17 @@ struct SliceArgs {
     count: bool,
     /// Output SVG path (the JSON goes beside it), or a folder (ending in `/`, or existing) for
     /// the default names. Default: out/NAME.svg in the working folder, where NAME carries
-    /// everything that changes the result: robot, plane, and when given orientation (`rot`),
+    /// everything that changes the result: robot (a file's stem, not its `name` field; a
+    /// built-in's name), plane, and when given orientation (`rot`),
     /// box (`box`), tolerance (`tol`), --count, method and resolution.
     #[arg(short = 'o', long, value_name = "PATH")]
     output: Option<PathBuf>,
-    /// Write `stats.elapsed_ms` as null, so that the JSON is byte-for-byte reproducible.
+    /// Write the wall time as `stats.elapsed_ms` in the JSON. By default it is null, so that the
+    /// same request writes the same bytes (the summary line prints the time either way).
     #[arg(long)]
+    timing: bool,
+    /// The default now (no timing in the JSON); accepted for older scripts.
+    #[arg(long, hide = true, conflicts_with = "timing")]
     no_timing: bool,
     /// Indented JSON (default: one compact line).
     #[arg(long)]
@@ -291,8 +296,12 @@ struct MeshArgs {
     /// Write no preview figure.
     #[arg(long, conflicts_with = "preview")]
     no_preview: bool,
-    /// Write `stats.elapsed_ms` as null, so that the JSON is byte-for-byte reproducible.
+    /// Write the wall time as `stats.elapsed_ms` in the JSON. By default it is null, so that the
+    /// same request writes the same bytes (the summary line prints the time either way).
     #[arg(long)]
+    timing: bool,
+    /// The default now (no timing in the JSON); accepted for older scripts.
+    #[arg(long, hide = true, conflicts_with = "timing")]
     no_timing: bool,
     /// Indented JSON (default: one compact line).
     #[arg(long)]
@@ -422,6 +431,32 @@ fn load(arg: &RobotArg) -> Result<Robot> {
     )?)
 }
 
+/// The stem of default output names: the robot file's stem (a CASPR `NAME_cables.xml` gives
+/// NAME), with `-SET` for a CASPR cable set given by `--cable-set`, or the built-in robot's name.
+/// Not the file's `name` field: two edited copies of one robot file, both named `kntu8`, must not
+/// write the same figure.
+fn robot_stem(arg: &RobotArg) -> String {
+    let given = arg.robot.as_deref().unwrap_or(DEFAULT_ROBOT);
+    let path = std::path::Path::new(given);
+    let mut stem = if path.is_file() {
+        let s = path
+            .file_stem()
+            .map(|s| s.to_string_lossy().to_string())
+            .unwrap_or_else(|| given.to_string());
+        match s.strip_suffix("_cables") {
+            Some(base) if given.ends_with(".xml") => base.to_string(),
+            _ => s,
+        }
+    } else {
+        given.to_string()
+    };
+    if let Some(set) = &arg.cable_set {
+        stem.push('-');
+        stem.push_str(set);
+    }
+    safe_file_stem(&stem)
+}
+
 fn spec(robot: &Robot, c: &SliceCommon, faces: bool) -> Result<SliceSpec> {
     let fixed = match (c.x, c.y, c.z) {
         (Some(v), _, _) => Some((Axis::X, v)),
@@ -492,6 +527,31 @@ fn summary(r: &SliceResult) {
         r.stats.vertices,
         r.stats.elapsed_ms
     );
+    if let Some(d) = &r.degenerate {
+        let axis = r
+            .fixed
+            .map_or("the plane".to_string(), |(a, v)| format!("{a} = {v}"));
+        if let Some(from) = d.snapped_from {
+            info!(
+                "note: the requested plane is {:.3e} m from a plane where minors vanish identically ({axis}): closer than the curves can be told apart, so the slice is taken in that plane (asked: {from})",
+                d.distance.unwrap_or(0.0)
+            );
+        } else if d.near() {
+            info!(
+                "note: {axis} is near a plane where minors vanish identically ({}): curves traced with tolerance {:.3e} m to tell them apart",
+                d.distance
+                    .filter(|x| x.is_finite())
+                    .map_or("distance unknown".to_string(), |x| format!("{x:.3e} m away")),
+                d.trace_tolerance
+            );
+        }
+        if !d.identically_zero.is_empty() {
+            info!(
+                "note: {} minor(s) vanish on the whole plane: the workspace is decided by the hyperplane test on every minor's sign, not as the union of the sub-robots (which can miss closing sets of more than n + 1 cables here), and checked by the closure LP",
+                d.identically_zero.len()
+            );
+        }
+    }
     let (stuck, joined, open) = (r.stats.stuck_ends, r.stats.joined_ends, r.stats.open_chains);
     if stuck + joined + open > 0 {
         info!(
@@ -508,8 +568,14 @@ fn num(v: f64) -> String {
 /// The default file stem of a slice request: the robot and the plane, then only what was given
 /// beyond the defaults (orientation, box, tolerance, --count, a sampled method with its
 /// resolution), so that two different requests never write the same file.
-fn default_stem(robot: &Robot, sp: &SliceSpec, count: bool, method: Option<String>) -> String {
-    let mut stem = safe_file_stem(&robot.name);
+fn default_stem(
+    base: &str,
+    robot: &Robot,
+    sp: &SliceSpec,
+    count: bool,
+    method: Option<String>,
+) -> String {
+    let mut stem = base.to_string();
     let o = sp.orientation_deg;
     match (sp.fixed, robot.kind) {
         (Some((a, v)), _) => stem.push_str(&format!("-{a}{}", num(v))),
@@ -583,7 +649,7 @@ fn run_sampled(a: &SliceArgs, robot: &Robot, sp: &SliceSpec) -> Result<()> {
         ),
         _ => (ray_slice(robot, sp, a.rays)?, format!("rays{}", a.rays)),
     };
-    let stem = default_stem(robot, sp, false, Some(method));
+    let stem = default_stem(&robot_stem(&a.common.robot), robot, sp, false, Some(method));
     let (svg_path, json_path) = output_paths(&a.output, &stem);
     info!(
         "{}: method {} ({} {}), {} closure tests; workspace area {:.9} m^2; {:.2} ms",
@@ -600,7 +666,8 @@ fn run_sampled(a: &SliceArgs, robot: &Robot, sp: &SliceSpec) -> Result<()> {
         s.elapsed_ms
     );
     let opts = JsonOptions {
-        timing: !a.no_timing,
+        robot: Some(robot),
+        timing: a.timing,
         method: s.method,
         pretty: a.pretty,
     };
@@ -632,10 +699,12 @@ fn run_slice(a: &SliceArgs) -> Result<()> {
         return run_sampled(a, &robot, &sp);
     }
     let r = compute_slice(&robot, &sp)?;
-    let (svg_path, json_path) = output_paths(&a.output, &default_stem(&robot, &sp, a.count, None));
+    let stem = default_stem(&robot_stem(&a.common.robot), &robot, &sp, a.count, None);
+    let (svg_path, json_path) = output_paths(&a.output, &stem);
     summary(&r);
     let opts = JsonOptions {
-        timing: !a.no_timing,
+        robot: Some(&robot),
+        timing: a.timing,
         method: "trace",
         pretty: a.pretty,
     };
@@ -708,13 +777,29 @@ fn report_verify(rep: &VerifyReport, seed: u64, dim: usize) -> bool {
 
 /// The robot of a stored slice or mesh: `--robot` if given, else the one the file names; its
 /// kind must be the file's.
+/// The robot a slice or mesh file is checked against: the one it carries (refusing a `--robot`
+/// with another fingerprint), or for older files `--robot`, else the built-in it names.
 fn file_robot(
     arg: &RobotArg,
     named: &str,
     kind: RobotKind,
     path: &str,
     what: &str,
+    embedded: &Option<(Robot, String)>,
 ) -> Result<Robot> {
+    if let Some((robot, fp)) = embedded {
+        if let Some(given) = &arg.robot {
+            let other = load(arg)?;
+            let ofp = other.fingerprint();
+            if ofp != *fp {
+                bail!(Usage(format!(
+                    "{path}: the {what} is of robot `{}` (fingerprint {fp}), but --robot {given} is another robot (fingerprint {ofp}); leave out --robot to check against the {what}'s own robot",
+                    robot.name
+                )));
+            }
+        }
+        return Ok(robot.clone());
+    }
     let arg = RobotArg {
         robot: arg.robot.clone().or_else(|| Some(named.to_string())),
         bodies: arg.bodies.clone(),
@@ -739,7 +824,14 @@ fn run_verify(a: &VerifyArgs) -> Result<bool> {
     }
     if let Some(path) = &a.mesh {
         let file = MeshFile::read(path)?;
-        let robot = file_robot(&a.common.robot, &file.robot, file.kind, &file.path, "mesh")?;
+        let robot = file_robot(
+            &a.common.robot,
+            &file.robot,
+            file.kind,
+            &file.path,
+            "mesh",
+            &file.embedded,
+        )?;
         info!(
             "{}: {} mesh, {} triangles, tolerance {:.3e} m, volume {:.9} m^3",
             file.path,
@@ -753,7 +845,14 @@ fn run_verify(a: &VerifyArgs) -> Result<bool> {
     }
     if let Some(path) = &a.slice {
         let file = SliceFile::read(path)?;
-        let robot = file_robot(&a.common.robot, &file.robot, file.kind, &file.path, "slice")?;
+        let robot = file_robot(
+            &a.common.robot,
+            &file.robot,
+            file.kind,
+            &file.path,
+            "slice",
+            &file.embedded,
+        )?;
         info!(
             "{}: {} ({}{}), tolerance {:.3e} m, workspace area {:.9} m^2",
             file.path,
@@ -800,6 +899,18 @@ fn report_compare(c: &Comparison) {
     );
     if !c.same_plane {
         info!("plane: the two slices lie in different planes or orientations");
+    }
+    match c.same_robot {
+        Some(false) => info!(
+            "robot: the two slices are of different robots (fingerprints {} and {})",
+            c.sides[0].fingerprint.as_deref().unwrap_or("?"),
+            c.sides[1].fingerprint.as_deref().unwrap_or("?")
+        ),
+        Some(true) => info!(
+            "robot: the same robot (fingerprint {})",
+            c.sides[0].fingerprint.as_deref().unwrap_or("?")
+        ),
+        None => {}
     }
     if c.same_topology {
         info!("topology: the same regions, holes and minor sequences along every loop");
@@ -932,7 +1043,7 @@ fn run_mesh(a: &MeshArgs) -> Result<()> {
     let m = mesh_with_bar(&robot, &spec)?;
     let stem = safe_file_stem(&format!(
         "{}{}",
-        safe_file_stem(&robot.name),
+        robot_stem(&a.robot),
         request_suffix(
             robot.kind,
             orientation_deg,
@@ -995,7 +1106,7 @@ fn run_mesh(a: &MeshArgs) -> Result<()> {
         }
     }
     // The mesh (STL or PLY) and its summary, together or not at all.
-    let write_files = |mesh: &cdpr_boundary::Mesh, path: &Path| -> Result<()> {
+    let write_files = |mesh: &cdpr_boundary::Mesh, of: &Robot, path: &Path| -> Result<()> {
         write_atomic_pair(
             path,
             |w| {
@@ -1006,16 +1117,18 @@ fn run_mesh(a: &MeshArgs) -> Result<()> {
                 }
             },
             &path.with_extension("json"),
-            |w| write_mesh_json(mesh, w, !a.no_timing, a.pretty),
+            |w| write_mesh_json(mesh, Some(of), w, a.timing, a.pretty),
         )?;
         Ok(())
     };
     if m.is_empty() {
         // Nothing to write as a surface: the summary says so.
-        write_atomic(&json, |w| write_mesh_json(&m, w, !a.no_timing, a.pretty))?;
+        write_atomic(&json, |w| {
+            write_mesh_json(&m, Some(&robot), w, a.timing, a.pretty)
+        })?;
         info!("wrote {}", json.display());
     } else {
-        write_files(&m, &stl)?;
+        write_files(&m, &robot, &stl)?;
         info!("wrote {}", stl.display());
         info!("wrote {}", json.display());
     }
@@ -1041,11 +1154,12 @@ fn run_mesh(a: &MeshArgs) -> Result<()> {
                 continue;
             }
             let path = stl.with_file_name(format!(
-                "{}.{}",
-                safe_file_stem(&sub.name),
+                "{}-sub-{}.{}",
+                robot_stem(&a.robot),
+                names.join("-"),
                 if ply { "ply" } else { "stl" }
             ));
-            write_files(&sm, &path)?;
+            write_files(&sm, &sub, &path)?;
             info!(
                 "sub-robot {}: volume {:.9} m^3; wrote {}",
                 names.join(","),
@@ -1100,7 +1214,7 @@ fn run_pose(a: &PoseArgs) -> Result<()> {
     };
     let rep = analyze_pose(&robot, &pose, wrench.as_deref())?;
     if a.json {
-        write_pose_json(&rep, std::io::stdout().lock(), a.pretty)?;
+        write_pose_json(&rep, Some(&robot), std::io::stdout().lock(), a.pretty)?;
         return Ok(());
     }
     let m = robot.cable_count();

@@ -135,6 +135,8 @@ pub struct MinorSet {
     pub sub_robots: Vec<SubRobot>,
     /// For each minor, the sub-robots whose null vector uses it.
     pub minor_sub_robots: Vec<Vec<usize>>,
+    /// The hyperplane table of [`MinorSet::closed_by_facets`], built on first use.
+    facets: std::sync::OnceLock<Vec<(u32, i8)>>,
 }
 
 impl MinorSet {
@@ -182,6 +184,63 @@ impl MinorSet {
             minors,
             sub_robots,
             minor_sub_robots,
+            facets: std::sync::OnceLock::new(),
+        })
+    }
+
+    /// For every (n−1)-subset S of the cables (lexicographic), the m−n+1 pairs
+    /// `(minor of S ∪ {j}, sign)` for j ∉ S with `det[A_S | a_j] = sign · Δ_{S∪{j}}`: moving column
+    /// j from the end to its sorted place passes every element of S above it.
+    fn facet_table(&self) -> &[(u32, i8)] {
+        self.facets.get_or_init(|| {
+            let index: HashMap<&[usize], usize> = self
+                .minors
+                .iter()
+                .enumerate()
+                .map(|(i, k)| (k.as_slice(), i))
+                .collect();
+            let mut table = Vec::with_capacity(self.minors.len() * self.n);
+            let mut k = Vec::with_capacity(self.n);
+            for s in combinations(self.m, self.n.saturating_sub(1)) {
+                for j in (0..self.m).filter(|j| !s.contains(j)) {
+                    k.clear();
+                    k.extend(s.iter().copied().chain(std::iter::once(j)));
+                    k.sort_unstable();
+                    let above = s.iter().filter(|&&c| c > j).count();
+                    let sign = if above % 2 == 0 { 1 } else { -1 };
+                    table.push((index[k.as_slice()] as u32, sign));
+                }
+            }
+            table
+        })
+    }
+
+    /// Wrench closure decided from the signs of **all** minors (−1, 0 or 1), valid where the
+    /// sub-robot union is not: on planes where some minor vanishes identically.
+    ///
+    /// The columns positively span R^n iff they span it (some minor is nonzero) and no hyperplane
+    /// through the origin spanned by n−1 of them has every other column on one closed side (the
+    /// cone they generate is then a proper full-dimensional cone, and a facet of it is such a
+    /// hyperplane; conversely such a hyperplane separates). The hyperplane of an (n−1)-subset S has
+    /// normal c_S with `c_S · a_j = det[A_S | a_j]`; so the test asks, for every S whose values
+    /// `det[A_S | a_j]` (j ∉ S) are not all zero (S independent), for one strictly positive and one
+    /// strictly negative among them. Unlike the sub-robot union (Carathéodory with every n columns
+    /// independent), this needs no general position: a closing set of up to 2n cables is found.
+    pub fn closed_by_facets(&self, sign: impl Fn(usize) -> i8) -> bool {
+        if !(0..self.minors.len()).any(|k| sign(k) != 0) {
+            return false;
+        }
+        let stride = self.m + 1 - self.n;
+        self.facet_table().chunks_exact(stride).all(|hyperplane| {
+            let (mut pos, mut neg) = (false, false);
+            for &(k, s) in hyperplane {
+                match sign(k as usize) * s {
+                    1 => pos = true,
+                    -1 => neg = true,
+                    _ => {}
+                }
+            }
+            pos == neg
         })
     }
 

@@ -160,6 +160,35 @@ pub const ON_EPS: f64 = 1e-9;
 /// their signs there are rounding.
 pub const ALIAS_FRACTION: f64 = 1e-2;
 
+/// A traced branch that stays within this fraction of the tolerance of a lower minor's curve
+/// along its whole length is that curve (one curve with two labels): the sliver between them is
+/// below what the tolerance resolves, and tracing both would make their chords cross each other
+/// at random (slices a hair off a plane where minors coincide: anchors shared in pairs, every
+/// anchor in the plane).
+pub const COINCIDE_FRACTION: f64 = 1e-2;
+
+/// Near a plane where a minor vanishes identically (its coefficients a fraction r of its Hadamard
+/// bound, r below the tolerance's fraction of the box), the curves are traced with tolerance
+/// `NEAR_DEGENERATE_REFINE · r` of the box: curves that coincide on that plane are about r apart
+/// here (they separate linearly with the distance), and must be told apart for the sub-robots'
+/// regions between them to come out (measured: a random CAROCA-style frame 1e-6 off its anchor
+/// plane loses a 0.015 m² region at 1e-5 of the box and is exact at 5e-8).
+pub const NEAR_DEGENERATE_REFINE: f64 = 1.0;
+
+/// The finest trace tolerance [`NEAR_DEGENERATE_REFINE`] goes to, as a fraction of the box:
+/// closer to the degenerate plane than this the curves are not told apart, and a slice that
+/// cannot be had is refused by the self-check rather than shipped.
+pub const NEAR_DEGENERATE_FLOOR: f64 = 1e-8;
+
+/// A minor whose coefficients are below this fraction of its Hadamard bound is rounding (the
+/// interpolation's error is about 1e-15 of it): such a plane is taken to be the degenerate one.
+pub const ROUNDING_RELATIVE: f64 = 1e-14;
+
+/// Closure margins (and structure-matrix condition numbers) below this are beyond what the
+/// closure LP resolves reliably: its solver tolerance is about 1e-8, and a hundredfold that is
+/// left to rounding. The self-check then trusts the exact minors' hyperplane test instead.
+pub const LP_RESOLUTION: f64 = 1e-6;
+
 /// A vertex this close (normalized) to a side of the box lies on it: branch ends and crossings
 /// on a side are computed on it to rounding.
 pub const ON_BOX: f64 = 1e-12;

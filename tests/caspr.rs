@@ -6,6 +6,8 @@ use cdpr_boundary::{
 };
 use std::process::Command;
 
+mod common;
+
 fn path(name: &str) -> String {
     format!("{}/tests/data/caspr/{name}", env!("CARGO_MANIFEST_DIR"))
 }
@@ -85,9 +87,10 @@ fn another_cable_set_is_chosen_by_id() {
     assert!(e.to_string().contains("original, IROS_CASPR_2016"), "{e}");
 }
 
-/// A suspended robot: every cable pulls upward, so no pose is wrench-closed.
+/// A suspended robot: its wrench-closure workspace is a slab about 0.1 m thick just below the
+/// anchors (z ≈ 4.9 m), empty below it.
 #[test]
-fn cogiro_imports_and_its_workspace_is_empty() {
+fn cogiro_imports_and_its_workspace_is_a_thin_slab() {
     let r = load("CoGiRo_cables.xml").unwrap();
     assert_eq!(r.cable_count(), 8);
     for z in [0.5, 2.0, 4.0] {
@@ -95,6 +98,8 @@ fn cogiro_imports_and_its_workspace_is_empty() {
         assert_eq!(s.workspace.area, 0.0, "z = {z}");
         assert!(s.workspace.regions.is_empty());
     }
+    let s = compute_slice(&r, &SliceSpec::z(4.9)).unwrap();
+    assert!(s.workspace.area > 100.0, "{}", s.workspace.area);
 }
 
 #[test]
@@ -238,5 +243,118 @@ fn caspr_orientations_give_casprs_structure_matrix() {
     let o = orientation_from_caspr_xyz([0.1, -0.2, 0.3]);
     for k in 0..3 {
         assert!((v["pose"]["orientation_deg"][k].as_f64().unwrap() - o[k]).abs() < 1e-12);
+    }
+}
+
+/// The cable-set ids of a CASPR cables file, in file order.
+fn cable_sets(file: &str) -> Vec<String> {
+    let text = std::fs::read_to_string(file).unwrap();
+    text.split("<cable_set id=\"")
+        .skip(1)
+        .filter_map(|s| s.split('"').next().map(str::to_string))
+        .collect()
+}
+
+/// Every model of `tests/data/caspr/` that imports, with each of its cable sets, sliced at ten
+/// heights (every anchor plane inside its box among them) at zero orientation and tilted, agrees
+/// with the closure LP at 2 000 points a slice: anchor planes are where minors vanish
+/// identically (CAROCA's `gazebo_sim` at z = 3.5 came back empty before).
+#[test]
+fn every_caspr_model_slices_at_its_anchor_planes_in_agreement_with_the_lp() {
+    let dir = format!("{}/tests/data/caspr", env!("CARGO_MANIFEST_DIR"));
+    let mut files: Vec<String> = std::fs::read_dir(&dir)
+        .unwrap()
+        .filter_map(|e| {
+            let p = e.ok()?.path();
+            let s = p.to_str()?.to_string();
+            s.ends_with("_cables.xml").then_some(s)
+        })
+        .collect();
+    files.sort();
+    let mut sliced = 0;
+    let mut models = Vec::new();
+    for file in &files {
+        for set in cable_sets(file) {
+            let opts = LoadOptions {
+                cable_set: Some(set.clone()),
+                ..LoadOptions::default()
+            };
+            let Ok(robot) = Robot::load_with(file, &opts) else {
+                continue;
+            };
+            models.push(format!("{}:{set}", robot.name));
+            let orientations = [[0.0, 0.0, 0.0], [5.0, 0.0, 30.0]];
+            let specs: Vec<SliceSpec> = if robot.kind.dim() == 2 {
+                orientations
+                    .iter()
+                    .map(|o| SliceSpec {
+                        orientation_deg: *o,
+                        ..SliceSpec::planar()
+                    })
+                    .collect()
+            } else {
+                let b = robot
+                    .bounds
+                    .as_ref()
+                    .and_then(|b| b.z)
+                    .unwrap_or([0.0, 1.0]);
+                let mut heights: Vec<f64> = robot
+                    .cables
+                    .iter()
+                    .map(|c| c.base[2])
+                    .filter(|&z| z >= b[0] && z <= b[1])
+                    .collect();
+                heights.sort_by(f64::total_cmp);
+                heights.dedup();
+                let extra = 10usize.saturating_sub(heights.len());
+                heights.extend(
+                    (1..=extra).map(|i| b[0] + (b[1] - b[0]) * i as f64 / (extra + 1) as f64),
+                );
+                heights
+                    .iter()
+                    .flat_map(|&z| {
+                        orientations.iter().map(move |o| SliceSpec {
+                            orientation_deg: *o,
+                            ..SliceSpec::z(z)
+                        })
+                    })
+                    .collect()
+            };
+            for spec in specs {
+                let s = compute_slice(&robot, &spec).unwrap_or_else(|e| {
+                    panic!(
+                        "{} set {set} {:?} {:?}: {e}",
+                        robot.name, spec.fixed, spec.orientation_deg
+                    )
+                });
+                if let Some((p, lp, d)) = common::degenerate::lp_disagreement(&robot, &s, 2000, 7) {
+                    panic!(
+                        "{} set {set} {:?} {:?}: LP says {} at {p:?}, {d:e} m from the boundary",
+                        robot.name,
+                        spec.fixed,
+                        spec.orientation_deg,
+                        if lp { "inside" } else { "outside" }
+                    );
+                }
+                sliced += 1;
+            }
+        }
+    }
+    eprintln!(
+        "{sliced} slices of {} model cable sets agree with the LP: {}",
+        models.len(),
+        models.join(", ")
+    );
+    for m in [
+        "CAROCA:gazebo_sim",
+        "CAROCA:original",
+        "CoGiRo:original",
+        "IPAnema_1:original",
+        "KNTU_planar:original",
+    ] {
+        assert!(
+            models.iter().any(|x| x == m),
+            "{m} did not import: {models:?}"
+        );
     }
 }

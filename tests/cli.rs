@@ -80,7 +80,6 @@ fn output_is_deterministic() {
                 "ipanema1",
                 "--z",
                 "1",
-                "--no-timing",
                 "-o",
                 &format!("{o}.svg"),
             ],
@@ -440,16 +439,18 @@ fn absurd_requests_are_refused() {
     );
 }
 
-/// Regression: a robot named `../../escaped/x` wrote its figure outside `out/`.
+/// Regression: a robot named `../../escaped/x` wrote its figure outside `out/`. Default names
+/// now come from the file's stem (sanitised too: `r 1.toml` writes `out/r_1.svg`), never from
+/// the `name` field.
 #[test]
 fn robot_names_make_safe_file_names() {
     let d = tmpdir("escape");
     let text = format!("name = \"../../escaped/x\"\nkind = \"point-planar\"\n{GOOD_CABLES}");
-    std::fs::write(d.join("r.toml"), text).unwrap();
-    let o = run(&d, &["slice", "--robot", "r.toml"]);
+    std::fs::write(d.join("r 1.toml"), text).unwrap();
+    let o = run(&d, &["slice", "--robot", "r 1.toml"]);
     assert_eq!(o.status.code(), Some(0), "{}", stderr(&o));
-    assert!(d.join("out/_.._escaped_x.svg").exists());
-    assert!(d.join("out/_.._escaped_x.json").exists());
+    assert!(d.join("out/r_1.svg").exists(), "{}", stdout(&o));
+    assert!(d.join("out/r_1.json").exists());
     assert!(!d.join("../escaped").exists() && !d.join("escaped").exists());
 }
 
@@ -944,4 +945,143 @@ fn verify_of_a_tampered_slice_file_fails_with_exit_1() {
     // The slice's own plane comes from the file: a plane flag beside --slice is a usage error.
     let o = run(&d, &["verify", "--slice", "a.json", "--z", "0"]);
     assert_eq!(o.status.code(), Some(2));
+}
+
+/// Regression (issue reproduction): two copies of `kntu8.toml` edited into different robots but
+/// both keeping `name = "kntu8"` wrote the same `out/kntu8-z0.svg`, the second silently replacing
+/// the first. Default names now come from the file's stem.
+#[test]
+fn copies_of_a_robot_file_with_one_name_write_their_own_files() {
+    let d = tmpdir("stems");
+    let text = std::fs::read_to_string(concat!(
+        env!("CARGO_MANIFEST_DIR"),
+        "/examples/robots/kntu8.toml"
+    ))
+    .unwrap();
+    // seven.toml: kntu8 without its last cable, still named "kntu8".
+    let last = text.rfind("[[cables]]").unwrap();
+    std::fs::write(d.join("seven.toml"), &text[..last]).unwrap();
+    std::fs::write(d.join("eight.toml"), &text).unwrap();
+    for f in ["seven.toml", "eight.toml"] {
+        let r = run(&d, &["slice", "--robot", f, "--z", "0"]);
+        assert!(r.status.success(), "{}", stderr(&r));
+    }
+    assert!(d.join("out/seven-z0.svg").exists());
+    assert!(d.join("out/eight-z0.svg").exists());
+    assert!(!d.join("out/kntu8-z0.svg").exists());
+    // The README's pinning recipe with a copied file.
+    let r = run(
+        &d,
+        &[
+            "slice",
+            "--robot",
+            "seven.toml",
+            "--z",
+            "0.3",
+            "-o",
+            "pinned/my_robot-z0.3.svg",
+        ],
+    );
+    assert!(r.status.success(), "{}", stderr(&r));
+    let r = run(
+        &d,
+        &[
+            "slice",
+            "--robot",
+            "seven.toml",
+            "--z",
+            "0.3",
+            "-o",
+            "new/my_robot-z0.3.svg",
+            "-q",
+        ],
+    );
+    assert!(r.status.success(), "{}", stderr(&r));
+    let r = run(
+        &d,
+        &[
+            "compare",
+            "pinned/my_robot-z0.3.json",
+            "new/my_robot-z0.3.json",
+        ],
+    );
+    assert_eq!(r.status.code(), Some(0), "{}", stderr(&r));
+}
+
+/// Regression (issue reproduction): `verify --slice` of a slice of an edited copy of kntu8.toml
+/// (still named "kntu8") checked it against the built-in kntu8 and failed at every point. Slice,
+/// mesh and pose files now carry their robot and its fingerprint; `verify` uses it, a `--robot`
+/// with another fingerprint is refused naming both, and `compare` says when the robots differ.
+#[test]
+fn slice_files_carry_their_robot() {
+    let d = tmpdir("embedded");
+    let text = std::fs::read_to_string(concat!(
+        env!("CARGO_MANIFEST_DIR"),
+        "/examples/robots/kntu8.toml"
+    ))
+    .unwrap();
+    let last = text.rfind("[[cables]]").unwrap();
+    std::fs::write(d.join("seven.toml"), &text[..last]).unwrap();
+    let r = run(
+        &d,
+        &[
+            "slice",
+            "--robot",
+            "seven.toml",
+            "--z",
+            "0",
+            "-o",
+            "v/seven.svg",
+        ],
+    );
+    assert!(r.status.success(), "{}", stderr(&r));
+    let json: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(d.join("v/seven.json")).unwrap()).unwrap();
+    assert_eq!(json["robot_file"]["cables"].as_array().unwrap().len(), 7);
+    assert_eq!(json["fingerprint"].as_str().unwrap().len(), 16);
+    let r = run(
+        &d,
+        &["verify", "--slice", "v/seven.json", "--samples", "2000"],
+    );
+    assert_eq!(r.status.code(), Some(0), "{}{}", stdout(&r), stderr(&r));
+    assert!(stdout(&r).contains("PASS"), "{}", stdout(&r));
+    // The file's own robot given again is fine; another robot is refused with both fingerprints.
+    let r = run(
+        &d,
+        &[
+            "verify",
+            "--slice",
+            "v/seven.json",
+            "--robot",
+            "seven.toml",
+            "--samples",
+            "100",
+        ],
+    );
+    assert_eq!(r.status.code(), Some(0), "{}", stderr(&r));
+    let r = run(
+        &d,
+        &["verify", "--slice", "v/seven.json", "--robot", "kntu8"],
+    );
+    assert_eq!(r.status.code(), Some(2), "{}", stderr(&r));
+    let e = stderr(&r);
+    assert!(
+        e.contains("fingerprint") && e.contains(json["fingerprint"].as_str().unwrap()),
+        "{e}"
+    );
+    // compare says when the two slices are of different robots.
+    let r = run(&d, &["slice", "--z", "0", "-o", "v/kntu8.svg"]);
+    assert!(r.status.success(), "{}", stderr(&r));
+    let r = run(&d, &["compare", "v/seven.json", "v/kntu8.json"]);
+    assert!(stdout(&r).contains("different robots"), "{}", stdout(&r));
+    let r = run(&d, &["compare", "v/seven.json", "v/seven.json"]);
+    assert_eq!(r.status.code(), Some(0));
+    assert!(stdout(&r).contains("the same robot"), "{}", stdout(&r));
+    // A pose report carries its robot too.
+    let r = run(
+        &d,
+        &["pose", "--robot", "seven.toml", "--at", "0,0,0", "--json"],
+    );
+    let pose: serde_json::Value = serde_json::from_str(&stdout(&r)).unwrap();
+    assert_eq!(pose["fingerprint"], json["fingerprint"]);
 }

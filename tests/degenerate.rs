@@ -9,7 +9,9 @@
 mod common;
 
 use cdpr_boundary::{compute_slice, Robot, SliceError, SliceSpec};
-use common::degenerate::{degenerate_case, lp_disagreement, point_mass_area, Case, VARIANTS};
+use common::degenerate::{
+    degenerate_case, lp_disagreement, point_mass_area, Case, FAMILIES, VARIANTS,
+};
 use common::{assert_residuals, Rng};
 
 fn env(k: &str) -> Option<u64> {
@@ -86,11 +88,11 @@ fn degenerate_designs_agree_with_the_lp() {
         for variant in 0..VARIANTS.len() {
             let i = n;
             n += 1;
-            let case = degenerate_case(seed, (d % 4) as usize, variant);
+            let case = degenerate_case(seed, (d % FAMILIES as u64) as usize, variant);
             let describe = |why: &str| {
                 format!(
                     "case {i} (design {d}, seed {seed}, kind {}, variant {variant}): {why}\n  features: {}\n  request: {}\n{}",
-                    d % 4,
+                    d % FAMILIES as u64,
                     case.features.join("; "),
                     case.args(),
                     case.toml
@@ -376,4 +378,106 @@ fn known_limit_shared_factor_crossing_is_caught() {
         ),
         Err(e) => assert!(matches!(e, SliceError::Inconsistent(_)), "{e}"),
     }
+}
+
+/// Regression (issue reproduction): CAROCA's `gazebo_sim` cable set has every anchor at
+/// z = 3.5, shared in pairs; at `--z 3.5 --orientation 0,0,30` four minors vanish identically,
+/// no 7-cable sub-robot closes anywhere, and the slice came back empty while the LP finds closed
+/// poses (margin 0.09 at (0, 0.58)). The workspace is now decided by the hyperplane test.
+#[test]
+fn regression_caroca_anchor_plane_is_not_empty() {
+    let opts = cdpr_boundary::LoadOptions {
+        cable_set: Some("gazebo_sim".into()),
+        ..Default::default()
+    };
+    let path = format!(
+        "{}/tests/data/caspr/CAROCA_cables.xml",
+        env!("CARGO_MANIFEST_DIR")
+    );
+    let r = Robot::load_with(&path, &opts).unwrap();
+    let spec = SliceSpec {
+        orientation_deg: [0.0, 0.0, 30.0],
+        ..SliceSpec::z(3.5)
+    };
+    let s = assert_agrees(&r, &spec, 2000);
+    assert!(s.workspace.contains([0.0, 0.58]));
+    let d = s.degenerate.as_ref().expect("a degenerate plane");
+    assert_eq!(d.identically_zero.len(), 4);
+    // Just below the plane the area is continuous with it (27.7 m² at 3.499).
+    let below = assert_agrees(
+        &r,
+        &SliceSpec {
+            orientation_deg: [0.0, 0.0, 30.0],
+            ..SliceSpec::z(3.499)
+        },
+        1000,
+    );
+    assert!(
+        (s.workspace.area - below.workspace.area).abs() < 0.5,
+        "{} vs {}",
+        s.workspace.area,
+        below.workspace.area
+    );
+}
+
+/// Regression: a random frame with every anchor at z = 0 shared in pairs (the generator's plane
+/// family). In the plane four minors vanish identically; 1e-6 off it the curves that coincide
+/// there run 1e-4 m apart and a 0.015 m² region was lost at the default tolerance (now traced
+/// finer, and reported near-degenerate); 1e-9 off it the curves cannot be told apart, and the
+/// slice is taken in the plane and says so. The area is continuous through all of them.
+#[test]
+fn regression_slices_in_and_near_an_anchor_plane() {
+    let r = data("anchor-plane-pairs.toml");
+    let at = |z: f64| SliceSpec {
+        orientation_deg: [0.0, 7.474272092016758, -14.592978186984254],
+        ..SliceSpec::z(z)
+    };
+    let plane = assert_agrees(&r, &at(0.0), 1000);
+    assert_eq!(plane.degenerate.as_ref().unwrap().identically_zero.len(), 4);
+    let mut last = plane.workspace.area;
+    for z in [1e-9, 1e-7, 1e-6, 1e-5] {
+        let s = assert_agrees(&r, &at(z), 1000);
+        let d = s
+            .degenerate
+            .as_ref()
+            .unwrap_or_else(|| panic!("z = {z}: not reported"));
+        assert!(d.distance.is_some(), "z = {z}: {d:?}");
+        let dist = d.distance.unwrap();
+        assert!((dist - z).abs() < 1e-3 * z, "z = {z}: distance {dist}");
+        if d.snapped_from.is_some() {
+            // Taken in the plane itself, exactly (the anchors' height).
+            assert_eq!(d.snapped_from, Some(z));
+            assert_eq!(s.fixed.unwrap().1, 0.0);
+            assert!(z < 1e-6, "z = {z}: snapped");
+        } else {
+            assert!(d.trace_tolerance < s.tolerance, "z = {z}: {d:?}");
+            assert!(z > 1e-8, "z = {z}: not snapped");
+        }
+        assert!(
+            (s.workspace.area - last).abs() < 2e-3,
+            "z = {z}: area {} after {last}",
+            s.workspace.area
+        );
+        last = s.workspace.area;
+    }
+}
+
+/// Regression (found by the plane family of the generator): in a plane where minors vanish
+/// identically, two minors share a factor whose branches were traced through a node onto their
+/// other factors, so the branch-level test kept both; their arcs between the same two vertices
+/// were both on the union's boundary and its chain did not close (exit 3). Such arcs are now one
+/// arc with two labels.
+#[test]
+fn regression_coincident_arcs_of_two_minors_in_an_anchor_plane() {
+    let r = data("anchor-plane-shared-factor.toml");
+    let spec = SliceSpec {
+        orientation_deg: [-9.515758043031584, -7.901157551108719, -18.80478350703394],
+        ..SliceSpec::z(0.37)
+    };
+    let s = assert_agrees(&r, &spec, 2000);
+    assert!(
+        (s.workspace.area - 0.2346).abs() < 2e-3,
+        "{}",
+        s.workspace.area
+    );
 }

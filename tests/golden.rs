@@ -81,9 +81,8 @@ fn golden_slices_match() {
             &s,
             &mut buf,
             JsonOptions {
-                timing: false,
-                method: "trace",
-                pretty: false,
+                robot: Some(&r),
+                ..JsonOptions::default()
             },
         )
         .unwrap();

@@ -25,6 +25,11 @@ fn figure_commands() -> Vec<Vec<String>> {
 fn readme_figure_commands_write_exactly_out() {
     let cmds = figure_commands();
     assert!(cmds.len() >= 3, "{cmds:?}");
+    assert_eq!(
+        cmds[0],
+        ["slice", "--z", "-0.05"],
+        "the figures start with the README's first command, as it is"
+    );
     let d = std::env::temp_dir().join(format!("cdpr-readme-{}", std::process::id()));
     let _ = std::fs::remove_dir_all(&d);
     std::fs::create_dir_all(&d).unwrap();
@@ -57,20 +62,10 @@ fn readme_figure_commands_write_exactly_out() {
     for name in names(&committed) {
         let want = std::fs::read(committed.join(&name)).unwrap();
         let got = std::fs::read(d.join("out").join(&name)).unwrap();
-        // The README's first command writes the default slice with its timing, into the same
-        // out/ as these: JSON files are compared without `stats.elapsed_ms`.
-        let same = if name.ends_with(".json") {
-            let untimed = |b: &[u8]| {
-                let mut v: serde_json::Value = serde_json::from_slice(b).unwrap();
-                v["stats"]["elapsed_ms"] = serde_json::Value::Null;
-                v
-            };
-            untimed(&want) == untimed(&got)
-        } else {
-            want == got
-        };
+        // Byte for byte: no timing is written by default, so the README's first command
+        // (`slice --z -0.05`, the first line here) leaves a clean checkout.
         assert!(
-            same,
+            want == got,
             "out/{name} is not what the README's command writes; regenerate it with the commands of the README's figures section"
         );
     }

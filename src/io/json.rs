@@ -3,6 +3,7 @@
 //! one measured field is `stats.elapsed_ms`, which [`JsonOptions::timing`] turns off).
 
 use crate::closure::PoseReport;
+use crate::robot::{Robot, RobotFile};
 use crate::sampled::SampledSlice;
 use crate::slice::arrangement::{Arc, ArcLabel, Region};
 use crate::slice::{Axis, SliceResult};
@@ -15,13 +16,35 @@ pub const SLICE_SCHEMA: &str = "cdpr-boundary/slice/1";
 
 /// Options for [`write_slice_json`].
 #[derive(Debug, Clone, Copy)]
-pub struct JsonOptions {
-    /// Write `stats.elapsed_ms` (otherwise `null`, for byte-reproducible files).
+pub struct JsonOptions<'a> {
+    /// The robot the result was computed for: embedded as `robot_file` (the robot-file fields)
+    /// with its `fingerprint` ([`Robot::fingerprint`]), so that the file carries its robot.
+    pub robot: Option<&'a Robot>,
+    /// Write `stats.elapsed_ms` (otherwise `null`, for byte-reproducible files; the default).
     pub timing: bool,
     /// The method that produced the result (`trace`, `grid`, `rays`).
     pub method: &'static str,
     /// Indented, one value per line (otherwise compact, one line).
     pub pretty: bool,
+}
+
+/// The robot a file was computed for, as written into it: `fingerprint` and `robot_file`.
+#[derive(Serialize)]
+pub struct EmbeddedRobot {
+    /// [`Robot::fingerprint`].
+    pub fingerprint: String,
+    /// The robot-file fields (`robots --export` as JSON), enough to rebuild the robot.
+    pub robot_file: RobotFile,
+}
+
+impl EmbeddedRobot {
+    /// The embedding of `robot`.
+    pub fn of(robot: &Robot) -> EmbeddedRobot {
+        EmbeddedRobot {
+            fingerprint: robot.fingerprint(),
+            robot_file: robot.to_file(),
+        }
+    }
 }
 
 /// Writes `value` as compact or indented JSON, then a newline.
@@ -34,10 +57,11 @@ pub fn write_json(value: &impl Serialize, mut w: impl Write, pretty: bool) -> io
     w.write_all(b"\n")
 }
 
-impl Default for JsonOptions {
+impl Default for JsonOptions<'_> {
     fn default() -> Self {
         JsonOptions {
-            timing: true,
+            robot: None,
+            timing: false,
             method: "trace",
             pretty: false,
         }
@@ -131,7 +155,22 @@ struct SliceJson<'a> {
     intersections: Vec<IntersectionJson>,
     sub_robots: Vec<SubRobotJson<'a>>,
     workspace: WorkspaceJson,
+    #[serde(skip_serializing_if = "Option::is_none")]
+    degenerate: Option<DegenerateJson<'a>>,
     stats: StatsJson,
+    #[serde(flatten, skip_serializing_if = "Option::is_none")]
+    model: Option<EmbeddedRobot>,
+}
+
+/// The slice's plane lies in or near one where some minor vanishes identically.
+#[derive(Serialize)]
+struct DegenerateJson<'a> {
+    identically_zero: &'a [Vec<usize>],
+    near_degenerate: bool,
+    smallest_relative_minor: Option<(&'a [usize], f64)>,
+    distance: Option<f64>,
+    snapped_from: Option<f64>,
+    trace_tolerance: f64,
 }
 
 /// The `plane` object and the `bounds` map shared by every slice file.
@@ -231,6 +270,17 @@ pub fn write_slice_json(s: &SliceResult, w: impl Write, opts: JsonOptions) -> io
             area: s.workspace.area,
             regions: s.workspace.regions.iter().map(region_json).collect(),
         },
+        degenerate: s.degenerate.as_ref().map(|d| DegenerateJson {
+            identically_zero: &d.identically_zero,
+            near_degenerate: d.near() || d.snapped_from.is_some(),
+            smallest_relative_minor: d
+                .smallest_relative_minor
+                .as_ref()
+                .map(|(c, r)| (c.as_slice(), *r)),
+            distance: d.distance.filter(|x| x.is_finite()),
+            snapped_from: d.snapped_from,
+            trace_tolerance: d.trace_tolerance,
+        }),
         stats: StatsJson {
             curves: s.stats.curves,
             branches: s.stats.branches,
@@ -243,13 +293,35 @@ pub fn write_slice_json(s: &SliceResult, w: impl Write, opts: JsonOptions) -> io
             short_open_chains: s.stats.short_open_chains,
             elapsed_ms: opts.timing.then_some(s.stats.elapsed_ms),
         },
+        model: opts.robot.map(EmbeddedRobot::of),
     };
     write_json(&doc, w, opts.pretty)
 }
 
-/// Writes a pose report as JSON, compact or indented.
-pub fn write_pose_json(r: &PoseReport, w: impl Write, pretty: bool) -> io::Result<()> {
-    write_json(r, w, pretty)
+#[derive(Serialize)]
+struct PoseOut<'a> {
+    #[serde(flatten)]
+    report: &'a PoseReport,
+    #[serde(flatten, skip_serializing_if = "Option::is_none")]
+    model: Option<EmbeddedRobot>,
+}
+
+/// Writes a pose report as JSON, compact or indented, with `robot`'s fingerprint and file fields
+/// when given.
+pub fn write_pose_json(
+    r: &PoseReport,
+    robot: Option<&Robot>,
+    w: impl Write,
+    pretty: bool,
+) -> io::Result<()> {
+    write_json(
+        &PoseOut {
+            report: r,
+            model: robot.map(EmbeddedRobot::of),
+        },
+        w,
+        pretty,
+    )
 }
 
 #[derive(Serialize)]
@@ -284,6 +356,8 @@ struct SampledJson<'a> {
     workspace: SampledWorkspaceJson<'a>,
     runs: Vec<RunJson>,
     stats: SampledStatsJson,
+    #[serde(flatten, skip_serializing_if = "Option::is_none")]
+    model: Option<EmbeddedRobot>,
 }
 
 /// Writes a grid or ray slice as JSON: the same schema and plane fields as a traced slice, with
@@ -318,6 +392,7 @@ pub fn write_sampled_json(s: &SampledSlice, w: impl Write, opts: JsonOptions) ->
             samples: s.samples,
             elapsed_ms: opts.timing.then_some(s.elapsed_ms),
         },
+        model: opts.robot.map(EmbeddedRobot::of),
     };
     write_json(&doc, w, opts.pretty)
 }

@@ -1,8 +1,9 @@
 //! Mesh writers: binary STL (f32, metres) and the JSON summary (`cdpr-boundary/mesh/1`).
 
-use super::json::write_json;
+use super::json::{write_json, EmbeddedRobot};
 use crate::mesh::{Mesh, PatchLabel};
 use crate::poly::{cross, norm, sub};
+use crate::robot::Robot;
 use serde::Serialize;
 use std::io::{self, Write};
 
@@ -101,13 +102,21 @@ struct MeshJson<'a> {
     corners: usize,
     patches: Vec<PatchJson>,
     stats: MeshStatsJson,
+    #[serde(flatten, skip_serializing_if = "Option::is_none")]
+    model: Option<EmbeddedRobot>,
 }
 
 /// Writes the mesh's summary as JSON (schema [`MESH_SCHEMA`]): robot, orientation, box,
 /// tolerance, volume, surface area, counts, components with their Euler characteristic, the
 /// patches (minor and cables, or box face, with areas) and stats. `timing` false writes
-/// `stats.elapsed_ms` as null.
-pub fn write_mesh_json(mesh: &Mesh, w: impl Write, timing: bool, pretty: bool) -> io::Result<()> {
+/// `stats.elapsed_ms` as null. With `robot`, its fingerprint and file fields are embedded.
+pub fn write_mesh_json(
+    mesh: &Mesh,
+    robot: Option<&Robot>,
+    w: impl Write,
+    timing: bool,
+    pretty: bool,
+) -> io::Result<()> {
     let doc = MeshJson {
         schema: MESH_SCHEMA,
         robot: &mesh.robot,
@@ -181,6 +190,7 @@ pub fn write_mesh_json(mesh: &Mesh, w: impl Write, timing: bool, pretty: bool) -
                 .collect(),
             elapsed_ms: timing.then_some(mesh.stats.elapsed_ms),
         },
+        model: robot.map(EmbeddedRobot::of),
     };
     write_json(&doc, w, pretty)
 }

@@ -26,6 +26,10 @@ struct SummaryIn {
     bounds: [[f64; 2]; 3],
     tolerance: f64,
     volume: f64,
+    #[serde(default)]
+    fingerprint: Option<String>,
+    #[serde(default)]
+    robot_file: Option<crate::robot::RobotFile>,
 }
 
 /// A mesh read back from its STL and JSON summary.
@@ -47,6 +51,8 @@ pub struct MeshFile {
     pub volume: f64,
     /// The triangles, metres.
     pub triangles: Vec<[[f64; 3]; 3]>,
+    /// The robot the mesh was computed for, when its summary carries it, with its fingerprint.
+    pub embedded: Option<(crate::robot::Robot, String)>,
     /// Triangles bucketed by the (y, z) cell their projection's box covers.
     grid: Vec<Vec<u32>>,
     cells: usize,
@@ -94,7 +100,13 @@ impl MeshFile {
             return Err(field("stl", "a vertex is not finite".into()));
         }
         let cells = ((triangles.len() as f64).sqrt() as usize).clamp(1, MAX_GRID_CELLS);
+        let embedded = super::read::embedded_robot(
+            &json_path.display().to_string(),
+            s.fingerprint,
+            s.robot_file,
+        )?;
         let mut m = MeshFile {
+            embedded,
             path: name,
             robot: s.robot,
             kind,

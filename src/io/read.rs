@@ -8,7 +8,7 @@
 //! tolerance and every arc label naming a minor of the file or a box side; anything else is a
 //! [`ReadError`] naming the file and the field.
 
-use crate::robot::RobotKind;
+use crate::robot::{Robot, RobotFile, RobotKind};
 use crate::slice::arrangement::{Arc, ArcLabel, BoxSide, Region, Regions};
 use crate::slice::Axis;
 use crate::verify::Classifier;
@@ -136,6 +136,10 @@ struct SchemaIn {
 #[derive(Deserialize)]
 struct SliceIn {
     robot: String,
+    #[serde(default)]
+    fingerprint: Option<String>,
+    #[serde(default)]
+    robot_file: Option<RobotFile>,
     kind: String,
     plane: PlaneIn,
     bounds: BTreeMap<String, [f64; 2]>,
@@ -167,6 +171,41 @@ pub struct SliceFile {
     pub minor_cables: Vec<Vec<usize>>,
     /// The workspace (corners are not stored in the file and are left empty).
     pub workspace: Regions,
+    /// The robot the slice was computed for, when the file carries it (files written since the
+    /// robot was embedded), with its fingerprint.
+    pub embedded: Option<(Robot, String)>,
+}
+
+/// The robot a slice, mesh or pose file carries: `robot_file` validated into a [`Robot`] whose
+/// fingerprint must be the file's `fingerprint`. `None` for files without one.
+pub(crate) fn embedded_robot(
+    path: &str,
+    fingerprint: Option<String>,
+    file: Option<RobotFile>,
+) -> Result<Option<(Robot, String)>, ReadError> {
+    let field = |field: &str, problem: String| ReadError::Field {
+        path: path.to_string(),
+        field: field.to_string(),
+        problem,
+    };
+    match (file, fingerprint) {
+        (None, None) => Ok(None),
+        (Some(f), Some(fp)) => {
+            let robot = f
+                .validate(path)
+                .map_err(|e| field("robot_file", e.to_string()))?;
+            let own = robot.fingerprint();
+            if own != fp {
+                return Err(field(
+                    "fingerprint",
+                    format!("{fp} is not the embedded robot's ({own}): the file was edited"),
+                ));
+            }
+            Ok(Some((robot, fp)))
+        }
+        (Some(_), None) => Err(field("fingerprint", "missing beside robot_file".into())),
+        (None, Some(_)) => Err(field("robot_file", "missing beside fingerprint".into())),
+    }
 }
 
 impl SliceFile {
@@ -325,7 +364,9 @@ impl SliceFile {
                 area: reg.area,
             });
         }
+        let embedded = embedded_robot(path, s.fingerprint, s.robot_file)?;
         Ok(SliceFile {
+            embedded,
             path: path.to_string(),
             robot: s.robot,
             kind,

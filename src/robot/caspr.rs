@@ -392,12 +392,16 @@ pub fn import(
         name,
         kind: body.kind.to_string(),
         description: format!(
-            "{} (CASPR model, cable set `{set_id}`, from {file})",
+            "{} (CASPR model, cable set `{set_id}`, from {})",
             if body.name.is_empty() {
                 "robot"
             } else {
                 &body.name
-            }
+            },
+            // The file's name only: no output may carry a path of the machine that wrote it.
+            std::path::Path::new(&file)
+                .file_name()
+                .map_or_else(|| file.clone(), |n| n.to_string_lossy().to_string())
         ),
         bounds,
         cables: out,

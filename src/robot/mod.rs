@@ -543,6 +543,46 @@ impl Robot {
         self.cables.len()
     }
 
+    /// A fingerprint of the robot's geometry and limits: FNV-1a (64 bits, as 16 hex digits) over
+    /// its kind and, per cable in order, the bits of its anchor, its platform point (rigid kinds)
+    /// and its tension limits. Name, description and bounds do not enter it: two files that
+    /// describe the same cables have the same fingerprint, and any change of a cable changes it.
+    pub fn fingerprint(&self) -> String {
+        const PRIME: u64 = 0x0000_0100_0000_01b3;
+        let mut h: u64 = 0xcbf2_9ce4_8422_2325;
+        let mut eat = |bytes: &[u8]| {
+            for &b in bytes {
+                h ^= u64::from(b);
+                h = h.wrapping_mul(PRIME);
+            }
+        };
+        eat(self.kind.as_str().as_bytes());
+        let dim = self.kind.dim();
+        // -0.0 and 0.0 are the same coordinate.
+        let bits = |x: f64| (x + 0.0).to_bits().to_le_bytes();
+        for c in &self.cables {
+            eat(b"|");
+            for &x in &c.base[..dim] {
+                eat(&bits(x));
+            }
+            if self.kind.rigid() {
+                for &x in &c.platform[..dim] {
+                    eat(&bits(x));
+                }
+            }
+            for limit in [c.force_min, c.force_max] {
+                match limit {
+                    Some(v) => {
+                        eat(b"s");
+                        eat(&bits(v));
+                    }
+                    None => eat(b"n"),
+                }
+            }
+        }
+        format!("{h:016x}")
+    }
+
     /// The file form of this robot (for writing it back as TOML or JSON).
     pub fn to_file(&self) -> RobotFile {
         let dim = self.kind.dim();

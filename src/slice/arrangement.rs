@@ -128,6 +128,8 @@ pub struct Anomalies {
     /// Boundary chains (of the union or of a sub-robot) longer than the tolerance that did not
     /// close into a loop.
     pub open_chains: usize,
+    /// Of those, chains of the union's boundary.
+    pub union_open_chains: usize,
     /// Chains shorter than the tolerance that did not close (slivers at multiple points, left
     /// out of the loops).
     pub short_open_chains: usize,
@@ -582,6 +584,9 @@ struct Curves<'a> {
     kept: &'a Kept,
     rect: &'a Rect,
     tol: f64,
+    /// Some minor vanishes on the whole slice: the union is then decided by
+    /// [`MinorSet::closed_by_facets`], not as the union of the sub-robots.
+    facets: bool,
 }
 
 /// Whose regions an assembly classifies arcs for.
@@ -623,9 +628,9 @@ fn assemble(c: &Curves, hits: &[Hit], owners: Owners) -> Assembled {
     let mut arcs = cut_arcs(c, &splits, &verts.pts, &rep);
     // Two traced branches of one minor may overlap between two vertices (the tracer can leave a
     // node along the other branch): keep one arc of each such pair.
-    dedupe_arcs(&mut arcs, c.tol);
+    let shared = dedupe_arcs(&mut arcs, c.tol, c.polys, ON_EPS);
     arcs.extend(box_arcs(c.rect, &verts.pts, &rep, corners));
-    classify(c, &mut arcs, owners);
+    classify(c, &mut arcs, owners, &shared);
     Assembled {
         arcs,
         intersections,
@@ -925,7 +930,7 @@ fn box_arcs(rect: &Rect, pts: &[[f64; 2]], rep: &[usize], corners: [usize; 4]) -
 /// Phase 6: classifies every arc exactly from minor signs: which owners (the union, index 0, and
 /// sub-robot s, index 1 + s) have it on their boundary and on which side, and with
 /// `Owners::All { counts: true }` how many sub-robots contain either side.
-fn classify(c: &Curves, arcs: &mut [RawArc], owners: Owners) {
+fn classify(c: &Curves, arcs: &mut [RawArc], owners: Owners, shared: &[(usize, usize)]) {
     let (set, polys, kept) = (c.set, c.polys, c.kept);
     let nm = polys.len();
     let union = matches!(owners, Owners::All { .. });
@@ -989,7 +994,9 @@ fn classify(c: &Curves, arcs: &mut [RawArc], owners: Owners) {
             // off the polyline (a two-point arc whose midpoint did not project).
             let own = arc.label == ArcLabel::Minor(j);
             let alias = match arc.label {
-                ArcLabel::Minor(k) => k != j && kept.aliases[k].contains(&j),
+                ArcLabel::Minor(k) => {
+                    k != j && (kept.aliases[k].contains(&j) || shared.contains(&(k, j)))
+                }
                 ArcLabel::Box(_) => false,
             };
             if !own && !alias && f.abs() > 30.0 * ON_EPS {
@@ -1048,8 +1055,19 @@ fn classify(c: &Curves, arcs: &mut [RawArc], owners: Owners) {
                         }
                     }
                 }
-                // The union: the other sub-robots are the same on both sides.
-                if union && !(any_p && any_m) {
+                if union && c.facets {
+                    // A plane inside some minor's zero set: the union of sub-robots can miss
+                    // closed poses whose closing sets need more than n + 1 cables. A closed
+                    // sub-robot closes the robot, so the union stays a superset of every
+                    // sub-robot's region even where a minor's sign 0 is rounding.
+                    let common = (0..nsub).any(|sr| mark[sr] != stamp && closed_p(sr));
+                    let w_p = any_p || common || set.closed_by_facets(|k| signs_p[k]);
+                    let w_m = any_m || common || set.closed_by_facets(|k| signs_m[k]);
+                    if w_p != w_m {
+                        sides.push((0, if w_p { left } else { !left }));
+                    }
+                } else if union && !(any_p && any_m) {
+                    // The union: the other sub-robots are the same on both sides.
                     let common = (0..nsub).any(|sr| mark[sr] != stamp && closed_p(sr));
                     let (w_p, w_m) = (any_p || common, any_m || common);
                     if w_p != w_m {
@@ -1064,7 +1082,8 @@ fn classify(c: &Curves, arcs: &mut [RawArc], owners: Owners) {
             }
             None => {
                 let inside: Vec<usize> = (0..nsub).filter(|&sr| closed_p(sr)).collect();
-                if union && !inside.is_empty() {
+                let closed = !inside.is_empty() || (c.facets && set.closed_by_facets(|k| signs_p[k]));
+                if union && closed {
                     sides.push((0, true));
                 }
                 sides.extend(inside.iter().map(|&sr| (1 + sr, true)));
@@ -1102,7 +1121,9 @@ pub fn build(
         })
         .collect();
 
-    // 1. Branches that coincide with a lower minor's curve are dropped.
+    // 1. Branches that coincide with a lower minor's curve are dropped: within COINCIDE_FRACTION
+    // of the tolerance at five interior samples, then at every interior vertex.
+    let coincide = ON_EPS.max(COINCIDE_FRACTION * tol);
     let mut keep: Vec<Vec<bool>> = branches.iter().map(|b| vec![true; b.len()]).collect();
     let mut coincident = Vec::new();
     for l in 0..nm {
@@ -1115,8 +1136,11 @@ pub fn build(
                 }
                 if samples
                     .iter()
-                    .all(|&q| curve_distance(&polys[k], q) <= ON_EPS)
+                    .all(|&q| curve_distance(&polys[k], q) <= coincide)
                     && branches[k].iter().any(|bk| !bk.points.is_empty())
+                    && b.points[1..b.points.len().saturating_sub(1)]
+                        .iter()
+                        .all(|&q| curve_distance(&polys[k], q) <= coincide)
                 {
                     keep[l][bi] = false;
                     coincident.push((l, bi, k));
@@ -1159,7 +1183,10 @@ pub fn build(
         .flat_map(|a| (a + 1..nm).map(move |b| (a, b)))
         .filter(|&(a, b)| neighbour(a, b))
         .count();
-    let full = want_faces || 3 * neighbours >= pairs;
+    // On a plane where some minor vanishes identically the union's boundary need not lie on any
+    // sub-robot's: every pair is intersected.
+    let facets = polys.iter().any(|p| p.max_coefficient() == 0.0);
+    let full = want_faces || facets || 3 * neighbours >= pairs;
     let kept = Kept {
         keep,
         aliases,
@@ -1172,6 +1199,7 @@ pub fn build(
         kept: &kept,
         rect,
         tol,
+        facets,
     };
     let all = segments(branches, &kept.keep, None, tol);
     let mut hits = find_hits(&all, branches, &polys, rect, tol, |a, b| {
@@ -1217,10 +1245,14 @@ pub fn build(
         joined_ends,
         ..Anomalies::default()
     };
-    let mut results: Vec<Regions> = owners
-        .iter()
-        .map(|dirs| chain(&arcs, dirs, &polys, tol, &mut anomalies))
-        .collect();
+    let mut results: Vec<Regions> = Vec::with_capacity(owners.len());
+    for (o, dirs) in owners.iter().enumerate() {
+        let before = anomalies.open_chains;
+        results.push(chain(&arcs, dirs, &polys, tol, &mut anomalies));
+        if o == 0 {
+            anomalies.union_open_chains = anomalies.open_chains - before;
+        }
+    }
     let workspace = results.remove(0);
     let mut faces = Vec::new();
     if want_faces {
@@ -1274,7 +1306,19 @@ pub fn build(
 
 /// Drops an arc that joins the same two vertices as an earlier arc of the same label and runs
 /// along it (its middle vertex within the tolerance of the earlier arc's polyline).
-fn dedupe_arcs(arcs: &mut Vec<RawArc>, tol: f64) {
+///
+/// An arc of another minor joining the same two vertices is dropped too when its interior
+/// vertices all lie within `reach` of the earlier arc's curve (minors sharing a factor whose
+/// branches were traced through a node onto their other factors, so that the branch-level test
+/// missed them): the pairs `(kept minor, dropped minor)` are returned, for the classification to
+/// read the dropped minor as vanishing on the kept arc.
+fn dedupe_arcs(
+    arcs: &mut Vec<RawArc>,
+    tol: f64,
+    polys: &[Poly2],
+    reach: f64,
+) -> Vec<(usize, usize)> {
+    let mut shared = Vec::new();
     let mut keep = vec![true; arcs.len()];
     let mut by_ends: std::collections::HashMap<(usize, usize), Vec<usize>> = Default::default();
     for (i, a) in arcs.iter().enumerate() {
@@ -1289,7 +1333,26 @@ fn dedupe_arcs(arcs: &mut Vec<RawArc>, tol: f64) {
                         .any(|w| seg_seg_distance(w[0], w[1], probe, probe) <= 2.0 * tol + SLACK)
             })
         });
-        if dup {
+        let other = match a.label {
+            ArcLabel::Minor(l) if !dup && a.points.len() > 2 => by_ends.get(&key).and_then(|o| {
+                o.iter().find_map(|&j| match arcs[j].label {
+                    ArcLabel::Minor(k)
+                        if k != l
+                            && a.points[1..a.points.len() - 1]
+                                .iter()
+                                .all(|&q| curve_distance(&polys[k], q) <= reach) =>
+                    {
+                        Some((k, l))
+                    }
+                    _ => None,
+                })
+            }),
+            _ => None,
+        };
+        if let Some(pair) = other {
+            shared.push(pair);
+        }
+        if dup || other.is_some() {
             keep[i] = false;
         } else {
             by_ends.entry(key).or_default().push(i);
@@ -1300,6 +1363,7 @@ fn dedupe_arcs(arcs: &mut Vec<RawArc>, tol: f64) {
         i += 1;
         keep[i - 1]
     });
+    shared
 }
 
 /// For a point near a box edge contained in both curves: `Some(Some(node))` if a node of either
@@ -1744,6 +1808,7 @@ mod tests {
                 kept: &self.kept,
                 rect: &self.rect,
                 tol: 1e-6,
+                facets: false,
             }
         }
     }

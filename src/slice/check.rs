@@ -211,9 +211,10 @@ pub fn check_slice(r: &SliceResult, frame: &Frame, tol: f64) -> Result<(), Incon
     // The direct sign test at points of a Halton sequence; many more where two cables nearly
     // share an anchor or attachment, whose minors nearly factor and whose curves nearly overlap.
     let set = &r.minor_set;
+    let degenerate = r.minors.iter().any(|m| m.identically_zero);
     let count = if crate::minors::nearly_shared(frame) {
         CHECK_POINTS_NEARLY_SHARED
-    } else if r.minors.iter().any(|m| m.identically_zero) {
+    } else if degenerate {
         CHECK_POINTS_DEGENERATE
     } else {
         CHECK_POINTS
@@ -255,7 +256,29 @@ pub fn check_slice(r: &SliceResult, frame: &Frame, tol: f64) -> Result<(), Incon
         if near_curve {
             continue; // within rounding of a curve
         }
-        let closed = set.closing_sub_robot(&values).is_some();
+        // Where a minor vanishes on the whole plane the sub-robot union is not the workspace
+        // (a closing set can need up to 2n cables), and the arrangement decided it by the
+        // hyperplane test: the check then asks the closure LP, independent of both.
+        let closed = if degenerate {
+            let lp_error = |e: crate::closure::ClosureError| Inconsistency::CheckSolver {
+                point: w,
+                message: e.to_string(),
+            };
+            let m_a = crate::closure::equilibrated(&nalgebra::DMatrix::from_column_slice(n, m, &a));
+            match crate::closure::certified_closure(&m_a).map_err(lp_error)? {
+                Some(true) => true,
+                // An LP that finds no margin cannot tell open from a margin below its
+                // resolution (near an anchor plane), nor can it where its tensions do not survive
+                // the correction of its residual (cables nearly concurrent): there the hyperplane
+                // test on the direct minors (not the arrangement's curves) decides.
+                _ => {
+                    set.closing_sub_robot(&values).is_some()
+                        || set.closed_by_facets(|k| crate::poly::sign_of(values[k]))
+                }
+            }
+        } else {
+            set.closing_sub_robot(&values).is_some()
+        };
         if closed != r.contains(w) {
             let distance = r.boundary_distance(w);
             if distance > 2.0 * tol {
@@ -263,6 +286,11 @@ pub fn check_slice(r: &SliceResult, frame: &Frame, tol: f64) -> Result<(), Incon
                     point: w,
                     closed,
                     distance,
+                    test: if degenerate {
+                        "closure LP"
+                    } else {
+                        "sign test"
+                    },
                 });
             }
         }

@@ -9,6 +9,32 @@
 //! [`analysis_bounds`]); box sides that are factors of a minor are divided out of it
 //! ([`strip_box_sides`]).
 //!
+//! **Planes inside a minor's zero set.** Where some minor vanishes on the whole slice (every anchor
+//! of its cables in the plane, anchors shared in pairs, symmetric platforms) the sub-robot union is
+//! not the workspace: Carathéodory's reduction to n + 1 cables needs every n columns independent,
+//! and on CAROCA's anchor plane no 7-cable subset closes where the full robot does (LP margin
+//! 0.09). There the union is decided by the hyperplane test ([`MinorSet::closed_by_facets`]):
+//! the columns positively span R^n iff they span it and no hyperplane spanned by n − 1 independent
+//! columns has all the others on one closed side. *Proof.* If such a hyperplane with normal c
+//! exists, c·A ≥ 0 and c·A f > 0 for every f > 0 unless c·A = 0 (then the columns lie in the
+//! hyperplane and do not span), so no f > 0 has A f = 0. Conversely if the columns span R^n but
+//! generate a proper cone, that cone is polyhedral and full-dimensional, so it has a facet, whose
+//! hyperplane is spanned by n − 1 independent columns with every column on one side; and when the
+//! cone is all of R^n, −Σ a_i lies in it, which gives f > 0 with A f = 0. Each side value is
+//! `det[A_S | a_j] = ±Δ_{S∪{j}}`, so the test reads only the signs of the minors, which are constant
+//! on every face of the arrangement (identically-zero minors have sign 0): the classification is
+//! as exact there as the sub-robot union elsewhere. Every pair of curves is then intersected, a
+//! chain of the union's boundary that does not close is refused, and the self-check asks the
+//! closure LP (certified: its tensions survive the correction of its residual; where they do not,
+//! the hyperplane test on the direct minors decides) instead of the sign test.
+//!
+//! **Near such a plane** the curves that coincide in it run about r apart (r, the smallest minor's
+//! size over its Hadamard bound, falls linearly with the distance): when r is below the
+//! tolerance's fraction of the box the curves are traced with tolerance r of the box (down to
+//! [`NEAR_DEGENERATE_FLOOR`]), and closer than that floor the slice is taken in the degenerate
+//! plane itself (found by Newton's method on the minor, snapped to an anchor coordinate within the
+//! floor) and reports the distance ([`SliceResult::degenerate`]).
+//!
 //! Guaranteed (with the tolerance `tol` in metres): every polyline vertex lies on its curve to
 //! `|Δ|/‖∇Δ‖ ≤ 1e-12 × scale` (scale = half the analysed box's larger side) or within the rounding
 //! of Δ there; crossings merged at a multiple point lie within a twentieth of `tol` of every curve
@@ -156,6 +182,13 @@ pub enum Inconsistency {
         /// How many.
         count: usize,
     },
+    /// On a plane where minors vanish identically, a chain of the union's boundary did not close: the check's
+    /// sample cannot stand in for the sub-robots there, so the slice is refused.
+    #[error("{count} boundary chain(s) did not close on a plane where minors vanish identically")]
+    OpenChainOnDegeneratePlane {
+        /// How many.
+        count: usize,
+    },
     /// A hole lies in no outer loop.
     #[error("{count} hole(s) lie in no region")]
     OrphanHole {
@@ -197,14 +230,24 @@ pub enum Inconsistency {
         label: String,
     },
     /// The direct sign test at a point far from the boundary disagrees with the regions.
-    #[error("at ({}, {}), {distance:e} m from the boundary, the sign test says {} but the regions say {}", .point[0], .point[1], if *.closed { "inside" } else { "outside" }, if *.closed { "outside" } else { "inside" })]
+    #[error("at ({}, {}), {distance:e} m from the boundary, the {test} says {} but the regions say {}", .point[0], .point[1], if *.closed { "inside" } else { "outside" }, if *.closed { "outside" } else { "inside" })]
     SignTest {
         /// The point.
         point: [f64; 2],
-        /// The sign test's verdict.
+        /// The test's verdict.
         closed: bool,
         /// Its distance to the traced boundary.
         distance: f64,
+        /// Which test: `sign test` or `closure LP` (on planes where a minor vanishes).
+        test: &'static str,
+    },
+    /// The closure LP of the self-check failed at a sample point.
+    #[error("the self-check's closure LP failed at ({}, {}): {message}", .point[0], .point[1])]
+    CheckSolver {
+        /// The point.
+        point: [f64; 2],
+        /// The solver's message.
+        message: String,
     },
 }
 
@@ -362,6 +405,40 @@ pub struct SliceStats {
     pub elapsed_ms: f64,
 }
 
+/// A slice in, or a hair off, a plane where some minor vanishes identically (every anchor of its
+/// cables in the plane, anchors shared in pairs): see [`SliceResult::degenerate`].
+#[derive(Debug, Clone, PartialEq)]
+pub struct Degeneracy {
+    /// Minors identically zero on the slice (cable sets, 1-based): where there are any, the
+    /// workspace was decided by the hyperplane test ([`MinorSet::closed_by_facets`]), not as the
+    /// union of the sub-robots, and the self-check asked the closure LP.
+    pub identically_zero: Vec<Vec<usize>>,
+    /// The smallest nonzero minor relative to its Hadamard bound (its coefficients' size over the
+    /// largest value its columns allow), with its cables: below the requested tolerance's
+    /// fraction of the box the slice is near a degenerate plane.
+    pub smallest_relative_minor: Option<(Vec<usize>, f64)>,
+    /// Estimated distance (metres, along the fixed axis) to the plane where that minor vanishes
+    /// identically, from the minor's slice polynomial here and at a shifted plane; set when
+    /// the slice is near such a plane.
+    pub distance: Option<f64>,
+    /// The tolerance the curves were traced with (metres): finer than the requested one near a
+    /// degenerate plane, where curves of different minors run closer than the requested
+    /// tolerance and must be told apart.
+    pub trace_tolerance: f64,
+    /// The fixed value asked for, when the slice was closer to a degenerate plane than
+    /// [`NEAR_DEGENERATE_FLOOR`] of the box and was taken in that plane instead (`distance`
+    /// away); the result's plane is the one sliced.
+    pub snapped_from: Option<f64>,
+}
+
+impl Degeneracy {
+    /// Whether the slice lies near (not in) a degenerate plane: its curves were traced finer than
+    /// asked.
+    pub fn near(&self) -> bool {
+        self.distance.is_some()
+    }
+}
+
 /// A computed slice.
 #[derive(Debug, Clone)]
 pub struct SliceResult {
@@ -394,6 +471,8 @@ pub struct SliceResult {
     pub faces: Vec<Face>,
     /// Counts and time.
     pub stats: SliceStats,
+    /// Set when the slice lies in or near a plane where some minor vanishes identically.
+    pub degenerate: Option<Degeneracy>,
     /// Normalized ↔ world map.
     pub(crate) map: PlaneMap,
     /// Minor polynomials in normalized coordinates (for checks).
@@ -579,6 +658,54 @@ pub fn analysis_bounds(
     Some(out)
 }
 
+/// The offset along the fixed axis from the slice `map` to the plane where minor `k` vanishes
+/// identically: Newton's method on its slice polynomial P(v) = (v − v0)·Q(v), least squares over
+/// the coefficients, with central differences of width `1e-3 · size` and then `1e-5 · size`
+/// (two steps reach rounding when the minor is smooth in v). `None` when P does not change.
+fn degenerate_plane_distance(
+    frame: &Frame,
+    set: &MinorSet,
+    map: &PlaneMap,
+    robot: &Robot,
+    k: usize,
+    size: f64,
+) -> Option<f64> {
+    let at = |v: f64| {
+        let m = PlaneMap {
+            fixed_value: v,
+            ..*map
+        };
+        let sp = SlicePolys::new(frame, set, &m, robot.kind.minor_degree());
+        (sp.polys[k], sp.magnitude[k].max(f64::MIN_POSITIVE))
+    };
+    let poly_at = |v: f64| at(v).0;
+    let (start, _) = at(map.fixed_value);
+    let mut v = map.fixed_value;
+    for h in [1e-3 * size, 1e-5 * size] {
+        let (p, lo, hi) = (poly_at(v), poly_at(v - h), poly_at(v + h));
+        let (mut pq, mut qq) = (0.0, 0.0);
+        for ((a, l), u) in p.c.iter().zip(&lo.c).zip(&hi.c) {
+            let d = (u - l) / (2.0 * h);
+            pq += a * d;
+            qq += d * d;
+        }
+        if !(qq > 0.0) {
+            return None;
+        }
+        v -= pq / qq;
+    }
+    if !v.is_finite() {
+        return None;
+    }
+    // Only a plane where the minor does vanish (to rounding) counts: a minor small everywhere
+    // (cables whose anchors nearly coincide) has no such plane, and Newton's step goes nowhere.
+    let (end, magnitude) = at(v);
+    let (end, start) = (end.max_coefficient(), start.max_coefficient());
+    let vanishes = end <= 1e2 * ROUNDING_RELATIVE * magnitude
+        && (end <= 1e-3 * start || end <= ROUNDING_RELATIVE * magnitude);
+    vanishes.then_some(v - map.fixed_value)
+}
+
 /// The normalized map and box of the analysis box `bounds`.
 fn normalized_plane(axes: [usize; 2], bounds: [[f64; 2]; 2], fixed_value: f64) -> (PlaneMap, Rect) {
     let center = [
@@ -732,6 +859,7 @@ fn empty_slice(
         map: plane.map,
         polys: vec![Poly2 { c: [0.0; 10] }; set.minors.len()],
         minor_set: set,
+        degenerate: None,
     }
 }
 
@@ -808,7 +936,7 @@ impl SliceContext {
                 requested: reported_orientation(kind, want),
             });
         }
-        slice_prepared(&self.robot, &self.frame, self.set.clone(), spec)
+        slice_prepared(&self.robot, &self.frame, self.set.clone(), spec, true)
     }
 }
 
@@ -829,7 +957,7 @@ pub fn compute_slice(robot: &Robot, spec: &SliceSpec) -> Result<SliceResult, Sli
     let plane = slice_plane(robot, spec)?;
     let frame = Frame::new(robot, plane.orientation);
     let set = MinorSet::new(robot.cable_count(), robot.dof())?;
-    slice_prepared(robot, &frame, set, spec)
+    slice_prepared(robot, &frame, set, spec, true)
 }
 
 /// One slice with the frame and minors prepared.
@@ -838,6 +966,7 @@ fn slice_prepared(
     frame: &Frame,
     set: MinorSet,
     spec: &SliceSpec,
+    may_snap: bool,
 ) -> Result<SliceResult, SliceError> {
     let t0 = Instant::now();
     let plane = slice_plane(robot, spec)?;
@@ -874,10 +1003,62 @@ fn slice_prepared(
     let (map, rect) = normalized_plane(axes, work, fixed_value);
     let scale = map.scale;
     let sp = SlicePolys::new(frame, &set, &map, robot.kind.minor_degree());
-    let opts = TraceOptions {
+    let mut opts = TraceOptions {
         tolerance: tol.min(MAX_TRACE_FRACTION * work_diag) / scale,
         max_points: MAX_POINTS,
     };
+    // Near a plane where a minor vanishes identically the curves of minors that coincide there
+    // run closer together than the requested tolerance resolves: they are traced finer.
+    let relative: Vec<f64> = (0..set.minors.len())
+        .map(|k| sp.polys[k].max_coefficient() / sp.magnitude[k].max(f64::MIN_POSITIVE))
+        .collect();
+    let smallest = (0..set.minors.len())
+        .filter(|&k| relative[k] > IDENTICALLY_ZERO)
+        .min_by(|&a, &b| relative[a].total_cmp(&relative[b]));
+    let near = smallest.filter(|&k| relative[k] * work_diag < opts.tolerance * scale);
+    // Minors too small to trace apart but above rounding: the plane is a hair off a degenerate one.
+    let faint = (0..set.minors.len())
+        .filter(|&k| relative[k] > ROUNDING_RELATIVE && relative[k] < NEAR_DEGENERATE_FLOOR)
+        .min_by(|&a, &b| relative[a].total_cmp(&relative[b]));
+    let offset = faint.or(near).and_then(|k| {
+        spec.fixed.filter(|_| robot.kind.dim() == 3)?;
+        degenerate_plane_distance(frame, &set, &map, robot, k, work_diag)
+    });
+    // Near a plane only when one was found where that minor vanishes.
+    let near = near.filter(|_| offset.is_some());
+    if let (Some(_), Some(off), Some((axis, value))) = (faint, offset, spec.fixed) {
+        if may_snap {
+            // Closer to the degenerate plane than its curves can be told apart: the slice is
+            // taken in that plane (less than the floor's fraction of the box away) and says so.
+            // The plane through anchors, when the estimate is that close to one.
+            let mut plane = value + off;
+            let a = axis.index();
+            if let Some(c) = robot
+                .cables
+                .iter()
+                .map(|c| c.base[a])
+                .filter(|c| (c - plane).abs() <= NEAR_DEGENERATE_FLOOR * work_diag)
+                .min_by(|x, y| (x - plane).abs().total_cmp(&(y - plane).abs()))
+            {
+                plane = c;
+            }
+            let snapped = SliceSpec {
+                fixed: Some((axis, plane)),
+                ..spec.clone()
+            };
+            let mut r = slice_prepared(robot, frame, set, &snapped, false)?;
+            if let Some(d) = r.degenerate.as_mut() {
+                d.snapped_from = Some(value);
+                d.distance = Some((plane - value).abs());
+            }
+            r.stats.elapsed_ms = t0.elapsed().as_secs_f64() * 1e3;
+            return Ok(r);
+        }
+    }
+    if let Some(k) = near {
+        let fine = (NEAR_DEGENERATE_REFINE * relative[k]).max(NEAR_DEGENERATE_FLOOR) * work_diag;
+        opts.tolerance = opts.tolerance.min(fine / scale);
+    }
     // Refuse before tracing when the tolerance asks for more vertices than MAX_VERTICES: a curve
     // with curvature radius about the box needs steps of sqrt(8·tol·size).
     let size = rect.size();
@@ -983,6 +1164,12 @@ fn slice_prepared(
         short_open_chains: arr.anomalies.short_open_chains,
         elapsed_ms: 0.0,
     };
+    if arr.anomalies.union_open_chains > 0 && polys.iter().any(|p| p.max_coefficient() == 0.0) {
+        return Err(Inconsistency::OpenChainOnDegeneratePlane {
+            count: arr.anomalies.union_open_chains,
+        }
+        .into());
+    }
     if arr.anomalies.orphan_holes > 0 {
         return Err(Inconsistency::OrphanHole {
             count: arr.anomalies.orphan_holes,
@@ -1023,7 +1210,24 @@ fn slice_prepared(
         map,
         polys,
         minor_set: set,
+        degenerate: None,
     };
+    let zero_sets: Vec<Vec<usize>> = result
+        .minors
+        .iter()
+        .filter(|m| m.identically_zero)
+        .map(|m| m.cables.clone())
+        .collect();
+    if near.is_some() || !zero_sets.is_empty() {
+        result.degenerate = Some(Degeneracy {
+            identically_zero: zero_sets,
+            smallest_relative_minor: smallest
+                .map(|k| (result.minors[k].cables.clone(), relative[k])),
+            distance: near.map(|_| offset.map_or(f64::NAN, f64::abs)),
+            trace_tolerance: opts.tolerance * scale,
+            snapped_from: None,
+        });
+    }
     check_slice(&result, frame, opts.tolerance * scale)?;
     result.stats.elapsed_ms = t0.elapsed().as_secs_f64() * 1e3;
     Ok(result)

@@ -67,9 +67,17 @@ fn pick<T: Copy>(rng: &mut Rng, xs: &[T]) -> T {
 /// `unit · (x + shift)`.
 pub const VARIANTS: [(f64, f64); 4] = [(1.0, 0.0), (1e-3, 0.0), (1e4, 0.0), (1.0, 100.0)];
 
+/// Families of [`degenerate_case`]: planar, spatial, point-planar, point-spatial, and the two
+/// plane families of [`plane_family_case`].
+pub const FAMILIES: usize = 6;
+
 /// A random degenerate design and slice. `kind` chooses planar (0), spatial (1), point-planar
-/// (2) or point-spatial (3); `variant` picks the unit and origin from [`VARIANTS`].
+/// (2), point-spatial (3), or a plane family of [`plane_family_case`] (4, 5); `variant` picks the
+/// unit and origin from [`VARIANTS`].
 pub fn degenerate_case(seed: u64, kind: usize, variant: usize) -> Case {
+    if kind >= 4 {
+        return plane_family_case(seed, kind - 4, variant);
+    }
     let mut rng = Rng(seed);
     let (kind, dim, n) = match kind {
         0 => (RobotKind::Planar, 2, 3),
@@ -294,6 +302,152 @@ pub fn degenerate_case(seed: u64, kind: usize, variant: usize) -> Case {
         spec.tolerance = Some(frac * diag);
         features.push(format!("tolerance {frac:e} of the diagonal"));
     }
+    Case {
+        toml,
+        spec,
+        features,
+    }
+}
+
+/// The spatial designs whose slices lie in planes inside minors' zero sets, sliced there and
+/// just off them:
+/// - family 0, "every anchor in the slice plane": frame anchors shared in pairs, all at one
+///   height (a CAROCA-style or suspended frame), the platform's points in pairs `b, −b` or
+///   random, the platform rotated (yaw mostly), sliced at the anchors' height or a hair off;
+/// - family 1, "SEGESTA-like": anchors at the corners of a box (jittered or not), platform points
+///   shared in pairs, sliced at an anchor's coordinate (often a box face's) or a hair off.
+pub fn plane_family_case(seed: u64, family: usize, variant: usize) -> Case {
+    let mut rng = Rng(seed);
+    let m = 8;
+    let mut features = Vec::new();
+    let mut anchors: Vec<[f64; 3]> = Vec::new();
+    let mut platforms: Vec<[f64; 3]> = Vec::new();
+    let height = if family == 0 {
+        let h = pick(&mut rng, &[0.0, 0.5, 0.37]);
+        let square = rng.next() < 0.5;
+        for i in 0..m / 2 {
+            let a = if square {
+                let c = [[-0.5, -0.3], [0.5, -0.3], [-0.5, 0.3], [0.5, 0.3]][i];
+                [c[0], c[1], h]
+            } else {
+                [rng.range(-0.5, 0.5), rng.range(-0.5, 0.5), h]
+            };
+            anchors.push(a);
+            anchors.push(a);
+        }
+        let mirrored = rng.next() < 0.6;
+        for _ in 0..m / 2 {
+            let b = [
+                rng.range(-0.12, 0.12),
+                rng.range(-0.12, 0.12),
+                rng.range(-0.08, 0.08),
+            ];
+            platforms.push(b);
+            platforms.push(if mirrored {
+                [-b[0], -b[1], -b[2]]
+            } else {
+                [
+                    rng.range(-0.12, 0.12),
+                    rng.range(-0.12, 0.12),
+                    rng.range(-0.08, 0.08),
+                ]
+            });
+        }
+        features.push(format!(
+            "every anchor at z = {h}, shared in pairs ({} frame), platform points {}",
+            if square { "rectangle" } else { "random" },
+            if mirrored { "in pairs b, -b" } else { "random" }
+        ));
+        Some(h)
+    } else {
+        let jitter = if rng.next() < 0.5 { 0.0 } else { 0.03 };
+        for i in 0..m {
+            anchors.push([
+                if i & 1 == 0 { -0.5 } else { 0.5 } + rng.range(-jitter, jitter),
+                if i & 2 == 0 { -0.5 } else { 0.5 } + rng.range(-jitter, jitter),
+                if i & 4 == 0 { -0.5 } else { 0.5 } + rng.range(-jitter, jitter),
+            ]);
+        }
+        for _ in 0..m / 2 {
+            let b = [
+                rng.range(-0.12, 0.12),
+                rng.range(-0.12, 0.12),
+                rng.range(-0.12, 0.12),
+            ];
+            platforms.push(b);
+        }
+        // Pairs of cables from different corners share a platform point.
+        let order = pick(
+            &mut rng,
+            &[[0, 7, 1, 6, 2, 5, 3, 4], [0, 3, 1, 2, 4, 7, 5, 6]],
+        );
+        let shared: Vec<[f64; 3]> = (0..m)
+            .map(|i| platforms[order.iter().position(|&c| c == i).unwrap_or(0) / 2])
+            .collect();
+        platforms = shared;
+        features.push(format!(
+            "anchors at the box corners (jitter {jitter}), platform points shared in pairs"
+        ));
+        None
+    };
+    let (axis, base) = match height {
+        Some(h) => (2, h),
+        None => {
+            let axis = pick(&mut rng, &[2, 2, 0, 1]);
+            let a = anchors[(rng.next() * m as f64) as usize % m][axis];
+            (axis, a)
+        }
+    };
+    let off = pick(
+        &mut rng,
+        &[0.0, 0.0, 0.0, 1e-9, 1e-6, 1e-3, -1e-3, 0.02, -0.02],
+    );
+    features.push(format!(
+        "slice {} = anchor plane {off:+e}",
+        ["x", "y", "z"][axis]
+    ));
+    let (unit, shift) = VARIANTS[variant % VARIANTS.len()];
+    if unit != 1.0 {
+        features.push(format!("scaled by {unit:e}"));
+    }
+    if shift != 0.0 {
+        features.push(format!("shifted by {shift} m"));
+    }
+    let place = |x: f64| x * unit + shift * unit;
+    let mut lo = [f64::INFINITY; 3];
+    let mut hi = [f64::NEG_INFINITY; 3];
+    for a in &anchors {
+        for k in 0..3 {
+            lo[k] = lo[k].min(a[k] - 0.2);
+            hi[k] = hi[k].max(a[k] + 0.2);
+        }
+    }
+    let mut toml = "name = \"degenerate\"\nkind = \"spatial\"\n[bounds]\n".to_string();
+    for k in 0..3 {
+        toml.push_str(&format!(
+            "{} = {}\n",
+            ["x", "y", "z"][k],
+            fmt(&[place(lo[k]), place(hi[k])])
+        ));
+    }
+    for i in 0..m {
+        let a: Vec<f64> = anchors[i].iter().map(|&x| place(x)).collect();
+        let p: Vec<f64> = platforms[i].iter().map(|&x| x * unit).collect();
+        toml.push_str(&format!(
+            "[[cables]]\nbase = {}\nplatform = {}\n",
+            fmt(&a),
+            fmt(&p)
+        ));
+    }
+    let mut spec = SliceSpec {
+        fixed: Some((Axis::ALL[axis], place(base + off))),
+        ..SliceSpec::z(0.0)
+    };
+    spec.orientation_deg = [
+        rng.range(-10.0, 10.0) * (rng.next() < 0.4) as u8 as f64,
+        rng.range(-10.0, 10.0) * (rng.next() < 0.4) as u8 as f64,
+        rng.range(-45.0, 45.0) * (rng.next() < 0.8) as u8 as f64,
+    ];
     Case {
         toml,
         spec,
