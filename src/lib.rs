@@ -35,6 +35,26 @@
 //! assert!(slice.contains([0.2, 0.2]) && !slice.contains([0.6, 0.6]));
 //! ```
 //!
+//! Five heights of one robot at one orientation, with the builders of [`SliceSpec`] (the context
+//! keeps the minors and the frame for every slice):
+//!
+//! ```
+//! use cdpr_boundary::{builtin, SliceContext, SliceSpec};
+//!
+//! let robot = builtin("kntu8").unwrap();
+//! let tilt = [0.0, 0.0, 10.0];
+//! let ctx = SliceContext::new(&robot, tilt).unwrap();
+//! let areas: Vec<f64> = [-0.2, -0.1, 0.0, 0.1, 0.2]
+//!     .iter()
+//!     .map(|&z| {
+//!         let spec = SliceSpec::z(z).orientation(tilt).tolerance(1e-5);
+//!         ctx.slice(&spec).unwrap().workspace.area
+//!     })
+//!     .collect();
+//! assert!(areas.iter().all(|&a| a > 0.0));
+//! // Other axes: SliceSpec::x(0.1), SliceSpec::y(-0.2).bounds([-0.5, 0.5, -0.5, 0.5]).
+//! ```
+//!
 //! At one pose:
 //!
 //! ```

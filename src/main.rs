@@ -266,6 +266,9 @@ struct VerifyArgs {
     /// Random seed.
     #[arg(long, default_value_t = 1)]
     seed: u64,
+    /// Print the report as JSON on stdout (every disagreement; the text lists at most 20).
+    #[arg(long)]
+    json: bool,
 }
 
 #[derive(Args)]
@@ -373,8 +376,9 @@ fn parse_list(what: &str, s: &str, counts: &[usize]) -> Result<Vec<f64>> {
     if !counts.contains(&vals.len()) {
         let want: Vec<String> = counts.iter().map(|c| c.to_string()).collect();
         bail!(Usage(format!(
-            "--{what} {s:?}: expected {} numbers, got {}",
+            "--{what} {s:?}: expected {} number{}, got {}",
             want.join(" or "),
+            if counts == [1] { "" } else { "s" },
             vals.len()
         )));
     }
@@ -536,14 +540,17 @@ fn summary(r: &SliceResult) {
                 "note: the requested plane is {:.3e} m from a plane where minors vanish identically ({axis}): closer than the curves can be told apart, so the slice is taken in that plane (asked: {from})",
                 d.distance.unwrap_or(0.0)
             );
-        } else if d.near() {
-            info!(
-                "note: {axis} is near a plane where minors vanish identically ({}): curves traced with tolerance {:.3e} m to tell them apart",
-                d.distance
-                    .filter(|x| x.is_finite())
-                    .map_or("distance unknown".to_string(), |x| format!("{x:.3e} m away")),
-                d.trace_tolerance
-            );
+        } else if let Some(dist) = d.distance {
+            if d.trace_tolerance < r.tolerance {
+                info!(
+                    "note: {axis} is {dist:.3e} m from a plane where minors vanish identically: curves traced with tolerance {:.3e} m to tell them apart",
+                    d.trace_tolerance
+                );
+            } else {
+                info!(
+                    "note: {axis} is {dist:.3e} m from a plane where minors vanish identically, on the anchors' hull: closure margins shrink to zero toward it (the LP resolves about 1e-8), and the boundary there is at the limit of double precision"
+                );
+            }
         }
         if !d.identically_zero.is_empty() {
             info!(
@@ -641,16 +648,61 @@ fn output_paths(output: &Option<PathBuf>, stem: &str) -> (PathBuf, PathBuf) {
     (svg_path, json_path)
 }
 
+/// Refuses, before anything is computed, an output that cannot be written: `-o` naming a special
+/// file (`/dev/full`, a pipe) instead of a file or folder, or a folder (the nearest one that
+/// exists) where no file can be created.
+fn check_output(given: &Option<PathBuf>, paths: &[&Path]) -> Result<()> {
+    if let Some(p) = given {
+        if p.exists() && !p.is_file() && !p.is_dir() {
+            bail!(Usage(format!(
+                "-o {}: not a regular file or folder; give a file path (the figure and its JSON are written beside each other) or a folder",
+                p.display()
+            )));
+        }
+    }
+    for path in paths {
+        if path.exists() && !path.is_file() {
+            bail!(Usage(format!(
+                "{}: exists and is not a regular file",
+                path.display()
+            )));
+        }
+        let mut dir = path.parent().unwrap_or(Path::new("."));
+        while !dir.as_os_str().is_empty() && !dir.exists() {
+            dir = dir.parent().unwrap_or(Path::new("."));
+        }
+        let dir = if dir.as_os_str().is_empty() {
+            Path::new(".")
+        } else {
+            dir
+        };
+        let probe = dir.join(format!(".cdpr-boundary-probe-{}", std::process::id()));
+        match std::fs::File::create(&probe) {
+            Ok(_) => {
+                let _ = std::fs::remove_file(&probe);
+            }
+            Err(e) => bail!(Usage(format!(
+                "{}: cannot write into {} ({e}); nothing was computed",
+                path.display(),
+                dir.display()
+            ))),
+        }
+    }
+    Ok(())
+}
+
 fn run_sampled(a: &SliceArgs, robot: &Robot, sp: &SliceSpec) -> Result<()> {
-    let (s, method) = match a.method {
-        Method::Grid => (
-            grid_slice(robot, sp, a.resolution)?,
-            format!("grid{}", a.resolution),
-        ),
-        _ => (ray_slice(robot, sp, a.rays)?, format!("rays{}", a.rays)),
+    let method = match a.method {
+        Method::Grid => format!("grid{}", a.resolution),
+        _ => format!("rays{}", a.rays),
     };
     let stem = default_stem(&robot_stem(&a.common.robot), robot, sp, false, Some(method));
     let (svg_path, json_path) = output_paths(&a.output, &stem);
+    check_output(&a.output, &[&svg_path, &json_path])?;
+    let s = match a.method {
+        Method::Grid => grid_slice(robot, sp, a.resolution)?,
+        _ => ray_slice(robot, sp, a.rays)?,
+    };
     info!(
         "{}: method {} ({} {}), {} closure tests; workspace area {:.9} m^2; {:.2} ms",
         s.robot,
@@ -698,9 +750,10 @@ fn run_slice(a: &SliceArgs) -> Result<()> {
         }
         return run_sampled(a, &robot, &sp);
     }
-    let r = compute_slice(&robot, &sp)?;
     let stem = default_stem(&robot_stem(&a.common.robot), &robot, &sp, a.count, None);
     let (svg_path, json_path) = output_paths(&a.output, &stem);
+    check_output(&a.output, &[&svg_path, &json_path])?;
+    let r = compute_slice(&robot, &sp)?;
     summary(&r);
     let opts = JsonOptions {
         robot: Some(&robot),
@@ -720,14 +773,20 @@ fn run_slice(a: &SliceArgs) -> Result<()> {
 }
 
 /// Prints a verification report; returns whether it passed.
-fn report_verify(rep: &VerifyReport, seed: u64, dim: usize) -> bool {
+fn report_verify(rep: &VerifyReport, seed: u64, dim: usize, json: bool) -> bool {
+    if json {
+        let mut out = std::io::stdout().lock();
+        let _ = write_json(rep, &mut out, false);
+        return rep.passed();
+    }
     let (what, unit) = if dim == 3 {
         ("volume", "m^3")
     } else {
         ("area", "m^2")
     };
+    let what_traced = if dim == 3 { "mesh" } else { "traced" };
     info!(
-        "LP vs traced at {} random points (seed {seed}): {} agree, {} disagree{}",
+        "LP vs {what_traced} at {} random points (seed {seed}): {} agree, {} disagree{}",
         rep.samples,
         rep.agree,
         rep.disagreements.len(),
@@ -737,10 +796,14 @@ fn report_verify(rep: &VerifyReport, seed: u64, dim: usize) -> bool {
             String::new()
         }
     );
-    for d in &rep.disagreements {
+    // The worst first (beyond the accepted distance, then farthest), at most SHOWN of them.
+    const SHOWN: usize = 20;
+    let mut order: Vec<&_> = rep.disagreements.iter().collect();
+    order.sort_by(|a, b| b.distance.total_cmp(&a.distance));
+    for d in order.iter().take(SHOWN) {
         let at: Vec<String> = d.point.iter().map(|x| format!("{x:.9}")).collect();
         info!(
-            "  at ({}) m: LP {} traced {}, {:.3e} m from the traced boundary{}",
+            "  at ({}) m: LP {} {what_traced} {}, {:.3e} m from the {what_traced} boundary{}",
             at.join(", "),
             if d.lp { "inside" } else { "outside" },
             if d.traced { "inside" } else { "outside" },
@@ -752,8 +815,14 @@ fn report_verify(rep: &VerifyReport, seed: u64, dim: usize) -> bool {
             }
         );
     }
+    if order.len() > SHOWN {
+        info!(
+            "  … and {} more (all of them in `verify --json`)",
+            order.len() - SHOWN
+        );
+    }
     info!(
-        "{what}: traced {:.9} {unit}, LP Monte Carlo {:.6} ± {:.6} {unit} (difference {:.2} standard errors)",
+        "{what}: {what_traced} {:.9} {unit}, LP Monte Carlo {:.6} ± {:.6} {unit} (difference {:.2} standard errors)",
         rep.traced,
         rep.estimate,
         rep.std_error,
@@ -775,8 +844,6 @@ fn report_verify(rep: &VerifyReport, seed: u64, dim: usize) -> bool {
     ok
 }
 
-/// The robot of a stored slice or mesh: `--robot` if given, else the one the file names; its
-/// kind must be the file's.
 /// The robot a slice or mesh file is checked against: the one it carries (refusing a `--robot`
 /// with another fingerprint), or for older files `--robot`, else the built-in it names.
 fn file_robot(
@@ -816,6 +883,10 @@ fn file_robot(
 }
 
 fn run_verify(a: &VerifyArgs) -> Result<bool> {
+    if a.json {
+        // Standard output is the report alone.
+        QUIET.store(true, Ordering::Relaxed);
+    }
     if !(1..=MAX_SAMPLES).contains(&a.samples) {
         bail!(Usage(format!(
             "--samples {}: must be between 1 and {MAX_SAMPLES} (a million closure LPs take about a minute)",
@@ -841,7 +912,7 @@ fn run_verify(a: &VerifyArgs) -> Result<bool> {
             file.volume
         );
         let rep = verify(&robot, &file, a.samples, a.seed)?;
-        return Ok(report_verify(&rep, a.seed, 3));
+        return Ok(report_verify(&rep, a.seed, 3, a.json));
     }
     if let Some(path) = &a.slice {
         let file = SliceFile::read(path)?;
@@ -863,14 +934,14 @@ fn run_verify(a: &VerifyArgs) -> Result<bool> {
             file.measure()
         );
         let rep = verify(&robot, &file, a.samples, a.seed)?;
-        return Ok(report_verify(&rep, a.seed, 2));
+        return Ok(report_verify(&rep, a.seed, 2, a.json));
     }
     let robot = load(&a.common.robot)?;
     let sp = spec(&robot, &a.common, false)?;
     let r = compute_slice(&robot, &sp)?;
     summary(&r);
     let rep = verify(&robot, &r, a.samples, a.seed)?;
-    Ok(report_verify(&rep, a.seed, 2))
+    Ok(report_verify(&rep, a.seed, 2, a.json))
 }
 
 fn report_compare(c: &Comparison) {
@@ -1040,7 +1111,6 @@ fn run_mesh(a: &MeshArgs) -> Result<()> {
         bounds,
         tolerance: a.tolerance,
     };
-    let m = mesh_with_bar(&robot, &spec)?;
     let stem = safe_file_stem(&format!(
         "{}{}",
         robot_stem(&a.robot),
@@ -1061,10 +1131,12 @@ fn run_mesh(a: &MeshArgs) -> Result<()> {
     };
     let ply = stl.extension().is_some_and(|e| e == "ply");
     let json = stl.with_extension("json");
+    check_output(&a.output, &[&stl, &json])?;
+    let m = mesh_with_bar(&robot, &spec)?;
     info!(
-        "{}: mesh of the workspace at orientation {:?} deg; box x [{}, {}] m, y [{}, {}] m, z [{}, {}] m; tolerance {:.3e} m",
+        "{}: mesh of the workspace{}; box x [{}, {}] m, y [{}, {}] m, z [{}, {}] m; tolerance {:.3e} m",
         m.robot,
-        m.orientation_deg,
+        orientation_label(&m.orientation_deg, "", " deg"),
         m.bounds[0][0],
         m.bounds[0][1],
         m.bounds[1][0],
@@ -1219,13 +1291,17 @@ fn run_pose(a: &PoseArgs) -> Result<()> {
     }
     let m = robot.cable_count();
     say!(
-        "{} ({}, {} cables, {} DOF) at position {:?} m, orientation {:?} deg",
+        "{} ({}, {} cables, {} DOF) at position {:?} m{}",
         rep.robot,
         rep.kind,
         m,
         n,
         rep.pose.position,
-        rep.pose.orientation_deg
+        if robot.kind.rigid() {
+            format!(", orientation {:?} deg", rep.pose.orientation_deg)
+        } else {
+            String::new()
+        }
     );
     say!(
         "rank {} of {n}; wrench closure: {} (LP margin {}, dimensionless); sign test: {}{}",

@@ -180,6 +180,11 @@ pub const NEAR_DEGENERATE_REFINE: f64 = 1.0;
 /// cannot be had is refused by the self-check rather than shipped.
 pub const NEAR_DEGENERATE_FLOOR: f64 = 1e-8;
 
+/// A slice closer than [`NEAR_DEGENERATE_FLOOR`] to a degenerate plane is taken in that plane
+/// only when it agrees with the slice this fraction of the box off it (a hundred floors, where
+/// the curves are told apart): then the workspace is continuous through the plane.
+pub const NEAR_DEGENERATE_PROBE: f64 = 1e-6;
+
 /// A minor whose coefficients are below this fraction of its Hadamard bound is rounding (the
 /// interpolation's error is about 1e-15 of it): such a plane is taken to be the degenerate one.
 pub const ROUNDING_RELATIVE: f64 = 1e-14;

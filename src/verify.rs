@@ -80,7 +80,7 @@ pub fn orientation_triple(reported: &[f64]) -> [f64; 3] {
 }
 
 /// One point where the LP and the traced result disagree.
-#[derive(Debug, Clone, PartialEq)]
+#[derive(Debug, Clone, PartialEq, serde::Serialize)]
 pub struct Disagreement {
     /// The point (free-axis coordinates).
     pub point: Vec<f64>,
@@ -93,7 +93,7 @@ pub struct Disagreement {
 }
 
 /// The outcome of [`verify`].
-#[derive(Debug, Clone, PartialEq)]
+#[derive(Debug, Clone, PartialEq, serde::Serialize)]
 pub struct VerifyReport {
     /// Points drawn.
     pub samples: usize,

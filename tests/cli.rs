@@ -384,7 +384,7 @@ fn bad_arguments() {
         "spatial-none",
         None,
         &["slice"],
-        &["fixed axis (x, y or z)"],
+        &["fixed axis", "--x, --y or --z"],
     );
     bad(
         "point-orient",
@@ -1084,4 +1084,52 @@ fn slice_files_carry_their_robot() {
     );
     let pose: serde_json::Value = serde_json::from_str(&stdout(&r)).unwrap();
     assert_eq!(pose["fingerprint"], json["fingerprint"]);
+}
+
+/// Regressions (issue reproductions, the newcomer's rough edges): a tolerance of 1e-300 was
+/// echoed as 300 digits; "expected 1 numbers"; `-o /dev/full` wrote `/dev/full.svg`; point
+/// robots printed "orientation [] deg"; `verify` printed every disagreement.
+#[test]
+fn messages_are_short_and_outputs_checked_before_computing() {
+    bad(
+        "tol-tiny",
+        None,
+        &["slice", "--z", "0", "--tolerance", "1e-300"],
+        &["tolerance 1e-300 m"],
+    );
+    bad(
+        "phi-count",
+        None,
+        &["slice", "--robot", "kntu-planar", "--orientation", "1,2"],
+        &["expected 1 number, got 2"],
+    );
+    if std::path::Path::new("/dev/full").exists() {
+        bad(
+            "dev-full",
+            None,
+            &["slice", "--z", "0", "-o", "/dev/full"],
+            &["/dev/full", "not a regular file"],
+        );
+        bad(
+            "dev-full-mesh",
+            None,
+            &["mesh", "--tolerance", "1e-2", "-o", "/dev/full"],
+            &["/dev/full", "not a regular file"],
+        );
+    }
+    let d = tmpdir("point-pose");
+    let o = run(
+        &d,
+        &["pose", "--robot", "point-tetra", "--at", "0.25,0.25,0.25"],
+    );
+    assert!(o.status.success(), "{}", stderr(&o));
+    assert!(!stdout(&o).contains("orientation"), "{}", stdout(&o));
+    // verify: at most 20 disagreements in the text, all of them in --json.
+    let o = run(
+        &d,
+        &["verify", "--z", "-0.05", "--samples", "3000", "--json"],
+    );
+    let rep: serde_json::Value = serde_json::from_str(&stdout(&o)).unwrap();
+    assert_eq!(rep["samples"], 3000);
+    assert!(rep["disagreements"].is_array());
 }

@@ -481,3 +481,29 @@ fn regression_coincident_arcs_of_two_minors_in_an_anchor_plane() {
         s.workspace.area
     );
 }
+
+/// Regression (issue reproduction): ipanema1's anchors lie on the box's floor z = 0, a plane
+/// where minors vanish identically on the anchors' hull. Just above it the workspace is the full
+/// 11.1744 m² (margins of 1e-9 and less), sliced as asked and reported near-degenerate with the
+/// distance; in the plane itself there is no workspace.
+#[test]
+fn regression_ipanema1_just_above_its_anchor_plane_is_reported() {
+    let r = cdpr_boundary::builtin("ipanema1").unwrap();
+    for z in [1e-8, 1e-7, 1e-6] {
+        let s = compute_slice(&r, &SliceSpec::z(z)).unwrap();
+        assert!(
+            (s.workspace.area - 11.1744).abs() < 1e-6,
+            "z = {z}: {}",
+            s.workspace.area
+        );
+        let d = s
+            .degenerate
+            .as_ref()
+            .unwrap_or_else(|| panic!("z = {z}: not reported"));
+        assert!(
+            d.near() && (d.distance.unwrap() - z).abs() < 1e-3 * z,
+            "z = {z}: {d:?}"
+        );
+        assert_eq!(d.snapped_from, None);
+    }
+}

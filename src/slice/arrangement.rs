@@ -1082,7 +1082,8 @@ fn classify(c: &Curves, arcs: &mut [RawArc], owners: Owners, shared: &[(usize, u
             }
             None => {
                 let inside: Vec<usize> = (0..nsub).filter(|&sr| closed_p(sr)).collect();
-                let closed = !inside.is_empty() || (c.facets && set.closed_by_facets(|k| signs_p[k]));
+                let closed =
+                    !inside.is_empty() || (c.facets && set.closed_by_facets(|k| signs_p[k]));
                 if union && closed {
                     sides.push((0, true));
                 }

@@ -50,7 +50,7 @@ pub mod trace;
 
 pub use check::check_slice;
 
-use crate::error::ErrorClass;
+use crate::error::{short, ErrorClass};
 use crate::kinematics::{effective_orientation, Frame};
 use crate::minors::{MinorSet, MinorsError, PlaneMap, SlicePolys};
 use crate::poly::{curve_distance, norm2, Poly2};
@@ -75,7 +75,7 @@ pub enum SliceError {
         axis: Axis,
     },
     /// A spatial kind was given no slice axis.
-    #[error("robot `{robot}` is {kind}: a slice needs a fixed axis (x, y or z) and its value")]
+    #[error("robot `{robot}` is {kind}: a slice needs a fixed axis and its value (on the command line, --x, --y or --z)")]
     AxisMissing {
         /// The robot.
         robot: String,
@@ -91,7 +91,7 @@ pub enum SliceError {
         requested: Vec<f64>,
     },
     /// A number of the request is NaN or infinite.
-    #[error("{what} {value} is not a finite number")]
+    #[error("{what} {} is not a finite number", short(*.value))]
     NotFinite {
         /// Which number (`slice value`, `orientation`).
         what: &'static str,
@@ -99,7 +99,7 @@ pub enum SliceError {
         value: f64,
     },
     /// A range of the box is empty or not finite.
-    #[error("bounds: {axis} range [{lo}, {hi}] must be finite with min < max (a box of zero size has no area)")]
+    #[error("bounds: {axis} range [{}, {}] must be finite with min < max (a box of zero size has no area)", short(*.lo), short(*.hi))]
     EmptyBounds {
         /// The axis.
         axis: Axis,
@@ -109,7 +109,7 @@ pub enum SliceError {
         hi: f64,
     },
     /// The tolerance is not positive, or finer than double precision can place vertices.
-    #[error("tolerance {tolerance} m must be positive and at least {min:.3e} m ({MIN_TOLERANCE_FRACTION:e} × the analysed box's diagonal)")]
+    #[error("tolerance {} m must be positive and at least {min:.3e} m ({MIN_TOLERANCE_FRACTION:e} × the analysed box's diagonal)", short(*.tolerance))]
     ToleranceTooSmall {
         /// The tolerance asked for.
         tolerance: f64,
@@ -117,7 +117,7 @@ pub enum SliceError {
         min: f64,
     },
     /// The tolerance is coarser than anything that describes the boundary.
-    #[error("tolerance {tolerance} m is above the largest accepted, {max:.4e} m ({MAX_TOLERANCE_FRACTION:e} × the box diagonal)")]
+    #[error("tolerance {} m is above the largest accepted, {max:.4e} m ({MAX_TOLERANCE_FRACTION:e} × the box diagonal)", short(*.tolerance))]
     ToleranceTooLarge {
         /// The tolerance asked for.
         tolerance: f64,
@@ -145,6 +145,23 @@ pub enum SliceError {
         min: usize,
         /// The most accepted.
         max: usize,
+    },
+    /// The plane is closer to one where minors vanish identically than double precision can
+    /// tell their curves apart, and the workspace changes across that plane.
+    #[error("{axis} = {value} is {:.2e} m from {axis} = {plane}, where minors vanish identically, closer than their curves can be told apart; the workspace changes there (area {area:.6} m² in that plane, {probe_area:.6} m² at {axis} = {probe}), so no answer is guessed: slice at {axis} = {plane} or at least as far as {axis} = {probe}", (.value - .plane).abs())]
+    NearDegenerate {
+        /// The fixed axis.
+        axis: Axis,
+        /// The value asked for.
+        value: f64,
+        /// The degenerate plane.
+        plane: f64,
+        /// The workspace area in it.
+        area: f64,
+        /// The nearest value that can be sliced, on the requested side.
+        probe: f64,
+        /// The area there.
+        probe_area: f64,
     },
     /// The closure LP failed.
     #[error(transparent)]
@@ -339,6 +356,60 @@ impl SliceSpec {
             faces: false,
         }
     }
+
+    /// The slice `x = value` at zero orientation.
+    pub fn x(value: f64) -> SliceSpec {
+        SliceSpec {
+            fixed: Some((Axis::X, value)),
+            ..SliceSpec::planar()
+        }
+    }
+
+    /// The slice `y = value` at zero orientation.
+    pub fn y(value: f64) -> SliceSpec {
+        SliceSpec {
+            fixed: Some((Axis::Y, value)),
+            ..SliceSpec::planar()
+        }
+    }
+
+    /// The slice at `axis = value` at zero orientation.
+    pub fn at(axis: Axis, value: f64) -> SliceSpec {
+        SliceSpec {
+            fixed: Some((axis, value)),
+            ..SliceSpec::planar()
+        }
+    }
+
+    /// This slice at orientation `deg` (`[a, b, g]` degrees, R = Rz(g)·Ry(b)·Rx(a)).
+    pub fn orientation(mut self, deg: [f64; 3]) -> SliceSpec {
+        self.orientation_deg = deg;
+        self
+    }
+
+    /// This slice of a planar robot at the angle `phi` (degrees).
+    pub fn phi(mut self, phi: f64) -> SliceSpec {
+        self.orientation_deg = [0.0, 0.0, phi];
+        self
+    }
+
+    /// This slice in the box `[min0, max0, min1, max1]` of its two free axes.
+    pub fn bounds(mut self, bounds: [f64; 4]) -> SliceSpec {
+        self.bounds = Some(bounds);
+        self
+    }
+
+    /// This slice with tolerance `metres`.
+    pub fn tolerance(mut self, metres: f64) -> SliceSpec {
+        self.tolerance = Some(metres);
+        self
+    }
+
+    /// This slice with the arrangement's faces and their sub-robot counts.
+    pub fn with_faces(mut self) -> SliceSpec {
+        self.faces = true;
+        self
+    }
 }
 
 /// One minor's curve on the slice.
@@ -432,8 +503,9 @@ pub struct Degeneracy {
 }
 
 impl Degeneracy {
-    /// Whether the slice lies near (not in) a degenerate plane: its curves were traced finer than
-    /// asked.
+    /// Whether the slice lies near (not in) a degenerate plane, `distance` away: closer than the
+    /// tolerance's reach (its curves then traced finer, or, on the anchors' hull, its closure
+    /// margins within rounding of zero).
     pub fn near(&self) -> bool {
         self.distance.is_some()
     }
@@ -656,6 +728,18 @@ pub fn analysis_bounds(
         }
     }
     Some(out)
+}
+
+/// The total length of the loops of `regions` (their polylines).
+fn boundary_length(regions: &Regions) -> f64 {
+    regions
+        .regions
+        .iter()
+        .flat_map(|r| std::iter::once(&r.outer).chain(r.holes.iter()))
+        .flat_map(|l| l.iter())
+        .flat_map(|a| a.points.windows(2))
+        .map(|w| norm2(w[1][0] - w[0][0], w[1][1] - w[0][1]))
+        .sum()
 }
 
 /// The offset along the fixed axis from the slice `map` to the plane where minor `k` vanishes
@@ -1024,29 +1108,64 @@ fn slice_prepared(
         spec.fixed.filter(|_| robot.kind.dim() == 3)?;
         degenerate_plane_distance(frame, &set, &map, robot, k, work_diag)
     });
-    // Near a plane only when one was found where that minor vanishes.
+    // Near a plane only when one was found where that minor vanishes, and it cuts the anchors'
+    // hull: a plane on the hull's boundary (ipanema1's z = 0, anchors on the box's floor) holds no
+    // workspace, and the slices beside it are traced as asked.
+    let found = offset;
+    let offset = offset.filter(|&off| {
+        spec.fixed
+            .is_some_and(|(_, v)| analysis_bounds(frame, axes, bounds, v + off).is_some())
+    });
     let near = near.filter(|_| offset.is_some());
-    if let (Some(_), Some(off), Some((axis, value))) = (faint, offset, spec.fixed) {
-        if may_snap {
-            // Closer to the degenerate plane than its curves can be told apart: the slice is
-            // taken in that plane (less than the floor's fraction of the box away) and says so.
-            // The plane through anchors, when the estimate is that close to one.
-            let mut plane = value + off;
-            let a = axis.index();
-            if let Some(c) = robot
-                .cables
-                .iter()
-                .map(|c| c.base[a])
-                .filter(|c| (c - plane).abs() <= NEAR_DEGENERATE_FLOOR * work_diag)
-                .min_by(|x, y| (x - plane).abs().total_cmp(&(y - plane).abs()))
-            {
-                plane = c;
-            }
-            let snapped = SliceSpec {
-                fixed: Some((axis, plane)),
+    if let (Some(_), Some(off), Some((axis, value)), true) = (faint, offset, spec.fixed, may_snap) {
+        // The plane through anchors, when the estimate is that close to one.
+        let mut plane = value + off;
+        let a = axis.index();
+        if let Some(c) = robot
+            .cables
+            .iter()
+            .map(|c| c.base[a])
+            .filter(|c| (c - plane).abs() <= NEAR_DEGENERATE_FLOOR * work_diag)
+            .min_by(|x, y| (x - plane).abs().total_cmp(&(y - plane).abs()))
+        {
+            plane = c;
+        }
+        // Closer to the degenerate plane than its curves can be told apart: the slice is taken
+        // in it, provided the slice a hundred floors off it on the requested side (traced finer,
+        // apart) agrees with it: the workspace is then continuous through the plane to the
+        // tolerance. Where they differ (the plane is part of the workspace's boundary) no answer
+        // is guessed.
+        // Only a plane much closer than the probes is taken in the degenerate one; farther,
+        // the slice is traced as asked at the finest trace tolerance.
+        let close = (value - plane).abs() <= 1e-2 * NEAR_DEGENERATE_PROBE * work_diag;
+        if close && analysis_bounds(frame, axes, bounds, plane).is_some() {
+            let at = |v: f64| SliceSpec {
+                fixed: Some((axis, v)),
                 ..spec.clone()
             };
-            let mut r = slice_prepared(robot, frame, set, &snapped, false)?;
+            let side = if value >= plane { 1.0 } else { -1.0 };
+            let probe_value = plane + side * NEAR_DEGENERATE_PROBE * work_diag;
+            let mut r = slice_prepared(robot, frame, set.clone(), &at(plane), false)?;
+            let probe = slice_prepared(robot, frame, set.clone(), &at(probe_value), false)?;
+            let far = slice_prepared(robot, frame, set, &at(2.0 * probe_value - plane), false)?;
+            let perimeter = boundary_length(&r.workspace).max(boundary_length(&probe.workspace));
+            let slack = 2.0 * tol * perimeter + AREA_SLACK * work_diag * work_diag;
+            // Continuous: the change from the plane to the probe is no jump (no larger than the
+            // next step out, as for an area that varies smoothly), and scaled to the requested
+            // distance it is within the tolerance.
+            let jump = (r.workspace.area - probe.workspace.area).abs();
+            let step = (probe.workspace.area - far.workspace.area).abs();
+            let reach = (value - plane).abs() / (probe_value - plane).abs();
+            if !(jump <= 3.0 * step + slack && reach * jump <= slack) {
+                return Err(SliceError::NearDegenerate {
+                    axis,
+                    value,
+                    plane,
+                    area: r.workspace.area,
+                    probe: probe_value,
+                    probe_area: probe.workspace.area,
+                });
+            }
             if let Some(d) = r.degenerate.as_mut() {
                 d.snapped_from = Some(value);
                 d.distance = Some((plane - value).abs());
@@ -1218,12 +1337,12 @@ fn slice_prepared(
         .filter(|m| m.identically_zero)
         .map(|m| m.cables.clone())
         .collect();
-    if near.is_some() || !zero_sets.is_empty() {
+    if found.is_some() || !zero_sets.is_empty() {
         result.degenerate = Some(Degeneracy {
             identically_zero: zero_sets,
             smallest_relative_minor: smallest
                 .map(|k| (result.minors[k].cables.clone(), relative[k])),
-            distance: near.map(|_| offset.map_or(f64::NAN, f64::abs)),
+            distance: found.map(f64::abs),
             trace_tolerance: opts.tolerance * scale,
             snapped_from: None,
         });
