@@ -136,3 +136,24 @@ fn sampled_titles_carry_orientation_and_resolution_units() {
         assert!(svg.contains("20 × 20 points") || svg.contains("30 rays"));
     }
 }
+
+/// Regression (issue reproduction): ipanema1's legend listed 8 sub-robots while 4 regions showed
+/// (the sub-robots pair up on identical regions). Coinciding regions are one entry.
+#[test]
+fn coinciding_sub_robot_regions_share_one_legend_entry() {
+    let r = builtin("ipanema1").unwrap();
+    let svg = svg_of(&r, SliceSpec::z(1.0), SvgOptions::default());
+    assert_eq!(svg.matches("(same region)").count(), 4, "{svg}");
+    assert!(
+        svg.contains(">without cable 1 = without cable 5 (same region)<"),
+        "{svg}"
+    );
+    assert_eq!(legend_entries(&svg), 4);
+    // kntu8's eight regions all differ: eight entries, none merged.
+    let svg = svg_of(
+        &builtin("kntu8").unwrap(),
+        SliceSpec::z(-0.05),
+        SvgOptions::default(),
+    );
+    assert!(!svg.contains("same region"));
+}

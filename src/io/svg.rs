@@ -373,6 +373,76 @@ fn count_key(x0: f64, y: f64, max: usize) -> Group {
     lg
 }
 
+/// Groups of the nonempty sub-robots whose regions coincide (symmetric robots: ipanema1's pairs):
+/// the same number of regions, the same area to 1e-9 of it and the same bounding box to the
+/// tolerance. Each group is one legend entry, "without cable 3 = without cable 7 (same region)".
+fn coinciding_groups(s: &SliceResult, nonempty: &[usize]) -> Vec<Vec<usize>> {
+    let bbox = |i: usize| {
+        let mut b = [
+            f64::INFINITY,
+            f64::NEG_INFINITY,
+            f64::INFINITY,
+            f64::NEG_INFINITY,
+        ];
+        for r in &s.sub_robots[i].regions.regions {
+            for a in &r.outer {
+                for p in &a.points {
+                    b = [
+                        b[0].min(p[0]),
+                        b[1].max(p[0]),
+                        b[2].min(p[1]),
+                        b[3].max(p[1]),
+                    ];
+                }
+            }
+        }
+        b
+    };
+    let same = |i: usize, j: usize| {
+        let (ri, rj) = (&s.sub_robots[i].regions, &s.sub_robots[j].regions);
+        let (bi, bj) = (bbox(i), bbox(j));
+        ri.regions.len() == rj.regions.len()
+            && (ri.area - rj.area).abs() <= 1e-9 * ri.area.abs().max(rj.area.abs())
+            && bi
+                .iter()
+                .zip(&bj)
+                .all(|(x, y)| (x - y).abs() <= 2.0 * s.tolerance)
+    };
+    let mut groups: Vec<Vec<usize>> = Vec::new();
+    for &i in nonempty {
+        match groups.iter_mut().find(|g| same(g[0], i)) {
+            Some(g) => g.push(i),
+            None => groups.push(vec![i]),
+        }
+    }
+    groups
+}
+
+/// Legend places of the groups: a single entry takes one of the [`LEGEND_COLUMNS`] columns, a
+/// merged one a whole row. Returns `(row, column)` per group and the rows used.
+fn legend_layout(groups: &[Vec<usize>]) -> (Vec<(usize, usize)>, usize) {
+    let (mut row, mut col) = (0, 0);
+    let mut at = Vec::with_capacity(groups.len());
+    for g in groups {
+        if g.len() > 1 && col > 0 {
+            row += 1;
+            col = 0;
+        }
+        at.push((row, col));
+        if g.len() > 1 {
+            row += 1;
+            col = 0;
+        } else {
+            col += 1;
+            if col == LEGEND_COLUMNS {
+                row += 1;
+                col = 0;
+            }
+        }
+    }
+    (at, row + usize::from(col > 0))
+}
+
 /// The label of a sub-robot in the legend: which cables it leaves out.
 fn sub_robot_label(removed: &[usize]) -> String {
     let removed: Vec<String> = removed.iter().map(|c| c.to_string()).collect();
@@ -404,11 +474,9 @@ pub fn write_slice_svg(s: &SliceResult, mut w: impl Write, opts: SvgOptions) -> 
     let many = nsub > MAX_LEGEND_SUB_ROBOTS;
     let map_a = many && !s.faces.is_empty();
     let map_b = opts.count && !many;
-    let legend_rows = if many {
-        2
-    } else {
-        nonempty.len().div_ceil(LEGEND_COLUMNS) + 1
-    };
+    let groups = coinciding_groups(s, &nonempty);
+    let (places, group_rows) = legend_layout(&groups);
+    let legend_rows = if many { 2 } else { group_rows + 1 };
     let width = ml + pw + gap + pw + 40.0;
     let legend_y = mt + ph + 30.0 + 2.0 * FONT_TICK;
     let height = legend_y + LEGEND_PITCH[1] * legend_rows as f64 + 20.0;
@@ -512,28 +580,40 @@ pub fn write_slice_svg(s: &SliceResult, mut w: impl Write, opts: SvgOptions) -> 
                 .set("y", r2(legend_y + 12.0)),
             );
         } else {
-            for (j, &i) in nonempty.iter().enumerate() {
-                let (row, col) = (j / LEGEND_COLUMNS, j % LEGEND_COLUMNS);
+            for (g, &(row, col)) in groups.iter().zip(&places) {
                 let x = pa.x0 + col as f64 * LEGEND_PITCH[0];
                 let y = legend_y + row as f64 * LEGEND_PITCH[1];
-                lg = lg
-                    .add(
+                // One swatch per sub-robot of the group, side by side.
+                let swatch = 20.0 / g.len() as f64;
+                for (n, &i) in g.iter().enumerate() {
+                    let x0 = x + n as f64 * swatch;
+                    lg = lg.add(
                         Line::new()
-                            .set("x1", r2(x))
+                            .set("x1", r2(x0))
                             .set("y1", r2(y + 7.0))
-                            .set("x2", r2(x + 20.0))
+                            .set("x2", r2(x0 + swatch))
                             .set("y2", r2(y + 7.0))
                             .set("stroke", palette(i, nsub))
                             .set("stroke-width", 3.5),
-                    )
-                    .add(
-                        Text::new(sub_robot_label(&s.sub_robots[i].removed))
-                            .set("x", r2(x + 26.0))
-                            .set("y", r2(y + 12.0)),
                     );
+                }
+                let mut by_cable: Vec<&Vec<usize>> =
+                    g.iter().map(|&i| &s.sub_robots[i].removed).collect();
+                by_cable.sort();
+                let names: Vec<String> = by_cable.into_iter().map(|r| sub_robot_label(r)).collect();
+                let text = if g.len() > 1 {
+                    format!("{} (same region)", names.join(" = "))
+                } else {
+                    names.join("")
+                };
+                lg = lg.add(
+                    Text::new(text)
+                        .set("x", r2(x + 26.0))
+                        .set("y", r2(y + 12.0)),
+                );
             }
             if empty > 0 {
-                let y = legend_y + nonempty.len().div_ceil(LEGEND_COLUMNS) as f64 * LEGEND_PITCH[1];
+                let y = legend_y + group_rows as f64 * LEGEND_PITCH[1];
                 let text = if nonempty.is_empty() {
                     format!("all {nsub} sub-robots are empty in this slice")
                 } else {
