@@ -157,3 +157,25 @@ fn coinciding_sub_robot_regions_share_one_legend_entry() {
     );
     assert!(!svg.contains("same region"));
 }
+
+/// Regression (issue reproduction): `--count` panels were an almost uniform dark navy with the
+/// candidate curves drawn over the count map. The map is now light to mid blue, the curves under
+/// it and the faces' edges not drawn, with the union's outline on top.
+#[test]
+fn the_count_map_lies_over_faint_curves_in_a_light_palette() {
+    let r = builtin("kntu8").unwrap();
+    let svg = svg_of(&r, SliceSpec::z(-0.05), SvgOptions { count: true });
+    assert!(!svg.contains("#08306b"), "navy is gone");
+    assert!(svg.contains("#2171b5"), "the largest count's colour");
+    // Panel (a)'s candidate curves, and the map's own, drawn just before its faces.
+    assert_eq!(svg.matches("stroke=\"#c4c4c4\"").count(), 2);
+    let curves = svg.rfind("stroke=\"#c4c4c4\"").unwrap();
+    let faces = svg.rfind("fill-opacity=\"0.85\"").unwrap();
+    assert!(
+        curves < faces,
+        "the candidate curves are drawn first, under the map"
+    );
+    let plain = svg_of(&r, SliceSpec::z(-0.05), SvgOptions::default());
+    assert_eq!(plain.matches("stroke=\"#c4c4c4\"").count(), 1);
+    assert!(svg.contains("sub-robots containing the face:"));
+}

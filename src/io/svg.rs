@@ -78,15 +78,16 @@ fn hsl_hex(h: f64, s: f64, l: f64) -> String {
     format!("#{:02x}{:02x}{:02x}", byte(r), byte(g), byte(b))
 }
 
-/// Sequential colour for a count 0..=max (white to dark blue).
+/// Sequential colour for a count 0..=max, light to dark (#f7fbff to #2171b5: the largest count
+/// stays a mid blue, so that a map where most faces have it is not a block of navy).
 fn count_colour(c: usize, max: usize) -> String {
     let t = if max == 0 { 0.0 } else { c as f64 / max as f64 };
     let lerp = |a: f64, b: f64| (a + (b - a) * t).round() as u8;
     format!(
         "#{:02x}{:02x}{:02x}",
-        lerp(255.0, 8.0),
-        lerp(255.0, 48.0),
-        lerp(255.0, 107.0)
+        lerp(247.0, 33.0),
+        lerp(251.0, 113.0),
+        lerp(255.0, 181.0)
     )
 }
 
@@ -325,15 +326,31 @@ fn axes(pn: &Panel, names: [&str; 2]) -> Group {
 /// The faces coloured by how many sub-robots contain them, with a thin grey outline.
 fn count_map(pn: &Panel, s: &SliceResult) -> (Group, usize) {
     let max = s.faces.iter().map(|f| f.count).max().unwrap_or(0);
-    let mut g = Group::new().set("stroke", "#999").set("stroke-width", 0.4);
+    // The candidate curves faint and under the map (the faces' own edges are not drawn, so the
+    // triangulation of the arrangement does not show), then the union's outline on top.
+    let mut curves = Group::new()
+        .set("fill", "none")
+        .set("stroke", "#c4c4c4")
+        .set("stroke-width", 0.7);
+    for m in &s.minors {
+        for b in &m.branches {
+            curves = curves.add(SvgPath::new().set("d", polyline_d(pn, &b.points, false)));
+        }
+    }
+    let mut faces = Group::new().set("stroke", "none").set("fill-opacity", 0.85);
     for f in &s.faces {
-        g = g.add(
+        faces = faces.add(
             SvgPath::new()
                 .set("d", loop_d(pn, &f.boundary))
                 .set("fill", count_colour(f.count, max)),
         );
     }
-    (g, max)
+    let outline = SvgPath::new()
+        .set("d", regions_d(pn, &s.workspace))
+        .set("fill", "none")
+        .set("stroke", "#1a3d6d")
+        .set("stroke-width", 1.5);
+    (Group::new().add(curves).add(faces).add(outline), max)
 }
 
 /// The count map's key: a swatch per count, `0 … max` (at most 12 swatches, evenly spaced).
