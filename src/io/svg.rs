@@ -323,20 +323,27 @@ fn axes(pn: &Panel, names: [&str; 2]) -> Group {
     )
 }
 
-/// The faces coloured by how many sub-robots contain them, with a thin grey outline.
-fn count_map(pn: &Panel, s: &SliceResult) -> (Group, usize) {
-    let max = s.faces.iter().map(|f| f.count).max().unwrap_or(0);
-    // The candidate curves faint and under the map (the faces' own edges are not drawn, so the
-    // triangulation of the arrangement does not show), then the union's outline on top.
-    let mut curves = Group::new()
+/// Every traced branch of every minor, thin and light grey: the candidate curves under a panel.
+fn candidate_curves(pn: &Panel, s: &SliceResult) -> Group {
+    let mut g = Group::new()
         .set("fill", "none")
         .set("stroke", "#c4c4c4")
         .set("stroke-width", 0.7);
     for m in &s.minors {
         for b in &m.branches {
-            curves = curves.add(SvgPath::new().set("d", polyline_d(pn, &b.points, false)));
+            g = g.add(SvgPath::new().set("d", polyline_d(pn, &b.points, false)));
         }
     }
+    g
+}
+
+/// The faces coloured by how many sub-robots contain them, over the faint candidate curves, with
+/// the union's outline on top.
+fn count_map(pn: &Panel, s: &SliceResult) -> (Group, usize) {
+    let max = s.faces.iter().map(|f| f.count).max().unwrap_or(0);
+    // The candidate curves faint and under the map (the faces' own edges are not drawn, so the
+    // triangulation of the arrangement does not show), then the union's outline on top.
+    let curves = candidate_curves(pn, s);
     let mut faces = Group::new().set("stroke", "none").set("fill-opacity", 0.85);
     for f in &s.faces {
         faces = faces.add(
@@ -535,16 +542,7 @@ pub fn write_slice_svg(s: &SliceResult, mut w: impl Write, opts: SvgOptions) -> 
         let (g, max) = count_map(&pa, s);
         doc = doc.add(g).add(count_key(pa.x0, legend_y, max));
     } else {
-        let mut bg = Group::new()
-            .set("fill", "none")
-            .set("stroke", "#c4c4c4")
-            .set("stroke-width", 0.7);
-        for m in &s.minors {
-            for b in &m.branches {
-                bg = bg.add(SvgPath::new().set("d", polyline_d(&pa, &b.points, false)));
-            }
-        }
-        doc = doc.add(bg);
+        doc = doc.add(candidate_curves(&pa, s));
         let colour = |i: usize| {
             if many {
                 "#555".to_string()

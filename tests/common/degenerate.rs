@@ -67,6 +67,18 @@ fn pick<T: Copy>(rng: &mut Rng, xs: &[T]) -> T {
 /// `unit · (x + shift)`.
 pub const VARIANTS: [(f64, f64); 4] = [(1.0, 0.0), (1e-3, 0.0), (1e4, 0.0), (1.0, 100.0)];
 
+/// The unit and origin of `variant` ([`VARIANTS`]), noted in `features` when not the identity.
+fn variant_units(variant: usize, features: &mut Vec<String>) -> (f64, f64) {
+    let (unit, shift) = VARIANTS[variant % VARIANTS.len()];
+    if unit != 1.0 {
+        features.push(format!("scaled by {unit:e}"));
+    }
+    if shift != 0.0 {
+        features.push(format!("shifted by {shift} m"));
+    }
+    (unit, shift)
+}
+
 /// Families of [`degenerate_case`]: planar, spatial, point-planar, point-spatial, and the two
 /// plane families of [`plane_family_case`].
 pub const FAMILIES: usize = 6;
@@ -230,13 +242,7 @@ pub fn degenerate_case(seed: u64, kind: usize, variant: usize) -> Case {
         }
     }
     // Units and origin.
-    let (unit, shift) = VARIANTS[variant % VARIANTS.len()];
-    if unit != 1.0 {
-        features.push(format!("scaled by {unit:e}"));
-    }
-    if shift != 0.0 {
-        features.push(format!("shifted by {shift} m"));
-    }
+    let (unit, shift) = variant_units(variant, &mut features);
     let place = |x: f64| x * unit + shift * unit;
     let kind_name = match kind {
         RobotKind::Planar => "planar",
@@ -406,13 +412,7 @@ pub fn plane_family_case(seed: u64, family: usize, variant: usize) -> Case {
         "slice {} = anchor plane {off:+e}",
         ["x", "y", "z"][axis]
     ));
-    let (unit, shift) = VARIANTS[variant % VARIANTS.len()];
-    if unit != 1.0 {
-        features.push(format!("scaled by {unit:e}"));
-    }
-    if shift != 0.0 {
-        features.push(format!("shifted by {shift} m"));
-    }
+    let (unit, shift) = variant_units(variant, &mut features);
     let place = |x: f64| x * unit + shift * unit;
     let mut lo = [f64::INFINITY; 3];
     let mut hi = [f64::NEG_INFINITY; 3];
