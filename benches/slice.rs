@@ -6,7 +6,9 @@ use std::hint::black_box;
 fn bench(c: &mut Criterion) {
     let cube10 =
         Robot::from_toml_str(include_str!("../examples/robots/cube10.toml"), "cube10").unwrap();
-    let random10 = Robot::from_toml_str(include_str!("data/random10.toml"), "random10").unwrap();
+    let random = |text: &str, name: &str| Robot::from_toml_str(text, name).unwrap();
+    let random8 = random(include_str!("data/random8.toml"), "random8");
+    let random10 = random(include_str!("data/random10.toml"), "random10");
     let cases = [
         (
             "kntu8 z=-0.05",
@@ -24,6 +26,12 @@ fn bench(c: &mut Criterion) {
             SliceSpec::planar(),
         ),
         ("cube10 z=-0.05 (210 minors)", cube10, SliceSpec::z(-0.05)),
+        (
+            "kntu8 z=-0.05 at (10, -5, 20) deg",
+            builtin("kntu8").unwrap(),
+            SliceSpec::z(-0.05).orientation([10.0, -5.0, 20.0]),
+        ),
+        ("random8 z=0 (28 minors)", random8, SliceSpec::z(0.0)),
         ("random10 z=0 (210 minors)", random10, SliceSpec::z(0.0)),
     ];
     let mut g = c.benchmark_group("slice");
@@ -31,6 +39,25 @@ fn bench(c: &mut Criterion) {
     for (name, robot, spec) in &cases {
         g.bench_function(*name, |b| {
             b.iter(|| compute_slice(black_box(robot), spec).unwrap())
+        });
+    }
+    g.finish();
+    // 12 and 14 cables: seconds a slice at most, so fewer samples.
+    let large = [
+        (
+            "random12 z=0 (924 minors)",
+            random(include_str!("data/random12.toml"), "random12"),
+        ),
+        (
+            "random14 z=0 (3003 minors)",
+            random(include_str!("data/random14.toml"), "random14"),
+        ),
+    ];
+    let mut g = c.benchmark_group("slice-large");
+    g.sample_size(10);
+    for (name, robot) in &large {
+        g.bench_function(*name, |b| {
+            b.iter(|| compute_slice(black_box(robot), &SliceSpec::z(0.0)).unwrap())
         });
     }
     g.finish();

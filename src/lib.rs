@@ -15,8 +15,9 @@
 //! (polynomials, roots, Newton) → `robot` (model, files, CASPR import) → `kinematics` (structure
 //! matrix) → `minors` (minors, sub-robots, slice polynomials) → `closure` (pose tests, LP) →
 //! `slice` (trace, arrangement, union, self-check) → `sampled` (grid and ray methods) → `verify`
-//! (LP check of a result) → `io` (JSON and SVG writers, slice files read back, atomic writes) →
-//! `compare` (two slices' boundaries).
+//! (LP check of a result) → `mesh` (the 3-D workspace as a closed mesh) → `io` (JSON, SVG and
+//! STL writers, slice files read back, atomic writes) → `compare` (two slices' boundaries) →
+//! `batch` (many requests as JSON lines, [`run_batch`]).
 //!
 //! Entry points: [`Robot::load`] or [`builtin`] for a robot; [`compute_slice`] (or a
 //! [`SliceContext`] for many slices at one orientation) for an exact slice; [`analyze_pose`] for
@@ -94,6 +95,11 @@ mod io;
 
 mod compare;
 
+mod batch;
+
+pub use batch::{
+    class_name, run_batch, BatchOptions, BatchSummary, RequestError, BATCH_CHUNK_PER_JOB,
+};
 pub use closure::{
     analyze_pose, closure_margin, equilibrated, fundamental_analysis, lp_closed, rank, sign_test,
     tension_distribution, ClosureError, Fundamental, PoseReport, SignTest, Tension,
@@ -157,7 +163,8 @@ pub fn error_class(e: &(dyn std::error::Error + 'static)) -> Option<ErrorClass> 
             .or_else(|| err.downcast_ref::<ExportError>().map(ExportError::class))
             .or_else(|| err.downcast_ref::<ReadError>().map(ReadError::class))
             .or_else(|| err.downcast_ref::<MeshError>().map(MeshError::class))
-            .or_else(|| err.downcast_ref::<VerifyError>().map(VerifyError::class));
+            .or_else(|| err.downcast_ref::<VerifyError>().map(VerifyError::class))
+            .or_else(|| err.downcast_ref::<RequestError>().map(RequestError::class));
         if class.is_some() {
             return class;
         }

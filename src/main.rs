@@ -1,15 +1,16 @@
 //! The `cdpr-boundary` command line: parses, calls the library, prints.
 
-use anyhow::{bail, Result};
+use anyhow::{bail, Context, Result};
+use cdpr_boundary::run_batch;
 use cdpr_boundary::{
-    analyze_pose, compare_slices, compute_mesh, compute_mesh_with_progress, compute_slice,
-    grid_slice, needs_faces, orientation_from_caspr_xyz, orientation_label, plane_label, ray_slice,
-    safe_file_stem, verify, write_atomic, write_atomic_pair, write_json, write_mesh_json,
-    write_mesh_svg, write_ply, write_pose_json, write_sampled_json, write_sampled_svg,
-    write_slice_json, write_slice_svg, write_stl, Axis, Classifier, Comparison, ErrorClass,
-    JsonOptions, LoadOptions, MeshFile, MeshProgress, MeshSpec, MinorSet, Pose, Robot, RobotKind,
-    SliceFile, SliceResult, SliceSpec, SvgOptions, VerifyReport, BUILTIN_NAMES, DEFAULT_ROBOT,
-    DEFAULT_SAMPLES, MAX_SAMPLES,
+    analyze_pose, class_name, compare_slices, compute_mesh, compute_mesh_with_progress,
+    compute_slice, grid_slice, needs_faces, orientation_from_caspr_xyz, orientation_label,
+    plane_label, ray_slice, safe_file_stem, verify, write_atomic, write_atomic_pair, write_json,
+    write_mesh_json, write_mesh_svg, write_ply, write_pose_json, write_sampled_json,
+    write_sampled_svg, write_slice_json, write_slice_svg, write_stl, Axis, BatchOptions,
+    BatchSummary, Classifier, Comparison, ErrorClass, JsonOptions, LoadOptions, MeshFile,
+    MeshProgress, MeshSpec, MinorSet, Pose, Robot, RobotKind, SliceFile, SliceResult, SliceSpec,
+    SvgOptions, VerifyReport, BUILTIN_NAMES, DEFAULT_ROBOT, DEFAULT_SAMPLES, MAX_SAMPLES,
 };
 use clap::{Args, CommandFactory, Parser, Subcommand};
 use std::path::{Path, PathBuf};
@@ -70,6 +71,20 @@ cdpr-boundary mesh\n  cdpr-boundary mesh --robot point-tetra -o out/tetra.stl\n 
 cdpr-boundary mesh --orientation 10,-5,20 --tolerance 1e-4"
     )]
     Mesh(MeshArgs),
+    /// Many requests, one JSON line each (slice, mesh or pose), answered one JSON line each.
+    #[command(
+        after_help = "Each input line is a JSON object: {\"id\": ..., \"robot\": NAME | FILE | {robot object}, \
+and one of \"slice\": {\"z\": -0.05, \"orientation\": [a, b, g], \"bounds\": [..], \"tolerance\": t, \"full\": false}, \
+\"mesh\": {\"orientation\", \"bounds\", \"tolerance\"} or \"pose\": {\"at\": [x, y, z], \"orientation\", \"wrench\"}}. \
+Each output line: {\"id\", \"line\", \"status\": \"ok\" | \"error\", \"result\" | \"error\": {\"class\", \"message\"}, \"elapsed_ms\"}, \
+in input order, for any --jobs. Blank lines and lines starting with # are skipped. A bad line never stops the batch.\n\n\
+Exit status: 0 when every line succeeded, else that of the worst failure (2 bad input, 3 internal) \
+after every line is written.\n\nExamples:\n  \
+echo '{\"id\": 1, \"slice\": {\"z\": -0.05}}' | cdpr-boundary batch\n  \
+cdpr-boundary batch designs.jsonl -o answers.jsonl --jobs 2\n  \
+parallel --pipe -N 100 cdpr-boundary batch < designs.jsonl > answers.jsonl"
+    )]
+    Batch(BatchArgs),
     /// Compares two slice JSON files: boundary distance, areas, regions, holes, loop labels.
     #[command(
         after_help = "Exit status: 0 when the slices lie in the same plane, have the same topology \
@@ -235,6 +250,10 @@ struct SliceArgs {
     /// box (`box`), tolerance (`tol`), --count, method and resolution.
     #[arg(short = 'o', long, value_name = "PATH")]
     output: Option<PathBuf>,
+    /// Replace output files that answer a different request (another robot, by fingerprint, or
+    /// other parameters); without it they are refused and nothing is written.
+    #[arg(long)]
+    force: bool,
     /// Write the wall time as `stats.elapsed_ms` in the JSON. By default it is null, so that the
     /// same request writes the same bytes (the summary line prints the time either way).
     #[arg(long)]
@@ -272,6 +291,23 @@ struct VerifyArgs {
 }
 
 #[derive(Args)]
+struct BatchArgs {
+    /// The requests, one JSON object a line; `-` (the default) reads stdin.
+    #[arg(value_name = "FILE|-", default_value = "-")]
+    input: PathBuf,
+    /// Where the answers go; `-` (the default) is stdout. A file is written whole or not at all.
+    #[arg(short = 'o', long, value_name = "FILE|-", default_value = "-")]
+    output: PathBuf,
+    /// Requests computed at once (threads); the answers are the same bytes for any number.
+    #[arg(long, default_value_t = 1, value_parser = clap::value_parser!(u16).range(1..))]
+    jobs: u16,
+    /// Write each request's wall time as `elapsed_ms` (otherwise null, so that the same input
+    /// writes the same bytes).
+    #[arg(long)]
+    timing: bool,
+}
+
+#[derive(Args)]
 struct MeshArgs {
     #[command(flatten)]
     robot: RobotArg,
@@ -299,6 +335,10 @@ struct MeshArgs {
     /// Write no preview figure.
     #[arg(long, conflicts_with = "preview")]
     no_preview: bool,
+    /// Replace output files that answer a different request (another robot, by fingerprint, or
+    /// other parameters); without it they are refused and nothing is written.
+    #[arg(long)]
+    force: bool,
     /// Write the wall time as `stats.elapsed_ms` in the JSON. By default it is null, so that the
     /// same request writes the same bytes (the summary line prints the time either way).
     #[arg(long)]
@@ -651,6 +691,104 @@ fn output_paths(output: &Option<PathBuf>, stem: &str) -> (PathBuf, PathBuf) {
 /// Refuses, before anything is computed, an output that cannot be written: `-o` naming a special
 /// file (`/dev/full`, a pipe) instead of a file or folder, or a folder (the nearest one that
 /// exists) where no file can be created.
+/// The fields of a slice file that name its request: the same request writes them the same.
+const SLICE_REQUEST: &[&str] = &[
+    "schema",
+    "fingerprint",
+    "method",
+    "plane",
+    "bounds",
+    "tolerance",
+    "resolution",
+];
+
+/// The fields of a mesh summary that name its request.
+const MESH_REQUEST: &[&str] = &[
+    "schema",
+    "fingerprint",
+    "orientation_deg",
+    "bounds",
+    "tolerance",
+];
+
+/// The fields of an output JSON that name its request (the rest of the file is skipped).
+#[derive(serde::Deserialize)]
+struct RequestFields {
+    schema: Option<serde_json::Value>,
+    fingerprint: Option<serde_json::Value>,
+    method: Option<serde_json::Value>,
+    plane: Option<serde_json::Value>,
+    bounds: Option<serde_json::Value>,
+    tolerance: Option<serde_json::Value>,
+    resolution: Option<serde_json::Value>,
+    orientation_deg: Option<serde_json::Value>,
+}
+
+impl RequestFields {
+    fn get(&self, key: &str) -> Option<&serde_json::Value> {
+        match key {
+            "schema" => self.schema.as_ref(),
+            "fingerprint" => self.fingerprint.as_ref(),
+            "method" => self.method.as_ref(),
+            "plane" => self.plane.as_ref(),
+            "bounds" => self.bounds.as_ref(),
+            "tolerance" => self.tolerance.as_ref(),
+            "resolution" => self.resolution.as_ref(),
+            "orientation_deg" => self.orientation_deg.as_ref(),
+            _ => None,
+        }
+    }
+}
+
+/// Refuses to replace `json_path` (and the files written beside it) when it answers a different
+/// request than `new_doc`, the JSON about to be written: another robot (fingerprint) or other
+/// `keys`. A file that is not such a JSON document is refused too; `force` replaces anything.
+/// Files from before fingerprints are compared by their parameters alone.
+fn refuse_other_request(
+    json_path: &Path,
+    new_doc: &[u8],
+    keys: &[&str],
+    force: bool,
+) -> Result<()> {
+    if force || !json_path.is_file() {
+        return Ok(());
+    }
+    // Only the request's fields are read (a slice file of a 12-cable robot is megabytes).
+    let old: Option<RequestFields> = std::fs::File::open(json_path)
+        .ok()
+        .and_then(|f| serde_json::from_reader(std::io::BufReader::new(f)).ok())
+        .filter(|h: &RequestFields| h.schema.is_some());
+    let Some(old) = old else {
+        bail!(Usage(format!(
+            "{}: exists and is not a cdpr-boundary file; nothing was written (--force replaces it, or give -o another path)",
+            json_path.display()
+        )));
+    };
+    let new: RequestFields = serde_json::from_slice(new_doc)?;
+    let text = |v: Option<&serde_json::Value>| v.map_or("none".to_string(), |v| v.to_string());
+    let differ: Vec<String> = keys
+        .iter()
+        .filter(|k| !(**k == "fingerprint" && old.get(k).is_none()))
+        .filter(|k| old.get(k) != new.get(k))
+        .map(|k| match *k {
+            "fingerprint" => format!(
+                "another robot (fingerprint {} there, {} here)",
+                text(old.get(k)),
+                text(new.get(k))
+            ),
+            _ => format!("{k} {} there, {} here", text(old.get(k)), text(new.get(k))),
+        })
+        .collect();
+    if !differ.is_empty() {
+        bail!(Usage(format!(
+            "{} answers a different request ({}); nothing was written (--force replaces it, or give -o another path)",
+            json_path.display(),
+            differ.join("; ")
+        )));
+    }
+    Ok(())
+}
+
 fn check_output(given: &Option<PathBuf>, paths: &[&Path]) -> Result<()> {
     if let Some(p) = given {
         if p.exists() && !p.is_file() && !p.is_dir() {
@@ -723,11 +861,14 @@ fn run_sampled(a: &SliceArgs, robot: &Robot, sp: &SliceSpec) -> Result<()> {
         method: s.method,
         pretty: a.pretty,
     };
+    let mut doc = Vec::new();
+    write_sampled_json(&s, &mut doc, opts)?;
+    refuse_other_request(&json_path, &doc, SLICE_REQUEST, a.force)?;
     write_atomic_pair(
         &svg_path,
         |w| write_sampled_svg(&s, w),
         &json_path,
-        |w| write_sampled_json(&s, w, opts),
+        |w| w.write_all(&doc),
     )?;
     info!("wrote {}", svg_path.display());
     info!("wrote {}", json_path.display());
@@ -761,16 +902,87 @@ fn run_slice(a: &SliceArgs) -> Result<()> {
         method: "trace",
         pretty: a.pretty,
     };
+    let mut doc = Vec::new();
+    write_slice_json(&r, &mut doc, opts)?;
+    refuse_other_request(&json_path, &doc, SLICE_REQUEST, a.force)?;
     write_atomic_pair(
         &svg_path,
         |w| write_slice_svg(&r, w, svg),
         &json_path,
-        |w| write_slice_json(&r, w, opts),
+        |w| w.write_all(&doc),
     )?;
     info!("wrote {}", svg_path.display());
     info!("wrote {}", json_path.display());
     Ok(())
 }
+
+/// `batch`: answers every line, then fails with the worst failure's class (after writing all).
+fn run_batch_command(a: &BatchArgs) -> Result<bool> {
+    let opts = BatchOptions {
+        jobs: usize::from(a.jobs),
+        timing: a.timing,
+    };
+    let dash = |p: &PathBuf| p.as_os_str() == "-";
+    let input: Box<dyn std::io::BufRead> = if dash(&a.input) {
+        Box::new(std::io::stdin().lock())
+    } else {
+        let f = std::fs::File::open(&a.input)
+            .with_context(|| format!("cannot read {}", a.input.display()))?;
+        Box::new(std::io::BufReader::new(f))
+    };
+    let show =
+        std::io::IsTerminal::is_terminal(&std::io::stderr()) && !QUIET.load(Ordering::Relaxed);
+    let progress = |s: &BatchSummary| {
+        if show {
+            eprint!(
+                "\rbatch: {} answered, {} failed",
+                s.answered,
+                s.bad_input + s.internal
+            );
+        }
+    };
+    let summary = if dash(&a.output) {
+        run_batch(input, std::io::stdout().lock(), &opts, progress)?
+    } else {
+        check_output(&Some(a.output.clone()), &[&a.output])?;
+        let mut summary = BatchSummary::default();
+        write_atomic(&a.output, |w| {
+            summary = run_batch(input, w, &opts, progress)?;
+            Ok(())
+        })?;
+        summary
+    };
+    if show {
+        eprintln!();
+    }
+    // On stderr: stdout may be the answers.
+    if !QUIET.load(Ordering::Relaxed) {
+        eprintln!(
+            "batch: {} line(s) answered, {} bad input, {} internal",
+            summary.answered, summary.bad_input, summary.internal
+        );
+    }
+    match summary.worst() {
+        None => Ok(true),
+        Some(class) => Err(BatchFailed(class).into()),
+    }
+}
+
+/// `batch` answered every line but some failed: the exit code is the worst failure's.
+#[derive(Debug)]
+struct BatchFailed(ErrorClass);
+
+impl std::fmt::Display for BatchFailed {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        write!(
+            f,
+            "some requests failed (the worst: {}); every line was answered",
+            class_name(self.0)
+        )
+    }
+}
+
+impl std::error::Error for BatchFailed {}
 
 /// Prints a verification report; returns whether it passed.
 fn report_verify(rep: &VerifyReport, seed: u64, dim: usize, json: bool) -> bool {
@@ -1179,6 +1391,9 @@ fn run_mesh(a: &MeshArgs) -> Result<()> {
     }
     // The mesh (STL or PLY) and its summary, together or not at all.
     let write_files = |mesh: &cdpr_boundary::Mesh, of: &Robot, path: &Path| -> Result<()> {
+        let mut doc = Vec::new();
+        write_mesh_json(mesh, Some(of), &mut doc, a.timing, a.pretty)?;
+        refuse_other_request(&path.with_extension("json"), &doc, MESH_REQUEST, a.force)?;
         write_atomic_pair(
             path,
             |w| {
@@ -1189,15 +1404,16 @@ fn run_mesh(a: &MeshArgs) -> Result<()> {
                 }
             },
             &path.with_extension("json"),
-            |w| write_mesh_json(mesh, Some(of), w, a.timing, a.pretty),
+            |w| w.write_all(&doc),
         )?;
         Ok(())
     };
     if m.is_empty() {
         // Nothing to write as a surface: the summary says so.
-        write_atomic(&json, |w| {
-            write_mesh_json(&m, Some(&robot), w, a.timing, a.pretty)
-        })?;
+        let mut doc = Vec::new();
+        write_mesh_json(&m, Some(&robot), &mut doc, a.timing, a.pretty)?;
+        refuse_other_request(&json, &doc, MESH_REQUEST, a.force)?;
+        write_atomic(&json, |w| w.write_all(&doc))?;
         info!("wrote {}", json.display());
     } else {
         write_files(&m, &robot, &stl)?;
@@ -1415,6 +1631,12 @@ fn run_robots(
 /// and the message asks for the robot file); 3 for anything unexpected too.
 fn exit_code(e: &anyhow::Error) -> u8 {
     for c in e.chain() {
+        if let Some(BatchFailed(class)) = c.downcast_ref::<BatchFailed>() {
+            return match class {
+                ErrorClass::BadInput | ErrorClass::Io => 2,
+                ErrorClass::Inconsistent | ErrorClass::Solver => 3,
+            };
+        }
         if c.is::<Usage>() {
             return 2;
         }
@@ -1445,6 +1667,7 @@ fn main() -> ExitCode {
         Command::Verify(a) => run_verify(a),
         Command::Compare(a) => run_compare(a),
         Command::Mesh(a) => run_mesh(a).map(|_| true),
+        Command::Batch(a) => run_batch_command(a),
         Command::Robots {
             show,
             export,

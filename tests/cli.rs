@@ -213,9 +213,15 @@ fn robot_accepts_a_file_path_and_robots_lists_builtins() {
     // JSON robot files with the same fields.
     let json = r#"{"name": "tri", "kind": "point-planar", "cables": [{"base": [0, 0]}, {"base": [1, 0]}, {"base": [0, 1]}]}"#;
     std::fs::write(d.join("tri.json"), json).unwrap();
-    let o = run(&d, &["slice", "--robot", "tri.json", "-o", "tri.svg"]);
+    let o = run(&d, &["slice", "--robot", "tri.json", "-o", "tri-slice.svg"]);
     assert!(o.status.success(), "{}", stderr(&o));
     assert!(stdout(&o).contains("workspace area 0.5"), "{}", stdout(&o));
+    // Regression: `-o tri.svg` puts the slice's JSON at tri.json, the robot file itself, which
+    // was silently replaced; it is refused now and the robot file is intact.
+    let o = run(&d, &["slice", "--robot", "tri.json", "-o", "tri.svg"]);
+    assert_eq!(o.status.code(), Some(2), "{}", stderr(&o));
+    assert!(stderr(&o).contains("tri.json: exists and is not a cdpr-boundary file"));
+    assert_eq!(std::fs::read_to_string(d.join("tri.json")).unwrap(), json);
 }
 
 /// Runs a failing command; checks exit code 2, a single line naming what is wrong, and that no
@@ -1132,4 +1138,104 @@ fn messages_are_short_and_outputs_checked_before_computing() {
     let rep: serde_json::Value = serde_json::from_str(&stdout(&o)).unwrap();
     assert_eq!(rep["samples"], 3000);
     assert!(rep["disagreements"].is_array());
+}
+
+/// A figure that answers another request is not replaced: two robot files with the same stem in
+/// different folders, sliced to one path, or one robot at another height to the same `-o`; the
+/// same request again is fine, and `--force` replaces.
+#[test]
+fn writing_over_another_requests_files_is_refused_unless_forced() {
+    let d = tmpdir("force");
+    std::fs::create_dir_all(d.join("a")).unwrap();
+    std::fs::create_dir_all(d.join("b")).unwrap();
+    let kntu8 = stdout(&run(&d, &["robots", "--show", "kntu8"]));
+    std::fs::write(d.join("a/robot.toml"), &kntu8).unwrap();
+    std::fs::write(
+        d.join("b/robot.toml"),
+        kntu8.replacen("base = [0.5, 0.5, 0.5]", "base = [0.5, 0.5, 0.45]", 1),
+    )
+    .unwrap();
+    let first = run(
+        &d,
+        &["slice", "--robot", "a/robot.toml", "--z", "0", "-o", "f/"],
+    );
+    assert!(first.status.success(), "{}", stderr(&first));
+    let before = std::fs::read(d.join("f/robot-z0.json")).unwrap();
+    let again = run(
+        &d,
+        &["slice", "--robot", "a/robot.toml", "--z", "0", "-o", "f/"],
+    );
+    assert!(again.status.success(), "{}", stderr(&again));
+    let other = run(
+        &d,
+        &["slice", "--robot", "b/robot.toml", "--z", "0", "-o", "f/"],
+    );
+    assert_eq!(other.status.code(), Some(2));
+    let err = stderr(&other);
+    assert!(
+        err.contains("answers a different request") && err.contains("another robot (fingerprint"),
+        "{err}"
+    );
+    assert_eq!(std::fs::read(d.join("f/robot-z0.json")).unwrap(), before);
+    let height = run(
+        &d,
+        &[
+            "slice",
+            "--robot",
+            "a/robot.toml",
+            "--z",
+            "0.1",
+            "-o",
+            "f/robot-z0.svg",
+        ],
+    );
+    assert_eq!(height.status.code(), Some(2), "{}", stderr(&height));
+    assert!(stderr(&height).contains("plane"), "{}", stderr(&height));
+    let forced = run(
+        &d,
+        &[
+            "slice",
+            "--robot",
+            "b/robot.toml",
+            "--z",
+            "0",
+            "-o",
+            "f/",
+            "--force",
+        ],
+    );
+    assert!(forced.status.success(), "{}", stderr(&forced));
+    assert_ne!(std::fs::read(d.join("f/robot-z0.json")).unwrap(), before);
+    // Not a file of ours: refused too.
+    std::fs::write(d.join("mine.json"), "{\"notes\": 1}").unwrap();
+    let foreign = run(&d, &["slice", "--z", "0", "-o", "mine.svg"]);
+    assert_eq!(foreign.status.code(), Some(2));
+    assert!(stderr(&foreign).contains("is not a cdpr-boundary file"));
+    // Meshes likewise.
+    let m1 = run(
+        &d,
+        &[
+            "mesh",
+            "--robot",
+            "point-tetra",
+            "-o",
+            "m.stl",
+            "--no-preview",
+        ],
+    );
+    assert!(m1.status.success(), "{}", stderr(&m1));
+    let m2 = run(
+        &d,
+        &[
+            "mesh",
+            "--robot",
+            "point-tetra",
+            "-o",
+            "m.stl",
+            "--no-preview",
+            "--tolerance",
+            "0.01",
+        ],
+    );
+    assert_eq!(m2.status.code(), Some(2), "{}", stderr(&m2));
 }

@@ -952,3 +952,20 @@ fn the_crossing_test_sees_a_crossing() {
     assert!(brute_force_crossings(&m) > 0);
     assert!(check_mesh(&m).is_err());
 }
+
+/// Found while building the benchmark matrix (speed issue): the default mesh of a generic
+/// 10-cable robot takes about 4 minutes on this machine and then refuses itself, "two vertices are
+/// 1.2e-7 m apart, below 1e-7 of the box diagonal" (exit 3, nothing written). The mesh issue's
+/// construction must mesh it; until then the test is ignored (`cargo test --release -- --ignored`).
+#[test]
+#[ignore = "mesh issue: 10-cable meshes take minutes and this one fails its vertex-distance check"]
+fn regression_random10_mesh_is_built_and_closed() {
+    let robot = Robot::from_toml_str(
+        include_str!("data/mesh-random10-close-vertices.toml"),
+        "mesh-random10-close-vertices.toml",
+    )
+    .unwrap();
+    let m = mesh(&robot, &MeshSpec::default());
+    assert!(!m.is_empty());
+    assert_cad_ready(&m);
+}

@@ -251,3 +251,104 @@ fn sub_robot_regions_agree_with_their_lp() {
         }
     }
 }
+
+/// The count map's faces (`--count`, and panel (a) past 12 sub-robots): at random points away
+/// from the faces' edges, the smallest face holding the point (the one drawn on top) carries the
+/// number of sub-robots the direct sign test (minors of the structure matrix at that point, no
+/// arrangement) finds closed there. The faces are built from the sub-robots' boundaries only.
+#[test]
+fn count_map_faces_hold_the_number_of_closed_sub_robots() {
+    let random10 =
+        Robot::from_toml_str(include_str!("../benches/data/random10.toml"), "random10").unwrap();
+    let cases = [
+        (builtin("kntu8").unwrap(), -0.05),
+        (builtin("ipanema1").unwrap(), 1.0),
+        (random10, 0.0),
+    ];
+    for (robot, z) in cases {
+        let s = compute_slice(&robot, &SliceSpec::z(z).with_faces()).unwrap();
+        assert!(!s.faces.is_empty(), "{}", robot.name);
+        let set = cdpr_boundary::MinorSet::new(robot.cable_count(), robot.dof()).unwrap();
+        let loops: Vec<(Vec<[f64; 2]>, usize, f64)> = s
+            .faces
+            .iter()
+            .map(|f| {
+                let pts: Vec<[f64; 2]> = f.boundary.iter().flat_map(|a| a.points.clone()).collect();
+                (pts, f.count, f.area)
+            })
+            .collect();
+        let inside = |pts: &[[f64; 2]], p: [f64; 2]| {
+            let mut c = false;
+            for i in 0..pts.len() {
+                let (a, b) = (pts[i], pts[(i + 1) % pts.len()]);
+                if (a[1] > p[1]) != (b[1] > p[1])
+                    && p[0] < a[0] + (p[1] - a[1]) * (b[0] - a[0]) / (b[1] - a[1])
+                {
+                    c = !c;
+                }
+            }
+            c
+        };
+        let near_edge = |p: [f64; 2]| {
+            loops.iter().any(|(pts, _, _)| {
+                (0..pts.len()).any(|i| {
+                    let (a, b) = (pts[i], pts[(i + 1) % pts.len()]);
+                    let d = [b[0] - a[0], b[1] - a[1]];
+                    let l2 = d[0] * d[0] + d[1] * d[1];
+                    let t = if l2 > 0.0 {
+                        (((p[0] - a[0]) * d[0] + (p[1] - a[1]) * d[1]) / l2).clamp(0.0, 1.0)
+                    } else {
+                        0.0
+                    };
+                    let q = [a[0] + t * d[0] - p[0], a[1] + t * d[1] - p[1]];
+                    (q[0] * q[0] + q[1] * q[1]).sqrt() <= 1e-3 * s.diagonal()
+                })
+            })
+        };
+        let mut checked = 0;
+        let mut seed = 12345u64;
+        let mut uniform = || {
+            seed = seed
+                .wrapping_mul(6364136223846793005)
+                .wrapping_add(1442695040888963407);
+            (seed >> 11) as f64 / (1u64 << 53) as f64
+        };
+        for _ in 0..300 {
+            let p = [
+                s.bounds[0][0] + (s.bounds[0][1] - s.bounds[0][0]) * uniform(),
+                s.bounds[1][0] + (s.bounds[1][1] - s.bounds[1][0]) * uniform(),
+            ];
+            if near_edge(p) {
+                continue;
+            }
+            let Some((_, count, _)) = loops
+                .iter()
+                .filter(|(pts, _, _)| inside(pts, p))
+                .min_by(|a, b| a.2.total_cmp(&b.2))
+            else {
+                panic!("{}: no face holds {p:?}", robot.name);
+            };
+            let pose = cdpr_boundary::Pose {
+                position: s.position(p),
+                orientation_deg: [0.0; 3],
+            };
+            let a = cdpr_boundary::structure_matrix(&robot, &pose).unwrap();
+            let mut values = Vec::new();
+            set.evaluate(a.as_slice(), &mut values);
+            let direct = set
+                .sub_robots
+                .iter()
+                .filter(|sr| {
+                    sr.closed_by_signs(|k| (values[k] > 0.0) as i8 - (values[k] < 0.0) as i8)
+                })
+                .count();
+            assert_eq!(*count, direct, "{} at {p:?}", robot.name);
+            checked += 1;
+        }
+        assert!(
+            checked > 150,
+            "{}: only {checked} points checked",
+            robot.name
+        );
+    }
+}

@@ -218,14 +218,7 @@ element face {}\nproperty list uchar int vertex_indices\nproperty int label\nend
         for &i in t {
             w.write_all(&(i as i32).to_le_bytes())?;
         }
-        let label: i32 = match l {
-            PatchLabel::Minor(k) => *k as i32,
-            PatchLabel::Box(f) => {
-                let (axis, hi) = f.axis();
-                -(1 + 2 * axis as i32 + hi as i32)
-            }
-        };
-        w.write_all(&label.to_le_bytes())?;
+        w.write_all(&l.code().to_le_bytes())?;
     }
     Ok(())
 }

@@ -422,9 +422,10 @@ fn coinciding_groups(s: &SliceResult, nonempty: &[usize]) -> Vec<Vec<usize>> {
         }
         b
     };
+    let boxes: Vec<[f64; 4]> = (0..s.sub_robots.len()).map(bbox).collect();
     let same = |i: usize, j: usize| {
         let (ri, rj) = (&s.sub_robots[i].regions, &s.sub_robots[j].regions);
-        let (bi, bj) = (bbox(i), bbox(j));
+        let (bi, bj) = (boxes[i], boxes[j]);
         ri.regions.len() == rj.regions.len()
             && (ri.area - rj.area).abs() <= 1e-9 * ri.area.abs().max(rj.area.abs())
             && bi
@@ -498,7 +499,12 @@ pub fn write_slice_svg(s: &SliceResult, mut w: impl Write, opts: SvgOptions) -> 
     let many = nsub > MAX_LEGEND_SUB_ROBOTS;
     let map_a = many && !s.faces.is_empty();
     let map_b = opts.count && !many;
-    let groups = coinciding_groups(s, &nonempty);
+    // The legend's groups (only a legend needs them; past MAX_LEGEND_SUB_ROBOTS there is none).
+    let groups = if many {
+        Vec::new()
+    } else {
+        coinciding_groups(s, &nonempty)
+    };
     let (places, group_rows) = legend_layout(&groups);
     let legend_rows = if many { 2 } else { group_rows + 1 };
     let width = ml + pw + gap + pw + 40.0;

@@ -297,6 +297,20 @@ pub enum PatchLabel {
     Box(BoxFace),
 }
 
+impl PatchLabel {
+    /// The label as one integer (PLY files, Python): the minor's index (0-based), or −1 … −6 for
+    /// the box faces xmin, xmax, ymin, ymax, zmin, zmax.
+    pub fn code(&self) -> i32 {
+        match self {
+            PatchLabel::Minor(k) => *k as i32,
+            PatchLabel::Box(f) => {
+                let (axis, hi) = f.axis();
+                -(1 + 2 * axis as i32 + hi as i32)
+            }
+        }
+    }
+}
+
 /// A surface a vertex lies on.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub enum Surface {

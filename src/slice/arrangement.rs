@@ -157,8 +157,9 @@ pub struct Arrangement {
     pub faces: Vec<Face>,
 }
 
-/// A face of the arrangement of all minor curves and box sides: a region in which every minor
-/// keeps its sign, so every point of it lies in the same sub-robots' regions.
+/// A face of the arrangement of the sub-robots' boundaries and the box sides: a region in which
+/// every point lies in the same sub-robots' regions (minor curves on no sub-robot's boundary do
+/// not divide faces, so neighbouring faces differ in their sets of sub-robots).
 #[derive(Debug, Clone, PartialEq)]
 pub struct Face {
     /// The face's outer loop, counter-clockwise.
@@ -938,7 +939,12 @@ fn classify(c: &Curves, arcs: &mut [RawArc], owners: Owners, shared: &[(usize, u
     let nsub = set.sub_robots.len();
     let mut signs_p = vec![0i8; nm];
     let mut signs_m = vec![0i8; nm];
+    // Signs are read lazily: minor j's signs are those of this arc when `known[j] == stamp`.
+    // Only the sub-robots through the arc's own minor can change across it, so most arcs need
+    // the signs of a few dozen minors, not of all of them.
+    let mut known = vec![0usize; nm];
     let mut on_list: Vec<usize> = Vec::new();
+    let mut candidates: Vec<usize> = Vec::new();
     let mut samples: Vec<[f64; 2]> = Vec::new();
     let mut mark = vec![0usize; nsub];
     let mut stamp = 0usize;
@@ -986,7 +992,22 @@ fn classify(c: &Curves, arcs: &mut [RawArc], owners: Owners, shared: &[(usize, u
             let step = ((n - 2) / 5).max(1);
             samples.extend(arc.points[1..n - 1].iter().step_by(step).copied());
         }
-        for j in 0..nm {
+        stamp += 1;
+        // Every minor's sign at once where the test reads them all (box arcs, and planes where
+        // the hyperplane test decides); else only the arc's own minor and those that may share
+        // its curve, the rest on demand.
+        let eager = c.facets || matches!(arc.label, ArcLabel::Box(_));
+        candidates.clear();
+        if eager {
+            candidates.extend(0..nm);
+        } else if let ArcLabel::Minor(k) = arc.label {
+            candidates.extend(kept.aliases[k].iter().copied());
+            candidates.extend(shared.iter().filter(|s| s.0 == k).map(|s| s.1));
+            candidates.sort_unstable();
+            candidates.dedup();
+        }
+        for &j in &candidates {
+            known[j] = stamp;
             let f = polys[j].eval(probe[0], probe[1]);
             // |∇F| ≤ 30 for a cubic normalized to unit coefficients on the unit box, so a value
             // above this is never within ON_EPS of its curve.
@@ -1033,10 +1054,19 @@ fn classify(c: &Curves, arcs: &mut [RawArc], owners: Owners, shared: &[(usize, u
                 signs_m[j] = signs_p[j];
             }
         }
-        stamp += 1;
         let mut sides = Vec::new();
-        let closed_p = |s: usize| set.sub_robots[s].closed_by_signs(|k| signs_p[k]);
-        let closed_m = |s: usize| set.sub_robots[s].closed_by_signs(|k| signs_m[k]);
+        // Off the arc the signs on both sides are the value's: read on demand.
+        let mut fill = |sr: usize, signs_p: &mut [i8], signs_m: &mut [i8]| {
+            for &(j, _) in &set.sub_robots[sr].terms {
+                if known[j] != stamp {
+                    known[j] = stamp;
+                    let s = sign_of(polys[j].eval(probe[0], probe[1]));
+                    signs_p[j] = s;
+                    signs_m[j] = s;
+                }
+            }
+        };
+        let closed = |s: usize, signs: &[i8]| set.sub_robots[s].closed_by_signs(|k| signs[k]);
         match normal {
             Some(_) => {
                 // Only sub-robots using a minor that vanishes on the arc can differ across it.
@@ -1047,7 +1077,8 @@ fn classify(c: &Curves, arcs: &mut [RawArc], owners: Owners, shared: &[(usize, u
                             continue;
                         }
                         mark[sr] = stamp;
-                        let (cp, cm) = (closed_p(sr), closed_m(sr));
+                        fill(sr, &mut signs_p, &mut signs_m);
+                        let (cp, cm) = (closed(sr, &signs_p), closed(sr, &signs_m));
                         any_p |= cp;
                         any_m |= cm;
                         if cp != cm {
@@ -1055,33 +1086,47 @@ fn classify(c: &Curves, arcs: &mut [RawArc], owners: Owners, shared: &[(usize, u
                         }
                     }
                 }
+                // The sub-robots not through the arc's vanishing minors are the same on both
+                // sides: is the arc's probe inside one of them? (Asked only where it matters,
+                // and stopping at the first.)
+                let mut common = || {
+                    (0..nsub).any(|sr| {
+                        mark[sr] != stamp && {
+                            fill(sr, &mut signs_p, &mut signs_m);
+                            closed(sr, &signs_p)
+                        }
+                    })
+                };
                 if union && c.facets {
                     // A plane inside some minor's zero set: the union of sub-robots can miss
                     // closed poses whose closing sets need more than n + 1 cables. A closed
                     // sub-robot closes the robot, so the union stays a superset of every
                     // sub-robot's region even where a minor's sign 0 is rounding.
-                    let common = (0..nsub).any(|sr| mark[sr] != stamp && closed_p(sr));
+                    let common = common();
                     let w_p = any_p || common || set.closed_by_facets(|k| signs_p[k]);
                     let w_m = any_m || common || set.closed_by_facets(|k| signs_m[k]);
                     if w_p != w_m {
                         sides.push((0, if w_p { left } else { !left }));
                     }
-                } else if union && !(any_p && any_m) {
-                    // The union: the other sub-robots are the same on both sides.
-                    let common = (0..nsub).any(|sr| mark[sr] != stamp && closed_p(sr));
-                    let (w_p, w_m) = (any_p || common, any_m || common);
-                    if w_p != w_m {
-                        sides.push((0, if w_p { left } else { !left }));
-                    }
+                } else if union && any_p != any_m && !common() {
+                    // The union: the other sub-robots are the same on both sides, so it changes
+                    // across the arc only where one side is in a sub-robot through the arc's
+                    // minor, the other in none, and no other sub-robot holds the probe.
+                    sides.push((0, if any_p { left } else { !left }));
                 }
-                if want_counts {
-                    let cp = (0..nsub).filter(|&sr| closed_p(sr)).count();
-                    let cm = (0..nsub).filter(|&sr| closed_m(sr)).count();
+                // The faces' counts change only across sub-robot boundaries: counted there.
+                if want_counts && !sides.is_empty() {
+                    let (mut cp, mut cm) = (0, 0);
+                    for sr in 0..nsub {
+                        fill(sr, &mut signs_p, &mut signs_m);
+                        cp += usize::from(closed(sr, &signs_p));
+                        cm += usize::from(closed(sr, &signs_m));
+                    }
                     arc.counts = if left { [cp, cm] } else { [cm, cp] };
                 }
             }
             None => {
-                let inside: Vec<usize> = (0..nsub).filter(|&sr| closed_p(sr)).collect();
+                let inside: Vec<usize> = (0..nsub).filter(|&sr| closed(sr, &signs_p)).collect();
                 let closed =
                     !inside.is_empty() || (c.facets && set.closed_by_facets(|k| signs_p[k]));
                 if union && closed {
@@ -1153,8 +1198,8 @@ pub fn build(
 
     // 2. Intersections. Sub-robot regions need only crossings of minors that share a
     // sub-robot (their cable sets differ in one cable); the union's boundary lies on the
-    // sub-robots' boundaries, so other pairs are intersected only along those arcs. With faces
-    // (every face of the full arrangement) all pairs are intersected.
+    // sub-robots' boundaries, so other pairs are intersected only along those arcs. So are the
+    // faces' boundaries: a face's count changes only across a sub-robot's boundary.
     let direct = |a: usize, b: usize| {
         let (ka, kb) = (&set.minors[a], &set.minors[b]);
         a == b || ka.iter().filter(|c| kb.contains(c)).count() + 1 == ka.len()
@@ -1187,7 +1232,7 @@ pub fn build(
     // On a plane where some minor vanishes identically the union's boundary need not lie on any
     // sub-robot's: every pair is intersected.
     let facets = polys.iter().any(|p| p.max_coefficient() == 0.0);
-    let full = want_faces || facets || 3 * neighbours >= pairs;
+    let full = facets || 3 * neighbours >= pairs;
     let kept = Kept {
         keep,
         aliases,
@@ -1257,11 +1302,19 @@ pub fn build(
     let workspace = results.remove(0);
     let mut faces = Vec::new();
     if want_faces {
+        // The faces of the sub-robots' boundaries and the box: every crossing of two such arcs
+        // is a vertex (intersected above), so they form a plane graph, and each of its faces
+        // has one count. Arcs on no sub-robot's boundary would only split faces of one count
+        // (and may cross without a vertex where their pair was not intersected).
         let mut dirs = Vec::new();
         for (ai, a) in arcs.iter().enumerate() {
-            dirs.push((ai, true));
-            if matches!(a.label, ArcLabel::Minor(_)) {
-                dirs.push((ai, false));
+            match a.label {
+                ArcLabel::Box(_) => dirs.push((ai, true)),
+                ArcLabel::Minor(_) if a.sides.iter().any(|s| s.0 > 0) => {
+                    dirs.push((ai, true));
+                    dirs.push((ai, false));
+                }
+                ArcLabel::Minor(_) => {}
             }
         }
         for (lp, area) in loops_of(&arcs, &dirs, &polys) {
