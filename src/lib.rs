@@ -37,22 +37,24 @@
 //! ```
 //!
 //! Five heights of one robot at one orientation, with the builders of [`SliceSpec`] (the context
-//! keeps the minors and the frame for every slice):
+//! keeps the minors and the frame for every slice, and its orientation: given once):
 //!
 //! ```
-//! use cdpr_boundary::{builtin, SliceContext, SliceSpec};
+//! use cdpr_boundary::{builtin, compute_slice, SliceContext, SliceSpec};
 //!
 //! let robot = builtin("kntu8").unwrap();
-//! let tilt = [0.0, 0.0, 10.0];
-//! let ctx = SliceContext::new(&robot, tilt).unwrap();
+//! let ctx = SliceContext::new(&robot, [0.0, 0.0, 10.0]).unwrap();
 //! let areas: Vec<f64> = [-0.2, -0.1, 0.0, 0.1, 0.2]
 //!     .iter()
-//!     .map(|&z| {
-//!         let spec = SliceSpec::z(z).orientation(tilt).tolerance(1e-5);
-//!         ctx.slice(&spec).unwrap().workspace.area
-//!     })
+//!     .map(|&z| ctx.slice(&SliceSpec::z(z).tolerance(1e-5)).unwrap().workspace.area)
 //!     .collect();
 //! assert!(areas.iter().all(|&a| a > 0.0));
+//! // The same as slicing directly with the orientation in the spec.
+//! let direct = compute_slice(&robot, &SliceSpec::z(0.0).orientation([0.0, 0.0, 10.0]).tolerance(1e-5));
+//! assert_eq!(direct.unwrap().workspace.area, areas[2]);
+//! // Each arc names its minor and cables: "minor 12 (cables 1, 2, 4, 5, 6, 8)".
+//! let s = ctx.slice(&SliceSpec::z(0.0)).unwrap();
+//! println!("{}", s.label_cables(&s.workspace.regions[0].outer[0].label));
 //! // Other axes: SliceSpec::x(0.1), SliceSpec::y(-0.2).bounds([-0.5, 0.5, -0.5, 0.5]).
 //! ```
 //!
@@ -130,7 +132,10 @@ pub use robot::{
     builtin, Bounds, BoundsFile, Cable, CableFile, LoadOptions, Robot, RobotError, RobotFile,
     RobotKind, BUILTIN_NAMES, DEFAULT_ROBOT, MAX_FILE_BYTES,
 };
-pub use sampled::{boundary_error, grid_slice, ray_slice, SampledSlice, MAX_GRID_SIDE, MAX_RAYS};
+pub use sampled::{
+    boundary_error, grid_slice, grid_slice_with_progress, ray_slice, ray_slice_with_progress,
+    SampledSlice, MAX_GRID_SIDE, MAX_RAYS,
+};
 pub use slice::arrangement::{Arc, ArcLabel, BoxSide, Region, Regions};
 pub use slice::trace::{Branch, TraceError};
 pub use slice::{
@@ -140,8 +145,8 @@ pub use slice::{
 };
 pub use tolerance::DEFAULT_TOLERANCE_FRACTION;
 pub use verify::{
-    verify, Classifier, Disagreement, SplitMix64, VerifyError, VerifyReport, DEFAULT_SAMPLES,
-    MAX_SAMPLES,
+    verify, verify_with_progress, Classifier, Disagreement, SplitMix64, VerifyError, VerifyReport,
+    DEFAULT_SAMPLES, MAX_SAMPLES, VERIFY_PROGRESS_STRIDE,
 };
 
 /// The class of the first error of this crate in `e`'s chain of sources, if any: whether it is

@@ -4,13 +4,14 @@ use anyhow::{bail, Context, Result};
 use cdpr_boundary::run_batch;
 use cdpr_boundary::{
     analyze_pose, class_name, compare_slices, compute_mesh, compute_mesh_with_progress,
-    compute_slice, grid_slice, needs_faces, orientation_from_caspr_xyz, orientation_label,
-    plane_label, ray_slice, safe_file_stem, verify, write_atomic, write_atomic_pair, write_json,
-    write_mesh_json, write_mesh_svg, write_ply, write_pose_json, write_sampled_json,
-    write_sampled_svg, write_slice_json, write_slice_svg, write_stl, Axis, BatchOptions,
-    BatchSummary, Classifier, Comparison, ErrorClass, JsonOptions, LoadOptions, MeshFile,
-    MeshProgress, MeshSpec, MinorSet, Pose, Robot, RobotKind, SliceFile, SliceResult, SliceSpec,
-    SvgOptions, VerifyReport, BUILTIN_NAMES, DEFAULT_ROBOT, DEFAULT_SAMPLES, MAX_SAMPLES,
+    compute_slice, grid_slice_with_progress, needs_faces, orientation_from_caspr_xyz,
+    orientation_label, plane_label, ray_slice_with_progress, safe_file_stem, verify_with_progress,
+    write_atomic, write_atomic_pair, write_json, write_mesh_json, write_mesh_svg, write_ply,
+    write_pose_json, write_sampled_json, write_sampled_svg, write_slice_json, write_slice_svg,
+    write_stl, Axis, BatchOptions, BatchSummary, Classifier, Comparison, ErrorClass, JsonOptions,
+    LoadOptions, MeshFile, MeshProgress, MeshSpec, MinorSet, Pose, Robot, RobotKind, SliceFile,
+    SliceResult, SliceSpec, SvgOptions, VerifyReport, BUILTIN_NAMES, DEFAULT_ROBOT,
+    DEFAULT_SAMPLES, MAX_SAMPLES,
 };
 use clap::{Args, CommandFactory, Parser, Subcommand};
 use std::path::{Path, PathBuf};
@@ -23,8 +24,9 @@ use std::sync::atomic::{AtomicBool, Ordering};
     version,
     about = "Exact wrench-closure workspace boundaries of cable-driven parallel robots",
     long_about = "Computes the exact controllable (wrench-closure) workspace of cable-driven parallel \
-robots: at a pose (`pose`), or as an exact planar slice traced by continuation (`slice`), and checks \
-the slice against an independent linear program (`verify`).",
+robots: at a pose (`pose`), as an exact planar slice traced by continuation (`slice`), as a closed 3-D \
+mesh (`mesh`), or many requests at once as JSON lines (`batch`), and checks slices and meshes against an \
+independent linear program (`verify`).",
     after_help = "Exit status: 0 ok; 1 a check failed (verify, compare); 2 bad input, usage or a file \
 that cannot be read or written; 3 the tool caught itself wrong or a solver failed (a bug: please \
 report it with the robot file).\n\nExamples:\n  cdpr-boundary slice --z -0.05\n  \
@@ -838,8 +840,18 @@ fn run_sampled(a: &SliceArgs, robot: &Robot, sp: &SliceSpec) -> Result<()> {
     let (svg_path, json_path) = output_paths(&a.output, &stem);
     check_output(&a.output, &[&svg_path, &json_path])?;
     let s = match a.method {
-        Method::Grid => grid_slice(robot, sp, a.resolution)?,
-        _ => ray_slice(robot, sp, a.rays)?,
+        Method::Grid => {
+            let mut bar = Bar::new(&robot.name);
+            grid_slice_with_progress(robot, sp, a.resolution, &mut |d, t| {
+                bar.show(|| "grid LPs".into(), d, t)
+            })?
+        }
+        _ => {
+            let mut bar = Bar::new(&robot.name);
+            ray_slice_with_progress(robot, sp, a.rays, &mut |d, t| {
+                bar.show(|| "rays".into(), d, t)
+            })?
+        }
     };
     info!(
         "{}: method {} ({} {}), {} closure tests; workspace area {:.9} m^2; {:.2} ms",
@@ -1123,7 +1135,7 @@ fn run_verify(a: &VerifyArgs) -> Result<bool> {
             file.tolerance,
             file.volume
         );
-        let rep = verify(&robot, &file, a.samples, a.seed)?;
+        let rep = verify_with_bar(&robot, &file, a.samples, a.seed)?;
         return Ok(report_verify(&rep, a.seed, 3, a.json));
     }
     if let Some(path) = &a.slice {
@@ -1145,14 +1157,14 @@ fn run_verify(a: &VerifyArgs) -> Result<bool> {
             file.tolerance,
             file.measure()
         );
-        let rep = verify(&robot, &file, a.samples, a.seed)?;
+        let rep = verify_with_bar(&robot, &file, a.samples, a.seed)?;
         return Ok(report_verify(&rep, a.seed, 2, a.json));
     }
     let robot = load(&a.common.robot)?;
     let sp = spec(&robot, &a.common, false)?;
     let r = compute_slice(&robot, &sp)?;
     summary(&r);
-    let rep = verify(&robot, &r, a.samples, a.seed)?;
+    let rep = verify_with_bar(&robot, &r, a.samples, a.seed)?;
     Ok(report_verify(&rep, a.seed, 2, a.json))
 }
 
@@ -1240,22 +1252,23 @@ fn run_compare(a: &CompareArgs) -> Result<bool> {
     Ok(c.matches)
 }
 
-/// A mesh run shows a progress bar only once it has taken this long: most runs end sooner.
+/// A long run (mesh, sampled slice, verify) shows a progress bar only once it has taken this long:
+/// most runs end sooner.
 const PROGRESS_DELAY: std::time::Duration = std::time::Duration::from_millis(300);
 
-/// A progress bar on stderr for a mesh run, drawn only when stderr is a terminal, `-q` is not
+/// A progress bar on stderr for a long run, drawn only when stderr is a terminal, `-q` is not
 /// given, and the run has lasted [`PROGRESS_DELAY`].
-struct MeshBar {
+struct Bar {
     start: std::time::Instant,
     bar: Option<indicatif::ProgressBar>,
     enabled: bool,
     what: String,
 }
 
-impl MeshBar {
-    fn new(what: &str) -> MeshBar {
+impl Bar {
+    fn new(what: &str) -> Bar {
         use std::io::IsTerminal;
-        MeshBar {
+        Bar {
             start: std::time::Instant::now(),
             bar: None,
             enabled: std::io::stderr().is_terminal() && !QUIET.load(Ordering::Relaxed),
@@ -1264,11 +1277,21 @@ impl MeshBar {
     }
 
     fn update(&mut self, p: MeshProgress) {
+        let retry = if p.retry > 0 {
+            format!(" (grid {})", p.retry + 1)
+        } else {
+            String::new()
+        };
+        self.show(|| format!("{}{retry}", p.stage), p.done, p.total);
+    }
+
+    /// Shows `done` of `total` with the message `msg()` (asked only when the bar is drawn).
+    fn show(&mut self, msg: impl FnOnce() -> String, done: usize, total: usize) {
         if !self.enabled || self.start.elapsed() < PROGRESS_DELAY {
             return;
         }
         let bar = self.bar.get_or_insert_with(|| {
-            let bar = indicatif::ProgressBar::new(p.total as u64);
+            let bar = indicatif::ProgressBar::new(total as u64);
             if let Ok(style) = indicatif::ProgressStyle::with_template(
                 "{prefix} {msg:>7} [{bar:30}] {pos}/{len} {elapsed}",
             ) {
@@ -1277,18 +1300,13 @@ impl MeshBar {
             bar.set_prefix(self.what.clone());
             bar
         });
-        let retry = if p.retry > 0 {
-            format!(" (grid {})", p.retry + 1)
-        } else {
-            String::new()
-        };
-        bar.set_message(format!("{}{retry}", p.stage));
-        bar.set_length(p.total as u64);
-        bar.set_position(p.done as u64);
+        bar.set_message(msg());
+        bar.set_length(total as u64);
+        bar.set_position(done as u64);
     }
 }
 
-impl Drop for MeshBar {
+impl Drop for Bar {
     fn drop(&mut self) {
         if let Some(bar) = &self.bar {
             bar.finish_and_clear();
@@ -1296,9 +1314,26 @@ impl Drop for MeshBar {
     }
 }
 
-/// Meshes with a progress bar (see [`MeshBar`]).
+/// `verify` with a progress bar (see [`Bar`]).
+fn verify_with_bar(
+    robot: &Robot,
+    traced: &dyn Classifier,
+    samples: usize,
+    seed: u64,
+) -> Result<VerifyReport> {
+    let mut bar = Bar::new(&robot.name);
+    Ok(verify_with_progress(
+        robot,
+        traced,
+        samples,
+        seed,
+        &mut |d, t| bar.show(|| "LP checks".into(), d, t),
+    )?)
+}
+
+/// Meshes with a progress bar (see [`Bar`]).
 fn mesh_with_bar(robot: &Robot, spec: &MeshSpec) -> Result<cdpr_boundary::Mesh> {
-    let mut bar = MeshBar::new(&robot.name);
+    let mut bar = Bar::new(&robot.name);
     Ok(compute_mesh_with_progress(robot, spec, &mut |p| {
         bar.update(p)
     })?)

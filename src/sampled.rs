@@ -92,6 +92,17 @@ fn header(
 
 /// The closure LP at every point of an `n`×`n` grid (cell centres), boundary by marching squares.
 pub fn grid_slice(robot: &Robot, spec: &SliceSpec, n: usize) -> Result<SampledSlice, SliceError> {
+    grid_slice_with_progress(robot, spec, n, &mut |_, _| {})
+}
+
+/// [`grid_slice`], calling `progress(done, total)` after each row of the grid (for a progress
+/// bar: a 300×300 grid is 90 000 LPs, tens of seconds).
+pub fn grid_slice_with_progress(
+    robot: &Robot,
+    spec: &SliceSpec,
+    n: usize,
+    progress: &mut dyn FnMut(usize, usize),
+) -> Result<SampledSlice, SliceError> {
     let t0 = Instant::now();
     if !(2..=MAX_GRID_SIDE).contains(&n) {
         return Err(SliceError::SampleCount {
@@ -125,6 +136,7 @@ pub fn grid_slice(robot: &Robot, spec: &SliceSpec, n: usize) -> Result<SampledSl
                 Err(_) => false,
             };
         }
+        progress((j + 1) * n, n * n);
     }
     // Beyond the grid, a point is as its nearest grid point: the box sides are exact in every
     // method, so the contours should not run along them.
@@ -242,6 +254,16 @@ fn join_segments(segs: Vec<([f64; 2], [f64; 2])>) -> Vec<Vec<[f64; 2]>> {
 /// CASPR's ray method: `rays` rays parallel to the first free axis, each cut at the real roots of
 /// every minor restricted to it, each piece classified by the sign test.
 pub fn ray_slice(robot: &Robot, spec: &SliceSpec, rays: usize) -> Result<SampledSlice, SliceError> {
+    ray_slice_with_progress(robot, spec, rays, &mut |_, _| {})
+}
+
+/// [`ray_slice`], calling `progress(done, total)` after each ray.
+pub fn ray_slice_with_progress(
+    robot: &Robot,
+    spec: &SliceSpec,
+    rays: usize,
+    progress: &mut dyn FnMut(usize, usize),
+) -> Result<SampledSlice, SliceError> {
     let t0 = Instant::now();
     if rays == 0 || rays > MAX_RAYS {
         return Err(SliceError::SampleCount {
@@ -310,6 +332,7 @@ pub fn ray_slice(robot: &Robot, spec: &SliceSpec, rays: usize) -> Result<Sampled
             }
         }
         out.runs.push((y, world));
+        progress(j + 1, rays);
     }
     // The region the rays describe is a stack of strips one spacing high: where consecutive rays
     // differ, its boundary runs between them; sample those horizontal edges too.
@@ -385,4 +408,29 @@ pub fn boundary_error(sampled: &SampledSlice, traced: &SliceResult) -> f64 {
         }
     }
     d1.max(if pts.is_empty() { 0.0 } else { d2 })
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::robot::builtin;
+
+    /// The progress callbacks count every row and ray, up to their totals, and the result is the
+    /// one without them.
+    #[test]
+    fn progress_reaches_its_total_and_changes_nothing() {
+        let robot = builtin("point-square").unwrap();
+        let spec = SliceSpec::planar();
+        let mut calls = Vec::new();
+        let g =
+            grid_slice_with_progress(&robot, &spec, 20, &mut |d, t| calls.push((d, t))).unwrap();
+        assert_eq!(calls.len(), 20);
+        assert!(calls.windows(2).all(|w| w[0].0 < w[1].0));
+        assert_eq!(calls.last(), Some(&(400, 400)));
+        assert_eq!(g.area, grid_slice(&robot, &spec, 20).unwrap().area);
+        let mut rays = Vec::new();
+        let r = ray_slice_with_progress(&robot, &spec, 7, &mut |d, t| rays.push((d, t))).unwrap();
+        assert_eq!(rays, (1..=7).map(|d| (d, 7)).collect::<Vec<_>>());
+        assert_eq!(r.area, ray_slice(&robot, &spec, 7).unwrap().area);
+    }
 }

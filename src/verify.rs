@@ -166,6 +166,9 @@ impl VerifyError {
     }
 }
 
+/// Points between two calls of [`verify_with_progress`]'s callback.
+pub const VERIFY_PROGRESS_STRIDE: usize = 1000;
+
 /// Classifies `samples` uniform random points of the classifier's box with the closure LP and
 /// with the classifier.
 ///
@@ -183,6 +186,18 @@ pub fn verify(
     samples: usize,
     seed: u64,
 ) -> Result<VerifyReport, VerifyError> {
+    verify_with_progress(robot, traced, samples, seed, &mut |_, _| {})
+}
+
+/// [`verify`], calling `progress(done, total)` every [`VERIFY_PROGRESS_STRIDE`] points and at
+/// the end (for a progress bar: 10^6 LPs are about a minute).
+pub fn verify_with_progress(
+    robot: &Robot,
+    traced: &dyn Classifier,
+    samples: usize,
+    seed: u64,
+    progress: &mut dyn FnMut(usize, usize),
+) -> Result<VerifyReport, VerifyError> {
     if !(1..=MAX_SAMPLES).contains(&samples) {
         return Err(VerifyError::Samples { samples });
     }
@@ -195,7 +210,10 @@ pub fn verify(
     let mut inside_lp = 0usize;
     let mut disagreements = Vec::new();
     let mut p = vec![0.0; traced.dim()];
-    for _ in 0..samples {
+    for i in 0..samples {
+        if i % VERIFY_PROGRESS_STRIDE == 0 {
+            progress(i, samples);
+        }
         for (k, b) in bx.iter().enumerate() {
             p[k] = b[0] + (b[1] - b[0]) * rng.next_f64();
         }
@@ -224,6 +242,7 @@ pub fn verify(
             });
         }
     }
+    progress(samples, samples);
     let used = (samples - skipped).max(1) as f64;
     let frac = inside_lp as f64 / used;
     Ok(VerifyReport {

@@ -178,4 +178,68 @@ fn the_count_map_lies_over_faint_curves_in_a_light_palette() {
     let plain = svg_of(&r, SliceSpec::z(-0.05), SvgOptions::default());
     assert_eq!(plain.matches("stroke=\"#c4c4c4\"").count(), 1);
     assert!(svg.contains("sub-robots containing the face:"));
+    // A colour bar, light to the largest count's colour, ticked from 0 to that count.
+    assert!(svg.contains("<linearGradient id=\"count-ramp\""), "{svg}");
+    assert!(svg.contains("stop-color=\"#f7fbff\"") && svg.contains("stop-color=\"#2171b5\""));
+    assert!(svg.contains("fill=\"url(#count-ramp)\""));
+    assert!(!plain.contains("count-ramp"), "no bar without a count map");
+    let max = svg_max_tick(&svg);
+    assert!(max > 0 && svg.contains(&format!(">{max}</text>")));
+}
+
+/// The largest tick label of the count map's colour bar.
+fn svg_max_tick(svg: &str) -> usize {
+    let bar = svg.find("url(#count-ramp)").unwrap();
+    svg[bar..]
+        .split("</text>")
+        .filter_map(|t| t.rsplit('>').next()?.trim().parse::<usize>().ok())
+        .max()
+        .unwrap()
+}
+
+/// The mesh preview, read as text: a legend naming the largest surfaces by their cable sets and
+/// the box faces, tick values on the top view, triangles stroked in their own colour (the
+/// triangulation does not show), and "empty" for an empty mesh.
+#[test]
+fn the_mesh_preview_has_a_legend_ticks_and_no_triangle_edges() {
+    use cdpr_boundary::{compute_mesh, write_mesh_svg, MeshSpec};
+    let tetra = builtin("point-tetra").unwrap();
+    let m = compute_mesh(&tetra, &MeshSpec::default()).unwrap();
+    let mut out = Vec::new();
+    write_mesh_svg(&m, &mut out).unwrap();
+    let svg = String::from_utf8(out).unwrap();
+    assert!(svg.contains("surfaces (largest first), on the minor of the cables:"));
+    for cables in [
+        "cables 1, 2, 3 (",
+        "cables 1, 2, 4 (",
+        "cables 1, 3, 4 (",
+        "cables 2, 3, 4 (",
+    ] {
+        assert_eq!(svg.matches(cables).count(), 1, "{cables}");
+    }
+    // The largest surface (the slanted face, area √3/2) first.
+    let first = svg.find("cables 2, 3, 4 (0.866 m²)").unwrap();
+    assert!(first < svg.find("cables 1, 2, 3 (").unwrap());
+    assert!(
+        !svg.contains("box faces"),
+        "the tetrahedron does not touch its box"
+    );
+    assert!(
+        svg.contains("\nx (m)\n") && svg.contains("\ny (m)\n"),
+        "the top view's axes"
+    );
+    assert!(
+        svg.contains("\n0.4\n") && svg.contains("\n1.0\n"),
+        "tick values"
+    );
+    assert!(svg.contains("stroke-width=\"0.9\""));
+    // An empty mesh says so.
+    let outside = MeshSpec {
+        bounds: Some([2.0, 3.0, 2.0, 3.0, 2.0, 3.0]),
+        ..MeshSpec::default()
+    };
+    let empty = compute_mesh(&tetra, &outside).unwrap();
+    let mut out = Vec::new();
+    write_mesh_svg(&empty, &mut out).unwrap();
+    assert!(String::from_utf8(out).unwrap().contains("empty: no pose"));
 }

@@ -352,3 +352,37 @@ fn count_map_faces_hold_the_number_of_closed_sub_robots() {
         );
     }
 }
+
+/// The orientation is given once: a context's slices take its orientation when the spec leaves
+/// it at zero, equal to slicing directly with it; another nonzero orientation is refused.
+#[test]
+fn a_context_gives_its_orientation_to_its_slices() {
+    let robot = builtin("kntu8").unwrap();
+    let tilt = [5.0, -3.0, 10.0];
+    let ctx = cdpr_boundary::SliceContext::new(&robot, tilt).unwrap();
+    let from_ctx = ctx.slice(&SliceSpec::z(-0.05)).unwrap();
+    let direct = compute_slice(&robot, &SliceSpec::z(-0.05).orientation(tilt)).unwrap();
+    assert_eq!(from_ctx.workspace.area, direct.workspace.area);
+    assert_eq!(from_ctx.orientation_deg, direct.orientation_deg);
+    assert!(ctx.slice(&SliceSpec::z(-0.05).orientation(tilt)).is_ok());
+    let other = ctx.slice(&SliceSpec::z(-0.05).orientation([0.0, 0.0, 20.0]));
+    assert!(matches!(
+        other,
+        Err(cdpr_boundary::SliceError::OrientationMismatch { .. })
+    ));
+    // Labels name their cables.
+    let label = &from_ctx.workspace.regions[0].outer[0].label;
+    let text = from_ctx.label_cables(label);
+    assert!(text.starts_with(&label.to_string()), "{text}");
+    if let cdpr_boundary::ArcLabel::Minor(k) = label {
+        let cables: Vec<String> = from_ctx.minors[*k]
+            .cables
+            .iter()
+            .map(|c| c.to_string())
+            .collect();
+        assert!(
+            text.ends_with(&format!("(cables {})", cables.join(", "))),
+            "{text}"
+        );
+    }
+}

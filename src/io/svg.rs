@@ -6,7 +6,9 @@ use crate::sampled::SampledSlice;
 use crate::slice::arrangement::{Arc, ArcLabel, Regions};
 use crate::slice::{orientation_label, plane_label, SliceResult};
 use std::io::{self, Write};
-use svg::node::element::{Circle, Group, Line, Path as SvgPath, Rectangle, Text};
+use svg::node::element::{
+    Circle, Definitions, Group, Line, LinearGradient, Path as SvgPath, Rectangle, Stop, Text,
+};
 use svg::Document;
 
 /// Options for [`write_slice_svg`].
@@ -370,32 +372,61 @@ fn count_key(x0: f64, y: f64, max: usize) -> Group {
             .set("x", r2(x0))
             .set("y", r2(y + 12.0)),
     );
+    // A colour bar from 0 to the largest count, ticked at about a dozen counts.
+    let yy = y + 20.0;
+    let ramp = LinearGradient::new()
+        .set("id", COUNT_RAMP_ID)
+        .set("x1", 0)
+        .set("x2", 1)
+        .set("y1", 0)
+        .set("y2", 0)
+        .add(
+            Stop::new()
+                .set("offset", 0)
+                .set("stop-color", count_colour(0, max)),
+        )
+        .add(
+            Stop::new()
+                .set("offset", 1)
+                .set("stop-color", count_colour(max, max)),
+        );
+    lg = lg.add(Definitions::new().add(ramp)).add(
+        Rectangle::new()
+            .set("x", r2(x0))
+            .set("y", r2(yy))
+            .set("width", COUNT_BAR_WIDTH)
+            .set("height", 14)
+            .set("fill", format!("url(#{COUNT_RAMP_ID})"))
+            .set("stroke", "#666"),
+    );
     let step = max.div_ceil(11).max(1);
     let counts: Vec<usize> = (0..=max)
         .step_by(step)
         .chain((max % step != 0).then_some(max))
         .collect();
-    for (i, &c) in counts.iter().enumerate() {
-        let x = x0 + i as f64 * 44.0;
-        let yy = y + 20.0;
-        lg = lg
-            .add(
-                Rectangle::new()
-                    .set("x", r2(x))
-                    .set("y", r2(yy))
-                    .set("width", 14)
-                    .set("height", 14)
-                    .set("fill", count_colour(c, max))
-                    .set("stroke", "#666"),
-            )
-            .add(
-                Text::new(format!("{c}"))
-                    .set("x", r2(x + 18.0))
-                    .set("y", r2(yy + 12.0)),
-            );
+    let mut ticks = Group::new().set("stroke", "#666").set("stroke-width", 1);
+    let mut labels = Group::new().set("text-anchor", "middle");
+    for &c in &counts {
+        let x = x0 + COUNT_BAR_WIDTH * if max == 0 { 0.0 } else { c as f64 / max as f64 };
+        ticks = ticks.add(
+            Line::new()
+                .set("x1", r2(x))
+                .set("x2", r2(x))
+                .set("y1", r2(yy + 14.0))
+                .set("y2", r2(yy + 18.0)),
+        );
+        labels = labels.add(
+            Text::new(format!("{c}"))
+                .set("x", r2(x))
+                .set("y", r2(yy + 18.0 + FONT_LEGEND)),
+        );
     }
-    lg
+    lg.add(ticks).add(labels)
 }
+
+/// The count map's colour bar: its width (px) and its gradient's id.
+const COUNT_BAR_WIDTH: f64 = 360.0;
+const COUNT_RAMP_ID: &str = "count-ramp";
 
 /// Groups of the nonempty sub-robots whose regions coincide (symmetric robots: ipanema1's pairs):
 /// the same number of regions, the same area to 1e-9 of it and the same bounding box to the
@@ -832,7 +863,23 @@ pub fn write_mesh_svg(mesh: &crate::mesh::Mesh, mut w: impl Write) -> io::Result
     let side = 440.0;
     let (ml, mt, gap) = (150.0, 96.0, 150.0);
     let width = ml + 2.0 * side + gap + 150.0;
-    let height = mt + side + 70.0;
+    // The legend under the views: the largest patches by their cable sets, and the box faces.
+    let shown: Vec<(PatchLabel, f64)> = patches
+        .iter()
+        .filter(|p| matches!(p.0, PatchLabel::Minor(_)))
+        .take(MESH_LEGEND_PATCHES)
+        .copied()
+        .collect();
+    let box_area: f64 = patches
+        .iter()
+        .filter(|p| matches!(p.0, PatchLabel::Box(_)))
+        .map(|p| p.1)
+        .sum();
+    let hidden = minors.len() - shown.len();
+    let entries = shown.len() + usize::from(box_area > 0.0) + usize::from(hidden > 0);
+    let legend_rows = entries.div_ceil(MESH_LEGEND_COLUMNS);
+    let legend_y = mt + side + 70.0;
+    let height = legend_y + 30.0 + LEGEND_PITCH[1] * legend_rows as f64 + 10.0;
     let mut doc = canvas(width, height);
     let orient = orientation_label(&mesh.orientation_deg, "°", "");
     doc = doc
@@ -923,9 +970,11 @@ pub fn write_mesh_svg(mesh: &crate::mesh::Mesh, mut w: impl Write) -> io::Result
             })
             .collect();
         order.sort_by(|x, y| y.0.total_cmp(&x.0).then(x.1.cmp(&y.1)));
+        // Each triangle stroked in its own fill, wide enough to close the anti-aliasing seams
+        // between neighbours: the patches show, not the triangulation.
         let mut g = Group::new()
             .set("stroke-linejoin", "round")
-            .set("stroke-width", 0.3);
+            .set("stroke-width", 0.9);
         for (_, i) in order {
             let t = mesh.triangles[i];
             let l = mesh.labels[i];
@@ -960,6 +1009,17 @@ pub fn write_mesh_svg(mesh: &crate::mesh::Mesh, mut w: impl Write) -> io::Result
             }
         }
         doc = doc.add(g);
+        if vi == 1 {
+            // The top view is the box's (x, y) rectangle: ticks and axis names as in a slice.
+            let pn = Panel {
+                x0: ox,
+                y0: oy,
+                k,
+                b: [b[0], b[1]],
+            };
+            doc = doc.add(axes(&pn, ["x", "y"]));
+            continue;
+        }
         // The box's extent: each axis named beside the middle of the box edge along it that
         // lies farthest out in the view (on the box's outline, so clear of the mesh), with its
         // range.
@@ -1011,6 +1071,84 @@ pub fn write_mesh_svg(mesh: &crate::mesh::Mesh, mut w: impl Write) -> io::Result
         }
         doc = doc.add(lg);
     }
+    // The legend: a swatch (unshaded colour) and the cable set of each of the largest patches.
+    let mut lg = Group::new()
+        .set("font-family", "sans-serif")
+        .set("font-size", FONT_LEGEND);
+    lg = lg.add(
+        Text::new(if mesh.triangles.is_empty() {
+            "empty: no pose of this orientation is wrench-closed in the box".to_string()
+        } else {
+            "surfaces (largest first), on the minor of the cables:".to_string()
+        })
+        .set("x", r2(ml))
+        .set("y", r2(legend_y + 12.0)),
+    );
+    let hex = |c: [f64; 3]| {
+        let c = c.map(|x| (x * 255.0).round().clamp(0.0, 255.0) as u8);
+        format!("#{:02x}{:02x}{:02x}", c[0], c[1], c[2])
+    };
+    let mut items: Vec<(Option<String>, String)> = shown
+        .iter()
+        .map(|&(l, area)| {
+            let cables = match l {
+                PatchLabel::Minor(k) => mesh
+                    .minor_cables
+                    .get(k)
+                    .map(|c| {
+                        c.iter()
+                            .map(|x| x.to_string())
+                            .collect::<Vec<_>>()
+                            .join(", ")
+                    })
+                    .unwrap_or_default(),
+                PatchLabel::Box(_) => String::new(),
+            };
+            (
+                Some(hex(colour(l))),
+                format!("cables {cables} ({area:.3} m²)"),
+            )
+        })
+        .collect();
+    if box_area > 0.0 {
+        items.push((
+            Some(hex([0.72, 0.72, 0.72])),
+            format!("box faces, clipped ({box_area:.3} m²)"),
+        ));
+    }
+    if hidden > 0 {
+        items.push((
+            None,
+            format!("… and {hidden} smaller surface(s); colours repeat"),
+        ));
+    }
+    let pitch = (width - ml) / MESH_LEGEND_COLUMNS as f64;
+    for (i, (swatch, text)) in items.into_iter().enumerate() {
+        let x = ml + (i % MESH_LEGEND_COLUMNS) as f64 * pitch;
+        let y = legend_y + 24.0 + (i / MESH_LEGEND_COLUMNS) as f64 * LEGEND_PITCH[1];
+        if let Some(fill) = swatch {
+            lg = lg.add(
+                Rectangle::new()
+                    .set("x", r2(x))
+                    .set("y", r2(y))
+                    .set("width", 14)
+                    .set("height", 14)
+                    .set("fill", fill)
+                    .set("stroke", "#444"),
+            );
+        }
+        lg = lg.add(
+            Text::new(text)
+                .set("x", r2(x + 20.0))
+                .set("y", r2(y + 12.0)),
+        );
+    }
+    doc = doc.add(lg);
     svg::write(&mut w, &doc)?;
     w.write_all(b"\n")
 }
+
+/// The mesh preview's legend: this many of the largest patches by name (the palette has ten
+/// colours), in this many columns.
+const MESH_LEGEND_PATCHES: usize = 10;
+const MESH_LEGEND_COLUMNS: usize = 3;

@@ -64,12 +64,18 @@
 //! along singular curves (an anchor plane, near-coincident anchors) many cells reach it (kntu8
 //! at the default tolerance: about 3 s, not the 0.3 s wanted).
 
+use crate::error::short;
 use crate::kinematics::{effective_orientation, Frame};
 use crate::minors::{BoxPolys, MinorSet, MinorsError};
 use crate::poly::{cross, dot, norm, sub};
 use crate::robot::{Robot, RobotKind};
 use crate::tolerance::HULL_MARGIN;
 use std::time::Instant;
+
+/// A computed limit in a message: three significant digits (`1.41e-3`), not seventeen.
+fn short3(x: f64) -> String {
+    short(format!("{x:.2e}").parse().unwrap_or(x))
+}
 
 mod assemble;
 mod bernstein;
@@ -145,7 +151,7 @@ pub enum MeshError {
         hi: f64,
     },
     /// The box is too thin on an axis for a solid mesh.
-    #[error("the box is {extent:e} m thick on {axis}, below {MIN_BOX_SIDE_FRACTION} of its diagonal ({min:e} m): too thin for a solid mesh; a slice shows it")]
+    #[error("the box is {} m thick on {axis}, below {MIN_BOX_SIDE_FRACTION} of its diagonal ({} m): too thin for a solid mesh; a slice shows it", short(*extent), short3(*min))]
     ThinBounds {
         /// The axis name.
         axis: &'static str,
@@ -155,7 +161,7 @@ pub enum MeshError {
         min: f64,
     },
     /// A face of the requested box passes through an effective anchor.
-    #[error("the box face {axis} = {face} passes within the tolerance ({tolerance:e} m) of the effective anchor ({}, {}, {}): every minor vanishes there, and the mesher does not place a box face through that point; move the face by more than the tolerance", anchor[0], anchor[1], anchor[2])]
+    #[error("the box face {axis} = {} passes within the tolerance ({} m) of the effective anchor ({}, {}, {}): every minor vanishes there, and the mesher does not place a box face through that point; move the face by more than the tolerance", short(*face), short3(*tolerance), short(anchor[0]), short(anchor[1]), short(anchor[2]))]
     AnchorOnBoxFace {
         /// The axis name.
         axis: &'static str,
@@ -167,7 +173,7 @@ pub enum MeshError {
         tolerance: f64,
     },
     /// The tolerance is outside the accepted range.
-    #[error("tolerance {tolerance:e} m is outside [{min:e}, {max:e}] m for this box")]
+    #[error("tolerance {} m is outside [{}, {}] m for this box", short(*tolerance), short3(*min), short3(*max))]
     Tolerance {
         /// The tolerance.
         tolerance: f64,

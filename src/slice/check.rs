@@ -7,7 +7,7 @@
 //! spacing that are wrong in a way that keeps every invariant.
 
 use super::arrangement::{self, ArcLabel, Regions};
-use super::{label_text, Inconsistency, SliceResult};
+use super::{Inconsistency, SliceResult};
 use crate::kinematics::Frame;
 use crate::poly::{curve_distance, norm2};
 use crate::tolerance::*;
@@ -178,7 +178,7 @@ pub fn check_slice(r: &SliceResult, frame: &Frame, tol: f64) -> Result<(), Incon
                         return Err(Inconsistency::OffCurve {
                             point: w,
                             distance: d * scale,
-                            label: label_text(&arc.label),
+                            label: r.label_cables(&arc.label),
                         });
                     }
                 }

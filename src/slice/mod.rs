@@ -575,6 +575,30 @@ impl SliceResult {
         curve_distance(&self.polys[k], self.map.normalized(p)) * self.map.scale
     }
 
+    /// An arc's label with the cables of its minor, 1-based as in the figures:
+    /// `minor 12 (cables 1, 2, 4, 5, 6, 8)`, or `box xmin`.
+    ///
+    /// ```
+    /// use cdpr_boundary::{builtin, compute_slice, SliceSpec};
+    ///
+    /// let s = compute_slice(&builtin("point-triangle").unwrap(), &SliceSpec::planar()).unwrap();
+    /// let arc = &s.workspace.regions[0].outer[0];
+    /// assert!(s.label_cables(&arc.label).starts_with("minor "));
+    /// assert!(s.label_cables(&arc.label).contains("(cables "));
+    /// ```
+    pub fn label_cables(&self, label: &ArcLabel) -> String {
+        match label {
+            ArcLabel::Minor(k) => match self.minors.get(*k) {
+                Some(m) => {
+                    let c: Vec<String> = m.cables.iter().map(|c| c.to_string()).collect();
+                    format!("minor {k} (cables {})", c.join(", "))
+                }
+                None => label.to_string(),
+            },
+            ArcLabel::Box(_) => label.to_string(),
+        }
+    }
+
     /// Length of the box diagonal, metres.
     pub fn diagonal(&self) -> f64 {
         norm2(
@@ -1005,11 +1029,22 @@ impl SliceContext {
         &self.set
     }
 
-    /// Computes one slice. `spec.orientation_deg` must be the context's orientation (after the
-    /// robot kind's reduction: a planar robot compares phi only, a point mass nothing), else the
-    /// error is [`SliceError::OrientationMismatch`].
+    /// Computes one slice at the context's orientation: a spec left at zero rotation (the
+    /// builders' default) takes it, so the orientation is given once. A spec with another
+    /// nonzero orientation (after the robot kind's reduction: a planar robot compares phi only, a
+    /// point mass nothing) is refused with [`SliceError::OrientationMismatch`].
     pub fn slice(&self, spec: &SliceSpec) -> Result<SliceResult, SliceError> {
         let kind = self.robot.kind;
+        let inherited;
+        let spec = if spec.orientation_deg == [0.0; 3] {
+            inherited = SliceSpec {
+                orientation_deg: self.orientation_deg,
+                ..spec.clone()
+            };
+            &inherited
+        } else {
+            spec
+        };
         let (want, have) = (
             effective_orientation(kind, spec.orientation_deg),
             effective_orientation(kind, self.orientation_deg),
@@ -1371,10 +1406,11 @@ pub fn orientation_label(orientation_deg: &[f64], each: &str, after: &str) -> St
     }
 }
 
-/// The label of an arc as text: `minor 12` or `box xmin`.
-pub fn label_text(l: &ArcLabel) -> String {
-    match l {
-        ArcLabel::Minor(k) => format!("minor {k}"),
-        ArcLabel::Box(s) => format!("box {}", s.as_str()),
+impl std::fmt::Display for ArcLabel {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        match self {
+            ArcLabel::Minor(k) => write!(f, "minor {k}"),
+            ArcLabel::Box(s) => write!(f, "box {}", s.as_str()),
+        }
     }
 }
