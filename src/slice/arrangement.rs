@@ -181,6 +181,7 @@ struct Kept {
     alias_reach: f64,
 }
 
+#[derive(Clone)]
 struct RawArc {
     label: ArcLabel,
     from: usize,
@@ -189,8 +190,11 @@ struct RawArc {
     /// For each owner kind: `Some(true)` region on the left of the stored direction, `Some(false)`
     /// on the right, `None` not a boundary. Index 0 = union, 1 + s = sub-robot s.
     sides: Vec<(usize, bool)>,
-    /// Number of sub-robots containing the left and the right side of the stored direction.
+    /// Number of sub-robots containing the left and the right side of the stored direction
+    /// (box arcs always; sub-robot boundary arcs with [`Counting::Absolute`]).
     counts: [usize; 2],
+    /// With counting, left count minus right count on a sub-robot boundary arc.
+    delta: isize,
     /// The branch `(minor, branch)` the arc was cut from, and its segments (inclusive ranges).
     branch: Option<(usize, usize)>,
     segs: Vec<(usize, usize)>,
@@ -572,6 +576,8 @@ fn find_hits(
 /// Arcs classified from signs, with the vertices and reported intersections they came from.
 struct Assembled {
     arcs: Vec<RawArc>,
+    /// Coincident arcs of two minors kept once: `(kept minor, dropped minor)`.
+    shared: Vec<(usize, usize)>,
     intersections: Vec<Intersection>,
     joined_ends: usize,
 }
@@ -595,12 +601,23 @@ struct Curves<'a> {
 enum Owners {
     /// The sub-robots only: the first pass, which finds the arcs on their boundaries.
     SubRobots,
-    /// The sub-robots and the union; with `counts`, also how many sub-robots contain each side
-    /// of every arc (for the faces).
+    /// The sub-robots and the union, and what to count for the faces.
     All {
-        /// Count the sub-robots on both sides of every curve arc.
-        counts: bool,
+        /// What to count on the sub-robots' boundary arcs.
+        counts: Counting,
     },
+}
+
+/// What [`classify`] counts for the faces of the count map.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+enum Counting {
+    /// Nothing.
+    No,
+    /// On each sub-robot boundary arc, how many more sub-robots hold its left side than its
+    /// right (`delta`): only the sub-robots through the arc's minor, so cheap.
+    Differences,
+    /// Also the absolute number of sub-robots on each side (`counts`): every sub-robot.
+    Absolute,
 }
 
 /// The vertices of the arrangement before merging, and where they cut each branch.
@@ -634,6 +651,7 @@ fn assemble(c: &Curves, hits: &[Hit], owners: Owners) -> Assembled {
     classify(c, &mut arcs, owners, &shared);
     Assembled {
         arcs,
+        shared,
         intersections,
         joined_ends,
     }
@@ -871,6 +889,7 @@ fn cut_arcs(
                         points: p,
                         sides: Vec::new(),
                         counts: [0, 0],
+                        delta: 0,
                         branch: Some((k, bi)),
                         segs,
                     });
@@ -919,6 +938,7 @@ fn box_arcs(rect: &Rect, pts: &[[f64; 2]], rep: &[usize], corners: [usize; 4]) -
                     points: vec![p0, p1],
                     sides: Vec::new(),
                     counts: [0, 0],
+                    delta: 0,
                     branch: None,
                     segs: Vec::new(),
                 });
@@ -930,12 +950,15 @@ fn box_arcs(rect: &Rect, pts: &[[f64; 2]], rep: &[usize], corners: [usize; 4]) -
 
 /// Phase 6: classifies every arc exactly from minor signs: which owners (the union, index 0, and
 /// sub-robot s, index 1 + s) have it on their boundary and on which side, and with
-/// `Owners::All { counts: true }` how many sub-robots contain either side.
+/// `Owners::All { counts }` the faces' counts (see [`Counting`]).
 fn classify(c: &Curves, arcs: &mut [RawArc], owners: Owners, shared: &[(usize, usize)]) {
     let (set, polys, kept) = (c.set, c.polys, c.kept);
     let nm = polys.len();
     let union = matches!(owners, Owners::All { .. });
-    let want_counts = matches!(owners, Owners::All { counts: true });
+    let counting = match owners {
+        Owners::All { counts } => counts,
+        Owners::SubRobots => Counting::No,
+    };
     let nsub = set.sub_robots.len();
     let mut signs_p = vec![0i8; nm];
     let mut signs_m = vec![0i8; nm];
@@ -1071,6 +1094,7 @@ fn classify(c: &Curves, arcs: &mut [RawArc], owners: Owners, shared: &[(usize, u
             Some(_) => {
                 // Only sub-robots using a minor that vanishes on the arc can differ across it.
                 let (mut any_p, mut any_m) = (false, false);
+                let (mut n_p, mut n_m) = (0isize, 0isize);
                 for &j in &on_list {
                     for &sr in &set.minor_sub_robots[j] {
                         if mark[sr] == stamp {
@@ -1081,6 +1105,8 @@ fn classify(c: &Curves, arcs: &mut [RawArc], owners: Owners, shared: &[(usize, u
                         let (cp, cm) = (closed(sr, &signs_p), closed(sr, &signs_m));
                         any_p |= cp;
                         any_m |= cm;
+                        n_p += isize::from(cp);
+                        n_m += isize::from(cm);
                         if cp != cm {
                             sides.push((1 + sr, if cp { left } else { !left }));
                         }
@@ -1114,8 +1140,12 @@ fn classify(c: &Curves, arcs: &mut [RawArc], owners: Owners, shared: &[(usize, u
                     // minor, the other in none, and no other sub-robot holds the probe.
                     sides.push((0, if any_p { left } else { !left }));
                 }
-                // The faces' counts change only across sub-robot boundaries: counted there.
-                if want_counts && !sides.is_empty() {
+                // The faces' counts change only across sub-robot boundaries: counted there, by
+                // the sub-robots through the arc (the others are the same on both sides).
+                if counting != Counting::No && !sides.is_empty() {
+                    arc.delta = if left { n_p - n_m } else { n_m - n_p };
+                }
+                if counting == Counting::Absolute && !sides.is_empty() {
                     let (mut cp, mut cm) = (0, 0);
                     for sr in 0..nsub {
                         fill(sr, &mut signs_p, &mut signs_m);
@@ -1277,7 +1307,18 @@ pub fn build(
         arcs,
         mut intersections,
         joined_ends,
-    } = assemble(&curves, &hits, Owners::All { counts: want_faces });
+        shared,
+    } = assemble(
+        &curves,
+        &hits,
+        Owners::All {
+            counts: if want_faces {
+                Counting::Differences
+            } else {
+                Counting::No
+            },
+        },
+    );
     let nsub = set.sub_robots.len();
 
     // 6. Loops per owner.
@@ -1317,10 +1358,10 @@ pub fn build(
                 ArcLabel::Minor(_) => {}
             }
         }
-        for (lp, area) in loops_of(&arcs, &dirs, &polys) {
+        let loops = loops_of(&arcs, &dirs, &polys);
+        let counts = face_counts(&curves, &arcs, &loops, &shared);
+        for ((lp, area), count) in loops.into_iter().zip(counts) {
             if area > 0.0 {
-                let (ai, fwd) = lp[0];
-                let count = arcs[ai].counts[if fwd { 0 } else { 1 }];
                 let pts: Vec<Arc> = lp
                     .iter()
                     .map(|&(ai, fwd)| Arc {
@@ -1356,6 +1397,76 @@ pub fn build(
         faces,
         anomalies,
     }
+}
+
+/// The number of sub-robots holding each loop's face: from the box arcs' absolute counts (and
+/// one absolute count per component that does not touch the box), carried across the
+/// sub-robot boundary arcs by their differences.
+fn face_counts(
+    c: &Curves,
+    arcs: &[RawArc],
+    loops: &[(Vec<(usize, bool)>, f64)],
+    shared: &[(usize, usize)],
+) -> Vec<usize> {
+    let mut on: std::collections::HashMap<(usize, bool), usize> = Default::default();
+    for (li, (lp, _)) in loops.iter().enumerate() {
+        for &d in lp {
+            on.insert(d, li);
+        }
+    }
+    let mut count: Vec<Option<isize>> = vec![None; loops.len()];
+    let mut queue = std::collections::VecDeque::new();
+    for (li, (lp, _)) in loops.iter().enumerate() {
+        if let Some(&(ai, _)) = lp
+            .iter()
+            .find(|d| matches!(arcs[d.0].label, ArcLabel::Box(_)))
+        {
+            count[li] = Some(arcs[ai].counts[0] as isize);
+            queue.push_back(li);
+        }
+    }
+    let mut next_seed = 0;
+    loop {
+        while let Some(li) = queue.pop_front() {
+            let Some(here) = count[li] else { continue };
+            for &(ai, fwd) in &loops[li].0 {
+                if !matches!(arcs[ai].label, ArcLabel::Minor(_)) {
+                    continue;
+                }
+                let Some(&other) = on.get(&(ai, !fwd)) else {
+                    continue;
+                };
+                if count[other].is_none() {
+                    let delta = arcs[ai].delta;
+                    count[other] = Some(if fwd { here - delta } else { here + delta });
+                    queue.push_back(other);
+                }
+            }
+        }
+        // A component that does not touch the box: one absolute count, at its first arc.
+        while next_seed < loops.len() && count[next_seed].is_some() {
+            next_seed += 1;
+        }
+        let Some((lp, _)) = loops.get(next_seed) else {
+            break;
+        };
+        let (ai, fwd) = lp[0];
+        let mut one = [arcs[ai].clone()];
+        classify(
+            c,
+            &mut one,
+            Owners::All {
+                counts: Counting::Absolute,
+            },
+            shared,
+        );
+        count[next_seed] = Some(one[0].counts[if fwd { 0 } else { 1 }] as isize);
+        queue.push_back(next_seed);
+    }
+    count
+        .into_iter()
+        .map(|n| n.unwrap_or(0).max(0) as usize)
+        .collect()
 }
 
 /// Drops an arc that joins the same two vertices as an earlier arc of the same label and runs
@@ -2013,7 +2124,13 @@ mod tests {
         let sub = assemble(&curves, &[], Owners::SubRobots);
         assert!(sub.arcs.iter().all(|a| a.sides.iter().all(|s| s.0 != 0)));
         assert!(sub.arcs.iter().any(|a| !a.sides.is_empty()));
-        let all = assemble(&curves, &[], Owners::All { counts: true });
+        let all = assemble(
+            &curves,
+            &[],
+            Owners::All {
+                counts: Counting::Absolute,
+            },
+        );
         assert!(all.arcs.iter().any(|a| a.sides.iter().any(|s| s.0 == 0)));
         // With counts, a curve arc has the sub-robot count of each side.
         assert!(all
