@@ -37,7 +37,7 @@ use crate::error::ErrorClass;
 use crate::io::{write_mesh_json, write_pose_json, write_slice_json, JsonOptions};
 use crate::kinematics::Pose;
 use crate::mesh::{compute_mesh, MeshSpec};
-use crate::robot::{LoadOptions, Robot, RobotKind, DEFAULT_ROBOT};
+use crate::robot::{LoadOptions, Robot, DEFAULT_ROBOT};
 use crate::slice::{compute_slice, Axis, SliceSpec};
 use serde_json::{json, Map, Value};
 use std::io::{BufRead, Write};
@@ -209,27 +209,26 @@ fn string<'a>(v: &'a Value, field: &str) -> Result<&'a str, RequestError> {
 /// The orientation in degrees from `[a, b, g]` (spatial), `[phi]` or a number (planar).
 fn orientation(robot: &Robot, v: Option<&Value>, field: &str) -> Result<[f64; 3], RequestError> {
     let Some(v) = v else { return Ok([0.0; 3]) };
-    match robot.kind {
-        RobotKind::Spatial => {
-            let o = numbers(v, field, &[3])?;
-            Ok([o[0], o[1], o[2]])
-        }
-        RobotKind::Planar => {
-            let phi = if v.is_number() {
-                number(v, field)?
-            } else {
-                numbers(v, field, &[1])?[0]
-            };
-            Ok([0.0, 0.0, phi])
-        }
-        _ => Err(field_error(
+    let angles = robot.kind.orientation_angles();
+    if angles == 0 {
+        return Err(field_error(
             field,
             format!(
                 "robot `{}` is a point mass ({}) and has no orientation",
                 robot.name, robot.kind
             ),
-        )),
+        ));
     }
+    // Planar robots may give phi as a plain number.
+    let given = if angles == 1 && v.is_number() {
+        vec![number(v, field)?]
+    } else {
+        numbers(v, field, &[angles])?
+    };
+    robot
+        .kind
+        .orientation_from_angles(&given)
+        .ok_or_else(|| field_error(field, format!("expected {angles} angle(s)")))
 }
 
 /// What one request asks for, read and checked.

@@ -450,18 +450,18 @@ fn orientation(robot: &Robot, arg: &OrientationArg) -> Result<[f64; 3]> {
         };
     }
     let Some(s) = ours else { return Ok([0.0; 3]) };
-    match robot.kind {
-        RobotKind::Spatial => {
-            let v = parse_list("orientation", s, &[3])?;
-            Ok([v[0], v[1], v[2]])
-        }
-        RobotKind::Planar => {
-            let v = parse_list("orientation", s, &[1])?;
-            Ok([0.0, 0.0, v[0]])
-        }
-        _ => bail!(Usage(format!(
+    let angles = robot.kind.orientation_angles();
+    if angles == 0 {
+        bail!(Usage(format!(
             "--orientation {s:?}: robot `{}` is a point mass ({}) and has no orientation",
             robot.name, robot.kind
+        )));
+    }
+    let v = parse_list("orientation", s, &[angles])?;
+    match robot.kind.orientation_from_angles(&v) {
+        Some(o) => Ok(o),
+        None => bail!(Usage(format!(
+            "--orientation {s:?}: expected {angles} angle(s)"
         ))),
     }
 }

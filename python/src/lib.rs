@@ -43,18 +43,20 @@ fn bad(message: String) -> PyErr {
 /// (point masses, or zero rotation).
 fn orientation(robot: &cb::Robot, given: Option<Vec<f64>>) -> PyResult<[f64; 3]> {
     let Some(v) = given else { return Ok([0.0; 3]) };
-    match (robot.kind, v.len()) {
-        (cb::RobotKind::Spatial, 3) => Ok([v[0], v[1], v[2]]),
-        (cb::RobotKind::Planar, 1) => Ok([0.0, 0.0, v[0]]),
-        (cb::RobotKind::Spatial, n) => Err(bad(format!(
-            "orientation: a spatial robot takes 3 angles (degrees), got {n}"
-        ))),
-        (cb::RobotKind::Planar, n) => Err(bad(format!(
-            "orientation: a planar robot takes 1 angle (phi, degrees), got {n}"
-        ))),
-        _ => Err(bad(format!(
+    let kind = robot.kind;
+    match (kind.orientation_angles(), kind.orientation_from_angles(&v)) {
+        (0, _) => Err(bad(format!(
             "orientation: robot `{}` is a point mass ({}) and has no orientation",
             robot.name, robot.kind
+        ))),
+        (_, Some(o)) => Ok(o),
+        (3, None) => Err(bad(format!(
+            "orientation: a spatial robot takes 3 angles (degrees), got {}",
+            v.len()
+        ))),
+        (_, None) => Err(bad(format!(
+            "orientation: a planar robot takes 1 angle (phi, degrees), got {}",
+            v.len()
         ))),
     }
 }
@@ -83,8 +85,13 @@ fn slice_spec(
     if let Some(t) = tolerance {
         spec = spec.tolerance(t);
     }
-    // The command line draws a count map past this many sub-robots; the faces do not change the
-    // slice, only the figure.
+    Ok(spec)
+}
+
+/// `spec` with the faces the figure needs ([`PySlice::svg`]): the command line draws a count map
+/// past [`cb::MAX_LEGEND_SUB_ROBOTS`] sub-robots. The faces change the figure, not the slice,
+/// so areas alone never ask for them.
+fn with_figure_faces(robot: &cb::Robot, mut spec: cb::SliceSpec) -> PyResult<cb::SliceSpec> {
     let sub_robots = cb::MinorSet::new(robot.cable_count(), robot.dof())
         .map_err(|e| py_err(&e))?
         .sub_robots
@@ -251,12 +258,15 @@ impl PyRobot {
         bounds: Option<Vec<f64>>,
         tolerance: Option<f64>,
     ) -> PyResult<PySlice> {
-        let spec = slice_spec(
+        let spec = with_figure_faces(
             &self.inner,
-            one_axis(x, y, z)?,
-            orientation,
-            bounds,
-            tolerance,
+            slice_spec(
+                &self.inner,
+                one_axis(x, y, z)?,
+                orientation,
+                bounds,
+                tolerance,
+            )?,
         )?;
         let robot = &self.inner;
         let r = py

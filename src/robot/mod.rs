@@ -137,6 +137,27 @@ impl RobotKind {
         matches!(self, RobotKind::Spatial | RobotKind::Planar)
     }
 
+    /// How many orientation angles a user gives: 3 spatial (a, b, g), 1 planar (phi), none for
+    /// point masses (they have no orientation).
+    pub fn orientation_angles(self) -> usize {
+        match self {
+            RobotKind::Spatial => 3,
+            RobotKind::Planar => 1,
+            RobotKind::PointSpatial | RobotKind::PointPlanar => 0,
+        }
+    }
+
+    /// The orientation `[a, b, g]` (degrees) from the [`Self::orientation_angles`] angles a user
+    /// gives (planar: phi is g); `None` when their number is not that.
+    pub fn orientation_from_angles(self, angles: &[f64]) -> Option<[f64; 3]> {
+        match (self, angles) {
+            (RobotKind::Spatial, &[a, b, g]) => Some([a, b, g]),
+            (RobotKind::Planar, &[phi]) => Some([0.0, 0.0, phi]),
+            (RobotKind::PointSpatial | RobotKind::PointPlanar, []) => Some([0.0; 3]),
+            _ => None,
+        }
+    }
+
     /// Upper bound on the degree of every n×n minor as a polynomial in position at fixed
     /// orientation (columns scaled by cable length): 3 spatial, 2 planar, 1 point masses.
     pub fn minor_degree(self) -> usize {
