@@ -1,5 +1,7 @@
 //! Benchmark `slice`: an exact slice at the default tolerance, one thread.
-use cdpr_boundary::{builtin, compute_slice, Robot, SliceSpec};
+use cdpr_boundary::{
+    builtin, compute_feasible_slice, compute_slice, FeasibleSpec, Robot, SliceSpec,
+};
 use criterion::{criterion_group, criterion_main, Criterion};
 use std::hint::black_box;
 
@@ -41,6 +43,34 @@ fn bench(c: &mut Criterion) {
             b.iter(|| compute_slice(black_box(robot), spec).unwrap())
         });
     }
+    g.finish();
+    // The wrench-feasible slice beside its controllable one (issue: within 10x).
+    let mut g = c.benchmark_group("feasible");
+    g.sample_size(10);
+    let kntu8 = builtin("kntu8").unwrap();
+    let payload = FeasibleSpec {
+        force_min: Some(10.0),
+        force_max: Some(500.0),
+        payload: Some(10.0),
+        ..FeasibleSpec::default()
+    };
+    g.bench_function("kntu8 z=-0.05, 10 kg, [10, 500] N", |b| {
+        b.iter(|| {
+            compute_feasible_slice(black_box(&kntu8), &SliceSpec::z(-0.05), &payload, None).unwrap()
+        })
+    });
+    let planar = builtin("kntu-planar").unwrap();
+    let wbox = FeasibleSpec {
+        force_min: Some(1.0),
+        force_max: Some(100.0),
+        wrench_box: Some(vec![[-5.0, 5.0], [-5.0, 5.0], [-0.5, 0.5]]),
+        ..FeasibleSpec::default()
+    };
+    g.bench_function("kntu-planar, wrench box", |b| {
+        b.iter(|| {
+            compute_feasible_slice(black_box(&planar), &SliceSpec::planar(), &wbox, None).unwrap()
+        })
+    });
     g.finish();
     // 12 and 14 cables: seconds a slice at most, so fewer samples.
     let large = [

@@ -6,7 +6,8 @@
 //! same plane, their topology is the same (the same regions and holes with the same label
 //! sequences, up to the order of regions and the starting arc of each loop), the Hausdorff
 //! distance is at most the tolerance and the area difference at most the tolerance times the
-//! longer boundary.
+//! longer boundary. A wrench-feasible slice (its arcs on facets) compared with a controllable one
+//! (arcs on minors) matches on its regions and holes, not on the labels.
 //!
 //! Guaranteed: the Hausdorff distance is measured between the two boundary polylines at every
 //! vertex and segment midpoint of each, to the nearest point of the other (exactly, by a
@@ -99,7 +100,14 @@ fn label(file: &SliceFile, l: ArcLabel) -> String {
     match l {
         ArcLabel::Minor(k) => {
             let cables: Vec<String> = file.minor_cables[k].iter().map(|c| c.to_string()).collect();
-            format!("minor {}", cables.join(","))
+            match file.facet_signs.get(k) {
+                Some(s) => format!(
+                    "facet {} {}",
+                    cables.join(","),
+                    if *s > 0 { '+' } else { '-' }
+                ),
+                None => format!("minor {}", cables.join(",")),
+            }
         }
         ArcLabel::Box(s) => format!("box {}", s.as_str()),
     }
@@ -333,7 +341,18 @@ pub fn compare_slices(a: &SliceFile, b: &SliceFile, tolerance: Option<f64>) -> C
             .iter()
             .zip(&b.orientation_deg)
             .all(|(x, y)| (x - y).abs() <= ORIENTATION_MATCH_DEG);
-    let same_topology = sides[0].topology == sides[1].topology;
+    // A wrench-feasible slice's arcs lie on facets, a controllable one's on minors: between the
+    // two only the regions and their holes can be compared, not the labels.
+    let same_topology = if a.feasible.is_some() == b.feasible.is_some() {
+        sides[0].topology == sides[1].topology
+    } else {
+        let shape = |t: &[RegionTopology]| {
+            let mut h: Vec<usize> = t.iter().map(|r| r.holes.len()).collect();
+            h.sort();
+            h
+        };
+        shape(&sides[0].topology) == shape(&sides[1].topology)
+    };
     let area_difference = (a.workspace.area - b.workspace.area).abs();
     let area_limit = tol * sides[0].perimeter.max(sides[1].perimeter);
     let matches = same_plane

@@ -14,7 +14,8 @@
 //! `error` (error classes) → [`tolerance`] (every numerical tolerance, with its reason) → `poly`
 //! (polynomials, roots, Newton) → `robot` (model, files, CASPR import) → `kinematics` (structure
 //! matrix) → `minors` (minors, sub-robots, slice polynomials) → `closure` (pose tests, LP) →
-//! `slice` (trace, arrangement, union, self-check) → `sampled` (grid and ray methods) → `verify`
+//! `slice` (trace, arrangement, union, self-check) → `sampled` (grid and ray methods) → `feasible`
+//! (the wrench-feasible workspace: capacity margin, slices) → `verify`
 //! (LP check of a result) → `mesh` (the 3-D workspace as a closed mesh) → `io` (JSON, SVG and
 //! STL writers, slice files read back, atomic writes) → `compare` (two slices' boundaries) →
 //! `batch` (many requests as JSON lines, [`run_batch`]).
@@ -89,6 +90,8 @@ mod slice;
 
 mod sampled;
 
+mod feasible;
+
 mod verify;
 
 mod mesh;
@@ -111,12 +114,18 @@ pub use compare::{
     LabelCycle, RegionTopology, COMPARE_SCHEMA, ORIENTATION_MATCH_DEG,
 };
 pub use error::ErrorClass;
+pub use feasible::{
+    analyze_feasible_pose, compute_feasible_slice, facet_normal, lp_feasible, FacetId, Facets,
+    FeasibleArcLabel, FeasibleError, FeasibleReport, FeasibleSlice, FeasibleSliceError,
+    FeasibleSpec, FeasibleStats, Margin, Required, DEFAULT_FEASIBLE_CELLS, FACET_RANK_FRACTION,
+    FEASIBLE_CHECK_POINTS, GRAVITY, MAX_FEASIBLE_CELLS, MAX_REQUIRED_VERTICES, VERTEX_ON_FACET,
+};
 pub use io::{
-    needs_faces, palette, safe_file_stem, write_atomic, write_atomic_pair, write_json,
-    write_mesh_json, write_mesh_svg, write_ply, write_pose_json, write_sampled_json,
-    write_sampled_svg, write_slice_json, write_slice_svg, write_stl, ExportError, JsonOptions,
-    MeshFile, ReadError, SliceFile, SvgOptions, MAX_LEGEND_SUB_ROBOTS, MAX_SLICE_FILE_BYTES,
-    MESH_SCHEMA, SLICE_SCHEMA,
+    needs_faces, palette, safe_file_stem, write_atomic, write_atomic_pair, write_feasible_json,
+    write_feasible_svg, write_json, write_mesh_json, write_mesh_svg, write_ply, write_pose_json,
+    write_sampled_json, write_sampled_svg, write_slice_json, write_slice_svg, write_stl,
+    ExportError, JsonOptions, MeshFile, ReadError, SliceFile, SvgOptions, MAX_LEGEND_SUB_ROBOTS,
+    MAX_SLICE_FILE_BYTES, MESH_SCHEMA, SLICE_SCHEMA,
 };
 pub use kinematics::{
     orientation_from_caspr_xyz, rotation_matrix, structure_matrix, Frame, KinematicsError,
@@ -168,6 +177,14 @@ pub fn error_class(e: &(dyn std::error::Error + 'static)) -> Option<ErrorClass> 
             .or_else(|| err.downcast_ref::<ExportError>().map(ExportError::class))
             .or_else(|| err.downcast_ref::<ReadError>().map(ReadError::class))
             .or_else(|| err.downcast_ref::<MeshError>().map(MeshError::class))
+            .or_else(|| {
+                err.downcast_ref::<FeasibleError>()
+                    .map(FeasibleError::class)
+            })
+            .or_else(|| {
+                err.downcast_ref::<FeasibleSliceError>()
+                    .map(FeasibleSliceError::class)
+            })
             .or_else(|| err.downcast_ref::<VerifyError>().map(VerifyError::class))
             .or_else(|| err.downcast_ref::<RequestError>().map(RequestError::class));
         if class.is_some() {

@@ -3,12 +3,13 @@
 use anyhow::{bail, Context, Result};
 use cdpr_boundary::run_batch;
 use cdpr_boundary::{
-    analyze_pose, class_name, compare_slices, compute_mesh, compute_mesh_with_progress,
-    compute_slice, grid_slice_with_progress, needs_faces, orientation_from_caspr_xyz,
-    orientation_label, plane_label, ray_slice_with_progress, safe_file_stem, verify_with_progress,
-    write_atomic, write_atomic_pair, write_json, write_mesh_json, write_mesh_svg, write_ply,
-    write_pose_json, write_sampled_json, write_sampled_svg, write_slice_json, write_slice_svg,
-    write_stl, Axis, BatchOptions, BatchSummary, Classifier, Comparison, ErrorClass, JsonOptions,
+    analyze_feasible_pose, analyze_pose, class_name, compare_slices, compute_feasible_slice,
+    compute_mesh, compute_mesh_with_progress, compute_slice, grid_slice_with_progress, needs_faces,
+    orientation_from_caspr_xyz, orientation_label, plane_label, ray_slice_with_progress,
+    safe_file_stem, verify_with_progress, write_atomic, write_atomic_pair, write_feasible_json,
+    write_feasible_svg, write_json, write_mesh_json, write_mesh_svg, write_ply, write_pose_json,
+    write_sampled_json, write_sampled_svg, write_slice_json, write_slice_svg, write_stl, Axis,
+    BatchOptions, BatchSummary, Classifier, Comparison, ErrorClass, FeasibleSpec, JsonOptions,
     LoadOptions, MeshFile, MeshProgress, MeshSpec, MinorSet, Pose, Robot, RobotKind, SliceFile,
     SliceResult, SliceSpec, SvgOptions, VerifyReport, BUILTIN_NAMES, DEFAULT_ROBOT,
     DEFAULT_SAMPLES, MAX_SAMPLES,
@@ -47,7 +48,9 @@ enum Command {
     /// Wrench closure, closure margin, fundamental wrenches and tensions at one pose.
     #[command(after_help = "Examples:\n  cdpr-boundary pose --at 0,0,-0.05\n  \
 cdpr-boundary pose --robot ipanema1 --at 0,0,1 --wrench 0,0,-98.1,0,0,0 --json\n  \
-cdpr-boundary pose --robot kntu-planar --at 0.1,0 --orientation 10")]
+cdpr-boundary pose --robot kntu-planar --at 0.1,0 --orientation 10
+  \
+cdpr-boundary pose --at 0,0,0 --feasible --force-min 10 --force-max 500 --payload 10")]
     Pose(PoseArgs),
     /// An exact workspace slice as SVG and JSON.
     #[command(after_help = "Examples:\n  cdpr-boundary slice --z -0.05\n  \
@@ -55,7 +58,11 @@ cdpr-boundary slice --robot ipanema1 --z 1 -o figs/ipanema.svg\n  \
 cdpr-boundary slice --robot kntu-planar --orientation 15 --count\n  \
 cdpr-boundary slice --robot my_robot.toml --x 0.1 --bounds -1,1,0,2 --tolerance 1e-6\n  \
 cdpr-boundary slice --z -0.05 --method grid --resolution 300\n  \
-cdpr-boundary slice --z -0.05 --method rays --rays 2000")]
+cdpr-boundary slice --z -0.05 --method rays --rays 2000
+  \
+cdpr-boundary slice --z -0.05 --feasible --force-min 10 --force-max 500 --payload 10
+  \
+cdpr-boundary slice --robot kntu-planar --feasible --force-max 100 --wrench-box=-5:5,-5:5,0:0")]
     Slice(SliceArgs),
     /// Checks a slice against the closure LP at random points.
     #[command(
@@ -174,6 +181,44 @@ struct OrientationArg {
     caspr_orientation: Option<String>,
 }
 
+/// The wrench-feasible workspace's request: tension limits and the required wrench set.
+#[derive(Args)]
+struct FeasibleArgs {
+    /// The wrench-feasible workspace instead of the controllable one: every required wrench
+    /// (--wrench, --wrench-box, --payload; default the zero wrench) balanced with every tension
+    /// within [force_min, force_max] (the robot file's, or --force-min/--force-max).
+    #[arg(long)]
+    feasible: bool,
+    /// With --feasible: every cable's least tension, newtons (default: the file's, else 0).
+    #[arg(long, requires = "feasible", value_name = "N")]
+    force_min: Option<f64>,
+    /// With --feasible: every cable's greatest tension, newtons (default: the file's).
+    #[arg(long, requires = "feasible", value_name = "N")]
+    force_max: Option<f64>,
+    /// With --feasible: a box of external wrenches, lo:hi per component (fx,fy,fz,mx,my,mz;
+    /// planar fx,fy,mz), added to the required set. Write `--wrench-box=-5:5,...` when it starts
+    /// with a minus sign.
+    #[arg(
+        long,
+        requires = "feasible",
+        allow_hyphen_values = true,
+        value_name = "LO:HI,..."
+    )]
+    wrench_box: Option<String>,
+    /// With --feasible: a payload's mass, kg; its weight (g = 9.80665 m/s², along -z; planar
+    /// kinds -y) acts at --com.
+    #[arg(long, requires = "feasible", value_name = "KG")]
+    payload: Option<f64>,
+    /// With --payload: its centre of mass in the platform frame, metres (default the origin).
+    #[arg(
+        long,
+        requires = "payload",
+        allow_hyphen_values = true,
+        value_name = "X,Y,Z"
+    )]
+    com: Option<String>,
+}
+
 #[derive(Args)]
 struct PoseArgs {
     #[command(flatten)]
@@ -184,8 +229,11 @@ struct PoseArgs {
     #[command(flatten)]
     orientation: OrientationArg,
     /// External wrench to balance: fx,fy,fz,mx,my,mz (planar: fx,fy,mz; point kinds: forces).
+    /// With --feasible it may be repeated: the required set is the wrenches' convex hull.
     #[arg(long, allow_hyphen_values = true, value_name = "W,...")]
-    wrench: Option<String>,
+    wrench: Vec<String>,
+    #[command(flatten)]
+    feasible: FeasibleArgs,
     /// Print one JSON object instead of a table.
     #[arg(long)]
     json: bool,
@@ -236,15 +284,27 @@ struct SliceArgs {
     /// Method: trace (exact), grid or rays (the peers' methods, for comparison).
     #[arg(long, value_enum, default_value = "trace")]
     method: Method,
-    /// Grid points per side for --method grid.
-    #[arg(long, default_value_t = 200)]
-    resolution: usize,
+    /// Grid points per side for --method grid (default 200); with --feasible, grid cells along
+    /// the box's longer side (default 64): features narrower than a cell can be missed.
+    #[arg(long)]
+    resolution: Option<usize>,
     /// Number of rays for --method rays.
     #[arg(long, default_value_t = 1000)]
     rays: usize,
     /// Colour each face by how many sub-robots contain it (the paper's Fig. 4).
     #[arg(long)]
     count: bool,
+    #[command(flatten)]
+    feasible: FeasibleArgs,
+    /// With --feasible: an external wrench the robot must balance, fx,fy,fz,mx,my,mz (planar
+    /// fx,fy,mz); repeat it for several, the required set is their convex hull.
+    #[arg(
+        long,
+        requires = "feasible",
+        allow_hyphen_values = true,
+        value_name = "W,..."
+    )]
+    wrench: Vec<String>,
     /// Output SVG path (the JSON goes beside it), or a folder (ending in `/`, or existing) for
     /// the default names. Default: out/NAME.svg in the working folder, where NAME carries
     /// everything that changes the result: robot (a file's stem, not its `name` field; a
@@ -287,6 +347,17 @@ struct VerifyArgs {
     /// Random seed.
     #[arg(long, default_value_t = 1)]
     seed: u64,
+    #[command(flatten)]
+    feasible: FeasibleArgs,
+    /// With --feasible: an external wrench the robot must balance (repeatable; the required set
+    /// is their convex hull).
+    #[arg(
+        long,
+        requires = "feasible",
+        allow_hyphen_values = true,
+        value_name = "W,..."
+    )]
+    wrench: Vec<String>,
     /// Print the report as JSON on stdout (every disagreement; the text lists at most 20).
     #[arg(long)]
     json: bool,
@@ -372,6 +443,9 @@ struct CompareArgs {
     #[arg(long, requires = "json")]
     pretty: bool,
 }
+
+/// Grid points per side of `slice --method grid` when --resolution is not given.
+const DEFAULT_GRID_SIDE: usize = 200;
 
 /// Set by `-q`: summary lines are not printed.
 static QUIET: AtomicBool = AtomicBool::new(false);
@@ -702,6 +776,7 @@ const SLICE_REQUEST: &[&str] = &[
     "bounds",
     "tolerance",
     "resolution",
+    "feasible",
 ];
 
 /// The fields of a mesh summary that name its request.
@@ -724,6 +799,7 @@ struct RequestFields {
     tolerance: Option<serde_json::Value>,
     resolution: Option<serde_json::Value>,
     orientation_deg: Option<serde_json::Value>,
+    feasible: Option<serde_json::Value>,
 }
 
 impl RequestFields {
@@ -737,6 +813,7 @@ impl RequestFields {
             "tolerance" => self.tolerance.as_ref(),
             "resolution" => self.resolution.as_ref(),
             "orientation_deg" => self.orientation_deg.as_ref(),
+            "feasible" => self.feasible.as_ref(),
             _ => None,
         }
     }
@@ -833,7 +910,7 @@ fn check_output(given: &Option<PathBuf>, paths: &[&Path]) -> Result<()> {
 
 fn run_sampled(a: &SliceArgs, robot: &Robot, sp: &SliceSpec) -> Result<()> {
     let method = match a.method {
-        Method::Grid => format!("grid{}", a.resolution),
+        Method::Grid => format!("grid{}", a.resolution.unwrap_or(DEFAULT_GRID_SIDE)),
         _ => format!("rays{}", a.rays),
     };
     let stem = default_stem(&robot_stem(&a.common.robot), robot, sp, false, Some(method));
@@ -842,9 +919,12 @@ fn run_sampled(a: &SliceArgs, robot: &Robot, sp: &SliceSpec) -> Result<()> {
     let s = match a.method {
         Method::Grid => {
             let mut bar = Bar::new(&robot.name);
-            grid_slice_with_progress(robot, sp, a.resolution, &mut |d, t| {
-                bar.show(|| "grid LPs".into(), d, t)
-            })?
+            grid_slice_with_progress(
+                robot,
+                sp,
+                a.resolution.unwrap_or(DEFAULT_GRID_SIDE),
+                &mut |d, t| bar.show(|| "grid LPs".into(), d, t),
+            )?
         }
         _ => {
             let mut bar = Bar::new(&robot.name);
@@ -887,8 +967,168 @@ fn run_sampled(a: &SliceArgs, robot: &Robot, sp: &SliceSpec) -> Result<()> {
     Ok(())
 }
 
+/// `lo:hi,lo:hi,…`, one range per wrench component.
+fn parse_ranges(s: &str, n: usize) -> Result<Vec<[f64; 2]>> {
+    let mut out = Vec::new();
+    for part in s.split(',') {
+        let Some((lo, hi)) = part.split_once(':') else {
+            bail!(Usage(format!(
+                "--wrench-box {s:?}: expected lo:hi for each of {n} components, got {part:?}"
+            )));
+        };
+        let (Ok(lo), Ok(hi)) = (lo.trim().parse::<f64>(), hi.trim().parse::<f64>()) else {
+            bail!(Usage(format!("--wrench-box {s:?}: {part:?} is not lo:hi")));
+        };
+        if !(lo.is_finite() && hi.is_finite() && lo <= hi) {
+            bail!(Usage(format!(
+                "--wrench-box {s:?}: {part:?} needs finite lo <= hi"
+            )));
+        }
+        out.push([lo, hi]);
+    }
+    if out.len() != n {
+        bail!(Usage(format!(
+            "--wrench-box {s:?}: expected {n} ranges for this robot, got {}",
+            out.len()
+        )));
+    }
+    Ok(out)
+}
+
+/// The wrench-feasibility request from the flags.
+fn feasible_spec(robot: &Robot, f: &FeasibleArgs, wrenches: &[String]) -> Result<FeasibleSpec> {
+    let n = robot.dof();
+    for (flag, v) in [("force-min", f.force_min), ("force-max", f.force_max)] {
+        if let Some(x) = v {
+            if !(x.is_finite() && x >= 0.0) {
+                bail!(Usage(format!(
+                    "--{flag} {x}: expected a finite tension >= 0 N"
+                )));
+            }
+        }
+    }
+    if let (Some(lo), Some(hi)) = (f.force_min, f.force_max) {
+        if lo >= hi {
+            bail!(Usage(format!(
+                "--force-min {lo} is not below --force-max {hi}"
+            )));
+        }
+    }
+    let wrenches = wrenches
+        .iter()
+        .map(|w| parse_list("wrench", w, &[n]))
+        .collect::<Result<Vec<_>>>()?;
+    let wrench_box = match &f.wrench_box {
+        Some(s) => Some(parse_ranges(s, n)?),
+        None => None,
+    };
+    if let Some(m) = f.payload {
+        if !(m.is_finite() && m >= 0.0) {
+            bail!(Usage(format!(
+                "--payload {m}: expected a finite mass >= 0 kg"
+            )));
+        }
+    }
+    let com = match &f.com {
+        Some(c) => {
+            let v = parse_list("com", c, &[2, 3])?;
+            Some([v[0], v[1], v.get(2).copied().unwrap_or(0.0)])
+        }
+        None => None,
+    };
+    Ok(FeasibleSpec {
+        force_min: f.force_min,
+        force_max: f.force_max,
+        wrenches,
+        wrench_box,
+        payload: f.payload,
+        com,
+    })
+}
+
+/// A short digest of a feasibility request for default file names (FNV-1a of its fields).
+fn request_digest(fs: &FeasibleSpec, resolution: Option<usize>) -> String {
+    let text = format!("{fs:?}{resolution:?}");
+    let mut h: u64 = 0xcbf2_9ce4_8422_2325;
+    for b in text.bytes() {
+        h ^= b as u64;
+        h = h.wrapping_mul(0x0100_0000_01b3);
+    }
+    format!("{:08x}", h >> 32)
+}
+
+fn run_feasible_slice(a: &SliceArgs, robot: &Robot, sp: &SliceSpec) -> Result<()> {
+    if a.method != Method::Trace || a.count {
+        bail!(Usage(
+            "--feasible traces the wrench-feasible boundary itself: it takes neither --method grid|rays nor --count"
+                .into()
+        ));
+    }
+    let fs = feasible_spec(robot, &a.feasible, &a.wrench)?;
+    let method = format!("feasible-{}", request_digest(&fs, a.resolution));
+    let stem = default_stem(&robot_stem(&a.common.robot), robot, sp, false, Some(method));
+    let (svg_path, json_path) = output_paths(&a.output, &stem);
+    check_output(&a.output, &[&svg_path, &json_path])?;
+    let s = compute_feasible_slice(robot, sp, &fs, a.resolution)?;
+    // The controllable workspace's outline for reference (not needed for the answer).
+    let ctrl = compute_slice(
+        robot,
+        &SliceSpec {
+            faces: false,
+            ..sp.clone()
+        },
+    )
+    .ok();
+    info!(
+        "{}: wrench-feasible workspace area {:.9} m^2 in {} region(s){}; {} facet(s) on the boundary, {} vertices (each within {:.1e} m of the boundary), {} crease(s); the LP agrees at {} points; {:.2} ms",
+        s.robot,
+        s.workspace.area,
+        s.workspace.regions.len(),
+        ctrl.as_ref()
+            .map(|c| format!(" (controllable workspace {:.9} m^2)", c.workspace.area))
+            .unwrap_or_default(),
+        s.facets.len(),
+        s.stats.vertices,
+        s.stats.max_vertex_distance,
+        s.stats.creases,
+        s.stats.checked_points,
+        s.stats.elapsed_ms
+    );
+    if s.workspace.regions.is_empty() {
+        info!("workspace: empty in this slice (no pose of it balances the required wrenches within the limits)");
+    }
+    if s.stats.unrefined > 0 {
+        info!(
+            "note: {} boundary piece(s) could not be refined to the tolerance (see stats.unrefined)",
+            s.stats.unrefined
+        );
+    }
+    let opts = JsonOptions {
+        robot: Some(robot),
+        timing: a.timing,
+        method: "feasible",
+        pretty: a.pretty,
+    };
+    let mut doc = Vec::new();
+    write_feasible_json(&s, ctrl.as_ref().map(|c| c.workspace.area), &mut doc, opts)?;
+    refuse_other_request(&json_path, &doc, SLICE_REQUEST, a.force)?;
+    write_atomic_pair(
+        &svg_path,
+        |w| write_feasible_svg(&s, ctrl.as_ref().map(|c| &c.workspace), w),
+        &json_path,
+        |w| w.write_all(&doc),
+    )?;
+    info!("wrote {}", svg_path.display());
+    info!("wrote {}", json_path.display());
+    Ok(())
+}
+
 fn run_slice(a: &SliceArgs) -> Result<()> {
     let robot = load(&a.common.robot)?;
+    if a.feasible.feasible {
+        let sp = spec(&robot, &a.common, false)?;
+        return run_feasible_slice(a, &robot, &sp);
+    }
     let svg = SvgOptions { count: a.count };
     let sub_robots = MinorSet::new(robot.cable_count(), robot.dof())?
         .sub_robots
@@ -1162,6 +1402,19 @@ fn run_verify(a: &VerifyArgs) -> Result<bool> {
     }
     let robot = load(&a.common.robot)?;
     let sp = spec(&robot, &a.common, false)?;
+    if a.feasible.feasible {
+        let fs = feasible_spec(&robot, &a.feasible, &a.wrench)?;
+        let s = compute_feasible_slice(&robot, &sp, &fs, None)?;
+        info!(
+            "{}: wrench-feasible workspace area {:.9} m^2 in {} region(s); checked with the tension LP over {} required wrench(es) per point",
+            s.robot,
+            s.workspace.area,
+            s.workspace.regions.len(),
+            s.required.vertices().len()
+        );
+        let rep = verify_with_bar(&robot, &s, a.samples, a.seed)?;
+        return Ok(report_verify(&rep, a.seed, 2, a.json));
+    }
     let r = compute_slice(&robot, &sp)?;
     summary(&r);
     let rep = verify_with_bar(&robot, &r, a.samples, a.seed)?;
@@ -1531,9 +1784,16 @@ fn run_pose(a: &PoseArgs) -> Result<()> {
         orientation_deg: orientation(&robot, &a.orientation)?,
     };
     let n = robot.dof();
-    let wrench = match &a.wrench {
-        Some(w) => Some(parse_list("wrench", w, &[n])?),
-        None => None,
+    if a.feasible.feasible {
+        return run_feasible_pose(a, &robot, &pose);
+    }
+    let wrench = match a.wrench.as_slice() {
+        [] => None,
+        [w] => Some(parse_list("wrench", w, &[n])?),
+        _ => bail!(Usage(
+            "--wrench given more than once: several wrenches form a required set, which needs --feasible"
+                .into()
+        )),
     };
     let rep = analyze_pose(&robot, &pose, wrench.as_deref())?;
     if a.json {
@@ -1618,6 +1878,87 @@ fn run_pose(a: &PoseArgs) -> Result<()> {
             );
         }
     }
+    Ok(())
+}
+
+fn run_feasible_pose(a: &PoseArgs, robot: &Robot, pose: &Pose) -> Result<()> {
+    let fs = feasible_spec(robot, &a.feasible, &a.wrench)?;
+    let rep = analyze_feasible_pose(robot, pose, &fs)?;
+    if a.json {
+        #[derive(serde::Serialize)]
+        struct Out<'a> {
+            robot: &'a str,
+            kind: &'a str,
+            position: [f64; 3],
+            orientation_deg: [f64; 3],
+            #[serde(flatten)]
+            report: &'a cdpr_boundary::FeasibleReport,
+        }
+        let out = Out {
+            robot: &robot.name,
+            kind: robot.kind.as_str(),
+            position: pose.position,
+            orientation_deg: pose.orientation_deg,
+            report: &rep,
+        };
+        write_json(&out, std::io::stdout().lock(), a.pretty)?;
+        return Ok(());
+    }
+    let vec = |v: &[f64]| -> String {
+        let s: Vec<String> = v.iter().map(|x| format!("{x:.4}")).collect();
+        format!("[{}]", s.join(", "))
+    };
+    say!(
+        "{} ({}, {} cables, {} DOF) at position {:?} m{}",
+        robot.name,
+        robot.kind,
+        robot.cable_count(),
+        robot.dof(),
+        &pose.position[..robot.kind.dim()],
+        if robot.kind.rigid() {
+            format!(", orientation {:?} deg", pose.orientation_deg)
+        } else {
+            String::new()
+        }
+    );
+    let (lo, hi) = rep
+        .limits
+        .iter()
+        .fold((f64::INFINITY, 0.0f64), |(a, b), l| {
+            (a.min(l[0]), b.max(l[1]))
+        });
+    say!(
+        "tension limits within [{lo}, {hi}] N; required set: {} vertex(es)",
+        rep.required_vertices
+    );
+    say!(
+        "capacity margin {:.6} N: {} (the tension LP over every required wrench: {})",
+        rep.margin,
+        if rep.feasible {
+            "FEASIBLE"
+        } else {
+            "not feasible"
+        },
+        if rep.lp_feasible {
+            "all balanced"
+        } else {
+            "not all balanced"
+        }
+    );
+    if !rep.facet_cables.is_empty() {
+        say!(
+            "binding facet: the hyperplane through cables {:?}, side {}; direction {}",
+            rep.facet_cables,
+            if rep.facet_sign > 0 { "+" } else { "-" },
+            vec(&rep.direction)
+        );
+    }
+    say!(
+        "worst required wrench {}: tensions {} N (residual {:.3e})",
+        vec(&rep.worst_wrench),
+        vec(&rep.tensions),
+        rep.residual
+    );
     Ok(())
 }
 

@@ -8,6 +8,7 @@
 //! The classifier is a trait, so that a 3-D mesh can later be verified the same way.
 
 use crate::closure::{lp_closed, ClosureError};
+use crate::feasible::{lp_feasible, FeasibleSlice, Required};
 use crate::kinematics::{Frame, KinematicsError};
 use crate::robot::Robot;
 use crate::slice::SliceResult;
@@ -38,6 +39,11 @@ pub trait Classifier {
     fn measure(&self) -> f64;
     /// The orientation the result was computed at, degrees `[a, b, g]` (planar kinds: g is phi).
     fn orientation_deg(&self) -> [f64; 3];
+    /// For a wrench-feasible result, its limits and required set: the points are then checked by
+    /// the tension LP over every vertex of the set instead of the closure LP.
+    fn required(&self) -> Option<&Required> {
+        None
+    }
 }
 
 impl Classifier for SliceResult {
@@ -66,6 +72,42 @@ impl Classifier for SliceResult {
     }
     fn orientation_deg(&self) -> [f64; 3] {
         orientation_triple(&self.orientation_deg)
+    }
+}
+
+impl Classifier for FeasibleSlice {
+    fn dim(&self) -> usize {
+        2
+    }
+    fn sample_box(&self) -> Vec<[f64; 2]> {
+        self.bounds.to_vec()
+    }
+    fn inside(&self, p: &[f64]) -> bool {
+        self.contains([p[0], p[1]])
+    }
+    fn boundary_distance(&self, p: &[f64]) -> f64 {
+        self.workspace.boundary_distance([p[0], p[1]])
+    }
+    fn position(&self, p: &[f64]) -> [f64; 3] {
+        let mut q = [0.0; 3];
+        q[self.axes[0].index()] = p[0];
+        q[self.axes[1].index()] = p[1];
+        if let Some((a, v)) = self.fixed {
+            q[a.index()] = v;
+        }
+        q
+    }
+    fn tolerance(&self) -> f64 {
+        self.tolerance
+    }
+    fn measure(&self) -> f64 {
+        self.workspace.area
+    }
+    fn orientation_deg(&self) -> [f64; 3] {
+        orientation_triple(&self.orientation_deg)
+    }
+    fn required(&self) -> Option<&Required> {
+        Some(&self.required)
     }
 }
 
@@ -226,7 +268,10 @@ pub fn verify_with_progress(
             }
             Err(e) => return Err(ClosureError::from(e).into()),
         };
-        let lp = lp_closed(&a)?;
+        let lp = match traced.required() {
+            Some(req) => lp_feasible(&a, req)?,
+            None => lp_closed(&a)?,
+        };
         let tr = traced.inside(&p);
         if lp {
             inside_lp += 1;

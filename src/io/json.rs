@@ -396,3 +396,164 @@ pub fn write_sampled_json(s: &SampledSlice, w: impl Write, opts: JsonOptions) ->
     };
     write_json(&doc, w, opts.pretty)
 }
+
+#[derive(Serialize)]
+struct FacetArcJson {
+    #[serde(skip_serializing_if = "Option::is_none")]
+    facet: Option<usize>,
+    #[serde(rename = "box", skip_serializing_if = "Option::is_none")]
+    side: Option<&'static str>,
+    points: Vec<[f64; 2]>,
+}
+
+#[derive(Serialize)]
+struct FacetRegionJson {
+    area: f64,
+    outer: Vec<FacetArcJson>,
+    holes: Vec<Vec<FacetArcJson>>,
+}
+
+#[derive(Serialize)]
+struct FacetJson<'a> {
+    id: usize,
+    cables: &'a [usize],
+    sign: i8,
+}
+
+/// The request and its resolved required set, enough to check the slice again (`verify`).
+#[derive(Serialize)]
+struct FeasibleRequestJson<'a> {
+    limits: &'a [[f64; 2]],
+    wrenches: &'a [Vec<f64>],
+    wrench_box: &'a [[f64; 2]],
+    weight: &'a [f64],
+    payload: Option<f64>,
+    com: Option<[f64; 3]>,
+    gravity: f64,
+    required_vertices: usize,
+}
+
+#[derive(Serialize)]
+struct FeasibleWorkspaceJson {
+    area: f64,
+    regions: Vec<FacetRegionJson>,
+}
+
+#[derive(Serialize)]
+struct ControllableJson {
+    area: f64,
+}
+
+#[derive(Serialize)]
+struct FeasibleStatsJson {
+    cells: [usize; 2],
+    evaluations: usize,
+    vertices: usize,
+    creases: usize,
+    unrefined: usize,
+    max_vertex_distance: f64,
+    checked_points: usize,
+    elapsed_ms: Option<f64>,
+}
+
+#[derive(Serialize)]
+struct FeasibleSliceJson<'a> {
+    schema: &'static str,
+    method: &'static str,
+    robot: &'a str,
+    kind: &'static str,
+    plane: PlaneJson,
+    bounds: BTreeMap<&'static str, [f64; 2]>,
+    tolerance: f64,
+    resolution: usize,
+    feasible: FeasibleRequestJson<'a>,
+    facets: Vec<FacetJson<'a>>,
+    workspace: FeasibleWorkspaceJson,
+    #[serde(skip_serializing_if = "Option::is_none")]
+    controllable: Option<ControllableJson>,
+    stats: FeasibleStatsJson,
+    #[serde(flatten, skip_serializing_if = "Option::is_none")]
+    model: Option<EmbeddedRobot>,
+}
+
+fn facet_arc_json(a: &Arc) -> FacetArcJson {
+    let (facet, side) = match a.label {
+        ArcLabel::Minor(k) => (Some(k), None),
+        ArcLabel::Box(s) => (None, Some(s.as_str())),
+    };
+    FacetArcJson {
+        facet,
+        side,
+        points: a.points.clone(),
+    }
+}
+
+/// Writes a wrench-feasible slice as JSON: the slice schema with `method: "feasible"`, the
+/// request (`feasible`: per-cable limits, the listed wrenches, the box, the payload's weight),
+/// the facets that bind along the boundary (`facets`: cables and side) and the regions whose
+/// arcs name a facet (`facet`) or a box side (`box`); `controllable_area` when known.
+pub fn write_feasible_json(
+    s: &crate::feasible::FeasibleSlice,
+    controllable_area: Option<f64>,
+    w: impl Write,
+    opts: JsonOptions,
+) -> io::Result<()> {
+    let (plane, bounds) = plane_json(s.axes, s.fixed, &s.orientation_deg, s.bounds);
+    let region = |r: &Region| FacetRegionJson {
+        area: r.area,
+        outer: r.outer.iter().map(facet_arc_json).collect(),
+        holes: r
+            .holes
+            .iter()
+            .map(|h| h.iter().map(facet_arc_json).collect())
+            .collect(),
+    };
+    let req = &s.required;
+    let doc = FeasibleSliceJson {
+        schema: SLICE_SCHEMA,
+        method: "feasible",
+        robot: &s.robot,
+        kind: s.kind.as_str(),
+        plane,
+        bounds,
+        tolerance: s.tolerance,
+        resolution: s.stats.cells[0].max(s.stats.cells[1]),
+        feasible: FeasibleRequestJson {
+            limits: &req.limits,
+            wrenches: &req.points,
+            wrench_box: &req.range,
+            weight: &req.weight,
+            payload: s.spec.payload,
+            com: s.spec.com,
+            gravity: crate::feasible::GRAVITY,
+            required_vertices: req.vertices().len(),
+        },
+        facets: s
+            .facets
+            .iter()
+            .enumerate()
+            .map(|(id, f)| FacetJson {
+                id,
+                cables: &f.cables,
+                sign: f.sign,
+            })
+            .collect(),
+        workspace: FeasibleWorkspaceJson {
+            area: s.workspace.area,
+            regions: s.workspace.regions.iter().map(region).collect(),
+        },
+        controllable: controllable_area.map(|area| ControllableJson { area }),
+        stats: FeasibleStatsJson {
+            cells: s.stats.cells,
+            evaluations: s.stats.evaluations,
+            vertices: s.stats.vertices,
+            creases: s.stats.creases,
+            unrefined: s.stats.unrefined,
+            max_vertex_distance: s.stats.max_vertex_distance,
+            checked_points: s.stats.checked_points,
+            elapsed_ms: opts.timing.then_some(s.stats.elapsed_ms),
+        },
+        model: opts.robot.map(EmbeddedRobot::of),
+    };
+    write_json(&doc, w, opts.pretty)
+}

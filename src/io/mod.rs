@@ -11,12 +11,13 @@ mod read;
 mod svg;
 
 pub use self::svg::{
-    needs_faces, palette, write_mesh_svg, write_sampled_svg, write_slice_svg, SvgOptions,
-    MAX_LEGEND_SUB_ROBOTS,
+    needs_faces, palette, write_feasible_svg, write_mesh_svg, write_sampled_svg, write_slice_svg,
+    SvgOptions, MAX_LEGEND_SUB_ROBOTS,
 };
 pub use files::{safe_file_stem, write_atomic, write_atomic_pair, ExportError};
 pub use json::{
-    write_json, write_pose_json, write_sampled_json, write_slice_json, JsonOptions, SLICE_SCHEMA,
+    write_feasible_json, write_json, write_pose_json, write_sampled_json, write_slice_json,
+    JsonOptions, SLICE_SCHEMA,
 };
 pub use mesh::{write_mesh_json, write_ply, write_stl, MESH_SCHEMA};
 pub use mesh_file::MeshFile;

@@ -8,6 +8,7 @@
 //! tolerance and every arc label naming a minor of the file or a box side; anything else is a
 //! [`ReadError`] naming the file and the field.
 
+use crate::feasible::Required;
 use crate::robot::{Robot, RobotFile, RobotKind};
 use crate::slice::arrangement::{Arc, ArcLabel, BoxSide, Region, Regions};
 use crate::slice::Axis;
@@ -96,6 +97,8 @@ pub const MAX_SLICE_FILE_BYTES: u64 = 256 << 20;
 #[derive(Deserialize)]
 struct ArcIn {
     minor: Option<usize>,
+    #[serde(default)]
+    facet: Option<usize>,
     #[serde(rename = "box")]
     side: Option<String>,
     points: Vec<[f64; 2]>,
@@ -112,6 +115,21 @@ struct RegionIn {
 struct MinorIn {
     id: usize,
     cables: Vec<usize>,
+}
+
+#[derive(Deserialize)]
+struct FacetIn {
+    id: usize,
+    cables: Vec<usize>,
+    sign: i8,
+}
+
+#[derive(Deserialize)]
+struct FeasibleIn {
+    limits: Vec<[f64; 2]>,
+    wrenches: Vec<Vec<f64>>,
+    wrench_box: Vec<[f64; 2]>,
+    weight: Vec<f64>,
 }
 
 #[derive(Deserialize)]
@@ -144,7 +162,12 @@ struct SliceIn {
     plane: PlaneIn,
     bounds: BTreeMap<String, [f64; 2]>,
     tolerance: f64,
+    #[serde(default)]
     minors: Vec<MinorIn>,
+    #[serde(default)]
+    facets: Vec<FacetIn>,
+    #[serde(default)]
+    feasible: Option<FeasibleIn>,
     workspace: WorkspaceIn,
 }
 
@@ -167,8 +190,14 @@ pub struct SliceFile {
     pub bounds: [[f64; 2]; 2],
     /// The tolerance the slice was traced at, metres.
     pub tolerance: f64,
-    /// Per minor id, its cables (1-based).
+    /// Per minor id, its cables (1-based); for a wrench-feasible slice, per facet id its cables
+    /// (and [`SliceFile::facet_signs`] its side).
     pub minor_cables: Vec<Vec<usize>>,
+    /// A wrench-feasible slice (`method: "feasible"`): its limits and required set, which
+    /// `verify` checks with the tension LP; `None` for a controllable slice.
+    pub feasible: Option<Required>,
+    /// Per facet id, its side (+1 or −1); empty for a controllable slice.
+    pub facet_signs: Vec<i8>,
     /// The workspace (corners are not stored in the file and are left empty).
     pub workspace: Regions,
     /// The robot the slice was computed for, when the file carries it (files written since the
@@ -247,7 +276,8 @@ impl SliceFile {
                 expected: SLICE_SCHEMA,
             });
         }
-        if head.method != "trace" {
+        let is_feasible = head.method == "feasible";
+        if head.method != "trace" && !is_feasible {
             return Err(ReadError::Sampled {
                 path: path.to_string(),
                 method: head.method,
@@ -303,6 +333,51 @@ impl SliceFile {
             return Err(field("plane.orientation_deg", "not finite".into()));
         }
         let mut minor_cables = vec![Vec::new(); s.minors.len()];
+        let mut facet_signs = Vec::new();
+        let feasible = match (is_feasible, &s.feasible) {
+            (false, _) => None,
+            (true, None) => return Err(field("feasible", "missing".into())),
+            (true, Some(f)) => {
+                let n = f.weight.len();
+                if f.wrenches.is_empty()
+                    || f.wrenches.iter().any(|w| w.len() != n)
+                    || f.wrench_box.len() != n
+                    || f.limits
+                        .iter()
+                        .any(|l| !(l[0] >= 0.0 && l[0] < l[1] && l[1].is_finite()))
+                    || f.wrenches
+                        .iter()
+                        .flatten()
+                        .chain(&f.weight)
+                        .any(|v| !v.is_finite())
+                {
+                    return Err(field(
+                        "feasible",
+                        "limits, wrenches, wrench_box and weight do not describe a required set"
+                            .into(),
+                    ));
+                }
+                Some(Required {
+                    limits: f.limits.clone(),
+                    points: f.wrenches.clone(),
+                    range: f.wrench_box.clone(),
+                    weight: f.weight.clone(),
+                })
+            }
+        };
+        if is_feasible {
+            minor_cables = vec![Vec::new(); s.facets.len()];
+            for (i, f) in s.facets.iter().enumerate() {
+                if f.id != i {
+                    return Err(field(
+                        &format!("facets[{i}].id"),
+                        format!("{} where {i} was expected", f.id),
+                    ));
+                }
+                minor_cables[i] = f.cables.clone();
+                facet_signs.push(f.sign);
+            }
+        }
         for (i, m) in s.minors.iter().enumerate() {
             if m.id != i {
                 return Err(field(
@@ -313,7 +388,18 @@ impl SliceFile {
             minor_cables[i] = m.cables.clone();
         }
         let arc = |a: &ArcIn, at: &str| -> Result<Arc, ReadError> {
-            let label = match (a.minor, a.side.as_deref()) {
+            let named = if is_feasible { a.facet } else { a.minor };
+            if is_feasible == a.minor.is_some() && (a.minor.is_some() || a.facet.is_some()) {
+                return Err(field(
+                    at,
+                    format!(
+                        "a {} slice's arcs name a `{}`",
+                        head.method,
+                        if is_feasible { "facet" } else { "minor" }
+                    ),
+                ));
+            }
+            let label = match (named, a.side.as_deref()) {
                 (Some(k), None) if k < minor_cables.len() => ArcLabel::Minor(k),
                 (Some(k), None) => {
                     return Err(field(&format!("{at}.minor"), format!("no minor {k}")));
@@ -324,7 +410,15 @@ impl SliceFile {
                         .find(|s| s.as_str() == b)
                         .ok_or_else(|| field(&format!("{at}.box"), format!("`{b}`")))?,
                 ),
-                _ => return Err(field(at, "needs exactly one of `minor` and `box`".into())),
+                _ => {
+                    return Err(field(
+                        at,
+                        format!(
+                            "needs exactly one of `{}` and `box`",
+                            if is_feasible { "facet" } else { "minor" }
+                        ),
+                    ))
+                }
             };
             if a.points.len() < 2 || a.points.iter().flatten().any(|v| !v.is_finite()) {
                 return Err(field(
@@ -376,6 +470,8 @@ impl SliceFile {
             bounds,
             tolerance: s.tolerance,
             minor_cables,
+            feasible,
+            facet_signs,
             workspace: Regions {
                 regions,
                 area: s.workspace.area,
@@ -417,6 +513,9 @@ impl Classifier for SliceFile {
     }
     fn measure(&self) -> f64 {
         self.workspace.area
+    }
+    fn required(&self) -> Option<&Required> {
+        self.feasible.as_ref()
     }
     fn orientation_deg(&self) -> [f64; 3] {
         crate::verify::orientation_triple(&self.orientation_deg)

@@ -1152,3 +1152,193 @@ pub fn write_mesh_svg(mesh: &crate::mesh::Mesh, mut w: impl Write) -> io::Result
 /// colours), in this many columns.
 const MESH_LEGEND_PATCHES: usize = 10;
 const MESH_LEGEND_COLUMNS: usize = 3;
+
+/// The largest number of facets named in a feasible slice's legend (the rest are counted).
+const MAX_FACET_LEGEND: usize = 12;
+
+/// Writes a slice of the wrench-feasible workspace: the feasible region filled, its boundary
+/// coloured by the facet (cable subset and side) that binds along it, the controllable
+/// workspace's outline (`controllable`, when given) dashed over it for reference; the title gives
+/// robot, plane and orientation, the captions the limits and the required wrench set.
+pub fn write_feasible_svg(
+    s: &crate::feasible::FeasibleSlice,
+    controllable: Option<&Regions>,
+    mut w: impl Write,
+) -> io::Result<()> {
+    let names = [s.axes[0].name(), s.axes[1].name()];
+    let span = [
+        s.bounds[0][1] - s.bounds[0][0],
+        s.bounds[1][1] - s.bounds[1][0],
+    ];
+    let k = PANEL / span[0].max(span[1]);
+    let (pw, ph) = (span[0] * k, span[1] * k);
+    let (ml, mt) = (90.0, 130.0);
+    let nf = s.facets.len();
+    let shown = nf.min(MAX_FACET_LEGEND);
+    let legend_rows = shown.div_ceil(2) + 2;
+    let width = (ml + pw + 40.0).max(760.0);
+    let legend_y = mt + ph + 30.0 + 2.0 * FONT_TICK;
+    let height = legend_y + LEGEND_PITCH[1] * legend_rows as f64 + 20.0;
+    let pn = Panel {
+        x0: ((width - pw) / 2.0).max(ml),
+        y0: mt,
+        k,
+        b: s.bounds,
+    };
+    let fixed = plane_label(s.fixed, "the (x, y) plane");
+    let orient = orientation_label(&s.orientation_deg, "°", "");
+    let req = &s.required;
+    let (lo, hi) = req
+        .limits
+        .iter()
+        .fold((f64::INFINITY, 0.0f64), |(a, b), l| {
+            (a.min(l[0]), b.max(l[1]))
+        });
+    let mut wrench = Vec::new();
+    if let Some(m) = s.spec.payload {
+        wrench.push(format!("payload {} kg", crate::error::short(m)));
+    }
+    if !s.spec.wrenches.is_empty() {
+        wrench.push(format!("hull of {} wrench(es)", s.spec.wrenches.len()));
+    }
+    if s.spec.wrench_box.is_some() {
+        wrench.push("a box of wrenches".to_string());
+    }
+    if wrench.is_empty() {
+        wrench.push("zero wrench".to_string());
+    }
+    let mut doc = canvas(width, height)
+        .add(title(
+            format!("{} — {}{}", s.robot, fixed, orient),
+            width / 2.0,
+        ))
+        .add(caption(
+            format!(
+                "wrench-feasible workspace: tensions in [{}, {}] N; {}",
+                crate::error::short(lo),
+                crate::error::short(hi),
+                wrench.join(", ")
+            ),
+            width / 2.0,
+            58.0,
+        ))
+        .add(caption(
+            format!(
+                "area {:.6} m²{}",
+                s.workspace.area,
+                controllable.map_or(String::new(), |c| format!(
+                    " (controllable workspace, dashed: {:.6} m²)",
+                    c.area
+                ))
+            ),
+            width / 2.0,
+            84.0,
+        ));
+    if s.workspace.regions.is_empty() {
+        doc = doc.add(pn.centre_text("empty"));
+    } else {
+        doc = doc.add(
+            SvgPath::new()
+                .set("d", regions_d(&pn, &s.workspace))
+                .set("fill", "#4a90d9")
+                .set("fill-opacity", 0.3)
+                .set("fill-rule", "evenodd")
+                .set("stroke", "none"),
+        );
+    }
+    // The boundary by facet: one path per facet, in the order of `facets`.
+    let mut by_facet = vec![String::new(); nf];
+    let mut boxed = String::new();
+    for r in &s.workspace.regions {
+        for lp in std::iter::once(&r.outer).chain(&r.holes) {
+            for a in lp {
+                let d = polyline_d(&pn, &a.points, false);
+                match a.label {
+                    ArcLabel::Minor(i) if i < nf => by_facet[i].push_str(&d),
+                    _ => boxed.push_str(&d),
+                }
+            }
+        }
+    }
+    let mut g = Group::new()
+        .set("fill", "none")
+        .set("stroke-width", 1.8)
+        .set("stroke-linejoin", "round");
+    for (i, d) in by_facet.iter().enumerate() {
+        if !d.is_empty() {
+            g = g.add(
+                SvgPath::new()
+                    .set("d", d.clone())
+                    .set("stroke", palette(i.min(MAX_FACET_LEGEND), shown + 1)),
+            );
+        }
+    }
+    if !boxed.is_empty() {
+        g = g.add(
+            SvgPath::new()
+                .set("d", boxed)
+                .set("stroke", "#1a3d6d")
+                .set("stroke-dasharray", BOX_DASH),
+        );
+    }
+    doc = doc.add(g);
+    if let Some(c) = controllable {
+        let mut d = String::new();
+        for r in &c.regions {
+            for lp in std::iter::once(&r.outer).chain(&r.holes) {
+                d.push_str(&loop_d(&pn, lp));
+            }
+        }
+        if !d.is_empty() {
+            doc = doc.add(
+                SvgPath::new()
+                    .set("d", d)
+                    .set("fill", "none")
+                    .set("stroke", "#333")
+                    .set("stroke-width", 1.0)
+                    .set("stroke-dasharray", "6 4"),
+            );
+        }
+    }
+    doc = doc.add(axes(&pn, names));
+    // Legend: the facets binding along the boundary.
+    let mut lg = Group::new()
+        .set("font-family", "sans-serif")
+        .set("font-size", FONT_LEGEND);
+    for (i, f) in s.facets.iter().take(shown).enumerate() {
+        let (col, row) = (i % 2, i / 2);
+        let x = ml + col as f64 * LEGEND_PITCH[0];
+        let y = legend_y + row as f64 * LEGEND_PITCH[1];
+        let cables: Vec<String> = f.cables.iter().map(|c| c.to_string()).collect();
+        lg = lg
+            .add(
+                Line::new()
+                    .set("x1", r2(x))
+                    .set("y1", r2(y - 5.0))
+                    .set("x2", r2(x + 22.0))
+                    .set("y2", r2(y - 5.0))
+                    .set("stroke", palette(i, shown + 1))
+                    .set("stroke-width", 3),
+            )
+            .add(
+                Text::new(format!(
+                    "facet {{{}}} {}",
+                    cables.join(","),
+                    if f.sign > 0 { "+" } else { "−" }
+                ))
+                .set("x", r2(x + 30.0))
+                .set("y", r2(y)),
+            );
+    }
+    let more_y = legend_y + shown.div_ceil(2) as f64 * LEGEND_PITCH[1];
+    if nf > shown {
+        lg = lg.add(
+            Text::new(format!("… and {} more facets", nf - shown))
+                .set("x", r2(ml))
+                .set("y", r2(more_y)),
+        );
+    }
+    doc = doc.add(lg);
+    svg::write(&mut w, &doc)?;
+    w.write_all(b"\n")
+}

@@ -1,0 +1,1097 @@
+//! A slice of the wrench-feasible workspace: the region where the capacity margin is ≥ 0.
+//!
+//! **Method.** The margin M (see the [module docs](super)) is the least of the facet functions
+//! `m_{S,σ}`: continuous, smooth where one facet binds, with creases where two do. The slice
+//! box is cut into a grid of square-ish cells ([`DEFAULT_FEASIBLE_CELLS`] along the longer side,
+//! or as asked); M's sign at the nodes gives each cell's pattern (a node with M = 0 counts as
+//! inside: the feasible set is closed), saddles are decided by M at the cell's centre. On every
+//! cell edge whose ends differ the boundary point is found by bracketed root finding on M to
+//! the last bits (Illinois steps, bisection when they stall): **every vertex is on the
+//! boundary to rounding**, and on its binding facet function. Each piece between two such
+//! points is then refined until the curve is within the tolerance of the chord (the chord's
+//! midpoint is projected onto M = 0 along the chord's normal, by the same root finding); where
+//! the two ends bind different facets, the crease point (both facet functions zero, Newton's
+//! method on the two) is inserted first. Pieces along the box sides are straight.
+//!
+//! **Self-checks on every run** (a failure is an error of class "inconsistent", exit 3):
+//! every boundary vertex within [`VERTEX_ON_FACET`] of the box diagonal of its facet's zero
+//! set (|m| / |∇m|); every vertex linked in exactly one loop; no two boundary segments crossing;
+//! and at [`FEASIBLE_CHECK_POINTS`] points of the box away from the boundary, the region's
+//! verdict equals the tension LP's (clarabel, one problem per vertex of the required set).
+//!
+//! **Not guaranteed:** a piece of the feasible set that fits between the grid's nodes (narrower
+//! than a cell, or a hole smaller than one) is not seen: raise the resolution to see finer
+//! features. Unlike the controllable slice, the facet functions are not polynomials (cable
+//! lengths no longer cancel), so there is no resultant to prove every branch found.
+
+use super::{unit_matrix_into, FacetId, Facets, FeasibleError, FeasibleSpec, Required};
+use crate::closure::ClosureError;
+use crate::error::ErrorClass;
+use crate::kinematics::Frame;
+use crate::robot::{Robot, RobotKind};
+use crate::slice::arrangement::{point_in_loop, Arc, ArcLabel, BoxSide, Region, Regions};
+use crate::slice::{reported_orientation, slice_plane, Axis, SliceError, SliceSpec};
+use crate::tolerance::{
+    DEFAULT_TOLERANCE_FRACTION, MAX_TOLERANCE_FRACTION, MIN_TOLERANCE_FRACTION,
+};
+use std::collections::HashMap;
+use std::time::Instant;
+
+/// Grid cells along the box's longer side by default: features down to 1/64 of the box are
+/// seen; each cell costs one margin evaluation (a few microseconds at 8 cables).
+pub const DEFAULT_FEASIBLE_CELLS: usize = 64;
+
+/// The largest grid accepted, cells along the longer side (a million margin evaluations).
+pub const MAX_FEASIBLE_CELLS: usize = 1000;
+
+/// Points of the box where the self-check compares the region with the tension LP.
+pub const FEASIBLE_CHECK_POINTS: usize = 24;
+
+/// A boundary vertex farther than this fraction of the box diagonal from its facet function's
+/// zero set (first order: |m| / |∇m|) fails the self-check. Root finding reaches rounding, some
+/// 1e-15; this leaves room for the finite-difference gradient.
+pub const VERTEX_ON_FACET: f64 = 1e-9;
+
+/// The self-check compares the region with the LP only where |M| exceeds this fraction of the
+/// force scale (the largest limit or required component): the LP's answers are accurate to
+/// about 1e-8 of the scale, so closer to the boundary (in newtons) it cannot decide. With
+/// `f_max = 1e12 N` and `f_min = 1 N` that leaves out the points just outside the controllable
+/// workspace, whose margins are fractions of a newton.
+pub const LP_DECISIVE: f64 = 1e-6;
+
+/// Deepest chord refinement of one grid piece (a piece is halved at most this often).
+const MAX_REFINE_DEPTH: u32 = 30;
+
+/// Root finding stops when the bracket is this fraction of the box diagonal.
+const ROOT_WIDTH: f64 = 1e-15;
+
+/// The label of a boundary arc of a feasible slice: which facet binds along it.
+#[derive(Debug, Clone, PartialEq, Eq, serde::Serialize)]
+pub struct FeasibleArcLabel {
+    /// The facet's cables, 1-based (n−1 of them).
+    pub cables: Vec<usize>,
+    /// Its side, +1 or −1.
+    pub sign: i8,
+}
+
+/// Counts and checks of one feasible slice.
+#[derive(Debug, Clone, Default, PartialEq)]
+pub struct FeasibleStats {
+    /// Grid cells along each free axis.
+    pub cells: [usize; 2],
+    /// Margin evaluations.
+    pub evaluations: usize,
+    /// Boundary vertices.
+    pub vertices: usize,
+    /// Crease points (two facets binding) inserted.
+    pub creases: usize,
+    /// Pieces whose refinement stopped before the tolerance was met (no bracket along the chord's
+    /// normal, or the depth limit).
+    pub unrefined: usize,
+    /// The largest first-order distance of a vertex from its facet's zero set, metres.
+    pub max_vertex_distance: f64,
+    /// Points compared with the LP by the self-check.
+    pub checked_points: usize,
+    /// Wall time, milliseconds.
+    pub elapsed_ms: f64,
+}
+
+/// A slice of the wrench-feasible workspace.
+#[derive(Debug, Clone)]
+pub struct FeasibleSlice {
+    /// Robot name.
+    pub robot: String,
+    /// Robot kind.
+    pub kind: RobotKind,
+    /// Free axes.
+    pub axes: [Axis; 2],
+    /// Fixed axis and value, spatial kinds.
+    pub fixed: Option<(Axis, f64)>,
+    /// Orientation as reported.
+    pub orientation_deg: Vec<f64>,
+    /// Box in the free axes.
+    pub bounds: [[f64; 2]; 2],
+    /// Tolerance, metres.
+    pub tolerance: f64,
+    /// The request as given.
+    pub spec: FeasibleSpec,
+    /// The resolved limits and required set.
+    pub required: Required,
+    /// The facets that bind along the boundary; an arc's `ArcLabel::Minor(i)` names `facets[i]`.
+    pub facets: Vec<FeasibleArcLabel>,
+    /// The feasible workspace.
+    pub workspace: Regions,
+    /// Counts and checks.
+    pub stats: FeasibleStats,
+}
+
+impl FeasibleSlice {
+    /// Whether the free-axis point `p` is in the feasible region (point in polygon).
+    pub fn contains(&self, p: [f64; 2]) -> bool {
+        self.workspace.contains(p)
+    }
+
+    /// The box diagonal, metres.
+    pub fn diagonal(&self) -> f64 {
+        let b = self.bounds;
+        (b[0][1] - b[0][0]).hypot(b[1][1] - b[1][0])
+    }
+}
+
+/// Errors found by a feasible slice's self-check, and bad grid sizes.
+#[derive(Debug, thiserror::Error)]
+pub enum FeasibleSliceError {
+    /// The request is not usable.
+    #[error(transparent)]
+    Request(#[from] FeasibleError),
+    /// The plane or box is not usable.
+    #[error(transparent)]
+    Slice(#[from] SliceError),
+    /// The LP failed.
+    #[error(transparent)]
+    Closure(#[from] ClosureError),
+    /// A grid size out of range.
+    #[error("--resolution {value}: the feasible slice's grid takes 4 to {max} cells along the longer side")]
+    Cells {
+        /// Asked.
+        value: usize,
+        /// Largest.
+        max: usize,
+    },
+    /// The region and the LP disagree at a point away from the boundary.
+    #[error("internal inconsistency: at ({}, {}) the feasible region says {region} but the tension LP says {lp} (margin {margin:e} N)", .point[0], .point[1])]
+    Disagrees {
+        /// The point.
+        point: [f64; 2],
+        /// The region's verdict.
+        region: bool,
+        /// The LP's.
+        lp: bool,
+        /// The margin there.
+        margin: f64,
+    },
+    /// A vertex is off its facet's zero set.
+    #[error("internal inconsistency: boundary vertex ({}, {}) is {distance:e} m from its facet's zero set", .point[0], .point[1])]
+    OffFacet {
+        /// The vertex.
+        point: [f64; 2],
+        /// Its distance.
+        distance: f64,
+    },
+    /// The boundary's pieces do not close into loops.
+    #[error("internal inconsistency: the boundary does not close at ({}, {})", .point[0], .point[1])]
+    Unlinked {
+        /// Where.
+        point: [f64; 2],
+    },
+    /// Two boundary segments cross.
+    #[error("internal inconsistency: the boundary crosses itself near ({}, {})", .point[0], .point[1])]
+    Crossing {
+        /// Where.
+        point: [f64; 2],
+    },
+}
+
+impl FeasibleSliceError {
+    /// What kind of failure this is.
+    pub fn class(&self) -> ErrorClass {
+        match self {
+            FeasibleSliceError::Request(e) => e.class(),
+            FeasibleSliceError::Slice(e) => e.class(),
+            FeasibleSliceError::Closure(e) => e.class(),
+            FeasibleSliceError::Cells { .. } => ErrorClass::BadInput,
+            _ => ErrorClass::Inconsistent,
+        }
+    }
+}
+
+/// The margin on the plane: the frame, the facets, the required set and a buffer.
+struct Field<'a> {
+    frame: Frame,
+    facets: &'a Facets,
+    req: &'a Required,
+    free: [usize; 2],
+    fixed: usize,
+    value: f64,
+    a: Vec<f64>,
+    evaluations: usize,
+    /// The vertex bound: [`VERTEX_ON_FACET`] of the box diagonal.
+    delta: f64,
+}
+
+impl Field<'_> {
+    fn point(&self, q: [f64; 2]) -> [f64; 3] {
+        let mut p = [0.0; 3];
+        p[self.free[0]] = q[0];
+        p[self.free[1]] = q[1];
+        p[self.fixed] = self.value;
+        p
+    }
+
+    fn matrix(&mut self, q: [f64; 2]) -> bool {
+        self.evaluations += 1;
+        let p = self.point(q);
+        unit_matrix_into(&self.frame, &p, &mut self.a)
+    }
+
+    /// M at q (−∞ where a cable has zero length: such a pose balances nothing).
+    fn m(&mut self, q: [f64; 2]) -> f64 {
+        if !self.matrix(q) {
+            return f64::NEG_INFINITY;
+        }
+        self.facets.margin_value(&self.a, self.req)
+    }
+
+    /// The binding facet at q.
+    fn binding(&mut self, q: [f64; 2]) -> Option<FacetId> {
+        if !self.matrix(q) {
+            return None;
+        }
+        self.facets.margin(&self.a, self.req).facet
+    }
+
+    /// One facet's function at q.
+    fn facet(&mut self, f: FacetId, q: [f64; 2]) -> Option<f64> {
+        if !self.matrix(q) {
+            return None;
+        }
+        self.facets.facet_margin(&self.a, f, self.req)
+    }
+
+    /// The boundary point between `a` (M ≥ 0) and `b` (M < 0), to the last bits.
+    fn root(
+        &mut self,
+        mut a: [f64; 2],
+        mut b: [f64; 2],
+        mut fa: f64,
+        mut fb: f64,
+        width: f64,
+    ) -> [f64; 2] {
+        let mut side = 0i8;
+        for _ in 0..200 {
+            let d = ((b[0] - a[0]).powi(2) + (b[1] - a[1]).powi(2)).sqrt();
+            if d <= width {
+                break;
+            }
+            let t = if fa.is_finite() && fb.is_finite() && fa != fb {
+                (fa / (fa - fb)).clamp(0.02, 0.98)
+            } else {
+                0.5
+            };
+            let x = [a[0] + t * (b[0] - a[0]), a[1] + t * (b[1] - a[1])];
+            if x == a || x == b {
+                break;
+            }
+            let fx = self.m(x);
+            if fx >= 0.0 {
+                a = x;
+                fa = fx;
+                if side == 1 {
+                    fb *= 0.5;
+                }
+                side = 1;
+            } else {
+                b = x;
+                fb = fx;
+                if side == -1 {
+                    fa *= 0.5;
+                }
+                side = -1;
+            }
+            // Illinois halving leaves the bracket correct; fall back to bisection when the
+            // weighted values lose their sign meaning.
+            if !(fa >= 0.0) || !(fb < 0.0) {
+                fa = 1.0;
+                fb = -1.0;
+            }
+        }
+        a
+    }
+}
+
+/// A boundary vertex (an edge crossing or a box corner).
+#[derive(Debug, Clone, Copy)]
+struct Vertex {
+    p: [f64; 2],
+}
+
+/// Computes a slice of the wrench-feasible workspace (see the module docs).
+///
+/// `cells` is the grid's size along the box's longer side (default
+/// [`DEFAULT_FEASIBLE_CELLS`]); `spec.tolerance` bounds the distance between the boundary and
+/// its chords.
+pub fn compute_feasible_slice(
+    robot: &Robot,
+    spec: &SliceSpec,
+    feasible: &FeasibleSpec,
+    cells: Option<usize>,
+) -> Result<FeasibleSlice, FeasibleSliceError> {
+    let t0 = Instant::now();
+    let cells = cells.unwrap_or(DEFAULT_FEASIBLE_CELLS);
+    if !(4..=MAX_FEASIBLE_CELLS).contains(&cells) {
+        return Err(FeasibleSliceError::Cells {
+            value: cells,
+            max: MAX_FEASIBLE_CELLS,
+        });
+    }
+    let plane = slice_plane(robot, spec)?;
+    let required = Required::new(robot, spec.orientation_deg, feasible)?;
+    let facets = Facets::new(robot.cable_count(), robot.dof());
+    let b = plane.bounds;
+    let diag = (b[0][1] - b[0][0]).hypot(b[1][1] - b[1][0]);
+    let tol = spec.tolerance.unwrap_or(DEFAULT_TOLERANCE_FRACTION * diag);
+    if !(tol.is_finite() && tol >= MIN_TOLERANCE_FRACTION * diag) {
+        return Err(SliceError::ToleranceTooSmall {
+            tolerance: tol,
+            min: MIN_TOLERANCE_FRACTION * diag,
+        }
+        .into());
+    }
+    if tol > MAX_TOLERANCE_FRACTION * diag {
+        return Err(SliceError::ToleranceTooLarge {
+            tolerance: tol,
+            max: MAX_TOLERANCE_FRACTION * diag,
+        }
+        .into());
+    }
+    let mut field = Field {
+        frame: Frame::new(robot, plane.orientation),
+        facets: &facets,
+        req: &required,
+        free: plane.map.free,
+        fixed: plane.map.fixed,
+        value: plane.map.fixed_value,
+        a: vec![0.0; robot.dof() * robot.cable_count()],
+        evaluations: 0,
+        delta: VERTEX_ON_FACET * diag,
+    };
+    let mut cells = cells;
+    let (regions, labels, stats) = loop {
+        let (regions, labels, stats, val, nc) = contour(&mut field, &facets, b, cells, tol, diag)?;
+        if cells * 2 > MAX_FEASIBLE_CELLS || !missed_feature(&mut field, &regions, &val, nc, b) {
+            break (regions, labels, stats);
+        }
+        cells *= 2;
+    };
+    let mut slice = FeasibleSlice {
+        robot: robot.name.clone(),
+        kind: robot.kind,
+        axes: plane.axes.map(|a| Axis::ALL[a]),
+        fixed: spec.fixed.filter(|_| robot.kind.dim() == 3),
+        orientation_deg: reported_orientation(robot.kind, plane.orientation),
+        bounds: b,
+        tolerance: tol,
+        spec: feasible.clone(),
+        required: required.clone(),
+        facets: labels,
+        workspace: regions,
+        stats,
+    };
+    check(&mut field, &mut slice, diag)?;
+    slice.stats.evaluations = field.evaluations;
+    slice.stats.elapsed_ms = t0.elapsed().as_secs_f64() * 1e3;
+    Ok(slice)
+}
+
+/// The regions, their facet labels and counts on an `nc`-cell grid of the box `b`, and the
+/// margin at the grid's nodes (row-major, `nc[0] + 1` a row).
+#[allow(clippy::type_complexity)]
+fn contour(
+    field: &mut Field,
+    facets: &Facets,
+    b: [[f64; 2]; 2],
+    cells: usize,
+    tol: f64,
+    diag: f64,
+) -> Result<
+    (
+        Regions,
+        Vec<FeasibleArcLabel>,
+        FeasibleStats,
+        Vec<f64>,
+        [usize; 2],
+    ),
+    FeasibleSliceError,
+> {
+    let span = [b[0][1] - b[0][0], b[1][1] - b[1][0]];
+    let longer = span[0].max(span[1]);
+    let nc = [
+        ((cells as f64 * span[0] / longer).ceil() as usize).max(1),
+        ((cells as f64 * span[1] / longer).ceil() as usize).max(1),
+    ];
+    let node = |i: usize, j: usize| -> [f64; 2] {
+        [
+            if i == nc[0] {
+                b[0][1]
+            } else {
+                b[0][0] + span[0] * i as f64 / nc[0] as f64
+            },
+            if j == nc[1] {
+                b[1][1]
+            } else {
+                b[1][0] + span[1] * j as f64 / nc[1] as f64
+            },
+        ]
+    };
+    let (nx, ny) = (nc[0] + 1, nc[1] + 1);
+    let mut val = vec![0.0; nx * ny];
+    for j in 0..ny {
+        for i in 0..nx {
+            val[j * nx + i] = field.m(node(i, j));
+        }
+    }
+    let inside = |i: usize, j: usize| val[j * nx + i] >= 0.0;
+    let width = ROOT_WIDTH * diag;
+    let b_box = [[b[0][0], b[1][0]], [b[0][1], b[1][1]]];
+
+    // Edge crossings: vertex ids keyed by edge (horizontal: 0, vertical: 1).
+    let mut verts: Vec<Vertex> = Vec::new();
+    let mut edge_vertex: HashMap<(u8, usize, usize), usize> = HashMap::new();
+    let mut crossing =
+        |field: &mut Field, verts: &mut Vec<Vertex>, dir: u8, i: usize, j: usize| -> usize {
+            if let Some(&v) = edge_vertex.get(&(dir, i, j)) {
+                return v;
+            }
+            let (p, q) = if dir == 0 {
+                ((i, j), (i + 1, j))
+            } else {
+                ((i, j), (i, j + 1))
+            };
+            let (vp, vq) = (val[p.1 * nx + p.0], val[q.1 * nx + q.0]);
+            let (a, bb) = (node(p.0, p.1), node(q.0, q.1));
+            let x = if vp >= 0.0 {
+                field.root(a, bb, vp, vq, width)
+            } else {
+                field.root(bb, a, vq, vp, width)
+            };
+            verts.push(Vertex { p: x });
+            let id = verts.len() - 1;
+            edge_vertex.insert((dir, i, j), id);
+            id
+        };
+
+    // Directed pieces (inside on the left): from -> to, with the box side when along the box.
+    let mut pieces: Vec<(usize, usize, Option<BoxSide>)> = Vec::new();
+    // Per piece, the cell it crosses (its refinement stays inside it).
+    let mut piece_cell: Vec<[[f64; 2]; 2]> = Vec::new();
+    for j in 0..nc[1] {
+        for i in 0..nc[0] {
+            let corners = [(i, j), (i + 1, j), (i + 1, j + 1), (i, j + 1)];
+            let ins: Vec<bool> = corners.iter().map(|&(a, c)| inside(a, c)).collect();
+            let edges: [(u8, usize, usize); 4] =
+                [(0, i, j), (1, i + 1, j), (0, i, j + 1), (1, i, j)];
+            // Crossings in CCW order: (vertex, exit = in -> out).
+            let mut xs: Vec<(usize, bool)> = Vec::new();
+            for k in 0..4 {
+                let (a, c) = (ins[k], ins[(k + 1) % 4]);
+                if a != c {
+                    let (d, ei, ej) = edges[k];
+                    let v = crossing(field, &mut verts, d, ei, ej);
+                    xs.push((v, a));
+                }
+            }
+            match xs.len() {
+                0 => {}
+                2 => {
+                    let (e, n) = if xs[0].1 {
+                        (xs[0].0, xs[1].0)
+                    } else {
+                        (xs[1].0, xs[0].0)
+                    };
+                    pieces.push((e, n, None));
+                    piece_cell.push([node(i, j), node(i + 1, j + 1)]);
+                }
+                4 => {
+                    let c = node(i, j);
+                    let d = node(i + 1, j + 1);
+                    let centre_in = field.m([(c[0] + d[0]) / 2.0, (c[1] + d[1]) / 2.0]) >= 0.0;
+                    for k in 0..4 {
+                        if xs[k].1 {
+                            let other = if centre_in { (k + 1) % 4 } else { (k + 3) % 4 };
+                            pieces.push((xs[k].0, xs[other].0, None));
+                            piece_cell.push([node(i, j), node(i + 1, j + 1)]);
+                        }
+                    }
+                }
+                _ => unreachable!("a cell has 0, 2 or 4 sign changes"),
+            }
+        }
+    }
+    // The box's sides, counter-clockwise: corners and crossings in order.
+    let mut ring: Vec<(usize, bool, BoxSide)> = Vec::new(); // (vertex, inside after it, side after it)
+    let corner_vertex = |verts: &mut Vec<Vertex>, i: usize, j: usize| {
+        verts.push(Vertex { p: node(i, j) });
+        verts.len() - 1
+    };
+    let walk: [(BoxSide, Vec<(usize, usize)>); 4] = [
+        (BoxSide::YMin, (0..=nc[0]).map(|i| (i, 0)).collect()),
+        (BoxSide::XMax, (0..=nc[1]).map(|j| (nc[0], j)).collect()),
+        (
+            BoxSide::YMax,
+            (0..=nc[0]).rev().map(|i| (i, nc[1])).collect(),
+        ),
+        (BoxSide::XMin, (0..=nc[1]).rev().map(|j| (0, j)).collect()),
+    ];
+    for (side, nodes) in &walk {
+        let (ci, cj) = nodes[0];
+        if inside(ci, cj) {
+            let v = corner_vertex(&mut verts, ci, cj);
+            ring.push((v, true, *side));
+        }
+        for w in nodes.windows(2) {
+            let (p, q) = (w[0], w[1]);
+            let (a, c) = (inside(p.0, p.1), inside(q.0, q.1));
+            if a != c {
+                let key = if p.1 == q.1 {
+                    (0u8, p.0.min(q.0), p.1)
+                } else {
+                    (1u8, p.0, p.1.min(q.1))
+                };
+                let v = crossing(field, &mut verts, key.0, key.1, key.2);
+                ring.push((v, c, *side));
+            }
+        }
+    }
+    for k in 0..ring.len() {
+        if ring[k].1 {
+            let next = ring[(k + 1) % ring.len()].0;
+            if next != ring[k].0 {
+                pieces.push((ring[k].0, next, Some(ring[k].2)));
+                piece_cell.push(b_box);
+            }
+        }
+    }
+
+    // Link the pieces into loops.
+    let mut next: Vec<Option<usize>> = vec![None; verts.len()];
+    let mut incoming = vec![0u8; verts.len()];
+    for (k, p) in pieces.iter().enumerate() {
+        if next[p.0].is_some() {
+            return Err(FeasibleSliceError::Unlinked {
+                point: verts[p.0].p,
+            });
+        }
+        next[p.0] = Some(k);
+        incoming[p.1] += 1;
+    }
+    for (v, vert) in verts.iter().enumerate() {
+        if next[v].is_some() != (incoming[v] == 1) || incoming[v] > 1 {
+            return Err(FeasibleSliceError::Unlinked { point: vert.p });
+        }
+    }
+    let mut stats = FeasibleStats {
+        cells: nc,
+        ..FeasibleStats::default()
+    };
+    let mut labels: Vec<FeasibleArcLabel> = Vec::new();
+    let mut label_of: HashMap<FacetId, usize> = HashMap::new();
+    let mut used = vec![false; pieces.len()];
+    let mut vbind: Vec<Option<Option<FacetId>>> = vec![None; verts.len()];
+    let mut loops: Vec<Vec<Arc>> = Vec::new();
+    for start in 0..pieces.len() {
+        if used[start] {
+            continue;
+        }
+        let mut arcs: Vec<Arc> = Vec::new();
+        let mut k = start;
+        while !used[k] {
+            used[k] = true;
+            let (from, to, side) = pieces[k];
+            let (p, q) = (verts[from].p, verts[to].p);
+            match side {
+                Some(sd) => push_arc(&mut arcs, ArcLabel::Box(sd), vec![p, q]),
+                None => {
+                    let cell = piece_cell[k];
+                    let mut bind = |v: usize, field: &mut Field| {
+                        *vbind[v].get_or_insert_with(|| field.binding(verts[v].p))
+                    };
+                    let (fp, fq) = (bind(from, field), bind(to, field));
+                    let mut pts: Vec<End> = Vec::new();
+                    refine_piece(field, cell, (p, fp), (q, fq), tol, 0, &mut pts, &mut stats);
+                    let mut prev = p;
+                    for (x, f) in pts {
+                        let id = match f {
+                            Some(f) => {
+                                let next_id = labels.len();
+                                *label_of.entry(f).or_insert_with(|| {
+                                    labels.push(FeasibleArcLabel {
+                                        cables: facets.cables(f),
+                                        sign: f.sign,
+                                    });
+                                    next_id
+                                })
+                            }
+                            None => 0,
+                        };
+                        push_arc(&mut arcs, ArcLabel::Minor(id), vec![prev, x]);
+                        prev = x;
+                    }
+                }
+            }
+            match next[to] {
+                Some(n) => k = n,
+                None => return Err(FeasibleSliceError::Unlinked { point: verts[to].p }),
+            }
+        }
+        // The loop may start in the middle of an arc: join its last arc to its first.
+        if arcs.len() > 1 && arcs[0].label == arcs[arcs.len() - 1].label {
+            let first = arcs.remove(0);
+            let last = arcs.last_mut().expect("more than one arc");
+            last.points.extend_from_slice(&first.points[1..]);
+        }
+        loops.push(arcs);
+    }
+    if labels.is_empty()
+        && loops
+            .iter()
+            .flatten()
+            .any(|a| matches!(a.label, ArcLabel::Minor(_)))
+    {
+        labels.push(FeasibleArcLabel {
+            cables: Vec::new(),
+            sign: 0,
+        });
+    }
+    Ok((assemble(loops), labels, stats, val, nc))
+}
+
+/// How far beyond the grid's local slope a cell's corner values are trusted: a cell whose
+/// corners agree in sign, but whose smallest |M| is within this many times (local slope × half
+/// its diagonal), is probed inside. The local slope is the largest difference quotient along the
+/// grid edges of the cell and its eight neighbours.
+const SLOPE_SAFETY: f64 = 2.0;
+
+/// Whether the grid may have missed a feature between its nodes: every cell whose corners agree
+/// in sign, but whose margin could change sign inside it by the local slope estimate, is probed
+/// at its centre and its four quarter points; a probe on the other side of the regions' verdict
+/// means a feature the grid did not see (the caller then doubles the grid).
+fn missed_feature(
+    field: &mut Field,
+    regions: &Regions,
+    val: &[f64],
+    nc: [usize; 2],
+    b: [[f64; 2]; 2],
+) -> bool {
+    let nx = nc[0] + 1;
+    let h = [
+        (b[0][1] - b[0][0]) / nc[0] as f64,
+        (b[1][1] - b[1][0]) / nc[1] as f64,
+    ];
+    let v = |i: usize, j: usize| val[j * nx + i];
+    // Per cell, the largest difference quotient of its own four edges.
+    let mut own = vec![0.0f64; nc[0] * nc[1]];
+    for j in 0..nc[1] {
+        for i in 0..nc[0] {
+            let c = [v(i, j), v(i + 1, j), v(i + 1, j + 1), v(i, j + 1)];
+            if c.iter().all(|x| x.is_finite()) {
+                own[j * nc[0] + i] = ((c[1] - c[0]).abs() / h[0])
+                    .max((c[2] - c[3]).abs() / h[0])
+                    .max((c[3] - c[0]).abs() / h[1])
+                    .max((c[2] - c[1]).abs() / h[1]);
+            } else {
+                own[j * nc[0] + i] = f64::INFINITY;
+            }
+        }
+    }
+    let half = h[0].hypot(h[1]) / 2.0;
+    for j in 0..nc[1] {
+        for i in 0..nc[0] {
+            let c = [v(i, j), v(i + 1, j), v(i + 1, j + 1), v(i, j + 1)];
+            let inside = c[0] >= 0.0;
+            if c.iter().any(|&x| (x >= 0.0) != inside) {
+                continue; // the cell's crossings are traced
+            }
+            let mut slope = 0.0f64;
+            for dj in -1i64..=1 {
+                for di in -1i64..=1 {
+                    let (ii, jj) = (i as i64 + di, j as i64 + dj);
+                    if ii >= 0 && jj >= 0 && (ii as usize) < nc[0] && (jj as usize) < nc[1] {
+                        slope = slope.max(own[jj as usize * nc[0] + ii as usize]);
+                    }
+                }
+            }
+            let least = c.iter().map(|x| x.abs()).fold(f64::INFINITY, f64::min);
+            if !(least <= SLOPE_SAFETY * slope * half) {
+                continue;
+            }
+            let x0 = [b[0][0] + i as f64 * h[0], b[1][0] + j as f64 * h[1]];
+            for (fx, fy) in [
+                (0.5, 0.5),
+                (0.25, 0.25),
+                (0.75, 0.25),
+                (0.75, 0.75),
+                (0.25, 0.75),
+            ] {
+                let q = [x0[0] + fx * h[0], x0[1] + fy * h[1]];
+                if (field.m(q) >= 0.0) != regions.contains(q) {
+                    return true;
+                }
+            }
+        }
+    }
+    false
+}
+
+/// Appends a piece to the loop's arcs, joining it to the last arc when they share a label.
+fn push_arc(arcs: &mut Vec<Arc>, label: ArcLabel, pts: Vec<[f64; 2]>) {
+    if let Some(last) = arcs.last_mut() {
+        if last.label == label {
+            last.points.extend_from_slice(&pts[1..]);
+            return;
+        }
+    }
+    arcs.push(Arc { label, points: pts });
+}
+
+/// A point of the boundary with the facet binding there (`None`: no facet, a box corner or a
+/// cable of zero length).
+type End = ([f64; 2], Option<FacetId>);
+
+/// Appends the points after `p` up to and including `q` (both on the boundary, inside on the
+/// left) that bring the polyline within `tol` of the curve, each with the label of the segment
+/// that ends at it: a crease point first when the ends bind different facets, else the chord's
+/// midpoint projected onto the boundary along its normal (inside the piece's cell).
+#[allow(clippy::too_many_arguments)]
+fn refine_piece(
+    field: &mut Field,
+    cell: [[f64; 2]; 2],
+    p: End,
+    q: End,
+    tol: f64,
+    depth: u32,
+    out: &mut Vec<End>,
+    stats: &mut FeasibleStats,
+) {
+    let finish = |field: &mut Field, out: &mut Vec<End>| {
+        let label = if p.1 == q.1 {
+            q.1
+        } else {
+            field.binding([(p.0[0] + q.0[0]) / 2.0, (p.0[1] + q.0[1]) / 2.0])
+        };
+        out.push((q.0, label));
+    };
+    let d = [q.0[0] - p.0[0], q.0[1] - p.0[1]];
+    let len = d[0].hypot(d[1]);
+    if depth >= MAX_REFINE_DEPTH {
+        stats.unrefined += 1;
+        return finish(field, out);
+    }
+    if len <= tol {
+        return finish(field, out);
+    }
+    if let (Some(a), Some(b)) = (p.1, q.1) {
+        if a != b {
+            if let Some(x) = crease(field, cell, (a, b), p.0, q.0, field.delta) {
+                stats.creases += 1;
+                refine_piece(field, cell, p, (x, Some(a)), tol, depth + 1, out, stats);
+                refine_piece(field, cell, (x, Some(b)), q, tol, depth + 1, out, stats);
+                return;
+            }
+        }
+    }
+    let mid = [(p.0[0] + q.0[0]) / 2.0, (p.0[1] + q.0[1]) / 2.0];
+    let nrm = [d[1] / len, -d[0] / len]; // outward: inside is on the left
+                                         // How far the normal line runs inside the cell on each side of the midpoint.
+    let reach = |dir: f64| -> f64 {
+        let mut t = f64::INFINITY;
+        for k in 0..2 {
+            let v = dir * nrm[k];
+            if v > 0.0 {
+                t = t.min((cell[1][k] - mid[k]) / v);
+            } else if v < 0.0 {
+                t = t.min((cell[0][k] - mid[k]) / v);
+            }
+        }
+        t.max(0.0)
+    };
+    let (back, ahead) = (reach(-1.0), reach(1.0));
+    let mut r = len / 2.0;
+    let mut found = None;
+    for _ in 0..4 {
+        let a = [mid[0] - r.min(back) * nrm[0], mid[1] - r.min(back) * nrm[1]];
+        let b = [
+            mid[0] + r.min(ahead) * nrm[0],
+            mid[1] + r.min(ahead) * nrm[1],
+        ];
+        let (fa, fb) = (field.m(a), field.m(b));
+        if fa >= 0.0 && fb < 0.0 {
+            let w = ROOT_WIDTH * len.max(tol);
+            found = Some(field.root(a, b, fa, fb, w));
+            break;
+        }
+        r /= 4.0;
+    }
+    let Some(x) = found else {
+        stats.unrefined += 1;
+        return finish(field, out);
+    };
+    let dev = (x[0] - mid[0]).hypot(x[1] - mid[1]);
+    if dev <= tol {
+        return finish(field, out);
+    }
+    let fx = field.binding(x);
+    refine_piece(field, cell, p, (x, fx), tol, depth + 1, out, stats);
+    refine_piece(field, cell, (x, fx), q, tol, depth + 1, out, stats);
+}
+
+/// The point between `p` and `q` where facets `a` and `b` both vanish (Newton's method on the
+/// two with a finite-difference Jacobian), if it converges near the chord and both bind there.
+fn crease(
+    field: &mut Field,
+    cell: [[f64; 2]; 2],
+    (a, b): (FacetId, FacetId),
+    p: [f64; 2],
+    q: [f64; 2],
+    delta: f64,
+) -> Option<[f64; 2]> {
+    let len = (q[0] - p[0]).hypot(q[1] - p[1]);
+    let mid = [(p[0] + q[0]) / 2.0, (p[1] + q[1]) / 2.0];
+    let mut x = mid;
+    let h = 1e-7 * len.max(1e-9);
+    for _ in 0..30 {
+        let fa = field.facet(a, x)?;
+        let fb = field.facet(b, x)?;
+        let ga = [
+            (field.facet(a, [x[0] + h, x[1]])? - fa) / h,
+            (field.facet(a, [x[0], x[1] + h])? - fa) / h,
+        ];
+        let gb = [
+            (field.facet(b, [x[0] + h, x[1]])? - fb) / h,
+            (field.facet(b, [x[0], x[1] + h])? - fb) / h,
+        ];
+        let det = ga[0] * gb[1] - ga[1] * gb[0];
+        if !(det.abs() > 0.0) {
+            return None;
+        }
+        let dx = [
+            (fa * gb[1] - fb * ga[1]) / det,
+            (ga[0] * fb - gb[0] * fa) / det,
+        ];
+        x = [x[0] - dx[0], x[1] - dx[1]];
+        if (x[0] - mid[0]).hypot(x[1] - mid[1]) > len {
+            return None;
+        }
+        if dx[0].hypot(dx[1]) <= 1e-14 * len {
+            break;
+        }
+    }
+    // A crease at an end of the chord is that end (already a vertex).
+    let gap = (x[0] - p[0])
+        .hypot(x[1] - p[1])
+        .min((x[0] - q[0]).hypot(x[1] - q[1]));
+    if !(gap > 1e-6 * len) {
+        return None;
+    }
+    // It must be a point of the boundary (M changes sign within the vertex bound of it), and
+    // inside the piece's cell.
+    let inside_cell = (0..2).all(|k| x[k] >= cell[0][k] && x[k] <= cell[1][k]);
+    (inside_cell && on_boundary(field, x, [q[0] - p[0], q[1] - p[1]], delta)).then_some(x)
+}
+
+/// Loops into regions: counter-clockwise loops are outer boundaries, clockwise ones holes of the
+/// smallest outer loop around them.
+fn assemble(loops: Vec<Vec<Arc>>) -> Regions {
+    let area = |arcs: &[Arc]| -> f64 {
+        let mut s = 0.0;
+        for a in arcs {
+            for w in a.points.windows(2) {
+                s += w[0][0] * w[1][1] - w[1][0] * w[0][1];
+            }
+        }
+        s / 2.0
+    };
+    let mut outers: Vec<(Vec<Arc>, f64)> = Vec::new();
+    let mut holes: Vec<(Vec<Arc>, f64)> = Vec::new();
+    for l in loops {
+        let a = area(&l);
+        if a > 0.0 {
+            outers.push((l, a));
+        } else if a < 0.0 {
+            holes.push((l, a));
+        }
+    }
+    let mut regions: Vec<Region> = outers
+        .iter()
+        .map(|(o, a)| Region {
+            outer: o.clone(),
+            holes: Vec::new(),
+            area: *a,
+        })
+        .collect();
+    for (h, a) in holes {
+        let p = h[0].points[0];
+        let p2 = h[0].points[h[0].points.len() / 2];
+        let probe = [(p[0] + p2[0]) / 2.0, (p[1] + p2[1]) / 2.0];
+        let owner = outers
+            .iter()
+            .enumerate()
+            .filter(|(_, (o, _))| point_in_loop(o, p) || point_in_loop(o, probe))
+            .min_by(|x, y| x.1 .1.total_cmp(&y.1 .1))
+            .map(|(i, _)| i);
+        if let Some(i) = owner {
+            regions[i].area += a;
+            regions[i].holes.push(h);
+        }
+    }
+    regions.sort_by(|x, y| y.area.total_cmp(&x.area));
+    let total = regions.iter().map(|r| r.area).sum();
+    Regions {
+        regions,
+        area: total,
+        corners: Vec::new(),
+    }
+}
+
+/// The self-check (see the module docs).
+fn check(field: &mut Field, s: &mut FeasibleSlice, diag: f64) -> Result<(), FeasibleSliceError> {
+    let delta = VERTEX_ON_FACET * diag;
+    let mut segs: Vec<[[f64; 2]; 2]> = Vec::new();
+    let mut count = 0;
+    for r in &s.workspace.regions {
+        for arcs in std::iter::once(&r.outer).chain(&r.holes) {
+            for a in arcs {
+                for w in a.points.windows(2) {
+                    segs.push([w[0], w[1]]);
+                }
+                if !matches!(a.label, ArcLabel::Minor(_)) {
+                    continue;
+                }
+                for w in a.points.windows(2) {
+                    count += 1;
+                    if !on_boundary(field, w[1], [w[1][0] - w[0][0], w[1][1] - w[0][1]], delta) {
+                        return Err(FeasibleSliceError::OffFacet {
+                            point: w[1],
+                            distance: delta,
+                        });
+                    }
+                }
+            }
+        }
+    }
+    s.stats.vertices = count;
+    s.stats.max_vertex_distance = delta;
+    if let Some(p) = first_crossing(&segs) {
+        return Err(FeasibleSliceError::Crossing { point: p });
+    }
+    // The LP at points of a Halton sequence in the box, away from the boundary.
+    let b = s.bounds;
+    let mut checked = 0;
+    let margin = 2.0 * s.tolerance;
+    let scale = field.req.force_scale();
+    for k in 1..=4 * FEASIBLE_CHECK_POINTS {
+        if checked == FEASIBLE_CHECK_POINTS {
+            break;
+        }
+        let (u, v) = (halton(k, 2), halton(k, 3));
+        let q = [
+            b[0][0] + u * (b[0][1] - b[0][0]),
+            b[1][0] + v * (b[1][1] - b[1][0]),
+        ];
+        if s.workspace.boundary_distance(q) <= margin {
+            continue;
+        }
+        let m = field.m(q);
+        if !(m.abs() > LP_DECISIVE * scale) {
+            continue;
+        }
+        let p = field.point(q);
+        let Ok(a) = field.frame.structure_matrix(&p) else {
+            continue;
+        };
+        let lp = super::lp_feasible(&a, field.req)?;
+        let region = s.workspace.contains(q);
+        checked += 1;
+        if lp != region {
+            return Err(FeasibleSliceError::Disagrees {
+                point: q,
+                region,
+                lp,
+                margin: m,
+            });
+        }
+    }
+    s.stats.checked_points = checked;
+    Ok(())
+}
+
+/// Whether the boundary (M = 0) passes within `delta` of `p`: M changes sign between points
+/// within `delta` of it (across the polyline's normal at `p`, else in eight directions). M is
+/// continuous, so a sign change proves a zero between.
+fn on_boundary(field: &mut Field, p: [f64; 2], along: [f64; 2], delta: f64) -> bool {
+    let len = along[0].hypot(along[1]);
+    let mut signs = [false; 2];
+    let mut see = |field: &mut Field, q: [f64; 2]| {
+        signs[usize::from(field.m(q) >= 0.0)] = true;
+        signs[0] && signs[1]
+    };
+    if see(field, p) {
+        return true;
+    }
+    if len > 0.0 {
+        let nrm = [along[1] / len, -along[0] / len];
+        for s in [1.0, -1.0] {
+            if see(
+                field,
+                [p[0] + s * delta * nrm[0], p[1] + s * delta * nrm[1]],
+            ) {
+                return true;
+            }
+        }
+    }
+    (0..8).any(|k| {
+        let t = k as f64 * std::f64::consts::FRAC_PI_4;
+        see(field, [p[0] + delta * t.cos(), p[1] + delta * t.sin()])
+    })
+}
+
+/// The k-th point of the van der Corput sequence in `base`.
+fn halton(mut k: usize, base: usize) -> f64 {
+    let (mut f, mut r) = (1.0, 0.0);
+    while k > 0 {
+        f /= base as f64;
+        r += f * (k % base) as f64;
+        k /= base;
+    }
+    r
+}
+
+/// A point where two non-adjacent segments cross (sweep over the segments sorted by their
+/// least x; exact orientation predicates).
+fn first_crossing(segs: &[[[f64; 2]; 2]]) -> Option<[f64; 2]> {
+    let mut order: Vec<usize> = (0..segs.len()).collect();
+    let lo = |s: &[[f64; 2]; 2]| s[0][0].min(s[1][0]);
+    let hi = |s: &[[f64; 2]; 2]| s[0][0].max(s[1][0]);
+    order.sort_by(|&a, &b| lo(&segs[a]).total_cmp(&lo(&segs[b])));
+    let orient = |a: [f64; 2], b: [f64; 2], c: [f64; 2]| {
+        robust::orient2d(
+            robust::Coord { x: a[0], y: a[1] },
+            robust::Coord { x: b[0], y: b[1] },
+            robust::Coord { x: c[0], y: c[1] },
+        )
+    };
+    for (k, &i) in order.iter().enumerate() {
+        let s = segs[i];
+        for &j in &order[k + 1..] {
+            let t = segs[j];
+            if lo(&t) > hi(&s) {
+                break;
+            }
+            // Segments that share an end point are neighbours along a loop.
+            if s.iter().any(|p| t.contains(p)) {
+                continue;
+            }
+            let (ylo, yhi) = (s[0][1].min(s[1][1]), s[0][1].max(s[1][1]));
+            if t[0][1].max(t[1][1]) < ylo || t[0][1].min(t[1][1]) > yhi {
+                continue;
+            }
+            let d1 = orient(s[0], s[1], t[0]);
+            let d2 = orient(s[0], s[1], t[1]);
+            let d3 = orient(t[0], t[1], s[0]);
+            let d4 = orient(t[0], t[1], s[1]);
+            if d1 * d2 < 0.0 && d3 * d4 < 0.0 {
+                return Some(s[0]);
+            }
+        }
+    }
+    None
+}

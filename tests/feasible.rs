@@ -1,0 +1,509 @@
+//! The wrench-feasible workspace: slices against the tension LP (clarabel, one problem per vertex
+//! of the required set: never the margin under test), the capacity margin against the LP along
+//! its binding direction and in random directions, the controllable slice as the limit of huge
+//! tension ranges, and the command line.
+
+mod common;
+
+use cdpr_boundary::{
+    analyze_feasible_pose, builtin, compare_slices, compute_feasible_slice, compute_slice,
+    structure_matrix, tension_distribution, verify, write_feasible_json, write_slice_json,
+    FeasibleSpec, JsonOptions, Pose, Required, Robot, SliceFile, SliceSpec,
+};
+use common::degenerate::degenerate_case;
+use common::{random_planar, random_spatial, Rng};
+use proptest::prelude::*;
+use std::process::Command;
+
+fn caspr(name: &str) -> Robot {
+    Robot::load(&format!(
+        "{}/tests/data/caspr/{name}_cables.xml",
+        env!("CARGO_MANIFEST_DIR")
+    ))
+    .unwrap()
+}
+
+/// The cases of the acceptance: a planar robot with a box of wrenches, kntu8 with a payload,
+/// CoGiRo with its own limits and a payload, IPAnema 1 with a box of forces.
+fn cases() -> Vec<(&'static str, Robot, SliceSpec, FeasibleSpec)> {
+    vec![
+        (
+            "kntu-planar, wrench box",
+            builtin("kntu-planar").unwrap(),
+            SliceSpec::planar(),
+            FeasibleSpec {
+                force_min: Some(1.0),
+                force_max: Some(100.0),
+                wrench_box: Some(vec![[-5.0, 5.0], [-5.0, 5.0], [-0.5, 0.5]]),
+                ..FeasibleSpec::default()
+            },
+        ),
+        (
+            "kntu8, 10 kg",
+            builtin("kntu8").unwrap(),
+            SliceSpec::z(-0.05),
+            FeasibleSpec {
+                force_min: Some(10.0),
+                force_max: Some(500.0),
+                payload: Some(10.0),
+                ..FeasibleSpec::default()
+            },
+        ),
+        (
+            "CoGiRo, 50 kg",
+            caspr("CoGiRo"),
+            SliceSpec::z(2.0),
+            FeasibleSpec {
+                payload: Some(50.0),
+                com: Some([0.1, 0.0, -0.2]),
+                ..FeasibleSpec::default()
+            },
+        ),
+        (
+            "ipanema1, force box",
+            builtin("ipanema1").unwrap(),
+            SliceSpec::z(1.0),
+            FeasibleSpec {
+                force_min: Some(10.0),
+                force_max: Some(720.0),
+                wrench_box: Some(vec![
+                    [-20.0, 20.0],
+                    [-20.0, 20.0],
+                    [0.0, 0.0],
+                    [0.0, 0.0],
+                    [0.0, 0.0],
+                    [0.0, 0.0],
+                ]),
+                ..FeasibleSpec::default()
+            },
+        ),
+    ]
+}
+
+#[test]
+fn feasible_slices_agree_with_the_tension_lp_at_2000_points() {
+    for (name, robot, spec, fs) in cases() {
+        let s = compute_feasible_slice(&robot, &spec, &fs, None).unwrap();
+        assert!(s.workspace.area > 0.0, "{name}: empty");
+        let rep = verify(&robot, &s, 2000, 7).unwrap();
+        assert!(
+            rep.passed(),
+            "{name}: {} disagreements, worst {:?}",
+            rep.disagreements.len(),
+            rep.disagreements.first()
+        );
+        // Every vertex on the boundary (a sign change of the margin within 1e-9 of the box).
+        assert!(s.stats.max_vertex_distance <= 1e-9 * s.diagonal() * 1.5);
+        println!(
+            "{name}: area {:.6} m², {} vertices, {} facets, {} LP agreements of 2000",
+            s.workspace.area,
+            s.stats.vertices,
+            s.facets.len(),
+            rep.agree
+        );
+    }
+}
+
+/// With f_min > 0, f_max huge and the zero wrench, the feasible set is the controllable one.
+#[test]
+fn with_huge_limits_at_rest_the_feasible_slice_is_the_controllable_one() {
+    let huge = FeasibleSpec {
+        force_min: Some(1.0),
+        force_max: Some(1e12),
+        ..FeasibleSpec::default()
+    };
+    for (robot, spec) in [
+        (builtin("kntu8").unwrap(), SliceSpec::z(-0.05)),
+        (builtin("ipanema1").unwrap(), SliceSpec::z(1.0)),
+        (
+            builtin("kntu-planar").unwrap(),
+            SliceSpec::planar().phi(10.0),
+        ),
+    ] {
+        let f = compute_feasible_slice(&robot, &spec, &huge, None).unwrap();
+        let c = compute_slice(&robot, &spec).unwrap();
+        let mut a = Vec::new();
+        write_feasible_json(&f, None, &mut a, JsonOptions::default()).unwrap();
+        let mut b = Vec::new();
+        write_slice_json(&c, &mut b, JsonOptions::default()).unwrap();
+        let fa = SliceFile::from_json_str(std::str::from_utf8(&a).unwrap(), "f.json").unwrap();
+        let fb = SliceFile::from_json_str(std::str::from_utf8(&b).unwrap(), "c.json").unwrap();
+        assert!(fa.feasible.is_some() && fb.feasible.is_none());
+        let cmp = compare_slices(&fa, &fb, None);
+        assert!(
+            cmp.matches,
+            "{}: feasible {} vs controllable {} m², hausdorff {:?}",
+            robot.name, f.workspace.area, c.workspace.area, cmp.hausdorff
+        );
+    }
+}
+
+/// The margin m with its direction d and worst wrench w*: pushing w* by (m + ε) along −d leaves
+/// the available set (the LP finds no tensions), by (m − ε) along −d or along random directions
+/// it stays inside (every vertex of the required set balanced).
+#[test]
+fn capacity_margins_equal_the_lps_at_500_poses() {
+    let robot = builtin("kntu8").unwrap();
+    let fs = FeasibleSpec {
+        force_min: Some(10.0),
+        force_max: Some(500.0),
+        payload: Some(10.0),
+        wrench_box: Some(vec![
+            [-5.0, 5.0],
+            [0.0, 0.0],
+            [-2.0, 2.0],
+            [0.0, 0.0],
+            [-0.5, 0.5],
+            [0.0, 0.0],
+        ]),
+        ..FeasibleSpec::default()
+    };
+    let mut rng = Rng(20261218);
+    let (mut feasible, mut checked) = (0, 0);
+    for _ in 0..500 {
+        let p = [
+            rng.range(-0.4, 0.4),
+            rng.range(-0.4, 0.4),
+            rng.range(-0.4, 0.4),
+        ];
+        let o = [
+            rng.range(-5.0, 5.0),
+            rng.range(-5.0, 5.0),
+            rng.range(-10.0, 10.0),
+        ];
+        let pose = Pose {
+            position: p,
+            orientation_deg: o,
+        };
+        let rep = analyze_feasible_pose(&robot, &pose, &fs).unwrap();
+        let a = structure_matrix(&robot, &pose).unwrap();
+        let req = Required::new(&robot, o, &fs).unwrap();
+        let lims = req.lp_limits();
+        let m = rep.margin;
+        let eps = 1e-6 * m.abs() + 1e-7 * 500.0;
+        let shifted = |t: f64, dir: &[f64]| -> Vec<f64> {
+            rep.worst_wrench
+                .iter()
+                .zip(dir)
+                .map(|(w, d)| w - t * d)
+                .collect()
+        };
+        let lp = |w: &[f64]| tension_distribution(&a, w, &lims).unwrap().feasible;
+        assert!(
+            !lp(&shifted(m + eps, &rep.direction)),
+            "pose {p:?} {o:?}: margin {m} is too small"
+        );
+        assert_eq!(
+            rep.feasible, rep.lp_feasible,
+            "pose {p:?} {o:?}: margin {m}"
+        );
+        if m > eps {
+            feasible += 1;
+            assert!(
+                lp(&shifted(m - eps, &rep.direction)),
+                "pose {p:?} {o:?}: margin {m} is too large along its direction"
+            );
+            for _ in 0..4 {
+                let mut u: Vec<f64> = (0..6).map(|_| rng.range(-1.0, 1.0)).collect();
+                let len = u.iter().map(|x| x * x).sum::<f64>().sqrt();
+                u.iter_mut().for_each(|x| *x /= len);
+                for w in req.vertices() {
+                    let moved: Vec<f64> =
+                        w.iter().zip(&u).map(|(a, b)| a - (m - eps) * b).collect();
+                    assert!(lp(&moved), "pose {p:?}: margin {m} too large along {u:?}");
+                }
+            }
+        }
+        checked += 1;
+    }
+    assert_eq!(checked, 500);
+    assert!(feasible > 50, "only {feasible} feasible poses: a weak test");
+}
+
+fn bin() -> Command {
+    Command::new(env!("CARGO_BIN_EXE_cdpr-boundary"))
+}
+
+#[test]
+fn the_command_line_slices_verifies_and_reports_poses() {
+    let dir = std::env::temp_dir().join(format!("cdpr-feasible-{}", std::process::id()));
+    let _ = std::fs::remove_dir_all(&dir);
+    std::fs::create_dir_all(&dir).unwrap();
+    let out = bin()
+        .current_dir(&dir)
+        .args([
+            "slice",
+            "--robot",
+            "kntu-planar",
+            "--feasible",
+            "--force-min",
+            "1",
+            "--force-max",
+            "100",
+            "--wrench-box=-5:5,-5:5,-0.5:0.5",
+            "-o",
+            "kp.svg",
+        ])
+        .output()
+        .unwrap();
+    assert!(
+        out.status.success(),
+        "{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+    let text = String::from_utf8_lossy(&out.stdout);
+    assert!(text.contains("wrench-feasible workspace area"), "{text}");
+    let json: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(dir.join("kp.json")).unwrap()).unwrap();
+    assert_eq!(json["method"], "feasible");
+    assert_eq!(json["feasible"]["required_vertices"], 8);
+    assert!(json["facets"].as_array().unwrap().len() >= 2);
+    let svg = std::fs::read_to_string(dir.join("kp.svg")).unwrap();
+    assert!(svg.contains("wrench-feasible workspace") && svg.contains("facet {"));
+    // verify reads the request back from the file and checks it with the tension LP.
+    let v = bin()
+        .current_dir(&dir)
+        .args(["verify", "--slice", "kp.json", "--samples", "500"])
+        .output()
+        .unwrap();
+    assert!(v.status.success(), "{}", String::from_utf8_lossy(&v.stdout));
+    assert!(String::from_utf8_lossy(&v.stdout).contains("PASS"));
+    // The same request twice writes the same bytes.
+    let again = bin()
+        .current_dir(&dir)
+        .args([
+            "slice",
+            "--robot",
+            "kntu-planar",
+            "--feasible",
+            "--force-min",
+            "1",
+            "--force-max",
+            "100",
+            "--wrench-box=-5:5,-5:5,-0.5:0.5",
+            "-o",
+            "kp2.svg",
+        ])
+        .output()
+        .unwrap();
+    assert!(again.status.success());
+    assert_eq!(
+        std::fs::read(dir.join("kp.json")).unwrap(),
+        std::fs::read(dir.join("kp2.json")).unwrap()
+    );
+    // pose --feasible: the margin, the binding facet, the tensions.
+    let p = bin()
+        .args([
+            "pose",
+            "--at",
+            "0,0,0",
+            "--feasible",
+            "--force-min",
+            "10",
+            "--force-max",
+            "500",
+            "--payload",
+            "10",
+        ])
+        .output()
+        .unwrap();
+    let t = String::from_utf8_lossy(&p.stdout);
+    assert!(p.status.success(), "{t}");
+    assert!(t.contains("capacity margin") && t.contains("FEASIBLE") && t.contains("binding facet"));
+    let pj = bin()
+        .args([
+            "pose",
+            "--at",
+            "0,0,0",
+            "--feasible",
+            "--force-max",
+            "500",
+            "--json",
+        ])
+        .output()
+        .unwrap();
+    let v: serde_json::Value = serde_json::from_slice(&pj.stdout).unwrap();
+    assert_eq!(v["feasible"], true);
+    assert!(v["margin"].as_f64().unwrap() > 0.0);
+}
+
+#[test]
+fn bad_feasibility_requests_are_one_line_and_exit_2() {
+    for (args, needle) in [
+        (
+            vec!["pose", "--at", "0,0,0", "--feasible"],
+            "cable 1 has no force_max",
+        ),
+        (
+            vec![
+                "slice",
+                "--z",
+                "0",
+                "--feasible",
+                "--force-max",
+                "100",
+                "--wrench-box=1:0,0:0,0:0,0:0,0:0,0:0",
+            ],
+            "needs finite lo <= hi",
+        ),
+        (
+            vec![
+                "slice",
+                "--z",
+                "0",
+                "--feasible",
+                "--force-max",
+                "100",
+                "--wrench-box=0:1",
+            ],
+            "expected 6 ranges",
+        ),
+        (
+            vec![
+                "pose",
+                "--at",
+                "0,0,0",
+                "--feasible",
+                "--force-min",
+                "5",
+                "--force-max",
+                "1",
+            ],
+            "is not below --force-max",
+        ),
+        (
+            vec![
+                "pose",
+                "--at",
+                "0,0,0",
+                "--wrench",
+                "0,0,0,0,0,0",
+                "--wrench",
+                "1,0,0,0,0,0",
+            ],
+            "needs --feasible",
+        ),
+        (
+            vec![
+                "slice",
+                "--z",
+                "0",
+                "--feasible",
+                "--force-max",
+                "100",
+                "--payload=-1",
+            ],
+            "expected a finite mass",
+        ),
+        (
+            vec![
+                "slice",
+                "--z",
+                "0",
+                "--feasible",
+                "--force-max",
+                "100",
+                "--resolution",
+                "2",
+            ],
+            "--resolution 2",
+        ),
+    ] {
+        let out = bin().args(&args).output().unwrap();
+        let err = String::from_utf8_lossy(&out.stderr);
+        assert_eq!(out.status.code(), Some(2), "{args:?}: {err}");
+        assert!(err.contains(needle), "{args:?}: {err}");
+        assert_eq!(err.trim().lines().count(), 1, "{args:?}: {err}");
+    }
+}
+
+/// Random robots (spatial and planar, generic and degenerate: shared anchors, anchors on the box,
+/// symmetric frames, other units), random limits, payloads and wrench boxes: the slice agrees with
+/// the tension LP at 300 points (within 2x tolerance of the boundary excepted), or it refuses
+/// itself as bad input; never a wrong region, never a self-check failure.
+fn random_feasible_case(seed: u64, kind: usize) -> (Robot, SliceSpec, FeasibleSpec) {
+    let mut rng = Rng(seed);
+    let (robot, spec) = match kind {
+        0 => (
+            random_spatial(&mut rng, 8),
+            SliceSpec::z(rng.range(-0.3, 0.3)),
+        ),
+        1 => (
+            random_planar(&mut rng, 4 + (seed % 3) as usize),
+            SliceSpec::planar().phi(rng.range(-20.0, 20.0)),
+        ),
+        _ => {
+            let c = degenerate_case(seed, (seed % 2) as usize, 0);
+            (c.robot(), c.spec.clone())
+        }
+    };
+    let n = robot.dof();
+    let hi = rng.range(50.0, 1000.0);
+    let fs = FeasibleSpec {
+        force_min: Some(rng.range(0.0, 0.2) * hi),
+        force_max: Some(hi),
+        payload: (rng.next() < 0.7).then(|| rng.range(0.0, 0.05) * hi / 9.80665),
+        wrench_box: (rng.next() < 0.5).then(|| {
+            (0..n)
+                .map(|k| {
+                    let r = if k < 2 {
+                        rng.range(0.0, 0.05) * hi
+                    } else {
+                        0.0
+                    };
+                    [-r, r]
+                })
+                .collect()
+        }),
+        ..FeasibleSpec::default()
+    };
+    (robot, spec, fs)
+}
+
+proptest! {
+    #![proptest_config(ProptestConfig {
+        cases: std::env::var("PROPTEST_CASES").ok().and_then(|v| v.parse().ok()).unwrap_or(6),
+        rng_seed: proptest::test_runner::RngSeed::Fixed(0xFEA5_1B1E),
+        ..ProptestConfig::default()
+    })]
+    #[test]
+    fn random_feasible_slices_agree_with_the_lp(seed in 0u64..1_000_000, kind in 0usize..3) {
+        let (robot, spec, fs) = random_feasible_case(seed, kind);
+        match compute_feasible_slice(&robot, &spec, &fs, None) {
+            Ok(s) => {
+                let rep = verify(&robot, &s, 300, seed).unwrap();
+                prop_assert!(rep.passed(), "seed {} kind {}: {} disagreements, first {:?}",
+                    seed, kind, rep.disagreements.len(), rep.disagreements.first());
+            }
+            Err(e) => {
+                let class = cdpr_boundary::error_class(&e);
+                prop_assert_eq!(class, Some(cdpr_boundary::ErrorClass::BadInput),
+                    "seed {} kind {}: {}", seed, kind, e);
+            }
+        }
+    }
+}
+
+/// A thin region between the grid's nodes (found by the property test): the probes of cells
+/// whose margins are small by their slope find it, and the grid is refined until they agree.
+#[test]
+fn regression_a_thin_feasible_region_between_grid_nodes_is_found() {
+    let robot = Robot::load(&format!(
+        "{}/tests/data/feasible-thin-region.toml",
+        env!("CARGO_MANIFEST_DIR")
+    ))
+    .unwrap();
+    let spec = SliceSpec::planar().phi(-15.159257393275972);
+    let fs = FeasibleSpec {
+        force_min: Some(17.112114646971097),
+        force_max: Some(341.92624617262607),
+        payload: Some(1.04330997165857),
+        ..FeasibleSpec::default()
+    };
+    let s = compute_feasible_slice(&robot, &spec, &fs, None).unwrap();
+    // The point the property test found: 0.22 m from the 64-cell grid's boundary, margin 0.22 N.
+    assert!(s.contains([0.4052154596152846, 0.8201657529353716]));
+    assert!(s.stats.cells[0] > 64, "{:?}", s.stats.cells);
+    let rep = verify(&robot, &s, 2000, 3).unwrap();
+    assert!(rep.passed(), "{:?}", rep.disagreements.first());
+}
