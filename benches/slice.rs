@@ -54,10 +54,9 @@ fn bench(c: &mut Criterion) {
         payload: Some(10.0),
         ..FeasibleSpec::default()
     };
+    let with_payload = SliceSpec::z(-0.05).feasible(payload);
     g.bench_function("kntu8 z=-0.05, 10 kg, [10, 500] N", |b| {
-        b.iter(|| {
-            compute_feasible_slice(black_box(&kntu8), &SliceSpec::z(-0.05), &payload, None).unwrap()
-        })
+        b.iter(|| compute_feasible_slice(black_box(&kntu8), &with_payload).unwrap())
     });
     let planar = builtin("kntu-planar").unwrap();
     let wbox = FeasibleSpec {
@@ -66,10 +65,9 @@ fn bench(c: &mut Criterion) {
         wrench_box: Some(vec![[-5.0, 5.0], [-5.0, 5.0], [-0.5, 0.5]]),
         ..FeasibleSpec::default()
     };
+    let with_box = SliceSpec::planar().feasible(wbox);
     g.bench_function("kntu-planar, wrench box", |b| {
-        b.iter(|| {
-            compute_feasible_slice(black_box(&planar), &SliceSpec::planar(), &wbox, None).unwrap()
-        })
+        b.iter(|| compute_feasible_slice(black_box(&planar), &with_box).unwrap())
     });
     g.finish();
     // 12 and 14 cables: seconds a slice at most, so fewer samples.

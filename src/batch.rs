@@ -32,9 +32,12 @@
 //! request. Not guaranteed: a bound on the time or memory of one request (a 14-cable mesh takes
 //! what it takes).
 
-use crate::closure::analyze_pose;
+use crate::closure::{analyze_pose, FeasibleSpec};
 use crate::error::ErrorClass;
-use crate::io::{write_mesh_json, write_pose_json, write_slice_json, JsonOptions};
+use crate::feasible::{analyze_feasible_pose, compute_feasible_slice};
+use crate::io::{
+    write_feasible_json, write_mesh_json, write_pose_json, write_slice_json, JsonOptions,
+};
 use crate::kinematics::Pose;
 use crate::mesh::{compute_mesh, MeshSpec};
 use crate::robot::{LoadOptions, Robot, DEFAULT_ROBOT};
@@ -241,7 +244,18 @@ enum Job {
     Pose {
         pose: Pose,
         wrench: Option<Vec<f64>>,
+        feasible: Option<FeasibleSpec>,
     },
+}
+
+/// The `feasible` object of a slice or pose request: the fields of [`FeasibleSpec`].
+fn feasible_request(v: Option<&Value>, field: &str) -> Result<Option<FeasibleSpec>, RequestError> {
+    match v {
+        None => Ok(None),
+        Some(v) => serde_json::from_value(v.clone())
+            .map(Some)
+            .map_err(|e| field_error(field, e.to_string())),
+    }
 }
 
 /// A request read from its line: the id to echo and either what to do or why not.
@@ -309,7 +323,16 @@ fn read_job(robot: &Robot, obj: &Map<String, Value>) -> Result<Job, RequestError
             check_keys(
                 args,
                 "slice.",
-                &["x", "y", "z", "orientation", "bounds", "tolerance", "full"],
+                &[
+                    "x",
+                    "y",
+                    "z",
+                    "orientation",
+                    "bounds",
+                    "tolerance",
+                    "full",
+                    "feasible",
+                ],
             )?;
             let axes: Vec<Axis> = [Axis::X, Axis::Y, Axis::Z]
                 .into_iter()
@@ -331,6 +354,9 @@ fn read_job(robot: &Robot, obj: &Map<String, Value>) -> Result<Job, RequestError
             }
             if let Some(t) = args.get("tolerance") {
                 spec = spec.tolerance(number(t, &f("tolerance"))?);
+            }
+            if let Some(fs) = feasible_request(args.get("feasible"), &f("feasible"))? {
+                spec = spec.feasible(fs);
             }
             let full = match args.get("full") {
                 None => false,
@@ -364,7 +390,7 @@ fn read_job(robot: &Robot, obj: &Map<String, Value>) -> Result<Job, RequestError
             }))
         }
         _ => {
-            check_keys(args, "pose.", &["at", "orientation", "wrench"])?;
+            check_keys(args, "pose.", &["at", "orientation", "wrench", "feasible"])?;
             let dim = robot.kind.dim();
             let Some(at) = args.get("at") else {
                 return Err(field_error("pose.at", "missing: the position, metres"));
@@ -386,6 +412,7 @@ fn read_job(robot: &Robot, obj: &Map<String, Value>) -> Result<Job, RequestError
                     )?,
                 },
                 wrench,
+                feasible: feasible_request(args.get("feasible"), &f("feasible"))?,
             })
         }
     }
@@ -442,6 +469,31 @@ fn document(write: impl FnOnce(&mut Vec<u8>) -> std::io::Result<()>) -> Result<V
 /// Computes one request's result.
 fn compute(robot: &Robot, job: &Job) -> Result<Value, Failure> {
     match job {
+        Job::Slice { spec, full } if spec.feasible.is_some() => {
+            let s = compute_feasible_slice(robot, spec).map_err(|e| Failure::of(&e))?;
+            let holes: usize = s.workspace.regions.iter().map(|g| g.holes.len()).sum();
+            let mut out = json!({
+                "robot": s.robot,
+                "fingerprint": robot.fingerprint(),
+                "feasible": true,
+                "area": s.workspace.area,
+                "regions": s.workspace.regions.len(),
+                "holes": holes,
+                "boundary_vertices": s.stats.vertices,
+                "facets": s.facets.len(),
+                "tolerance": s.tolerance,
+            });
+            if *full {
+                let opts = JsonOptions {
+                    robot: Some(robot),
+                    timing: false,
+                    method: "feasible",
+                    pretty: false,
+                };
+                out["slice"] = document(|w| write_feasible_json(&s, None, w, opts))?;
+            }
+            Ok(out)
+        }
         Job::Slice { spec, full } => {
             let r = compute_slice(robot, spec).map_err(|e| Failure::of(&e))?;
             let holes: usize = r.workspace.regions.iter().map(|g| g.holes.len()).sum();
@@ -484,7 +536,20 @@ fn compute(robot: &Robot, job: &Job) -> Result<Value, Failure> {
             doc["fingerprint"] = json!(robot.fingerprint());
             Ok(doc)
         }
-        Job::Pose { pose, wrench } => {
+        Job::Pose {
+            pose,
+            feasible: Some(fs),
+            ..
+        } => {
+            let rep = analyze_feasible_pose(robot, pose, fs).map_err(|e| Failure::of(&e))?;
+            let mut doc = serde_json::to_value(&rep).map_err(|e| Failure {
+                class: ErrorClass::Inconsistent,
+                message: e.to_string(),
+            })?;
+            doc["fingerprint"] = json!(robot.fingerprint());
+            Ok(doc)
+        }
+        Job::Pose { pose, wrench, .. } => {
             let rep = analyze_pose(robot, pose, wrench.as_deref()).map_err(|e| Failure::of(&e))?;
             let mut doc = document(|w| write_pose_json(&rep, None, w, false))?;
             doc["fingerprint"] = json!(robot.fingerprint());

@@ -272,6 +272,30 @@ pub fn fundamental_analysis(a: &DMatrix<f64>) -> Result<Vec<Option<Vec<f64>>>, C
         .collect()
 }
 
+/// What a wrench-feasibility request asks for: tension limits, the required wrench set and (for a
+/// slice) the grid. The wrench-feasible workspace is computed from it by `feasible`; it lives here,
+/// with the pose-level tests, so that a [`SliceSpec`](crate::SliceSpec) can carry it.
+#[derive(Debug, Clone, Default, PartialEq, serde::Deserialize, Serialize)]
+#[serde(default, deny_unknown_fields)]
+pub struct FeasibleSpec {
+    /// Every cable's least tension, newtons (default: each cable's `force_min`, else 0).
+    pub force_min: Option<f64>,
+    /// Every cable's greatest tension, newtons (default: each cable's `force_max`; required).
+    pub force_max: Option<f64>,
+    /// External wrenches on the platform (n components each); the set is their convex hull.
+    /// Empty: the zero wrench.
+    pub wrenches: Vec<Vec<f64>>,
+    /// A box of external wrenches, `[lo, hi]` per component (added to the hull).
+    pub wrench_box: Option<Vec<[f64; 2]>>,
+    /// A payload's mass, kg: its weight is added to every wrench.
+    pub payload: Option<f64>,
+    /// The payload's centre of mass in the platform frame, metres (default: the origin).
+    pub com: Option<[f64; 3]>,
+    /// A slice's grid: cells along the box's longer side (default
+    /// `DEFAULT_FEASIBLE_CELLS`, 64).
+    pub resolution: Option<usize>,
+}
+
 /// A tension distribution for an external wrench.
 #[derive(Debug, Clone, PartialEq, Serialize)]
 pub struct Tension {

@@ -602,6 +602,7 @@ fn spec(robot: &Robot, c: &SliceCommon, faces: bool) -> Result<SliceSpec> {
         bounds,
         tolerance: c.tolerance,
         faces,
+        feasible: None,
     })
 }
 
@@ -996,7 +997,12 @@ fn parse_ranges(s: &str, n: usize) -> Result<Vec<[f64; 2]>> {
 }
 
 /// The wrench-feasibility request from the flags.
-fn feasible_spec(robot: &Robot, f: &FeasibleArgs, wrenches: &[String]) -> Result<FeasibleSpec> {
+fn feasible_spec(
+    robot: &Robot,
+    f: &FeasibleArgs,
+    wrenches: &[String],
+    resolution: Option<usize>,
+) -> Result<FeasibleSpec> {
     let n = robot.dof();
     for (flag, v) in [("force-min", f.force_min), ("force-max", f.force_max)] {
         if let Some(x) = v {
@@ -1043,12 +1049,13 @@ fn feasible_spec(robot: &Robot, f: &FeasibleArgs, wrenches: &[String]) -> Result
         wrench_box,
         payload: f.payload,
         com,
+        resolution,
     })
 }
 
 /// A short digest of a feasibility request for default file names (FNV-1a of its fields).
-fn request_digest(fs: &FeasibleSpec, resolution: Option<usize>) -> String {
-    let text = format!("{fs:?}{resolution:?}");
+fn request_digest(fs: &FeasibleSpec) -> String {
+    let text = format!("{fs:?}");
     let mut h: u64 = 0xcbf2_9ce4_8422_2325;
     for b in text.bytes() {
         h ^= b as u64;
@@ -1064,12 +1071,13 @@ fn run_feasible_slice(a: &SliceArgs, robot: &Robot, sp: &SliceSpec) -> Result<()
                 .into()
         ));
     }
-    let fs = feasible_spec(robot, &a.feasible, &a.wrench)?;
-    let method = format!("feasible-{}", request_digest(&fs, a.resolution));
+    let fs = feasible_spec(robot, &a.feasible, &a.wrench, a.resolution)?;
+    let method = format!("feasible-{}", request_digest(&fs));
+    let sp = &sp.clone().feasible(fs);
     let stem = default_stem(&robot_stem(&a.common.robot), robot, sp, false, Some(method));
     let (svg_path, json_path) = output_paths(&a.output, &stem);
     check_output(&a.output, &[&svg_path, &json_path])?;
-    let s = compute_feasible_slice(robot, sp, &fs, a.resolution)?;
+    let s = compute_feasible_slice(robot, sp)?;
     // The controllable workspace's outline for reference (not needed for the answer).
     let ctrl = compute_slice(
         robot,
@@ -1099,7 +1107,7 @@ fn run_feasible_slice(a: &SliceArgs, robot: &Robot, sp: &SliceSpec) -> Result<()
     }
     if s.stats.unrefined > 0 {
         info!(
-            "note: {} boundary piece(s) could not be refined to the tolerance (see stats.unrefined)",
+            "note: {} boundary piece(s) could not be refined to the tolerance (stats.unrefined): the boundary has features thinner than the grid's cells (a cusp?); a larger --resolution sees more of them",
             s.stats.unrefined
         );
     }
@@ -1403,8 +1411,8 @@ fn run_verify(a: &VerifyArgs) -> Result<bool> {
     let robot = load(&a.common.robot)?;
     let sp = spec(&robot, &a.common, false)?;
     if a.feasible.feasible {
-        let fs = feasible_spec(&robot, &a.feasible, &a.wrench)?;
-        let s = compute_feasible_slice(&robot, &sp, &fs, None)?;
+        let fs = feasible_spec(&robot, &a.feasible, &a.wrench, None)?;
+        let s = compute_feasible_slice(&robot, &sp.clone().feasible(fs))?;
         info!(
             "{}: wrench-feasible workspace area {:.9} m^2 in {} region(s); checked with the tension LP over {} required wrench(es) per point",
             s.robot,
@@ -1882,7 +1890,7 @@ fn run_pose(a: &PoseArgs) -> Result<()> {
 }
 
 fn run_feasible_pose(a: &PoseArgs, robot: &Robot, pose: &Pose) -> Result<()> {
-    let fs = feasible_spec(robot, &a.feasible, &a.wrench)?;
+    let fs = feasible_spec(robot, &a.feasible, &a.wrench, None)?;
     let rep = analyze_feasible_pose(robot, pose, &fs)?;
     if a.json {
         #[derive(serde::Serialize)]

@@ -159,3 +159,37 @@ fn an_output_file_is_written_whole_and_comments_answer_nothing() {
     assert!(!dir.join("none.jsonl").exists());
     let _ = std::fs::remove_dir_all(&dir);
 }
+
+/// Wrench-feasible slices and poses through `batch`: the same area as the library's slice for
+/// the same request, the full document on request, a bad request field answered as bad input.
+#[test]
+fn feasible_requests_are_answered_like_single_runs() {
+    let input = r#"{"id": "f", "slice": {"z": -0.05, "feasible": {"force_min": 10, "force_max": 500, "payload": 10}}}
+{"id": "full", "slice": {"z": -0.05, "full": true, "feasible": {"force_max": 500}}}
+{"id": "p", "pose": {"at": [0, 0, 0], "feasible": {"force_min": 10, "force_max": 500, "payload": 10}}}
+{"id": "bad", "slice": {"z": -0.05, "feasible": {"force_max": 500, "mass": 3}}}
+"#;
+    let (code, answers, _) = batch(&[], input);
+    assert_eq!(code, 2);
+    let spec = SliceSpec::z(-0.05).feasible(cdpr_boundary::FeasibleSpec {
+        force_min: Some(10.0),
+        force_max: Some(500.0),
+        payload: Some(10.0),
+        ..Default::default()
+    });
+    let direct = cdpr_boundary::compute_feasible_slice(&builtin("kntu8").unwrap(), &spec).unwrap();
+    assert_eq!(answers[0]["status"], "ok");
+    assert_eq!(answers[0]["result"]["feasible"], true);
+    assert_eq!(
+        answers[0]["result"]["area"].as_f64(),
+        Some(direct.workspace.area)
+    );
+    assert_eq!(answers[1]["result"]["slice"]["method"], "feasible");
+    assert!(answers[2]["result"]["margin"].as_f64().unwrap() > 0.0);
+    assert_eq!(answers[2]["result"]["feasible"], true);
+    assert_eq!(answers[3]["error"]["class"], "bad-input");
+    assert!(answers[3]["error"]["message"]
+        .as_str()
+        .unwrap()
+        .contains("slice.feasible"));
+}

@@ -83,7 +83,7 @@ fn cases() -> Vec<(&'static str, Robot, SliceSpec, FeasibleSpec)> {
 #[test]
 fn feasible_slices_agree_with_the_tension_lp_at_2000_points() {
     for (name, robot, spec, fs) in cases() {
-        let s = compute_feasible_slice(&robot, &spec, &fs, None).unwrap();
+        let s = compute_feasible_slice(&robot, &spec.clone().feasible(fs.clone())).unwrap();
         assert!(s.workspace.area > 0.0, "{name}: empty");
         let rep = verify(&robot, &s, 2000, 7).unwrap();
         assert!(
@@ -120,7 +120,7 @@ fn with_huge_limits_at_rest_the_feasible_slice_is_the_controllable_one() {
             SliceSpec::planar().phi(10.0),
         ),
     ] {
-        let f = compute_feasible_slice(&robot, &spec, &huge, None).unwrap();
+        let f = compute_feasible_slice(&robot, &spec.clone().feasible(huge.clone())).unwrap();
         let c = compute_slice(&robot, &spec).unwrap();
         let mut a = Vec::new();
         write_feasible_json(&f, None, &mut a, JsonOptions::default()).unwrap();
@@ -463,13 +463,15 @@ fn random_feasible_case(seed: u64, kind: usize) -> (Robot, SliceSpec, FeasibleSp
 proptest! {
     #![proptest_config(ProptestConfig {
         cases: std::env::var("PROPTEST_CASES").ok().and_then(|v| v.parse().ok()).unwrap_or(6),
-        rng_seed: proptest::test_runner::RngSeed::Fixed(0xFEA5_1B1E),
+        rng_seed: proptest::test_runner::RngSeed::Fixed(
+            std::env::var("PROPTEST_RNG_SEED").ok().and_then(|v| v.parse().ok()).unwrap_or(0xFEA5_1B1E),
+        ),
         ..ProptestConfig::default()
     })]
     #[test]
     fn random_feasible_slices_agree_with_the_lp(seed in 0u64..1_000_000, kind in 0usize..3) {
         let (robot, spec, fs) = random_feasible_case(seed, kind);
-        match compute_feasible_slice(&robot, &spec, &fs, None) {
+        match compute_feasible_slice(&robot, &spec.clone().feasible(fs.clone())) {
             Ok(s) => {
                 let rep = verify(&robot, &s, 300, seed).unwrap();
                 prop_assert!(rep.passed(), "seed {} kind {}: {} disagreements, first {:?}",
@@ -500,10 +502,34 @@ fn regression_a_thin_feasible_region_between_grid_nodes_is_found() {
         payload: Some(1.04330997165857),
         ..FeasibleSpec::default()
     };
-    let s = compute_feasible_slice(&robot, &spec, &fs, None).unwrap();
+    let s = compute_feasible_slice(&robot, &spec.clone().feasible(fs.clone())).unwrap();
     // The point the property test found: 0.22 m from the 64-cell grid's boundary, margin 0.22 N.
     assert!(s.contains([0.4052154596152846, 0.8201657529353716]));
     assert!(s.stats.cells[0] > 64, "{:?}", s.stats.cells);
     let rep = verify(&robot, &s, 2000, 3).unwrap();
+    assert!(rep.passed(), "{:?}", rep.disagreements.first());
+}
+
+/// KNOWN FAILURE, kept for the tracer that follows the boundary: two horns of this workspace
+/// taper to cusps thinner than the finest grid, which cuts them into pieces (35 regions); the LP
+/// finds feasible points 0.6 mm from the traced boundary (`cargo test --release --test feasible --
+/// --ignored`).
+#[test]
+#[ignore]
+fn regression_cusps_thinner_than_the_grid_are_traced_to_their_tips() {
+    let robot = Robot::load(&format!(
+        "{}/tests/data/feasible-thin-cusp.toml",
+        env!("CARGO_MANIFEST_DIR")
+    ))
+    .unwrap();
+    let fs = FeasibleSpec {
+        force_min: Some(49.21857592923725),
+        force_max: Some(865.2629283187015),
+        ..FeasibleSpec::default()
+    };
+    let spec = SliceSpec::planar().phi(5.448273637248807).feasible(fs);
+    let s = compute_feasible_slice(&robot, &spec).unwrap();
+    assert!(s.contains([0.9447955583005521, 0.7898927866553587]));
+    let rep = verify(&robot, &s, 20_000, 419682).unwrap();
     assert!(rep.passed(), "{:?}", rep.disagreements.first());
 }

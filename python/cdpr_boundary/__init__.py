@@ -28,11 +28,12 @@ from typing import Any, Dict, List, Optional, Sequence, Tuple, Union
 import numpy as np
 
 from . import _native
-from ._native import BadInputError, InternalError, Mesh, Slice, builtin_names
+from ._native import BadInputError, FeasibleSlice, InternalError, Mesh, Slice, builtin_names
 
 __all__ = [
     "Robot",
     "Slice",
+    "FeasibleSlice",
     "Mesh",
     "BadInputError",
     "InternalError",
@@ -122,18 +123,37 @@ class Robot:
         return self._native.fingerprint
 
     def pose(self, position: Sequence[float], orientation: Angles = None,
-             wrench: Optional[Sequence[float]] = None) -> Dict[str, Any]:
+             wrench: Optional[Sequence[float]] = None,
+             feasible: Optional[Dict[str, Any]] = None) -> Dict[str, Any]:
         """One pose: rank, wrench closure and its LP margin, the sign test, T*, tensions (the
-        document `cdpr-boundary pose --json` prints)."""
+        document `cdpr-boundary pose --json` prints).
+
+        With `feasible` (a dict: force_min, force_max, wrenches, wrench_box, payload, com), the
+        capacity margin instead: margin (N), feasible, the binding facet, the worst wrench and its
+        tensions, and the LP's verdict (`pose --feasible --json`)."""
+        if feasible is not None:
+            if wrench is not None:
+                feasible = dict(feasible, wrenches=[_floats(wrench)] + list(feasible.get("wrenches", [])))
+            return json.loads(self._native.feasible_pose_json(
+                _floats(position), json.dumps(feasible), _angles(orientation)))
         return json.loads(self._native.pose_json(_floats(position), _angles(orientation), _floats(wrench)))
 
     def slice(self, *, x: Optional[float] = None, y: Optional[float] = None, z: Optional[float] = None,
               orientation: Angles = None, bounds: Optional[Sequence[float]] = None,
-              tolerance: Optional[float] = None) -> Slice:
+              tolerance: Optional[float] = None,
+              feasible: Optional[Dict[str, Any]] = None) -> Union[Slice, FeasibleSlice]:
         """The exact workspace in a plane (spatial: one of x, y, z; planar and point-planar: none).
 
         `orientation` in degrees: (a, b, g) with R = Rz(g) Ry(b) Rx(a), or phi for planar robots.
-        `bounds` (min0, max0, min1, max1) in the two free axes; `tolerance` in metres."""
+        `bounds` (min0, max0, min1, max1) in the two free axes; `tolerance` in metres.
+
+        With `feasible` (a dict: force_min, force_max, wrenches, wrench_box, payload, com,
+        resolution), the wrench-feasible workspace instead: a `FeasibleSlice` (area, regions,
+        facets, contains, json, svg), as `cdpr-boundary slice --feasible` computes it."""
+        if feasible is not None:
+            return self._native.feasible_slice(json.dumps(feasible), x=x, y=y, z=z,
+                                               orientation=_angles(orientation),
+                                               bounds=_floats(bounds), tolerance=tolerance)
         return self._native.slice(x=x, y=y, z=z, orientation=_angles(orientation),
                                   bounds=_floats(bounds), tolerance=tolerance)
 

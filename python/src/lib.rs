@@ -224,20 +224,7 @@ impl PyRobot {
         orientation: Option<Vec<f64>>,
         wrench: Option<Vec<f64>>,
     ) -> PyResult<String> {
-        let dim = self.inner.kind.dim();
-        if position.len() != dim {
-            return Err(bad(format!(
-                "position: a {} robot takes {dim} coordinates, got {}",
-                self.inner.kind,
-                position.len()
-            )));
-        }
-        let mut p = [0.0; 3];
-        p[..dim].copy_from_slice(&position);
-        let pose = cb::Pose {
-            position: p,
-            orientation_deg: self::orientation(&self.inner, orientation)?,
-        };
+        let pose = pose_of(&self.inner, &position, orientation)?;
         let robot = &self.inner;
         let rep = py
             .detach(|| cb::analyze_pose(robot, &pose, wrench.as_deref()))
@@ -276,6 +263,66 @@ impl PyRobot {
             r,
             robot: robot.clone(),
         })
+    }
+
+    /// A slice of the wrench-feasible workspace; `feasible` is the request as JSON (the fields
+    /// of the library's `FeasibleSpec`: force_min, force_max, wrenches, wrench_box, payload, com,
+    /// resolution).
+    #[pyo3(signature = (feasible, *, x=None, y=None, z=None, orientation=None, bounds=None, tolerance=None))]
+    #[allow(clippy::too_many_arguments)]
+    fn feasible_slice(
+        &self,
+        py: Python<'_>,
+        feasible: &str,
+        x: Option<f64>,
+        y: Option<f64>,
+        z: Option<f64>,
+        orientation: Option<Vec<f64>>,
+        bounds: Option<Vec<f64>>,
+        tolerance: Option<f64>,
+    ) -> PyResult<PyFeasibleSlice> {
+        let request: cb::FeasibleSpec =
+            serde_json::from_str(feasible).map_err(|e| bad(format!("feasible: {e}")))?;
+        let spec = slice_spec(
+            &self.inner,
+            one_axis(x, y, z)?,
+            orientation,
+            bounds,
+            tolerance,
+        )?
+        .feasible(request);
+        let robot = &self.inner;
+        // The controllable slice beside it, as the command line draws and records it.
+        let (s, controllable) = py.detach(|| {
+            let s = cb::compute_feasible_slice(robot, &spec);
+            let c = cb::compute_slice(robot, &spec).ok().map(|c| c.workspace);
+            (s, c)
+        });
+        Ok(PyFeasibleSlice {
+            s: s.map_err(|e| py_err(&e))?,
+            controllable,
+            robot: robot.clone(),
+        })
+    }
+
+    /// One pose's capacity margin, as the JSON of `cdpr-boundary pose --feasible --json`
+    /// (without the robot and pose fields); `feasible` as for `feasible_slice`.
+    #[pyo3(signature = (position, feasible, orientation=None))]
+    fn feasible_pose_json(
+        &self,
+        py: Python<'_>,
+        position: Vec<f64>,
+        feasible: &str,
+        orientation: Option<Vec<f64>>,
+    ) -> PyResult<String> {
+        let request: cb::FeasibleSpec =
+            serde_json::from_str(feasible).map_err(|e| bad(format!("feasible: {e}")))?;
+        let pose = pose_of(&self.inner, &position, orientation)?;
+        let robot = &self.inner;
+        let rep = py
+            .detach(|| cb::analyze_feasible_pose(robot, &pose, &request))
+            .map_err(|e| py_err(&e))?;
+        serde_json::to_string(&rep).map_err(|e| PyRuntimeError::new_err(e.to_string()))
     }
 
     /// The 3-D workspace as a closed mesh.
@@ -321,6 +368,48 @@ fn loop_points(arcs: &[cb::Arc]) -> Array2<f64> {
     Array2::from_shape_vec((n, 2), flat).unwrap_or_else(|_| Array2::zeros((0, 2)))
 }
 
+/// The pose at `position` (the robot's dimension of coordinates) and `orientation`.
+fn pose_of(
+    robot: &cb::Robot,
+    position: &[f64],
+    orientation: Option<Vec<f64>>,
+) -> PyResult<cb::Pose> {
+    let dim = robot.kind.dim();
+    if position.len() != dim {
+        return Err(bad(format!(
+            "position: a {} robot takes {dim} coordinates, got {}",
+            robot.kind,
+            position.len()
+        )));
+    }
+    let mut p = [0.0; 3];
+    p[..dim].copy_from_slice(position);
+    Ok(cb::Pose {
+        position: p,
+        orientation_deg: self::orientation(robot, orientation)?,
+    })
+}
+
+/// Regions as (outer k×2 array, [hole arrays]) pairs.
+#[allow(clippy::type_complexity)]
+fn region_arrays<'py>(
+    py: Python<'py>,
+    w: &cb::Regions,
+) -> Vec<(Bound<'py, PyArray2<f64>>, Vec<Bound<'py, PyArray2<f64>>>)> {
+    w.regions
+        .iter()
+        .map(|g| {
+            (
+                loop_points(&g.outer).into_pyarray(py),
+                g.holes
+                    .iter()
+                    .map(|h| loop_points(h).into_pyarray(py))
+                    .collect(),
+            )
+        })
+        .collect()
+}
+
 /// An exact slice (see the package's `Slice`).
 #[pyclass(name = "Slice", module = "cdpr_boundary._native", frozen)]
 struct PySlice {
@@ -344,20 +433,7 @@ impl PySlice {
         &self,
         py: Python<'py>,
     ) -> Vec<(Bound<'py, PyArray2<f64>>, Vec<Bound<'py, PyArray2<f64>>>)> {
-        self.r
-            .workspace
-            .regions
-            .iter()
-            .map(|g| {
-                (
-                    loop_points(&g.outer).into_pyarray(py),
-                    g.holes
-                        .iter()
-                        .map(|h| loop_points(h).into_pyarray(py))
-                        .collect(),
-                )
-            })
-            .collect()
+        region_arrays(py, &self.r.workspace)
     }
 
     /// The names of the slice's two free axes.
@@ -408,6 +484,96 @@ impl PySlice {
             self.r.robot,
             self.r.workspace.area,
             self.r.workspace.regions.len()
+        )
+    }
+}
+
+/// A slice of the wrench-feasible workspace (see the package's `FeasibleSlice`).
+#[pyclass(name = "FeasibleSlice", module = "cdpr_boundary._native", frozen)]
+struct PyFeasibleSlice {
+    s: cb::FeasibleSlice,
+    controllable: Option<cb::Regions>,
+    robot: cb::Robot,
+}
+
+#[pymethods]
+impl PyFeasibleSlice {
+    /// The feasible region's area, square metres.
+    #[getter]
+    fn area(&self) -> f64 {
+        self.s.workspace.area
+    }
+
+    /// The regions: (outer boundary k×2, [hole boundaries]), metres in the two free axes.
+    #[getter]
+    #[allow(clippy::type_complexity)]
+    fn regions<'py>(
+        &self,
+        py: Python<'py>,
+    ) -> Vec<(Bound<'py, PyArray2<f64>>, Vec<Bound<'py, PyArray2<f64>>>)> {
+        region_arrays(py, &self.s.workspace)
+    }
+
+    /// The facets binding along the boundary: (cables, 1-based, and side ±1).
+    #[getter]
+    fn facets(&self) -> Vec<(Vec<usize>, i8)> {
+        self.s
+            .facets
+            .iter()
+            .map(|f| (f.cables.clone(), f.sign))
+            .collect()
+    }
+
+    /// The names of the slice's two free axes.
+    #[getter]
+    fn axes(&self) -> (&'static str, &'static str) {
+        (self.s.axes[0].name(), self.s.axes[1].name())
+    }
+
+    /// The box in the two free axes, `((min0, max0), (min1, max1))`.
+    #[getter]
+    fn bounds(&self) -> ((f64, f64), (f64, f64)) {
+        let b = self.s.bounds;
+        ((b[0][0], b[0][1]), (b[1][0], b[1][1]))
+    }
+
+    /// Whether a point `(u, v)` of the slice's free axes is feasible.
+    fn contains(&self, u: f64, v: f64) -> bool {
+        self.s.contains([u, v])
+    }
+
+    /// The controllable workspace's area in the same slice, when it could be computed.
+    #[getter]
+    fn controllable_area(&self) -> Option<f64> {
+        self.controllable.as_ref().map(|c| c.area)
+    }
+
+    /// The JSON document (`method: "feasible"`), the same bytes as `cdpr-boundary slice
+    /// --feasible` writes for the same request.
+    #[pyo3(signature = (pretty=false))]
+    fn json(&self, pretty: bool) -> PyResult<String> {
+        let opts = cb::JsonOptions {
+            robot: Some(&self.robot),
+            timing: false,
+            method: "feasible",
+            pretty,
+        };
+        let area = self.controllable.as_ref().map(|c| c.area);
+        text_of(|w| cb::write_feasible_json(&self.s, area, w, opts))
+    }
+
+    /// The figure (SVG), as `cdpr-boundary slice --feasible` draws it.
+    fn svg(&self) -> PyResult<String> {
+        text_of(|w| cb::write_feasible_svg(&self.s, self.controllable.as_ref(), w))
+    }
+
+    fn __repr__(&self) -> String {
+        format!(
+            "FeasibleSlice({}, area {} m^2, {} region(s), {} facet(s))",
+            self.s.robot,
+            self.s.workspace.area,
+            self.s.workspace.regions.len(),
+            self.s.facets.len()
         )
     }
 }
@@ -669,6 +835,7 @@ fn builtin_names() -> Vec<&'static str> {
 fn _native(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add_class::<PyRobot>()?;
     m.add_class::<PySlice>()?;
+    m.add_class::<PyFeasibleSlice>()?;
     m.add_class::<PyMesh>()?;
     m.add_function(wrap_pyfunction!(slice_areas, m)?)?;
     m.add_function(wrap_pyfunction!(volumes, m)?)?;

@@ -156,3 +156,27 @@ def test_batch_is_the_cli_batch(cli, tmp_path):
     answers = c.run_requests([c.Robot.builtin("kntu8"), "ipanema1"], {"slice": {"z": -0.05}})
     assert [a["status"] for a in answers] == ["ok", "ok"]
     assert answers[0]["result"]["area"] == c.Robot.builtin("kntu8").slice(z=-0.05).area
+
+
+def test_a_feasible_slice_is_the_cli_file_byte_for_byte(cli, tmp_path):
+    request = {"force_min": 10, "force_max": 500, "payload": 10}
+    run = cli(["slice", "-q", "--z", "-0.05", "--feasible", "--force-min", "10",
+               "--force-max", "500", "--payload", "10", "-o", "f.svg"], tmp_path)
+    assert run.returncode == 0, run.stderr
+    s = c.Robot.builtin("kntu8").slice(z=-0.05, feasible=request)
+    assert isinstance(s, c.FeasibleSlice)
+    assert s.json() == (tmp_path / "f.json").read_text()
+    assert s.svg() == (tmp_path / "f.svg").read_text()
+    assert 0.35 < s.area < 0.36 and s.controllable_area == pytest.approx(0.350622931, abs=1e-9)
+    assert s.contains(0.0, 0.0) and not s.contains(0.45, 0.45)
+    assert all(len(cables) == 5 and sign in (1, -1) for cables, sign in s.facets)
+
+
+def test_a_feasible_pose_has_its_margin_and_its_lp_verdict():
+    rep = c.Robot.builtin("kntu8").pose([0, 0, 0], feasible={"force_min": 10, "force_max": 500, "payload": 10})
+    assert rep["feasible"] and rep["lp_feasible"] and rep["margin"] > 0
+    assert len(rep["facet_cables"]) == 5 and len(rep["tensions"]) == 8
+    with pytest.raises(c.BadInputError, match="force_max"):
+        c.Robot.builtin("kntu8").pose([0, 0, 0], feasible={"payload": 10})
+    with pytest.raises(c.BadInputError, match="unknown field"):
+        c.Robot.builtin("kntu8").slice(z=0, feasible={"force_max": 100, "bogus": 1})

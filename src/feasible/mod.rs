@@ -28,6 +28,7 @@
 //!
 //! The slice of the feasible workspace is in [`slice`](crate::feasible::compute_feasible_slice).
 
+pub use crate::closure::FeasibleSpec;
 use crate::closure::{tension_distribution, ClosureError};
 use crate::error::{short, ErrorClass};
 use crate::kinematics::{rotation_matrix, Frame, KinematicsError};
@@ -124,24 +125,6 @@ impl FeasibleError {
             _ => ErrorClass::BadInput,
         }
     }
-}
-
-/// What a wrench-feasibility request asks for: limits and the required wrench set.
-#[derive(Debug, Clone, Default, PartialEq)]
-pub struct FeasibleSpec {
-    /// Every cable's least tension, newtons (default: each cable's `force_min`, else 0).
-    pub force_min: Option<f64>,
-    /// Every cable's greatest tension, newtons (default: each cable's `force_max`; required).
-    pub force_max: Option<f64>,
-    /// External wrenches on the platform (n components each); the set is their convex hull.
-    /// Empty: the zero wrench.
-    pub wrenches: Vec<Vec<f64>>,
-    /// A box of external wrenches, `[lo, hi]` per component (added to the hull).
-    pub wrench_box: Option<Vec<[f64; 2]>>,
-    /// A payload's mass, kg: its weight is added to every wrench.
-    pub payload: Option<f64>,
-    /// The payload's centre of mass in the platform frame, metres (default: the origin).
-    pub com: Option<[f64; 3]>,
 }
 
 /// The resolved request at one orientation: per-cable limits and the required set.

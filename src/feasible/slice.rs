@@ -229,13 +229,13 @@ impl Field<'_> {
     }
 
     fn matrix(&mut self, q: [f64; 2]) -> bool {
-        self.evaluations += 1;
         let p = self.point(q);
         unit_matrix_into(&self.frame, &p, &mut self.a)
     }
 
     /// M at q (−∞ where a cable has zero length: such a pose balances nothing).
     fn m(&mut self, q: [f64; 2]) -> f64 {
+        self.evaluations += 1;
         if !self.matrix(q) {
             return f64::NEG_INFINITY;
         }
@@ -244,6 +244,7 @@ impl Field<'_> {
 
     /// The binding facet at q.
     fn binding(&mut self, q: [f64; 2]) -> Option<FacetId> {
+        self.evaluations += 1;
         if !self.matrix(q) {
             return None;
         }
@@ -259,14 +260,20 @@ impl Field<'_> {
     }
 
     /// The boundary point between `a` (M ≥ 0) and `b` (M < 0), to the last bits.
-    fn root(
+    fn root(&mut self, a: [f64; 2], b: [f64; 2], fa: f64, fb: f64, width: f64) -> [f64; 2] {
+        self.bracket(a, b, fa, fb, width).0
+    }
+
+    /// Shrinks the bracket `a` (M ≥ 0), `b` (M < 0) to `width` or less (Illinois steps,
+    /// bisection where they stall); returns it with its (Illinois-weighted) values, to go on from.
+    fn bracket(
         &mut self,
         mut a: [f64; 2],
         mut b: [f64; 2],
         mut fa: f64,
         mut fb: f64,
         width: f64,
-    ) -> [f64; 2] {
+    ) -> ([f64; 2], [f64; 2], f64, f64) {
         let mut side = 0i8;
         for _ in 0..200 {
             let d = ((b[0] - a[0]).powi(2) + (b[1] - a[1]).powi(2)).sqrt();
@@ -305,7 +312,7 @@ impl Field<'_> {
                 fb = -1.0;
             }
         }
-        a
+        (a, b, fa, fb)
     }
 }
 
@@ -317,17 +324,33 @@ struct Vertex {
 
 /// Computes a slice of the wrench-feasible workspace (see the module docs).
 ///
-/// `cells` is the grid's size along the box's longer side (default
+/// The request is `spec.feasible` (limits, required wrenches; without one: the file's limits and
+/// the zero wrench), its `resolution` the grid's size along the box's longer side (default
 /// [`DEFAULT_FEASIBLE_CELLS`]); `spec.tolerance` bounds the distance between the boundary and
 /// its chords.
+///
+/// ```
+/// use cdpr_boundary::{builtin, compute_feasible_slice, FeasibleSpec, SliceSpec};
+///
+/// let robot = builtin("kntu-planar").unwrap();
+/// let request = FeasibleSpec {
+///     force_min: Some(1.0),
+///     force_max: Some(100.0),
+///     wrench_box: Some(vec![[-5.0, 5.0], [-5.0, 5.0], [-0.5, 0.5]]),
+///     ..FeasibleSpec::default()
+/// };
+/// let s = compute_feasible_slice(&robot, &SliceSpec::planar().feasible(request)).unwrap();
+/// assert!(s.workspace.area > 3.0 && s.workspace.area < 3.88);
+/// assert!(s.contains([0.0, 0.0]));
+/// ```
 pub fn compute_feasible_slice(
     robot: &Robot,
     spec: &SliceSpec,
-    feasible: &FeasibleSpec,
-    cells: Option<usize>,
 ) -> Result<FeasibleSlice, FeasibleSliceError> {
     let t0 = Instant::now();
-    let cells = cells.unwrap_or(DEFAULT_FEASIBLE_CELLS);
+    let request = spec.feasible.clone().unwrap_or_default();
+    let feasible = &request;
+    let cells = request.resolution.unwrap_or(DEFAULT_FEASIBLE_CELLS);
     if !(4..=MAX_FEASIBLE_CELLS).contains(&cells) {
         return Err(FeasibleSliceError::Cells {
             value: cells,
@@ -433,13 +456,8 @@ fn contour(
             },
         ]
     };
-    let (nx, ny) = (nc[0] + 1, nc[1] + 1);
-    let mut val = vec![0.0; nx * ny];
-    for j in 0..ny {
-        for i in 0..nx {
-            val[j * nx + i] = field.m(node(i, j));
-        }
-    }
+    let nx = nc[0] + 1;
+    let val = grid_values(field, nc, &node);
     let inside = |i: usize, j: usize| val[j * nx + i] >= 0.0;
     let width = ROOT_WIDTH * diag;
     let b_box = [[b[0][0], b[1][0]], [b[0][1], b[1][1]]];
@@ -655,6 +673,117 @@ fn contour(
     Ok((assemble(loops), labels, stats, val, nc))
 }
 
+/// Grid cells per coarse cell along each axis: the margin is evaluated first at the coarse
+/// nodes, and the fine nodes only inside coarse cells that are not settled (see
+/// [`grid_values`]).
+const COARSE: usize = 4;
+
+/// The margin at the fine grid's nodes (row-major), where it can matter: first at every
+/// [`COARSE`]-th node; a coarse cell is *settled* when its corners agree in sign and its
+/// smallest |M| exceeds [`SLOPE_SAFETY`] × (the largest difference quotient along the coarse
+/// edges of it and its eight neighbours) × half its diagonal, and its fine nodes then take that
+/// sign (±∞, "not evaluated"); every fine node of an unsettled cell is evaluated. No fine edge
+/// between a settled node and another has a sign change (neighbouring settled cells share corners
+/// of one sign), so every crossing lies between evaluated nodes.
+fn grid_values(
+    field: &mut Field,
+    nc: [usize; 2],
+    node: &dyn Fn(usize, usize) -> [f64; 2],
+) -> Vec<f64> {
+    let nx = nc[0] + 1;
+    let mut val = vec![f64::NAN; nx * (nc[1] + 1)];
+    let cc = [nc[0].div_ceil(COARSE), nc[1].div_ceil(COARSE)];
+    if cc[0] < 3 || cc[1] < 3 {
+        for (k, v) in val.iter_mut().enumerate() {
+            *v = field.m(node(k % nx, k / nx));
+        }
+        return val;
+    }
+    let fine = |c: usize, axis: usize| (c * COARSE).min(nc[axis]);
+    for cj in 0..=cc[1] {
+        for ci in 0..=cc[0] {
+            let (i, j) = (fine(ci, 0), fine(cj, 1));
+            val[j * nx + i] = field.m(node(i, j));
+        }
+    }
+    let corners = |val: &[f64], ci: usize, cj: usize| {
+        let (i0, i1, j0, j1) = (fine(ci, 0), fine(ci + 1, 0), fine(cj, 1), fine(cj + 1, 1));
+        [
+            val[j0 * nx + i0],
+            val[j0 * nx + i1],
+            val[j1 * nx + i1],
+            val[j1 * nx + i0],
+        ]
+    };
+    let size = |ci: usize, cj: usize| {
+        let (p, q) = (
+            node(fine(ci, 0), fine(cj, 1)),
+            node(fine(ci + 1, 0), fine(cj + 1, 1)),
+        );
+        [q[0] - p[0], q[1] - p[1]]
+    };
+    let mut own = vec![0.0f64; cc[0] * cc[1]];
+    for cj in 0..cc[1] {
+        for ci in 0..cc[0] {
+            let c = corners(&val, ci, cj);
+            let h = size(ci, cj);
+            own[cj * cc[0] + ci] = if c.iter().all(|x| x.is_finite()) {
+                ((c[1] - c[0]).abs() / h[0])
+                    .max((c[2] - c[3]).abs() / h[0])
+                    .max((c[3] - c[0]).abs() / h[1])
+                    .max((c[2] - c[1]).abs() / h[1])
+            } else {
+                f64::INFINITY
+            };
+        }
+    }
+    let mut settled = vec![None; cc[0] * cc[1]];
+    for cj in 0..cc[1] {
+        for ci in 0..cc[0] {
+            let c = corners(&val, ci, cj);
+            let inside = c[0] >= 0.0;
+            if c.iter().any(|&x| (x >= 0.0) != inside || !x.is_finite()) {
+                continue;
+            }
+            let mut slope = 0.0f64;
+            for nj in cj.saturating_sub(1)..(cj + 2).min(cc[1]) {
+                for ni in ci.saturating_sub(1)..(ci + 2).min(cc[0]) {
+                    slope = slope.max(own[nj * cc[0] + ni]);
+                }
+            }
+            let h = size(ci, cj);
+            let least = c.iter().map(|x| x.abs()).fold(f64::INFINITY, f64::min);
+            if least > SLOPE_SAFETY * slope * h[0].hypot(h[1]) / 2.0 {
+                settled[cj * cc[0] + ci] = Some(inside);
+            }
+        }
+    }
+    for pass in 0..2 {
+        for cj in 0..cc[1] {
+            for ci in 0..cc[0] {
+                let s = settled[cj * cc[0] + ci];
+                // First every unsettled cell's nodes, then the settled cells' remaining ones.
+                if (pass == 0) != s.is_none() {
+                    continue;
+                }
+                for j in fine(cj, 1)..=fine(cj + 1, 1) {
+                    for i in fine(ci, 0)..=fine(ci + 1, 0) {
+                        let v = &mut val[j * nx + i];
+                        if v.is_nan() {
+                            *v = match s {
+                                None => field.m(node(i, j)),
+                                Some(true) => f64::INFINITY,
+                                Some(false) => f64::NEG_INFINITY,
+                            };
+                        }
+                    }
+                }
+            }
+        }
+    }
+    val
+}
+
 /// How far beyond the grid's local slope a cell's corner values are trusted: a cell whose
 /// corners agree in sign, but whose smallest |M| is within this many times (local slope × half
 /// its diagonal), is probed inside. The local slope is the largest difference quotient along the
@@ -689,7 +818,7 @@ fn missed_feature(
                     .max((c[3] - c[0]).abs() / h[1])
                     .max((c[2] - c[1]).abs() / h[1]);
             } else {
-                own[j * nc[0] + i] = f64::INFINITY;
+                own[j * nc[0] + i] = 0.0; // settled on the coarse grid: no slope seen
             }
         }
     }
@@ -700,6 +829,9 @@ fn missed_feature(
             let inside = c[0] >= 0.0;
             if c.iter().any(|&x| (x >= 0.0) != inside) {
                 continue; // the cell's crossings are traced
+            }
+            if c.iter().any(|x| !x.is_finite()) {
+                continue; // settled on the coarse grid (see grid_values)
             }
             let mut slope = 0.0f64;
             for dj in -1i64..=1 {
@@ -715,13 +847,17 @@ fn missed_feature(
                 continue;
             }
             let x0 = [b[0][0] + i as f64 * h[0], b[1][0] + j as f64 * h[1]];
-            for (fx, fy) in [
-                (0.5, 0.5),
-                (0.25, 0.25),
-                (0.75, 0.25),
-                (0.75, 0.75),
-                (0.25, 0.75),
-            ] {
+            let centre = [x0[0] + 0.5 * h[0], x0[1] + 0.5 * h[1]];
+            let mc = field.m(centre);
+            if (mc >= 0.0) != regions.contains(centre) {
+                return true;
+            }
+            // The quarter points only where the centre's value could still hide a sign change
+            // in a quarter cell.
+            if mc.abs() > SLOPE_SAFETY * slope * half / 2.0 {
+                continue;
+            }
+            for (fx, fy) in [(0.25, 0.25), (0.75, 0.25), (0.75, 0.75), (0.25, 0.75)] {
                 let q = [x0[0] + fx * h[0], x0[1] + fy * h[1]];
                 if (field.m(q) >= 0.0) != regions.contains(q) {
                     return true;
@@ -815,18 +951,24 @@ fn refine_piece(
         ];
         let (fa, fb) = (field.m(a), field.m(b));
         if fa >= 0.0 && fb < 0.0 {
-            let w = ROOT_WIDTH * len.max(tol);
-            found = Some(field.root(a, b, fa, fb, w));
+            found = Some((a, b, fa, fb));
             break;
         }
         r /= 4.0;
     }
-    let Some(x) = found else {
+    let Some((a, b, fa, fb)) = found else {
         stats.unrefined += 1;
         return finish(field, out);
     };
-    let dev = (x[0] - mid[0]).hypot(x[1] - mid[1]);
-    if dev <= tol {
+    // To decide, the curve's point is needed to an eighth of the tolerance; only a point that is
+    // kept is found to the last bits.
+    let far = |p: [f64; 2]| (p[0] - mid[0]).hypot(p[1] - mid[1]);
+    let (a, b, fa, fb) = field.bracket(a, b, fa, fb, tol / 8.0);
+    if far(a).max(far(b)) <= tol {
+        return finish(field, out);
+    }
+    let x = field.root(a, b, fa, fb, ROOT_WIDTH * len.max(tol));
+    if far(x) <= tol {
         return finish(field, out);
     }
     let fx = field.binding(x);

@@ -501,6 +501,7 @@ fn cuts(
             ]),
             tolerance: Some(SLICE_TOLERANCE * tol),
             faces: false,
+            feasible: None,
         };
         let slice = compute_slice(robot, &spec).map_err(|e| {
             MeshError::Inconsistent(format!(

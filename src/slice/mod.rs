@@ -332,6 +332,9 @@ pub struct SliceSpec {
     pub tolerance: Option<f64>,
     /// Also compute the arrangement's faces with their sub-robot counts (for `--count`).
     pub faces: bool,
+    /// The wrench-feasible workspace's request (limits, required wrenches, grid), for
+    /// [`compute_feasible_slice`](crate::compute_feasible_slice); ignored by [`compute_slice`].
+    pub feasible: Option<crate::closure::FeasibleSpec>,
 }
 
 impl SliceSpec {
@@ -343,6 +346,7 @@ impl SliceSpec {
             bounds: None,
             tolerance: None,
             faces: false,
+            feasible: None,
         }
     }
 
@@ -354,6 +358,7 @@ impl SliceSpec {
             bounds: None,
             tolerance: None,
             faces: false,
+            feasible: None,
         }
     }
 
@@ -402,6 +407,13 @@ impl SliceSpec {
     /// This slice with tolerance `metres`.
     pub fn tolerance(mut self, metres: f64) -> SliceSpec {
         self.tolerance = Some(metres);
+        self
+    }
+
+    /// The wrench-feasible workspace's request, for
+    /// [`compute_feasible_slice`](crate::compute_feasible_slice).
+    pub fn feasible(mut self, request: crate::closure::FeasibleSpec) -> SliceSpec {
+        self.feasible = Some(request);
         self
     }
 
