@@ -486,8 +486,9 @@ proptest! {
     }
 }
 
-/// A thin region between the grid's nodes (found by the property test): the probes of cells
-/// whose margins are small by their slope find it, and the grid is refined until they agree.
+/// A thin region between the grid's nodes (found by the property test): found by the probes of
+/// cells whose margins are small for their slope (which refine the grid) or by pieces reaching
+/// beyond their cells.
 #[test]
 fn regression_a_thin_feasible_region_between_grid_nodes_is_found() {
     let robot = Robot::load(&format!(
@@ -505,7 +506,6 @@ fn regression_a_thin_feasible_region_between_grid_nodes_is_found() {
     let s = compute_feasible_slice(&robot, &spec.clone().feasible(fs.clone())).unwrap();
     // The point the property test found: 0.22 m from the 64-cell grid's boundary, margin 0.22 N.
     assert!(s.contains([0.4052154596152846, 0.8201657529353716]));
-    assert!(s.stats.cells[0] > 64, "{:?}", s.stats.cells);
     let rep = verify(&robot, &s, 2000, 3).unwrap();
     assert!(rep.passed(), "{:?}", rep.disagreements.first());
 }
@@ -531,5 +531,23 @@ fn regression_cusps_thinner_than_the_grid_are_traced_to_their_tips() {
     let s = compute_feasible_slice(&robot, &spec).unwrap();
     assert!(s.contains([0.9447955583005521, 0.7898927866553587]));
     let rep = verify(&robot, &s, 20_000, 419682).unwrap();
+    assert!(rep.passed(), "{:?}", rep.disagreements.first());
+}
+
+/// The horns of point-square's feasible region run into its top anchors, narrower than a cell:
+/// the pieces that closed them inside their cells missed 0.8 mm of horn (the LP found the point
+/// below inside); they now reach beyond their cells to the tips.
+#[test]
+fn regression_horns_into_the_anchors_are_traced_beyond_their_cells() {
+    let robot = builtin("point-square").unwrap();
+    let fs = FeasibleSpec {
+        force_max: Some(10.0),
+        payload: Some(0.5),
+        ..FeasibleSpec::default()
+    };
+    let s = compute_feasible_slice(&robot, &SliceSpec::planar().feasible(fs)).unwrap();
+    assert!(s.contains([-0.986089259, 0.991415238]));
+    assert_eq!(s.stats.unrefined, 0);
+    let rep = verify(&robot, &s, 20_000, 1).unwrap();
     assert!(rep.passed(), "{:?}", rep.disagreements.first());
 }

@@ -9,9 +9,13 @@
 //! the last bits (Illinois steps, bisection when they stall): **every vertex is on the
 //! boundary to rounding**, and on its binding facet function. Each piece between two such
 //! points is then refined until the curve is within the tolerance of the chord (the chord's
-//! midpoint is projected onto M = 0 along the chord's normal, by the same root finding); where
-//! the two ends bind different facets, the crease point (both facet functions zero, Newton's
-//! method on the two) is inserted first. Pieces along the box sides are straight.
+//! midpoint is projected onto M = 0 along the chord's normal, by the same root finding, inside
+//! the piece's cell; where M does not change sign in the cell, as across a horn narrower than the
+//! grid, the projection marches on beyond it, and when such reaches make the boundary cross itself
+//! the slice is traced again without them); where the two ends bind different facets, the crease
+//! point (both facet functions zero, Newton's method on the two) is inserted first. Cells whose
+//! corners agree but whose margin is small for its slope are probed, and a probe that disagrees
+//! with the regions doubles the grid. Pieces along the box sides are straight.
 //!
 //! **Self-checks on every run** (a failure is an error of class "inconsistent", exit 3):
 //! every boundary vertex within [`VERTEX_ON_FACET`] of the box diagonal of its facet's zero
@@ -20,8 +24,9 @@
 //! verdict equals the tension LP's (clarabel, one problem per vertex of the required set).
 //!
 //! **Not guaranteed:** a piece of the feasible set that fits between the grid's nodes (narrower
-//! than a cell, or a hole smaller than one) is not seen: raise the resolution to see finer
-//! features. Unlike the controllable slice, the facet functions are not polynomials (cable
+//! than a cell, or a hole smaller than one) and that no probe lands in is not seen, and a horn
+//! the grid cuts into pieces whose reaches overlap is cut off where it is thinner than the finest
+//! grid (`tests/data/feasible-thin-cusp.toml`): raise the resolution to see finer features. Unlike the controllable slice, the facet functions are not polynomials (cable
 //! lengths no longer cancel), so there is no resultant to prove every branch found.
 
 use super::{unit_matrix_into, FacetId, Facets, FeasibleError, FeasibleSpec, Required};
@@ -217,6 +222,12 @@ struct Field<'a> {
     evaluations: usize,
     /// The vertex bound: [`VERTEX_ON_FACET`] of the box diagonal.
     delta: f64,
+    /// The box, `[[x0, y0], [x1, y1]]`.
+    bbox: [[f64; 2]; 2],
+    /// The grid's cell size (the longer side), set by each contouring pass.
+    cell: f64,
+    /// Whether a piece's refinement may reach beyond its cell (see [`reach_beyond`]).
+    reach: bool,
 }
 
 impl Field<'_> {
@@ -387,16 +398,56 @@ pub fn compute_feasible_slice(
         a: vec![0.0; robot.dof() * robot.cable_count()],
         evaluations: 0,
         delta: VERTEX_ON_FACET * diag,
+        bbox: [[b[0][0], b[1][0]], [b[0][1], b[1][1]]],
+        cell: diag,
+        reach: true,
     };
-    let mut cells = cells;
-    let (regions, labels, stats) = loop {
-        let (regions, labels, stats, val, nc) = contour(&mut field, &facets, b, cells, tol, diag)?;
-        if cells * 2 > MAX_FEASIBLE_CELLS || !missed_feature(&mut field, &regions, &val, nc, b) {
-            break (regions, labels, stats);
+    // First with pieces allowed to reach beyond their cells (horns narrower than the grid); if
+    // that makes the boundary cross itself (a horn cut into pieces by the grid, whose reaches
+    // overlap), once more with every piece kept in its cell.
+    let first_cells = cells;
+    let mut outcome = None;
+    for reach in [true, false] {
+        field.reach = reach;
+        let mut cells = first_cells;
+        let (regions, labels, stats) = loop {
+            let (regions, labels, stats, val, nc) =
+                contour(&mut field, &facets, b, cells, tol, diag)?;
+            if cells * 2 > MAX_FEASIBLE_CELLS || !missed_feature(&mut field, &regions, &val, nc, b)
+            {
+                break (regions, labels, stats);
+            }
+            cells *= 2;
+        };
+        let slice = assembled(robot, spec, &plane, tol, &required, labels, regions, stats);
+        match check_slice(&mut field, slice, diag) {
+            Err(FeasibleSliceError::Crossing { .. }) if reach => continue,
+            done => {
+                outcome = Some(done);
+                break;
+            }
         }
-        cells *= 2;
-    };
-    let mut slice = FeasibleSlice {
+    }
+    let mut slice = outcome.expect("the second pass always ends the loop")?;
+    slice.stats.evaluations = field.evaluations;
+    slice.stats.elapsed_ms = t0.elapsed().as_secs_f64() * 1e3;
+    Ok(slice)
+}
+
+/// The slice from its parts.
+#[allow(clippy::too_many_arguments)]
+fn assembled(
+    robot: &Robot,
+    spec: &SliceSpec,
+    plane: &crate::slice::SlicePlane,
+    tol: f64,
+    required: &Required,
+    labels: Vec<FeasibleArcLabel>,
+    regions: Regions,
+    stats: FeasibleStats,
+) -> FeasibleSlice {
+    let b = plane.bounds;
+    FeasibleSlice {
         robot: robot.name.clone(),
         kind: robot.kind,
         axes: plane.axes.map(|a| Axis::ALL[a]),
@@ -404,15 +455,21 @@ pub fn compute_feasible_slice(
         orientation_deg: reported_orientation(robot.kind, plane.orientation),
         bounds: b,
         tolerance: tol,
-        spec: feasible.clone(),
+        spec: spec.feasible.clone().unwrap_or_default(),
         required: required.clone(),
         facets: labels,
         workspace: regions,
         stats,
-    };
-    check(&mut field, &mut slice, diag)?;
-    slice.stats.evaluations = field.evaluations;
-    slice.stats.elapsed_ms = t0.elapsed().as_secs_f64() * 1e3;
+    }
+}
+
+/// [`check`], handing the slice back when it passes.
+fn check_slice(
+    field: &mut Field,
+    mut slice: FeasibleSlice,
+    diag: f64,
+) -> Result<FeasibleSlice, FeasibleSliceError> {
+    check(field, &mut slice, diag)?;
     Ok(slice)
 }
 
@@ -457,6 +514,7 @@ fn contour(
         ]
     };
     let nx = nc[0] + 1;
+    field.cell = (span[0] / nc[0] as f64).max(span[1] / nc[1] as f64);
     let val = grid_values(field, nc, &node);
     let inside = |i: usize, j: usize| val[j * nx + i] >= 0.0;
     let width = ROOT_WIDTH * diag;
@@ -956,6 +1014,14 @@ fn refine_piece(
         }
         r /= 4.0;
     }
+    // Not in the cell: a horn narrower than the grid runs on along the normal (the piece closes
+    // it across), or the curve bulges out of the cell. March on beyond the cell; the pieces of a
+    // point found there are refined within the whole box.
+    let mut cell = cell;
+    if found.is_none() && field.reach {
+        found = reach_beyond(field, mid, nrm, len / 2.0);
+        cell = field.bbox;
+    }
     let Some((a, b, fa, fb)) = found else {
         stats.unrefined += 1;
         return finish(field, out);
@@ -974,6 +1040,45 @@ fn refine_piece(
     let fx = field.binding(x);
     refine_piece(field, cell, p, (x, fx), tol, depth + 1, out, stats);
     refine_piece(field, cell, (x, fx), q, tol, depth + 1, out, stats);
+}
+
+/// Steps along the chord's normal beyond its cell (at most this many).
+const MAX_REACH: usize = 256;
+
+/// The boundary along `nrm` (outward) from `mid`, marching until the margin's sign changes within
+/// the box (steps from `first`, doubling up to half a grid cell): the bracket (inside point,
+/// outside point and their values).
+#[allow(clippy::type_complexity)]
+fn reach_beyond(
+    field: &mut Field,
+    mid: [f64; 2],
+    nrm: [f64; 2],
+    first: f64,
+) -> Option<([f64; 2], [f64; 2], f64, f64)> {
+    let m0 = field.m(mid);
+    // Inside at the midpoint: the boundary lies ahead (outward); outside: behind.
+    let dir = if m0 >= 0.0 { 1.0 } else { -1.0 };
+    let mut prev = (mid, m0);
+    let bx = field.bbox;
+    let (mut step, mut t) = (first.min(field.cell / 2.0), 0.0);
+    for _ in 0..MAX_REACH {
+        t += dir * step;
+        step = (2.0 * step).min(field.cell / 2.0);
+        let q = [mid[0] + t * nrm[0], mid[1] + t * nrm[1]];
+        if (0..2).any(|i| q[i] < bx[0][i] || q[i] > bx[1][i]) {
+            return None;
+        }
+        let mq = field.m(q);
+        if (mq >= 0.0) != (m0 >= 0.0) {
+            return Some(if m0 >= 0.0 {
+                (prev.0, q, prev.1, mq)
+            } else {
+                (q, prev.0, mq, prev.1)
+            });
+        }
+        prev = (q, mq);
+    }
+    None
 }
 
 /// The point between `p` and `q` where facets `a` and `b` both vanish (Newton's method on the
