@@ -442,13 +442,9 @@ impl Facets {
             normal: vec![0.0; n],
             wrench: vec![0.0; n],
         };
-        let mut c = [0.0; 6];
         let mut dir = [0.0; 6];
-        for (i, s) in self.subsets.iter().enumerate() {
-            if !facet_normal(a, n, s, &mut c) {
-                continue;
-            }
-            let (plus, minus) = self.sides(a, &c, req);
+        self.each_normal(a, |i, c| {
+            let (plus, minus) = self.sides(a, c, req);
             for (sign, v) in [(1i8, plus), (-1, minus)] {
                 if best.facet.is_none() || v < best.value {
                     best.value = v;
@@ -462,7 +458,7 @@ impl Facets {
                     best.normal.copy_from_slice(&dir[..n]);
                 }
             }
-        }
+        });
         if best.facet.is_some() {
             best.wrench = req.min_along(&best.normal).1;
         }
@@ -471,24 +467,133 @@ impl Facets {
 
     /// The margin's value only (the hot path of a slice).
     pub fn margin_value(&self, a: &[f64], req: &Required) -> f64 {
-        let n = self.n;
         let mut best = f64::INFINITY;
         let mut any = false;
-        let mut c = [0.0; 6];
-        for s in &self.subsets {
-            if !facet_normal(a, n, s, &mut c) {
-                continue;
-            }
+        self.each_normal(a, |_, c| {
             any = true;
-            let (plus, minus) = self.sides(a, &c, req);
+            let (plus, minus) = self.sides(a, c, req);
             best = best.min(plus).min(minus);
-        }
+        });
         if any {
             best
         } else {
             f64::NEG_INFINITY
         }
     }
+
+    /// Calls `f(subset index, unit normal)` for every independent subset, in the order of
+    /// [`Facets::subsets`]: the normals of [`facet_normal`], with the Householder steps of a
+    /// common prefix of columns shared by the subsets that start with it (lexicographic order
+    /// changes mostly the last column: about 2.5× fewer operations than one QR per subset). A
+    /// subset is dependent when a column's part orthogonal to the ones before it is below
+    /// [`FACET_RANK_FRACTION`] of the largest entry of the columns so far.
+    pub fn each_normal(&self, a: &[f64], mut f: impl FnMut(usize, &[f64; 6])) {
+        match self.n {
+            6 => self.each_normal_of::<6>(a, &mut f),
+            3 => self.each_normal_of::<3>(a, &mut f),
+            2 => self.each_normal_of::<2>(a, &mut f),
+            _ => {}
+        }
+    }
+
+    #[allow(clippy::needless_range_loop)]
+    fn each_normal_of<const N: usize>(&self, a: &[f64], f: &mut dyn FnMut(usize, &[f64; 6])) {
+        let r = N - 1;
+        let m = self.m;
+        // Per level: the Householder vector (rows level..N), its beta, the largest entry so far.
+        let mut u = [[0.0f64; N]; N];
+        let mut beta = [0.0f64; N];
+        let mut big = [0.0f64; N];
+        let mut cols = [0usize; N];
+        // Completions of a prefix that ends at column c on level k (for the subset index).
+        let completions = |c: usize, k: usize| binomial(m - c - 1, r - k - 1);
+        let mut idx = 0usize;
+        let mut level = 0usize;
+        cols[0] = 0;
+        loop {
+            // Try column cols[level] at this level, or backtrack.
+            let c = cols[level];
+            if c + (r - level) > m {
+                if level == 0 {
+                    return;
+                }
+                level -= 1;
+                cols[level] += 1;
+                continue;
+            }
+            let mut x = [0.0f64; N];
+            x.copy_from_slice(&a[c * N..(c + 1) * N]);
+            let mut bg = if level == 0 { 0.0 } else { big[level - 1] };
+            for v in &x {
+                bg = bg.max(v.abs());
+            }
+            for j in 0..level {
+                let mut dot = 0.0;
+                for i in j..N {
+                    dot += u[j][i] * x[i];
+                }
+                let g = beta[j] * dot;
+                for i in j..N {
+                    x[i] -= g * u[j][i];
+                }
+            }
+            let mut norm2 = 0.0;
+            for i in level..N {
+                norm2 += x[i] * x[i];
+            }
+            let norm = norm2.sqrt();
+            if !(norm > FACET_RANK_FRACTION * bg) {
+                // Every subset through this prefix is dependent.
+                idx += completions(c, level);
+                cols[level] += 1;
+                continue;
+            }
+            let alpha = if x[level] > 0.0 { -norm } else { norm };
+            let u2 = norm2 - 2.0 * alpha * x[level] + alpha * alpha;
+            let mut h = [0.0f64; N];
+            h[level..].copy_from_slice(&x[level..]);
+            h[level] -= alpha;
+            u[level] = h;
+            beta[level] = 2.0 / u2;
+            big[level] = bg;
+            if level + 1 < r {
+                level += 1;
+                cols[level] = c + 1;
+                continue;
+            }
+            // A whole subset: Q e_N.
+            let mut y = [0.0f64; N];
+            y[N - 1] = 1.0;
+            for j in (0..r).rev() {
+                let mut dot = 0.0;
+                for i in j..N {
+                    dot += u[j][i] * y[i];
+                }
+                let g = beta[j] * dot;
+                for i in j..N {
+                    y[i] -= g * u[j][i];
+                }
+            }
+            let len = y.iter().map(|t| t * t).sum::<f64>().sqrt();
+            if len > 0.0 && len.is_finite() {
+                let mut out = [0.0f64; 6];
+                for k in 0..N {
+                    out[k] = y[k] / len;
+                }
+                f(idx, &out);
+            }
+            idx += 1;
+            cols[level] += 1;
+        }
+    }
+}
+
+/// C(n, k).
+fn binomial(n: usize, k: usize) -> usize {
+    if k > n {
+        return 0;
+    }
+    (0..k).fold(1usize, |acc, i| acc * (n - i) / (i + 1))
 }
 
 /// The unit normal `c` of the hyperplane spanned by the columns `s` (n−1 of them) of the
@@ -738,5 +843,41 @@ mod tests {
                 .unwrap();
         assert!(rep.feasible && rep.lp_feasible, "{rep:?}");
         assert_eq!(rep.facet_cables.len(), 5);
+    }
+}
+
+#[cfg(test)]
+mod shared_prefix_tests {
+    use super::*;
+
+    #[test]
+    fn shared_prefix_normals_equal_one_qr_per_subset() {
+        for (n, m, seed) in [(6usize, 8usize, 1u64), (6, 10, 2), (3, 5, 3), (2, 4, 4)] {
+            let mut x = seed;
+            let mut a: Vec<f64> = (0..n * m)
+                .map(|_| {
+                    x = x
+                        .wrapping_mul(6364136223846793005)
+                        .wrapping_add(1442695040888963407);
+                    (x >> 11) as f64 / (1u64 << 53) as f64 - 0.5
+                })
+                .collect();
+            // Two equal columns make every subset holding both dependent.
+            a.copy_within(0..n, 2 * n);
+            let f = Facets::new(m, n);
+            let mut seen = Vec::new();
+            f.each_normal(&a, |i, c| seen.push((i, *c)));
+            let mut want = Vec::new();
+            for (i, s) in f.subsets.iter().enumerate() {
+                let mut c = [0.0; 6];
+                if facet_normal(&a, n, s, &mut c) {
+                    want.push((i, c));
+                }
+            }
+            assert_eq!(seen, want, "n {n} m {m}");
+            if n > 2 {
+                assert!(want.len() < f.subsets.len());
+            }
+        }
     }
 }
