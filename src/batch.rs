@@ -265,7 +265,12 @@ struct Request {
     work: Result<(Robot, Job), Failure>,
 }
 
-fn read_robot(obj: &Map<String, Value>) -> Result<Robot, Failure> {
+/// The robots a batch run has read, by name or path, bodies file and cable set: a robot file is
+/// read once per run, not once per line (a CASPR model's XML parse costs more than a slice).
+type RobotCache =
+    std::sync::Mutex<std::collections::HashMap<(String, Option<String>, Option<String>), Robot>>;
+
+fn read_robot(obj: &Map<String, Value>, cache: &RobotCache) -> Result<Robot, Failure> {
     let bad = |e: RequestError| Failure {
         class: e.class(),
         message: e.to_string(),
@@ -280,9 +285,26 @@ fn read_robot(obj: &Map<String, Value>) -> Result<Robot, Failure> {
             None => None,
         },
     };
+    let load = |name: &str| -> Result<Robot, Failure> {
+        let key = (
+            name.to_string(),
+            opts.bodies
+                .as_ref()
+                .map(|b| b.to_string_lossy().into_owned()),
+            opts.cable_set.clone(),
+        );
+        if let Some(r) = cache.lock().ok().and_then(|c| c.get(&key).cloned()) {
+            return Ok(r);
+        }
+        let r = Robot::load_with(name, &opts).map_err(|e| Failure::of(&e))?;
+        if let Ok(mut c) = cache.lock() {
+            c.insert(key, r.clone());
+        }
+        Ok(r)
+    };
     match obj.get("robot") {
-        None => Robot::load_with(DEFAULT_ROBOT, &opts).map_err(|e| Failure::of(&e)),
-        Some(Value::String(s)) => Robot::load_with(s, &opts).map_err(|e| Failure::of(&e)),
+        None => load(DEFAULT_ROBOT),
+        Some(Value::String(s)) => load(s),
         Some(v @ Value::Object(_)) => {
             Robot::from_json_str(&v.to_string(), "robot").map_err(|e| Failure::of(&e))
         }
@@ -419,7 +441,7 @@ fn read_job(robot: &Robot, obj: &Map<String, Value>) -> Result<Job, RequestError
 }
 
 /// Reads one request line (1-based `line`).
-fn read_request(text: &str, line: usize) -> Request {
+fn read_request(text: &str, line: usize, cache: &RobotCache) -> Request {
     let not_object = |message: String| Request {
         id: Value::Null,
         line,
@@ -448,7 +470,7 @@ fn read_request(text: &str, line: usize) -> Request {
             ],
         )
         .map_err(|e| Failure::of(&e))?;
-        let robot = read_robot(&obj)?;
+        let robot = read_robot(&obj, cache)?;
         let job = read_job(&robot, &obj).map_err(|e| Failure::of(&e))?;
         Ok((robot, job))
     })();
@@ -626,6 +648,7 @@ pub fn run_batch(
     let jobs = opts.jobs.max(1);
     let chunk = BATCH_CHUNK_PER_JOB * jobs;
     let mut summary = BatchSummary::default();
+    let cache = RobotCache::default();
     let mut pending: Vec<(usize, String)> = Vec::with_capacity(chunk);
     let mut lines = input.lines().enumerate();
     loop {
@@ -644,7 +667,7 @@ pub fn run_batch(
         if pending.is_empty() {
             break;
         }
-        let answers = answer_all(&pending, jobs, opts.timing);
+        let answers = answer_all(&pending, jobs, opts.timing, &cache);
         for (text, class) in answers {
             output.write_all(text.as_bytes())?;
             output.write_all(b"\n")?;
@@ -666,8 +689,9 @@ fn answer_all(
     pending: &[(usize, String)],
     jobs: usize,
     timing: bool,
+    cache: &RobotCache,
 ) -> Vec<(String, Option<ErrorClass>)> {
-    let one = |(line, text): &(usize, String)| answer(&read_request(text, *line), timing);
+    let one = |(line, text): &(usize, String)| answer(&read_request(text, *line, cache), timing);
     if jobs == 1 || pending.len() == 1 {
         return pending.iter().map(one).collect();
     }
