@@ -229,23 +229,27 @@ fn the_command_line_slices_verifies_and_reports_poses() {
     let dir = std::env::temp_dir().join(format!("cdpr-feasible-{}", std::process::id()));
     let _ = std::fs::remove_dir_all(&dir);
     std::fs::create_dir_all(&dir).unwrap();
-    let out = bin()
-        .current_dir(&dir)
-        .args([
-            "slice",
-            "--robot",
-            "kntu-planar",
-            "--feasible",
-            "--force-min",
-            "1",
-            "--force-max",
-            "100",
-            "--wrench-box=-5:5,-5:5,-0.5:0.5",
-            "-o",
-            "kp.svg",
-        ])
-        .output()
-        .unwrap();
+    // The planar robot with a box of wrenches, written to `out`.
+    let planar = |out: &str| {
+        bin()
+            .current_dir(&dir)
+            .args([
+                "slice",
+                "--robot",
+                "kntu-planar",
+                "--feasible",
+                "--force-min",
+                "1",
+                "--force-max",
+                "100",
+                "--wrench-box=-5:5,-5:5,-0.5:0.5",
+                "-o",
+                out,
+            ])
+            .output()
+            .unwrap()
+    };
+    let out = planar("kp.svg");
     assert!(
         out.status.success(),
         "{}",
@@ -269,23 +273,7 @@ fn the_command_line_slices_verifies_and_reports_poses() {
     assert!(v.status.success(), "{}", String::from_utf8_lossy(&v.stdout));
     assert!(String::from_utf8_lossy(&v.stdout).contains("PASS"));
     // The same request twice writes the same bytes.
-    let again = bin()
-        .current_dir(&dir)
-        .args([
-            "slice",
-            "--robot",
-            "kntu-planar",
-            "--feasible",
-            "--force-min",
-            "1",
-            "--force-max",
-            "100",
-            "--wrench-box=-5:5,-5:5,-0.5:0.5",
-            "-o",
-            "kp2.svg",
-        ])
-        .output()
-        .unwrap();
+    let again = planar("kp2.svg");
     assert!(again.status.success());
     assert_eq!(
         std::fs::read(dir.join("kp.json")).unwrap(),

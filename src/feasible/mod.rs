@@ -741,15 +741,8 @@ fn report_at(
     req: &Required,
 ) -> Result<FeasibleReport, ClosureError> {
     let m = facets.margin(a.as_slice(), req);
-    let lims = req.lp_limits();
-    let t = tension_distribution(a, &m.wrench, &lims)?;
-    let mut lp = true;
-    for w in req.vertices() {
-        if !tension_distribution(a, &w, &lims)?.feasible {
-            lp = false;
-            break;
-        }
-    }
+    let t = tension_distribution(a, &m.wrench, &req.lp_limits())?;
+    let lp = lp_feasible(a, req)?;
     let f = m.facet.unwrap_or(FacetId { subset: 0, sign: 1 });
     Ok(FeasibleReport {
         feasible: m.value >= 0.0,

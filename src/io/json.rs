@@ -68,10 +68,13 @@ impl Default for JsonOptions<'_> {
     }
 }
 
+/// An arc: on a minor (controllable slices), a facet (wrench-feasible ones) or a box side.
 #[derive(Serialize)]
 struct ArcJson {
     #[serde(skip_serializing_if = "Option::is_none")]
     minor: Option<usize>,
+    #[serde(skip_serializing_if = "Option::is_none")]
+    facet: Option<usize>,
     #[serde(rename = "box", skip_serializing_if = "Option::is_none")]
     side: Option<&'static str>,
     points: Vec<[f64; 2]>,
@@ -193,26 +196,29 @@ fn plane_json(
     )
 }
 
-fn arc_json(a: &Arc) -> ArcJson {
-    let (minor, side) = match a.label {
+/// An arc as JSON; `facets`: its `ArcLabel::Minor` index names a facet (a feasible slice).
+fn arc_json(a: &Arc, facets: bool) -> ArcJson {
+    let (label, side) = match a.label {
         ArcLabel::Minor(k) => (Some(k), None),
         ArcLabel::Box(s) => (None, Some(s.as_str())),
     };
+    let (minor, facet) = if facets { (None, label) } else { (label, None) };
     ArcJson {
         minor,
+        facet,
         side,
         points: a.points.clone(),
     }
 }
 
-fn region_json(r: &Region) -> RegionJson {
+fn region_json(r: &Region, facets: bool) -> RegionJson {
     RegionJson {
         area: r.area,
-        outer: r.outer.iter().map(arc_json).collect(),
+        outer: r.outer.iter().map(|a| arc_json(a, facets)).collect(),
         holes: r
             .holes
             .iter()
-            .map(|h| h.iter().map(arc_json).collect())
+            .map(|h| h.iter().map(|a| arc_json(a, facets)).collect())
             .collect(),
     }
 }
@@ -262,13 +268,23 @@ pub fn write_slice_json(s: &SliceResult, w: impl Write, opts: JsonOptions) -> io
                 cables: &r.cables,
                 removed: &r.removed,
                 area: r.regions.area,
-                regions: r.regions.regions.iter().map(region_json).collect(),
+                regions: r
+                    .regions
+                    .regions
+                    .iter()
+                    .map(|r| region_json(r, false))
+                    .collect(),
                 active_points: r.regions.corners.iter().map(|c| c.0).collect(),
             })
             .collect(),
         workspace: WorkspaceJson {
             area: s.workspace.area,
-            regions: s.workspace.regions.iter().map(region_json).collect(),
+            regions: s
+                .workspace
+                .regions
+                .iter()
+                .map(|r| region_json(r, false))
+                .collect(),
         },
         degenerate: s.degenerate.as_ref().map(|d| DegenerateJson {
             identically_zero: &d.identically_zero,
@@ -398,22 +414,6 @@ pub fn write_sampled_json(s: &SampledSlice, w: impl Write, opts: JsonOptions) ->
 }
 
 #[derive(Serialize)]
-struct FacetArcJson {
-    #[serde(skip_serializing_if = "Option::is_none")]
-    facet: Option<usize>,
-    #[serde(rename = "box", skip_serializing_if = "Option::is_none")]
-    side: Option<&'static str>,
-    points: Vec<[f64; 2]>,
-}
-
-#[derive(Serialize)]
-struct FacetRegionJson {
-    area: f64,
-    outer: Vec<FacetArcJson>,
-    holes: Vec<Vec<FacetArcJson>>,
-}
-
-#[derive(Serialize)]
 struct FacetJson<'a> {
     id: usize,
     cables: &'a [usize],
@@ -431,12 +431,6 @@ struct FeasibleRequestJson<'a> {
     com: Option<[f64; 3]>,
     gravity: f64,
     required_vertices: usize,
-}
-
-#[derive(Serialize)]
-struct FeasibleWorkspaceJson {
-    area: f64,
-    regions: Vec<FacetRegionJson>,
 }
 
 #[derive(Serialize)]
@@ -468,24 +462,12 @@ struct FeasibleSliceJson<'a> {
     resolution: usize,
     feasible: FeasibleRequestJson<'a>,
     facets: Vec<FacetJson<'a>>,
-    workspace: FeasibleWorkspaceJson,
+    workspace: WorkspaceJson,
     #[serde(skip_serializing_if = "Option::is_none")]
     controllable: Option<ControllableJson>,
     stats: FeasibleStatsJson,
     #[serde(flatten, skip_serializing_if = "Option::is_none")]
     model: Option<EmbeddedRobot>,
-}
-
-fn facet_arc_json(a: &Arc) -> FacetArcJson {
-    let (facet, side) = match a.label {
-        ArcLabel::Minor(k) => (Some(k), None),
-        ArcLabel::Box(s) => (None, Some(s.as_str())),
-    };
-    FacetArcJson {
-        facet,
-        side,
-        points: a.points.clone(),
-    }
 }
 
 /// Writes a wrench-feasible slice as JSON: the slice schema with `method: "feasible"`, the
@@ -499,15 +481,6 @@ pub fn write_feasible_json(
     opts: JsonOptions,
 ) -> io::Result<()> {
     let (plane, bounds) = plane_json(s.axes, s.fixed, &s.orientation_deg, s.bounds);
-    let region = |r: &Region| FacetRegionJson {
-        area: r.area,
-        outer: r.outer.iter().map(facet_arc_json).collect(),
-        holes: r
-            .holes
-            .iter()
-            .map(|h| h.iter().map(facet_arc_json).collect())
-            .collect(),
-    };
     let req = &s.required;
     let doc = FeasibleSliceJson {
         schema: SLICE_SCHEMA,
@@ -538,9 +511,14 @@ pub fn write_feasible_json(
                 sign: f.sign,
             })
             .collect(),
-        workspace: FeasibleWorkspaceJson {
+        workspace: WorkspaceJson {
             area: s.workspace.area,
-            regions: s.workspace.regions.iter().map(region).collect(),
+            regions: s
+                .workspace
+                .regions
+                .iter()
+                .map(|r| region_json(r, true))
+                .collect(),
         },
         controllable: controllable_area.map(|area| ControllableJson { area }),
         stats: FeasibleStatsJson {
