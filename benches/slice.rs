@@ -1,6 +1,7 @@
 //! Benchmark `slice`: an exact slice at the default tolerance, one thread.
 use cdpr_boundary::{
-    builtin, compute_feasible_slice, compute_slice, FeasibleSpec, Robot, SliceSpec,
+    builtin, compute_feasible_slice, compute_slice, FacetId, Facets, FeasibleSpec, Frame, Required,
+    Robot, SliceSpec,
 };
 use criterion::{criterion_group, criterion_main, Criterion};
 use std::hint::black_box;
@@ -54,9 +55,29 @@ fn bench(c: &mut Criterion) {
         payload: Some(10.0),
         ..FeasibleSpec::default()
     };
-    let with_payload = SliceSpec::z(-0.05).feasible(payload);
+    let with_payload = SliceSpec::z(-0.05).feasible(payload.clone());
     g.bench_function("kntu8 z=-0.05, 10 kg, [10, 500] N", |b| {
         b.iter(|| compute_feasible_slice(black_box(&kntu8), &with_payload).unwrap())
+    });
+    // One margin evaluation (every facet) and one facet's, the unit of the feasible slice's cost.
+    let required = Required::new(&kntu8, [0.0; 3], &payload).unwrap();
+    let facets = Facets::new(kntu8.cable_count(), kntu8.dof());
+    let a = Frame::new(&kntu8, [0.0; 3])
+        .structure_matrix(&[0.05, 0.02, -0.05])
+        .unwrap();
+    g.bench_function("kntu8 margin at one pose (56 facets)", |b| {
+        b.iter(|| facets.margin_value(black_box(a.as_slice()), &required))
+    });
+    let lanes = [a.as_slice(); 4];
+    g.bench_function("kntu8 margin at four poses together (lanes)", |b| {
+        b.iter(|| facets.margin_values(black_box(lanes), &required))
+    });
+    let one = FacetId {
+        subset: 17,
+        sign: 1,
+    };
+    g.bench_function("kntu8 one facet's function", |b| {
+        b.iter(|| facets.facet_margin(black_box(a.as_slice()), one, &required))
     });
     let planar = builtin("kntu-planar").unwrap();
     let wbox = FeasibleSpec {

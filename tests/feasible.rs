@@ -539,3 +539,29 @@ fn regression_horns_into_the_anchors_are_traced_beyond_their_cells() {
     let rep = verify(&robot, &s, 20_000, 1).unwrap();
     assert!(rep.passed(), "{:?}", rep.disagreements.first());
 }
+
+/// Found by `with_huge_limits_at_rest_the_feasible_slice_is_the_controllable_one` when roots
+/// were first found on one facet function at a time: with f_max = 1e12 N and f_min = 1 N a
+/// facet function's slopes on the two sides of its kink differ by twelve orders of magnitude,
+/// Illinois steps crawled (2 % a step) and the iteration cap left a bracket wider than the root
+/// width, so a vertex at (-0.234375, 0.33045) sat 1.6e-9 m inside the boundary and the self-check
+/// refused the slice. Stalled steps now bisect.
+#[test]
+fn regression_roots_at_a_kink_with_slopes_1e12_apart_reach_the_last_bits() {
+    let robot = Robot::load(&format!(
+        "{}/tests/data/feasible-kinked-root.toml",
+        env!("CARGO_MANIFEST_DIR")
+    ))
+    .unwrap();
+    let fs = FeasibleSpec {
+        force_min: Some(1.0),
+        force_max: Some(1e12),
+        ..FeasibleSpec::default()
+    };
+    let s = compute_feasible_slice(&robot, &SliceSpec::z(-0.05).feasible(fs)).unwrap();
+    assert!(s.stats.max_vertex_distance <= 1e-9 * s.diagonal() * 1.5);
+    // The LP cannot decide next to the boundary at this force scale; the controllable slice can.
+    let c = compute_slice(&robot, &SliceSpec::z(-0.05)).unwrap();
+    let diff = (s.workspace.area - c.workspace.area).abs();
+    assert!(diff < 1e-4, "{} vs {}", s.workspace.area, c.workspace.area);
+}

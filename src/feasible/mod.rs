@@ -352,7 +352,9 @@ impl Required {
 pub struct FacetId {
     /// Index of the subset in [`Facets::subsets`].
     pub subset: u32,
-    /// +1 or −1.
+    /// +1: the side of the normal `c_S` oriented by the generalised cross product
+    /// (`det[A_S | c_S] > 0`, so `c_S·a_j` has the sign of `det[A_S | a_j]`, the n×n minor;
+    /// continuous in the pose); −1: the opposite side.
     pub sign: i8,
 }
 
@@ -401,117 +403,197 @@ impl Facets {
     }
 
     /// `m_{S,σ}` for one facet (see the module docs), `None` when S is dependent; `a`
-    /// column-major n×m with unit columns.
+    /// column-major n×m with unit columns. Bit for bit the value [`Facets::margin_binding`]
+    /// compares (the same operations).
     pub fn facet_margin(&self, a: &[f64], f: FacetId, req: &Required) -> Option<f64> {
-        let mut c = [0.0; 6];
-        if !facet_normal(a, self.n, &self.subsets[f.subset as usize], &mut c) {
-            return None;
-        }
-        let (plus, minus) = self.sides(a, &c, req);
+        let s = self.subsets.get(f.subset as usize)?;
+        let (plus, minus) = match self.n {
+            6 => one_facet::<6>(a, s, self.m, req)?,
+            3 => one_facet::<3>(a, s, self.m, req)?,
+            2 => one_facet::<2>(a, s, self.m, req)?,
+            _ => return None,
+        };
         Some(if f.sign > 0 { plus } else { minus })
-    }
-
-    /// `(m_{S,+}, m_{S,−})` for the facet normal `c` (unit, n components used).
-    fn sides(&self, a: &[f64], c: &[f64; 6], req: &Required) -> (f64, f64) {
-        let n = self.n;
-        let (mut hp, mut hm) = (0.0, 0.0);
-        for j in 0..self.m {
-            let col = &a[j * n..(j + 1) * n];
-            let t: f64 = col.iter().zip(&c[..n]).map(|(x, y)| x * y).sum();
-            let l = req.limits[j];
-            if t > 0.0 {
-                hp += t * l[1];
-                hm -= t * l[0];
-            } else {
-                hp += t * l[0];
-                hm -= t * l[1];
-            }
-        }
-        let (lo, hi) = req.range_along(&c[..n]);
-        // σ = +: h_Z(c) + min c·w; σ = −: h_Z(−c) + min (−c)·w = h_Z(−c) − max c·w.
-        (hp + lo, hm - hi)
     }
 
     /// The capacity margin: the least `m_{S,σ}` over every facet; `a` column-major n×m with
     /// unit columns.
     pub fn margin(&self, a: &[f64], req: &Required) -> Margin {
         let n = self.n;
+        let (value, facet) = self.margin_binding(a, req);
         let mut best = Margin {
-            value: f64::NEG_INFINITY,
-            facet: None,
+            value,
+            facet,
             normal: vec![0.0; n],
             wrench: vec![0.0; n],
         };
-        let mut dir = [0.0; 6];
-        self.each_normal(a, |i, c| {
-            let (plus, minus) = self.sides(a, c, req);
-            for (sign, v) in [(1i8, plus), (-1, minus)] {
-                if best.facet.is_none() || v < best.value {
-                    best.value = v;
-                    best.facet = Some(FacetId {
-                        subset: i as u32,
-                        sign,
-                    });
-                    for k in 0..n {
-                        dir[k] = sign as f64 * c[k];
-                    }
-                    best.normal.copy_from_slice(&dir[..n]);
+        if let Some(f) = facet {
+            let mut c = [0.0; 6];
+            if facet_normal(a, n, &self.subsets[f.subset as usize], &mut c) {
+                for (d, ck) in best.normal.iter_mut().zip(&c) {
+                    *d = f.sign as f64 * ck;
                 }
+                best.wrench = req.min_along(&best.normal).1;
             }
-        });
-        if best.facet.is_some() {
-            best.wrench = req.min_along(&best.normal).1;
         }
         best
     }
 
     /// The margin's value only (the hot path of a slice).
     pub fn margin_value(&self, a: &[f64], req: &Required) -> f64 {
-        let mut best = f64::INFINITY;
-        let mut any = false;
-        self.each_normal(a, |_, c| {
-            any = true;
-            let (plus, minus) = self.sides(a, c, req);
-            best = best.min(plus).min(minus);
-        });
-        if any {
-            best
-        } else {
-            f64::NEG_INFINITY
-        }
+        self.margin_binding(a, req).0
+    }
+
+    /// The margin's value and its binding facet (the first of equal values in subset order,
+    /// + before −); `(−∞, None)` when no subset is independent.
+    pub fn margin_binding(&self, a: &[f64], req: &Required) -> (f64, Option<FacetId>) {
+        self.margin_bindings::<1>([a], req)[0]
     }
 
     /// Calls `f(subset index, unit normal)` for every independent subset, in the order of
-    /// [`Facets::subsets`]: the normals of [`facet_normal`], with the Householder steps of a
-    /// common prefix of columns shared by the subsets that start with it (lexicographic order
-    /// changes mostly the last column: about 2.5× fewer operations than one QR per subset). A
-    /// subset is dependent when a column's part orthogonal to the ones before it is below
-    /// [`FACET_RANK_FRACTION`] of the largest entry of the columns so far.
+    /// [`Facets::subsets`]: the normals of [`facet_normal`], computed the same way (bit for bit)
+    /// with the Householder steps of a common prefix of n−2 columns shared by the subsets that
+    /// start with it, each completed by its last column in the prefix's two-dimensional
+    /// orthogonal complement (see [`Prefix`]). A subset is dependent when a column's part
+    /// orthogonal to the ones before it is below [`FACET_RANK_FRACTION`] of the largest entry of
+    /// the columns so far.
     pub fn each_normal(&self, a: &[f64], mut f: impl FnMut(usize, &[f64; 6])) {
+        let mut g = |i: usize, c: &[[f64; 6]; 1], live: [bool; 1]| {
+            if live[0] {
+                f(i, &c[0])
+            }
+        };
         match self.n {
-            6 => self.each_normal_of::<6>(a, &mut f),
-            3 => self.each_normal_of::<3>(a, &mut f),
-            2 => self.each_normal_of::<2>(a, &mut f),
+            6 => self.each_normal_of::<6, 1, _>([a], &mut g),
+            3 => self.each_normal_of::<3, 1, _>([a], &mut g),
+            2 => self.each_normal_of::<2, 1, _>([a], &mut g),
             _ => {}
         }
     }
 
-    #[allow(clippy::needless_range_loop)]
-    fn each_normal_of<const N: usize>(&self, a: &[f64], f: &mut dyn FnMut(usize, &[f64; 6])) {
-        let r = N - 1;
+    /// The margins at `L` poses at once (`a[l]` the unit structure matrix of pose l): each
+    /// value bit for bit [`Facets::margin_value`]'s (the same operations, lane by lane; the
+    /// lanes' independent chains hide each other's latency).
+    pub fn margin_values<const L: usize>(&self, a: [&[f64]; L], req: &Required) -> [f64; L] {
+        self.margin_bindings::<L>(a, req).map(|x| x.0)
+    }
+
+    /// [`Facets::margin_binding`] at `L` poses at once (lanes; each lane bit for bit the
+    /// single pose's answer).
+    pub fn margin_bindings<const L: usize>(
+        &self,
+        a: [&[f64]; L],
+        req: &Required,
+    ) -> [(f64, Option<FacetId>); L] {
+        match self.n {
+            6 => self.margins_of::<6, L>(a, req),
+            3 => self.margins_of::<3, L>(a, req),
+            2 => self.margins_of::<2, L>(a, req),
+            _ => [(f64::NEG_INFINITY, None); L],
+        }
+    }
+
+    /// Every facet function at `L` poses through [`Projection`]s of the shared prefixes: per
+    /// lane the least value and where it is attained.
+    fn margins_of<const N: usize, const L: usize>(
+        &self,
+        a: [&[f64]; L],
+        req: &Required,
+    ) -> [(f64, Option<FacetId>); L] {
+        let mut best = [(f64::INFINITY, None::<FacetId>); L];
+        let mut proj = Projection::new(self.m, req);
+        self.each_prefix_of::<N, L, _>(a, &mut |first, cols, qr| {
+            for l in 0..L {
+                if !qr.prefix_live(l) {
+                    continue;
+                }
+                proj.project(qr, l, a[l], cols, req);
+                let start = if N == 2 { 0 } else { cols[N - 3] + 1 };
+                for c in start..self.m {
+                    let Some((plus, minus)) = proj.sides(qr, l, a[l], c, req) else {
+                        continue;
+                    };
+                    let idx = (first + c - start) as u32;
+                    let b = &mut best[l];
+                    if plus < b.0 || b.1.is_none() {
+                        *b = (
+                            plus,
+                            Some(FacetId {
+                                subset: idx,
+                                sign: 1,
+                            }),
+                        );
+                    }
+                    if minus < b.0 {
+                        *b = (
+                            minus,
+                            Some(FacetId {
+                                subset: idx,
+                                sign: -1,
+                            }),
+                        );
+                    }
+                }
+            }
+        });
+        best.map(|(v, f)| {
+            if f.is_some() {
+                (v, f)
+            } else {
+                (f64::NEG_INFINITY, None)
+            }
+        })
+    }
+
+    /// Every subset's normals at `L` poses (lanes); `f(index, normals, live)`, a lane's normal
+    /// meaningful only where it is live (its subset independent at that pose).
+    fn each_normal_of<const N: usize, const L: usize, F>(&self, a: [&[f64]; L], f: &mut F)
+    where
+        F: FnMut(usize, &[[f64; 6]; L], [bool; L]),
+    {
         let m = self.m;
-        // Per level: the Householder vector (rows level..N), its beta, the largest entry so far.
-        let mut u = [[0.0f64; N]; N];
-        let mut beta = [0.0f64; N];
-        let mut big = [0.0f64; N];
-        let mut cols = [0usize; N];
+        self.each_prefix_of::<N, L, _>(a, &mut |first, cols, qr| {
+            let start = if N == 2 { 0 } else { cols[N - 3] + 1 };
+            for c in start..m {
+                let mut out = [[0.0f64; 6]; L];
+                let live = qr.normal(a.map(|x| &x[c * N..(c + 1) * N]), &mut out);
+                if live.iter().any(|&x| x) {
+                    f(first + c - start, &out, live);
+                }
+            }
+        });
+    }
+
+    /// Every prefix of n−2 columns (lexicographic) that is independent in some lane, QR'd and
+    /// completed: `f(index of its first subset, its columns, the QR)`; its subsets are the
+    /// prefix followed by each later column, in order.
+    fn each_prefix_of<const N: usize, const L: usize, F>(&self, a: [&[f64]; L], f: &mut F)
+    where
+        F: FnMut(usize, &[usize], &Prefix<N, L>),
+    {
+        let (r, p, m) = (N - 1, N - 2, self.m);
+        if m < r || a.iter().any(|x| x.len() < N * m) {
+            return;
+        }
         // Completions of a prefix that ends at column c on level k (for the subset index).
         let completions = |c: usize, k: usize| binomial(m - c - 1, r - k - 1);
+        let mut qr = Prefix::<N, L>::new();
+        let mut cols = [0usize; N];
         let mut idx = 0usize;
         let mut level = 0usize;
-        cols[0] = 0;
         loop {
-            // Try column cols[level] at this level, or backtrack.
+            if level == p {
+                qr.complete();
+                let first = if p == 0 { 0 } else { cols[p - 1] + 1 };
+                f(idx, &cols[..p], &qr);
+                idx += m - first;
+                if level == 0 {
+                    return;
+                }
+                level -= 1;
+                cols[level] += 1;
+                continue;
+            }
             let c = cols[level];
             if c + (r - level) > m {
                 if level == 0 {
@@ -521,71 +603,182 @@ impl Facets {
                 cols[level] += 1;
                 continue;
             }
-            let mut x = [0.0f64; N];
-            x.copy_from_slice(&a[c * N..(c + 1) * N]);
-            let mut bg = if level == 0 { 0.0 } else { big[level - 1] };
-            for v in &x {
-                bg = bg.max(v.abs());
-            }
-            for j in 0..level {
-                let mut dot = 0.0;
-                for i in j..N {
-                    dot += u[j][i] * x[i];
-                }
-                let g = beta[j] * dot;
-                for i in j..N {
-                    x[i] -= g * u[j][i];
-                }
-            }
-            let mut norm2 = 0.0;
-            for i in level..N {
-                norm2 += x[i] * x[i];
-            }
-            let norm = norm2.sqrt();
-            if !(norm > FACET_RANK_FRACTION * bg) {
-                // Every subset through this prefix is dependent.
+            if !qr.push(level, a.map(|x| &x[c * N..(c + 1) * N])) {
+                // Every subset through this prefix is dependent (at every pose).
                 idx += completions(c, level);
                 cols[level] += 1;
                 continue;
             }
-            let alpha = if x[level] > 0.0 { -norm } else { norm };
-            let u2 = norm2 - 2.0 * alpha * x[level] + alpha * alpha;
-            let mut h = [0.0f64; N];
-            h[level..].copy_from_slice(&x[level..]);
-            h[level] -= alpha;
-            u[level] = h;
-            beta[level] = 2.0 / u2;
-            big[level] = bg;
-            if level + 1 < r {
-                level += 1;
+            level += 1;
+            if level < p {
                 cols[level] = c + 1;
-                continue;
             }
-            // A whole subset: Q e_N.
-            let mut y = [0.0f64; N];
-            y[N - 1] = 1.0;
-            for j in (0..r).rev() {
-                let mut dot = 0.0;
-                for i in j..N {
-                    dot += u[j][i] * y[i];
-                }
-                let g = beta[j] * dot;
-                for i in j..N {
-                    y[i] -= g * u[j][i];
-                }
-            }
-            let len = y.iter().map(|t| t * t).sum::<f64>().sqrt();
-            if len > 0.0 && len.is_finite() {
-                let mut out = [0.0f64; 6];
-                for k in 0..N {
-                    out[k] = y[k] / len;
-                }
-                f(idx, &out);
-            }
-            idx += 1;
-            cols[level] += 1;
         }
     }
+}
+
+/// One prefix's complement seen by every column and required wrench, in one lane: `q_a·a_j`,
+/// `q_b·a_j` (zero for the prefix's own columns), and the same for the listed wrenches and the
+/// weight. A subset's facet functions are then sums over a few numbers: with `(α, β)` its last
+/// column's pair, `c_S·v = s (α q_b·v − β q_a·v) / |(α, β)|` for any v.
+struct Projection {
+    pa: Vec<f64>,
+    pb: Vec<f64>,
+    in_prefix: Vec<bool>,
+    wa: Vec<f64>,
+    wb: Vec<f64>,
+    ga: f64,
+    gb: f64,
+    /// The wrench box's components with a nonzero range.
+    boxed: Vec<usize>,
+}
+
+impl Projection {
+    fn new(m: usize, req: &Required) -> Projection {
+        let mut p = Projection {
+            pa: Vec::new(),
+            pb: Vec::new(),
+            in_prefix: Vec::new(),
+            wa: Vec::new(),
+            wb: Vec::new(),
+            ga: 0.0,
+            gb: 0.0,
+            boxed: Vec::new(),
+        };
+        p.reset(m, req);
+        p
+    }
+
+    /// Sizes the buffers for m columns and `req` (no allocation once they are large enough).
+    fn reset(&mut self, m: usize, req: &Required) {
+        let k = req.points.len();
+        self.pa.resize(m, 0.0);
+        self.pb.resize(m, 0.0);
+        self.in_prefix.resize(m, false);
+        self.wa.resize(k, 0.0);
+        self.wb.resize(k, 0.0);
+        self.boxed.clear();
+        self.boxed
+            .extend((0..req.range.len()).filter(|&k| req.range[k] != [0.0, 0.0]));
+    }
+
+    /// Projects lane `l` of the prefix `cols` (QR'd and completed in `qr`).
+    fn project<const N: usize, const L: usize>(
+        &mut self,
+        qr: &Prefix<N, L>,
+        l: usize,
+        a: &[f64],
+        cols: &[usize],
+        req: &Required,
+    ) {
+        let dots = |v: &[f64]| {
+            let (mut x, mut y) = (0.0, 0.0);
+            for (i, vi) in v.iter().enumerate().take(N) {
+                x += qr.qa[i][l] * vi;
+                y += qr.qb[i][l] * vi;
+            }
+            (x, y)
+        };
+        self.in_prefix.iter_mut().for_each(|x| *x = false);
+        for &c in cols {
+            self.in_prefix[c] = true;
+        }
+        for (j, col) in a.chunks_exact(N).enumerate().take(self.pa.len()) {
+            (self.pa[j], self.pb[j]) = if self.in_prefix[j] {
+                (0.0, 0.0)
+            } else {
+                dots(col)
+            };
+        }
+        for (k, w) in req.points.iter().enumerate() {
+            (self.wa[k], self.wb[k]) = dots(w);
+        }
+        (self.ga, self.gb) = dots(&req.weight);
+    }
+
+    /// `(m_{S,+}, m_{S,−})` of the prefix and column `c` in lane `l` (see the module docs);
+    /// `None` when `c` is dependent on the prefix (the test of [`Prefix::normal`], on the same
+    /// numbers).
+    fn sides<const N: usize, const L: usize>(
+        &self,
+        qr: &Prefix<N, L>,
+        l: usize,
+        a: &[f64],
+        c: usize,
+        req: &Required,
+    ) -> Option<(f64, f64)> {
+        let p = N - 2;
+        let mut bg = if p == 0 { 0.0 } else { qr.big[p - 1][l] };
+        for x in &a[c * N..(c + 1) * N] {
+            bg = bg.max(x.abs());
+        }
+        let (al, be) = (self.pa[c], self.pb[c]);
+        let norm = (al * al + be * be).sqrt();
+        if !(norm > FACET_RANK_FRACTION * bg) {
+            return None;
+        }
+        let s = if p == 0 { 1.0 } else { qr.orient[p - 1][l] } / norm;
+        let along = |x: f64, y: f64| s * (al * y - be * x);
+        let (mut hp, mut hm) = (0.0, 0.0);
+        for (j, lim) in req.limits.iter().enumerate() {
+            if j == c || self.in_prefix[j] {
+                continue; // c_S·a_j = 0
+            }
+            // Branch-free (f_min ≤ f_max): t f_max ≥ t f_min exactly when t ≥ 0.
+            let t = along(self.pa[j], self.pb[j]);
+            let (x, y) = (t * lim[0], t * lim[1]);
+            hp += x.max(y);
+            hm -= x.min(y);
+        }
+        let (mut lo, mut hi) = (f64::INFINITY, f64::NEG_INFINITY);
+        for (x, y) in self.wa.iter().zip(&self.wb) {
+            let v = along(*x, *y);
+            lo = lo.min(v);
+            hi = hi.max(v);
+        }
+        let g = along(self.ga, self.gb);
+        lo += g;
+        hi += g;
+        for &k in &self.boxed {
+            let ck = along(qr.qa[k][l], qr.qb[k][l]);
+            let r = req.range[k];
+            let (x, y) = (ck * r[0], ck * r[1]);
+            lo += x.min(y);
+            hi += x.max(y);
+        }
+        // σ = +: h_Z(c) + min c·w; σ = −: h_Z(−c) + min (−c)·w = h_Z(−c) − max c·w.
+        Some((hp + lo, hm - hi))
+    }
+}
+
+/// One facet's `(m_{S,+}, m_{S,−})` by the operations of [`Facets::margin_binding`].
+fn one_facet<const N: usize>(
+    a: &[f64],
+    s: &[usize],
+    m: usize,
+    req: &Required,
+) -> Option<(f64, f64)> {
+    if s.len() + 1 != N || a.len() < N * m || s.iter().any(|&k| k >= m) {
+        return None;
+    }
+    let mut qr = Prefix::<N, 1>::new();
+    for (level, &k) in s[..N - 2].iter().enumerate() {
+        if !qr.push(level, [&a[k * N..(k + 1) * N]]) {
+            return None;
+        }
+    }
+    qr.complete();
+    // One buffer a thread (root finding calls this thousands of times a slice).
+    thread_local! {
+        static SCRATCH: std::cell::RefCell<Option<Projection>> = const { std::cell::RefCell::new(None) };
+    }
+    SCRATCH.with(|cell| {
+        let mut slot = cell.borrow_mut();
+        let proj = slot.get_or_insert_with(|| Projection::new(m, req));
+        proj.reset(m, req);
+        proj.project(&qr, 0, a, &s[..N - 2], req);
+        proj.sides(&qr, 0, a, s[N - 2], req)
+    })
 }
 
 /// C(n, k).
@@ -596,10 +789,178 @@ fn binomial(n: usize, k: usize) -> usize {
     (0..k).fold(1usize, |acc, i| acc * (n - i) / (i + 1))
 }
 
+/// The Householder QR of a prefix of n−2 columns (pushed one level at a time), and the
+/// orthonormal pair `q_a, q_b` (the last two columns of its Q) spanning the prefix's orthogonal
+/// complement, at `L` poses at once (lanes; every operation is done lane by lane in the same
+/// order, so a lane's numbers do not depend on the others). A subset's normal is then the unit
+/// vector of that plane orthogonal to its last column x: with `(α, β) = (q_a·x, q_b·x)`,
+/// `c = s (−β q_a + α q_b) / |(α, β)|`. The sign `s` makes `det[A_S | c] > 0` (the generalised
+/// cross product's orientation): `Qᵀ[A_S | c]` is block triangular with the prefix's R
+/// (diagonal α_j) and a 2×2 block of determinant `s |(α, β)|`, and `det Q = (−1)^{n−2}`, so
+/// `s = sign Π_j (−α_j)`.
+struct Prefix<const N: usize, const L: usize> {
+    /// Householder vectors (rows before the level zero), `u[level][row][lane]`.
+    u: [[[f64; L]; N]; N],
+    beta: [[f64; L]; N],
+    /// The largest entry of the columns through each level.
+    big: [[f64; L]; N],
+    /// `sign Π_{j ≤ level} (−α_j)`.
+    orient: [[f64; L]; N],
+    /// Whether the columns through each level are independent, per lane.
+    live: [[bool; L]; N],
+    qa: [[f64; L]; N],
+    qb: [[f64; L]; N],
+}
+
+// Lane-by-lane loops index several arrays at once: plainer with indices.
+#[allow(clippy::needless_range_loop)]
+impl<const N: usize, const L: usize> Prefix<N, L> {
+    fn new() -> Self {
+        Prefix {
+            u: [[[0.0; L]; N]; N],
+            beta: [[0.0; L]; N],
+            big: [[0.0; L]; N],
+            orient: [[1.0; L]; N],
+            live: [[true; L]; N],
+            qa: [[0.0; L]; N],
+            qb: [[0.0; L]; N],
+        }
+    }
+
+    /// Whether lane `l`'s n−2 prefix columns are independent.
+    fn prefix_live(&self, l: usize) -> bool {
+        N < 3 || self.live[N - 3][l]
+    }
+
+    /// `x ← H_j x`. The vector's rows before j are zero, so the loops run over every row
+    /// (unrolled by the compiler); those rows add zeros to the dot product and leave x's rows
+    /// as they are.
+    #[inline(always)]
+    fn reflect(&self, j: usize, x: &mut [[f64; L]; N]) {
+        let u = &self.u[j];
+        let mut dot = [0.0f64; L];
+        for i in 0..N {
+            for l in 0..L {
+                dot[l] += u[i][l] * x[i][l];
+            }
+        }
+        let mut g = [0.0f64; L];
+        for l in 0..L {
+            g[l] = self.beta[j][l] * dot[l];
+        }
+        for i in 0..N {
+            for l in 0..L {
+                x[i][l] -= g[l] * u[i][l];
+            }
+        }
+    }
+
+    /// Takes `cols[l]` as lane l's prefix column `level` (levels before it already pushed);
+    /// `false` when it is dependent on them in every lane.
+    fn push(&mut self, level: usize, cols: [&[f64]; L]) -> bool {
+        let mut x = [[0.0f64; L]; N];
+        let mut bg = [0.0f64; L];
+        for l in 0..L {
+            if level > 0 {
+                bg[l] = self.big[level - 1][l];
+            }
+            for i in 0..N {
+                x[i][l] = cols[l][i];
+                bg[l] = bg[l].max(x[i][l].abs());
+            }
+        }
+        for j in 0..level {
+            self.reflect(j, &mut x);
+        }
+        let mut norm2 = [0.0f64; L];
+        for row in &x[level..] {
+            for l in 0..L {
+                norm2[l] += row[l] * row[l];
+            }
+        }
+        let mut any = false;
+        let mut h = [[0.0f64; L]; N];
+        h[level..].copy_from_slice(&x[level..]);
+        for l in 0..L {
+            let norm = norm2[l].sqrt();
+            let before = level == 0 || self.live[level - 1][l];
+            let live = before && norm > FACET_RANK_FRACTION * bg[l];
+            self.live[level][l] = live;
+            any |= live;
+            let alpha = if x[level][l] > 0.0 { -norm } else { norm };
+            // |u|² = |x|² − 2 α x_j + α² with u = x − α e_j.
+            let u2 = norm2[l] - 2.0 * alpha * x[level][l] + alpha * alpha;
+            h[level][l] -= alpha;
+            self.beta[level][l] = 2.0 / u2;
+            self.big[level][l] = bg[l];
+            let o = if level == 0 {
+                1.0
+            } else {
+                self.orient[level - 1][l]
+            };
+            self.orient[level][l] = if alpha < 0.0 { o } else { -o };
+        }
+        self.u[level] = h;
+        any
+    }
+
+    /// The complement's pair `q_a = Q e_{n−2}`, `q_b = Q e_{n−1}` once n−2 columns are pushed.
+    fn complete(&mut self) {
+        let p = N - 2;
+        let mut qa = [[0.0f64; L]; N];
+        let mut qb = [[0.0f64; L]; N];
+        qa[p] = [1.0; L];
+        qb[p + 1] = [1.0; L];
+        for j in (0..p).rev() {
+            self.reflect(j, &mut qa);
+            self.reflect(j, &mut qb);
+        }
+        self.qa = qa;
+        self.qb = qb;
+    }
+
+    /// The unit normals of the prefix and `cols[l]`, per lane; a lane is live when its
+    /// prefix and column are independent.
+    fn normal(&self, cols: [&[f64]; L], out: &mut [[f64; 6]; L]) -> [bool; L] {
+        let p = N - 2;
+        let mut live = [true; L];
+        let mut bg = [0.0f64; L];
+        let mut al = [0.0f64; L];
+        let mut be = [0.0f64; L];
+        for l in 0..L {
+            if p > 0 {
+                bg[l] = self.big[p - 1][l];
+            }
+        }
+        for i in 0..N {
+            for l in 0..L {
+                let x = cols[l][i];
+                bg[l] = bg[l].max(x.abs());
+                al[l] += self.qa[i][l] * x;
+                be[l] += self.qb[i][l] * x;
+            }
+        }
+        for l in 0..L {
+            let norm = (al[l] * al[l] + be[l] * be[l]).sqrt();
+            let before = p == 0 || self.live[p - 1][l];
+            let o = if p == 0 { 1.0 } else { self.orient[p - 1][l] };
+            let s = o / norm;
+            for i in 0..N {
+                out[l][i] = s * (al[l] * self.qb[i][l] - be[l] * self.qa[i][l]);
+            }
+            live[l] = before
+                && norm > FACET_RANK_FRACTION * bg[l]
+                && out[l][..N].iter().all(|v| v.is_finite());
+        }
+        live
+    }
+}
+
 /// The unit normal `c` of the hyperplane spanned by the columns `s` (n−1 of them) of the
-/// column-major n×m matrix `a`: the last column of Q in the Householder QR of `A_S`. `false`
-/// when the columns are dependent (a diagonal entry of R below [`FACET_RANK_FRACTION`] of the
-/// largest entry).
+/// column-major n×m matrix `a`, oriented so that `det[A_S | c] > 0`: the Householder QR of the
+/// first n−2 columns, completed in its orthogonal complement by the last (see [`Prefix`]).
+/// `false` when the columns are dependent (a column's part orthogonal to the ones before it
+/// below [`FACET_RANK_FRACTION`] of the largest entry).
 pub fn facet_normal(a: &[f64], n: usize, s: &[usize], c: &mut [f64; 6]) -> bool {
     debug_assert_eq!(s.len() + 1, n);
     match n {
@@ -610,71 +971,23 @@ pub fn facet_normal(a: &[f64], n: usize, s: &[usize], c: &mut [f64; 6]) -> bool 
     }
 }
 
-/// [`facet_normal`] for n = N (sizes known to the compiler: unrolled, no bounds checks).
-#[allow(clippy::needless_range_loop)]
+/// [`facet_normal`] for n = N (sizes known to the compiler).
 fn normal_of<const N: usize>(a: &[f64], s: &[usize], c: &mut [f64; 6]) -> bool {
-    let r = N - 1;
-    let mut v = [[0.0f64; N]; N];
-    let mut big = 0.0f64;
-    for (j, &col) in s.iter().enumerate().take(r) {
-        v[j].copy_from_slice(&a[col * N..(col + 1) * N]);
-        for x in &v[j] {
-            big = big.max(x.abs());
-        }
-    }
-    if !(big > 0.0) {
+    if s.len() + 1 != N || s.iter().any(|&k| (k + 1) * N > a.len()) {
         return false;
     }
-    // Householder vectors, stored in place of the columns (rows j..N of column j).
-    let mut beta = [0.0f64; N];
-    for j in 0..r {
-        let mut norm2 = 0.0;
-        for i in j..N {
-            norm2 += v[j][i] * v[j][i];
-        }
-        let norm = norm2.sqrt();
-        if !(norm > FACET_RANK_FRACTION * big) {
+    let column = |k: usize| [&a[k * N..(k + 1) * N]];
+    let mut qr = Prefix::<N, 1>::new();
+    for (level, &k) in s[..N - 2].iter().enumerate() {
+        if !qr.push(level, column(k)) {
             return false;
         }
-        let alpha = if v[j][j] > 0.0 { -norm } else { norm };
-        // |u|² = |x|² − 2 α x_j + α² with u = x − α e_j.
-        let u2 = norm2 - 2.0 * alpha * v[j][j] + alpha * alpha;
-        v[j][j] -= alpha;
-        beta[j] = 2.0 / u2;
-        let u = v[j];
-        for col in v.iter_mut().take(r).skip(j + 1) {
-            let mut dot = 0.0;
-            for i in j..N {
-                dot += u[i] * col[i];
-            }
-            let f = beta[j] * dot;
-            for i in j..N {
-                col[i] -= f * u[i];
-            }
-        }
     }
-    // Q e_N = H_0 H_1 … H_{r−1} e_N.
-    let mut x = [0.0f64; N];
-    x[N - 1] = 1.0;
-    for j in (0..r).rev() {
-        let u = &v[j];
-        let mut dot = 0.0;
-        for i in j..N {
-            dot += u[i] * x[i];
-        }
-        let f = beta[j] * dot;
-        for i in j..N {
-            x[i] -= f * u[i];
-        }
-    }
-    let len = x.iter().map(|t| t * t).sum::<f64>().sqrt();
-    if !(len > 0.0 && len.is_finite()) {
-        return false;
-    }
-    for k in 0..N {
-        c[k] = x[k] / len;
-    }
-    true
+    qr.complete();
+    let mut out = [[0.0f64; 6]; 1];
+    let live = qr.normal(column(s[N - 2]), &mut out);
+    *c = out[0];
+    live[0]
 }
 
 /// The unit structure matrix at `p` into `out` (column-major n×m); `false` when a cable has zero
@@ -781,6 +1094,41 @@ mod tests {
     use crate::robot::builtin;
 
     #[test]
+    fn the_normal_is_oriented_by_the_generalised_cross_product() {
+        // det[A_S | c] > 0 and c ⟂ A_S for every independent subset, n = 6, 3 and 2.
+        for (n, m) in [(6usize, 8usize), (3, 5), (2, 4)] {
+            let mut x = 7u64 + n as u64;
+            let a: Vec<f64> = (0..n * m)
+                .map(|_| {
+                    x = x
+                        .wrapping_mul(6364136223846793005)
+                        .wrapping_add(1442695040888963407);
+                    (x >> 11) as f64 / (1u64 << 53) as f64 - 0.5
+                })
+                .collect();
+            let f = Facets::new(m, n);
+            let mut count = 0;
+            f.each_normal(&a, |i, c| {
+                count += 1;
+                let s = &f.subsets[i];
+                let mut d = DMatrix::<f64>::zeros(n, n);
+                for (j, &k) in s.iter().enumerate() {
+                    for r in 0..n {
+                        d[(r, j)] = a[k * n + r];
+                    }
+                    let dot: f64 = (0..n).map(|r| c[r] * a[k * n + r]).sum();
+                    assert!(dot.abs() < 1e-13, "n {n} subset {s:?}: {dot}");
+                }
+                for r in 0..n {
+                    d[(r, n - 1)] = c[r];
+                }
+                assert!(d.determinant() > 0.0, "n {n} subset {s:?}");
+            });
+            assert_eq!(count, f.subsets.len(), "n {n}");
+        }
+    }
+
+    #[test]
     fn the_normal_is_orthogonal_to_its_columns() {
         let a: Vec<f64> = (0..24)
             .map(|i| ((i * 7919) % 101) as f64 / 50.0 - 1.0)
@@ -842,6 +1190,123 @@ mod tests {
 #[cfg(test)]
 mod shared_prefix_tests {
     use super::*;
+
+    #[test]
+    fn lanes_give_each_pose_its_own_margin_bit_for_bit() {
+        // Four poses at once, one of them with two equal columns (dependent subsets there only).
+        let robot = crate::robot::builtin("kntu8").unwrap();
+        let spec = FeasibleSpec {
+            force_min: Some(10.0),
+            force_max: Some(500.0),
+            payload: Some(10.0),
+            wrench_box: Some(vec![[-1.0, 1.0]; 6]),
+            ..FeasibleSpec::default()
+        };
+        let req = Required::new(&robot, [10.0, -5.0, 20.0], &spec).unwrap();
+        let frame = Frame::new(&robot, [10.0, -5.0, 20.0]);
+        let f = Facets::new(8, 6);
+        let mut mats: Vec<Vec<f64>> = [
+            [0.05, 0.02, -0.05],
+            [-0.3, 0.1, 0.2],
+            [0.0; 3],
+            [0.4, -0.4, 0.0],
+        ]
+        .iter()
+        .map(|p| {
+            let mut a = vec![0.0; 48];
+            assert!(unit_matrix_into(&frame, p, &mut a));
+            a
+        })
+        .collect();
+        mats[2].copy_within(0..6, 18);
+        let lanes = f.margin_values(
+            [&mats[0][..], &mats[1][..], &mats[2][..], &mats[3][..]],
+            &req,
+        );
+        for (k, a) in mats.iter().enumerate() {
+            assert_eq!(
+                lanes[k].to_bits(),
+                f.margin_value(a, &req).to_bits(),
+                "pose {k}"
+            );
+            assert_eq!(
+                lanes[k].to_bits(),
+                f.margin_values([&a[..]], &req)[0].to_bits()
+            );
+        }
+    }
+
+    #[test]
+    fn projected_facet_functions_equal_the_zonotope_formula() {
+        // Every facet function, from the prefix projections, against the normal and the
+        // vertices of W enumerated (h_Z(σc) over the columns, min σc·w over W's corners).
+        let robot = crate::robot::builtin("kntu8").unwrap();
+        let spec = FeasibleSpec {
+            force_min: Some(5.0),
+            force_max: Some(300.0),
+            payload: Some(3.0),
+            com: Some([0.01, -0.02, 0.03]),
+            wrenches: vec![
+                vec![1.0, 0.0, 0.0, 0.0, 0.2, 0.0],
+                vec![0.0, -2.0, 1.0, 0.1, 0.0, 0.0],
+            ],
+            wrench_box: Some(vec![
+                [-1.0, 2.0],
+                [0.0, 0.0],
+                [-0.5, 0.5],
+                [0.0, 0.0],
+                [-0.1, 0.1],
+                [0.0, 0.3],
+            ]),
+            ..FeasibleSpec::default()
+        };
+        let deg = [5.0, 10.0, -15.0];
+        let req = Required::new(&robot, deg, &spec).unwrap();
+        let corners = req.vertices();
+        let frame = Frame::new(&robot, deg);
+        let f = Facets::new(8, 6);
+        let mut a = vec![0.0; 48];
+        for p in [[0.05, 0.02, -0.05], [-0.2, 0.15, 0.1], [0.3, -0.3, -0.2]] {
+            assert!(unit_matrix_into(&frame, &p, &mut a));
+            let (least, _) = f.margin_binding(&a, &req);
+            let mut want_least = f64::INFINITY;
+            for (i, s) in f.subsets.iter().enumerate() {
+                let mut c = [0.0; 6];
+                if !facet_normal(&a, 6, s, &mut c) {
+                    continue;
+                }
+                for sign in [1i8, -1] {
+                    let d: Vec<f64> = c[..6].iter().map(|x| sign as f64 * x).collect();
+                    let mut h = 0.0;
+                    for (j, col) in a.chunks_exact(6).enumerate() {
+                        let t: f64 = col.iter().zip(&d).map(|(x, y)| x * y).sum();
+                        h += (t * req.limits[j][0]).max(t * req.limits[j][1]);
+                    }
+                    let w = corners
+                        .iter()
+                        .map(|w| w.iter().zip(&d).map(|(x, y)| x * y).sum::<f64>())
+                        .fold(f64::INFINITY, f64::min);
+                    let want = h + w;
+                    let got = f
+                        .facet_margin(
+                            &a,
+                            FacetId {
+                                subset: i as u32,
+                                sign,
+                            },
+                            &req,
+                        )
+                        .unwrap();
+                    assert!(
+                        (got - want).abs() < 1e-10 * 300.0,
+                        "{s:?} {sign}: {got} vs {want}"
+                    );
+                    want_least = want_least.min(want);
+                }
+            }
+            assert!((least - want_least).abs() < 1e-10 * 300.0);
+        }
+    }
 
     #[test]
     fn shared_prefix_normals_equal_one_qr_per_subset() {

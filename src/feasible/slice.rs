@@ -4,10 +4,13 @@
 //! `m_{S,σ}`: continuous, smooth where one facet binds, with creases where two do. The slice
 //! box is cut into a grid of square-ish cells ([`DEFAULT_FEASIBLE_CELLS`] along the longer side,
 //! or as asked); M's sign at the nodes gives each cell's pattern (a node with M = 0 counts as
-//! inside: the feasible set is closed), saddles are decided by M at the cell's centre. On every
-//! cell edge whose ends differ the boundary point is found by bracketed root finding on M to
-//! the last bits (Illinois steps, bisection when they stall): **every vertex is on the
-//! boundary to rounding**, and on its binding facet function. Each piece between two such
+//! inside: the feasible set is closed), saddles are decided by M at the cell's centre. The nodes
+//! are evaluated coarse to fine (a cell whose margin is large for its slope is settled, see
+//! `grid_values`), four poses at a time ([`Facets::margin_values`]). On every cell edge whose
+//! ends differ the boundary point is found by bracketed root finding to the last bits (Illinois
+//! steps, bisection when they stall), on one facet function at a time and M checked at the
+//! bracket's inside end (see `Field::bracket`): **every vertex is on the boundary to
+//! rounding**, and on its binding facet function. Each piece between two such
 //! points is then refined until the curve is within the tolerance of the chord (the chord's
 //! midpoint is projected onto M = 0 along the chord's normal, by the same root finding, inside
 //! the piece's cell; where M does not change sign in the cell, as across a horn narrower than the
@@ -75,7 +78,7 @@ const ROOT_WIDTH: f64 = 1e-15;
 pub struct FeasibleArcLabel {
     /// The facet's cables, 1-based (n−1 of them).
     pub cables: Vec<usize>,
-    /// Its side, +1 or −1.
+    /// Its side, +1 or −1 (see [`FacetId::sign`]).
     pub sign: i8,
 }
 
@@ -84,8 +87,10 @@ pub struct FeasibleArcLabel {
 pub struct FeasibleStats {
     /// Grid cells along each free axis.
     pub cells: [usize; 2],
-    /// Margin evaluations.
+    /// Margin evaluations (every facet).
     pub evaluations: usize,
+    /// Evaluations of one facet's function (root finding and creases).
+    pub facet_evaluations: usize,
     /// Boundary vertices.
     pub vertices: usize,
     /// Crease points (two facets binding) inserted.
@@ -220,6 +225,7 @@ struct Field<'a> {
     value: f64,
     a: Vec<f64>,
     evaluations: usize,
+    facet_evaluations: usize,
     /// The vertex bound: [`VERTEX_ON_FACET`] of the box diagonal.
     delta: f64,
     /// The box, `[[x0, y0], [x1, y1]]`.
@@ -228,6 +234,9 @@ struct Field<'a> {
     cell: f64,
     /// Whether a piece's refinement may reach beyond its cell (see [`reach_beyond`]).
     reach: bool,
+    /// M and the binding facet where [`Field::binding_value`] has been evaluated (a root's
+    /// bracket ends with it at the root, which is then labelled).
+    bound: HashMap<[u64; 2], (f64, Option<FacetId>)>,
 }
 
 impl Field<'_> {
@@ -246,24 +255,68 @@ impl Field<'_> {
 
     /// M at q (−∞ where a cable has zero length: such a pose balances nothing).
     fn m(&mut self, q: [f64; 2]) -> f64 {
-        self.evaluations += 1;
-        if !self.matrix(q) {
-            return f64::NEG_INFINITY;
+        self.binding_value(q).0
+    }
+
+    /// M at every point of `qs`, [`LANES`] at a time ([`Facets::margin_bindings`]: the same
+    /// values as [`Field::m`], bit for bit), remembered with their binding facets.
+    fn m_many(&mut self, qs: &[[f64; 2]]) -> Vec<f64> {
+        let mut out = Vec::with_capacity(qs.len());
+        let n = self.a.len();
+        let mut bufs = [vec![0.0; n], vec![0.0; n], vec![0.0; n], vec![0.0; n]];
+        let mut chunks = qs.chunks_exact(LANES);
+        for chunk in &mut chunks {
+            self.evaluations += LANES;
+            let mut ok = [true; LANES];
+            for l in 0..LANES {
+                let p = self.point(chunk[l]);
+                ok[l] = unit_matrix_into(&self.frame, &p, &mut bufs[l]);
+            }
+            let v = self.facets.margin_bindings(
+                [&bufs[0][..], &bufs[1][..], &bufs[2][..], &bufs[3][..]],
+                self.req,
+            );
+            for l in 0..LANES {
+                let v = if ok[l] {
+                    v[l]
+                } else {
+                    (f64::NEG_INFINITY, None)
+                };
+                self.bound
+                    .insert([chunk[l][0].to_bits(), chunk[l][1].to_bits()], v);
+                out.push(v.0);
+            }
         }
-        self.facets.margin_value(&self.a, self.req)
+        for &q in chunks.remainder() {
+            out.push(self.m(q));
+        }
+        out
+    }
+
+    /// M and the facet binding at q.
+    fn binding_value(&mut self, q: [f64; 2]) -> (f64, Option<FacetId>) {
+        let key = [q[0].to_bits(), q[1].to_bits()];
+        if let Some(&known) = self.bound.get(&key) {
+            return known;
+        }
+        self.evaluations += 1;
+        let v = if self.matrix(q) {
+            self.facets.margin_binding(&self.a, self.req)
+        } else {
+            (f64::NEG_INFINITY, None)
+        };
+        self.bound.insert(key, v);
+        v
     }
 
     /// The binding facet at q.
     fn binding(&mut self, q: [f64; 2]) -> Option<FacetId> {
-        self.evaluations += 1;
-        if !self.matrix(q) {
-            return None;
-        }
-        self.facets.margin(&self.a, self.req).facet
+        self.binding_value(q).1
     }
 
     /// One facet's function at q.
     fn facet(&mut self, f: FacetId, q: [f64; 2]) -> Option<f64> {
+        self.facet_evaluations += 1;
         if !self.matrix(q) {
             return None;
         }
@@ -272,26 +325,100 @@ impl Field<'_> {
 
     /// The boundary point between `a` (M ≥ 0) and `b` (M < 0), to the last bits.
     fn root(&mut self, a: [f64; 2], b: [f64; 2], fa: f64, fb: f64, width: f64) -> [f64; 2] {
-        self.bracket(a, b, fa, fb, width).0
+        self.bracket(a, b, fa, fb, width, None).0
     }
 
-    /// Shrinks the bracket `a` (M ≥ 0), `b` (M < 0) to `width` or less (Illinois steps,
-    /// bisection where they stall); returns it with its (Illinois-weighted) values, to go on from.
+    /// Whether M < 0 at q, with a value of the same sign and the facet that shows it: one of
+    /// the `hints` when its function is negative there (M is the least facet function), else M
+    /// itself and its binding facet.
+    fn outside(&mut self, q: [f64; 2], hints: &[Option<FacetId>]) -> (bool, f64, Option<FacetId>) {
+        for f in hints.iter().flatten() {
+            if let Some(v) = self.facet(*f, q) {
+                if v < 0.0 {
+                    return (true, v, Some(*f));
+                }
+            }
+        }
+        let (v, f) = self.binding_value(q);
+        (v < 0.0, v, f)
+    }
+
+    /// Shrinks the bracket `a` (M ≥ 0), `b` (M < 0) to `width` or less; returns it with values
+    /// of the same signs (Illinois-weighted) and, when known, a facet negative at the new `b`,
+    /// to go on from. `hint`: a facet whose function is `fb < 0` at `b` (so M(b) < 0 too).
+    ///
+    /// The root is found on one facet function at a time (one normal an evaluation, not every
+    /// facet's): on the facet `f` binding at `b` (or the hint), `m_f(a) ≥ M(a) ≥ 0 > m_f(b)`, so
+    /// `m_f` has a root in the bracket; its own bracket `[a', b']` has `M(b') ≤ m_f(b') < 0`
+    /// (M is the least facet function, and [`Facets::facet_margin`] computes `m_f` bit for bit as
+    /// [`Facets::margin_binding`] does), and M is evaluated at `a'` only: when `M(a') ≥ 0`,
+    /// `[a', b']` is M's bracket; else M's root lies in `[a, a']`, where the facet binding at
+    /// `a'` is followed next. After [`MAX_FACET_SWITCHES`] facets, or where a facet is
+    /// dependent, M itself is bracketed.
     fn bracket(
         &mut self,
+        a: [f64; 2],
+        b: [f64; 2],
+        fa: f64,
+        fb: f64,
+        width: f64,
+        hint: Option<FacetId>,
+    ) -> ([f64; 2], [f64; 2], f64, f64, Option<FacetId>) {
+        let (mut b, mut fb) = (b, fb);
+        let (mut mb, mut fac) = match hint {
+            Some(f) => (fb, Some(f)),
+            None => self.binding_value(b),
+        };
+        for _ in 0..MAX_FACET_SWITCHES {
+            let Some(f) = fac else { break };
+            if !(mb < 0.0) {
+                break;
+            }
+            let Some(ga) = self.facet(f, a) else { break };
+            if !(ga >= 0.0) {
+                break;
+            }
+            let Some((a2, b2, _, gb2)) = self.illinois(Some(f), a, b, ga, mb, width) else {
+                break;
+            };
+            let (ma2, f2) = self.binding_value(a2);
+            if ma2 >= 0.0 {
+                return (a2, b2, ma2, gb2, Some(f));
+            }
+            (b, fb, mb, fac) = (a2, ma2, ma2, f2);
+        }
+        let (a, b, fa, fb) = self
+            .illinois(None, a, b, fa, fb, width)
+            .expect("M is defined everywhere");
+        (a, b, fa, fb, None)
+    }
+
+    /// Illinois steps (bisection where they stall) on facet `f`'s function, or on M (`None`),
+    /// from `a` (≥ 0) and `b` (< 0) until they are `width` apart or adjacent floats; `None` when
+    /// the facet is dependent at a step.
+    fn illinois(
+        &mut self,
+        f: Option<FacetId>,
         mut a: [f64; 2],
         mut b: [f64; 2],
         mut fa: f64,
         mut fb: f64,
         width: f64,
-    ) -> ([f64; 2], [f64; 2], f64, f64) {
+    ) -> Option<([f64; 2], [f64; 2], f64, f64)> {
         let mut side = 0i8;
-        for _ in 0..200 {
+        // The bracket's length three steps ago: when three steps have not halved it (a kink
+        // where the slopes differ by orders of magnitude, as with f_max ≫ f_min), bisect.
+        let mut before = [f64::INFINITY; 3];
+        for step in 0..400 {
             let d = ((b[0] - a[0]).powi(2) + (b[1] - a[1]).powi(2)).sqrt();
             if d <= width {
                 break;
             }
-            let t = if fa.is_finite() && fb.is_finite() && fa != fb {
+            let stalled = d > 0.5 * before[step % 3];
+            before[step % 3] = d;
+            let t = if stalled {
+                0.5
+            } else if fa.is_finite() && fb.is_finite() && fa != fb {
                 (fa / (fa - fb)).clamp(0.02, 0.98)
             } else {
                 0.5
@@ -300,7 +427,10 @@ impl Field<'_> {
             if x == a || x == b {
                 break;
             }
-            let fx = self.m(x);
+            let fx = match f {
+                Some(f) => self.facet(f, x)?,
+                None => self.m(x),
+            };
             if fx >= 0.0 {
                 a = x;
                 fa = fx;
@@ -323,9 +453,16 @@ impl Field<'_> {
                 fb = -1.0;
             }
         }
-        (a, b, fa, fb)
+        Some((a, b, fa, fb))
     }
 }
+
+/// Poses whose margins are evaluated together by [`Field::m_many`].
+const LANES: usize = 4;
+
+/// The most facets [`Field::bracket`] follows one after another before it brackets the margin
+/// itself (a root where many facets meet).
+const MAX_FACET_SWITCHES: usize = 8;
 
 /// A boundary vertex (an edge crossing or a box corner).
 #[derive(Debug, Clone, Copy)]
@@ -397,10 +534,12 @@ pub fn compute_feasible_slice(
         value: plane.map.fixed_value,
         a: vec![0.0; robot.dof() * robot.cable_count()],
         evaluations: 0,
+        facet_evaluations: 0,
         delta: VERTEX_ON_FACET * diag,
         bbox: [[b[0][0], b[1][0]], [b[0][1], b[1][1]]],
         cell: diag,
         reach: true,
+        bound: HashMap::new(),
     };
     // First with pieces allowed to reach beyond their cells (horns narrower than the grid); if
     // that makes the boundary cross itself (a horn cut into pieces by the grid, whose reaches
@@ -430,6 +569,7 @@ pub fn compute_feasible_slice(
     }
     let mut slice = outcome.expect("the second pass always ends the loop")?;
     slice.stats.evaluations = field.evaluations;
+    slice.stats.facet_evaluations = field.facet_evaluations;
     slice.stats.elapsed_ms = t0.elapsed().as_secs_f64() * 1e3;
     Ok(slice)
 }
@@ -732,17 +872,18 @@ fn contour(
 }
 
 /// Grid cells per coarse cell along each axis: the margin is evaluated first at the coarse
-/// nodes, and the fine nodes only inside coarse cells that are not settled (see
-/// [`grid_values`]).
+/// nodes, and finer nodes only inside cells that are not settled (see [`grid_values`]).
 const COARSE: usize = 4;
 
-/// The margin at the fine grid's nodes (row-major), where it can matter: first at every
-/// [`COARSE`]-th node; a coarse cell is *settled* when its corners agree in sign and its
-/// smallest |M| exceeds [`SLOPE_SAFETY`] × (the largest difference quotient along the coarse
-/// edges of it and its eight neighbours) × half its diagonal, and its fine nodes then take that
-/// sign (±∞, "not evaluated"); every fine node of an unsettled cell is evaluated. No fine edge
-/// between a settled node and another has a sign change (neighbouring settled cells share corners
-/// of one sign), so every crossing lies between evaluated nodes.
+/// The margin at the fine grid's nodes (row-major), where it can matter, coarse to fine: first
+/// at every [`COARSE`]-th node; a cell is *settled* when its corners agree in sign and its
+/// smallest |M| exceeds [`SLOPE_SAFETY`] × (the largest difference quotient along the edges of
+/// it and its evaluated neighbours at its level, and its parent's) × half its diagonal; an
+/// unsettled cell is halved (its edge midpoints and centre evaluated) down to the fine cells.
+/// A settled cell's fine nodes that no unsettled cell evaluated take its sign (±∞, "not
+/// evaluated"). No fine edge between such a node and another has a sign change (settled cells
+/// that meet share corners or evaluated edge nodes of one sign), so every crossing lies between
+/// evaluated nodes.
 fn grid_values(
     field: &mut Field,
     nc: [usize; 2],
@@ -750,91 +891,124 @@ fn grid_values(
 ) -> Vec<f64> {
     let nx = nc[0] + 1;
     let mut val = vec![f64::NAN; nx * (nc[1] + 1)];
+    // The margin at the nodes `ks` (row-major indices) not yet known, evaluated together.
+    let evaluate = |field: &mut Field, val: &mut [f64], ks: &mut Vec<usize>| {
+        ks.sort_unstable();
+        ks.dedup();
+        ks.retain(|&k| val[k].is_nan());
+        let qs: Vec<[f64; 2]> = ks.iter().map(|&k| node(k % nx, k / nx)).collect();
+        for (&k, v) in ks.iter().zip(field.m_many(&qs)) {
+            val[k] = v;
+        }
+        ks.clear();
+    };
+    let mut todo = Vec::new();
     let cc = [nc[0].div_ceil(COARSE), nc[1].div_ceil(COARSE)];
     if cc[0] < 3 || cc[1] < 3 {
-        for (k, v) in val.iter_mut().enumerate() {
-            *v = field.m(node(k % nx, k / nx));
-        }
+        todo.extend(0..val.len());
+        evaluate(field, &mut val, &mut todo);
         return val;
     }
-    let fine = |c: usize, axis: usize| (c * COARSE).min(nc[axis]);
-    for cj in 0..=cc[1] {
-        for ci in 0..=cc[0] {
-            let (i, j) = (fine(ci, 0), fine(cj, 1));
-            val[j * nx + i] = field.m(node(i, j));
-        }
-    }
-    let corners = |val: &[f64], ci: usize, cj: usize| {
-        let (i0, i1, j0, j1) = (fine(ci, 0), fine(ci + 1, 0), fine(cj, 1), fine(cj + 1, 1));
-        [
-            val[j0 * nx + i0],
-            val[j0 * nx + i1],
-            val[j1 * nx + i1],
-            val[j1 * nx + i0],
-        ]
-    };
-    let size = |ci: usize, cj: usize| {
-        let (p, q) = (
-            node(fine(ci, 0), fine(cj, 1)),
-            node(fine(ci + 1, 0), fine(cj + 1, 1)),
-        );
-        [q[0] - p[0], q[1] - p[1]]
-    };
-    let mut own = vec![0.0f64; cc[0] * cc[1]];
+    // A cell: fine index ranges [i0, i1] × [j0, j1], and the slope bound it inherits.
+    type Cell = ([usize; 4], f64);
+    let mut cells: Vec<Cell> = Vec::new();
     for cj in 0..cc[1] {
         for ci in 0..cc[0] {
-            let c = corners(&val, ci, cj);
-            let h = size(ci, cj);
-            own[cj * cc[0] + ci] = if c.iter().all(|x| x.is_finite()) {
-                ((c[1] - c[0]).abs() / h[0])
-                    .max((c[2] - c[3]).abs() / h[0])
-                    .max((c[3] - c[0]).abs() / h[1])
-                    .max((c[2] - c[1]).abs() / h[1])
+            let c = [
+                ci * COARSE,
+                ((ci + 1) * COARSE).min(nc[0]),
+                cj * COARSE,
+                ((cj + 1) * COARSE).min(nc[1]),
+            ];
+            todo.extend([
+                c[2] * nx + c[0],
+                c[2] * nx + c[1],
+                c[3] * nx + c[0],
+                c[3] * nx + c[1],
+            ]);
+            cells.push((c, 0.0));
+        }
+    }
+    evaluate(field, &mut val, &mut todo);
+    let mut settled: Vec<([usize; 4], bool)> = Vec::new();
+    let mut step = COARSE;
+    while !cells.is_empty() {
+        let corners = |c: &[usize; 4]| {
+            [
+                val[c[2] * nx + c[0]],
+                val[c[2] * nx + c[1]],
+                val[c[3] * nx + c[1]],
+                val[c[3] * nx + c[0]],
+            ]
+        };
+        let size = |c: &[usize; 4]| {
+            let (p, q) = (node(c[0], c[2]), node(c[1], c[3]));
+            [q[0] - p[0], q[1] - p[1]]
+        };
+        // Each cell's own largest difference quotient, keyed by its position at this level.
+        let mut own: HashMap<(usize, usize), f64> = HashMap::with_capacity(cells.len());
+        for (c, _) in &cells {
+            let v = corners(c);
+            let h = size(c);
+            let q = if v.iter().all(|x| x.is_finite()) {
+                ((v[1] - v[0]).abs() / h[0])
+                    .max((v[2] - v[3]).abs() / h[0])
+                    .max((v[3] - v[0]).abs() / h[1])
+                    .max((v[2] - v[1]).abs() / h[1])
             } else {
                 f64::INFINITY
             };
+            own.insert((c[0] / step, c[2] / step), q);
         }
-    }
-    let mut settled = vec![None; cc[0] * cc[1]];
-    for cj in 0..cc[1] {
-        for ci in 0..cc[0] {
-            let c = corners(&val, ci, cj);
-            let inside = c[0] >= 0.0;
-            if c.iter().any(|&x| (x >= 0.0) != inside || !x.is_finite()) {
+        let mut next: Vec<Cell> = Vec::new();
+        for (c, inherited) in &cells {
+            let v = corners(c);
+            let (ci, cj) = (c[0] / step, c[2] / step);
+            let mut slope = *inherited;
+            for nj in cj.saturating_sub(1)..=cj + 1 {
+                for ni in ci.saturating_sub(1)..=ci + 1 {
+                    if let Some(q) = own.get(&(ni, nj)) {
+                        slope = slope.max(*q);
+                    }
+                }
+            }
+            let inside = v[0] >= 0.0;
+            let agree = v.iter().all(|&x| (x >= 0.0) == inside && x.is_finite());
+            let h = size(c);
+            let least = v.iter().map(|x| x.abs()).fold(f64::INFINITY, f64::min);
+            if agree && least > SLOPE_SAFETY * slope * h[0].hypot(h[1]) / 2.0 {
+                settled.push((*c, inside));
                 continue;
             }
-            let mut slope = 0.0f64;
-            for nj in cj.saturating_sub(1)..(cj + 2).min(cc[1]) {
-                for ni in ci.saturating_sub(1)..(ci + 2).min(cc[0]) {
-                    slope = slope.max(own[nj * cc[0] + ni]);
-                }
+            if step == 1 {
+                continue;
             }
-            let h = size(ci, cj);
-            let least = c.iter().map(|x| x.abs()).fold(f64::INFINITY, f64::min);
-            if least > SLOPE_SAFETY * slope * h[0].hypot(h[1]) / 2.0 {
-                settled[cj * cc[0] + ci] = Some(inside);
+            // Halve: the children's corners.
+            let mi = (c[0] + step / 2).min(c[1]);
+            let mj = (c[2] + step / 2).min(c[3]);
+            for (a0, a1) in [(c[0], mi), (mi, c[1])] {
+                for (b0, b1) in [(c[2], mj), (mj, c[3])] {
+                    if a0 < a1 && b0 < b1 {
+                        todo.extend([b0 * nx + a0, b0 * nx + a1, b1 * nx + a0, b1 * nx + a1]);
+                        next.push(([a0, a1, b0, b1], slope));
+                    }
+                }
             }
         }
+        evaluate(field, &mut val, &mut todo);
+        cells = next;
+        step /= 2;
     }
-    for pass in 0..2 {
-        for cj in 0..cc[1] {
-            for ci in 0..cc[0] {
-                let s = settled[cj * cc[0] + ci];
-                // First every unsettled cell's nodes, then the settled cells' remaining ones.
-                if (pass == 0) != s.is_none() {
-                    continue;
-                }
-                for j in fine(cj, 1)..=fine(cj + 1, 1) {
-                    for i in fine(ci, 0)..=fine(ci + 1, 0) {
-                        let v = &mut val[j * nx + i];
-                        if v.is_nan() {
-                            *v = match s {
-                                None => field.m(node(i, j)),
-                                Some(true) => f64::INFINITY,
-                                Some(false) => f64::NEG_INFINITY,
-                            };
-                        }
-                    }
+    for (c, inside) in settled {
+        for j in c[2]..=c[3] {
+            for i in c[0]..=c[1] {
+                let v = &mut val[j * nx + i];
+                if v.is_nan() {
+                    *v = if inside {
+                        f64::INFINITY
+                    } else {
+                        f64::NEG_INFINITY
+                    };
                 }
             }
         }
@@ -881,6 +1055,7 @@ fn missed_feature(
         }
     }
     let half = h[0].hypot(h[1]) / 2.0;
+    let mut probes: Vec<([f64; 2], f64)> = Vec::new();
     for j in 0..nc[1] {
         for i in 0..nc[0] {
             let c = [v(i, j), v(i + 1, j), v(i + 1, j + 1), v(i, j + 1)];
@@ -905,25 +1080,31 @@ fn missed_feature(
                 continue;
             }
             let x0 = [b[0][0] + i as f64 * h[0], b[1][0] + j as f64 * h[1]];
-            let centre = [x0[0] + 0.5 * h[0], x0[1] + 0.5 * h[1]];
-            let mc = field.m(centre);
-            if (mc >= 0.0) != regions.contains(centre) {
-                return true;
-            }
-            // The quarter points only where the centre's value could still hide a sign change
-            // in a quarter cell.
-            if mc.abs() > SLOPE_SAFETY * slope * half / 2.0 {
-                continue;
-            }
+            probes.push((x0, slope));
+        }
+    }
+    // The centres (evaluated together), then the quarter points only where the centre's value
+    // could still hide a sign change in a quarter cell.
+    let centres: Vec<[f64; 2]> = probes
+        .iter()
+        .map(|(x0, _)| [x0[0] + 0.5 * h[0], x0[1] + 0.5 * h[1]])
+        .collect();
+    let mut quarters = Vec::new();
+    for (((x0, slope), c), mc) in probes.iter().zip(&centres).zip(field.m_many(&centres)) {
+        if (mc >= 0.0) != regions.contains(*c) {
+            return true;
+        }
+        if mc.abs() <= SLOPE_SAFETY * slope * half / 2.0 {
             for (fx, fy) in [(0.25, 0.25), (0.75, 0.25), (0.75, 0.75), (0.25, 0.75)] {
-                let q = [x0[0] + fx * h[0], x0[1] + fy * h[1]];
-                if (field.m(q) >= 0.0) != regions.contains(q) {
-                    return true;
-                }
+                quarters.push([x0[0] + fx * h[0], x0[1] + fy * h[1]]);
             }
         }
     }
-    false
+    let values = field.m_many(&quarters);
+    quarters
+        .iter()
+        .zip(values)
+        .any(|(q, m)| (m >= 0.0) != regions.contains(*q))
 }
 
 /// Appends a piece to the loop's arcs, joining it to the last arc when they share a label.
@@ -1007,10 +1188,13 @@ fn refine_piece(
             mid[0] + r.min(ahead) * nrm[0],
             mid[1] + r.min(ahead) * nrm[1],
         ];
-        let (fa, fb) = (field.m(a), field.m(b));
-        if fa >= 0.0 && fb < 0.0 {
-            found = Some((a, b, fa, fb));
-            break;
+        let (out, fb, fbf) = field.outside(b, &[p.1, q.1]);
+        if out {
+            let fa = field.m(a);
+            if fa >= 0.0 {
+                found = Some((a, b, fa, fb, fbf));
+                break;
+            }
         }
         r /= 4.0;
     }
@@ -1019,21 +1203,23 @@ fn refine_piece(
     // point found there are refined within the whole box.
     let mut cell = cell;
     if found.is_none() && field.reach {
-        found = reach_beyond(field, mid, nrm, len / 2.0);
+        found = reach_beyond(field, mid, nrm, len / 2.0).map(|(a, b, fa, fb)| (a, b, fa, fb, None));
         cell = field.bbox;
     }
-    let Some((a, b, fa, fb)) = found else {
+    let Some((a, b, fa, fb, fbf)) = found else {
         stats.unrefined += 1;
         return finish(field, out);
     };
     // To decide, the curve's point is needed to an eighth of the tolerance; only a point that is
     // kept is found to the last bits.
     let far = |p: [f64; 2]| (p[0] - mid[0]).hypot(p[1] - mid[1]);
-    let (a, b, fa, fb) = field.bracket(a, b, fa, fb, tol / 8.0);
+    let (a, b, fa, fb, fbf) = field.bracket(a, b, fa, fb, tol / 8.0, fbf);
     if far(a).max(far(b)) <= tol {
         return finish(field, out);
     }
-    let x = field.root(a, b, fa, fb, ROOT_WIDTH * len.max(tol));
+    let x = field
+        .bracket(a, b, fa, fb, ROOT_WIDTH * len.max(tol), fbf)
+        .0;
     if far(x) <= tol {
         return finish(field, out);
     }
@@ -1132,7 +1318,7 @@ fn crease(
     // It must be a point of the boundary (M changes sign within the vertex bound of it), and
     // inside the piece's cell.
     let inside_cell = (0..2).all(|k| x[k] >= cell[0][k] && x[k] <= cell[1][k]);
-    (inside_cell && on_boundary(field, x, [q[0] - p[0], q[1] - p[1]], delta)).then_some(x)
+    (inside_cell && on_boundary(field, x, [q[0] - p[0], q[1] - p[1]], delta, Some(a))).then_some(x)
 }
 
 /// Loops into regions: counter-clockwise loops are outer boundaries, clockwise ones holes of the
@@ -1192,6 +1378,19 @@ fn assemble(loops: Vec<Vec<Arc>>) -> Regions {
 /// The self-check (see the module docs).
 fn check(field: &mut Field, s: &mut FeasibleSlice, diag: f64) -> Result<(), FeasibleSliceError> {
     let delta = VERTEX_ON_FACET * diag;
+    // The arcs' facets, to show M < 0 by one facet function (see `on_boundary`).
+    let ids: Vec<Option<FacetId>> = s
+        .facets
+        .iter()
+        .map(|l| {
+            let cables: Vec<usize> = l.cables.iter().map(|c| c.wrapping_sub(1)).collect();
+            let at = field.facets.subsets.iter().position(|x| *x == cables)?;
+            Some(FacetId {
+                subset: at as u32,
+                sign: l.sign,
+            })
+        })
+        .collect();
     let mut segs: Vec<[[f64; 2]; 2]> = Vec::new();
     let mut count = 0;
     for r in &s.workspace.regions {
@@ -1200,12 +1399,14 @@ fn check(field: &mut Field, s: &mut FeasibleSlice, diag: f64) -> Result<(), Feas
                 for w in a.points.windows(2) {
                     segs.push([w[0], w[1]]);
                 }
-                if !matches!(a.label, ArcLabel::Minor(_)) {
+                let ArcLabel::Minor(id) = a.label else {
                     continue;
-                }
+                };
+                let hint = ids.get(id).copied().flatten();
                 for w in a.points.windows(2) {
                     count += 1;
-                    if !on_boundary(field, w[1], [w[1][0] - w[0][0], w[1][1] - w[0][1]], delta) {
+                    let along = [w[1][0] - w[0][0], w[1][1] - w[0][1]];
+                    if !on_boundary(field, w[1], along, delta, hint) {
                         return Err(FeasibleSliceError::OffFacet {
                             point: w[1],
                             distance: delta,
@@ -1263,12 +1464,27 @@ fn check(field: &mut Field, s: &mut FeasibleSlice, diag: f64) -> Result<(), Feas
 
 /// Whether the boundary (M = 0) passes within `delta` of `p`: M changes sign between points
 /// within `delta` of it (across the polyline's normal at `p`, else in eight directions). M is
-/// continuous, so a sign change proves a zero between.
-fn on_boundary(field: &mut Field, p: [f64; 2], along: [f64; 2], delta: f64) -> bool {
+/// continuous, so a sign change proves a zero between. M < 0 is shown by the `hint` facet's
+/// function where it is negative (M is the least of them), else by M itself.
+fn on_boundary(
+    field: &mut Field,
+    p: [f64; 2],
+    along: [f64; 2],
+    delta: f64,
+    hint: Option<FacetId>,
+) -> bool {
     let len = along[0].hypot(along[1]);
     let mut signs = [false; 2];
     let mut see = |field: &mut Field, q: [f64; 2]| {
-        signs[usize::from(field.m(q) >= 0.0)] = true;
+        let by_facet = !signs[0]
+            && hint
+                .and_then(|f| field.facet(f, q))
+                .is_some_and(|v| v < 0.0);
+        if by_facet {
+            signs[0] = true;
+        } else {
+            signs[usize::from(field.m(q) >= 0.0)] = true;
+        }
         signs[0] && signs[1]
     };
     if see(field, p) {

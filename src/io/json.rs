@@ -442,6 +442,7 @@ struct ControllableJson {
 struct FeasibleStatsJson {
     cells: [usize; 2],
     evaluations: usize,
+    facet_evaluations: usize,
     vertices: usize,
     creases: usize,
     unrefined: usize,
@@ -524,6 +525,7 @@ pub fn write_feasible_json(
         stats: FeasibleStatsJson {
             cells: s.stats.cells,
             evaluations: s.stats.evaluations,
+            facet_evaluations: s.stats.facet_evaluations,
             vertices: s.stats.vertices,
             creases: s.stats.creases,
             unrefined: s.stats.unrefined,
