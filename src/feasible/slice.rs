@@ -43,6 +43,7 @@ use crate::tolerance::{
     DEFAULT_TOLERANCE_FRACTION, MAX_TOLERANCE_FRACTION, MIN_TOLERANCE_FRACTION,
 };
 use std::collections::HashMap;
+use std::hash::{BuildHasherDefault, Hasher};
 use std::time::Instant;
 
 /// Grid cells along the box's longer side by default: features down to 1/64 of the box are
@@ -236,7 +237,42 @@ struct Field<'a> {
     reach: bool,
     /// M and the binding facet where [`Field::binding_value`] has been evaluated (a root's
     /// bracket ends with it at the root, which is then labelled).
-    bound: HashMap<[u64; 2], (f64, Option<FacetId>)>,
+    bound: FastMap<[u64; 2], (f64, Option<FacetId>)>,
+}
+
+/// A hash map with [`PointHasher`].
+type FastMap<K, V> = HashMap<K, V, BuildHasherDefault<PointHasher>>;
+
+/// A multiply-rotate hasher for the slice's own keys (points' bits, grid indices, facets):
+/// SipHash's protection against chosen keys is not needed for keys the slice itself generates,
+/// and it cost several percent of a slice.
+#[derive(Default)]
+struct PointHasher(u64);
+
+impl Hasher for PointHasher {
+    fn finish(&self) -> u64 {
+        // Murmur3's finaliser: the table indexes by the low bits, and coordinates' bits differ
+        // mostly in the high ones.
+        let mut h = self.0;
+        h ^= h >> 33;
+        h = h.wrapping_mul(0xff51_afd7_ed55_8ccd);
+        h ^= h >> 33;
+        h
+    }
+
+    fn write(&mut self, bytes: &[u8]) {
+        for &b in bytes {
+            self.write_u64(u64::from(b));
+        }
+    }
+
+    fn write_u64(&mut self, x: u64) {
+        self.0 = (self.0.rotate_left(5) ^ x).wrapping_mul(0x517c_c1b7_2722_0a95);
+    }
+
+    fn write_usize(&mut self, x: usize) {
+        self.write_u64(x as u64);
+    }
 }
 
 impl Field<'_> {
@@ -539,7 +575,7 @@ pub fn compute_feasible_slice(
         bbox: [[b[0][0], b[1][0]], [b[0][1], b[1][1]]],
         cell: diag,
         reach: true,
-        bound: HashMap::new(),
+        bound: HashMap::default(),
     };
     // First with pieces allowed to reach beyond their cells (horns narrower than the grid); if
     // that makes the boundary cross itself (a horn cut into pieces by the grid, whose reaches
@@ -662,7 +698,7 @@ fn contour(
 
     // Edge crossings: vertex ids keyed by edge (horizontal: 0, vertical: 1).
     let mut verts: Vec<Vertex> = Vec::new();
-    let mut edge_vertex: HashMap<(u8, usize, usize), usize> = HashMap::new();
+    let mut edge_vertex: FastMap<(u8, usize, usize), usize> = FastMap::default();
     let mut crossing =
         |field: &mut Field, verts: &mut Vec<Vertex>, dir: u8, i: usize, j: usize| -> usize {
             if let Some(&v) = edge_vertex.get(&(dir, i, j)) {
@@ -800,7 +836,7 @@ fn contour(
         ..FeasibleStats::default()
     };
     let mut labels: Vec<FeasibleArcLabel> = Vec::new();
-    let mut label_of: HashMap<FacetId, usize> = HashMap::new();
+    let mut label_of: FastMap<FacetId, usize> = FastMap::default();
     let mut used = vec![false; pieces.len()];
     let mut vbind: Vec<Option<Option<FacetId>>> = vec![None; verts.len()];
     let mut loops: Vec<Vec<Arc>> = Vec::new();
@@ -946,7 +982,8 @@ fn grid_values(
             [q[0] - p[0], q[1] - p[1]]
         };
         // Each cell's own largest difference quotient, keyed by its position at this level.
-        let mut own: HashMap<(usize, usize), f64> = HashMap::with_capacity(cells.len());
+        let mut own: FastMap<(usize, usize), f64> = FastMap::default();
+        own.reserve(cells.len());
         for (c, _) in &cells {
             let v = corners(c);
             let h = size(c);
