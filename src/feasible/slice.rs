@@ -917,9 +917,10 @@ const COARSE: usize = 4;
 /// it and its evaluated neighbours at its level, and its parent's) × half its diagonal; an
 /// unsettled cell is halved (its edge midpoints and centre evaluated) down to the fine cells.
 /// A settled cell's fine nodes that no unsettled cell evaluated take its sign (±∞, "not
-/// evaluated"). No fine edge between such a node and another has a sign change (settled cells
-/// that meet share corners or evaluated edge nodes of one sign), so every crossing lies between
-/// evaluated nodes.
+/// evaluated"). Where a node on a settled cell's side, evaluated for a finer neighbour, has the
+/// other sign, the fine edge between them is a crossing like any other: its root is found on M
+/// itself (a filled value stands only for its sign), and a wrong sign there would fail the
+/// vertex check, never pass silently.
 fn grid_values(
     field: &mut Field,
     nc: [usize; 2],
