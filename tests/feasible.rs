@@ -15,12 +15,13 @@ use common::{random_planar, random_spatial, Rng};
 use proptest::prelude::*;
 use std::process::Command;
 
+/// A robot file kept in `tests/data/`.
+fn data_robot(file: &str) -> Robot {
+    Robot::load(&format!("{}/tests/data/{file}", env!("CARGO_MANIFEST_DIR"))).unwrap()
+}
+
 fn caspr(name: &str) -> Robot {
-    Robot::load(&format!(
-        "{}/tests/data/caspr/{name}_cables.xml",
-        env!("CARGO_MANIFEST_DIR")
-    ))
-    .unwrap()
+    data_robot(&format!("caspr/{name}_cables.xml"))
 }
 
 /// The cases of the acceptance: a planar robot with a box of wrenches, kntu8 with a payload,
@@ -479,11 +480,7 @@ proptest! {
 /// beyond their cells.
 #[test]
 fn regression_a_thin_feasible_region_between_grid_nodes_is_found() {
-    let robot = Robot::load(&format!(
-        "{}/tests/data/feasible-thin-region.toml",
-        env!("CARGO_MANIFEST_DIR")
-    ))
-    .unwrap();
+    let robot = data_robot("feasible-thin-region.toml");
     let spec = SliceSpec::planar().phi(-15.159257393275972);
     let fs = FeasibleSpec {
         force_min: Some(17.112114646971097),
@@ -505,11 +502,7 @@ fn regression_a_thin_feasible_region_between_grid_nodes_is_found() {
 #[test]
 #[ignore]
 fn regression_cusps_thinner_than_the_grid_are_traced_to_their_tips() {
-    let robot = Robot::load(&format!(
-        "{}/tests/data/feasible-thin-cusp.toml",
-        env!("CARGO_MANIFEST_DIR")
-    ))
-    .unwrap();
+    let robot = data_robot("feasible-thin-cusp.toml");
     let fs = FeasibleSpec {
         force_min: Some(49.21857592923725),
         force_max: Some(865.2629283187015),
@@ -548,11 +541,7 @@ fn regression_horns_into_the_anchors_are_traced_beyond_their_cells() {
 /// refused the slice. Stalled steps now bisect.
 #[test]
 fn regression_roots_at_a_kink_with_slopes_1e12_apart_reach_the_last_bits() {
-    let robot = Robot::load(&format!(
-        "{}/tests/data/feasible-kinked-root.toml",
-        env!("CARGO_MANIFEST_DIR")
-    ))
-    .unwrap();
+    let robot = data_robot("feasible-kinked-root.toml");
     let fs = FeasibleSpec {
         force_min: Some(1.0),
         force_max: Some(1e12),

@@ -364,19 +364,18 @@ impl Field<'_> {
         self.bracket(a, b, fa, fb, width, None).0
     }
 
-    /// Whether M < 0 at q, with a value of the same sign and the facet that shows it: one of
-    /// the `hints` when its function is negative there (M is the least facet function), else M
-    /// itself and its binding facet.
-    fn outside(&mut self, q: [f64; 2], hints: &[Option<FacetId>]) -> (bool, f64, Option<FacetId>) {
+    /// A value with M's sign at q (M < 0 exactly when it is negative) and the facet it is of:
+    /// one of the `hints` when its function is negative there (M is the least facet function),
+    /// else M itself and its binding facet.
+    fn outside(&mut self, q: [f64; 2], hints: &[Option<FacetId>]) -> (f64, Option<FacetId>) {
         for f in hints.iter().flatten() {
             if let Some(v) = self.facet(*f, q) {
                 if v < 0.0 {
-                    return (true, v, Some(*f));
+                    return (v, Some(*f));
                 }
             }
         }
-        let (v, f) = self.binding_value(q);
-        (v < 0.0, v, f)
+        self.binding_value(q)
     }
 
     /// Shrinks the bracket `a` (M ≥ 0), `b` (M < 0) to `width` or less; returns it with values
@@ -838,7 +837,6 @@ fn contour(
     let mut labels: Vec<FeasibleArcLabel> = Vec::new();
     let mut label_of: FastMap<FacetId, usize> = FastMap::default();
     let mut used = vec![false; pieces.len()];
-    let mut vbind: Vec<Option<Option<FacetId>>> = vec![None; verts.len()];
     let mut loops: Vec<Vec<Arc>> = Vec::new();
     for start in 0..pieces.len() {
         if used[start] {
@@ -854,10 +852,8 @@ fn contour(
                 Some(sd) => push_arc(&mut arcs, ArcLabel::Box(sd), vec![p, q]),
                 None => {
                     let cell = piece_cell[k];
-                    let mut bind = |v: usize, field: &mut Field| {
-                        *vbind[v].get_or_insert_with(|| field.binding(verts[v].p))
-                    };
-                    let (fp, fq) = (bind(from, field), bind(to, field));
+                    // Remembered by the field: each vertex's margin is evaluated once.
+                    let (fp, fq) = (field.binding(p), field.binding(q));
                     let mut pts: Vec<End> = Vec::new();
                     refine_piece(field, cell, (p, fp), (q, fq), tol, 0, &mut pts, &mut stats);
                     let mut prev = p;
@@ -1226,8 +1222,8 @@ fn refine_piece(
             mid[0] + r.min(ahead) * nrm[0],
             mid[1] + r.min(ahead) * nrm[1],
         ];
-        let (out, fb, fbf) = field.outside(b, &[p.1, q.1]);
-        if out {
+        let (fb, fbf) = field.outside(b, &[p.1, q.1]);
+        if fb < 0.0 {
             let fa = field.m(a);
             if fa >= 0.0 {
                 found = Some((a, b, fa, fb, fbf));
@@ -1514,15 +1510,9 @@ fn on_boundary(
     let len = along[0].hypot(along[1]);
     let mut signs = [false; 2];
     let mut see = |field: &mut Field, q: [f64; 2]| {
-        let by_facet = !signs[0]
-            && hint
-                .and_then(|f| field.facet(f, q))
-                .is_some_and(|v| v < 0.0);
-        if by_facet {
-            signs[0] = true;
-        } else {
-            signs[usize::from(field.m(q) >= 0.0)] = true;
-        }
+        // Once M < 0 has been seen, only M ≥ 0 is looked for: the hint cannot show it.
+        let hints: &[Option<FacetId>] = if signs[0] { &[] } else { &[hint] };
+        signs[usize::from(field.outside(q, hints).0 >= 0.0)] = true;
         signs[0] && signs[1]
     };
     if see(field, p) {
