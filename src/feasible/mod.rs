@@ -485,6 +485,21 @@ impl Facets {
         a: [&[f64]; L],
         req: &Required,
     ) -> [(f64, Option<FacetId>); L] {
+        #[cfg(target_arch = "x86_64")]
+        if std::arch::is_x86_feature_detected!("avx2") {
+            // SAFETY: the processor has AVX2 (just checked).
+            return unsafe { self.margins_wide::<L>(a, req) };
+        }
+        self.margins_any::<L>(a, req)
+    }
+
+    /// [`Facets::margin_bindings`] for the processor the crate was compiled for.
+    #[inline(always)]
+    fn margins_any<const L: usize>(
+        &self,
+        a: [&[f64]; L],
+        req: &Required,
+    ) -> [(f64, Option<FacetId>); L] {
         match self.n {
             6 => self.margins_of::<6, L>(a, req),
             3 => self.margins_of::<3, L>(a, req),
@@ -493,40 +508,60 @@ impl Facets {
         }
     }
 
+    /// [`Facets::margin_bindings`] compiled for AVX2: the lanes' loops four numbers wide. The
+    /// same operations in the same order (no fused multiply-adds, nothing reassociated), so the
+    /// same bits as [`Facets::margins_any`]: the output does not depend on the processor.
+    #[cfg(target_arch = "x86_64")]
+    #[target_feature(enable = "avx2")]
+    fn margins_wide<const L: usize>(
+        &self,
+        a: [&[f64]; L],
+        req: &Required,
+    ) -> [(f64, Option<FacetId>); L] {
+        self.margins_any::<L>(a, req)
+    }
+
     /// Every facet function at `L` poses through [`Projection`]s of the shared prefixes: per
     /// lane the least value and where it is attained.
+    #[inline(always)]
     fn margins_of<const N: usize, const L: usize>(
         &self,
         a: [&[f64]; L],
         req: &Required,
     ) -> [(f64, Option<FacetId>); L] {
         let mut best = [(f64::INFINITY, None::<FacetId>); L];
-        let mut proj = Projection::new(self.m, req);
-        self.each_prefix_of::<N, L, _>(a, &mut |first, cols, qr| {
-            for l in 0..L {
-                if !qr.prefix_live(l) {
-                    continue;
-                }
-                proj.project(qr, l, a[l], cols, req);
-                let start = if N == 2 { 0 } else { cols[N - 3] + 1 };
-                for c in start..self.m {
-                    let Some((plus, minus)) = proj.sides(qr, l, a[l], c, req) else {
+        if a.iter().any(|x| x.len() < N * self.m) {
+            return [(f64::NEG_INFINITY, None); L];
+        }
+        let at = lane_columns::<N, L>(a, self.m);
+        let mut proj = Projection::<L>::new(self.m, req);
+        proj.column_sizes(|j| at[j]);
+        self.each_prefix_of::<N, L, _>(&at, &mut |first, cols, qr| {
+            if !(0..L).any(|l| qr.prefix_live(l)) {
+                return;
+            }
+            proj.project(qr, |j| at[j], cols, req);
+            let start = if N == 2 { 0 } else { cols[N - 3] + 1 };
+            for c in start..self.m {
+                let (plus, minus, live) = proj.sides(qr, c, req);
+                let idx = (first + c - start) as u32;
+                for l in 0..L {
+                    if !live[l] {
                         continue;
-                    };
-                    let idx = (first + c - start) as u32;
+                    }
                     let b = &mut best[l];
-                    if plus < b.0 || b.1.is_none() {
+                    if plus[l] < b.0 || b.1.is_none() {
                         *b = (
-                            plus,
+                            plus[l],
                             Some(FacetId {
                                 subset: idx,
                                 sign: 1,
                             }),
                         );
                     }
-                    if minus < b.0 {
+                    if minus[l] < b.0 {
                         *b = (
-                            minus,
+                            minus[l],
                             Some(FacetId {
                                 subset: idx,
                                 sign: -1,
@@ -552,11 +587,15 @@ impl Facets {
         F: FnMut(usize, &[[f64; 6]; L], [bool; L]),
     {
         let m = self.m;
-        self.each_prefix_of::<N, L, _>(a, &mut |first, cols, qr| {
+        if a.iter().any(|x| x.len() < N * m) {
+            return;
+        }
+        let at = lane_columns::<N, L>(a, m);
+        self.each_prefix_of::<N, L, _>(&at, &mut |first, cols, qr| {
             let start = if N == 2 { 0 } else { cols[N - 3] + 1 };
-            for c in start..m {
+            for (c, col) in at.iter().enumerate().take(m).skip(start) {
                 let mut out = [[0.0f64; 6]; L];
-                let live = qr.normal(a.map(|x| &x[c * N..(c + 1) * N]), &mut out);
+                let live = qr.normal(col, &mut out);
                 if live.iter().any(|&x| x) {
                     f(first + c - start, &out, live);
                 }
@@ -567,12 +606,13 @@ impl Facets {
     /// Every prefix of n−2 columns (lexicographic) that is independent in some lane, QR'd and
     /// completed: `f(index of its first subset, its columns, the QR)`; its subsets are the
     /// prefix followed by each later column, in order.
-    fn each_prefix_of<const N: usize, const L: usize, F>(&self, a: [&[f64]; L], f: &mut F)
+    #[inline(always)]
+    fn each_prefix_of<const N: usize, const L: usize, F>(&self, at: &[Lanes<N, L>], f: &mut F)
     where
         F: FnMut(usize, &[usize], &Prefix<N, L>),
     {
         let (r, p, m) = (N - 1, N - 2, self.m);
-        if m < r || a.iter().any(|x| x.len() < N * m) {
+        if m < r || at.len() < m {
             return;
         }
         // Completions of a prefix that ends at column c on level k (for the subset index).
@@ -603,7 +643,7 @@ impl Facets {
                 cols[level] += 1;
                 continue;
             }
-            if !qr.push(level, a.map(|x| &x[c * N..(c + 1) * N])) {
+            if !qr.push(level, &at[c]) {
                 // Every subset through this prefix is dependent (at every pose).
                 idx += completions(c, level);
                 cols[level] += 1;
@@ -617,32 +657,61 @@ impl Facets {
     }
 }
 
-/// One prefix's complement seen by every column and required wrench, in one lane: `q_a·a_j`,
-/// `q_b·a_j` (zero for the prefix's own columns), and the same for the listed wrenches and the
-/// weight. A subset's facet functions are then sums over a few numbers: with `(α, β)` its last
-/// column's pair, `c_S·v = s (α q_b·v − β q_a·v) / |(α, β)|` for any v.
-struct Projection {
-    pa: Vec<f64>,
-    pb: Vec<f64>,
-    in_prefix: Vec<bool>,
-    wa: Vec<f64>,
-    wb: Vec<f64>,
-    ga: f64,
-    gb: f64,
+/// One prefix's complement seen by every column and required wrench, at `L` poses (lanes):
+/// `q_a·a_j`, `q_b·a_j` (zero for the prefix's own columns), and the same for the listed
+/// wrenches and the weight. A subset's facet functions are then sums over a few numbers: with
+/// `(α, β)` its last column's pair, `c_S·v = s (α q_b·v − β q_a·v) / |(α, β)|` for any v. Every
+/// operation is done lane by lane in the same order, so a lane's numbers do not depend on the
+/// others (and `L = 1` gives the same bits as any lane of a wider call).
+struct Projection<const L: usize> {
+    pa: Vec<[f64; L]>,
+    pb: Vec<[f64; L]>,
+    /// The columns not in the prefix, in order.
+    others: Vec<usize>,
+    /// Each column's largest entry.
+    size: Vec<[f64; L]>,
+    wa: Vec<[f64; L]>,
+    wb: Vec<[f64; L]>,
+    ga: [f64; L],
+    gb: [f64; L],
     /// The wrench box's components with a nonzero range.
     boxed: Vec<usize>,
 }
 
-impl Projection {
-    fn new(m: usize, req: &Required) -> Projection {
+/// The larger of two numbers that are not NaN (one comparison, no NaN handling: a lane whose
+/// numbers are NaN is dead and its result discarded).
+#[inline(always)]
+fn larger(x: f64, y: f64) -> f64 {
+    if x > y {
+        x
+    } else {
+        y
+    }
+}
+
+/// The smaller of two numbers that are not NaN (see [`larger`]).
+#[inline(always)]
+fn smaller(x: f64, y: f64) -> f64 {
+    if x < y {
+        x
+    } else {
+        y
+    }
+}
+
+// Lane-by-lane loops index several arrays at once: plainer with indices.
+#[allow(clippy::needless_range_loop)]
+impl<const L: usize> Projection<L> {
+    fn new(m: usize, req: &Required) -> Projection<L> {
         let mut p = Projection {
             pa: Vec::new(),
             pb: Vec::new(),
-            in_prefix: Vec::new(),
+            others: Vec::new(),
+            size: Vec::new(),
             wa: Vec::new(),
             wb: Vec::new(),
-            ga: 0.0,
-            gb: 0.0,
+            ga: [0.0; L],
+            gb: [0.0; L],
             boxed: Vec::new(),
         };
         p.reset(m, req);
@@ -652,102 +721,139 @@ impl Projection {
     /// Sizes the buffers for m columns and `req` (no allocation once they are large enough).
     fn reset(&mut self, m: usize, req: &Required) {
         let k = req.points.len();
-        self.pa.resize(m, 0.0);
-        self.pb.resize(m, 0.0);
-        self.in_prefix.resize(m, false);
-        self.wa.resize(k, 0.0);
-        self.wb.resize(k, 0.0);
+        self.pa.resize(m, [0.0; L]);
+        self.pb.resize(m, [0.0; L]);
+        self.size.resize(m, [0.0; L]);
+        self.wa.resize(k, [0.0; L]);
+        self.wb.resize(k, [0.0; L]);
         self.boxed.clear();
         self.boxed
             .extend((0..req.range.len()).filter(|&k| req.range[k] != [0.0, 0.0]));
     }
 
-    /// Projects lane `l` of the prefix `cols` (QR'd and completed in `qr`).
-    fn project<const N: usize, const L: usize>(
+    /// Each column's largest entry, per lane (the scale of the rank tests).
+    #[inline(always)]
+    fn column_sizes<const N: usize>(&mut self, col: impl Fn(usize) -> Lanes<N, L>) {
+        for (j, size) in self.size.iter_mut().enumerate() {
+            *size = [0.0; L];
+            for row in &col(j) {
+                for l in 0..L {
+                    size[l] = size[l].max(row[l].abs());
+                }
+            }
+        }
+    }
+
+    /// Projects the prefix `cols` (QR'd and completed in `qr`) in every lane; `col(j)` column
+    /// j lane by lane.
+    #[inline(always)]
+    fn project<const N: usize>(
         &mut self,
         qr: &Prefix<N, L>,
-        l: usize,
-        a: &[f64],
+        col: impl Fn(usize) -> Lanes<N, L>,
         cols: &[usize],
         req: &Required,
     ) {
-        let dots = |v: &[f64]| {
-            let (mut x, mut y) = (0.0, 0.0);
-            for (i, vi) in v.iter().enumerate().take(N) {
-                x += qr.qa[i][l] * vi;
-                y += qr.qb[i][l] * vi;
+        #[inline(always)]
+        fn dots<const N: usize, const L: usize>(
+            qr: &Prefix<N, L>,
+            v: &Lanes<N, L>,
+        ) -> ([f64; L], [f64; L]) {
+            let (mut x, mut y) = ([0.0; L], [0.0; L]);
+            for i in 0..N {
+                for l in 0..L {
+                    x[l] += qr.qa[i][l] * v[i][l];
+                    y[l] += qr.qb[i][l] * v[i][l];
+                }
             }
             (x, y)
-        };
-        self.in_prefix.iter_mut().for_each(|x| *x = false);
-        for &c in cols {
-            self.in_prefix[c] = true;
         }
-        for (j, col) in a.chunks_exact(N).enumerate().take(self.pa.len()) {
-            (self.pa[j], self.pb[j]) = if self.in_prefix[j] {
-                (0.0, 0.0)
-            } else {
-                dots(col)
-            };
+        self.others.clear();
+        for j in 0..self.pa.len() {
+            if cols.contains(&j) {
+                continue;
+            }
+            self.others.push(j);
+            (self.pa[j], self.pb[j]) = dots(qr, &col(j));
         }
+        let spread = |w: &[f64]| -> Lanes<N, L> { std::array::from_fn(|i| [w[i]; L]) };
         for (k, w) in req.points.iter().enumerate() {
-            (self.wa[k], self.wb[k]) = dots(w);
+            (self.wa[k], self.wb[k]) = dots(qr, &spread(w));
         }
-        (self.ga, self.gb) = dots(&req.weight);
+        (self.ga, self.gb) = dots(qr, &spread(&req.weight));
     }
 
-    /// `(m_{S,+}, m_{S,−})` of the prefix and column `c` in lane `l` (see the module docs);
-    /// `None` when `c` is dependent on the prefix (the test of [`Prefix::normal`], on the same
-    /// numbers).
-    fn sides<const N: usize, const L: usize>(
+    /// `(m_{S,+}, m_{S,−})` of the prefix and column `c` (not in it) in every lane (see the
+    /// module docs), and whether the lane is live: its prefix independent and `c` independent
+    /// of it (the test of [`Prefix::normal`], on the same numbers); a dead lane's values are
+    /// meaningless.
+    #[inline(always)]
+    fn sides<const N: usize>(
         &self,
         qr: &Prefix<N, L>,
-        l: usize,
-        a: &[f64],
         c: usize,
         req: &Required,
-    ) -> Option<(f64, f64)> {
+    ) -> ([f64; L], [f64; L], [bool; L]) {
         let p = N - 2;
-        let mut bg = if p == 0 { 0.0 } else { qr.big[p - 1][l] };
-        for x in &a[c * N..(c + 1) * N] {
-            bg = bg.max(x.abs());
-        }
+        let mut live = [false; L];
         let (al, be) = (self.pa[c], self.pb[c]);
-        let norm = (al * al + be * be).sqrt();
-        if !(norm > FACET_RANK_FRACTION * bg) {
-            return None;
+        let mut s = [0.0; L];
+        for l in 0..L {
+            let bg = if p == 0 { 0.0 } else { qr.big[p - 1][l] }.max(self.size[c][l]);
+            let norm = (al[l] * al[l] + be[l] * be[l]).sqrt();
+            live[l] = qr.prefix_live(l) && norm > FACET_RANK_FRACTION * bg;
+            s[l] = if p == 0 { 1.0 } else { qr.orient[p - 1][l] } / norm;
         }
-        let s = if p == 0 { 1.0 } else { qr.orient[p - 1][l] } / norm;
-        let along = |x: f64, y: f64| s * (al * y - be * x);
-        let (mut hp, mut hm) = (0.0, 0.0);
-        for (j, lim) in req.limits.iter().enumerate() {
-            if j == c || self.in_prefix[j] {
-                continue; // c_S·a_j = 0
+        let along = |x: &[f64; L], y: &[f64; L]| {
+            let mut t = [0.0; L];
+            for l in 0..L {
+                t[l] = s[l] * (al[l] * y[l] - be[l] * x[l]);
             }
+            t
+        };
+        let (mut hp, mut hm) = ([0.0; L], [0.0; L]);
+        for &j in &self.others {
+            if j == c {
+                continue; // c_S·a_j = 0 for j in S
+            }
+            let lim = req.limits[j];
             // Branch-free (f_min ≤ f_max): t f_max ≥ t f_min exactly when t ≥ 0.
-            let t = along(self.pa[j], self.pb[j]);
-            let (x, y) = (t * lim[0], t * lim[1]);
-            hp += x.max(y);
-            hm -= x.min(y);
+            let t = along(&self.pa[j], &self.pb[j]);
+            for l in 0..L {
+                let (x, y) = (t[l] * lim[0], t[l] * lim[1]);
+                hp[l] += larger(x, y);
+                hm[l] -= smaller(x, y);
+            }
         }
-        let (mut lo, mut hi) = (f64::INFINITY, f64::NEG_INFINITY);
+        let (mut lo, mut hi) = ([f64::INFINITY; L], [f64::NEG_INFINITY; L]);
         for (x, y) in self.wa.iter().zip(&self.wb) {
-            let v = along(*x, *y);
-            lo = lo.min(v);
-            hi = hi.max(v);
+            let v = along(x, y);
+            for l in 0..L {
+                lo[l] = smaller(lo[l], v[l]);
+                hi[l] = larger(hi[l], v[l]);
+            }
         }
-        let g = along(self.ga, self.gb);
-        lo += g;
-        hi += g;
+        let g = along(&self.ga, &self.gb);
+        for l in 0..L {
+            lo[l] += g[l];
+            hi[l] += g[l];
+        }
         for &k in &self.boxed {
-            let ck = along(qr.qa[k][l], qr.qb[k][l]);
+            let ck = along(&qr.qa[k], &qr.qb[k]);
             let r = req.range[k];
-            let (x, y) = (ck * r[0], ck * r[1]);
-            lo += x.min(y);
-            hi += x.max(y);
+            for l in 0..L {
+                let (x, y) = (ck[l] * r[0], ck[l] * r[1]);
+                lo[l] += smaller(x, y);
+                hi[l] += larger(x, y);
+            }
         }
         // σ = +: h_Z(c) + min c·w; σ = −: h_Z(−c) + min (−c)·w = h_Z(−c) − max c·w.
-        Some((hp + lo, hm - hi))
+        let (mut plus, mut minus) = ([0.0; L], [0.0; L]);
+        for l in 0..L {
+            plus[l] = hp[l] + lo[l];
+            minus[l] = hm[l] - hi[l];
+        }
+        (plus, minus, live)
     }
 }
 
@@ -763,22 +869,50 @@ fn one_facet<const N: usize>(
     }
     let mut qr = Prefix::<N, 1>::new();
     for (level, &k) in s[..N - 2].iter().enumerate() {
-        if !qr.push(level, [&a[k * N..(k + 1) * N]]) {
+        if !qr.push(level, &one_lane::<N>(a, k)) {
             return None;
         }
     }
     qr.complete();
     // One buffer a thread (root finding calls this thousands of times a slice).
     thread_local! {
-        static SCRATCH: std::cell::RefCell<Option<Projection>> = const { std::cell::RefCell::new(None) };
+        static SCRATCH: std::cell::RefCell<Option<Projection<1>>> = const { std::cell::RefCell::new(None) };
     }
     SCRATCH.with(|cell| {
         let mut slot = cell.borrow_mut();
         let proj = slot.get_or_insert_with(|| Projection::new(m, req));
         proj.reset(m, req);
-        proj.project(&qr, 0, a, &s[..N - 2], req);
-        proj.sides(&qr, 0, a, s[N - 2], req)
+        let col = |k: usize| one_lane::<N>(a, k);
+        proj.column_sizes(col);
+        proj.project(&qr, col, &s[..N - 2], req);
+        let (plus, minus, live) = proj.sides(&qr, s[N - 2], req);
+        live[0].then_some((plus[0], minus[0]))
     })
+}
+
+/// A column at `L` poses, `[row][lane]`.
+type Lanes<const N: usize, const L: usize> = [[f64; L]; N];
+
+/// The columns of `L` column-major n×m matrices lane by lane (`[column][row][lane]`), so that
+/// every lane loop reads consecutive numbers.
+#[inline(always)]
+fn lane_columns<const N: usize, const L: usize>(a: [&[f64]; L], m: usize) -> Vec<Lanes<N, L>> {
+    (0..m)
+        .map(|j| {
+            let mut c = [[0.0; L]; N];
+            for (i, row) in c.iter_mut().enumerate() {
+                for l in 0..L {
+                    row[l] = a[l][j * N + i];
+                }
+            }
+            c
+        })
+        .collect()
+}
+
+/// One column of one matrix as a one-lane column.
+fn one_lane<const N: usize>(a: &[f64], k: usize) -> Lanes<N, 1> {
+    std::array::from_fn(|i| [a[k * N + i]])
 }
 
 /// C(n, k).
@@ -808,6 +942,13 @@ struct Prefix<const N: usize, const L: usize> {
     orient: [[f64; L]; N],
     /// Whether the columns through each level are independent, per lane.
     live: [[bool; L]; N],
+    /// The last n−3 columns' orthogonal complement, three orthonormal vectors `Q e_{n−3+k}`
+    /// (`basis[k][row][lane]`): shared by every prefix that differs only in its last column,
+    /// which is then reflected in these three coordinates only.
+    basis: [[[f64; L]; N]; 3],
+    /// The last column's Householder vector and factor in the basis's coordinates.
+    w: [[f64; L]; 3],
+    wbeta: [f64; L],
     qa: [[f64; L]; N],
     qb: [[f64; L]; N],
 }
@@ -822,12 +963,25 @@ impl<const N: usize, const L: usize> Prefix<N, L> {
             big: [[0.0; L]; N],
             orient: [[1.0; L]; N],
             live: [[true; L]; N],
+            basis: {
+                // With n = 3 the prefix is one column and the basis the identity.
+                let mut b = [[[0.0; L]; N]; 3];
+                for (k, bk) in b.iter_mut().enumerate() {
+                    if k < N {
+                        bk[k] = [1.0; L];
+                    }
+                }
+                b
+            },
+            w: [[0.0; L]; 3],
+            wbeta: [0.0; L],
             qa: [[0.0; L]; N],
             qb: [[0.0; L]; N],
         }
     }
 
     /// Whether lane `l`'s n−2 prefix columns are independent.
+    #[inline(always)]
     fn prefix_live(&self, l: usize) -> bool {
         N < 3 || self.live[N - 3][l]
     }
@@ -856,21 +1010,37 @@ impl<const N: usize, const L: usize> Prefix<N, L> {
     }
 
     /// Takes `cols[l]` as lane l's prefix column `level` (levels before it already pushed);
-    /// `false` when it is dependent on them in every lane.
-    fn push(&mut self, level: usize, cols: [&[f64]; L]) -> bool {
-        let mut x = [[0.0f64; L]; N];
+    /// `false` when it is dependent on them in every lane. The last prefix column (level
+    /// n−3) is reflected in the coordinates of [`Prefix::basis`] (three dot products and a
+    /// 3-vector reflection instead of n−3 reflections of n-vectors); the levels before it are
+    /// Householder steps, and the one before the last also builds the basis.
+    #[inline(always)]
+    fn push(&mut self, level: usize, cols: &Lanes<N, L>) -> bool {
+        let last = N >= 3 && level == N - 3;
         let mut bg = [0.0f64; L];
         for l in 0..L {
             if level > 0 {
                 bg[l] = self.big[level - 1][l];
             }
             for i in 0..N {
-                x[i][l] = cols[l][i];
-                bg[l] = bg[l].max(x[i][l].abs());
+                bg[l] = bg[l].max(cols[i][l].abs());
             }
         }
-        for j in 0..level {
-            self.reflect(j, &mut x);
+        // The column's coordinates from row `level` on: of Qᵀx, or in the basis (last level).
+        let mut x = [[0.0f64; L]; N];
+        if last {
+            for k in 0..3 {
+                for i in 0..N {
+                    for l in 0..L {
+                        x[level + k][l] += self.basis[k][i][l] * cols[i][l];
+                    }
+                }
+            }
+        } else {
+            x = *cols;
+            for j in 0..level {
+                self.reflect(j, &mut x);
+            }
         }
         let mut norm2 = [0.0f64; L];
         for row in &x[level..] {
@@ -900,20 +1070,60 @@ impl<const N: usize, const L: usize> Prefix<N, L> {
             };
             self.orient[level][l] = if alpha < 0.0 { o } else { -o };
         }
-        self.u[level] = h;
+        if last {
+            self.w.copy_from_slice(&h[level..level + 3]);
+            self.wbeta = self.beta[level];
+        } else {
+            self.u[level] = h;
+            if N >= 4 && level == N - 4 {
+                // The basis Q e_{n−3+k}, k = 0, 1, 2, of the complement of the columns so far.
+                for k in 0..3 {
+                    let mut e = [[0.0f64; L]; N];
+                    e[level + 1 + k] = [1.0; L];
+                    for j in (0..=level).rev() {
+                        self.reflect(j, &mut e);
+                    }
+                    self.basis[k] = e;
+                }
+            }
+        }
         any
     }
 
-    /// The complement's pair `q_a = Q e_{n−2}`, `q_b = Q e_{n−1}` once n−2 columns are pushed.
+    /// The complement's pair `q_a = Q e_{n−2}`, `q_b = Q e_{n−1}` once n−2 columns are pushed:
+    /// the basis times the last reflection's columns 1 and 2.
+    #[inline(always)]
     fn complete(&mut self) {
-        let p = N - 2;
+        if N < 3 {
+            self.qa = [[0.0; L]; N];
+            self.qb = [[0.0; L]; N];
+            self.qa[0] = [1.0; L];
+            self.qb[N - 1] = [1.0; L];
+            return;
+        }
+        // H e_k = e_k − β w w_k in the basis's coordinates.
+        let mut ha = [[0.0f64; L]; 3];
+        let mut hb = [[0.0f64; L]; 3];
+        for k in 0..3 {
+            for l in 0..L {
+                let g = self.wbeta[l] * self.w[k][l];
+                ha[k][l] = -g * self.w[1][l];
+                hb[k][l] = -g * self.w[2][l];
+            }
+        }
+        for l in 0..L {
+            ha[1][l] += 1.0;
+            hb[2][l] += 1.0;
+        }
         let mut qa = [[0.0f64; L]; N];
         let mut qb = [[0.0f64; L]; N];
-        qa[p] = [1.0; L];
-        qb[p + 1] = [1.0; L];
-        for j in (0..p).rev() {
-            self.reflect(j, &mut qa);
-            self.reflect(j, &mut qb);
+        for k in 0..3 {
+            for i in 0..N {
+                for l in 0..L {
+                    qa[i][l] += self.basis[k][i][l] * ha[k][l];
+                    qb[i][l] += self.basis[k][i][l] * hb[k][l];
+                }
+            }
         }
         self.qa = qa;
         self.qb = qb;
@@ -921,7 +1131,7 @@ impl<const N: usize, const L: usize> Prefix<N, L> {
 
     /// The unit normals of the prefix and `cols[l]`, per lane; a lane is live when its
     /// prefix and column are independent.
-    fn normal(&self, cols: [&[f64]; L], out: &mut [[f64; 6]; L]) -> [bool; L] {
+    fn normal(&self, cols: &Lanes<N, L>, out: &mut [[f64; 6]; L]) -> [bool; L] {
         let p = N - 2;
         let mut live = [true; L];
         let mut bg = [0.0f64; L];
@@ -934,7 +1144,7 @@ impl<const N: usize, const L: usize> Prefix<N, L> {
         }
         for i in 0..N {
             for l in 0..L {
-                let x = cols[l][i];
+                let x = cols[i][l];
                 bg[l] = bg[l].max(x.abs());
                 al[l] += self.qa[i][l] * x;
                 be[l] += self.qb[i][l] * x;
@@ -976,16 +1186,16 @@ fn normal_of<const N: usize>(a: &[f64], s: &[usize], c: &mut [f64; 6]) -> bool {
     if s.len() + 1 != N || s.iter().any(|&k| (k + 1) * N > a.len()) {
         return false;
     }
-    let column = |k: usize| [&a[k * N..(k + 1) * N]];
+    let column = |k: usize| one_lane::<N>(a, k);
     let mut qr = Prefix::<N, 1>::new();
     for (level, &k) in s[..N - 2].iter().enumerate() {
-        if !qr.push(level, column(k)) {
+        if !qr.push(level, &column(k)) {
             return false;
         }
     }
     qr.complete();
     let mut out = [[0.0f64; 6]; 1];
-    let live = qr.normal(column(s[N - 2]), &mut out);
+    let live = qr.normal(&column(s[N - 2]), &mut out);
     *c = out[0];
     live[0]
 }
@@ -1233,6 +1443,64 @@ mod shared_prefix_tests {
                 lanes[k].to_bits(),
                 f.margin_values([&a[..]], &req)[0].to_bits()
             );
+        }
+    }
+
+    #[test]
+    fn the_avx2_margins_have_the_portable_margins_bits() {
+        // The output must not depend on the processor: the AVX2 build of the margin kernel and
+        // the portable one give the same values and facets, lane by lane, for 6-DOF and planar
+        // robots with boxes, payloads and a dependent pair of columns.
+        #[cfg(target_arch = "x86_64")]
+        if std::arch::is_x86_feature_detected!("avx2") {
+            for (name, deg, n) in [
+                ("kntu8", [10.0, -5.0, 20.0], 6),
+                ("kntu-planar", [0.0, 0.0, 15.0], 3),
+            ] {
+                let robot = crate::robot::builtin(name).unwrap();
+                let spec = FeasibleSpec {
+                    force_min: Some(3.0),
+                    force_max: Some(400.0),
+                    payload: Some(4.0),
+                    com: Some([0.01, -0.02, 0.03]),
+                    wrench_box: Some(vec![[-1.0, 2.0]; n]),
+                    ..FeasibleSpec::default()
+                };
+                let req = Required::new(&robot, deg, &spec).unwrap();
+                let frame = Frame::new(&robot, deg);
+                let m = robot.cable_count();
+                let f = Facets::new(m, n);
+                let mut poses = Vec::new();
+                for k in 0..40 {
+                    let t = k as f64;
+                    poses.push([
+                        0.4 * (0.7 * t).sin(),
+                        0.4 * (1.3 * t).cos(),
+                        0.1 * (0.3 * t).sin(),
+                    ]);
+                }
+                for (k, chunk) in poses.chunks_exact(4).enumerate() {
+                    let mut mats: Vec<Vec<f64>> = chunk
+                        .iter()
+                        .map(|p| {
+                            let mut a = vec![0.0; n * m];
+                            assert!(unit_matrix_into(&frame, p, &mut a));
+                            a
+                        })
+                        .collect();
+                    if k == 3 {
+                        mats[1].copy_within(0..n, n);
+                    }
+                    let a = [&mats[0][..], &mats[1][..], &mats[2][..], &mats[3][..]];
+                    // SAFETY: the processor has AVX2 (checked above).
+                    let wide = unsafe { f.margins_wide::<4>(a, &req) };
+                    let any = f.margins_any::<4>(a, &req);
+                    for l in 0..4 {
+                        assert_eq!(wide[l].0.to_bits(), any[l].0.to_bits(), "{name} {k} {l}");
+                        assert_eq!(wide[l].1, any[l].1, "{name} {k} {l}");
+                    }
+                }
+            }
         }
     }
 

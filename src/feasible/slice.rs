@@ -5,8 +5,10 @@
 //! box is cut into a grid of square-ish cells ([`DEFAULT_FEASIBLE_CELLS`] along the longer side,
 //! or as asked); M's sign at the nodes gives each cell's pattern (a node with M = 0 counts as
 //! inside: the feasible set is closed), saddles are decided by M at the cell's centre. The nodes
-//! are evaluated coarse to fine (a cell whose margin is large for its slope is settled, see
-//! `grid_values`), four poses at a time ([`Facets::margin_values`]). On every cell edge whose
+//! are evaluated coarse to fine (a cell whose margin is large for its slope at its corners, or
+//! at its corners and centre, is settled, see `grid_values`), four poses at a time
+//! ([`Facets::margin_values`], compiled for AVX2 where the processor has it, with the same
+//! bits). On every cell edge whose
 //! ends differ the boundary point is found by bracketed root finding to the last bits (Illinois
 //! steps, bisection when they stall), on one facet function at a time and M checked at the
 //! bracket's inside end (see `Field::bracket`): **every vertex is on the boundary to
@@ -299,7 +301,7 @@ impl Field<'_> {
     fn m_many(&mut self, qs: &[[f64; 2]]) -> Vec<f64> {
         let mut out = Vec::with_capacity(qs.len());
         let n = self.a.len();
-        let mut bufs = [vec![0.0; n], vec![0.0; n], vec![0.0; n], vec![0.0; n]];
+        let mut bufs: [Vec<f64>; LANES] = std::array::from_fn(|_| vec![0.0; n]);
         let mut chunks = qs.chunks_exact(LANES);
         for chunk in &mut chunks {
             self.evaluations += LANES;
@@ -308,10 +310,9 @@ impl Field<'_> {
                 let p = self.point(chunk[l]);
                 ok[l] = unit_matrix_into(&self.frame, &p, &mut bufs[l]);
             }
-            let v = self.facets.margin_bindings(
-                [&bufs[0][..], &bufs[1][..], &bufs[2][..], &bufs[3][..]],
-                self.req,
-            );
+            let v = self
+                .facets
+                .margin_bindings::<LANES>(std::array::from_fn(|l| &bufs[l][..]), self.req);
             for l in 0..LANES {
                 let v = if ok[l] {
                     v[l]
@@ -584,17 +585,27 @@ pub fn compute_feasible_slice(
     for reach in [true, false] {
         field.reach = reach;
         let mut cells = first_cells;
-        let (regions, labels, stats) = loop {
-            let (regions, labels, stats, val, nc) =
-                contour(&mut field, &facets, b, cells, tol, diag)?;
-            if cells * 2 > MAX_FEASIBLE_CELLS || !missed_feature(&mut field, &regions, &val, nc, b)
+        let traced = loop {
+            let c = contour(&mut field, &facets, b, cells, tol, diag)?;
+            if cells * 2 > MAX_FEASIBLE_CELLS
+                || !missed_feature(&mut field, &c.regions, &c.val, c.nc, b)
             {
-                break (regions, labels, stats);
+                break c;
             }
             cells *= 2;
         };
-        let slice = assembled(robot, spec, &plane, tol, &required, labels, regions, stats);
-        match check_slice(&mut field, slice, diag) {
+        let ids = traced.ids;
+        let slice = assembled(
+            robot,
+            spec,
+            &plane,
+            tol,
+            &required,
+            traced.labels,
+            traced.regions,
+            traced.stats,
+        );
+        match check_slice(&mut field, slice, &ids, diag) {
             Err(FeasibleSliceError::Crossing { .. }) if reach => continue,
             done => {
                 outcome = Some(done);
@@ -642,15 +653,30 @@ fn assembled(
 fn check_slice(
     field: &mut Field,
     mut slice: FeasibleSlice,
+    ids: &[Option<FacetId>],
     diag: f64,
 ) -> Result<FeasibleSlice, FeasibleSliceError> {
-    check(field, &mut slice, diag)?;
+    check(field, &mut slice, ids, diag)?;
     Ok(slice)
 }
 
+/// What [`contour`] traced on one grid.
+struct Contour {
+    regions: Regions,
+    /// The arcs' labels (`ArcLabel::Minor(k)` is `labels[k]`).
+    labels: Vec<FeasibleArcLabel>,
+    /// Each label's facet (`None` for the placeholder of facet-less pieces).
+    ids: Vec<Option<FacetId>>,
+    stats: FeasibleStats,
+    /// The margin at the grid's nodes (row-major, `nc[0] + 1` a row; ±∞ for a settled cell's
+    /// nodes that were not evaluated).
+    val: Vec<f64>,
+    /// The grid's cells along x and y.
+    nc: [usize; 2],
+}
+
 /// The regions, their facet labels and counts on an `nc`-cell grid of the box `b`, and the
-/// margin at the grid's nodes (row-major, `nc[0] + 1` a row).
-#[allow(clippy::type_complexity)]
+/// margin at the grid's nodes.
 fn contour(
     field: &mut Field,
     facets: &Facets,
@@ -658,16 +684,7 @@ fn contour(
     cells: usize,
     tol: f64,
     diag: f64,
-) -> Result<
-    (
-        Regions,
-        Vec<FeasibleArcLabel>,
-        FeasibleStats,
-        Vec<f64>,
-        [usize; 2],
-    ),
-    FeasibleSliceError,
-> {
+) -> Result<Contour, FeasibleSliceError> {
     let span = [b[0][1] - b[0][0], b[1][1] - b[1][0]];
     let longer = span[0].max(span[1]);
     let nc = [
@@ -835,6 +852,7 @@ fn contour(
         ..FeasibleStats::default()
     };
     let mut labels: Vec<FeasibleArcLabel> = Vec::new();
+    let mut ids: Vec<Option<FacetId>> = Vec::new();
     let mut label_of: FastMap<FacetId, usize> = FastMap::default();
     let mut used = vec![false; pieces.len()];
     let mut loops: Vec<Vec<Arc>> = Vec::new();
@@ -866,6 +884,7 @@ fn contour(
                                         cables: facets.cables(f),
                                         sign: f.sign,
                                     });
+                                    ids.push(Some(f));
                                     next_id
                                 })
                             }
@@ -899,8 +918,16 @@ fn contour(
             cables: Vec::new(),
             sign: 0,
         });
+        ids.push(None);
     }
-    Ok((assemble(loops), labels, stats, val, nc))
+    Ok(Contour {
+        regions: assemble(loops),
+        labels,
+        ids,
+        stats,
+        val,
+        nc,
+    })
 }
 
 /// Grid cells per coarse cell along each axis: the margin is evaluated first at the coarse
@@ -910,8 +937,13 @@ const COARSE: usize = 4;
 /// The margin at the fine grid's nodes (row-major), where it can matter, coarse to fine: first
 /// at every [`COARSE`]-th node; a cell is *settled* when its corners agree in sign and its
 /// smallest |M| exceeds [`SLOPE_SAFETY`] × (the largest difference quotient along the edges of
-/// it and its evaluated neighbours at its level, and its parent's) × half its diagonal; an
-/// unsettled cell is halved (its edge midpoints and centre evaluated) down to the fine cells.
+/// it and its evaluated neighbours at its level, and its parent's) × half its diagonal (the
+/// disks of radius |M| / (safety × slope) around its corners cover it). A cell whose corners
+/// agree but fall short is looked at in its centre first: it is settled when the centre has the
+/// same sign and the five values (the slope now also over the centre's quotients) exceed the
+/// safety × slope × half the cell's longer side (each quarter cell is covered by the disks of
+/// its outer corner and of the centre). An unsettled cell is halved (its edge midpoints and
+/// centre evaluated) down to the fine cells.
 /// A settled cell's fine nodes that no unsettled cell evaluated take its sign (±∞, "not
 /// evaluated"). Where a node on a settled cell's side, evaluated for a finer neighbour, has the
 /// other sign, the fine edge between them is a crossing like any other: its root is found on M
@@ -966,7 +998,7 @@ fn grid_values(
     let mut settled: Vec<([usize; 4], bool)> = Vec::new();
     let mut step = COARSE;
     while !cells.is_empty() {
-        let corners = |c: &[usize; 4]| {
+        let corners = |val: &[f64], c: &[usize; 4]| {
             [
                 val[c[2] * nx + c[0]],
                 val[c[2] * nx + c[1]],
@@ -982,7 +1014,7 @@ fn grid_values(
         let mut own: FastMap<(usize, usize), f64> = FastMap::default();
         own.reserve(cells.len());
         for (c, _) in &cells {
-            let v = corners(c);
+            let v = corners(&val, c);
             let h = size(c);
             let q = if v.iter().all(|x| x.is_finite()) {
                 ((v[1] - v[0]).abs() / h[0])
@@ -995,8 +1027,23 @@ fn grid_values(
             own.insert((c[0] / step, c[2] / step), q);
         }
         let mut next: Vec<Cell> = Vec::new();
+        // Halve: the children's corners.
+        let mut halve = |c: &[usize; 4], slope: f64, todo: &mut Vec<usize>| {
+            let mi = (c[0] + step / 2).min(c[1]);
+            let mj = (c[2] + step / 2).min(c[3]);
+            for (a0, a1) in [(c[0], mi), (mi, c[1])] {
+                for (b0, b1) in [(c[2], mj), (mj, c[3])] {
+                    if a0 < a1 && b0 < b1 {
+                        todo.extend([b0 * nx + a0, b0 * nx + a1, b1 * nx + a0, b1 * nx + a1]);
+                        next.push(([a0, a1, b0, b1], slope));
+                    }
+                }
+            }
+        };
+        // Cells whose corners agree but do not settle them: their centres are looked at first.
+        let mut centred: Vec<([usize; 4], f64, bool)> = Vec::new();
         for (c, inherited) in &cells {
-            let v = corners(c);
+            let v = corners(&val, c);
             let (ci, cj) = (c[0] / step, c[2] / step);
             let mut slope = *inherited;
             for nj in cj.saturating_sub(1)..=cj + 1 {
@@ -1017,16 +1064,31 @@ fn grid_values(
             if step == 1 {
                 continue;
             }
-            // Halve: the children's corners.
-            let mi = (c[0] + step / 2).min(c[1]);
-            let mj = (c[2] + step / 2).min(c[3]);
-            for (a0, a1) in [(c[0], mi), (mi, c[1])] {
-                for (b0, b1) in [(c[2], mj), (mj, c[3])] {
-                    if a0 < a1 && b0 < b1 {
-                        todo.extend([b0 * nx + a0, b0 * nx + a1, b1 * nx + a0, b1 * nx + a1]);
-                        next.push(([a0, a1, b0, b1], slope));
-                    }
-                }
+            if agree && c[1] - c[0] == step && c[3] - c[2] == step {
+                todo.push((c[2] + step / 2) * nx + c[0] + step / 2);
+                centred.push((*c, slope, inside));
+            } else {
+                halve(c, slope, &mut todo);
+            }
+        }
+        // A centre of the corners' sign settles its cell when the five disks of radius
+        // |M| / (safety × slope) cover it: each quarter cell is covered by the disks of its
+        // outer corner and the centre once both radii reach the larger half side.
+        evaluate(field, &mut val, &mut todo);
+        for (c, slope, inside) in centred {
+            let v = corners(&val, &c);
+            let mc = val[(c[2] + step / 2) * nx + c[0] + step / 2];
+            let h = size(&c);
+            let half = h[0].hypot(h[1]) / 2.0;
+            let slope = v.iter().fold(slope, |q, &x| q.max((mc - x).abs() / half));
+            let least = v.iter().fold(mc.abs(), |a, x| a.min(x.abs()));
+            if mc.is_finite()
+                && (mc >= 0.0) == inside
+                && least > SLOPE_SAFETY * slope * h[0].max(h[1]) / 2.0
+            {
+                settled.push((c, inside));
+            } else {
+                halve(&c, slope, &mut todo);
             }
         }
         evaluate(field, &mut val, &mut todo);
@@ -1409,22 +1471,15 @@ fn assemble(loops: Vec<Vec<Arc>>) -> Regions {
     }
 }
 
-/// The self-check (see the module docs).
-fn check(field: &mut Field, s: &mut FeasibleSlice, diag: f64) -> Result<(), FeasibleSliceError> {
+/// The self-check (see the module docs); `ids[k]` the facet of the arcs labelled k, whose
+/// function shows M < 0 beside a vertex cheaply (see [`on_boundary`]).
+fn check(
+    field: &mut Field,
+    s: &mut FeasibleSlice,
+    ids: &[Option<FacetId>],
+    diag: f64,
+) -> Result<(), FeasibleSliceError> {
     let delta = VERTEX_ON_FACET * diag;
-    // The arcs' facets, to show M < 0 by one facet function (see `on_boundary`).
-    let ids: Vec<Option<FacetId>> = s
-        .facets
-        .iter()
-        .map(|l| {
-            let cables: Vec<usize> = l.cables.iter().map(|c| c.wrapping_sub(1)).collect();
-            let at = field.facets.subsets.iter().position(|x| *x == cables)?;
-            Some(FacetId {
-                subset: at as u32,
-                sign: l.sign,
-            })
-        })
-        .collect();
     let mut segs: Vec<[[f64; 2]; 2]> = Vec::new();
     let mut count = 0;
     for r in &s.workspace.regions {
