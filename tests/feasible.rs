@@ -515,6 +515,64 @@ fn regression_cusps_thinner_than_the_grid_are_traced_to_their_tips() {
     assert!(rep.passed(), "{:?}", rep.disagreements.first());
 }
 
+/// A feasible region 4 cm long and 1 cm wide in a 1 m box, thinner than the default grid's cells:
+/// the 64-cell grid saw two pieces of it, four pieces could not be refined, and the slice had
+/// 60 % of its area with exit 0. Unrefined pieces now double the grid. Checked against the LP on
+/// a lattice over the feature (the box-wide `verify` puts few points in so small a region).
+#[test]
+fn regression_a_region_thinner_than_its_cells_doubles_the_grid() {
+    let robot = data_robot("feasible-thin-sliver.toml");
+    let fs = FeasibleSpec {
+        force_min: Some(24.534386114472685),
+        force_max: Some(490.6574206636549),
+        ..FeasibleSpec::default()
+    };
+    let z = 0.24408103191505898;
+    let s = compute_feasible_slice(&robot, &SliceSpec::z(z).feasible(fs.clone())).unwrap();
+    assert!(s.contains([-0.3611172801574377, 0.4450023319505786]));
+    let req = Required::new(&robot, [0.0; 3], &fs).unwrap();
+    let (mut inside, mut compared) = (0, 0);
+    for i in 0..=60 {
+        for j in 0..=40 {
+            let q = [
+                -0.45 + 0.15 * i as f64 / 60.0,
+                0.38 + 0.09 * j as f64 / 40.0,
+            ];
+            if s.workspace.boundary_distance(q) <= 2.0 * s.tolerance {
+                continue;
+            }
+            let pose = Pose {
+                position: [q[0], q[1], z],
+                orientation_deg: [0.0; 3],
+            };
+            let a = structure_matrix(&robot, &pose).unwrap();
+            let lp = cdpr_boundary::lp_feasible(&a, &req).unwrap();
+            assert_eq!(lp, s.contains(q), "at {q:?}");
+            compared += 1;
+            inside += usize::from(lp);
+        }
+    }
+    assert!(compared > 2000 && inside > 20, "{compared} {inside}");
+}
+
+/// Like `feasible-thin-cusp.toml`: a horn runs into the box corner at (−0.86, 0.86) and tapers
+/// to a tip thinner than the finest grid (512 cells); the LP finds a feasible point 5.9 mm from
+/// the traced boundary (`cargo test --release --test feasible -- --ignored`).
+#[test]
+#[ignore]
+fn regression_a_horn_into_a_corner_is_traced_to_its_tip() {
+    let robot = data_robot("feasible-corner-horn.toml");
+    let fs = FeasibleSpec {
+        force_min: Some(100.41538595439263),
+        force_max: Some(729.3587309957148),
+        payload: Some(0.5042302063164549),
+        ..FeasibleSpec::default()
+    };
+    let spec = SliceSpec::planar().phi(-5.19121556387427).feasible(fs);
+    let s = compute_feasible_slice(&robot, &spec).unwrap();
+    assert!(s.contains([-0.8624916159350926, 0.8554887198023151]));
+}
+
 /// The horns of point-square's feasible region run into its top anchors, narrower than a cell:
 /// the pieces that closed them inside their cells missed 0.8 mm of horn (the LP found the point
 /// below inside); they now reach beyond their cells to the tips.

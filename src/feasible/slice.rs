@@ -20,7 +20,9 @@
 //! the slice is traced again without them); where the two ends bind different facets, the crease
 //! point (both facet functions zero, Newton's method on the two) is inserted first. Cells whose
 //! corners agree but whose margin is small for its slope are probed, and a probe that disagrees
-//! with the regions doubles the grid. Pieces along the box sides are straight.
+//! with the regions (farther than twice the tolerance from their boundary) doubles the grid, as
+//! does a piece that could not be refined to the tolerance (it crosses a feature thinner than its
+//! cell), up to [`MAX_FEASIBLE_CELLS`]. Pieces along the box sides are straight.
 //!
 //! **Self-checks on every run** (a failure is an error of class "inconsistent", exit 3):
 //! every boundary vertex within [`VERTEX_ON_FACET`] of the box diagonal of its facet's zero
@@ -31,7 +33,8 @@
 //! **Not guaranteed:** a piece of the feasible set that fits between the grid's nodes (narrower
 //! than a cell, or a hole smaller than one) and that no probe lands in is not seen, and a horn
 //! the grid cuts into pieces whose reaches overlap is cut off where it is thinner than the finest
-//! grid (`tests/data/feasible-thin-cusp.toml`): raise the resolution to see finer features. Unlike the controllable slice, the facet functions are not polynomials (cable
+//! grid (`tests/data/feasible-thin-cusp.toml`, `tests/data/feasible-corner-horn.toml`: about 3
+//! in 1 000 random designs of the property test): raise the resolution to see finer features. Unlike the controllable slice, the facet functions are not polynomials (cable
 //! lengths no longer cancel), so there is no resultant to prove every branch found.
 
 use super::{unit_matrix_into, FacetId, Facets, FeasibleError, FeasibleSpec, Required};
@@ -587,8 +590,11 @@ pub fn compute_feasible_slice(
         let mut cells = first_cells;
         let traced = loop {
             let c = contour(&mut field, &facets, b, cells, tol, diag)?;
+            // A piece that could not be refined to the tolerance crosses a feature thinner than
+            // its cell, like a probe on the wrong side: both double the grid.
             if cells * 2 > MAX_FEASIBLE_CELLS
-                || !missed_feature(&mut field, &c.regions, &c.val, c.nc, b)
+                || (c.stats.unrefined == 0
+                    && !missed_feature(&mut field, &c.regions, &c.val, c.nc, b, tol))
             {
                 break c;
             }
@@ -1120,15 +1126,21 @@ const SLOPE_SAFETY: f64 = 2.0;
 
 /// Whether the grid may have missed a feature between its nodes: every cell whose corners agree
 /// in sign, but whose margin could change sign inside it by the local slope estimate, is probed
-/// at its centre and its four quarter points; a probe on the other side of the regions' verdict
-/// means a feature the grid did not see (the caller then doubles the grid).
+/// at its centre and its four quarter points; a probe on the other side of the regions' verdict,
+/// farther than twice the tolerance `tol` from their boundary, means a feature the grid did not
+/// see (the caller then doubles the grid). Nearer the boundary the regions' chords may rightly
+/// disagree with M (they are within `tol` of the curve, not on it), as they may with `verify`.
 fn missed_feature(
     field: &mut Field,
     regions: &Regions,
     val: &[f64],
     nc: [usize; 2],
     b: [[f64; 2]; 2],
+    tol: f64,
 ) -> bool {
+    let wrong = |q: [f64; 2], m: f64| {
+        (m >= 0.0) != regions.contains(q) && regions.boundary_distance(q) > 2.0 * tol
+    };
     let nx = nc[0] + 1;
     let h = [
         (b[0][1] - b[0][0]) / nc[0] as f64,
@@ -1187,7 +1199,7 @@ fn missed_feature(
         .collect();
     let mut quarters = Vec::new();
     for (((x0, slope), c), mc) in probes.iter().zip(&centres).zip(field.m_many(&centres)) {
-        if (mc >= 0.0) != regions.contains(*c) {
+        if wrong(*c, mc) {
             return true;
         }
         if mc.abs() <= SLOPE_SAFETY * slope * half / 2.0 {
@@ -1197,10 +1209,7 @@ fn missed_feature(
         }
     }
     let values = field.m_many(&quarters);
-    quarters
-        .iter()
-        .zip(values)
-        .any(|(q, m)| (m >= 0.0) != regions.contains(*q))
+    quarters.iter().zip(values).any(|(q, m)| wrong(*q, m))
 }
 
 /// Appends a piece to the loop's arcs, joining it to the last arc when they share a label.
