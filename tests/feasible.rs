@@ -573,6 +573,32 @@ fn regression_a_horn_into_a_corner_is_traced_to_its_tip() {
     assert!(s.contains([-0.8624916159350926, 0.8554887198023151]));
 }
 
+/// IPAnema 1 at z = 1 with a box of ±20 N in x, y, z and ±1 N m: along the region's top-right bend
+/// two facets (subsets 5, sign −, and 26, sign +) nearly coincide, and the
+/// crease between them, ill-conditioned, fell beyond its chord's end: the boundary folded back
+/// (0.6 mm), the next refinement of the folded piece marched 3.5 m through the region, and only a
+/// probe and a doubled grid (0.38–0.44 s instead of 0.33) saved the answer; with the march
+/// guarded alone the slice was refused (the boundary crossed itself). Creases now lie between
+/// their chord's ends, and a piece with the boundary behind it is bracketed from that side.
+#[test]
+fn regression_a_crease_of_nearly_coincident_facets_does_not_fold_the_boundary() {
+    let robot = builtin("ipanema1").unwrap();
+    let mut range = vec![[-20.0, 20.0]; 3];
+    range.extend([[-1.0, 1.0]; 3]);
+    let fs = FeasibleSpec {
+        force_min: Some(1.0),
+        force_max: Some(3000.0),
+        wrench_box: Some(range),
+        ..FeasibleSpec::default()
+    };
+    let s = compute_feasible_slice(&robot, &SliceSpec::z(1.0).feasible(fs)).unwrap();
+    // Traced on the first grid: nothing was missed, nothing crossed.
+    assert_eq!(s.stats.cells, [64, 48]);
+    assert_eq!(s.stats.unrefined, 0);
+    let rep = verify(&robot, &s, 2000, 3).unwrap();
+    assert!(rep.passed(), "{:?}", rep.disagreements.first());
+}
+
 /// The horns of point-square's feasible region run into its top anchors, narrower than a cell:
 /// the pieces that closed them inside their cells missed 0.8 mm of horn (the LP found the point
 /// below inside); they now reach beyond their cells to the tips.

@@ -18,7 +18,8 @@
 //! the piece's cell; where M does not change sign in the cell, as across a horn narrower than the
 //! grid, the projection marches on beyond it, and when such reaches make the boundary cross itself
 //! the slice is traced again without them); where the two ends bind different facets, the crease
-//! point (both facet functions zero, Newton's method on the two) is inserted first. Cells whose
+//! point (both facet functions zero, Newton's method on the two, kept only between the chord's
+//! ends) is inserted first. Cells whose
 //! corners agree but whose margin is small for its slope are probed, and a probe that disagrees
 //! with the regions (farther than twice the tolerance from their boundary) doubles the grid, as
 //! does a piece that could not be refined to the tolerance (it crosses a feature thinner than its
@@ -1300,6 +1301,15 @@ fn refine_piece(
                 found = Some((a, b, fa, fb, fbf));
                 break;
             }
+        } else {
+            // M ≥ 0 ahead (`fb` is M there): where the boundary is behind the chord (a short
+            // piece that refinement left with the inside on its right, seen at a tight bend)
+            // it is bracketed from the other side, instead of marching through the region.
+            let (fa, faf) = field.outside(a, &[p.1, q.1]);
+            if fa < 0.0 {
+                found = Some((b, a, fb, fa, faf));
+                break;
+            }
         }
         r /= 4.0;
     }
@@ -1418,6 +1428,13 @@ fn crease(
         .hypot(x[1] - p[1])
         .min((x[0] - q[0]).hypot(x[1] - q[1]));
     if !(gap > 1e-6 * len) {
+        return None;
+    }
+    // Between the ends along the chord: where the two facets nearly coincide (a near-tangent
+    // pair) the crease is ill-conditioned and can fall beyond an end, which would fold the
+    // boundary back on itself.
+    let t = ((x[0] - p[0]) * (q[0] - p[0]) + (x[1] - p[1]) * (q[1] - p[1])) / (len * len);
+    if !(t > 0.0 && t < 1.0) {
         return None;
     }
     // It must be a point of the boundary (M changes sign within the vertex bound of it), and
