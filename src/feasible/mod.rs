@@ -530,10 +530,9 @@ impl Facets {
         req: &Required,
     ) -> [(f64, Option<FacetId>); L] {
         let mut best = [(f64::INFINITY, None::<FacetId>); L];
-        if a.iter().any(|x| x.len() < N * self.m) {
+        let Some(at) = lane_columns::<N, L>(a, self.m) else {
             return [(f64::NEG_INFINITY, None); L];
-        }
-        let at = lane_columns::<N, L>(a, self.m);
+        };
         let mut proj = Projection::<L>::new(self.m, req);
         proj.column_sizes(|j| at[j]);
         self.each_prefix_of::<N, L, _>(&at, &mut |first, cols, qr| {
@@ -587,10 +586,9 @@ impl Facets {
         F: FnMut(usize, &[[f64; 6]; L], [bool; L]),
     {
         let m = self.m;
-        if a.iter().any(|x| x.len() < N * m) {
+        let Some(at) = lane_columns::<N, L>(a, m) else {
             return;
-        }
-        let at = lane_columns::<N, L>(a, m);
+        };
         self.each_prefix_of::<N, L, _>(&at, &mut |first, cols, qr| {
             let start = if N == 2 { 0 } else { cols[N - 3] + 1 };
             for (c, col) in at.iter().enumerate().take(m).skip(start) {
@@ -894,10 +892,16 @@ fn one_facet<const N: usize>(
 type Lanes<const N: usize, const L: usize> = [[f64; L]; N];
 
 /// The columns of `L` column-major n×m matrices lane by lane (`[column][row][lane]`), so that
-/// every lane loop reads consecutive numbers.
+/// every lane loop reads consecutive numbers; `None` when a matrix has fewer than n·m numbers.
 #[inline(always)]
-fn lane_columns<const N: usize, const L: usize>(a: [&[f64]; L], m: usize) -> Vec<Lanes<N, L>> {
-    (0..m)
+fn lane_columns<const N: usize, const L: usize>(
+    a: [&[f64]; L],
+    m: usize,
+) -> Option<Vec<Lanes<N, L>>> {
+    if a.iter().any(|x| x.len() < N * m) {
+        return None;
+    }
+    let columns = (0..m)
         .map(|j| {
             let mut c = [[0.0; L]; N];
             for (i, row) in c.iter_mut().enumerate() {
@@ -907,7 +911,8 @@ fn lane_columns<const N: usize, const L: usize>(a: [&[f64]; L], m: usize) -> Vec
             }
             c
         })
-        .collect()
+        .collect();
+    Some(columns)
 }
 
 /// One column of one matrix as a one-lane column.
@@ -942,9 +947,9 @@ struct Prefix<const N: usize, const L: usize> {
     orient: [[f64; L]; N],
     /// Whether the columns through each level are independent, per lane.
     live: [[bool; L]; N],
-    /// The last n−3 columns' orthogonal complement, three orthonormal vectors `Q e_{n−3+k}`
-    /// (`basis[k][row][lane]`): shared by every prefix that differs only in its last column,
-    /// which is then reflected in these three coordinates only.
+    /// The orthogonal complement of the prefix's first n−3 columns, three orthonormal vectors
+    /// `Q e_{n−3+k}` (`basis[k][row][lane]`): shared by every prefix that differs only in its
+    /// last column, which is then reflected in these three coordinates only.
     basis: [[[f64; L]; N]; 3],
     /// The last column's Householder vector and factor in the basis's coordinates.
     w: [[f64; L]; 3],

@@ -34,7 +34,7 @@
 //! **Not guaranteed:** a piece of the feasible set that fits between the grid's nodes (narrower
 //! than a cell, or a hole smaller than one) and that no probe lands in is not seen, and a horn
 //! the grid cuts into pieces whose reaches overlap is cut off where it is thinner than the finest
-//! grid (`tests/data/feasible-thin-cusp.toml`, `tests/data/feasible-corner-horn.toml`: about 3
+//! grid (`tests/data/feasible-thin-cusp.toml`, `tests/data/feasible-corner-horn.toml`: about 2
 //! in 1 000 random designs of the property test): raise the resolution to see finer features. Unlike the controllable slice, the facet functions are not polynomials (cable
 //! lengths no longer cancel), so there is no resultant to prove every branch found.
 
@@ -1048,6 +1048,7 @@ fn grid_values(
             }
         };
         // Cells whose corners agree but do not settle them: their centres are looked at first.
+        let centre = |c: &[usize; 4]| (c[2] + step / 2) * nx + c[0] + step / 2;
         let mut centred: Vec<([usize; 4], f64, bool)> = Vec::new();
         for (c, inherited) in &cells {
             let v = corners(&val, c);
@@ -1072,7 +1073,7 @@ fn grid_values(
                 continue;
             }
             if agree && c[1] - c[0] == step && c[3] - c[2] == step {
-                todo.push((c[2] + step / 2) * nx + c[0] + step / 2);
+                todo.push(centre(c));
                 centred.push((*c, slope, inside));
             } else {
                 halve(c, slope, &mut todo);
@@ -1084,7 +1085,7 @@ fn grid_values(
         evaluate(field, &mut val, &mut todo);
         for (c, slope, inside) in centred {
             let v = corners(&val, &c);
-            let mc = val[(c[2] + step / 2) * nx + c[0] + step / 2];
+            let mc = val[centre(&c)];
             let h = size(&c);
             let half = h[0].hypot(h[1]) / 2.0;
             let slope = v.iter().fold(slope, |q, &x| q.max((mc - x).abs() / half));
