@@ -387,14 +387,21 @@ impl Mesher<'_> {
                     edge_roots[n] = true;
                     if !is_active {
                         let q = lerp(qa, qb, r);
-                        let flip = |sg: i8| {
-                            local.member(self.s, |j| {
-                                if local.z[j] == s {
-                                    sg
+                        // The other surfaces' signs there, once for both patterns.
+                        let signs: Vec<i8> = local
+                            .z
+                            .iter()
+                            .enumerate()
+                            .map(|(j, &f)| {
+                                if f == s || !local.reads(j) {
+                                    0
                                 } else {
-                                    self.sign_at(local.z[j], q, faces)
+                                    self.sign_at(f, q, faces)
                                 }
                             })
+                            .collect();
+                        let flip = |sg: i8| {
+                            local.member(self.s, |j| if local.z[j] == s { sg } else { signs[j] })
                         };
                         is_active = flip(1) != flip(-1);
                     }

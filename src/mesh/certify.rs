@@ -54,6 +54,8 @@ pub(super) struct Local {
     systems: Vec<Vec<(u64, bool)>>,
     /// For direct evaluation (more than 63 undecided surfaces): every surface's certified sign.
     direct: Vec<i8>,
+    /// The bits of `z` some system involves (membership reads no other sign).
+    involved: u64,
     /// The surfaces of `z` whose sign may flip membership (those some system involves; a
     /// superset of the exact set).
     pub relevant: Vec<u16>,
@@ -75,7 +77,10 @@ impl Local {
             return s.closed(&signs);
         }
         let mut x = 0u64;
-        for i in 0..self.z.len() {
+        let mut bits = self.involved;
+        while bits != 0 {
+            let i = bits.trailing_zeros() as usize;
+            bits &= bits - 1;
             if sign(i) < 0 {
                 x |= 1 << i;
             }
@@ -84,6 +89,12 @@ impl Local {
             rows.iter()
                 .all(|&(m, b)| ((m & x).count_ones() % 2 == 1) == b)
         })
+    }
+
+    /// Whether membership reads the sign of `z[i]`.
+    #[inline]
+    pub(super) fn reads(&self, i: usize) -> bool {
+        !self.direct.is_empty() || (i < 64 && self.involved >> i & 1 == 1)
     }
 
     /// The position of surface `s` in `z`.
@@ -184,6 +195,7 @@ pub(super) fn classify(
             z,
             systems: Vec::new(),
             direct: signs.to_vec(),
+            involved: 0,
             bernstein,
             undecided: undecided.clone(),
         });
@@ -251,11 +263,16 @@ pub(super) fn classify(
         .sum();
     if total >= 2f64.powi(n as i32) {
         if n > MAX_UNDECIDED {
+            let involved = systems
+                .iter()
+                .flat_map(|r| r.iter().map(|&(m, _)| m))
+                .fold(0u64, |a, m| a | m);
             return Class::Unknown(Local {
                 relevant: z.clone(),
                 z,
                 systems,
                 direct: Vec::new(),
+                involved,
                 bernstein: Vec::new(),
                 undecided: undecided.clone(),
             });
@@ -285,6 +302,7 @@ pub(super) fn classify(
         z,
         systems,
         direct: Vec::new(),
+        involved,
         relevant,
         bernstein,
         undecided: undecided.clone(),

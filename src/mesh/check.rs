@@ -7,7 +7,7 @@
 //! - **No crossing pair**, with exact orientation predicates on the f64 vertices: two triangles
 //!   sharing no vertex must not meet at all, two sharing one vertex must meet only there, two
 //!   sharing an edge must not fold onto each other. Every pair whose boxes meet is tested (a
-//!   uniform grid of buckets finds them).
+//!   bounding-volume hierarchy finds them, `boxes`).
 //! - **Vertices on their surfaces**: on every minor they are labelled with (first-order distance
 //!   at most [`MESH_ON_SURFACE`] of the diagonal, or the minor's value within rounding where its
 //!   gradient vanishes) and exactly on their box faces.
@@ -17,6 +17,7 @@
 //! - **Cuts** (in [`run`]): the mesh cut at [`CUT_HEIGHTS`] heights and just above every
 //!   effective anchor's height in the box agrees with the exact slice (see [`MeshCut`]).
 
+use super::boxes::{triangle_box, Aabb, BoxIndex};
 use super::geom::{min_angle, triangles_cross};
 use super::partition::FxMap;
 use super::{Mesh, MeshCut, MeshError, Surface, CUT_HEIGHTS, MESH_ON_SURFACE};
@@ -33,9 +34,6 @@ const ON_MINOR_VALUE: f64 = 1e-13;
 /// No two vertices closer than this fraction of the box diagonal (a reader that merges
 /// vertices by position, in f32 or on a grid, then keeps the mesh closed).
 pub const MIN_SEPARATION_FRACTION: f64 = 1e-7;
-
-/// Buckets per triangle, about, for the crossing test.
-const BUCKETS_PER_TRIANGLE: f64 = 4.0;
 
 /// The cut planes sit this fraction of the box's height above an effective anchor's height
 /// (exactly at it, a horizontal face of the mesh would lie in the plane).
@@ -232,34 +230,43 @@ fn surfaces(mesh: &Mesh) -> Result<(), MeshError> {
     Ok(())
 }
 
-/// The smallest distance between two vertices (a grid of buckets of that size).
+/// The smallest distance between two vertices: every vertex's nearest other vertex in a
+/// k-d tree, pruned by the smallest distance so far (a subtree farther than it cannot hold a
+/// closer pair; exact: the same distances as all pairs, the pruning compares squares of
+/// box gaps that are lower bounds of them).
 pub(super) fn min_vertex_distance(v: &[[f64; 3]]) -> f64 {
     if v.len() < 2 {
         return f64::INFINITY;
     }
-    let (lo, hi) = bounding_box(v);
-    let side = (0..3).map(|k| hi[k] - lo[k]).fold(0.0, f64::max);
-    let per_axis = ((v.len() as f64).cbrt().ceil() as usize).max(1);
-    let h = side / per_axis as f64;
-    if !(h > 0.0) {
-        return 0.0;
-    }
-    let cell = |p: [f64; 3]| [0, 1, 2].map(|k| ((p[k] - lo[k]) / h).floor().max(0.0) as i64);
-    let mut grid: FxMap<[i64; 3], Vec<u32>> = FxMap::default();
-    for (i, &p) in v.iter().enumerate() {
-        grid.entry(cell(p)).or_default().push(i as u32);
-    }
+    let tree = KdTree::new(v);
     let mut best = f64::INFINITY;
+    let mut stack = Vec::new();
     for (i, &p) in v.iter().enumerate() {
-        let c = cell(p);
-        for dx in -1..=1 {
-            for dy in -1..=1 {
-                for dz in -1..=1 {
-                    if let Some(list) = grid.get(&[c[0] + dx, c[1] + dy, c[2] + dz]) {
-                        for &j in list {
-                            if j as usize > i {
-                                best = best.min(norm(sub(p, v[j as usize])));
-                            }
+        stack.clear();
+        stack.push(0u32);
+        while let Some(n) = stack.pop() {
+            let node = &tree.nodes[n as usize];
+            let gap2: f64 = (0..3)
+                .map(|k| {
+                    let d = (node.lo[k] - p[k]).max(p[k] - node.hi[k]).max(0.0);
+                    d * d
+                })
+                .sum();
+            // The gap's square is at most the true distance's square in floating point too
+            // (each term is a rounded square of a difference no larger than the coordinate
+            // gap); a margin keeps rounding from pruning a pair at exactly `best`.
+            if gap2 > best * best * (1.0 + 1e-9) {
+                continue;
+            }
+            match node.children {
+                Some((a, b)) => {
+                    stack.push(a);
+                    stack.push(b);
+                }
+                None => {
+                    for &j in &tree.order[node.start as usize..node.end as usize] {
+                        if j as usize != i {
+                            best = best.min(norm(sub(p, v[j as usize])));
                         }
                     }
                 }
@@ -269,12 +276,68 @@ pub(super) fn min_vertex_distance(v: &[[f64; 3]]) -> f64 {
     best
 }
 
-fn bounding_box(v: &[[f64; 3]]) -> ([f64; 3], [f64; 3]) {
+/// A k-d tree of points: boxes split at the median of their widest axis down to
+/// [`KD_LEAF`] points.
+struct KdTree {
+    order: Vec<u32>,
+    nodes: Vec<KdNode>,
+}
+
+/// Points in a leaf of [`KdTree`].
+const KD_LEAF: usize = 8;
+
+struct KdNode {
+    lo: [f64; 3],
+    hi: [f64; 3],
+    start: u32,
+    end: u32,
+    children: Option<(u32, u32)>,
+}
+
+impl KdTree {
+    fn new(v: &[[f64; 3]]) -> KdTree {
+        let mut tree = KdTree {
+            order: (0..v.len() as u32).collect(),
+            nodes: Vec::new(),
+        };
+        tree.build(v, 0, v.len());
+        tree
+    }
+
+    fn build(&mut self, v: &[[f64; 3]], start: usize, end: usize) -> u32 {
+        let (lo, hi) = bounding_box_of(v, &self.order[start..end]);
+        let id = self.nodes.len() as u32;
+        self.nodes.push(KdNode {
+            lo,
+            hi,
+            start: start as u32,
+            end: end as u32,
+            children: None,
+        });
+        if end - start > KD_LEAF {
+            let axis = (0..3)
+                .max_by(|&a, &b| (hi[a] - lo[a]).total_cmp(&(hi[b] - lo[b])))
+                .unwrap_or(0);
+            let mid = (start + end) / 2;
+            self.order[start..end].select_nth_unstable_by(mid - start, |&a, &b| {
+                v[a as usize][axis]
+                    .total_cmp(&v[b as usize][axis])
+                    .then(a.cmp(&b))
+            });
+            let a = self.build(v, start, mid);
+            let b = self.build(v, mid, end);
+            self.nodes[id as usize].children = Some((a, b));
+        }
+        id
+    }
+}
+
+fn bounding_box_of(v: &[[f64; 3]], ids: &[u32]) -> ([f64; 3], [f64; 3]) {
     let (mut lo, mut hi) = ([f64::INFINITY; 3], [f64::NEG_INFINITY; 3]);
-    for p in v {
+    for &i in ids {
         for k in 0..3 {
-            lo[k] = lo[k].min(p[k]);
-            hi[k] = hi[k].max(p[k]);
+            lo[k] = lo[k].min(v[i as usize][k]);
+            hi[k] = hi[k].max(v[i as usize][k]);
         }
     }
     (lo, hi)
@@ -296,60 +359,21 @@ pub(super) fn crossing_pairs(
     if n < 2 {
         return Vec::new();
     }
-    let (lo, hi) = bounding_box(v);
-    let side = (0..3).map(|k| hi[k] - lo[k]).fold(0.0, f64::max);
-    if !(side > 0.0) {
-        return Vec::new();
-    }
-    let per_axis = ((n as f64 * BUCKETS_PER_TRIANGLE).cbrt().ceil() as usize).max(1);
-    let h = side / per_axis as f64;
-    let cell = |x: f64, k: usize| (((x - lo[k]) / h).floor().max(0.0) as usize).min(per_axis - 1);
-    let boxes: Vec<[[f64; 2]; 3]> = tris
+    let boxes: Vec<Aabb> = tris
         .iter()
-        .map(|t| {
-            let p = t.map(|i| v[i as usize]);
-            [0, 1, 2].map(|k| {
-                [
-                    p[0][k].min(p[1][k]).min(p[2][k]),
-                    p[0][k].max(p[1][k]).max(p[2][k]),
-                ]
-            })
-        })
+        .map(|t| triangle_box(t.map(|i| v[i as usize])))
         .collect();
-    let mut entries: Vec<(u32, u32)> = Vec::with_capacity(4 * n);
-    for (i, b) in boxes.iter().enumerate() {
-        let c0 = [0, 1, 2].map(|k| cell(b[k][0], k));
-        let c1 = [0, 1, 2].map(|k| cell(b[k][1], k));
-        for x in c0[0]..=c1[0] {
-            for y in c0[1]..=c1[1] {
-                for z in c0[2]..=c1[2] {
-                    let id = x + per_axis * (y + per_axis * z);
-                    entries.push((id as u32, i as u32));
-                }
-            }
-        }
-    }
-    entries.sort_unstable();
+    let index = BoxIndex::new(boxes.clone());
+    let mut near = Vec::new();
     let mut pairs: Vec<(u32, u32)> = Vec::new();
-    let mut s = 0;
-    while s < entries.len() {
-        let mut e = s;
-        while e < entries.len() && entries[e].0 == entries[s].0 {
-            e += 1;
-        }
-        for i in s..e {
-            for j in i + 1..e {
-                let (a, b) = (entries[i].1, entries[j].1);
-                let (ba, bb) = (&boxes[a as usize], &boxes[b as usize]);
-                if (0..3).all(|k| ba[k][0] <= bb[k][1] && bb[k][0] <= ba[k][1]) {
-                    pairs.push((a.min(b), a.max(b)));
-                }
-            }
-        }
-        s = e;
+    for (i, b) in boxes.iter().enumerate() {
+        index.query(b, &mut near);
+        pairs.extend(
+            near.iter()
+                .filter(|&&j| j as usize > i)
+                .map(|&j| (i as u32, j)),
+        );
     }
-    pairs.sort_unstable();
-    pairs.dedup();
     let mut out = Vec::new();
     for (a, b) in pairs {
         if triangles_cross(v, tris[a as usize], tris[b as usize]) {
@@ -640,7 +664,7 @@ mod tests {
     }
 
     #[test]
-    fn vertex_distance_by_buckets_matches_brute_force() {
+    fn vertex_distance_by_the_tree_matches_brute_force() {
         let mut pts = Vec::new();
         let mut s = 7u64;
         for _ in 0..500 {
@@ -665,6 +689,24 @@ mod tests {
             }
         }
         assert_eq!(min_vertex_distance(&pts), brute);
+        // Crowded the way a graded mesh is: clusters a million times smaller than the spread,
+        // points on one plane (a box face), and a repeated point last.
+        let n = pts.len();
+        for i in 0..n {
+            let p = pts[i];
+            pts.push([p[0] * 1e-6, p[1] * 1e-6 + 0.5, p[2] * 1e-9]);
+            pts.push([p[0], p[1], 0.0]);
+        }
+        for round in 0..2 {
+            let mut brute = f64::INFINITY;
+            for i in 0..pts.len() {
+                for j in i + 1..pts.len() {
+                    brute = brute.min(norm(sub(pts[i], pts[j])));
+                }
+            }
+            assert_eq!(min_vertex_distance(&pts), brute, "round {round}");
+            pts.push(pts[700]);
+        }
         let _ = dot([0.0; 3], [0.0; 3]);
     }
 }

@@ -16,6 +16,7 @@
 //! vertex keeps its own position and surfaces, no triangle is turned over. **Not guaranteed**:
 //! that every sliver goes (one failing the tests stays; the check measures the shortest edge).
 
+use super::boxes::{triangle_box, Aabb, BoxIndex};
 use super::geom::{cross, dot, norm, sub, triangles_cross};
 use super::partition::FxMap;
 use super::{PatchLabel, Surface};
@@ -194,8 +195,8 @@ pub(super) fn remove_slivers(m: &mut Parts<'_>, min_len: f64) -> (usize, usize) 
     (collapsed, flipped)
 }
 
-/// What the rounds share: the buckets (a changed triangle is added to its new buckets; stale
-/// entries cost a test, never a miss) and the triangles collapses removed.
+/// What the rounds share: the triangles' boxes (a changed triangle's box is stored again) and
+/// the triangles collapses removed.
 struct Work {
     grid: Buckets,
     dead: Vec<bool>,
@@ -432,7 +433,7 @@ pub(super) fn weld_clusters(m: &mut Parts<'_>, radius: f64) -> usize {
         }
     }
     let mut dead = vec![false; m.triangles.len()];
-    let buckets = Buckets::new(m.vertices, m.triangles);
+    let mut buckets = Buckets::new(m.vertices, m.triangles);
     let mut welded = 0;
     for cluster in clusters {
         let rank = |v: u32| rank(m.surfaces, v);
@@ -566,6 +567,8 @@ pub(super) fn weld_clusters(m: &mut Parts<'_>, radius: f64) -> usize {
         for &(t, tri) in &kept {
             dead[t as usize] = false;
             m.triangles[t as usize] = tri;
+            // Its box moved with the weld (by less than `radius`).
+            buckets.insert(m.vertices, t, tri);
             for k in 0..3 {
                 directed.insert((tri[k], tri[(k + 1) % 3]), t);
                 if !around[tri[k] as usize].contains(&t) {
@@ -694,79 +697,32 @@ fn drop_unused_vertices(m: &mut Parts<'_>) {
     }
 }
 
-/// Triangles bucketed by the cells of a uniform grid their boxes meet.
+/// Triangles by their boxes (stale entries of changed triangles are dropped by the box test).
 struct Buckets {
-    h: f64,
-    map: FxMap<[i64; 3], Vec<u32>>,
+    index: BoxIndex,
 }
 
 impl Buckets {
-    /// A grid with about four buckets per triangle over the mesh's box.
     fn new(v: &[[f64; 3]], tris: &[[u32; 3]]) -> Buckets {
-        let mut map: FxMap<[i64; 3], Vec<u32>> = FxMap::default();
-        let (mut lo, mut hi) = ([f64::INFINITY; 3], [f64::NEG_INFINITY; 3]);
-        for p in v {
-            for k in 0..3 {
-                lo[k] = lo[k].min(p[k]);
-                hi[k] = hi[k].max(p[k]);
-            }
+        let boxes = tris.iter().map(|t| Self::bbox(v, *t)).collect();
+        Buckets {
+            index: BoxIndex::new(boxes),
         }
-        let side = (0..3).map(|k| hi[k] - lo[k]).fold(0.0, f64::max);
-        let per_axis = ((4.0 * tris.len() as f64).cbrt().ceil()).max(1.0);
-        let h = side / per_axis;
-        if !(h > 0.0) {
-            return Buckets { h: 1.0, map };
-        }
-        for (i, t) in tris.iter().enumerate() {
-            let (lo, hi) = Self::range(v, *t, h);
-            for x in lo[0]..=hi[0] {
-                for y in lo[1]..=hi[1] {
-                    for z in lo[2]..=hi[2] {
-                        map.entry([x, y, z]).or_default().push(i as u32);
-                    }
-                }
-            }
-        }
-        Buckets { h, map }
     }
 
-    /// Adds triangle `i` (now `t`) to the buckets its box meets.
+    fn bbox(v: &[[f64; 3]], t: [u32; 3]) -> Aabb {
+        triangle_box(t.map(|i| v[i as usize]))
+    }
+
+    /// Triangle `i` is now `t`.
     fn insert(&mut self, v: &[[f64; 3]], i: u32, t: [u32; 3]) {
-        let (lo, hi) = Self::range(v, t, self.h);
-        for x in lo[0]..=hi[0] {
-            for y in lo[1]..=hi[1] {
-                for z in lo[2]..=hi[2] {
-                    let list = self.map.entry([x, y, z]).or_default();
-                    if !list.contains(&i) {
-                        list.push(i);
-                    }
-                }
-            }
-        }
+        self.index.insert(i, Self::bbox(v, t));
     }
 
-    fn range(v: &[[f64; 3]], t: [u32; 3], h: f64) -> ([i64; 3], [i64; 3]) {
-        let p = t.map(|i| v[i as usize]);
-        let lo = [0, 1, 2].map(|k| (p[0][k].min(p[1][k]).min(p[2][k]) / h).floor() as i64);
-        let hi = [0, 1, 2].map(|k| (p[0][k].max(p[1][k]).max(p[2][k]) / h).floor() as i64);
-        (lo, hi)
-    }
-
-    /// The triangles whose buckets meet triangle `t`'s box.
+    /// The triangles whose boxes meet triangle `t`'s box, in index order.
     fn near(&self, v: &[[f64; 3]], t: [u32; 3]) -> Vec<u32> {
-        let (lo, hi) = Self::range(v, t, self.h);
-        let mut out: Vec<u32> = Vec::new();
-        for x in lo[0]..=hi[0] {
-            for y in lo[1]..=hi[1] {
-                for z in lo[2]..=hi[2] {
-                    if let Some(l) = self.map.get(&[x, y, z]) {
-                        out.extend_from_slice(l);
-                    }
-                }
-            }
-        }
-        out.sort_unstable();
-        out.dedup();
+        let mut out = Vec::new();
+        self.index.query(&Self::bbox(v, t), &mut out);
         out
     }
 }

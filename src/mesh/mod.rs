@@ -30,6 +30,11 @@
 //!     smaller than the tolerance dropped.
 //! 11. `check`: the second line (below); the STL/JSON writers are in `io`.
 //!
+//! Beside them, `geom` (vectors and exact predicates) and `boxes` (a bounding-volume hierarchy
+//! of triangle boxes, which the sliver removal and the crossing check query: it follows the
+//! mesh's grading, where a uniform grid put thousands of triangles in one bucket along kntu8's
+//! singular line).
+//!
 //! The whole construction runs in box units (the box's half-side is 1) on the robot's geometry
 //! rounded to [`UNIT_QUANTUM`], so the same robot in millimetres gives the same triangles,
 //! scaled.
@@ -79,6 +84,7 @@ fn short3(x: f64) -> String {
 
 mod assemble;
 mod bernstein;
+mod boxes;
 mod cells;
 mod certify;
 mod check;

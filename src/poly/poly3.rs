@@ -96,12 +96,34 @@ impl Poly3 {
     /// F(q).
     #[inline]
     pub fn eval(&self, q: [f64; 3]) -> f64 {
-        let p = powers(q);
-        MONOMIALS3
-            .iter()
-            .zip(&self.c)
-            .map(|(&(a, b, c), &k)| k * p[0][a as usize] * p[1][b as usize] * p[2][c as usize])
-            .sum()
+        // The terms of MONOMIALS3 in its order, summed as before (unrolled: this is the
+        // mesher's innermost call).
+        let [x, y, z] = powers(q);
+        let c = &self.c;
+        [
+            c[0] * x[0] * y[0] * z[0],
+            c[1] * x[1] * y[0] * z[0],
+            c[2] * x[0] * y[1] * z[0],
+            c[3] * x[0] * y[0] * z[1],
+            c[4] * x[2] * y[0] * z[0],
+            c[5] * x[1] * y[1] * z[0],
+            c[6] * x[1] * y[0] * z[1],
+            c[7] * x[0] * y[2] * z[0],
+            c[8] * x[0] * y[1] * z[1],
+            c[9] * x[0] * y[0] * z[2],
+            c[10] * x[3] * y[0] * z[0],
+            c[11] * x[2] * y[1] * z[0],
+            c[12] * x[2] * y[0] * z[1],
+            c[13] * x[1] * y[2] * z[0],
+            c[14] * x[1] * y[1] * z[1],
+            c[15] * x[1] * y[0] * z[2],
+            c[16] * x[0] * y[3] * z[0],
+            c[17] * x[0] * y[2] * z[1],
+            c[18] * x[0] * y[1] * z[2],
+            c[19] * x[0] * y[0] * z[3],
+        ]
+        .into_iter()
+        .sum()
     }
 
     /// F(q) and ∇F(q).
@@ -154,6 +176,32 @@ fn powers(q: [f64; 3]) -> [[f64; 4]; 3] {
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    #[test]
+    fn the_unrolled_evaluation_has_the_table_s_bits() {
+        let mut state = 0x9e3779b97f4a7c15u64;
+        let mut next = || {
+            state ^= state << 13;
+            state ^= state >> 7;
+            state ^= state << 17;
+            (state >> 11) as f64 / (1u64 << 53) as f64 * 4.0 - 2.0
+        };
+        for _ in 0..1000 {
+            let p = Poly3 {
+                c: std::array::from_fn(|_| next()),
+            };
+            let q = [next(), next(), next()];
+            let pw = powers(q);
+            let table: f64 = MONOMIALS3
+                .iter()
+                .zip(&p.c)
+                .map(|(&(a, b, c), &k)| {
+                    k * pw[0][a as usize] * pw[1][b as usize] * pw[2][c as usize]
+                })
+                .sum();
+            assert_eq!(p.eval(q).to_bits(), table.to_bits());
+        }
+    }
 
     fn sample(f: impl Fn([f64; 3]) -> f64) -> [[[f64; 4]; 4]; 4] {
         let x = chebyshev_nodes();
