@@ -975,6 +975,10 @@ pub fn write_mesh_svg(mesh: &crate::mesh::Mesh, mut w: impl Write) -> io::Result
         let mut g = Group::new()
             .set("stroke-linejoin", "round")
             .set("stroke-width", 0.9);
+        // Tens of thousands of elements: written as the text the svg crate makes of them
+        // (attributes in name order, one per line), without building each as a node.
+        use std::fmt::Write as _;
+        let mut body = String::new();
         for (_, i) in order {
             let t = mesh.triangles[i];
             let l = mesh.labels[i];
@@ -984,29 +988,27 @@ pub fn write_mesh_svg(mesh: &crate::mesh::Mesh, mut w: impl Write) -> io::Result
             let col = colour(l).map(|x| (x * shade * 255.0).round().clamp(0.0, 255.0) as u8);
             let hex = format!("#{:02x}{:02x}{:02x}", col[0], col[1], col[2]);
             let (p0, p1, p2) = (px(a), px(bb), px(c));
-            g = g.add(
-                SvgPath::new()
-                    .set(
-                        "d",
-                        format!("M{} {}L{} {}L{} {}Z", p0.0, p0.1, p1.0, p1.1, p2.0, p2.1),
-                    )
-                    .set("fill", hex.clone())
-                    .set("stroke", hex),
+            if !body.is_empty() {
+                body.push('\n');
+            }
+            let _ = write!(
+                body,
+                r#"<path d="M{} {}L{} {}L{} {}Z" fill="{hex}" stroke="{hex}"/>"#,
+                p0.0, p0.1, p1.0, p1.1, p2.0, p2.1
             );
             for (u, v) in [(t[0], t[1]), (t[1], t[2]), (t[2], t[0])] {
                 if crease(u, v, l) {
                     let (p, q) = (px(mesh.vertices[u as usize]), px(mesh.vertices[v as usize]));
-                    g = g.add(
-                        Line::new()
-                            .set("x1", p.0)
-                            .set("y1", p.1)
-                            .set("x2", q.0)
-                            .set("y2", q.1)
-                            .set("stroke", "#222")
-                            .set("stroke-width", 1.1),
+                    let _ = write!(
+                        body,
+                        "\n<line stroke=\"#222\" stroke-width=\"1.1\" x1=\"{}\" x2=\"{}\" y1=\"{}\" y2=\"{}\"/>",
+                        p.0, q.0, p.1, q.1
                     );
                 }
             }
+        }
+        if !body.is_empty() {
+            g = g.add(svg::node::Blob::new(body));
         }
         doc = doc.add(g);
         if vi == 1 {
