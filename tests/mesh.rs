@@ -954,9 +954,15 @@ fn the_crossing_test_sees_a_crossing() {
 }
 
 /// Found while building the benchmark matrix (speed issue): the default mesh of a generic
-/// 10-cable robot takes about 4 minutes on this machine and then refuses itself, "two vertices are
-/// 1.2e-7 m apart, below 1e-7 of the box diagonal" (exit 3, nothing written). The mesh issue's
-/// construction must mesh it; until then the test is ignored (`cargo test --release -- --ignored`).
+/// 10-cable robot takes about 4 minutes on this machine (90 s since the sliver removal's spatial
+/// index) and then refuses itself, "two vertices are 1.2e-7 m apart, below 1e-7 of the box
+/// diagonal" (exit 3, nothing written). The two are ends of an edge on one patch (minor 14) that
+/// with a third vertex 3.5e-7 m away makes a 3-cycle of edges that is no triangle: a neck of the
+/// surface, with whole patches on both sides. Collapsing an edge of it breaks the link condition
+/// and welding the three pinches the surface to one vertex (refused: its star is not one fan), so
+/// what is missing is a neck cut (split the cycle, cap both sides, pull the caps apart by more
+/// than the separation). The mesh issue's construction must mesh it; until then the test is
+/// ignored (`cargo test --release -- --ignored`).
 #[test]
 #[ignore = "mesh issue: 10-cable meshes take minutes and this one fails its vertex-distance check"]
 fn regression_random10_mesh_is_built_and_closed() {
