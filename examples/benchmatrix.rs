@@ -62,6 +62,18 @@ const CASES: &[Case] = &[
         name: "kntu8 mesh",
         args: &["mesh", "--robot", "kntu8", "--no-preview"],
     },
+    Case {
+        // Ten cables at the coarse end of the tolerances: about 20 s on the project's machine.
+        name: "random10 mesh tolerance 0.02 m",
+        args: &[
+            "mesh",
+            "--robot",
+            "benches/data/random10.toml",
+            "--tolerance",
+            "0.02",
+            "--no-preview",
+        ],
+    },
 ];
 
 /// How a run ended.
