@@ -53,7 +53,7 @@ impl Mesher<'_> {
         }
         self.counters.processed += 1;
         let pos = self.p.pos(self.p.tets[ti].v);
-        let range = ti * self.ns..(ti + 1) * self.ns;
+        let range = self.rows(t);
         let mut signs = self.signs[range.clone()].to_vec();
         let class = classify(self.s, &pos, &mut signs, undecided);
         self.signs[range].copy_from_slice(&signs);
@@ -149,10 +149,16 @@ impl Mesher<'_> {
         let ns = self.ns;
         for (i, &d) in dead.iter().enumerate() {
             self.state[d as usize] = State::Pending;
-            let parent = self.signs[d as usize * ns..(d as usize + 1) * ns].to_vec();
-            for &c in &born[2 * i..2 * i + 2] {
-                debug_assert_eq!(c as usize * ns, self.signs.len());
-                self.signs.extend_from_slice(&parent);
+            let parent = self.row[d as usize];
+            for (k, &c) in born[2 * i..2 * i + 2].iter().enumerate() {
+                debug_assert_eq!(c as usize, self.row.len());
+                if k == 0 {
+                    self.row.push(parent);
+                } else {
+                    let r = self.rows(d);
+                    self.row.push((self.signs.len() / ns) as u32);
+                    self.signs.extend_from_within(r);
+                }
                 self.state.push(State::Pending);
                 self.queue.push_back(c);
             }
@@ -172,13 +178,9 @@ impl Mesher<'_> {
     fn move_node(&mut self, n: u32, dir: [f64; 3], step: f64, graze: bool) -> bool {
         let node = self.p.nodes[n as usize].clone();
         let star: Vec<u32> = self.p.tets_at(n).to_vec();
-        let ns = self.ns;
         let mut near: Vec<u16> = Vec::new();
         for &t in &star {
-            for (i, &sg) in self.signs[t as usize * ns..(t as usize + 1) * ns]
-                .iter()
-                .enumerate()
-            {
+            for (i, &sg) in self.signs[self.rows(t)].iter().enumerate() {
                 if sg == 0 && !near.contains(&(i as u16)) {
                     near.push(i as u16);
                 }
@@ -257,17 +259,15 @@ impl Mesher<'_> {
         let ns = self.ns;
         let mut reset = vec![false; ns];
         for &t in star {
-            for (i, &sg) in self.signs[t as usize * ns..(t as usize + 1) * ns]
-                .iter()
-                .enumerate()
-            {
+            for (i, &sg) in self.signs[self.rows(t)].iter().enumerate() {
                 if sg == 0 {
                     reset[i] = true;
                 }
             }
         }
         for &t in star {
-            let row = &mut self.signs[t as usize * ns..(t as usize + 1) * ns];
+            let r = self.rows(t);
+            let row = &mut self.signs[r];
             for i in 0..ns {
                 if reset[i] && self.s.fixed[i] == 0 {
                     row[i] = 0;

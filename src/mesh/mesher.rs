@@ -136,8 +136,12 @@ pub(super) struct Mesher<'a> {
     pub tol: f64,
     /// Tetrahedra whose longest edge is at most this are not bisected.
     pub floor: f64,
-    /// Per tetrahedron, the certified sign of every surface (0: undecided), `ns` each.
+    /// Rows of `ns` certified signs (0: undecided), one per live tetrahedron: a bisected
+    /// tetrahedron's row passes to its first child (a dead tetrahedron's signs are never read:
+    /// it leaves every node's star), its second child gets a copy.
     pub signs: Vec<i8>,
+    /// Per tetrahedron, its row in `signs`.
+    pub row: Vec<u32>,
     /// Surfaces per tetrahedron in `signs`.
     pub ns: usize,
     /// Per tetrahedron, its verdict.
@@ -184,6 +188,7 @@ impl<'a> Mesher<'a> {
             tol,
             floor,
             signs,
+            row: (0..nt as u32).collect(),
             ns,
             edges: FxMap::default(),
             faces: FxMap::default(),
@@ -195,8 +200,14 @@ impl<'a> Mesher<'a> {
 
     /// The certified signs of tetrahedron `t`.
     pub(super) fn signs_of(&self, t: u32) -> &[i8] {
-        let i = t as usize * self.ns;
-        &self.signs[i..i + self.ns]
+        &self.signs[self.rows(t)]
+    }
+
+    /// Where tetrahedron `t`'s signs are in `signs`.
+    #[inline]
+    pub(super) fn rows(&self, t: u32) -> std::ops::Range<usize> {
+        let i = self.row[t as usize] as usize * self.ns;
+        i..i + self.ns
     }
 
     /// Adds a vertex.
