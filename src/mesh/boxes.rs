@@ -151,6 +151,11 @@ impl BoxIndex {
         }
     }
 
+    /// The box stored under `id`.
+    pub(super) fn bounds(&self, id: u32) -> Aabb {
+        self.boxes[id as usize]
+    }
+
     /// Appends to `out` (cleared first) the ids whose boxes meet `q`, sorted, without
     /// repeats.
     pub(super) fn query(&self, q: &Aabb, out: &mut Vec<u32>) {
@@ -213,18 +218,23 @@ mod tests {
             .collect()
     }
 
-    #[test]
-    fn a_query_returns_exactly_the_boxes_that_meet_it() {
-        let boxes = graded_boxes(600, 7);
-        let index = BoxIndex::new(boxes.clone());
+    /// Every query (and every stored box as a query) against all of `boxes`, one by one.
+    fn assert_queries_are_exact(index: &BoxIndex, boxes: &[Aabb], queries: &[Aabb]) {
         let mut out = Vec::new();
-        for q in graded_boxes(300, 11).iter().chain(&boxes) {
+        for q in queries.iter().chain(boxes) {
             index.query(q, &mut out);
             let brute: Vec<u32> = (0..boxes.len() as u32)
                 .filter(|&i| boxes_meet(&boxes[i as usize], q))
                 .collect();
             assert_eq!(out, brute);
         }
+    }
+
+    #[test]
+    fn a_query_returns_exactly_the_boxes_that_meet_it() {
+        let boxes = graded_boxes(600, 7);
+        let index = BoxIndex::new(boxes.clone());
+        assert_queries_are_exact(&index, &boxes, &graded_boxes(300, 11));
     }
 
     #[test]
@@ -238,14 +248,7 @@ mod tests {
         let large = [[-3.0, 9.0], [-3.0, 9.0], [-3.0, 9.0]];
         index.insert(200, large);
         boxes.push(large);
-        let mut out = Vec::new();
-        for q in graded_boxes(100, 5).iter().chain(&boxes) {
-            index.query(q, &mut out);
-            let brute: Vec<u32> = (0..boxes.len() as u32)
-                .filter(|&i| boxes_meet(&boxes[i as usize], q))
-                .collect();
-            assert_eq!(out, brute);
-        }
+        assert_queries_are_exact(&index, &boxes, &graded_boxes(100, 5));
     }
 
     #[test]

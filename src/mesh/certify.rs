@@ -261,12 +261,12 @@ pub(super) fn classify(
         .iter()
         .map(|r| 2f64.powi((n - r.len()) as i32))
         .sum();
+    let involved = systems
+        .iter()
+        .flat_map(|r| r.iter().map(|&(m, _)| m))
+        .fold(0u64, |a, m| a | m);
     if total >= 2f64.powi(n as i32) {
         if n > MAX_UNDECIDED {
-            let involved = systems
-                .iter()
-                .flat_map(|r| r.iter().map(|&(m, _)| m))
-                .fold(0u64, |a, m| a | m);
             return Class::Unknown(Local {
                 relevant: z.clone(),
                 z,
@@ -281,10 +281,6 @@ pub(super) fn classify(
             return Class::Uniform(true);
         }
     }
-    let involved = systems
-        .iter()
-        .flat_map(|r| r.iter().map(|&(m, _)| m))
-        .fold(0u64, |a, m| a | m);
     let relevant: Vec<u16> = (0..n)
         .filter(|&b| involved >> b & 1 == 1)
         .map(|b| z[b])

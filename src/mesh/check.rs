@@ -17,7 +17,7 @@
 //! - **Cuts** (in [`run`]): the mesh cut at [`CUT_HEIGHTS`] heights and just above every
 //!   effective anchor's height in the box agrees with the exact slice (see [`MeshCut`]).
 
-use super::boxes::{triangle_box, Aabb, BoxIndex};
+use super::boxes::{triangle_box, BoxIndex};
 use super::geom::{min_angle, triangles_cross};
 use super::partition::FxMap;
 use super::{Mesh, MeshCut, MeshError, Surface, CUT_HEIGHTS, MESH_ON_SURFACE};
@@ -359,15 +359,15 @@ pub(super) fn crossing_pairs(
     if n < 2 {
         return Vec::new();
     }
-    let boxes: Vec<Aabb> = tris
-        .iter()
-        .map(|t| triangle_box(t.map(|i| v[i as usize])))
-        .collect();
-    let index = BoxIndex::new(boxes.clone());
+    let index = BoxIndex::new(
+        tris.iter()
+            .map(|t| triangle_box(t.map(|i| v[i as usize])))
+            .collect(),
+    );
     let mut near = Vec::new();
     let mut pairs: Vec<(u32, u32)> = Vec::new();
-    for (i, b) in boxes.iter().enumerate() {
-        index.query(b, &mut near);
+    for i in 0..n {
+        index.query(&index.bounds(i as u32), &mut near);
         pairs.extend(
             near.iter()
                 .filter(|&&j| j as usize > i)

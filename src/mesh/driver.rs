@@ -149,16 +149,13 @@ impl Mesher<'_> {
         let ns = self.ns;
         for (i, &d) in dead.iter().enumerate() {
             self.state[d as usize] = State::Pending;
-            let parent = self.row[d as usize];
-            for (k, &c) in born[2 * i..2 * i + 2].iter().enumerate() {
-                debug_assert_eq!(c as usize, self.row.len());
-                if k == 0 {
-                    self.row.push(parent);
-                } else {
-                    let r = self.rows(d);
-                    self.row.push((self.signs.len() / ns) as u32);
-                    self.signs.extend_from_within(r);
-                }
+            // The first child takes the parent's row, the second a copy of it.
+            debug_assert_eq!(born[2 * i] as usize, self.row.len());
+            let copy = self.rows(d);
+            self.row.push(self.row[d as usize]);
+            self.row.push((self.signs.len() / ns) as u32);
+            self.signs.extend_from_within(copy);
+            for &c in &born[2 * i..2 * i + 2] {
                 self.state.push(State::Pending);
                 self.queue.push_back(c);
             }
@@ -180,7 +177,7 @@ impl Mesher<'_> {
         let star: Vec<u32> = self.p.tets_at(n).to_vec();
         let mut near: Vec<u16> = Vec::new();
         for &t in &star {
-            for (i, &sg) in self.signs[self.rows(t)].iter().enumerate() {
+            for (i, &sg) in self.signs_of(t).iter().enumerate() {
                 if sg == 0 && !near.contains(&(i as u16)) {
                     near.push(i as u16);
                 }
@@ -259,7 +256,7 @@ impl Mesher<'_> {
         let ns = self.ns;
         let mut reset = vec![false; ns];
         for &t in star {
-            for (i, &sg) in self.signs[self.rows(t)].iter().enumerate() {
+            for (i, &sg) in self.signs_of(t).iter().enumerate() {
                 if sg == 0 {
                     reset[i] = true;
                 }
