@@ -507,3 +507,28 @@ fn regression_ipanema1_just_above_its_anchor_plane_is_reported() {
         assert_eq!(d.snapped_from, None);
     }
 }
+
+/// Regression: a random 7-cable robot (`tests/data/crossing-chords-thin-strip.toml`) at
+/// z = 0.4006 .. 0.4011 was refused with "the boundary crosses itself": its workspace has a
+/// thin strip between two minors that meet at an acute angle, closer than the tracing tolerance
+/// along a few centimetres, so a chord of one crossed the chords of the other. Crossing chords
+/// of the union's boundary are now refined onto their curves until they do not cross.
+#[test]
+fn regression_crossing_chords_along_a_thin_strip() {
+    let path = format!(
+        "{}/tests/data/crossing-chords-thin-strip.toml",
+        env!("CARGO_MANIFEST_DIR")
+    );
+    let r = Robot::load(&path).unwrap();
+    let area = |z: f64| assert_agrees(&r, &SliceSpec::z(z), 1000).workspace.area;
+    let (lo, hi) = (area(0.4005), area(0.4012));
+    for z in [0.4006, 0.4008, 0.40087890625, 0.4010] {
+        let s = assert_agrees(&r, &SliceSpec::z(z), 1000);
+        let a = s.workspace.area;
+        assert!(a < lo && a > hi, "z = {z}: area {a} outside ({hi}, {lo})");
+        if z == 0.4008 {
+            // Inside the strip, 5e-4 m wide here.
+            assert!(s.workspace.contains([-0.23, 0.41896]));
+        }
+    }
+}

@@ -771,6 +771,27 @@ fn regression_designs_are_cad_ready() {
     }
 }
 
+/// Regression: a thin wedge between two minors meeting at an acute angle
+/// (`tests/data/crossing-chords-thin-strip.toml`, a random 7-cable robot) kept a cap of
+/// 1.9e-13 m² at tolerance 0.004 m (and caps down to 5.5e-17 m² at 1.7e-3 m) that no collapse
+/// could take (the link condition fails across the wedge) and the flips skipped because the cap
+/// had an edge shorter than the collapse length. Caps flat to 1 % of their shortest edge are
+/// now flipped too. The shortest edge is held to the random robots' 1e-7 of the diagonal
+/// (1.3e-6 m here: see issue 16's note).
+#[test]
+fn regression_caps_in_a_thin_wedge_are_flipped() {
+    let r = Robot::load("tests/data/crossing-chords-thin-strip.toml").unwrap();
+    let m = mesh(
+        &r,
+        &MeshSpec {
+            tolerance: Some(0.004),
+            ..MeshSpec::default()
+        },
+    );
+    assert!(!m.is_empty());
+    assert_cad_ready_edges(&m, 1e-12, 1e-7);
+}
+
 // ---- The binary --------------------------------------------------------------------------
 
 #[test]

@@ -386,3 +386,16 @@ fn a_context_gives_its_orientation_to_its_slices() {
         );
     }
 }
+
+/// Regression: an empty slice (ipanema1 at z = 2, above its workspace) had area -0.0 (a float
+/// sum of no regions), written as `"area":-0.0` in its JSON.
+#[test]
+fn regression_an_empty_slice_has_area_plus_zero() {
+    let (_, s) = slice("ipanema1", SliceSpec::z(2.0));
+    assert!(s.workspace.regions.is_empty());
+    assert!(s.workspace.area == 0.0 && s.workspace.area.is_sign_positive());
+    let mut b = Vec::new();
+    cdpr_boundary::write_slice_json(&s, &mut b, cdpr_boundary::JsonOptions::default()).unwrap();
+    let text = String::from_utf8(b).unwrap();
+    assert!(!text.contains("-0.0"), "{text}");
+}

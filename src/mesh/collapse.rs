@@ -42,6 +42,13 @@ const FLIP_ONLY_ROUNDS: usize = 4;
 /// A triangle whose normal turns by more than this (cosine below it) is a flip.
 const MIN_NORMAL_COS: f64 = 0.0;
 
+/// A triangle with an edge shorter than the collapse length is still flipped as a cap when its
+/// height over the longest edge is below this fraction of its shortest edge (one vertex on the
+/// opposite edge to within a hundredth of the triangle's size) and no collapse took it: in a
+/// thin wedge the link condition refuses most collapses there, and a cap of 1e-17 m² is what
+/// a CAD kernel rejects as a degenerate face.
+const CAP_RATIO: f64 = 0.01;
+
 /// What collapsing `gone` into `keep` changes, if it is allowed: the kept and removed ends, the
 /// triangles at `gone`, the two that vanish, and both ends' neighbours.
 #[allow(clippy::type_complexity)]
@@ -215,7 +222,8 @@ fn height_over_longest(p: [[f64; 3]; 3]) -> (f64, usize) {
 }
 
 /// One round of cap flips: each triangle lower than `min_len` over its longest edge (and no
-/// edge shorter than `min_len`, which the collapse takes) has that edge flipped when the
+/// edge shorter than `min_len`, which the collapse takes, unless it is flat to [`CAP_RATIO`]
+/// of its shortest edge: a collapse the rounds before refused) has that edge flipped when the
 /// triangle across is on the same patch, the new edge is not already there, both new
 /// triangles are higher than the cap, keep the orientation and cross nothing (exact).
 fn flip_round(m: &mut Parts<'_>, w: &mut Work, min_len: f64) -> usize {
@@ -229,7 +237,7 @@ fn flip_round(m: &mut Parts<'_>, w: &mut Work, min_len: f64) -> usize {
             .map(|k| norm(sub(p[(k + 1) % 3], p[k])))
             .fold(f64::INFINITY, f64::min);
         let (h, k) = height_over_longest(p);
-        if h < min_len && shortest >= min_len {
+        if h < min_len && (shortest >= min_len || h < CAP_RATIO * shortest) {
             caps.push((h, i as u32, k));
         }
     }

@@ -1304,7 +1304,7 @@ pub fn build(
         ));
     }
     let Assembled {
-        arcs,
+        mut arcs,
         mut intersections,
         joined_ends,
         shared,
@@ -1320,6 +1320,7 @@ pub fn build(
         },
     );
     let nsub = set.sub_robots.len();
+    untangle(&mut arcs, &polys);
 
     // 6. Loops per owner.
     let mut owners: Vec<Vec<(usize, bool)>> = vec![Vec::new(); 1 + nsub];
@@ -1705,6 +1706,115 @@ fn loops_of(
         .collect()
 }
 
+/// Rounds of [`untangle`]: each quarters the chords' sagitta where they cross, so 24 rounds
+/// take a crossing from the tracing tolerance down past double precision.
+const UNTANGLE_ROUNDS: usize = 24;
+
+/// Where two chords of the union's boundary cross although the arcs they stand for do not (two
+/// curves closer than the tracing tolerance, beside an acute crossing or a near-tangency: the
+/// chords' sagitta is larger than the gap), both chords get their midpoints projected onto
+/// their own curves, round after round until no chord crosses another (exact orientation
+/// predicates) or [`UNTANGLE_ROUNDS`] are done. Every inserted point lies on its curve like
+/// every traced point; the arcs' ends and labels do not change. A crossing that stays (a pair of
+/// curves that truly cross between the arrangement's vertices) is left for the slice's
+/// self-check, which then refuses the slice.
+fn untangle(arcs: &mut [RawArc], polys: &[Poly2]) {
+    let on: Vec<usize> = (0..arcs.len())
+        .filter(|&i| {
+            matches!(arcs[i].label, ArcLabel::Minor(_)) && arcs[i].sides.iter().any(|s| s.0 == 0)
+        })
+        .collect();
+    for _ in 0..UNTANGLE_ROUNDS {
+        let marked = crossing_chords(arcs, &on);
+        if marked.is_empty() {
+            return;
+        }
+        let mut inserted = 0;
+        for (i, chords) in marked {
+            let ArcLabel::Minor(k) = arcs[i].label else {
+                continue;
+            };
+            let old = std::mem::take(&mut arcs[i].points);
+            let mut pts = Vec::with_capacity(old.len() + chords.len());
+            for (j, w) in old.windows(2).enumerate() {
+                pts.push(w[0]);
+                if chords.binary_search(&j).is_ok() {
+                    let mid = [(w[0][0] + w[1][0]) / 2.0, (w[0][1] + w[1][1]) / 2.0];
+                    if let Some(q) = project(&polys[k], mid, dist(w[0], w[1])) {
+                        if q != w[0] && q != w[1] {
+                            pts.push(q);
+                            inserted += 1;
+                        }
+                    }
+                }
+            }
+            pts.extend(old.last().copied());
+            arcs[i].points = pts;
+        }
+        if inserted == 0 {
+            return;
+        }
+    }
+}
+
+/// The chords of arcs `on` that cross another chord of them properly (each strictly on both
+/// sides of the other, by exact orientation), as (arc, sorted chord indices).
+fn crossing_chords(arcs: &[RawArc], on: &[usize]) -> Vec<(usize, Vec<usize>)> {
+    // (arc, chord, x range, y range)
+    let mut segs: Vec<(usize, usize, [f64; 4])> = Vec::new();
+    for &i in on {
+        for (j, w) in arcs[i].points.windows(2).enumerate() {
+            let (a, b) = (w[0], w[1]);
+            segs.push((
+                i,
+                j,
+                [
+                    a[0].min(b[0]),
+                    a[0].max(b[0]),
+                    a[1].min(b[1]),
+                    a[1].max(b[1]),
+                ],
+            ));
+        }
+    }
+    segs.sort_unstable_by(|p, q| p.2[0].total_cmp(&q.2[0]).then((p.0, p.1).cmp(&(q.0, q.1))));
+    let chord = |i: usize, j: usize| (arcs[i].points[j], arcs[i].points[j + 1]);
+    let orient = |a: [f64; 2], b: [f64; 2], c: [f64; 2]| {
+        let p = |x: [f64; 2]| robust::Coord { x: x[0], y: x[1] };
+        robust::orient2d(p(a), p(b), p(c))
+    };
+    let opposite = |x: f64, y: f64| (x > 0.0 && y < 0.0) || (x < 0.0 && y > 0.0);
+    let mut hit: Vec<(usize, usize)> = Vec::new();
+    for (n, &(i, j, bx)) in segs.iter().enumerate() {
+        let (a, b) = chord(i, j);
+        for &(k, l, cx) in &segs[n + 1..] {
+            if cx[0] > bx[1] {
+                break;
+            }
+            if cx[3] < bx[2] || cx[2] > bx[3] {
+                continue;
+            }
+            let (c, d) = chord(k, l);
+            if opposite(orient(a, b, c), orient(a, b, d))
+                && opposite(orient(c, d, a), orient(c, d, b))
+            {
+                hit.push((i, j));
+                hit.push((k, l));
+            }
+        }
+    }
+    hit.sort_unstable();
+    hit.dedup();
+    let mut out: Vec<(usize, Vec<usize>)> = Vec::new();
+    for (i, j) in hit {
+        match out.last_mut() {
+            Some((a, v)) if *a == i => v.push(j),
+            _ => out.push((i, vec![j])),
+        }
+    }
+    out
+}
+
 /// Chains directed boundary arcs into loops and loops into regions; counts the chains that did
 /// not close and the holes that lie in no outer loop into `anomalies`.
 fn chain(
@@ -1822,7 +1932,8 @@ fn chain(
             .partial_cmp(&(kb[0], kb[1]))
             .unwrap_or(std::cmp::Ordering::Equal)
     });
-    let area = regions.iter().map(|r| r.area).sum();
+    // `+ 0.0`: a float sum of nothing is -0.0, and an empty slice's area is 0.
+    let area = regions.iter().map(|r| r.area).sum::<f64>() + 0.0;
     Regions {
         regions,
         area,
