@@ -532,3 +532,31 @@ fn regression_crossing_chords_along_a_thin_strip() {
         }
     }
 }
+
+/// Regression: vertices merged in a chain (each within the merge distance, 1/20 of the
+/// tolerance, of the next) took the first one's position, farther than one merge distance from
+/// the chain's last curve, and the self-check refused the slice: a random 7-cable robot at
+/// z = -0.4619 (four curve ends on the box side y = 0.5) and a random 9-cable robot at
+/// z = -0.2412. The vertex is now the member nearest to all the others.
+#[test]
+fn regression_merge_chains_keep_their_vertex_central() {
+    for (file, z) in [
+        ("merge-chain-on-box-side.toml", -0.4619140625),
+        ("merge-chain-interior.toml", -0.2412109375),
+    ] {
+        let path = format!("{}/tests/data/{file}", env!("CARGO_MANIFEST_DIR"));
+        let r = Robot::load(&path).unwrap();
+        let s = assert_agrees(&r, &SliceSpec::z(z), 1000);
+        // Continuous with its neighbours 1e-4 m away.
+        for dz in [-1e-4, 1e-4] {
+            let n = assert_agrees(&r, &SliceSpec::z(z + dz), 300);
+            assert!(
+                (n.workspace.area - s.workspace.area).abs() < 0.02 * s.workspace.area,
+                "{file}: {} at {z} vs {} at {}",
+                s.workspace.area,
+                n.workspace.area,
+                z + dz
+            );
+        }
+    }
+}
