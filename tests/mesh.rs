@@ -716,6 +716,8 @@ fn random_and_degenerate_robots_are_cad_ready() {
                 if let Ok(dir) = std::env::var("MESH_DUMP") {
                     std::fs::write(format!("{dir}/{name}.toml"), r.to_toml()).unwrap();
                 }
+                // Said at once: a long run's summary is lost if it is stopped.
+                eprintln!("{name}: refused: {e}");
                 refused.push(format!("{name}: {e}"));
             }
             Err(e) => assert_eq!(

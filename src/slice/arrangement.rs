@@ -784,42 +784,7 @@ fn merge_vertices(pts: &[[f64; 2]], rect: &Rect, tol: f64) -> Vec<usize> {
             }
         }
     }
-    let mut rep: Vec<usize> = (0..np).map(|i| find(&mut parent, i)).collect();
-    // A cluster chained by several merges can be wider than the merge distance: where its first
-    // member is farther than that from another, its vertex is the member whose farthest fellow
-    // is nearest (the lowest index among equals), so that a chain of two merges keeps its vertex
-    // within one merge distance of every member.
-    let mut clustered: Vec<(usize, usize)> = (0..np)
-        .filter(|&i| rep[i] != i)
-        .flat_map(|i| [(rep[i], rep[i]), (rep[i], i)])
-        .collect();
-    clustered.sort_unstable();
-    clustered.dedup();
-    for group in clustered.chunk_by(|a, b| a.0 == b.0) {
-        if group.len() < 3 {
-            continue;
-        }
-        let far = |c: usize| {
-            group
-                .iter()
-                .map(|&(_, j)| dist(pts[c], pts[j]))
-                .fold(0.0, f64::max)
-        };
-        let mut best = (far(group[0].1), group[0].1);
-        if best.0 <= merge {
-            continue;
-        }
-        for &(_, c) in &group[1..] {
-            let f = far(c);
-            if f < best.0 {
-                best = (f, c);
-            }
-        }
-        for &(_, j) in group {
-            rep[j] = best.1;
-        }
-    }
-    rep
+    (0..np).map(|i| find(&mut parent, i)).collect()
 }
 
 /// Phase 3: a branch end that stopped at a singular point (not on the box) and merged with no
@@ -2147,26 +2112,6 @@ mod tests {
         ];
         let rep = merge_vertices(&pts, &rect, tol);
         assert_eq!(rep, vec![0, 0, 2, 3, 4, 3]);
-    }
-
-    /// Regression (`tests/data/merge-chain-on-box-side.toml` at z = -0.4619): four curves' ends
-    /// on the box side y = 0.5 spread over 1.3 merge distances, chained into one vertex at the
-    /// first of them, 1.27 merge distances from the farthest; the self-check found that vertex
-    /// 8.2e-7 m off a minor and refused the slice. The vertex is now the member nearest to all
-    /// the others.
-    #[test]
-    fn a_chain_of_merges_takes_its_middle() {
-        let rect = unit_rect();
-        let tol = 1e-4;
-        let r = MERGE_FRACTION * tol;
-        let pts = [
-            [0.2, 0.3],
-            [0.2 + 0.9 * r, 0.3],
-            [0.2 + 1.8 * r, 0.3],
-            [0.5, 0.5],
-        ];
-        let rep = merge_vertices(&pts, &rect, tol);
-        assert_eq!(rep, vec![1, 1, 1, 3]);
     }
 
     #[test]
