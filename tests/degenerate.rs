@@ -533,16 +533,14 @@ fn regression_crossing_chords_along_a_thin_strip() {
     }
 }
 
-/// Open bug (issue 17 item 2), kept as its inputs: vertices merged in a chain (each within the
-/// merge distance, 1/20 of the tolerance, of the next) take the first one's position, farther
-/// than one merge distance from the chain's last curve, and the self-check refuses the slice: a
-/// random 7-cable robot at z = -0.4619 (four curve ends on the box side y = 0.5, 8.2e-7 m off
-/// minor 4) and a random 9-cable robot at z = -0.2412 (2 of 40 980 slices of 20 random robots).
-/// Taking the cluster's most central member fixed both but broke 3 of 10 000 degenerate cases
-/// (`DEGENERATE_CASES=2500`) and was withdrawn: the vertex must be placed by the curves through
-/// it, not by the members' positions.
+/// Regression: vertices merged in a chain (each within the merge distance, 1/20 of the
+/// tolerance, of the next) took the first one's position, farther from the chain's last curve
+/// than the self-check allows, and the slice was refused: a random 7-cable robot at z = -0.4619
+/// (four curve ends on the box side y = 0.5, 8.2e-7 m off minor 4) and a random 9-cable robot
+/// at z = -0.2412 (2 of 40 980 slices of 20 random robots). Such a cluster's vertex is now the
+/// member nearest to its farthest curve. (Taking the member nearest to the other members, by
+/// position, fixed both but broke 3 of 10 000 degenerate cases.)
 #[test]
-#[ignore = "open bug: merge chains (issue 17 item 2)"]
 fn regression_merge_chains_keep_their_vertex_central() {
     for (file, z) in [
         ("merge-chain-on-box-side.toml", -0.4619140625),
@@ -562,5 +560,41 @@ fn regression_merge_chains_keep_their_vertex_central() {
                 z + dz
             );
         }
+    }
+}
+
+/// Guards for the merge-chain fix: three degenerate designs (cases 16, 1194 and 5475 of
+/// `DEGENERATE_CASES=2500`: nearly shared anchors, one planar in metres off the origin) that a
+/// first version of it (re-placing a cluster's vertex by its members' positions) refused. They
+/// slice and agree with the LP.
+#[test]
+fn regression_merge_chain_guards() {
+    let cases: [(&str, SliceSpec); 3] = [
+        (
+            "merge-guard-16.toml",
+            SliceSpec {
+                orientation_deg: [-9.515758043031584, -7.901157551108719, -18.80478350703394],
+                ..SliceSpec::z(0.370000001)
+            },
+        ),
+        (
+            "merge-guard-1194.toml",
+            SliceSpec {
+                orientation_deg: [-5.833709705313696, 0.0, 0.0],
+                ..SliceSpec::z(3700.00001)
+            },
+        ),
+        (
+            "merge-guard-5475.toml",
+            SliceSpec {
+                tolerance: Some(1.4142135623730952e-7),
+                ..planar(6.200202034675428)
+            },
+        ),
+    ];
+    for (file, spec) in cases {
+        let r = data(file);
+        let s = assert_agrees(&r, &spec, 500);
+        assert!(s.workspace.area > 0.0, "{file}: empty");
     }
 }

@@ -639,6 +639,13 @@ fn assemble(c: &Curves, hits: &[Hit], owners: Owners) -> Assembled {
         corners,
     } = place_vertices(c, hits);
     let mut rep = merge_vertices(&verts.pts, c.rect, c.tol);
+    recentre(
+        &mut rep,
+        &verts.pts,
+        &splits,
+        c.polys,
+        MERGE_EPS.max(MERGE_FRACTION * c.tol),
+    );
     let joined_ends = join_lone_ends(&verts.pts, &splits, c.rect, c.tol, &mut rep);
     for it in intersections.iter_mut() {
         it.vertex = rep[it.vertex];
@@ -785,6 +792,74 @@ fn merge_vertices(pts: &[[f64; 2]], rect: &Rect, tol: f64) -> Vec<usize> {
         }
     }
     (0..np).map(|i| find(&mut parent, i)).collect()
+}
+
+/// Phase 2b: a cluster of merged vertices stands for a point on every curve through any of its
+/// members. Where its vertex (the lowest member) is farther from one of those curves than the
+/// slice's self-check allows an arc's end ([`CHECK_ON_CURVE`] + `merge`, first-order distance as
+/// the check measures it; a chain of merges can be wider than `merge`), the member nearest to its
+/// own farthest curve becomes the vertex. Every other cluster keeps its vertex.
+fn recentre(
+    rep: &mut [usize],
+    pts: &[[f64; 2]],
+    splits: &[Vec<Vec<Split>>],
+    polys: &[Poly2],
+    merge: f64,
+) {
+    let mut members: Vec<(usize, usize)> = (0..rep.len())
+        .filter(|&i| rep[i] != i)
+        .map(|i| (rep[i], i))
+        .collect();
+    if members.is_empty() {
+        return;
+    }
+    members.sort_unstable();
+    // (cluster, minor) for every curve through a member.
+    let mut on: Vec<(usize, usize)> = Vec::new();
+    for (k, bs) in splits.iter().enumerate() {
+        for b in bs {
+            for sp in b {
+                on.push((rep[sp.vertex], k));
+            }
+        }
+    }
+    on.sort_unstable();
+    on.dedup();
+    for group in members.chunk_by(|a, b| a.0 == b.0) {
+        let root = group[0].0;
+        let lo = on.partition_point(|x| x.0 < root);
+        let hi = on.partition_point(|x| x.0 <= root);
+        let curves = &on[lo..hi];
+        let worst = |v: usize| {
+            curves
+                .iter()
+                .map(|&(_, k)| {
+                    let (p, q) = (&polys[k], pts[v]);
+                    if p.eval(q[0], q[1]).abs() <= COEFF_ZERO * p.max_coefficient() {
+                        0.0
+                    } else {
+                        curve_distance(p, q)
+                    }
+                })
+                .fold(0.0, f64::max)
+        };
+        let mut best = (worst(root), root);
+        if !(best.0 > CHECK_ON_CURVE + merge) {
+            continue;
+        }
+        for &(_, v) in group {
+            let w = worst(v);
+            if w < best.0 {
+                best = (w, v);
+            }
+        }
+        if best.1 != root {
+            rep[root] = best.1;
+            for &(_, v) in group {
+                rep[v] = best.1;
+            }
+        }
+    }
 }
 
 /// Phase 3: a branch end that stopped at a singular point (not on the box) and merged with no
