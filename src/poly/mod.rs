@@ -19,6 +19,7 @@ mod vec3;
 pub use det::{det_columns, det_in_place};
 pub use newton::{
     critical_point, curve_distance, find_node, on_curve, project, seg_point_distance,
+    vertex_distance,
 };
 pub use poly2::{coefficient_count, norm2, sign_of, Jet, Poly2, MONOMIALS};
 pub use poly3::{chebyshev_nodes, Poly3, MONOMIALS3};

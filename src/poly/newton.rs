@@ -3,7 +3,7 @@
 
 use super::{norm2, Poly2};
 use crate::tolerance::{
-    CRITICAL_HESSIAN, NEWTON_RESIDUAL, NEWTON_STEP, NODE_VALUE, ON_CURVE, ROUNDING,
+    COEFF_ZERO, CRITICAL_HESSIAN, NEWTON_RESIDUAL, NEWTON_STEP, NODE_VALUE, ON_CURVE, ROUNDING,
 };
 
 /// Newton iterations allowed per projection.
@@ -84,6 +84,17 @@ pub fn curve_distance(p: &Poly2, x: [f64; 2]) -> f64 {
         0.0
     } else {
         f64::INFINITY
+    }
+}
+
+/// [`curve_distance`], but 0 where `F` vanishes to [`COEFF_ZERO`] of its largest coefficient
+/// (a point on the curve to rounding, also where the gradient vanishes): how far a slice's
+/// vertex is from its curve, as the slice's self-check measures it.
+pub fn vertex_distance(p: &Poly2, x: [f64; 2]) -> f64 {
+    if p.eval(x[0], x[1]).abs() <= COEFF_ZERO * p.max_coefficient() {
+        0.0
+    } else {
+        curve_distance(p, x)
     }
 }
 

@@ -17,7 +17,8 @@
 use super::trace::{Branch, Rect};
 use crate::minors::MinorSet;
 use crate::poly::{
-    curve_distance, find_node, norm2, on_curve, project, seg_point_distance, sign_of, Poly2,
+    curve_distance, find_node, norm2, on_curve, project, seg_point_distance, sign_of,
+    vertex_distance, Poly2,
 };
 use crate::tolerance::*;
 
@@ -644,7 +645,7 @@ fn assemble(c: &Curves, hits: &[Hit], owners: Owners) -> Assembled {
         &verts.pts,
         &splits,
         c.polys,
-        MERGE_EPS.max(MERGE_FRACTION * c.tol),
+        merge_distance(c.tol),
     );
     let joined_ends = join_lone_ends(&verts.pts, &splits, c.rect, c.tol, &mut rep);
     for it in intersections.iter_mut() {
@@ -750,6 +751,12 @@ fn side_mask(rect: &Rect, p: [f64; 2]) -> u8 {
         | (near(p[0], rect.lo[0]) as u8) << 3
 }
 
+/// Vertices closer than this (normalized) are one vertex: [`MERGE_FRACTION`] of the tracing
+/// tolerance `tol`, at least [`MERGE_EPS`].
+fn merge_distance(tol: f64) -> f64 {
+    MERGE_EPS.max(MERGE_FRACTION * tol)
+}
+
 /// Phase 2: merges vertices closer than the merge radius (`max(MERGE_EPS, MERGE_FRACTION·tol)`)
 /// when they lie on the same box sides, and to rounding ([`BOUNDARY_EPS`]) otherwise. Returns
 /// each vertex's representative, the lowest index of its group.
@@ -768,7 +775,7 @@ fn merge_vertices(pts: &[[f64; 2]], rect: &Rect, tol: f64) -> Vec<usize> {
     // Pairwise crossings at a multiple point of curves meeting at small angles scatter along
     // the common tangent by rounding over the sine of the angle: a twentieth of the tolerance
     // merges them, far below anything the tolerance can show.
-    let merge = MERGE_EPS.max(MERGE_FRACTION * tol);
+    let merge = merge_distance(tol);
     for (oi, &i) in order.iter().enumerate() {
         for &j in &order[oi + 1..] {
             if pts[j][0] - pts[i][0] > merge {
@@ -833,14 +840,7 @@ fn recentre(
         let worst = |v: usize| {
             curves
                 .iter()
-                .map(|&(_, k)| {
-                    let (p, q) = (&polys[k], pts[v]);
-                    if p.eval(q[0], q[1]).abs() <= COEFF_ZERO * p.max_coefficient() {
-                        0.0
-                    } else {
-                        curve_distance(p, q)
-                    }
-                })
+                .map(|&(_, k)| vertex_distance(&polys[k], pts[v]))
                 .fold(0.0, f64::max)
         };
         let mut best = (worst(root), root);

@@ -9,7 +9,7 @@
 use super::arrangement::{self, ArcLabel, Regions};
 use super::{Inconsistency, SliceResult};
 use crate::kinematics::Frame;
-use crate::poly::{curve_distance, norm2};
+use crate::poly::{norm2, vertex_distance};
 use crate::tolerance::*;
 
 /// Points of the sign-test sample in [`check_slice`]: a Halton sample that meets any lost or
@@ -159,14 +159,7 @@ pub fn check_slice(r: &SliceResult, frame: &Frame, tol: f64) -> Result<(), Incon
                         CHECK_ON_CURVE
                     };
                     let d = match arc.label {
-                        ArcLabel::Minor(k) => {
-                            let p = &r.polys[k];
-                            if p.eval(q[0], q[1]).abs() <= COEFF_ZERO * p.max_coefficient() {
-                                0.0
-                            } else {
-                                curve_distance(p, q)
-                            }
-                        }
+                        ArcLabel::Minor(k) => vertex_distance(&r.polys[k], q),
                         ArcLabel::Box(side) => match side {
                             arrangement::BoxSide::XMin => (q[0] - lo[0]).abs(),
                             arrangement::BoxSide::XMax => (q[0] - hi[0]).abs(),
