@@ -533,6 +533,144 @@ fn regression_crossing_chords_along_a_thin_strip() {
     }
 }
 
+/// Regression: a random 9-cable robot at z = -0.0625 with a tolerance of 1e-3 m or coarser
+/// (found by the mesh's cut check at 1.7e-2 m, whose slices are traced at a quarter of it) was
+/// refused: "the workspace area 0 m² is smaller than sub-robot [1, 2, 3, 4, 5, 6, 7]'s
+/// 0.119 m²". An intersection just before the seam of a closed branch (its last segment) was
+/// located on the branch's first segment, the nearest within the window searched around the
+/// segment pair that found it, which did not wrap round the seam; the arc cut there took a point
+/// beyond its end, its classification read the signs of the next arc, and the union's boundary
+/// did not close. The window now wraps, and a point whose nearest is the window's end is sought
+/// along the whole branch.
+#[test]
+fn regression_an_intersection_next_to_a_closed_branch_seam_is_located() {
+    let path = format!(
+        "{}/tests/data/locate-across-closed-seam.toml",
+        env!("CARGO_MANIFEST_DIR")
+    );
+    let r = Robot::load(&path).unwrap();
+    let fine = assert_agrees(&r, &SliceSpec::z(-0.0625), 300)
+        .workspace
+        .area;
+    for tol in [1e-3, 2e-3, 4.25e-3] {
+        let s = assert_agrees(&r, &SliceSpec::z(-0.0625).tolerance(tol), 1000);
+        let a = s.workspace.area;
+        assert!(
+            (a - fine).abs() < 1e-3 * fine,
+            "tolerance {tol}: area {a} vs {fine} at the default"
+        );
+    }
+}
+
+/// Regression: at a tolerance of 4.25e-3 m (the slices of a mesh's cut check at 1.7e-2 m),
+/// two random 9-cable robots were refused with "a boundary vertex lies 8.3e-5 m (7.7e-5 m) off
+/// minor 23 (61)". Both have a point where many minor curves nearly meet: their crossings, 19
+/// curves' worth, spread wider than the merge distance, so no member of the merged cluster was
+/// within it of every curve through the cluster. For the first (`concurrent-curves-cluster`,
+/// z = -0.3125) the cluster's vertex is now the least-squares point of its curves. The
+/// second's (`tiny-loop-near-multiple-point`, z = 0.3125) whole workspace is a speck of
+/// 4e-8 m² there, smaller than the tolerance: its loop's merged crossings need only be within
+/// the tolerance of their curves.
+#[test]
+fn regression_crossings_spread_at_a_near_multiple_point() {
+    for (file, z, lp_points) in [
+        ("concurrent-curves-cluster.toml", -0.3125, 1000),
+        ("tiny-loop-near-multiple-point.toml", 0.3125, 300),
+    ] {
+        let path = format!("{}/tests/data/{file}", env!("CARGO_MANIFEST_DIR"));
+        let r = Robot::load(&path).unwrap();
+        let fine = assert_agrees(&r, &SliceSpec::z(z), lp_points)
+            .workspace
+            .area;
+        for tol in [4.25e-3, 1e-2] {
+            let s = assert_agrees(&r, &SliceSpec::z(z).tolerance(tol), lp_points);
+            let a = s.workspace.area;
+            // The speck's area is within its own size times the tolerance.
+            assert!(
+                (a - fine).abs() < 1e-3 * fine.max(1e-5),
+                "{file}, tolerance {tol}: area {a} vs {fine} at the default"
+            );
+        }
+    }
+}
+
+/// Regression: a random 9-cable robot, slices at z = -0.39 .. -0.17 with a tolerance of
+/// 4.25e-3 m, refused with "a boundary vertex lies 3.4e-6 .. 4.5e-5 m off minor 83" (25 of 5 160
+/// slices of the 40 random robots at that tolerance were refused, 16 at 1e-3 m). Where the
+/// union's boundary passes straight through a merged crossing with curves that do not bound it,
+/// its two arcs of one curve are joined into one and the crossing's vertex (a member of the
+/// cluster, within the merge distance of this curve but not on it) became an interior vertex,
+/// which the check holds to the curve itself. The joint is now projected onto the curve.
+#[test]
+fn regression_arcs_joined_at_a_merged_crossing_stay_on_their_curve() {
+    let path = format!(
+        "{}/tests/data/joined-arcs-at-a-merged-crossing.toml",
+        env!("CARGO_MANIFEST_DIR")
+    );
+    let r = Robot::load(&path).unwrap();
+    for z in [-0.390625, -0.375, -0.3515625, -0.2265625, -0.171875] {
+        let fine = assert_agrees(&r, &SliceSpec::z(z), 200).workspace.area;
+        let s = assert_agrees(&r, &SliceSpec::z(z).tolerance(4.25e-3), 500);
+        let a = s.workspace.area;
+        assert!(
+            (a - fine).abs() < 2e-3 * fine,
+            "z = {z}: area {a} vs {fine} at the default"
+        );
+    }
+}
+
+/// Regression: a random 9-cable robot at z = 0.140625 with a tolerance of 2e-3 m or coarser
+/// came back "a branch exceeds 2000000 vertices: choose a larger tolerance" (bad input, exit 2,
+/// though a finer tolerance worked): a run from the box side left its branch for a closed one
+/// with the long steps of the coarse tolerance and circled it until the vertex limit. A run
+/// longer than any branch of a cubic can be (Crofton's bound) now has the curve traced again at a
+/// quarter of the tolerance.
+#[test]
+fn regression_a_run_that_leaves_its_branch_is_traced_again() {
+    let path = format!(
+        "{}/tests/data/trace-runaway-at-coarse-tolerance.toml",
+        env!("CARGO_MANIFEST_DIR")
+    );
+    let r = Robot::load(&path).unwrap();
+    let fine = assert_agrees(&r, &SliceSpec::z(0.140625), 300)
+        .workspace
+        .area;
+    for tol in [2e-3, 4.25e-3, 1e-2] {
+        let s = assert_agrees(&r, &SliceSpec::z(0.140625).tolerance(tol), 1000);
+        let a = s.workspace.area;
+        assert!(
+            (a - fine).abs() < 1e-3 * fine,
+            "tolerance {tol}: area {a} vs {fine} at the default"
+        );
+    }
+}
+
+/// Regression: the same robot as `regression_a_run_that_leaves_its_branch_is_traced_again`, at
+/// z = -0.0546875 with a tolerance of 1e-3 m, was refused: "the workspace area 0 m² is smaller
+/// than sub-robot [1, 2, 3, 4, 5, 6, 7]'s 0.0126 m²". A two-vertex arc of 1e-4 box units from
+/// the box side had its end on the side merged with another crossing 1.1e-4 along it, and its
+/// direction, read from its merged ends, turned the other way: its side was read flipped and
+/// the union's boundary did not close. An arc of two or three vertices now takes its direction
+/// from the traced segment it starts on.
+#[test]
+fn regression_a_short_arc_keeps_its_direction_when_its_ends_merge() {
+    let path = format!(
+        "{}/tests/data/trace-runaway-at-coarse-tolerance.toml",
+        env!("CARGO_MANIFEST_DIR")
+    );
+    let r = Robot::load(&path).unwrap();
+    let z = -0.0546875;
+    let fine = assert_agrees(&r, &SliceSpec::z(z), 300).workspace.area;
+    for tol in [5e-4, 1e-3] {
+        let s = assert_agrees(&r, &SliceSpec::z(z).tolerance(tol), 1000);
+        let a = s.workspace.area;
+        assert!(
+            (a - fine).abs() < 1e-3 * fine,
+            "tolerance {tol}: area {a} vs {fine} at the default"
+        );
+    }
+}
+
 /// Regression: vertices merged in a chain (each within the merge distance, 1/20 of the
 /// tolerance, of the next) took the first one's position, farther from the chain's last curve
 /// than the self-check allows, and the slice was refused: a random 7-cable robot at z = -0.4619

@@ -336,8 +336,8 @@ fn assert_cad_ready_with(m: &Mesh, min_area: f64) {
     assert_cad_ready_edges(m, min_area, 1e-6);
 }
 
-/// [`assert_cad_ready_with`] with the shortest edge as `min_edge` of the diagonal (random
-/// robots: 1e-7, the check's own separation).
+/// [`assert_cad_ready_with`] with the shortest edge as `min_edge` of the diagonal (1e-6, the
+/// weld radius: pairs closer than that are welded or slid apart).
 fn assert_cad_ready_edges(m: &Mesh, min_area: f64, min_edge: f64) {
     if m.is_empty() {
         assert!(m.triangles.is_empty() && m.vertices.is_empty());
@@ -657,7 +657,7 @@ fn a_paper_thin_box_is_not_an_internal_error() {
 /// Random spatial robots with 7 to 9 cables, and degenerate designs (shared anchors, anchors on
 /// the box, symmetric frames), meshed at 1e-3 of the diagonal (MESH_CASES for a long run, at
 /// the default tolerance with MESH_DEFAULT_TOLERANCE): every mesh CAD-ready, the volume within
-/// 0.2 % of the slice integral; refusals (exit 3, never a mesh with holes) at most one in the default
+/// 0.2 % of the slice integral; refusals (exit 3, never a mesh with holes) none in the default
 /// set, at most 1 in 340 in a long run.
 #[test]
 fn random_and_degenerate_robots_are_cad_ready() {
@@ -702,7 +702,7 @@ fn random_and_degenerate_robots_are_cad_ready() {
         match compute_mesh(r, &spec) {
             Ok(m) => {
                 check_mesh(&m).unwrap();
-                assert_cad_ready_edges(&m, 1e-14, 1e-7);
+                assert_cad_ready_edges(&m, 1e-14, 1e-6);
                 if !m.is_empty() {
                     assert_slice_volume(r, &m, [0.0; 3], 256, 2e-3);
                 }
@@ -738,9 +738,9 @@ fn random_and_degenerate_robots_are_cad_ready() {
         }
     }
     eprintln!("{} of {total} refused", refused.len());
-    // random0 (seed 20261213, 7 cables) is refused today (two vertices 2.8e-8 m apart that
-    // no weld may join; see issue 16's note): one refusal is allowed in the default set.
-    let allowed = if long { total / 340 + 1 } else { 1 };
+    // random0 (seed 20261213, 7 cables) was refused (two vertices 2.8e-8 m apart that no weld
+    // may join) until such pairs were slid apart: none is allowed in the default set.
+    let allowed = if long { total / 340 + 1 } else { 0 };
     assert!(
         refused.len() <= allowed,
         "{} of {total} refused:\n{}",
@@ -778,8 +778,8 @@ fn regression_designs_are_cad_ready() {
 /// 1.9e-13 m² at tolerance 0.004 m (and caps down to 5.5e-17 m² at 1.7e-3 m) that no collapse
 /// could take (the link condition fails across the wedge) and the flips skipped because the cap
 /// had an edge shorter than the collapse length. Caps flat to 1 % of their shortest edge are
-/// now flipped too. The shortest edge is held to the random robots' 1e-7 of the diagonal
-/// (1.3e-6 m here: see issue 16's note).
+/// now flipped too. The shortest edge is held to 1e-6 of the diagonal (pairs closer are now slid
+/// apart).
 #[test]
 fn regression_caps_in_a_thin_wedge_are_flipped() {
     let r = Robot::load("tests/data/crossing-chords-thin-strip.toml").unwrap();
@@ -791,7 +791,37 @@ fn regression_caps_in_a_thin_wedge_are_flipped() {
         },
     );
     assert!(!m.is_empty());
-    assert_cad_ready_edges(&m, 1e-12, 1e-7);
+    assert_cad_ready_edges(&m, 1e-12, 1e-6);
+}
+
+/// Regression: where two sheets of the workspace come within a hair of each other (a random
+/// 8-cable robot in the box x, y in [0, 0.5], z in [-0.5, 0], at tolerance 3e-3 m), the cells
+/// left two vertices 7.4e-8 m apart, each in its own fan, which no weld may join (the vertex
+/// would have two fans) and no collapse reaches (no edge joins them): the mesh was refused, "two
+/// vertices are 7.4e-8 m apart". The pair is now slid apart along its surfaces (and at
+/// 1.7e-3 m of the diagonal the same for nine of the 48 random and degenerate robots of the
+/// long run, random0 of the default set among them).
+#[test]
+fn regression_sheets_a_hair_apart_are_slid_apart() {
+    let r = Robot::load("tests/data/mesh-sheets-a-hair-apart.toml").unwrap();
+    let m = mesh(
+        &r,
+        &MeshSpec {
+            tolerance: Some(3e-3),
+            ..MeshSpec::default()
+        },
+    );
+    assert!(!m.is_empty());
+    assert!(m.stats.separated_vertices > 0);
+    assert_cad_ready_edges(&m, 1e-14, 1e-6);
+    // A workspace about as thin as the tolerance (2 mm on average): the volume is within the
+    // tolerance times the surface of the slice integral.
+    let want = slice_volume(&r, &m, [0.0; 3], 256);
+    assert!(
+        (m.volume() - want).abs() <= 3e-3 * m.area(),
+        "volume {} vs slice integral {want}",
+        m.volume()
+    );
 }
 
 // ---- The binary --------------------------------------------------------------------------
@@ -977,17 +1007,17 @@ fn the_crossing_test_sees_a_crossing() {
 }
 
 /// Found while building the benchmark matrix (speed issue): the default mesh of a generic
-/// 10-cable robot takes about 4 minutes on this machine (90 s since the sliver removal's spatial
-/// index) and then refuses itself, "two vertices are 1.2e-7 m apart, below 1e-7 of the box
-/// diagonal" (exit 3, nothing written). The two are ends of an edge on one patch (minor 14) that
-/// with a third vertex 3.5e-7 m away makes a 3-cycle of edges that is no triangle: a neck of the
-/// surface, with whole patches on both sides. Collapsing an edge of it breaks the link condition
-/// and welding the three pinches the surface to one vertex (refused: its star is not one fan), so
-/// what is missing is a neck cut (split the cycle, cap both sides, pull the caps apart by more
-/// than the separation). The mesh issue's construction must mesh it; until then the test is
-/// ignored (`cargo test --release -- --ignored`).
+/// 10-cable robot took about 4 minutes on this machine (90 s since the sliver removal's spatial
+/// index) and then refused itself, "two vertices are 1.2e-7 m apart, below 1e-7 of the box
+/// diagonal" (exit 3, nothing written): ends of an edge on one patch (minor 14) that with a
+/// third vertex 3.5e-7 m away made a 3-cycle of edges that is no triangle, a neck of the
+/// surface no collapse or weld may take. Close pairs are now slid apart along their surfaces
+/// (67 vertices here) and the mesh is built and checked (96 s, 2.7 GB), but it keeps a cap of
+/// 6.8e-15 of the diagonal squared, below the 1e-12 asked of CAD-ready meshes; and 10-cable
+/// meshes are slow (the speed issue). Until both are met the test is ignored
+/// (`cargo test --release -- --ignored`).
 #[test]
-#[ignore = "mesh issue: 10-cable meshes take minutes and this one fails its vertex-distance check"]
+#[ignore = "mesh issue: 10-cable meshes take 96 s and this one keeps a 6.8e-15 d² cap"]
 fn regression_random10_mesh_is_built_and_closed() {
     let robot = Robot::from_toml_str(
         include_str!("data/mesh-random10-close-vertices.toml"),

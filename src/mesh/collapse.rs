@@ -11,10 +11,16 @@
 //! predicates). A cap (a triangle lower than that length over its longest edge) has the edge
 //! flipped when the triangle across lies on the same patch. Rounds alternate until nothing
 //! changes. The surface moves by less than that length; the deviation is measured after.
+//! Last, two vertices closer than [`SEPARATE_FRACTION`] that no weld could join (two sheets
+//! of the workspace a hair apart: joined, they would pinch the surface at one vertex) are
+//! moved apart: one slides along its own surface, away from the other, and is projected back
+//! onto it.
 //!
 //! **Guaranteed**: the result is manifold and crossing-free wherever the input was, every
-//! vertex keeps its own position and surfaces, no triangle is turned over. **Not guaranteed**:
-//! that every sliver goes (one failing the tests stays; the check measures the shortest edge).
+//! vertex keeps its surfaces and stays on them (a slid vertex is projected back to rounding),
+//! no triangle is turned over. **Not guaranteed**: that every sliver goes (one failing the
+//! tests stays; the check measures the shortest edge), nor that every close pair parts (a
+//! vertex on a crease, a corner or a box face does not slide).
 
 use super::boxes::{triangle_box, Aabb, BoxIndex};
 use super::geom::{cross, dot, norm, sub, triangles_cross};
@@ -31,6 +37,13 @@ pub const MIN_EDGE_FRACTION: f64 = 1e-5;
 /// times the separation the check requires (`MIN_SEPARATION_FRACTION`, 1e-7), and the
 /// shortest edge CAD-ready meshes promise.
 pub const WELD_FRACTION: f64 = 1e-6;
+
+/// Vertices closer than this fraction of the box diagonal that no weld joined are moved
+/// apart to it along their surfaces ([`separate`]): a little more than the weld radius
+/// ([`WELD_FRACTION`]), so that every pair the weld left ends at least the shortest edge
+/// CAD-ready meshes promise apart (twelve times the separation the check requires), each move
+/// at most four times this (a two-hundredth of the default tolerance).
+pub const SEPARATE_FRACTION: f64 = 1.2e-6;
 
 /// Rounds of collapses and flips (each round changes every sliver whose neighbourhood no
 /// earlier change of the round touched).
@@ -602,6 +615,179 @@ pub(super) fn weld_clusters(m: &mut Parts<'_>, radius: f64) -> usize {
     welded
 }
 
+/// Where a vertex on one surface may go: its own surface's unit normal at a point, and the
+/// point's projection onto that surface (`None` for a vertex that may not move: on a box face,
+/// a crease or a corner, or where the surface has no normal).
+pub(super) trait Slide {
+    /// The unit normal of the surfaces `on` at `p`.
+    fn normal(&self, on: &[Surface], p: [f64; 3]) -> Option<[f64; 3]>;
+    /// `p` projected onto the surfaces `on` (to rounding).
+    fn project(&self, on: &[Surface], p: [f64; 3]) -> Option<[f64; 3]>;
+}
+
+/// Pairs of vertices closer than `target` that no weld could join (two sheets of the
+/// workspace a hair apart: a pinch, a neck thinner than the partition can resolve) are moved
+/// apart along their own surfaces: one of the two slides away from the other by at most four
+/// times `target` in its tangent plane and is projected back onto its surface, so it stays on
+/// it to rounding. A move is kept only when it leaves the vertex at least `target` from
+/// every other, turns none of its triangles over or flat and makes no crossing (exact).
+/// Returns how many vertices moved.
+pub(super) fn separate(m: &mut Parts<'_>, slide: &dyn Slide, target: f64) -> usize {
+    let n = m.vertices.len();
+    if n < 2 || !(target > 0.0) {
+        return 0;
+    }
+    let cell = |p: [f64; 3]| p.map(|x| (x / target).floor() as i64);
+    let mut grid: FxMap<[i64; 3], Vec<u32>> = FxMap::default();
+    for (i, &p) in m.vertices.iter().enumerate() {
+        grid.entry(cell(p)).or_default().push(i as u32);
+    }
+    // The vertices within `target` of `p` (other than `skip`).
+    let near = |grid: &FxMap<[i64; 3], Vec<u32>>, v: &[[f64; 3]], p: [f64; 3], skip: u32| {
+        let c = cell(p);
+        let mut out = Vec::new();
+        for d in 0..27i64 {
+            let key = [c[0] + d % 3 - 1, c[1] + (d / 3) % 3 - 1, c[2] + d / 9 - 1];
+            for &j in grid.get(&key).map(|x| &x[..]).unwrap_or(&[]) {
+                if j != skip && norm(sub(p, v[j as usize])) < target {
+                    out.push(j);
+                }
+            }
+        }
+        out
+    };
+    let mut pairs: Vec<(u32, u32)> = Vec::new();
+    for i in 0..n as u32 {
+        for j in near(&grid, m.vertices, m.vertices[i as usize], i) {
+            if j > i {
+                pairs.push((i, j));
+            }
+        }
+    }
+    if pairs.is_empty() {
+        return 0;
+    }
+    pairs.sort_unstable();
+    let mut around: Vec<Vec<u32>> = vec![Vec::new(); n];
+    for (i, t) in m.triangles.iter().enumerate() {
+        for &v in t {
+            around[v as usize].push(i as u32);
+        }
+    }
+    let mut buckets = Buckets::new(m.vertices, m.triangles);
+    let mut moved = 0;
+    for (a, b) in pairs {
+        if norm(sub(m.vertices[a as usize], m.vertices[b as usize])) >= target {
+            continue;
+        }
+        // The freer vertex first (fewer surfaces), then the other.
+        let mut order = [(a, b), (b, a)];
+        if rank(m.surfaces, b) < rank(m.surfaces, a) {
+            order.swap(0, 1);
+        }
+        for (v, w) in order {
+            let p = m.vertices[v as usize];
+            let on = m.surfaces[v as usize].clone();
+            let Some(nrm) = slide.normal(&on, p) else {
+                continue;
+            };
+            let tangent = |d: [f64; 3]| {
+                let t = sub(d, scale3(nrm, dot(d, nrm)));
+                let l = norm(t);
+                (l > 0.0).then(|| scale3(t, 1.0 / l))
+            };
+            // Away from the other vertex; else towards the middle of the vertex's own star.
+            let ring: Vec<[f64; 3]> = around[v as usize]
+                .iter()
+                .flat_map(|&t| m.triangles[t as usize])
+                .filter(|&x| x != v)
+                .map(|x| m.vertices[x as usize])
+                .collect();
+            let mid = ring
+                .iter()
+                .fold([0.0; 3], |s, q| [s[0] + q[0], s[1] + q[1], s[2] + q[2]])
+                .map(|x| x / ring.len().max(1) as f64);
+            let dirs: Vec<[f64; 3]> = [
+                tangent(sub(p, m.vertices[w as usize])),
+                tangent(sub(mid, p)),
+            ]
+            .into_iter()
+            .flatten()
+            .collect();
+            let mut done = false;
+            'search: for dir in dirs {
+                for step in [1.0, 2.0, 4.0] {
+                    let goal = [0, 1, 2].map(|k| p[k] + step * target * dir[k]);
+                    let Some(q) = slide.project(&on, goal) else {
+                        continue;
+                    };
+                    if norm(sub(q, p)) > 8.0 * target || !near(&grid, m.vertices, q, v).is_empty() {
+                        continue;
+                    }
+                    if move_keeps_mesh(m, &around[v as usize], &buckets, v, q) {
+                        let old = cell(p);
+                        if let Some(list) = grid.get_mut(&old) {
+                            list.retain(|&x| x != v);
+                        }
+                        m.vertices[v as usize] = q;
+                        grid.entry(cell(q)).or_default().push(v);
+                        for &t in &around[v as usize] {
+                            buckets.insert(m.vertices, t, m.triangles[t as usize]);
+                        }
+                        moved += 1;
+                        done = true;
+                        break 'search;
+                    }
+                }
+            }
+            if done {
+                break;
+            }
+        }
+    }
+    moved
+}
+
+fn scale3(a: [f64; 3], s: f64) -> [f64; 3] {
+    a.map(|x| x * s)
+}
+
+/// Whether moving vertex `v` (whose triangles are `star`) to `q` turns none of its triangles
+/// over or flat and makes none of them cross another triangle (exact predicates).
+fn move_keeps_mesh(
+    m: &mut Parts<'_>,
+    star: &[u32],
+    buckets: &Buckets,
+    v: u32,
+    q: [f64; 3],
+) -> bool {
+    let p = m.vertices[v as usize];
+    for &t in star {
+        let tri = m.triangles[t as usize];
+        let a = tri.map(|x| m.vertices[x as usize]);
+        let b = tri.map(|x| if x == v { q } else { m.vertices[x as usize] });
+        let n0 = cross(sub(a[1], a[0]), sub(a[2], a[0]));
+        let n1 = cross(sub(b[1], b[0]), sub(b[2], b[0]));
+        if !(norm(n1) > 0.0) || !(dot(n0, n1) > MIN_NORMAL_COS * norm(n0) * norm(n1)) {
+            return false;
+        }
+    }
+    m.vertices[v as usize] = q;
+    let verts: &[[f64; 3]] = m.vertices;
+    let crosses = star.iter().enumerate().any(|(i, &t)| {
+        let a = m.triangles[t as usize];
+        buckets
+            .near(verts, a)
+            .into_iter()
+            .any(|u| !star.contains(&u) && triangles_cross(verts, a, m.triangles[u as usize]))
+            || star[i + 1..]
+                .iter()
+                .any(|&u| triangles_cross(verts, a, m.triangles[u as usize]))
+    });
+    m.vertices[v as usize] = p;
+    !crosses
+}
+
 /// Drops every connected component whose box's diagonal is below `size` (a speck of
 /// workspace, or the detached tip of a wedge thinner than the tolerance: the mesh stays within
 /// `size` of the workspace without it); returns how many.
@@ -791,6 +977,75 @@ mod tests {
         assert_eq!(n, 1);
         assert_eq!((v.len(), t.len(), l.len()), (6, 8, 8));
         assert_closed(&t);
+    }
+
+    /// Two octahedra touching tip to tip, a hair apart (a pinch no weld may join: the welded
+    /// vertex would have two fans), on surfaces that are the planes x = const: one tip slides
+    /// up its own plane, away from the other, to the separation asked; the mesh stays closed
+    /// and crossing-free, every vertex on its plane.
+    #[test]
+    fn tips_a_hair_apart_are_slid_apart_on_their_surfaces() {
+        struct Planes;
+        impl Slide for Planes {
+            fn normal(&self, _: &[Surface], _: [f64; 3]) -> Option<[f64; 3]> {
+                Some([1.0, 0.0, 0.0])
+            }
+            fn project(&self, _: &[Surface], p: [f64; 3]) -> Option<[f64; 3]> {
+                Some(p)
+            }
+        }
+        let e = 1e-9;
+        let octa = |c: f64| {
+            vec![
+                [1.0, 0.0, c],
+                [-1.0, 0.0, c],
+                [0.0, 1.0, c],
+                [0.0, -1.0, c],
+                [0.0, 0.0, c + 1.0],
+                [0.0, 0.0, c - 1.0],
+            ]
+        };
+        let mut v = octa(1.0 + e);
+        v.extend(octa(-1.0 - e));
+        let faces = [
+            [0, 2, 4],
+            [2, 1, 4],
+            [1, 3, 4],
+            [3, 0, 4],
+            [2, 0, 5],
+            [1, 2, 5],
+            [3, 1, 5],
+            [0, 3, 5],
+        ];
+        let mut t: Vec<[u32; 3]> = faces.to_vec();
+        t.extend(faces.iter().map(|f| f.map(|x| x + 6)));
+        let mut s = vec![vec![Surface::Minor(0)]; v.len()];
+        let mut l = vec![PatchLabel::Minor(0); t.len()];
+        let before = v.clone();
+        let target = 1e-6;
+        let n = separate(
+            &mut Parts {
+                vertices: &mut v,
+                surfaces: &mut s,
+                triangles: &mut t,
+                labels: &mut l,
+            },
+            &Planes,
+            target,
+        );
+        assert_eq!(n, 1);
+        assert!(norm(sub(v[5], v[10])) >= target, "{:?} {:?}", v[5], v[10]);
+        let moved: Vec<usize> = (0..v.len()).filter(|&i| v[i] != before[i]).collect();
+        assert_eq!(moved.len(), 1);
+        let k = moved[0];
+        assert!(k == 5 || k == 10);
+        assert_eq!(v[k][0], before[k][0], "stayed on its plane");
+        assert_closed(&t);
+        for a in 0..t.len() {
+            for b in a + 1..t.len() {
+                assert!(!triangles_cross(&v, t[a], t[b]), "{a} and {b} cross");
+            }
+        }
     }
 
     #[test]

@@ -26,8 +26,10 @@
 //! 9. `assemble`: the triangles, and the box faces clipped to the workspace (ear clipping).
 //! 10. `collapse`: clusters of vertices closer than `WELD_FRACTION` of the diagonal welded,
 //!     edges shorter than [`MIN_EDGE_FRACTION`] collapsed and caps flipped, each change kept
-//!     only if it keeps the mesh manifold and crossing-free (exact predicates); components
-//!     smaller than the tolerance dropped.
+//!     only if it keeps the mesh manifold and crossing-free (exact predicates); pairs of
+//!     vertices still closer than `SEPARATE_FRACTION` (two sheets a hair apart, where a weld
+//!     would pinch the surface into two fans at one vertex) slid apart along their own
+//!     surfaces; components smaller than the tolerance dropped.
 //! 11. `check`: the second line (below); the STL/JSON writers are in `io`.
 //!
 //! Beside them, `geom` (vectors and exact predicates) and `boxes` (a bounding-volume hierarchy
@@ -39,8 +41,9 @@
 //! rounded to [`UNIT_QUANTUM`], so the same robot in millimetres gives the same triangles,
 //! scaled.
 //!
-//! **Guaranteed by construction** (before the sliver removal, which moves no vertex and
-//! keeps what it changes crossing-free by exact tests): every vertex lies in the closed
+//! **Guaranteed by construction** (before the sliver removal, which keeps what it changes
+//! crossing-free by exact tests and moves a vertex only by a weld, within `WELD_FRACTION`, or
+//! along its own surface, within four times `SEPARATE_FRACTION` of the diagonal): every vertex lies in the closed
 //! tetrahedron that made it and every triangle inside one tetrahedron; inside a tetrahedron the fan from an interior
 //! point over a simple polygon on its boundary is embedded; so no two triangles cross. Each
 //! face's trace is computed once for both its tetrahedra, so the mesh is closed. A cell is
@@ -65,7 +68,8 @@
 //! the mesh stays within it; the fan of such a cell is not proved embedded, and the check
 //! refuses it when it is not); a crossing next to a node whose moves are used up makes a short
 //! edge (reported as `min_edge` and `min_angle_deg`) that the sliver removal may not be allowed
-//! to collapse, and then the check refuses the mesh. Speed: the floor is the tolerance, and
+//! to collapse nor to slide apart (a vertex on a crease or a box face does not slide), and
+//! then the check refuses the mesh. Speed: the floor is the tolerance, and
 //! along singular curves (an anchor plane, near-coincident anchors) many cells reach it (kntu8
 //! at the default tolerance: about 3 s, not the 0.3 s wanted).
 
@@ -380,6 +384,9 @@ pub struct MeshStats {
     pub dropped_specks: usize,
     /// Vertices welded into a neighbour closer than `WELD_FRACTION` of the box diagonal.
     pub welded_vertices: usize,
+    /// Vertices moved apart along their surfaces from one closer than `SEPARATE_FRACTION` of
+    /// the box diagonal that no weld could join (two sheets a hair apart).
+    pub separated_vertices: usize,
     /// Crease vertices (on two surfaces).
     pub creases: usize,
     /// Corner vertices (on three or more surfaces, box faces included).
@@ -613,6 +620,59 @@ fn quantize_relative(x: f64) -> f64 {
     f64::from_bits((b + (1 << 21)) & !((1u64 << 22) - 1))
 }
 
+/// Slides a vertex on one minor along that minor's factor through it (`collapse::separate`).
+struct OnSurface<'a>(&'a surfaces::Surfaces);
+
+/// Newton steps of the projection onto a factor (quadratic convergence from a point a few
+/// separations off: two or three suffice).
+const SLIDE_NEWTON: usize = 8;
+
+impl OnSurface<'_> {
+    /// The factor of the vertex's one minor nearest to `p` (first order), if the vertex is on
+    /// one minor and nothing else.
+    fn factor(&self, on: &[Surface], p: [f64; 3]) -> Option<&crate::poly::Poly3> {
+        let [Surface::Minor(k)] = on else {
+            return None;
+        };
+        self.0
+            .minor_factors
+            .get(*k)?
+            .iter()
+            .map(|&f| &self.0.polys[f as usize])
+            .map(|poly| {
+                let (v, g) = poly.grad(p);
+                (v.abs() / norm(g), poly)
+            })
+            .filter(|(d, _)| d.is_finite())
+            .min_by(|a, b| a.0.total_cmp(&b.0))
+            .map(|(_, poly)| poly)
+    }
+}
+
+impl collapse::Slide for OnSurface<'_> {
+    fn normal(&self, on: &[Surface], p: [f64; 3]) -> Option<[f64; 3]> {
+        let (_, g) = self.factor(on, p)?.grad(p);
+        let l = norm(g);
+        (l > 0.0 && l.is_finite()).then(|| g.map(|x| x / l))
+    }
+
+    fn project(&self, on: &[Surface], p: [f64; 3]) -> Option<[f64; 3]> {
+        let poly = self.factor(on, p)?;
+        let mut x = p;
+        for _ in 0..SLIDE_NEWTON {
+            let (v, g) = poly.grad(x);
+            let gg = dot(g, g);
+            if !(gg > 0.0) {
+                return None;
+            }
+            let step = g.map(|c| c * v / gg);
+            x = [x[0] - step[0], x[1] - step[1], x[2] - step[2]];
+        }
+        let (v, g) = poly.grad(x);
+        (v.abs() <= 1e-3 * MESH_ON_SURFACE * norm(g)).then_some(x)
+    }
+}
+
 /// Computes the mesh of the constant-orientation workspace of `robot`.
 ///
 /// ```
@@ -786,6 +846,11 @@ pub fn compute_mesh_with_progress(
     let (collapsed, flipped) =
         collapse::remove_slivers(&mut parts, collapse::MIN_EDGE_FRACTION * diag_n);
     welded += collapse::weld_clusters(&mut parts, collapse::WELD_FRACTION * diag_n);
+    let separated = collapse::separate(
+        &mut parts,
+        &OnSurface(&surf),
+        collapse::SEPARATE_FRACTION * diag_n,
+    );
     let specks = collapse::drop_specks(&mut parts, tol_n);
     // The largest first-order distance from a triangle's centroid or edge midpoint to the
     // surface it lies on, after the sliver removal (the factor, not the minor: a minor's
@@ -849,6 +914,7 @@ pub fn compute_mesh_with_progress(
         flipped_edges: flipped,
         dropped_specks: specks,
         welded_vertices: welded,
+        separated_vertices: separated,
         creases: vertex_surfaces.iter().filter(|s| s.len() == 2).count(),
         corners: vertex_surfaces.iter().filter(|s| s.len() >= 3).count(),
         ..Default::default()

@@ -374,26 +374,46 @@ fn interior_samples(points: &[[f64; 2]], p: &Poly2, tol: f64) -> Vec<[f64; 2]> {
         .collect()
 }
 
-fn locate(points: &[[f64; 2]], seg: usize, p: [f64; 2], tol: f64) -> (usize, f64) {
+/// Where on a branch's polyline the refined intersection `p` (found by the segment pair at
+/// `seg`) lies: the segment and the parameter on it.
+fn locate(points: &[[f64; 2]], closed: bool, seg: usize, p: [f64; 2], tol: f64) -> (usize, f64) {
     // The refined point may have moved a few segments from the pair that found it: search a
-    // window around it, and the whole branch if the point is not on the window's polyline.
-    let near = locate_in(
-        points,
-        seg.saturating_sub(16),
-        (seg + 17).min(points.len() - 1),
-        p,
-    );
-    if near.0 <= 2.0 * tol + SLACK {
-        return (near.1, near.2);
+    // window around it (round the seam of a closed branch), and the whole branch if the point is
+    // not on the window's polyline or its nearest point is the window's end (the point may lie
+    // beyond it: a closed branch's last segment when the pair was its first).
+    let nseg = points.len().saturating_sub(1);
+    if nseg == 0 {
+        return (0, 0.0);
     }
-    let all = locate_in(points, 0, points.len() - 1, p);
+    let window = 2 * LOCATE_WINDOW + 1;
+    if window < nseg {
+        let (lo, len) = if closed {
+            ((seg + nseg - LOCATE_WINDOW) % nseg, window)
+        } else {
+            let lo = seg.saturating_sub(LOCATE_WINDOW);
+            (lo, (seg + LOCATE_WINDOW + 1).min(nseg) - lo)
+        };
+        let near = locate_in(points, (0..len).map(|i| (lo + i) % nseg), p);
+        let at_end = (near.1 == lo && near.2 == 0.0 && (closed || lo > 0))
+            || (near.1 == (lo + len - 1) % nseg && near.2 == 1.0 && (closed || lo + len < nseg));
+        if near.0 <= 2.0 * tol + SLACK && !at_end {
+            return (near.1, near.2);
+        }
+    }
+    let all = locate_in(points, 0..nseg, p);
     (all.1, all.2)
 }
 
-fn locate_in(points: &[[f64; 2]], lo: usize, hi: usize, p: [f64; 2]) -> (f64, usize, f64) {
-    let seg = lo;
-    let mut best = (f64::INFINITY, seg, 0.0);
-    for k in lo..hi {
+/// Segments searched on either side of the one whose pair found an intersection.
+const LOCATE_WINDOW: usize = 16;
+
+fn locate_in(
+    points: &[[f64; 2]],
+    segs: impl Iterator<Item = usize>,
+    p: [f64; 2],
+) -> (f64, usize, f64) {
+    let mut best = (f64::INFINITY, 0, 0.0);
+    for k in segs {
         let (a, b) = (points[k], points[k + 1]);
         let v = [b[0] - a[0], b[1] - a[1]];
         let l2 = v[0] * v[0] + v[1] * v[1];
@@ -634,7 +654,7 @@ struct Placed {
 /// Splits the kept branches at `hits`, adds the box arcs and classifies every arc for `owners`.
 fn assemble(c: &Curves, hits: &[Hit], owners: Owners) -> Assembled {
     let Placed {
-        verts,
+        mut verts,
         splits,
         mut intersections,
         corners,
@@ -642,7 +662,8 @@ fn assemble(c: &Curves, hits: &[Hit], owners: Owners) -> Assembled {
     let mut rep = merge_vertices(&verts.pts, c.rect, c.tol);
     recentre(
         &mut rep,
-        &verts.pts,
+        &mut verts.pts,
+        c.rect,
         &splits,
         c.polys,
         merge_distance(c.tol),
@@ -691,7 +712,8 @@ fn place_vertices(c: &Curves, hits: &[Hit]) -> Placed {
             });
         }
         for (k, (bi, seg)) in [(h.0, h.3), (h.1, h.4)] {
-            let (s, t) = locate(&branches[k][bi].points, seg, h.2, c.tol);
+            let b = &branches[k][bi];
+            let (s, t) = locate(&b.points, b.closed, seg, h.2, c.tol);
             splits[k][bi].push(Split {
                 seg: s,
                 t,
@@ -805,10 +827,15 @@ fn merge_vertices(pts: &[[f64; 2]], rect: &Rect, tol: f64) -> Vec<usize> {
 /// members. Where its vertex (the lowest member) is farther from one of those curves than the
 /// slice's self-check allows an arc's end ([`CHECK_ON_CURVE`] + `merge`, first-order distance as
 /// the check measures it; a chain of merges can be wider than `merge`), the member nearest to its
-/// own farthest curve becomes the vertex. Every other cluster keeps its vertex.
+/// own farthest curve becomes the vertex; where that one is still too far (many curves nearly
+/// concurrent, their crossings spread wider than `merge`), the point nearest to all of them in
+/// the least-squares sense (averaged projections onto each curve's tangent line, from that
+/// member, [`CENTRE_ITERATIONS`] times) becomes the vertex, a new one, when it is nearer to its
+/// farthest curve and no member lies on the box. Every other cluster keeps its vertex.
 fn recentre(
-    rep: &mut [usize],
-    pts: &[[f64; 2]],
+    rep: &mut Vec<usize>,
+    pts: &mut Vec<[f64; 2]>,
+    rect: &Rect,
     splits: &[Vec<Vec<Split>>],
     polys: &[Poly2],
     merge: f64,
@@ -837,30 +864,65 @@ fn recentre(
         let lo = on.partition_point(|x| x.0 < root);
         let hi = on.partition_point(|x| x.0 <= root);
         let curves = &on[lo..hi];
-        let worst = |v: usize| {
+        let worst = |x: [f64; 2]| {
             curves
                 .iter()
-                .map(|&(_, k)| vertex_distance(&polys[k], pts[v]))
+                .map(|&(_, k)| vertex_distance(&polys[k], x))
                 .fold(0.0, f64::max)
         };
-        let mut best = (worst(root), root);
+        let mut best = (worst(pts[root]), root);
         if !(best.0 > CHECK_ON_CURVE + merge) {
             continue;
         }
         for &(_, v) in group {
-            let w = worst(v);
+            let w = worst(pts[v]);
             if w < best.0 {
                 best = (w, v);
             }
         }
-        if best.1 != root {
-            rep[root] = best.1;
+        let mut vertex = best.1;
+        // Not on the box: a vertex there stays on its side.
+        let on_box = || {
+            side_mask(rect, pts[root]) != 0
+                || group.iter().any(|&(_, v)| side_mask(rect, pts[v]) != 0)
+        };
+        if best.0 > CHECK_ON_CURVE + merge && !on_box() {
+            let mut x = pts[best.1];
+            for _ in 0..CENTRE_ITERATIONS {
+                let (mut sum, mut n) = ([0.0, 0.0], 0.0);
+                for &(_, k) in curves {
+                    let (f, fu, fv) = polys[k].grad(x[0], x[1]);
+                    let g2 = fu * fu + fv * fv;
+                    if g2 > 0.0 {
+                        sum[0] += x[0] - f * fu / g2;
+                        sum[1] += x[1] - f * fv / g2;
+                        n += 1.0;
+                    }
+                }
+                if n == 0.0 {
+                    break;
+                }
+                x = [sum[0] / n, sum[1] / n];
+            }
+            if x.iter().all(|c| c.is_finite()) && worst(x) < best.0 {
+                pts.push(x);
+                rep.push(pts.len() - 1);
+                vertex = pts.len() - 1;
+            }
+        }
+        if vertex != root {
+            rep[root] = vertex;
             for &(_, v) in group {
-                rep[v] = best.1;
+                rep[v] = vertex;
             }
         }
     }
 }
+
+/// Averaged projections that place the vertex of a cluster of nearly concurrent curves
+/// ([`recentre`]): each halves the distance to the least-squares point or better where the
+/// curves cross at angles well away from zero; a few dozen reach rounding.
+const CENTRE_ITERATIONS: usize = 32;
 
 /// Phase 3: a branch end that stopped at a singular point (not on the box) and merged with no
 /// other vertex joins the nearest representative within [`JOIN_REACH`] tolerances. Returns how
@@ -1063,10 +1125,24 @@ fn classify(c: &Curves, arcs: &mut [RawArc], owners: Owners, shared: &[(usize, u
                 let (_, fu, fv) = polys[k].grad(q[0], q[1]);
                 let g = norm2(fu, fv).max(f64::MIN_POSITIVE);
                 let i = if n >= 3 { n / 2 } else { 1 };
-                let t = [
+                let mut t = [
                     arc.points[i][0] - arc.points[i - 1][0],
                     arc.points[i][1] - arc.points[i - 1][1],
                 ];
+                // An arc of two or three vertices has the probe's neighbours at its ends, merged
+                // crossings that may have moved by the merge distance, more than such an arc's
+                // length: its direction is that of the traced segment it starts on.
+                if n <= 3 {
+                    if let (Some((bk, bi)), Some(&(a, _))) = (arc.branch, arc.segs.first()) {
+                        let bp = &c.branches[bk][bi].points;
+                        if a + 1 < bp.len() {
+                            let d = [bp[a + 1][0] - bp[a][0], bp[a + 1][1] - bp[a][1]];
+                            if d[0] != 0.0 || d[1] != 0.0 {
+                                t = d;
+                            }
+                        }
+                    }
+                }
                 // + side is along ∇F; is it the left of the stored direction?
                 let left_dot = -t[1] * fu + t[0] * fv;
                 (q, Some([fu / g, fv / g]), left_dot > 0.0)
@@ -1910,6 +1986,18 @@ fn chain(
         area: f64,
         corners: Vec<([f64; 2], [usize; 2])>,
     }
+    // Where two arcs of one curve join into one, their shared vertex (a merged crossing with
+    // curves that do not bound this region, within the merge distance of this one) becomes an
+    // interior vertex: it is projected onto the curve, as every other interior vertex is on it.
+    let onto = |label: ArcLabel, x: &mut [f64; 2]| {
+        if let ArcLabel::Minor(k) = label {
+            if !on_curve(&polys[k], *x) {
+                if let Some(q) = project(&polys[k], *x, tol) {
+                    *x = q;
+                }
+            }
+        }
+    };
     let mut built: Vec<Loop> = Vec::new();
     for lp in loops {
         let mut la: Vec<Arc> = Vec::new();
@@ -1918,6 +2006,9 @@ fn chain(
             let label = arcs[dirs[*d].0].label;
             match la.last_mut() {
                 Some(last) if last.label == label => {
+                    if let Some(joint) = last.points.last_mut() {
+                        onto(label, joint);
+                    }
                     last.points.extend_from_slice(&pts[1..]);
                 }
                 _ => la.push(Arc { label, points: pts }),
@@ -1926,6 +2017,9 @@ fn chain(
         if la.len() > 1 && la[0].label == la[la.len() - 1].label {
             if let Some(last) = la.pop() {
                 let mut pts = last.points;
+                if let Some(joint) = pts.last_mut() {
+                    onto(last.label, joint);
+                }
                 pts.extend_from_slice(&la[0].points[1..]);
                 la[0].points = pts;
             }

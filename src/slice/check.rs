@@ -124,7 +124,9 @@ fn self_crossing(loops: &[Vec<[f64; 2]>]) -> Option<[f64; 2]> {
 }
 
 /// Checks a computed slice against what must hold for any correct one, cheaply: every boundary
-/// vertex lies on the curve or box side it names; the workspace's loops do not cross and enclose
+/// vertex lies on the curve or box side it names (an arc's end, a merged crossing, to the merge
+/// distance; on a loop smaller than the tolerance, which the slice does not resolve, to the
+/// tolerance); the workspace's loops do not cross and enclose
 /// the reported area (to the chords' curvature correction); the union is not smaller than any
 /// sub-robot; and the direct sign test (minors of the structure matrix, no arrangement) agrees
 /// with the regions at a Halton sample of points away from the boundary. `tol` is the tracing
@@ -141,6 +143,22 @@ pub fn check_slice(r: &SliceResult, frame: &Frame, tol: f64) -> Result<(), Incon
     let hi = map.normalized([work[0][1], work[1][1]]);
     for region in &r.workspace.regions {
         for lp in std::iter::once(&region.outer).chain(region.holes.iter()) {
+            // A loop smaller than the tolerance is a feature the slice does not resolve (the
+            // module's "not guaranteed"): its merged crossings need only be within the
+            // tolerance of their curves.
+            let (mut lo_p, mut hi_p) = ([f64::INFINITY; 2], [f64::NEG_INFINITY; 2]);
+            for w in lp.iter().flat_map(|a| a.points.iter()) {
+                for k in 0..2 {
+                    lo_p[k] = lo_p[k].min(w[k]);
+                    hi_p[k] = hi_p[k].max(w[k]);
+                }
+            }
+            let tiny = (hi_p[0] - lo_p[0]).hypot(hi_p[1] - lo_p[1]) < tol;
+            let end_allowed = if tiny {
+                CHECK_ON_CURVE + tol / scale
+            } else {
+                CHECK_ON_CURVE + MERGE_FRACTION * tol / scale
+            };
             for arc in lp {
                 let last = arc.points.len().saturating_sub(1);
                 for (i, &w) in arc.points.iter().enumerate() {
@@ -154,7 +172,7 @@ pub fn check_slice(r: &SliceResult, frame: &Frame, tol: f64) -> Result<(), Incon
                     // the merge distance are one vertex, which lies on every curve through it
                     // to that distance.
                     let allowed = if i == 0 || i == last {
-                        CHECK_ON_CURVE + MERGE_FRACTION * tol / scale
+                        end_allowed
                     } else {
                         CHECK_ON_CURVE
                     };

@@ -75,6 +75,11 @@ impl Rect {
         (self.hi[0] - self.lo[0]).max(self.hi[1] - self.lo[1])
     }
 
+    /// The perimeter.
+    pub fn perimeter(&self) -> f64 {
+        2.0 * ((self.hi[0] - self.lo[0]) + (self.hi[1] - self.lo[1]))
+    }
+
     /// The four edges, counter-clockwise from the bottom: `(start, end)`.
     pub fn edges(&self) -> [([f64; 2], [f64; 2]); 4] {
         let (a, b) = (self.lo, self.hi);
@@ -165,7 +170,20 @@ enum End {
     Boundary,
     Closed,
     Stuck,
+    /// The run went on longer than any branch of the curve can be (it left its branch and
+    /// circles another one).
+    Runaway,
 }
+
+/// A run longer than this many box perimeters has left its branch: by Crofton's formula a curve
+/// of degree d has length at most d/2 perimeters of a convex box it lies in (a line meets it at
+/// most d times), so a cubic's whole zero set in the box is at most 1.5 perimeters long; four
+/// times that leaves room for the polyline.
+const RUNAWAY_PERIMETERS: f64 = 6.0;
+
+/// Times a curve whose run left its branch is traced again, each time with a quarter of the
+/// tolerance (shorter steps keep the corrector on its branch).
+const RUNAWAY_RETRIES: usize = 3;
 
 struct Tracer<'a> {
     p: &'a Poly2,
@@ -300,6 +318,8 @@ impl Tracer<'_> {
         let mut h = self.step_for(x);
         let mut h_cap = f64::INFINITY;
         let mut travelled = 0.0;
+        // Where the branch first passed its start heading away from it (`out`'s length then).
+        let mut first_pass: Option<usize> = None;
         // Reference gradient (a running maximum that decays along the branch), and the step and
         // curvature at the last regular point: near a singular point the gradient collapses and
         // the level-set curvature explodes, so the tracer jumps across along the tangent with
@@ -389,6 +409,18 @@ impl Tracer<'_> {
                     out.push(start);
                     return Ok(End::Closed);
                 }
+                // Passing the start heading away from it (a loop not much larger than the
+                // tolerance, whose steps come round in an order that never lands ahead of the
+                // start): the second such pass closes the loop at the first, one lap, instead of
+                // circling until the vertex limit.
+                match first_pass {
+                    None => first_pass = Some(out.len()),
+                    Some(k) => {
+                        out.truncate(k);
+                        out.push(start);
+                        return Ok(End::Closed);
+                    }
+                }
             }
             if self.on_boundary(y) {
                 // A branch ends where it first touches the box boundary (a node on an edge, or a
@@ -397,6 +429,9 @@ impl Tracer<'_> {
                 return Ok(End::Boundary);
             }
             travelled += seg;
+            if travelled > RUNAWAY_PERIMETERS * self.rect.perimeter() {
+                return Ok(End::Runaway);
+            }
             out.push(y);
             x = y;
             t = ty;
@@ -623,19 +658,37 @@ fn edge_seeds(p: &Poly2, rect: &Rect) -> Vec<([f64; 2], [f64; 2])> {
 
 /// Traces every branch of `F = 0` in `rect` (normalized coordinates), and counts the
 /// continuation runs that stopped before reaching the box boundary, a singular point or their
-/// start (zero on a clean run).
+/// start (zero on a clean run). A run longer than any branch can be (it left its own for
+/// another, at a coarse tolerance) has the curve traced again at a quarter of the tolerance,
+/// up to [`RUNAWAY_RETRIES`] times.
 pub fn trace_curve(
     p: &Poly2,
     rect: &Rect,
     opts: &TraceOptions,
 ) -> Result<(Vec<Branch>, usize), TraceError> {
+    let mut o = *opts;
+    for _ in 0..RUNAWAY_RETRIES {
+        match trace_once(p, rect, &o)? {
+            Some(done) => return Ok(done),
+            None => o.tolerance /= 4.0,
+        }
+    }
+    trace_once(p, rect, &o)?.ok_or(TraceError::TooManyPoints(o.max_points))
+}
+
+/// [`trace_curve`] with the tolerance as given; `None` when a run left its branch.
+fn trace_once(
+    p: &Poly2,
+    rect: &Rect,
+    opts: &TraceOptions,
+) -> Result<Option<(Vec<Branch>, usize)>, TraceError> {
     let mut stuck = 0usize;
     if !(opts.tolerance > 0.0) || !opts.tolerance.is_finite() {
         return Err(TraceError::Tolerance(opts.tolerance));
     }
     let scale = p.max_coefficient();
     if scale == 0.0 {
-        return Ok((Vec::new(), 0));
+        return Ok(Some((Vec::new(), 0)));
     }
     let mut pn = *p;
     for c in pn.c.iter_mut() {
@@ -661,8 +714,10 @@ pub fn trace_curve(
             continue;
         }
         let mut pts = vec![q];
-        if let End::Stuck = tr.run(q, t, false, &mut pts)? {
-            stuck += 1;
+        match tr.run(q, t, false, &mut pts)? {
+            End::Stuck => stuck += 1,
+            End::Runaway => return Ok(None),
+            _ => {}
         }
         if pts.len() >= 2 {
             branches.push(Branch {
@@ -688,13 +743,16 @@ pub fn trace_curve(
                 points: fwd,
                 closed: true,
             }),
+            End::Runaway => return Ok(None),
             ended => {
                 if let End::Stuck = ended {
                     stuck += 1;
                 }
                 let mut back = vec![q];
-                if let End::Stuck = tr.run(q, [-t[0], -t[1]], false, &mut back)? {
-                    stuck += 1;
+                match tr.run(q, [-t[0], -t[1]], false, &mut back)? {
+                    End::Stuck => stuck += 1,
+                    End::Runaway => return Ok(None),
+                    _ => {}
                 }
                 back.reverse();
                 back.pop();
@@ -721,7 +779,7 @@ pub fn trace_curve(
             .windows(2)
             .all(|w| on_edge(w[0]) && on_edge(mid(w)))
     });
-    Ok((branches, stuck))
+    Ok(Some((branches, stuck)))
 }
 
 #[cfg(test)]
