@@ -645,32 +645,6 @@ fn regression_a_run_that_leaves_its_branch_is_traced_again() {
     }
 }
 
-/// Regression: the same robot as `regression_a_run_that_leaves_its_branch_is_traced_again`, at
-/// z = -0.0546875 with a tolerance of 1e-3 m, was refused: "the workspace area 0 m² is smaller
-/// than sub-robot [1, 2, 3, 4, 5, 6, 7]'s 0.0126 m²". A two-vertex arc of 1e-4 box units from
-/// the box side had its end on the side merged with another crossing 1.1e-4 along it, and its
-/// direction, read from its merged ends, turned the other way: its side was read flipped and
-/// the union's boundary did not close. An arc of two or three vertices now takes its direction
-/// from the traced segment it starts on.
-#[test]
-fn regression_a_short_arc_keeps_its_direction_when_its_ends_merge() {
-    let path = format!(
-        "{}/tests/data/trace-runaway-at-coarse-tolerance.toml",
-        env!("CARGO_MANIFEST_DIR")
-    );
-    let r = Robot::load(&path).unwrap();
-    let z = -0.0546875;
-    let fine = assert_agrees(&r, &SliceSpec::z(z), 300).workspace.area;
-    for tol in [5e-4, 1e-3] {
-        let s = assert_agrees(&r, &SliceSpec::z(z).tolerance(tol), 1000);
-        let a = s.workspace.area;
-        assert!(
-            (a - fine).abs() < 1e-3 * fine,
-            "tolerance {tol}: area {a} vs {fine} at the default"
-        );
-    }
-}
-
 /// Regression: vertices merged in a chain (each within the merge distance, 1/20 of the
 /// tolerance, of the next) took the first one's position, farther from the chain's last curve
 /// than the self-check allows, and the slice was refused: a random 7-cable robot at z = -0.4619

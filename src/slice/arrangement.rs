@@ -1125,24 +1125,10 @@ fn classify(c: &Curves, arcs: &mut [RawArc], owners: Owners, shared: &[(usize, u
                 let (_, fu, fv) = polys[k].grad(q[0], q[1]);
                 let g = norm2(fu, fv).max(f64::MIN_POSITIVE);
                 let i = if n >= 3 { n / 2 } else { 1 };
-                let mut t = [
+                let t = [
                     arc.points[i][0] - arc.points[i - 1][0],
                     arc.points[i][1] - arc.points[i - 1][1],
                 ];
-                // An arc of two or three vertices has the probe's neighbours at its ends, merged
-                // crossings that may have moved by the merge distance, more than such an arc's
-                // length: its direction is that of the traced segment it starts on.
-                if n <= 3 {
-                    if let (Some((bk, bi)), Some(&(a, _))) = (arc.branch, arc.segs.first()) {
-                        let bp = &c.branches[bk][bi].points;
-                        if a + 1 < bp.len() {
-                            let d = [bp[a + 1][0] - bp[a][0], bp[a + 1][1] - bp[a][1]];
-                            if d[0] != 0.0 || d[1] != 0.0 {
-                                t = d;
-                            }
-                        }
-                    }
-                }
                 // + side is along ∇F; is it the left of the stored direction?
                 let left_dot = -t[1] * fu + t[0] * fv;
                 (q, Some([fu / g, fv / g]), left_dot > 0.0)

@@ -318,8 +318,6 @@ impl Tracer<'_> {
         let mut h = self.step_for(x);
         let mut h_cap = f64::INFINITY;
         let mut travelled = 0.0;
-        // Where the branch first passed its start heading away from it (`out`'s length then).
-        let mut first_pass: Option<usize> = None;
         // Reference gradient (a running maximum that decays along the branch), and the step and
         // curvature at the last regular point: near a singular point the gradient collapses and
         // the level-set curvature explodes, so the tracer jumps across along the tangent with
@@ -408,18 +406,6 @@ impl Tracer<'_> {
                 if ahead >= 0.0 {
                     out.push(start);
                     return Ok(End::Closed);
-                }
-                // Passing the start heading away from it (a loop not much larger than the
-                // tolerance, whose steps come round in an order that never lands ahead of the
-                // start): the second such pass closes the loop at the first, one lap, instead of
-                // circling until the vertex limit.
-                match first_pass {
-                    None => first_pass = Some(out.len()),
-                    Some(k) => {
-                        out.truncate(k);
-                        out.push(start);
-                        return Ok(End::Closed);
-                    }
                 }
             }
             if self.on_boundary(y) {
