@@ -23,7 +23,7 @@
 //! vertex on a crease, a corner or a box face does not slide).
 
 use super::boxes::{triangle_box, Aabb, BoxIndex};
-use super::geom::{cross, dot, norm, sub, triangles_cross};
+use super::geom::{centroid, cross, dot, norm, scale, sub, triangles_cross};
 use super::partition::FxMap;
 use super::{PatchLabel, Surface};
 
@@ -413,24 +413,16 @@ pub(super) fn weld_clusters(m: &mut Parts<'_>, radius: f64) -> usize {
     if n < 2 || !(radius > 0.0) {
         return 0;
     }
-    let cell = |p: [f64; 3]| p.map(|x| (x / radius).floor() as i64);
-    let mut grid: FxMap<[i64; 3], Vec<u32>> = FxMap::default();
-    for (i, &p) in m.vertices.iter().enumerate() {
-        grid.entry(cell(p)).or_default().push(i as u32);
-    }
+    let grid = VertexGrid::new(m.vertices, radius);
     let mut parent: Vec<u32> = (0..n as u32).collect();
     let mut any = false;
     for (i, &p) in m.vertices.iter().enumerate() {
-        let c = cell(p);
-        for d in 0..27i64 {
-            let key = [c[0] + d % 3 - 1, c[1] + (d / 3) % 3 - 1, c[2] + d / 9 - 1];
-            for &j in grid.get(&key).map(|v| &v[..]).unwrap_or(&[]) {
-                if (j as usize) < i && norm(sub(p, m.vertices[j as usize])) < radius {
-                    let (a, b) = (root(&mut parent, i as u32), root(&mut parent, j));
-                    if a != b {
-                        parent[a.max(b) as usize] = a.min(b);
-                        any = true;
-                    }
+        for j in grid.within(m.vertices, p, i as u32) {
+            if (j as usize) < i {
+                let (a, b) = (root(&mut parent, i as u32), root(&mut parent, j));
+                if a != b {
+                    parent[a.max(b) as usize] = a.min(b);
+                    any = true;
                 }
             }
         }
@@ -637,28 +629,10 @@ pub(super) fn separate(m: &mut Parts<'_>, slide: &dyn Slide, target: f64) -> usi
     if n < 2 || !(target > 0.0) {
         return 0;
     }
-    let cell = |p: [f64; 3]| p.map(|x| (x / target).floor() as i64);
-    let mut grid: FxMap<[i64; 3], Vec<u32>> = FxMap::default();
-    for (i, &p) in m.vertices.iter().enumerate() {
-        grid.entry(cell(p)).or_default().push(i as u32);
-    }
-    // The vertices within `target` of `p` (other than `skip`).
-    let near = |grid: &FxMap<[i64; 3], Vec<u32>>, v: &[[f64; 3]], p: [f64; 3], skip: u32| {
-        let c = cell(p);
-        let mut out = Vec::new();
-        for d in 0..27i64 {
-            let key = [c[0] + d % 3 - 1, c[1] + (d / 3) % 3 - 1, c[2] + d / 9 - 1];
-            for &j in grid.get(&key).map(|x| &x[..]).unwrap_or(&[]) {
-                if j != skip && norm(sub(p, v[j as usize])) < target {
-                    out.push(j);
-                }
-            }
-        }
-        out
-    };
+    let mut grid = VertexGrid::new(m.vertices, target);
     let mut pairs: Vec<(u32, u32)> = Vec::new();
     for i in 0..n as u32 {
-        for j in near(&grid, m.vertices, m.vertices[i as usize], i) {
+        for j in grid.within(m.vertices, m.vertices[i as usize], i) {
             if j > i {
                 pairs.push((i, j));
             }
@@ -692,9 +666,9 @@ pub(super) fn separate(m: &mut Parts<'_>, slide: &dyn Slide, target: f64) -> usi
                 continue;
             };
             let tangent = |d: [f64; 3]| {
-                let t = sub(d, scale3(nrm, dot(d, nrm)));
+                let t = sub(d, scale(nrm, dot(d, nrm)));
                 let l = norm(t);
-                (l > 0.0).then(|| scale3(t, 1.0 / l))
+                (l > 0.0).then(|| scale(t, 1.0 / l))
             };
             // Away from the other vertex; else towards the middle of the vertex's own star.
             let ring: Vec<[f64; 3]> = around[v as usize]
@@ -703,10 +677,7 @@ pub(super) fn separate(m: &mut Parts<'_>, slide: &dyn Slide, target: f64) -> usi
                 .filter(|&x| x != v)
                 .map(|x| m.vertices[x as usize])
                 .collect();
-            let mid = ring
-                .iter()
-                .fold([0.0; 3], |s, q| [s[0] + q[0], s[1] + q[1], s[2] + q[2]])
-                .map(|x| x / ring.len().max(1) as f64);
+            let mid = centroid(&ring);
             let dirs: Vec<[f64; 3]> = [
                 tangent(sub(p, m.vertices[w as usize])),
                 tangent(sub(mid, p)),
@@ -721,16 +692,12 @@ pub(super) fn separate(m: &mut Parts<'_>, slide: &dyn Slide, target: f64) -> usi
                     let Some(q) = slide.project(&on, goal) else {
                         continue;
                     };
-                    if norm(sub(q, p)) > 8.0 * target || !near(&grid, m.vertices, q, v).is_empty() {
+                    if norm(sub(q, p)) > 8.0 * target || !grid.within(m.vertices, q, v).is_empty() {
                         continue;
                     }
                     if move_keeps_mesh(m, &around[v as usize], &buckets, v, q) {
-                        let old = cell(p);
-                        if let Some(list) = grid.get_mut(&old) {
-                            list.retain(|&x| x != v);
-                        }
+                        grid.moved(v, p, q);
                         m.vertices[v as usize] = q;
-                        grid.entry(cell(q)).or_default().push(v);
                         for &t in &around[v as usize] {
                             buckets.insert(m.vertices, t, m.triangles[t as usize]);
                         }
@@ -748,8 +715,51 @@ pub(super) fn separate(m: &mut Parts<'_>, slide: &dyn Slide, target: f64) -> usi
     moved
 }
 
-fn scale3(a: [f64; 3], s: f64) -> [f64; 3] {
-    a.map(|x| x * s)
+/// Vertices bucketed in cubes of side `radius`, for the ones within `radius` of a point (the
+/// weld's clusters and the pairs [`separate`] parts).
+struct VertexGrid {
+    radius: f64,
+    cells: FxMap<[i64; 3], Vec<u32>>,
+}
+
+impl VertexGrid {
+    fn new(v: &[[f64; 3]], radius: f64) -> VertexGrid {
+        let mut g = VertexGrid {
+            radius,
+            cells: FxMap::default(),
+        };
+        for (i, &p) in v.iter().enumerate() {
+            g.cells.entry(g.cell(p)).or_default().push(i as u32);
+        }
+        g
+    }
+
+    fn cell(&self, p: [f64; 3]) -> [i64; 3] {
+        p.map(|x| (x / self.radius).floor() as i64)
+    }
+
+    /// The vertices closer than `radius` to `p`, other than `skip`, cube by cube.
+    fn within(&self, v: &[[f64; 3]], p: [f64; 3], skip: u32) -> Vec<u32> {
+        let c = self.cell(p);
+        let mut out = Vec::new();
+        for d in 0..27i64 {
+            let key = [c[0] + d % 3 - 1, c[1] + (d / 3) % 3 - 1, c[2] + d / 9 - 1];
+            for &j in self.cells.get(&key).map(|x| &x[..]).unwrap_or(&[]) {
+                if j != skip && norm(sub(p, v[j as usize])) < self.radius {
+                    out.push(j);
+                }
+            }
+        }
+        out
+    }
+
+    /// Vertex `i` moved from `from` to `to`.
+    fn moved(&mut self, i: u32, from: [f64; 3], to: [f64; 3]) {
+        if let Some(list) = self.cells.get_mut(&self.cell(from)) {
+            list.retain(|&x| x != i);
+        }
+        self.cells.entry(self.cell(to)).or_default().push(i);
+    }
 }
 
 /// Whether moving vertex `v` (whose triangles are `star`) to `q` turns none of its triangles
