@@ -86,6 +86,16 @@ pub const BOUNDARY_EPS: f64 = 1e-13;
 /// bounds nothing, and crossings are traced from regular seeds.
 pub const SINGULAR_GRAD: f64 = 1e-9;
 
+/// A continuation run that stops short (no step accepted) having seen |∇F| (F normalized to
+/// unit largest coefficient, normalized coordinates) below this at every point is on a
+/// repeated factor split by rounding: F = L·g² + ε has zero sets 2·sqrt(|ε/L|) apart with
+/// |∇F| ≈ 2·sqrt(|εL|) on them (about 3e-8 for ε of 1e-15), which the tracer follows until the
+/// two meet in the noise. Such a run bounds no sign change wider than
+/// |∇F|/|L| ≈ 1e-6 (normalized; the slice tolerance is 1e-4 of the diagonal by default), so it
+/// is dropped instead of being kept with a free end. A simple branch that is traced cleanly
+/// never has its whole length this flat, and one whose run ends elsewhere is kept as traced.
+pub const MULTIPLE_GRAD: f64 = 1e-6;
+
 /// Chord parameters below this are the chord's own start: an edge seed leaving inward, not an exit.
 pub const EXIT_T_MIN: f64 = 1e-9;
 
@@ -263,6 +273,15 @@ pub const MAX_TOLERANCE_FRACTION: f64 = 1e-2;
 /// and much coarser polylines would pass between nearby crossings. The result then still lies
 /// within the requested (larger) tolerance.
 pub const MAX_TRACE_FRACTION: f64 = 1e-3;
+
+/// A box side is a factor of a minor only when the minor's restriction to it is below this
+/// fraction of the minor's largest coefficient (as well as below its rounding): a minor only a
+/// few times its rounding everywhere (a plane a hair off a degenerate one, anchors 1e-8 apart)
+/// is below the rounding on every side, and dividing out a side it does not contain would
+/// trace another curve. 1e-6 puts the curve within about 1e-6 of the box (normalized) of the
+/// side, far below any tolerance; a side that is a factor to rounding in a faint minor is still
+/// found by the [`SIDE_SNAP`] test.
+pub const SIDE_FACTOR_RELATIVE: f64 = 1e-6;
 
 /// A minor whose curve lies within this many tolerances of a box side along all of it has the
 /// side divided out (see `strip_box_sides`): the sliver between the curve and the side can

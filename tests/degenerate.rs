@@ -344,11 +344,11 @@ fn regression_four_concurrent_cables_are_nowhere_closed() {
     assert!(s.minors.iter().any(|m| m.identically_zero));
 }
 
-/// Known issue (open): a slice exactly through a plane of anchors in a box 100× the robot has two
-/// continuation runs that stop short. The result still agrees with the LP; the stops are counted
-/// in `stats.stuck_ends`.
+/// Regression (was a known issue): a slice exactly through a plane of anchors in a box 100× the
+/// robot had two continuation runs that stopped short, on a repeated factor split by rounding
+/// (see `regression_runs_on_a_repeated_factor_do_not_stop_short`). They are now dropped.
 #[test]
-fn known_stuck_continuation_on_an_anchor_plane() {
+fn regression_stuck_continuation_on_an_anchor_plane() {
     let r = data("stuck-on-anchor-plane.toml");
     let spec = SliceSpec {
         fixed: Some((cdpr_boundary::Axis::X, 0.5)),
@@ -358,7 +358,7 @@ fn known_stuck_continuation_on_an_anchor_plane() {
     };
     let s = compute_slice(&r, &spec).unwrap();
     assert!(lp_disagreement(&r, &s, 500, 2).is_none());
-    assert!(s.stats.stuck_ends <= 2, "{} stuck ends", s.stats.stuck_ends);
+    assert_eq!(s.stats.stuck_ends, 0, "{} stuck ends", s.stats.stuck_ends);
 }
 
 /// Known limit: the same robot drawn in millimetres-of-metres and in metres: in metres the slice
@@ -709,4 +709,59 @@ fn regression_merge_chain_guards() {
         let s = assert_agrees(&r, &spec, 500);
         assert!(s.workspace.area > 0.0, "{file}: empty");
     }
+}
+
+/// Regression (degenerate long run, 2 of 10 000 cases, exit 0): a minor only a few times its
+/// rounding bound everywhere on the slice (four cables through one anchor, one of them 1e-8 m
+/// off it; the plane through that anchor) lay below the rounding on every box side, so a side
+/// was divided out of it as a factor although it is none, and the quotient's curve was traced
+/// instead of the minor's (0.13 m off the minor by exact rational determinants). On the second
+/// robot the wrong curves made a phantom region of 2.2e-4 m² that the LP and the sign test
+/// reject (`pose` at its centroid: not closed). A side is now a factor only where the minor is
+/// also small on it against its own coefficients.
+#[test]
+fn regression_a_faint_minor_keeps_its_curve() {
+    let faint = data("faint-minor-off-box-side.toml");
+    let spec = SliceSpec {
+        orientation_deg: [-29.453962558751552, -21.7080593024569, -24.435526507724813],
+        ..SliceSpec::z(0.5)
+    };
+    assert_agrees(&faint, &spec, 1000);
+    let phantom = data("faint-minor-phantom-region.toml");
+    let spec = SliceSpec {
+        fixed: Some((cdpr_boundary::Axis::Y, 0.0)),
+        orientation_deg: [-2.570085171827241, 0.0, 9.467144389085483],
+        ..SliceSpec::z(0.0)
+    };
+    let s = assert_agrees(&phantom, &spec, 1000);
+    assert!(
+        s.workspace.area < 1e-6,
+        "phantom region: {} m²",
+        s.workspace.area
+    );
+}
+
+/// Regression (degenerate long run, 4 of 10 000 cases): a minor with a repeated linear factor
+/// (a rotation-symmetric frame with coplanar platform points; a box frame with a shared anchor)
+/// is split by rounding into two curves about 3e-8 apart (normalized) on which |∇F| is about
+/// 3e-8; the tracer followed one until the two met in the noise and stopped short there. Such a
+/// run bounds no sign change wider than the rounding and is now dropped, not left with a free
+/// end.
+#[test]
+fn regression_runs_on_a_repeated_factor_do_not_stop_short() {
+    let r = data("repeated-factor-split-by-rounding.toml");
+    let spec = SliceSpec {
+        fixed: Some((cdpr_boundary::Axis::X, 0.28769643699779046)),
+        tolerance: Some(0.00019649169876537255),
+        ..SliceSpec::z(0.0)
+    };
+    assert_agrees(&r, &spec, 1000);
+    let mm = data("repeated-factor-split-by-rounding-mm.toml");
+    let spec = SliceSpec {
+        fixed: Some((cdpr_boundary::Axis::X, -3.53006107496226e-5)),
+        orientation_deg: [0.0, 0.0, -19.763511160038597],
+        tolerance: Some(9.899494936611666e-6),
+        ..SliceSpec::z(0.0)
+    };
+    assert_agrees(&mm, &spec, 1000);
 }

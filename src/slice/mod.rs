@@ -878,7 +878,8 @@ pub fn reported_orientation(kind: RobotKind, orientation: [f64; 3]) -> Vec<f64> 
 /// Removes from `p` every factor that is a side of `rect`, keeping the sign inside the box: a
 /// side's line has one strict sign in the open box, so the quotient (sign-corrected) has the sign
 /// of `p` there, and its curve is `p`'s curve without the side. A side is a factor when `p`
-/// vanishes on it to within `eps` (its rounding), or, when `snap > 0`, when `p`'s curve lies
+/// vanishes on it to within `eps` (its rounding) and to [`SIDE_FACTOR_RELATIVE`] of its largest
+/// coefficient, or, when `snap > 0`, when `p`'s curve lies
 /// within `snap` (normalized distance) of the side all along it (`|p| ≤ snap·|∂p/∂n|` at
 /// [`SIDE_SAMPLES`] points): the sliver between such a curve and the side is below the
 /// tolerance and below what the minors' signs resolve. Returns the polynomial and how many sides
@@ -905,7 +906,11 @@ pub fn strip_box_sides(p: &Poly2, rect: &Rect, eps: f64, snap: f64) -> (Poly2, u
     };
     'outer: while removed < 3 {
         for &(axis, at, sign) in &sides {
-            let quotient = q.divide_line(axis, at, eps).or_else(|| {
+            // Rounding is measured against the minor's magnitude; a faint minor (a plane a hair
+            // off a degenerate one) can be that small everywhere, so a side counts as a factor
+            // only where the minor is also small on it against its own coefficients.
+            let zero = eps.min(SIDE_FACTOR_RELATIVE * q.max_coefficient());
+            let quotient = q.divide_line(axis, at, zero).or_else(|| {
                 (snap > 0.0 && near_side(&q, axis, at))
                     .then(|| q.divide_line(axis, at, f64::INFINITY))
                     .flatten()

@@ -170,6 +170,9 @@ enum End {
     Boundary,
     Closed,
     Stuck,
+    /// Stuck, having seen |∇F| below [`MULTIPLE_GRAD`] at every point of the run: on a repeated
+    /// factor split by rounding (dropped, not counted as stuck).
+    Multiple,
     /// The run went on longer than any branch of the curve can be (it left its branch and
     /// circles another one).
     Runaway,
@@ -325,6 +328,7 @@ impl Tracer<'_> {
         let mut g_ref = 0.0f64;
         let mut h_reg = h;
         let mut kappa_reg = self.p.jet(x[0], x[1]).curvature();
+        let mut g_max = 0.0f64;
         loop {
             if out.len() >= self.max_points {
                 return Err(TraceError::TooManyPoints(self.max_points));
@@ -335,6 +339,7 @@ impl Tracer<'_> {
             let bend = curvature_vector(&jet);
             h = self.step_for_curvature(kappa).min(h_cap);
             let g_here = jet.grad_norm();
+            g_max = g_max.max(g_here);
             g_ref = g_here.max(g_ref * GRAD_DECAY);
             if g_here >= NEAR_SINGULAR * g_ref {
                 h_reg = h;
@@ -391,7 +396,11 @@ impl Tracer<'_> {
                 }
             }
             let Some((y, ty)) = accepted else {
-                return Ok(End::Stuck);
+                return Ok(if g_max <= MULTIPLE_GRAD {
+                    End::Multiple
+                } else {
+                    End::Stuck
+                });
             };
             let seg = ((y[0] - x[0]).powi(2) + (y[1] - x[1]).powi(2)).sqrt();
             if !self.rect.contains(y, 0.0) {
@@ -644,9 +653,11 @@ fn edge_seeds(p: &Poly2, rect: &Rect) -> Vec<([f64; 2], [f64; 2])> {
 
 /// Traces every branch of `F = 0` in `rect` (normalized coordinates), and counts the
 /// continuation runs that stopped before reaching the box boundary, a singular point or their
-/// start (zero on a clean run). A run longer than any branch can be (it left its own for
-/// another, at a coarse tolerance) has the curve traced again at a quarter of the tolerance,
-/// up to [`RUNAWAY_RETRIES`] times.
+/// start (zero on a clean run); a branch whose run stopped short with |∇F| below
+/// [`MULTIPLE_GRAD`] at every vertex lies on a repeated factor split by rounding and is dropped
+/// instead (it bounds no sign change wider than the rounding). A run longer than any branch can
+/// be (it left its own for another, at a coarse tolerance) has the curve traced again at a
+/// quarter of the tolerance, up to [`RUNAWAY_RETRIES`] times.
 pub fn trace_curve(
     p: &Poly2,
     rect: &Rect,
@@ -694,6 +705,13 @@ fn trace_once(
                 .any(|w| seg_point_distance(w[0], w[1], q) <= 1.5 * opts.tolerance + SLACK)
         })
     };
+    // A run that stopped short on a repeated factor split by rounding (see [`MULTIPLE_GRAD`]).
+    let flat = |pts: &[[f64; 2]]| {
+        pts.iter().all(|q| {
+            let (_, fu, fv) = pn.grad(q[0], q[1]);
+            norm2(fu, fv) <= MULTIPLE_GRAD
+        })
+    };
     let mut branches: Vec<Branch> = Vec::new();
     for (q, t) in edge_seeds(&pn, rect) {
         if near(&branches, q) {
@@ -703,6 +721,8 @@ fn trace_once(
         match tr.run(q, t, false, &mut pts)? {
             End::Stuck => stuck += 1,
             End::Runaway => return Ok(None),
+            End::Multiple if flat(&pts) => continue,
+            End::Multiple => stuck += 1,
             _ => {}
         }
         if pts.len() >= 2 {
@@ -731,14 +751,19 @@ fn trace_once(
             }),
             End::Runaway => return Ok(None),
             ended => {
-                if let End::Stuck = ended {
-                    stuck += 1;
-                }
                 let mut back = vec![q];
-                match tr.run(q, [-t[0], -t[1]], false, &mut back)? {
-                    End::Stuck => stuck += 1,
-                    End::Runaway => return Ok(None),
-                    _ => {}
+                let back_end = tr.run(q, [-t[0], -t[1]], false, &mut back)?;
+                if let End::Runaway = back_end {
+                    return Ok(None);
+                }
+                let multiple = matches!(ended, End::Multiple) || matches!(back_end, End::Multiple);
+                if multiple && flat(&fwd) && flat(&back) {
+                    continue;
+                }
+                for e in [ended, back_end] {
+                    if let End::Stuck | End::Multiple = e {
+                        stuck += 1;
+                    }
                 }
                 back.reverse();
                 back.pop();
