@@ -241,10 +241,43 @@ fn assert_stl_closed_in_f32(m: &Mesh) {
 /// The volume by Simpson's rule over `levels` (even) exact slices over the mesh's box.
 fn slice_volume(robot: &Robot, m: &Mesh, orientation: [f64; 3], levels: usize) -> f64 {
     let [z0, z1] = m.bounds[2];
+    let (coarse, span) = simpson_of_slices(robot, m, orientation, z0, z1, levels);
+    // A thin workspace (CoGiRo's slab, 0.15 m of a 2.5 m box) gets few of the heights, and
+    // Simpson's rule is then off by the kinks at its faces (0.15 % there): the heights where
+    // the coarse pass saw area (one level of margin each side) are integrated again with as many
+    // levels. Area outside that span would have shown in the coarse pass.
+    match span {
+        Some((lo, hi)) if hi - lo < 0.25 * (z1 - z0) => {
+            let h = (z1 - z0) / levels as f64;
+            simpson_of_slices(
+                robot,
+                m,
+                orientation,
+                (lo - h).max(z0),
+                (hi + h).min(z1),
+                levels,
+            )
+            .0
+        }
+        _ => coarse,
+    }
+}
+
+/// Simpson's rule over `levels` (even) intervals of exact slice areas from `z0` to `z1`, and the
+/// lowest and highest heights with a nonzero area.
+fn simpson_of_slices(
+    robot: &Robot,
+    m: &Mesh,
+    orientation: [f64; 3],
+    z0: f64,
+    z1: f64,
+    levels: usize,
+) -> (f64, Option<(f64, f64)>) {
     let h = (z1 - z0) / levels as f64;
-    let mut s = 0.0;
+    let (mut s, mut span) = (0.0, None::<(f64, f64)>);
     for i in 0..=levels {
-        let mut spec = SliceSpec::z(z0 + i as f64 * h);
+        let z = z0 + i as f64 * h;
+        let mut spec = SliceSpec::z(z);
         spec.orientation_deg = orientation;
         spec.bounds = Some([
             m.bounds[0][0],
@@ -253,6 +286,9 @@ fn slice_volume(robot: &Robot, m: &Mesh, orientation: [f64; 3], levels: usize) -
             m.bounds[1][1],
         ]);
         let a = compute_slice(robot, &spec).unwrap().workspace.area;
+        if a > 0.0 {
+            span = Some(span.map_or((z, z), |(lo, _)| (lo, z)));
+        }
         let w = if i == 0 || i == levels {
             1.0
         } else if i % 2 == 1 {
@@ -262,7 +298,7 @@ fn slice_volume(robot: &Robot, m: &Mesh, orientation: [f64; 3], levels: usize) -
         };
         s += w * a;
     }
-    s * h / 3.0
+    (s * h / 3.0, span)
 }
 
 /// Vertices on minors, checked with the structure matrix's own determinants (scaled columns):
@@ -526,8 +562,9 @@ fn cogiro_slab_is_meshed_with_the_slices_volume() {
     let spec = at_fraction_coarse(&r, 1e-3);
     let m = mesh(&r, &spec);
     assert!(!m.is_empty());
-    // 0.53 % at 1e-3 of the diagonal (issue 16 asks 0.5 %; see its note).
-    assert_slice_volume(&r, &m, [0.0; 3], 512, 1e-2);
+    // 0.39 % at 1e-3 of the diagonal against the slab integrated at 512 levels (4.86696 m³,
+    // within 1e-5 of 1024 levels); issue 16 asks 0.5 %.
+    assert_slice_volume(&r, &m, [0.0; 3], 512, 5e-3);
 }
 
 /// A spec at `fraction` of the default box's diagonal, without meshing first.

@@ -468,8 +468,39 @@ pub fn lp_disagreement(
     let frame = Frame::new(robot, orientation);
     let b = s.analysis_bounds.unwrap_or(s.bounds);
     let mut rng = Rng(seed);
-    for _ in 0..points {
-        let p = [rng.range(b[0][0], b[0][1]), rng.range(b[1][0], b[1][1])];
+    let mut probes: Vec<[f64; 2]> = (0..points)
+        .map(|_| [rng.range(b[0][0], b[0][1]), rng.range(b[1][0], b[1][1])])
+        .collect();
+    // Uniform points can miss a small region or hole altogether (a phantom region of 2.2e-4 m²
+    // shipped past 200 of them): each loop also gets a few points inside it, farther than twice
+    // the tolerance from the boundary, when its bounding box holds any.
+    let loops = s
+        .workspace
+        .regions
+        .iter()
+        .flat_map(|r| std::iter::once(&r.outer).chain(r.holes.iter()));
+    for lp in loops {
+        let pts = lp.iter().flat_map(|a| a.points.iter());
+        let (mut lo, mut hi) = ([f64::INFINITY; 2], [f64::NEG_INFINITY; 2]);
+        for q in pts {
+            for k in 0..2 {
+                lo[k] = lo[k].min(q[k]);
+                hi[k] = hi[k].max(q[k]);
+            }
+        }
+        let mut found = 0;
+        for _ in 0..400 {
+            let p = [rng.range(lo[0], hi[0]), rng.range(lo[1], hi[1])];
+            if super::point_in_arcs(lp, p) && s.boundary_distance(p) > 2.0 * s.tolerance {
+                probes.push(p);
+                found += 1;
+                if found == 3 {
+                    break;
+                }
+            }
+        }
+    }
+    for p in probes {
         let Ok(a) = frame.structure_matrix(&s.position(p)) else {
             continue;
         };

@@ -252,3 +252,21 @@ pub fn assert_sub_robots_agree(
         }
     }
 }
+
+/// Whether `p` lies inside the closed polyline of `arcs` (even-odd rule over its chords): the
+/// test's own point-in-polygon, not the library's.
+#[allow(dead_code)]
+pub fn point_in_arcs(arcs: &[cdpr_boundary::Arc], p: [f64; 2]) -> bool {
+    let pts: Vec<[f64; 2]> = arcs.iter().flat_map(|a| a.points.iter().copied()).collect();
+    let mut inside = false;
+    for (i, a) in pts.iter().enumerate() {
+        let b = pts[(i + 1) % pts.len()];
+        if (a[1] > p[1]) != (b[1] > p[1]) {
+            let x = a[0] + (p[1] - a[1]) / (b[1] - a[1]) * (b[0] - a[0]);
+            if p[0] < x {
+                inside = !inside;
+            }
+        }
+    }
+    inside
+}
