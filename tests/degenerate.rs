@@ -765,3 +765,46 @@ fn regression_runs_on_a_repeated_factor_do_not_stop_short() {
     };
     assert_agrees(&mm, &spec, 1000);
 }
+
+/// Known limit (degenerate long run, 4 of 10 000 cases refused): a planar robot with two anchors
+/// 1e-7 m apart, one of them on the box side. The three minors through both cables nearly share a
+/// line (where the two cables are parallel) and their curves run within 1e-7 of each other along
+/// it; one of them has its branch dropped onto another's curve, so its sign flips on that curve's
+/// arcs but is read as its own value beside them, where the third curve runs between the two: the
+/// sliver between the three has no consistent side and the union's boundary does not close ("the
+/// workspace area 0 m² is smaller than sub-robot [1, 2, 3, 4]'s"). Reading such a minor's sign as
+/// its representative's within the alias reach slices it (0.148032 m², `--method grid` at 400²
+/// points: 0.148069 m²) but turned a refusal elsewhere (design 1573 of the long run) into a wrong
+/// answer, so it did not land. Until partial coincidence is resolved the slice must be refused or
+/// right, never wrong.
+#[test]
+fn known_limit_three_minors_along_one_line_are_caught() {
+    let r = data("planar-nearly-shared-anchor-on-box.toml");
+    match compute_slice(&r, &planar(-2.9448411909073187)) {
+        Ok(s) => {
+            assert!(
+                lp_disagreement(&r, &s, 2000, 1).is_none(),
+                "wrong answer shipped"
+            );
+            let a = s.workspace.area;
+            assert!((a - 0.148069).abs() < 2e-3 * 0.148069, "area {a}");
+        }
+        Err(e) => assert!(matches!(e, SliceError::Inconsistent(_)), "{e}"),
+    }
+    // Design 1573 (variant 1: millimetres of metres), anchors 1e-9 apart: refused ("1 hole(s)
+    // lie in no region"); with the alias reading above it shipped a region that misses an
+    // LP-closed point 9.6e-5 m inside it (margin 0.0048).
+    let r = data("nearly-shared-anchor-hole-mm.toml");
+    let spec = SliceSpec {
+        orientation_deg: [0.0, -17.385223858843787, 4.9629596556324245],
+        tolerance: Some(1.4388586699901025e-6),
+        ..SliceSpec::z(0.0005)
+    };
+    match compute_slice(&r, &spec) {
+        Ok(s) => assert!(
+            lp_disagreement(&r, &s, 2000, 1).is_none(),
+            "wrong answer shipped"
+        ),
+        Err(e) => assert!(matches!(e, SliceError::Inconsistent(_)), "{e}"),
+    }
+}
