@@ -154,6 +154,30 @@ fn assert_agrees(r: &Robot, spec: &SliceSpec, points: usize) -> cdpr_boundary::S
     s
 }
 
+/// The slice at `z` agrees with the LP at the default tolerance and at each of `coarse`
+/// tolerances, and each coarse area is within `rel` of the default one (of `floor`, for a speck
+/// smaller than it). `points`: LP points at the default tolerance and at the coarse ones.
+fn assert_coarse_tolerances_agree(
+    r: &Robot,
+    z: f64,
+    coarse: &[f64],
+    points: (usize, usize),
+    rel: f64,
+    floor: f64,
+) {
+    let fine = assert_agrees(r, &SliceSpec::z(z), points.0).workspace.area;
+    for &tol in coarse {
+        let a = assert_agrees(r, &SliceSpec::z(z).tolerance(tol), points.1)
+            .workspace
+            .area;
+        assert!(
+            (a - fine).abs() < rel * fine.max(floor),
+            "{}, z = {z}, tolerance {tol}: area {a} vs {fine} at the default",
+            r.name
+        );
+    }
+}
+
 fn planar(phi: f64) -> SliceSpec {
     SliceSpec {
         orientation_deg: [0.0, 0.0, phi],
@@ -515,11 +539,7 @@ fn regression_ipanema1_just_above_its_anchor_plane_is_reported() {
 /// of the union's boundary are now refined onto their curves until they do not cross.
 #[test]
 fn regression_crossing_chords_along_a_thin_strip() {
-    let path = format!(
-        "{}/tests/data/crossing-chords-thin-strip.toml",
-        env!("CARGO_MANIFEST_DIR")
-    );
-    let r = Robot::load(&path).unwrap();
+    let r = data("crossing-chords-thin-strip.toml");
     let area = |z: f64| assert_agrees(&r, &SliceSpec::z(z), 1000).workspace.area;
     let (lo, hi) = (area(0.4005), area(0.4012));
     for z in [0.4006, 0.4008, 0.40087890625, 0.4010] {
@@ -544,22 +564,8 @@ fn regression_crossing_chords_along_a_thin_strip() {
 /// along the whole branch.
 #[test]
 fn regression_an_intersection_next_to_a_closed_branch_seam_is_located() {
-    let path = format!(
-        "{}/tests/data/locate-across-closed-seam.toml",
-        env!("CARGO_MANIFEST_DIR")
-    );
-    let r = Robot::load(&path).unwrap();
-    let fine = assert_agrees(&r, &SliceSpec::z(-0.0625), 300)
-        .workspace
-        .area;
-    for tol in [1e-3, 2e-3, 4.25e-3] {
-        let s = assert_agrees(&r, &SliceSpec::z(-0.0625).tolerance(tol), 1000);
-        let a = s.workspace.area;
-        assert!(
-            (a - fine).abs() < 1e-3 * fine,
-            "tolerance {tol}: area {a} vs {fine} at the default"
-        );
-    }
+    let r = data("locate-across-closed-seam.toml");
+    assert_coarse_tolerances_agree(&r, -0.0625, &[1e-3, 2e-3, 4.25e-3], (300, 1000), 1e-3, 0.0);
 }
 
 /// Regression: at a tolerance of 4.25e-3 m (the slices of a mesh's cut check at 1.7e-2 m),
@@ -577,20 +583,10 @@ fn regression_crossings_spread_at_a_near_multiple_point() {
         ("concurrent-curves-cluster.toml", -0.3125, 1000),
         ("tiny-loop-near-multiple-point.toml", 0.3125, 300),
     ] {
-        let path = format!("{}/tests/data/{file}", env!("CARGO_MANIFEST_DIR"));
-        let r = Robot::load(&path).unwrap();
-        let fine = assert_agrees(&r, &SliceSpec::z(z), lp_points)
-            .workspace
-            .area;
-        for tol in [4.25e-3, 1e-2] {
-            let s = assert_agrees(&r, &SliceSpec::z(z).tolerance(tol), lp_points);
-            let a = s.workspace.area;
-            // The speck's area is within its own size times the tolerance.
-            assert!(
-                (a - fine).abs() < 1e-3 * fine.max(1e-5),
-                "{file}, tolerance {tol}: area {a} vs {fine} at the default"
-            );
-        }
+        // The speck's area is within its own size times the tolerance.
+        let r = data(file);
+        let points = (lp_points, lp_points);
+        assert_coarse_tolerances_agree(&r, z, &[4.25e-3, 1e-2], points, 1e-3, 1e-5);
     }
 }
 
@@ -603,19 +599,9 @@ fn regression_crossings_spread_at_a_near_multiple_point() {
 /// which the check holds to the curve itself. The joint is now projected onto the curve.
 #[test]
 fn regression_arcs_joined_at_a_merged_crossing_stay_on_their_curve() {
-    let path = format!(
-        "{}/tests/data/joined-arcs-at-a-merged-crossing.toml",
-        env!("CARGO_MANIFEST_DIR")
-    );
-    let r = Robot::load(&path).unwrap();
+    let r = data("joined-arcs-at-a-merged-crossing.toml");
     for z in [-0.390625, -0.375, -0.3515625, -0.2265625, -0.171875] {
-        let fine = assert_agrees(&r, &SliceSpec::z(z), 200).workspace.area;
-        let s = assert_agrees(&r, &SliceSpec::z(z).tolerance(4.25e-3), 500);
-        let a = s.workspace.area;
-        assert!(
-            (a - fine).abs() < 2e-3 * fine,
-            "z = {z}: area {a} vs {fine} at the default"
-        );
+        assert_coarse_tolerances_agree(&r, z, &[4.25e-3], (200, 500), 2e-3, 0.0);
     }
 }
 
@@ -627,22 +613,8 @@ fn regression_arcs_joined_at_a_merged_crossing_stay_on_their_curve() {
 /// quarter of the tolerance.
 #[test]
 fn regression_a_run_that_leaves_its_branch_is_traced_again() {
-    let path = format!(
-        "{}/tests/data/trace-runaway-at-coarse-tolerance.toml",
-        env!("CARGO_MANIFEST_DIR")
-    );
-    let r = Robot::load(&path).unwrap();
-    let fine = assert_agrees(&r, &SliceSpec::z(0.140625), 300)
-        .workspace
-        .area;
-    for tol in [2e-3, 4.25e-3, 1e-2] {
-        let s = assert_agrees(&r, &SliceSpec::z(0.140625).tolerance(tol), 1000);
-        let a = s.workspace.area;
-        assert!(
-            (a - fine).abs() < 1e-3 * fine,
-            "tolerance {tol}: area {a} vs {fine} at the default"
-        );
-    }
+    let r = data("trace-runaway-at-coarse-tolerance.toml");
+    assert_coarse_tolerances_agree(&r, 0.140625, &[2e-3, 4.25e-3, 1e-2], (300, 1000), 1e-3, 0.0);
 }
 
 /// Regression: vertices merged in a chain (each within the merge distance, 1/20 of the
@@ -658,8 +630,7 @@ fn regression_merge_chains_keep_their_vertex_central() {
         ("merge-chain-on-box-side.toml", -0.4619140625),
         ("merge-chain-interior.toml", -0.2412109375),
     ] {
-        let path = format!("{}/tests/data/{file}", env!("CARGO_MANIFEST_DIR"));
-        let r = Robot::load(&path).unwrap();
+        let r = data(file);
         let s = assert_agrees(&r, &SliceSpec::z(z), 1000);
         // Continuous with its neighbours 1e-4 m away.
         for dz in [-1e-4, 1e-4] {

@@ -170,9 +170,6 @@ enum End {
     Boundary,
     Closed,
     Stuck,
-    /// Stuck, having seen |∇F| below [`MULTIPLE_GRAD`] at every point of the run: on a repeated
-    /// factor split by rounding (dropped, not counted as stuck).
-    Multiple,
     /// The run went on longer than any branch of the curve can be (it left its branch and
     /// circles another one).
     Runaway,
@@ -328,7 +325,6 @@ impl Tracer<'_> {
         let mut g_ref = 0.0f64;
         let mut h_reg = h;
         let mut kappa_reg = self.p.jet(x[0], x[1]).curvature();
-        let mut g_max = 0.0f64;
         loop {
             if out.len() >= self.max_points {
                 return Err(TraceError::TooManyPoints(self.max_points));
@@ -339,7 +335,6 @@ impl Tracer<'_> {
             let bend = curvature_vector(&jet);
             h = self.step_for_curvature(kappa).min(h_cap);
             let g_here = jet.grad_norm();
-            g_max = g_max.max(g_here);
             g_ref = g_here.max(g_ref * GRAD_DECAY);
             if g_here >= NEAR_SINGULAR * g_ref {
                 h_reg = h;
@@ -396,11 +391,7 @@ impl Tracer<'_> {
                 }
             }
             let Some((y, ty)) = accepted else {
-                return Ok(if g_max <= MULTIPLE_GRAD {
-                    End::Multiple
-                } else {
-                    End::Stuck
-                });
+                return Ok(End::Stuck);
             };
             let seg = ((y[0] - x[0]).powi(2) + (y[1] - x[1]).powi(2)).sqrt();
             if !self.rect.contains(y, 0.0) {
@@ -705,7 +696,8 @@ fn trace_once(
                 .any(|w| seg_point_distance(w[0], w[1], q) <= 1.5 * opts.tolerance + SLACK)
         })
     };
-    // A run that stopped short on a repeated factor split by rounding (see [`MULTIPLE_GRAD`]).
+    // A branch that stopped short with this flat a gradient lies on a repeated factor split by
+    // rounding (see [`MULTIPLE_GRAD`]): dropped, not counted as stuck.
     let flat = |pts: &[[f64; 2]]| {
         pts.iter().all(|q| {
             let (_, fu, fv) = pn.grad(q[0], q[1]);
@@ -719,10 +711,9 @@ fn trace_once(
         }
         let mut pts = vec![q];
         match tr.run(q, t, false, &mut pts)? {
+            End::Stuck if flat(&pts) => continue,
             End::Stuck => stuck += 1,
             End::Runaway => return Ok(None),
-            End::Multiple if flat(&pts) => continue,
-            End::Multiple => stuck += 1,
             _ => {}
         }
         if pts.len() >= 2 {
@@ -756,15 +747,14 @@ fn trace_once(
                 if let End::Runaway = back_end {
                     return Ok(None);
                 }
-                let multiple = matches!(ended, End::Multiple) || matches!(back_end, End::Multiple);
-                if multiple && flat(&fwd) && flat(&back) {
+                let stopped = [ended, back_end]
+                    .iter()
+                    .filter(|e| matches!(e, End::Stuck))
+                    .count();
+                if stopped > 0 && flat(&fwd) && flat(&back) {
                     continue;
                 }
-                for e in [ended, back_end] {
-                    if let End::Stuck | End::Multiple = e {
-                        stuck += 1;
-                    }
-                }
+                stuck += stopped;
                 back.reverse();
                 back.pop();
                 back.extend(fwd);
