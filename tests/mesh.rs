@@ -709,7 +709,7 @@ fn random_and_degenerate_robots_are_cad_ready() {
     } else {
         1e-3
     };
-    let (mut total, mut refused) = (0, Vec::new());
+    let (mut total, mut refused, mut thin) = (0, Vec::new(), 0);
     let mut run = |r: &Robot, name: String| {
         total += 1;
         let probe = compute_mesh(
@@ -749,6 +749,17 @@ fn random_and_degenerate_robots_are_cad_ready() {
                     t0.elapsed().as_secs_f64() * 1e3
                 );
             }
+            Err(e @ cdpr_boundary::MeshError::ThinnerThanTolerance { .. }) => {
+                // A refusal with a reason, which must hold by the slices measured here: much
+                // of the workspace is narrower than the tolerance.
+                let share = narrow_share(r, 16, spec.tolerance.unwrap());
+                assert!(
+                    share > cdpr_boundary::THIN_SHARE / 2.0,
+                    "{name}: {share}: {e}"
+                );
+                eprintln!("{name}: thinner than the tolerance: {e}");
+                thin += 1;
+            }
             Err(cdpr_boundary::MeshError::Inconsistent(e)) => {
                 if let Ok(dir) = std::env::var("MESH_DUMP") {
                     std::fs::write(format!("{dir}/{name}.toml"), r.to_toml()).unwrap();
@@ -774,7 +785,10 @@ fn random_and_degenerate_robots_are_cad_ready() {
             run(&case.robot(), format!("degenerate{seed}-{kind}"));
         }
     }
-    eprintln!("{} of {total} refused", refused.len());
+    eprintln!(
+        "{} of {total} refused, {thin} thinner than the tolerance",
+        refused.len()
+    );
     // random0 (seed 20261213, 7 cables) was refused (two vertices 2.8e-8 m apart that no weld
     // may join) until such pairs were slid apart: none is allowed in the default set.
     let allowed = if long { total / 340 + 1 } else { 0 };
@@ -784,6 +798,97 @@ fn random_and_degenerate_robots_are_cad_ready() {
         refused.len(),
         refused.join("\n")
     );
+}
+
+/// The share of the area of `robot`'s exact slices at `heights` evenly spaced heights of its
+/// bounds that lies in regions narrower than `tol` (width 2·area/perimeter, both measured here
+/// from the regions' polylines by the shoelace formula).
+fn narrow_share(robot: &Robot, heights: usize, tol: f64) -> f64 {
+    let z = robot
+        .bounds
+        .and_then(|b| b.z)
+        .expect("a spatial robot with bounds");
+    let (mut total, mut narrow) = (0.0, 0.0);
+    for i in 0..heights {
+        let z = z[0] + (z[1] - z[0]) * (i as f64 + 0.5) / heights as f64;
+        let s = compute_slice(robot, &SliceSpec::z(z).tolerance(tol / 4.0)).unwrap();
+        for r in &s.workspace.regions {
+            let (mut area, mut perimeter) = (0.0, 0.0);
+            for arc in r.outer.iter().chain(r.holes.iter().flatten()) {
+                for w in arc.points.windows(2) {
+                    area += 0.5 * (w[0][0] * w[1][1] - w[1][0] * w[0][1]);
+                    perimeter += (w[1][0] - w[0][0]).hypot(w[1][1] - w[0][1]);
+                }
+            }
+            total += area;
+            if 2.0 * area < tol * perimeter {
+                narrow += area;
+            }
+        }
+    }
+    if total > 0.0 {
+        narrow / total
+    } else {
+        0.0
+    }
+}
+
+/// Found by the long run (`MESH_CASES=12`, `random3`): a random 7-cable robot whose workspace is
+/// slivers about 0.1 mm wide, meshed at 1e-3 of its diagonal (1.7 mm), took 73 s (2.9 million
+/// tetrahedra, 312 555 cells at the floor) and kept 69 % of the volume of the slices' integral,
+/// exit 0: every cut was within its allowance (the tolerance times the perimeter, which exceeds
+/// such a sliver's area). A workspace whose cross-sections are narrower than the tolerance is
+/// now refused at once (bad input, exit 2, nothing written), naming a tolerance that resolves
+/// it; at the default tolerance the same robot is refused too, and at the named one it is not.
+#[test]
+fn regression_a_sliver_workspace_is_refused_not_meshed_short() {
+    let robot = Robot::from_toml_str(
+        include_str!("data/mesh-sliver-workspace.toml"),
+        "mesh-sliver-workspace.toml",
+    )
+    .unwrap();
+    let tol = 1.73e-3;
+    // Independently of the mesher: nearly all of the slices' area is narrower than 1.7 mm.
+    assert!(narrow_share(&robot, 16, tol) > 0.9);
+    let t0 = std::time::Instant::now();
+    let e = compute_mesh(
+        &robot,
+        &MeshSpec {
+            tolerance: Some(tol),
+            ..MeshSpec::default()
+        },
+    )
+    .unwrap_err();
+    assert!(
+        t0.elapsed().as_secs_f64() < 5.0,
+        "refused only after meshing"
+    );
+    assert_eq!(e.class(), cdpr_boundary::ErrorClass::BadInput, "{e}");
+    let cdpr_boundary::MeshError::ThinnerThanTolerance { share, needed, .. } = e else {
+        panic!("{e}");
+    };
+    assert!(share > 0.9, "{share}");
+    // The tolerance it names leaves (by the slices here) little of the area narrower than itself.
+    assert!(needed < tol / 4.0, "{needed}");
+    assert!(narrow_share(&robot, 16, needed) < 0.1);
+    let d = temp_dir("sliver");
+    std::fs::write(
+        d.join("sliver.toml"),
+        include_str!("data/mesh-sliver-workspace.toml"),
+    )
+    .unwrap();
+    for args in [
+        &["mesh", "--robot", "sliver.toml", "--tolerance", "1.73e-3"][..],
+        &["mesh", "--robot", "sliver.toml"][..],
+    ] {
+        let o = bin(&d, args);
+        let err = String::from_utf8_lossy(&o.stderr);
+        assert_eq!(o.status.code(), Some(2), "{err}");
+        assert!(err.contains("thinner than the tolerance"), "{err}");
+        assert!(err.contains("or finer"), "{err}");
+        assert_eq!(err.lines().count(), 1, "{err}");
+    }
+    assert!(!d.join("out").exists() || std::fs::read_dir(d.join("out")).unwrap().count() == 0);
 }
 
 /// Regression inputs kept as files mesh CAD-ready.

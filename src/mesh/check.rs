@@ -20,11 +20,11 @@
 use super::boxes::{triangle_box, BoxIndex};
 use super::geom::{min_angle, triangles_cross};
 use super::partition::FxMap;
-use super::{Mesh, MeshCut, MeshError, Surface, CUT_HEIGHTS, MESH_ON_SURFACE};
+use super::{Mesh, MeshCut, MeshError, Surface, CUT_HEIGHTS, MESH_ON_SURFACE, THIN_SHARE};
 use crate::kinematics::Frame;
 use crate::poly::{cross, lerp, norm, sub};
 use crate::robot::Robot;
-use crate::slice::{compute_slice, Axis, SliceSpec};
+use crate::slice::{compute_slice, Axis, SliceResult, SliceSpec};
 
 /// A vertex whose minor's value is below this fraction of the minor's magnitude is on it
 /// whatever the gradient (at a singular point of the zero set `|Δ|/‖∇Δ‖` means nothing): about
@@ -455,13 +455,7 @@ pub(super) fn cross_section(mesh: &Mesh, h: f64) -> (f64, Vec<f64>) {
 
 /// Computes the measures of `mesh` (deviation, angles, edges, separation), checks it, and
 /// compares its cuts with exact slices.
-pub(super) fn run(
-    mesh: &mut Mesh,
-    robot: &Robot,
-    orientation: [f64; 3],
-    frame: &Frame,
-    deviation: f64,
-) -> Result<(), MeshError> {
+pub(super) fn run(mesh: &mut Mesh, slices: &CutSlices, deviation: f64) -> Result<(), MeshError> {
     let (mut angle, mut edge) = (f64::INFINITY, f64::INFINITY);
     for (t, l) in mesh.triangles.iter().zip(&mesh.labels) {
         let p = t.map(|i| mesh.vertices[i as usize]);
@@ -481,57 +475,142 @@ pub(super) fn run(
         min_vertex_distance(&mesh.vertices)
     };
     check_mesh(mesh)?;
-    mesh.stats.cuts = cuts(mesh, robot, orientation, frame)?;
+    mesh.stats.cuts = cuts(mesh, slices)?;
     Ok(())
 }
 
-/// The heights the mesh is cut at: [`CUT_HEIGHTS`] evenly spaced, and just above every
-/// effective anchor's height inside the box.
-fn cut_heights(mesh: &Mesh, frame: &Frame) -> Vec<f64> {
-    let [z0, z1] = mesh.bounds[2];
-    let mut hs: Vec<f64> = (0..CUT_HEIGHTS)
-        .map(|i| z0 + (z1 - z0) * (i as f64 + 0.5) / CUT_HEIGHTS as f64)
+/// The heights the mesh is cut at, each with whether it is one of the [`CUT_HEIGHTS`] evenly
+/// spaced ones (the others sit just above an effective anchor's height inside the box).
+fn cut_heights(bounds: &[[f64; 2]; 3], frame: &Frame) -> Vec<(f64, bool)> {
+    let [z0, z1] = bounds[2];
+    let mut hs: Vec<(f64, bool)> = (0..CUT_HEIGHTS)
+        .map(|i| (z0 + (z1 - z0) * (i as f64 + 0.5) / CUT_HEIGHTS as f64, true))
         .collect();
     for a in frame.effective_anchors() {
         let h = a[2] + ABOVE_ANCHOR * (z1 - z0);
-        if h > z0 && h < z1 && !hs.iter().any(|&x| (x - h).abs() <= 1e-12 * (z1 - z0)) {
-            hs.push(h);
+        if h > z0 && h < z1 && !hs.iter().any(|&(x, _)| (x - h).abs() <= 1e-12 * (z1 - z0)) {
+            hs.push((h, false));
         }
     }
-    hs.sort_by(f64::total_cmp);
+    hs.sort_by(|a, b| a.0.total_cmp(&b.0));
     hs
+}
+
+/// The exact slices the mesh's cuts are compared with, computed before the mesh (they do not
+/// depend on it): at the heights of [`cut_heights`], over the mesh's box, traced to
+/// [`SLICE_TOLERANCE`] of the mesh's tolerance.
+pub(super) struct CutSlices {
+    /// Height, whether it is evenly spaced, and the slice there.
+    slices: Vec<(f64, bool, SliceResult)>,
+}
+
+impl CutSlices {
+    /// Slices `robot` at the cut heights of the box `bounds`.
+    pub(super) fn new(
+        robot: &Robot,
+        orientation: [f64; 3],
+        frame: &Frame,
+        bounds: &[[f64; 2]; 3],
+        tol: f64,
+    ) -> Result<CutSlices, MeshError> {
+        let mut slices = Vec::new();
+        for (h, even) in cut_heights(bounds, frame) {
+            let spec = SliceSpec {
+                fixed: Some((Axis::Z, h)),
+                orientation_deg: orientation,
+                bounds: Some([bounds[0][0], bounds[0][1], bounds[1][0], bounds[1][1]]),
+                tolerance: Some(SLICE_TOLERANCE * tol),
+                faces: false,
+                feasible: None,
+            };
+            let slice = compute_slice(robot, &spec).map_err(|e| {
+                MeshError::Inconsistent(format!(
+                    "the exact slice at z = {h} m for the mesh's check fails: {e}"
+                ))
+            })?;
+            slices.push((h, even, slice));
+        }
+        Ok(CutSlices { slices })
+    }
+
+    /// Refuses a workspace the tolerance cannot mesh: when more than [`THIN_SHARE`] of the
+    /// evenly spaced slices' area lies in regions narrower than the tolerance (width
+    /// 2·area/perimeter), a mesh within the tolerance of such a sliver can miss most of its
+    /// volume (a random 7-cable robot whose workspace is 0.1 mm wide, meshed at 1.7 mm, kept
+    /// 69 % of it), so none is made. The error names the finest tolerance the slices need.
+    pub(super) fn refuse_thin(&self, tol: f64, min_tol: f64) -> Result<(), MeshError> {
+        let mut regions: Vec<(f64, f64)> = Vec::new();
+        for (_, even, s) in &self.slices {
+            if !*even {
+                continue;
+            }
+            for r in &s.workspace.regions {
+                let perimeter: f64 = r
+                    .outer
+                    .iter()
+                    .chain(r.holes.iter().flatten())
+                    .map(|a| polyline_length(&a.points))
+                    .sum();
+                if r.area > 0.0 && perimeter > 0.0 {
+                    regions.push((2.0 * r.area / perimeter, r.area));
+                }
+            }
+        }
+        let total: f64 = regions.iter().map(|r| r.1).sum();
+        let Some(share) = narrow_share(&regions, tol, total) else {
+            return Ok(());
+        };
+        if share <= THIN_SHARE {
+            return Ok(());
+        }
+        regions.sort_by(|a, b| a.0.total_cmp(&b.0));
+        // The coarsest tolerance that leaves at most THIN_SHARE of the area narrower than
+        // itself: the narrowest width above which that share begins.
+        let mut below = 0.0;
+        let mut needed = regions[0].0;
+        for &(w, a) in &regions {
+            needed = w;
+            if below + a > THIN_SHARE * total {
+                break;
+            }
+            below += a;
+        }
+        Err(MeshError::ThinnerThanTolerance {
+            tolerance: tol,
+            share,
+            narrowest: regions[0].0,
+            needed,
+            finest: min_tol,
+        })
+    }
+}
+
+/// The share of `total` in regions (width, area) narrower than `tol`; `None` without area.
+fn narrow_share(regions: &[(f64, f64)], tol: f64, total: f64) -> Option<f64> {
+    (total > 0.0).then(|| {
+        regions
+            .iter()
+            .filter(|r| r.0 < tol)
+            .map(|r| r.1)
+            .sum::<f64>()
+            / total
+    })
+}
+
+fn polyline_length(p: &[[f64; 2]]) -> f64 {
+    p.windows(2)
+        .map(|w| (w[1][0] - w[0][0]).hypot(w[1][1] - w[0][1]))
+        .sum()
 }
 
 /// Compares the mesh's cross-sections with exact slices: the areas must agree within the
 /// allowance (twice the tolerance over the steepness per metre of slice boundary, plus the
 /// slice's own tolerance) and the regions larger than their own allowance must be as many.
-fn cuts(
-    mesh: &Mesh,
-    robot: &Robot,
-    orientation: [f64; 3],
-    frame: &Frame,
-) -> Result<Vec<MeshCut>, MeshError> {
+fn cuts(mesh: &Mesh, slices: &CutSlices) -> Result<Vec<MeshCut>, MeshError> {
     let tol = mesh.tolerance;
     let mut out = Vec::new();
-    for h in cut_heights(mesh, frame) {
-        let spec = SliceSpec {
-            fixed: Some((Axis::Z, h)),
-            orientation_deg: orientation,
-            bounds: Some([
-                mesh.bounds[0][0],
-                mesh.bounds[0][1],
-                mesh.bounds[1][0],
-                mesh.bounds[1][1],
-            ]),
-            tolerance: Some(SLICE_TOLERANCE * tol),
-            faces: false,
-            feasible: None,
-        };
-        let slice = compute_slice(robot, &spec).map_err(|e| {
-            MeshError::Inconsistent(format!(
-                "the exact slice at z = {h} m for the mesh's check fails: {e}"
-            ))
-        })?;
+    for (h, _, slice) in &slices.slices {
+        let h = *h;
         let (area, loops) = cross_section(mesh, h);
         // The allowance along each arc of the slice: the tolerance over the steepness with
         // which its surface crosses the plane.
@@ -546,12 +625,11 @@ fn cuts(
             }
         };
         let mut allowance = 0.0;
-        let mut slice_regions = 0;
         for r in &slice.workspace.regions {
             let mut own = 0.0;
             for arc in r.outer.iter().chain(r.holes.iter().flatten()) {
                 for w in arc.points.windows(2) {
-                    let len = (w[1][0] - w[0][0]).hypot(w[1][1] - w[0][1]);
+                    let len = polyline_length(w);
                     let s = match arc.label {
                         crate::slice::arrangement::ArcLabel::Minor(k) => {
                             steep(k, [(w[0][0] + w[1][0]) / 2.0, (w[0][1] + w[1][1]) / 2.0])
@@ -562,9 +640,6 @@ fn cuts(
                 }
             }
             allowance += own;
-            if r.area > own {
-                slice_regions += 1;
-            }
         }
         // A cross-section's loop counts as a region when larger than the allowance of a loop
         // its size (a circle of that area).
@@ -597,7 +672,6 @@ fn cuts(
             mesh_regions,
             slice_regions: slice_regions_loose,
         };
-        let _ = slice_regions;
         if (area - slice.workspace.area).abs() > allowance + 1e-12 * mesh.diagonal().powi(2) {
             return Err(MeshError::Inconsistent(format!(
                 "the mesh cut at z = {h} m has area {area:.9} m² where the exact slice has {:.9} m² (allowed difference {allowance:.3e} m²)",

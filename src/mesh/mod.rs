@@ -81,6 +81,21 @@ use crate::robot::{Robot, RobotKind};
 use crate::tolerance::HULL_MARGIN;
 use std::time::Instant;
 
+/// What to do about a workspace thinner than the tolerance: mesh at `needed` (rounded down to
+/// two digits, so that the advice is enough), or slice it when that is finer than `finest`.
+fn thin_advice(needed: f64, finest: f64) -> String {
+    let e = needed.log10().floor() - 1.0;
+    let down = (needed / 10f64.powf(e)).floor() * 10f64.powf(e);
+    if down >= finest {
+        format!("mesh at --tolerance {} or finer", short3(down))
+    } else {
+        format!(
+            "that is finer than the finest tolerance accepted for this box ({} m): slices show it",
+            short3(finest)
+        )
+    }
+}
+
 /// A computed limit in a message: three significant digits (`1.41e-3`), not seventeen.
 fn short3(x: f64) -> String {
     short(format!("{x:.2e}").parse().unwrap_or(x))
@@ -125,6 +140,13 @@ pub const FLOOR_FRACTION: f64 = 1.0;
 /// Heights (evenly spaced) at which every mesh is cut and compared with the exact slice, besides
 /// the effective anchors' heights.
 pub const CUT_HEIGHTS: usize = 8;
+/// A mesh is refused (`ThinnerThanTolerance`) when more than this share of the area of the
+/// exact slices at the [`CUT_HEIGHTS`] heights lies in regions narrower than the tolerance
+/// (2·area/perimeter). Of 40 random 7–9-cable robots at 1e-3 of the diagonal, two have all of
+/// their area in such regions (slivers 0.1 mm wide at a 1.7 mm tolerance, whose meshes kept
+/// 69 % of the volume) and the others at most 0.3 %: a thin part below this share costs the
+/// volume at most about this share.
+pub const THIN_SHARE: f64 = 0.02;
 /// A vertex is accepted on a minor when `|Δ|/‖∇Δ‖` is at most this fraction of the box
 /// diagonal: edge roots and Newton's method give about 1e-15.
 pub const MESH_ON_SURFACE: f64 = 1e-10;
@@ -181,6 +203,21 @@ pub enum MeshError {
         anchor: [f64; 3],
         /// The tolerance.
         tolerance: f64,
+    },
+    /// The workspace is thinner than the tolerance: the exact slices at the cut heights hold
+    /// more than [`THIN_SHARE`] of their area in regions narrower than it.
+    #[error("the workspace is thinner than the tolerance ({} m): {:.0} % of its cross-sections' area lies in regions narrower than that (2·area/perimeter, down to {} m), and a mesh within the tolerance of them can miss most of their volume; {}", short3(*tolerance), 100.0 * share, short3(*narrowest), thin_advice(*needed, *finest))]
+    ThinnerThanTolerance {
+        /// The tolerance asked for, metres.
+        tolerance: f64,
+        /// The share of the cross-sections' area in regions narrower than the tolerance.
+        share: f64,
+        /// The narrowest region's width, metres.
+        narrowest: f64,
+        /// The coarsest tolerance that leaves at most [`THIN_SHARE`] narrower than itself.
+        needed: f64,
+        /// The finest tolerance accepted for this box.
+        finest: f64,
     },
     /// The tolerance is outside the accepted range.
     #[error("tolerance {} m is outside [{}, {}] m for this box", short(*tolerance), short3(*min), short3(*max))]
@@ -754,6 +791,10 @@ pub fn compute_mesh_with_progress(
     if spec.bounds.is_some() {
         anchor_off_faces(&frame, &bounds, tol)?;
     }
+    // The exact slices the check compares the mesh's cuts with, first: a workspace thinner
+    // than the tolerance is refused before any cell is made.
+    let slices = check::CutSlices::new(robot, orientation, &frame, &bounds, tol)?;
+    slices.refuse_thin(tol, tmin)?;
     let center = bounds.map(|b| (b[0] + b[1]) / 2.0);
     let half = bounds.map(|b| (b[1] - b[0]) / 2.0);
     let scale = half.iter().fold(0.0f64, |m, &x| m.max(x));
@@ -933,7 +974,7 @@ pub fn compute_mesh_with_progress(
         stats,
         polys: bp,
     };
-    check::run(&mut mesh, robot, orientation, &frame, deviation)?;
+    check::run(&mut mesh, &slices, deviation)?;
     mesh.stats.elapsed_ms = t0.elapsed().as_secs_f64() * 1e3;
     Ok(mesh)
 }
