@@ -6,6 +6,14 @@
 //! appear in some still-possible sub-robot (one whose certified terms do not already disagree),
 //! the set `Z`; it is tabulated over all `2^|Z|` sign patterns (for `|Z|` ≤ [`MAX_UNDECIDED`]).
 //!
+//! A sub-robot closed with one sign is left out of the table where two of its terms (one
+//! undecided surface each) can never have their needed signs together in the tetrahedron: some
+//! convex combination of the two, each times its needed sign, has every Bernstein coefficient
+//! negative beyond the rounding bounds ([`never_together`]). The patterns treat the surfaces as
+//! independent, and two that run close together (as where cables nearly share an anchor) are
+//! not: without this their tetrahedra refine further (kntu8 at 1e-3 of the diagonal: 25 880
+//! tetrahedra instead of 29 998).
+//!
 //! **Guaranteed**: a tetrahedron is declared uniformly inside (outside) only when every sign
 //! pattern of `Z` gives inside (outside), so no point of it, however thin the feature, is
 //! otherwise; a surface is *relevant* when flipping its sign flips membership for some pattern.
@@ -239,6 +247,9 @@ pub(super) fn classify(
             &[1, -1][..]
         };
         for &sigma in targets {
+            if excluded_by_a_pair(s, r, sigma, &old, &bern) {
+                continue;
+            }
             let rows: Vec<(u64, bool)> = r
                 .open
                 .iter()
@@ -302,6 +313,71 @@ pub(super) fn classify(
         relevant,
         bernstein,
         undecided: undecided.clone(),
+    })
+}
+
+/// Whether the sub-robot `r` cannot be closed with sign `sigma` anywhere in the tetrahedron
+/// because two of its open terms, each one undecided surface (`z[bit]`) times a certified
+/// sign, never take their needed signs together: see [`never_together`]. (The sign patterns
+/// treat the surfaces as independent; two surfaces a hair apart, as where cables nearly share
+/// an anchor, are not, and without this their tetrahedra refine to the floor.)
+fn excluded_by_a_pair(
+    s: &Surfaces,
+    r: &Reduced,
+    sigma: i8,
+    z: &[u16],
+    bern: &[(u16, [f64; 20])],
+) -> bool {
+    let mut terms: Vec<([f64; 20], f64)> = Vec::new();
+    for &(c, mask) in &r.open {
+        if mask.count_ones() != 1 {
+            continue;
+        }
+        let f = z[mask.trailing_zeros() as usize];
+        let Some((_, b)) = bern.iter().find(|(g, _)| *g == f) else {
+            continue;
+        };
+        // The surface must have the sign c·sigma: its coefficients times that sign.
+        let need = f64::from(c * sigma);
+        terms.push((b.map(|x| need * x), s.tensors[f as usize].error()));
+    }
+    (0..terms.len()).any(|i| {
+        (i + 1..terms.len())
+            .any(|j| never_together(&terms[i].0, terms[i].1, &terms[j].0, terms[j].1))
+    })
+}
+
+/// Whether `A` and `B` (cubics by their Bernstein coefficients on a tetrahedron, each within
+/// `ea`, `eb` of the exact ones) are never both positive there: some `λ` in [0, 1] makes every
+/// coefficient of `λA + (1 − λ)B` negative by more than twice the rounding bounds (as in
+/// [`sign_of_coefficients`]) and the rounding of the sum. The Bernstein basis is nonnegative
+/// and sums to one, so `λA + (1 − λ)B < 0` on the whole tetrahedron, and wherever one of them
+/// is positive the other is not.
+fn never_together(a: &[f64; 20], ea: f64, b: &[f64; 20], eb: f64) -> bool {
+    let (ea, eb) = (2.0 * ea, 2.0 * eb);
+    // λ·x_c + (1 − λ)·y_c < 0 for every c, with x = a + ea, y = b + eb: an interval of λ.
+    let (mut lo, mut hi) = (0.0f64, 1.0f64);
+    for c in 0..20 {
+        let (x, y) = (a[c] + ea, b[c] + eb);
+        let d = x - y;
+        if d > 0.0 {
+            hi = hi.min(-y / d);
+        } else if d < 0.0 {
+            lo = lo.max(-y / d);
+        } else if y >= 0.0 {
+            return false;
+        }
+        if !(lo < hi) {
+            return false;
+        }
+    }
+    // The midpoint, checked directly with the rounding of the sum accounted for.
+    let l = 0.5 * (lo + hi);
+    (0..20).all(|c| {
+        let (x, y) = (a[c] + ea, b[c] + eb);
+        let v = l * x + (1.0 - l) * y;
+        let round = 4.0 * f64::EPSILON * (l * x.abs() + (1.0 - l) * y.abs() + ea + eb);
+        v + round < 0.0
     })
 }
 
@@ -388,6 +464,69 @@ mod tests {
     fn solves(rows: &[(u64, bool)], x: u64) -> bool {
         rows.iter()
             .all(|&(m, b)| ((m & x).count_ones() % 2 == 1) == b)
+    }
+
+    /// Degree-3 Bernstein coefficients of a linear function on the unit tetrahedron: its values
+    /// at the 20 domain points (i, j, k)/3 (any order: `never_together` reads them one by one).
+    fn linear_net(f: impl Fn([f64; 3]) -> f64) -> [f64; 20] {
+        let mut out = [0.0; 20];
+        let mut n = 0;
+        for i in 0..=3 {
+            for j in 0..=3 - i {
+                for k in 0..=3 - i - j {
+                    out[n] = f([i as f64 / 3.0, j as f64 / 3.0, k as f64 / 3.0]);
+                    n += 1;
+                }
+            }
+        }
+        out
+    }
+
+    #[test]
+    fn never_together_proves_disjoint_half_spaces_only() {
+        // x > 0.6 and x < 0.39 never meet; x > 0.3 and x < 0.5 do.
+        let a = linear_net(|p| p[0] - 0.6);
+        let b = linear_net(|p| 0.39 - p[0]);
+        assert!(never_together(&a, 1e-15, &b, 1e-15));
+        let a = linear_net(|p| p[0] - 0.3);
+        let b = linear_net(|p| 0.5 - p[0]);
+        assert!(!never_together(&a, 1e-15, &b, 1e-15));
+        // Touching (x > 0.5 and x < 0.5) is not proved: the combination is zero, not negative.
+        let a = linear_net(|p| p[0] - 0.5);
+        let b = linear_net(|p| 0.5 - p[0]);
+        assert!(!never_together(&a, 0.0, &b, 0.0));
+        // Random planes: whenever a pair is proved, no point of the tetrahedron has both
+        // positive (checked on a fine lattice), and the rounding bound is respected.
+        let mut seed = 7u64;
+        let mut next = || {
+            seed = seed
+                .wrapping_mul(6364136223846793005)
+                .wrapping_add(1442695040888963407);
+            (seed >> 11) as f64 / (1u64 << 53) as f64 * 2.0 - 1.0
+        };
+        let mut proved = 0;
+        for _ in 0..2000 {
+            let (ca, cb) = (
+                [next(), next(), next(), next()],
+                [next(), next(), next(), next()],
+            );
+            let fa = |p: [f64; 3]| ca[0] * p[0] + ca[1] * p[1] + ca[2] * p[2] + ca[3];
+            let fb = |p: [f64; 3]| cb[0] * p[0] + cb[1] * p[1] + cb[2] * p[2] + cb[3];
+            if !never_together(&linear_net(fa), 1e-12, &linear_net(fb), 1e-12) {
+                continue;
+            }
+            proved += 1;
+            let n = 24;
+            for i in 0..=n {
+                for j in 0..=n - i {
+                    for k in 0..=n - i - j {
+                        let p = [i, j, k].map(|x| x as f64 / n as f64);
+                        assert!(fa(p) <= 0.0 || fb(p) <= 0.0, "{ca:?} {cb:?} at {p:?}");
+                    }
+                }
+            }
+        }
+        assert!(proved > 100, "{proved}");
     }
 
     #[test]
