@@ -120,6 +120,49 @@ fn spring_cables_are_refused_by_name() {
     assert!(msg.contains("only <cable_ideal>"), "{msg}");
 }
 
+/// CAROCA's `with_rotating_pulleys` cable set: refused by the pulley's own field, in one line,
+/// exit 2 (it said "`…/attachments` = : a cable needs one attachment on link 0 and one on link
+/// 1", naming no pulley); the model's other cable sets still load.
+#[test]
+fn rotating_pulleys_are_refused_by_name() {
+    let d = std::env::temp_dir().join(format!("cdpr-caspr-pulleys-{}", std::process::id()));
+    std::fs::create_dir_all(&d).unwrap();
+    let file = path("CAROCA_cables.xml");
+    let o = run(
+        &d,
+        &[
+            "slice",
+            "--robot",
+            &file,
+            "--cable-set",
+            "with_rotating_pulleys",
+            "--z",
+            "3",
+        ],
+    );
+    let err = String::from_utf8_lossy(&o.stderr);
+    assert_eq!(o.status.code(), Some(2), "{err}");
+    assert_eq!(err.lines().count(), 1, "{err}");
+    assert!(
+        err.contains(
+            "cable_set[with_rotating_pulleys]/cable_ideal[1]/attachments/base_rotating_pulley"
+        ),
+        "{err}"
+    );
+    assert!(
+        err.contains("pulleys") && err.contains("--cable-set"),
+        "{err}"
+    );
+    assert!(!d.join("out").exists());
+    for set in ["original", "gazebo_sim"] {
+        let opts = LoadOptions {
+            cable_set: Some(set.into()),
+            ..LoadOptions::default()
+        };
+        Robot::load_with(&file, &opts).unwrap();
+    }
+}
+
 #[test]
 fn xml_that_is_not_caspr_says_so() {
     let d = std::env::temp_dir().join(format!("cdpr-caspr-{}", std::process::id()));

@@ -710,6 +710,7 @@ fn random_and_degenerate_robots_are_cad_ready() {
         1e-3
     };
     let (mut total, mut refused, mut thin) = (0, Vec::new(), 0);
+    let mut volume_off: Vec<String> = Vec::new();
     let mut run = |r: &Robot, name: String| {
         total += 1;
         let probe = compute_mesh(
@@ -740,7 +741,18 @@ fn random_and_degenerate_robots_are_cad_ready() {
             Ok(m) => {
                 check_mesh(&m).unwrap();
                 assert_cad_ready_edges(&m, 1e-14, 1e-6);
-                if !m.is_empty() {
+                if !m.is_empty() && long {
+                    // A long run reports every volume off by more than 0.2 % at its end.
+                    let want = slice_volume(r, &m, [0.0; 3], 256);
+                    let off = (m.volume() - want) / want;
+                    eprintln!(
+                        "{name}: volume {:.9} m³, slice integral {want:.9} m³",
+                        m.volume()
+                    );
+                    if off.abs() > 2e-3 {
+                        volume_off.push(format!("{name}: volume {:+.3} % off", 100.0 * off));
+                    }
+                } else if !m.is_empty() {
                     assert_slice_volume(r, &m, [0.0; 3], 256, 2e-3);
                 }
                 eprintln!(
@@ -786,9 +798,11 @@ fn random_and_degenerate_robots_are_cad_ready() {
         }
     }
     eprintln!(
-        "{} of {total} refused, {thin} thinner than the tolerance",
-        refused.len()
+        "{} of {total} refused, {thin} thinner than the tolerance, {} volumes off by more than 0.2 %",
+        refused.len(),
+        volume_off.len()
     );
+    assert!(volume_off.is_empty(), "{}", volume_off.join("\n"));
     // random0 (seed 20261213, 7 cables) was refused (two vertices 2.8e-8 m apart that no weld
     // may join) until such pairs were slid apart: none is allowed in the default set.
     let allowed = if long { total / 340 + 1 } else { 0 };

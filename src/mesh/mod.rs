@@ -141,7 +141,7 @@ pub const FLOOR_FRACTION: f64 = 1.0;
 /// the effective anchors' heights.
 pub const CUT_HEIGHTS: usize = 8;
 /// A mesh is refused (`ThinnerThanTolerance`) when more than this share of the area of the
-/// exact slices at the [`CUT_HEIGHTS`] heights lies in regions narrower than the tolerance
+/// exact slices at the `CUT_HEIGHTS` heights lies in regions narrower than the tolerance
 /// (2·area/perimeter). Of 40 random 7–9-cable robots at 1e-3 of the diagonal, two have all of
 /// their area in such regions (slivers 0.1 mm wide at a 1.7 mm tolerance, whose meshes kept
 /// 69 % of the volume) and the others at most 0.3 %: a thin part below this share costs the

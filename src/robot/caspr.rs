@@ -309,6 +309,20 @@ pub fn import(
                 })
                 .transpose()
         };
+        // Pulleys (CASPR's `base_rotating_pulley`) move the cable's exit point with the pose:
+        // the structure matrix is no longer that of fixed anchors, so they are refused by name.
+        if let Some(p) = child(c, "attachments").and_then(|a| {
+            a.children()
+                .find(|x| x.is_element() && !x.has_tag_name("attachment"))
+        }) {
+            let tag = p.tag_name().name();
+            return Err(invalid(
+                &file,
+                format!("{at}/attachments/{tag}"),
+                text_of(p, "fixed_location").unwrap_or_default(),
+                "only fixed attachments (`attachment`) are modelled, not pulleys (their exit point moves with the pose); choose a cable set without them (--cable-set)",
+            ));
+        }
         let (mut base, mut platform) = (None, None);
         for a in child(c, "attachments")
             .map(|a| {
