@@ -134,7 +134,8 @@ pub use kinematics::{
 pub use mesh::{
     check_mesh, compute_mesh, compute_mesh_with_progress, BoxFace, Mesh, MeshCut, MeshError,
     MeshProgress, MeshSpec, MeshStats, PatchLabel, Surface, DEFAULT_MESH_TOLERANCE_FRACTION,
-    MIN_EDGE_FRACTION, MIN_MESH_TOLERANCE_FRACTION, MIN_SEPARATION_FRACTION, THIN_SHARE,
+    MAX_TETRAHEDRA, MIN_EDGE_FRACTION, MIN_MESH_TOLERANCE_FRACTION, MIN_SEPARATION_FRACTION,
+    THIN_SHARE,
 };
 pub use minors::{MinorSet, MinorsError, SubRobot, MAX_MINORS, MAX_SUB_ROBOTS};
 pub use robot::{

@@ -24,12 +24,25 @@ const NODE_CLEARANCE: f64 = 0.15;
 /// of the floor (two more halvings).
 const BELOW_FLOOR: f64 = 0.25;
 
+/// The most tetrahedra a partition may make (live and bisected; some 0.35 kB each with the
+/// rest of the mesher's state, so about 3 GB): beyond it the mesh is refused rather than the
+/// machine run out of memory. A generic 7-cable robot at 1e-3 of its diagonal makes about 4.2
+/// million (2 GB, a minute); CAROCA's `original` cable set at that tolerance, a workspace of
+/// specks thinner than it, had taken 9 GB in five minutes when it was stopped, and is now
+/// refused after 86 s and 2.7 GB.
+pub const MAX_TETRAHEDRA: usize = 8_000_000;
+
 /// Tetrahedra between two progress reports.
 const PROGRESS_EVERY: usize = 4096;
 
 impl Mesher<'_> {
-    /// Processes the queue to the end.
-    pub(super) fn run(&mut self, progress: &mut dyn FnMut(MeshProgress)) {
+    /// Processes the queue to the end; `Err(count)` when the partition has grown past `max`
+    /// tetrahedra (made: live or bisected).
+    pub(super) fn run(
+        &mut self,
+        progress: &mut dyn FnMut(MeshProgress),
+        max: usize,
+    ) -> Result<(), usize> {
         let mut undecided = Vec::new();
         let mut done = 0usize;
         while let Some(t) = self.queue.pop_front() {
@@ -43,7 +56,11 @@ impl Mesher<'_> {
             }
             done += 1;
             self.process(t, &mut undecided);
+            if self.p.tets.len() > max {
+                return Err(self.p.tets.len());
+            }
         }
+        Ok(())
     }
 
     fn process(&mut self, t: u32, undecided: &mut Vec<u16>) {

@@ -62,6 +62,11 @@
 //! the tolerance times the slice's perimeter (scaled by how steeply the surface crosses the
 //! plane) and the same number of regions.
 //!
+//! **Refused** (bad input, exit 2, no file): a workspace thinner than the tolerance, before
+//! any cell is made (more than [`THIN_SHARE`] of the exact cut slices' area in regions
+//! narrower than the tolerance; the error names a tolerance that resolves them), and a
+//! partition that grows past [`MAX_TETRAHEDRA`].
+//!
 //! **Not guaranteed**: where the cell rules fail down to the floor (a point where many minors
 //! vanish, such as an effective anchor inside the box), the floor's fallback triangulates what
 //! the crossings give (counted, `fallback_cells`; such a cell is smaller than the tolerance, so
@@ -118,6 +123,7 @@ mod traces;
 
 pub use check::{check_mesh, MIN_SEPARATION_FRACTION};
 pub use collapse::MIN_EDGE_FRACTION;
+pub use driver::MAX_TETRAHEDRA;
 
 /// The default tolerance, as a fraction of the box diagonal.
 pub const DEFAULT_MESH_TOLERANCE_FRACTION: f64 = 1e-4;
@@ -218,6 +224,16 @@ pub enum MeshError {
         needed: f64,
         /// The finest tolerance accepted for this box.
         finest: f64,
+    },
+    /// The partition grew past [`MAX_TETRAHEDRA`].
+    #[error("the mesh needs more than {} tetrahedra (some 3 GB at {MAX_TETRAHEDRA}) at the tolerance {} m: parts of the workspace finer than the tolerance refine down to it; mesh at a coarser --tolerance or in a smaller --bounds (slices show the workspace at any tolerance)", limit, short3(*tolerance))]
+    TooManyTetrahedra {
+        /// The limit, [`MAX_TETRAHEDRA`].
+        limit: usize,
+        /// Tetrahedra made when it stopped.
+        made: usize,
+        /// The tolerance, metres.
+        tolerance: f64,
     },
     /// The tolerance is outside the accepted range.
     #[error("tolerance {} m is outside [{}, {}] m for this box", short(*tolerance), short3(*min), short3(*max))]
@@ -731,6 +747,16 @@ pub fn compute_mesh_with_progress(
     spec: &MeshSpec,
     progress: &mut dyn FnMut(MeshProgress),
 ) -> Result<Mesh, MeshError> {
+    mesh_within(robot, spec, progress, MAX_TETRAHEDRA)
+}
+
+/// [`compute_mesh_with_progress`] with at most `max_tetrahedra` tetrahedra.
+fn mesh_within(
+    robot: &Robot,
+    spec: &MeshSpec,
+    progress: &mut dyn FnMut(MeshProgress),
+    max_tetrahedra: usize,
+) -> Result<Mesh, MeshError> {
     let t0 = Instant::now();
     if robot.kind.dim() != 3 {
         return Err(MeshError::NotSpatial {
@@ -815,7 +841,12 @@ pub fn compute_mesh_with_progress(
     let tol_n = quantize_relative(tol / scale);
     let floor = FLOOR_FRACTION * tol_n;
     let mut m = mesher::Mesher::new(&surf, part, tol_n, floor);
-    m.run(progress);
+    m.run(progress, max_tetrahedra)
+        .map_err(|made| MeshError::TooManyTetrahedra {
+            limit: max_tetrahedra,
+            made,
+            tolerance: tol,
+        })?;
     progress(MeshProgress {
         stage: "check",
         done: 0,
@@ -977,4 +1008,27 @@ pub fn compute_mesh_with_progress(
     check::run(&mut mesh, &slices, deviation)?;
     mesh.stats.elapsed_ms = t0.elapsed().as_secs_f64() * 1e3;
     Ok(mesh)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// The limit on tetrahedra stops the partition and says so (bad input, exit 2), here at a
+    /// thousand for kntu8 (which makes about 26 000 at 1e-3 of its diagonal).
+    #[test]
+    fn a_partition_past_its_limit_is_refused() {
+        let robot = crate::robot::builtin("kntu8").unwrap();
+        let spec = MeshSpec {
+            tolerance: Some(1.7e-3),
+            ..MeshSpec::default()
+        };
+        let e = mesh_within(&robot, &spec, &mut |_| {}, 1000).unwrap_err();
+        assert!(
+            matches!(e, MeshError::TooManyTetrahedra { limit: 1000, made, .. } if made > 1000),
+            "{e}"
+        );
+        assert_eq!(e.class(), crate::error::ErrorClass::BadInput);
+        assert!(e.to_string().contains("more than 1000 tetrahedra"), "{e}");
+    }
 }
