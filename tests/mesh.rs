@@ -772,6 +772,11 @@ fn random_and_degenerate_robots_are_cad_ready() {
                 eprintln!("{name}: thinner than the tolerance: {e}");
                 thin += 1;
             }
+            // Past the limit on tetrahedra is a refusal of the mesher's, not of the input.
+            Err(e @ cdpr_boundary::MeshError::TooManyTetrahedra { .. }) => {
+                eprintln!("{name}: refused: {e}");
+                refused.push(format!("{name}: {e}"));
+            }
             Err(cdpr_boundary::MeshError::Inconsistent(e)) => {
                 if let Ok(dir) = std::env::var("MESH_DUMP") {
                     std::fs::write(format!("{dir}/{name}.toml"), r.to_toml()).unwrap();
@@ -814,9 +819,9 @@ fn random_and_degenerate_robots_are_cad_ready() {
     );
 }
 
-/// The share of the area of `robot`'s exact slices at `heights` evenly spaced heights of its
-/// bounds that lies in regions narrower than `tol` (width 2·area/perimeter, both measured here
-/// from the regions' polylines by the shoelace formula).
+/// The share of the area of `robot`'s exact slices (default tolerance) at `heights` evenly
+/// spaced heights of its bounds that lies in regions narrower than `tol` (width
+/// 2·area/perimeter, both measured here from the regions' polylines by the shoelace formula).
 fn narrow_share(robot: &Robot, heights: usize, tol: f64) -> f64 {
     let z = robot
         .bounds
@@ -825,7 +830,8 @@ fn narrow_share(robot: &Robot, heights: usize, tol: f64) -> f64 {
     let (mut total, mut narrow) = (0.0, 0.0);
     for i in 0..heights {
         let z = z[0] + (z[1] - z[0]) * (i as f64 + 0.5) / heights as f64;
-        let s = compute_slice(robot, &SliceSpec::z(z).tolerance(tol / 4.0)).unwrap();
+        // At a slice's default tolerance, which keeps regions far narrower than `tol`.
+        let s = compute_slice(robot, &SliceSpec::z(z)).unwrap();
         for r in &s.workspace.regions {
             let (mut area, mut perimeter) = (0.0, 0.0);
             for arc in r.outer.iter().chain(r.holes.iter().flatten()) {
@@ -903,6 +909,47 @@ fn regression_a_sliver_workspace_is_refused_not_meshed_short() {
         assert_eq!(err.lines().count(), 1, "{err}");
     }
     assert!(!d.join("out").exists() || std::fs::read_dir(d.join("out")).unwrap().count() == 0);
+}
+
+/// Found by the long run (`degenerate3-3`): four cables of a point mass with two anchors 1e-6 m
+/// apart, whose workspace (the anchors' tetrahedron) is a needle about 1e-7 m wide. At 1e-3 of
+/// the diagonal the partition grew until the process was killed at 24 GB; at 1e-2 the mesh said
+/// "empty in this box" (its check's slices, at a quarter of the mesh's tolerance, drop a region
+/// that narrow). The cut slices are now no coarser than a slice's default, so the thin test sees
+/// the needle and refuses at once at either tolerance, saying no accepted tolerance resolves it.
+#[test]
+fn regression_a_needle_workspace_is_refused_at_once() {
+    let robot = Robot::from_toml_str(
+        include_str!("data/mesh-point-nearly-shared-anchors.toml"),
+        "mesh-point-nearly-shared-anchors.toml",
+    )
+    .unwrap();
+    for tol in [1.05e-3, 1.05e-2] {
+        let t0 = std::time::Instant::now();
+        let e = compute_mesh(
+            &robot,
+            &MeshSpec {
+                tolerance: Some(tol),
+                ..MeshSpec::default()
+            },
+        )
+        .unwrap_err();
+        assert!(t0.elapsed().as_secs_f64() < 5.0);
+        let cdpr_boundary::MeshError::ThinnerThanTolerance {
+            share,
+            needed,
+            finest,
+            ..
+        } = e
+        else {
+            panic!("{e}");
+        };
+        assert!(share > 0.9 && needed < finest, "{share} {needed} {finest}");
+        assert!(e.to_string().contains("slices show it"), "{e}");
+    }
+    // Independently: the slices (at a slice's default tolerance) are not empty, and their
+    // regions are far narrower than either tolerance.
+    assert!(narrow_share(&robot, 16, 1.05e-3) > 0.9);
 }
 
 /// Regression inputs kept as files mesh CAD-ready.

@@ -25,6 +25,7 @@ use crate::kinematics::Frame;
 use crate::poly::{cross, lerp, norm, sub};
 use crate::robot::Robot;
 use crate::slice::{compute_slice, Axis, SliceResult, SliceSpec};
+use crate::tolerance::DEFAULT_TOLERANCE_FRACTION;
 
 /// A vertex whose minor's value is below this fraction of the minor's magnitude is on it
 /// whatever the gradient (at a singular point of the zero set `|Δ|/‖∇Δ‖` means nothing): about
@@ -39,7 +40,8 @@ pub const MIN_SEPARATION_FRACTION: f64 = 1e-7;
 /// (exactly at it, a horizontal face of the mesh would lie in the plane).
 const ABOVE_ANCHOR: f64 = 1e-6;
 
-/// The slices the cuts are compared with are traced to this fraction of the mesh's tolerance.
+/// The slices the cuts are compared with are traced to this fraction of the mesh's tolerance
+/// (or finer, see [`CutSlices::new`]).
 const SLICE_TOLERANCE: f64 = 0.25;
 
 /// A surface meets a cut plane no more steeply than this sine in the allowance (a nearly
@@ -513,13 +515,22 @@ impl CutSlices {
         bounds: &[[f64; 2]; 3],
         tol: f64,
     ) -> Result<CutSlices, MeshError> {
+        // No coarser than a slice's default (1e-5 of the box diagonal): a slice drops regions
+        // narrower than its tolerance, and the thin test must see them (four cables with two
+        // anchors 1e-6 m apart: a needle of a workspace that slices at 2.6e-4 m show as empty).
+        let diag = bounds
+            .iter()
+            .map(|b| (b[1] - b[0]).powi(2))
+            .sum::<f64>()
+            .sqrt();
+        let slice_tol = (SLICE_TOLERANCE * tol).min(DEFAULT_TOLERANCE_FRACTION * diag);
         let mut slices = Vec::new();
         for (h, even) in cut_heights(bounds, frame) {
             let spec = SliceSpec {
                 fixed: Some((Axis::Z, h)),
                 orientation_deg: orientation,
                 bounds: Some([bounds[0][0], bounds[0][1], bounds[1][0], bounds[1][1]]),
-                tolerance: Some(SLICE_TOLERANCE * tol),
+                tolerance: Some(slice_tol),
                 faces: false,
                 feasible: None,
             };

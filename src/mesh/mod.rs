@@ -226,7 +226,7 @@ pub enum MeshError {
         finest: f64,
     },
     /// The partition grew past [`MAX_TETRAHEDRA`].
-    #[error("the mesh needs more than {} tetrahedra (some 3 GB at {MAX_TETRAHEDRA}) at the tolerance {} m: parts of the workspace finer than the tolerance refine down to it; mesh at a coarser --tolerance or in a smaller --bounds (slices show the workspace at any tolerance)", limit, short3(*tolerance))]
+    #[error("the mesh needs more than {} tetrahedra at the tolerance {} m: parts of the workspace finer than the tolerance refine down to it; mesh at a coarser --tolerance or in a smaller --bounds (slices show the workspace at any tolerance)", limit, short3(*tolerance))]
     TooManyTetrahedra {
         /// The limit, [`MAX_TETRAHEDRA`].
         limit: usize,
