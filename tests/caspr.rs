@@ -125,8 +125,7 @@ fn spring_cables_are_refused_by_name() {
 /// 1", naming no pulley); the model's other cable sets still load.
 #[test]
 fn rotating_pulleys_are_refused_by_name() {
-    let d = std::env::temp_dir().join(format!("cdpr-caspr-pulleys-{}", std::process::id()));
-    std::fs::create_dir_all(&d).unwrap();
+    let d = common::temp_dir("caspr-pulleys");
     let file = path("CAROCA_cables.xml");
     let o = run(
         &d,
@@ -165,8 +164,7 @@ fn rotating_pulleys_are_refused_by_name() {
 
 #[test]
 fn xml_that_is_not_caspr_says_so() {
-    let d = std::env::temp_dir().join(format!("cdpr-caspr-{}", std::process::id()));
-    std::fs::create_dir_all(&d).unwrap();
+    let d = common::temp_dir("caspr");
     let f = d.join("drawing.xml");
     std::fs::write(&f, "<?xml version=\"1.0\"?>\n<svg></svg>\n").unwrap();
     let e = Robot::load(f.to_str().unwrap()).unwrap_err();
@@ -179,8 +177,7 @@ fn xml_that_is_not_caspr_says_so() {
 /// The command line takes a CASPR file everywhere a robot is taken.
 #[test]
 fn pose_and_slice_run_on_an_imported_file() {
-    let d = std::env::temp_dir().join(format!("cdpr-caspr-cli-{}", std::process::id()));
-    std::fs::create_dir_all(&d).unwrap();
+    let d = common::temp_dir("caspr-cli");
     let robot = path("IPAnema_1_cables.xml");
     let o = run(&d, &["pose", "--robot", &robot, "--at", "0,0,1"]);
     assert_eq!(o.status.code(), Some(0));
@@ -205,8 +202,7 @@ fn pose_and_slice_run_on_an_imported_file() {
 /// same robot.
 #[test]
 fn export_round_trips() {
-    let d = std::env::temp_dir().join(format!("cdpr-caspr-export-{}", std::process::id()));
-    std::fs::create_dir_all(&d).unwrap();
+    let d = common::temp_dir("caspr-export");
     for (file, name) in [
         ("IPAnema_1_cables.xml", "ipanema.toml"),
         ("KNTU_planar_cables.xml", "kntu.toml"),
@@ -265,8 +261,7 @@ fn caspr_orientations_give_casprs_structure_matrix() {
         }
     }
     // The command line takes the same coordinates.
-    let d = std::env::temp_dir().join(format!("cdpr-caspr-q-{}", std::process::id()));
-    std::fs::create_dir_all(&d).unwrap();
+    let d = common::temp_dir("caspr-q");
     let file = path("IPAnema_1_cables.xml");
     let o = run(
         &d,

@@ -21,13 +21,6 @@ fn bin(dir: &std::path::Path, args: &[&str]) -> std::process::Output {
         .unwrap()
 }
 
-fn temp_dir(name: &str) -> std::path::PathBuf {
-    let d = std::env::temp_dir().join(format!("cdpr-mesh-{name}-{}", std::process::id()));
-    let _ = std::fs::remove_dir_all(&d);
-    std::fs::create_dir_all(&d).unwrap();
-    d
-}
-
 fn mesh(robot: &Robot, spec: &MeshSpec) -> Mesh {
     let m = compute_mesh(robot, spec).unwrap_or_else(|e| panic!("{}: {e}", robot.name));
     check_mesh(&m).unwrap();
@@ -633,7 +626,7 @@ fn an_empty_workspace_says_so() {
     );
     assert!(m.is_empty());
     assert_eq!(m.volume().to_bits(), 0.0f64.to_bits());
-    let d = temp_dir("empty");
+    let d = common::temp_dir("mesh-empty");
     let o = bin(
         &d,
         &[
@@ -853,13 +846,33 @@ fn narrow_share(robot: &Robot, heights: usize, tol: f64) -> f64 {
     }
 }
 
+/// The mesh of `robot` at `tol`, refused as bad input within 5 s (before any real meshing).
+fn refused_before_meshing(robot: &Robot, tol: f64) -> cdpr_boundary::MeshError {
+    let t0 = std::time::Instant::now();
+    let e = compute_mesh(
+        robot,
+        &MeshSpec {
+            tolerance: Some(tol),
+            ..MeshSpec::default()
+        },
+    )
+    .unwrap_err();
+    assert!(
+        t0.elapsed().as_secs_f64() < 5.0,
+        "refused only after meshing: {e}"
+    );
+    assert_eq!(e.class(), cdpr_boundary::ErrorClass::BadInput, "{e}");
+    e
+}
+
 /// Found by the long run (`MESH_CASES=12`, `random3`): a random 7-cable robot whose workspace is
 /// slivers about 0.1 mm wide, meshed at 1e-3 of its diagonal (1.7 mm), took 73 s (2.9 million
 /// tetrahedra, 312 555 cells at the floor) and kept 69 % of the volume of the slices' integral,
 /// exit 0: every cut was within its allowance (the tolerance times the perimeter, which exceeds
 /// such a sliver's area). A workspace whose cross-sections are narrower than the tolerance is
 /// now refused at once (bad input, exit 2, nothing written), naming a tolerance that resolves
-/// it; at the default tolerance the same robot is refused too, and at the named one it is not.
+/// it (by the slices measured here, little of the area is narrower than that one); at the
+/// default tolerance the same robot is refused too.
 #[test]
 fn regression_a_sliver_workspace_is_refused_not_meshed_short() {
     let robot = Robot::from_toml_str(
@@ -870,20 +883,7 @@ fn regression_a_sliver_workspace_is_refused_not_meshed_short() {
     let tol = 1.73e-3;
     // Independently of the mesher: nearly all of the slices' area is narrower than 1.7 mm.
     assert!(narrow_share(&robot, 16, tol) > 0.9);
-    let t0 = std::time::Instant::now();
-    let e = compute_mesh(
-        &robot,
-        &MeshSpec {
-            tolerance: Some(tol),
-            ..MeshSpec::default()
-        },
-    )
-    .unwrap_err();
-    assert!(
-        t0.elapsed().as_secs_f64() < 5.0,
-        "refused only after meshing"
-    );
-    assert_eq!(e.class(), cdpr_boundary::ErrorClass::BadInput, "{e}");
+    let e = refused_before_meshing(&robot, tol);
     let cdpr_boundary::MeshError::ThinnerThanTolerance { share, needed, .. } = e else {
         panic!("{e}");
     };
@@ -891,7 +891,7 @@ fn regression_a_sliver_workspace_is_refused_not_meshed_short() {
     // The tolerance it names leaves (by the slices here) little of the area narrower than itself.
     assert!(needed < tol / 4.0, "{needed}");
     assert!(narrow_share(&robot, 16, needed) < 0.1);
-    let d = temp_dir("sliver");
+    let d = common::temp_dir("mesh-sliver");
     std::fs::write(
         d.join("sliver.toml"),
         include_str!("data/mesh-sliver-workspace.toml"),
@@ -913,7 +913,7 @@ fn regression_a_sliver_workspace_is_refused_not_meshed_short() {
 
 /// Found by the long run (`degenerate3-3`): four cables of a point mass with two anchors 1e-6 m
 /// apart, whose workspace (the anchors' tetrahedron) is a needle about 1e-7 m wide. At 1e-3 of
-/// the diagonal the partition grew until the process was killed at 24 GB; at 1e-2 the mesh said
+/// the diagonal the partition grew until the process was killed out of memory; at 1e-2 the mesh said
 /// "empty in this box" (its check's slices, at a quarter of the mesh's tolerance, drop a region
 /// that narrow). The cut slices are now no coarser than a slice's default, so the thin test sees
 /// the needle and refuses at once at either tolerance, saying no accepted tolerance resolves it.
@@ -925,16 +925,7 @@ fn regression_a_needle_workspace_is_refused_at_once() {
     )
     .unwrap();
     for tol in [1.05e-3, 1.05e-2] {
-        let t0 = std::time::Instant::now();
-        let e = compute_mesh(
-            &robot,
-            &MeshSpec {
-                tolerance: Some(tol),
-                ..MeshSpec::default()
-            },
-        )
-        .unwrap_err();
-        assert!(t0.elapsed().as_secs_f64() < 5.0);
+        let e = refused_before_meshing(&robot, tol);
         let cdpr_boundary::MeshError::ThinnerThanTolerance {
             share,
             needed,
@@ -1039,7 +1030,7 @@ fn planar_robots_are_refused() {
 /// triangles; `verify --mesh` against the closure LP at 20 000 points passes.
 #[test]
 fn mesh_command_writes_stl_json_and_verifies() {
-    let d = temp_dir("cli");
+    let d = common::temp_dir("mesh-cli");
     let run = |args: &[&str]| bin(&d, args);
     let o = run(&["mesh", "--tolerance", "1.7e-3"]);
     assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
@@ -1079,7 +1070,7 @@ fn mesh_command_writes_stl_json_and_verifies() {
 /// `--sub-robots`: one closed mesh per nonempty sub-robot, none larger than the union.
 #[test]
 fn sub_robot_meshes_are_inside_the_union() {
-    let d = temp_dir("subs");
+    let d = common::temp_dir("mesh-subs");
     let o = bin(
         &d,
         &[
@@ -1127,7 +1118,7 @@ fn openscad_subtracts_a_cube_from_the_meshes() {
         eprintln!("openscad not installed: skipped");
         return;
     }
-    let d = temp_dir("openscad");
+    let d = common::temp_dir("mesh-openscad");
     let mut rng = common::Rng(7);
     let random = common::random_spatial(&mut rng, 8);
     let cases: Vec<(Robot, [f64; 3])> = vec![

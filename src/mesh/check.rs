@@ -500,29 +500,25 @@ fn cut_heights(bounds: &[[f64; 2]; 3], frame: &Frame) -> Vec<(f64, bool)> {
 
 /// The exact slices the mesh's cuts are compared with, computed before the mesh (they do not
 /// depend on it): at the heights of [`cut_heights`], over the mesh's box, traced to
-/// [`SLICE_TOLERANCE`] of the mesh's tolerance.
+/// [`SLICE_TOLERANCE`] of the mesh's tolerance or a slice's default, whichever is finer.
 pub(super) struct CutSlices {
     /// Height, whether it is evenly spaced, and the slice there.
     slices: Vec<(f64, bool, SliceResult)>,
 }
 
 impl CutSlices {
-    /// Slices `robot` at the cut heights of the box `bounds`.
+    /// Slices `robot` at the cut heights of the box `bounds` (whose diagonal is `diag`).
     pub(super) fn new(
         robot: &Robot,
         orientation: [f64; 3],
         frame: &Frame,
         bounds: &[[f64; 2]; 3],
+        diag: f64,
         tol: f64,
     ) -> Result<CutSlices, MeshError> {
         // No coarser than a slice's default (1e-5 of the box diagonal): a slice drops regions
         // narrower than its tolerance, and the thin test must see them (four cables with two
         // anchors 1e-6 m apart: a needle of a workspace that slices at 2.6e-4 m show as empty).
-        let diag = bounds
-            .iter()
-            .map(|b| (b[1] - b[0]).powi(2))
-            .sum::<f64>()
-            .sqrt();
         let slice_tol = (SLICE_TOLERANCE * tol).min(DEFAULT_TOLERANCE_FRACTION * diag);
         let mut slices = Vec::new();
         for (h, even) in cut_heights(bounds, frame) {
@@ -548,7 +544,8 @@ impl CutSlices {
     /// evenly spaced slices' area lies in regions narrower than the tolerance (width
     /// 2·area/perimeter), a mesh within the tolerance of such a sliver can miss most of its
     /// volume (a random 7-cable robot whose workspace is 0.1 mm wide, meshed at 1.7 mm, kept
-    /// 69 % of it), so none is made. The error names the finest tolerance the slices need.
+    /// 69 % of it), so none is made. The error names the coarsest tolerance that would leave at
+    /// most that share narrower than itself.
     pub(super) fn refuse_thin(&self, tol: f64, min_tol: f64) -> Result<(), MeshError> {
         let mut regions: Vec<(f64, f64)> = Vec::new();
         for (_, even, s) in &self.slices {

@@ -824,7 +824,7 @@ fn mesh_within(
     }
     // The exact slices the check compares the mesh's cuts with, first: a workspace thinner
     // than the tolerance is refused before any cell is made.
-    let slices = check::CutSlices::new(robot, orientation, &frame, &bounds, tol)?;
+    let slices = check::CutSlices::new(robot, orientation, &frame, &bounds, diag, tol)?;
     slices.refuse_thin(tol, tmin)?;
     let center = bounds.map(|b| (b[0] + b[1]) / 2.0);
     let half = bounds.map(|b| (b[1] - b[0]) / 2.0);

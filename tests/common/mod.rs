@@ -7,6 +7,15 @@ use cdpr_boundary::SplitMix64;
 use cdpr_boundary::{Frame, Robot, SliceResult};
 use nalgebra::DMatrix;
 
+/// A fresh, empty folder `cdpr-NAME-PID` under the system's temporary folder (removed first if
+/// a run of the same process id left it).
+pub fn temp_dir(name: &str) -> std::path::PathBuf {
+    let d = std::env::temp_dir().join(format!("cdpr-{name}-{}", std::process::id()));
+    let _ = std::fs::remove_dir_all(&d);
+    std::fs::create_dir_all(&d).unwrap();
+    d
+}
+
 /// Reproducible random numbers for random robots: the library's SplitMix64, seeded directly.
 pub struct Rng(pub u64);
 
