@@ -132,10 +132,10 @@ pub use kinematics::{
     MomentPoint, Pose,
 };
 pub use mesh::{
-    check_mesh, compute_mesh, compute_mesh_with_progress, BoxFace, Mesh, MeshCut, MeshError,
-    MeshProgress, MeshSpec, MeshStats, PatchLabel, Surface, DEFAULT_MESH_TOLERANCE_FRACTION,
-    MAX_TETRAHEDRA, MIN_EDGE_FRACTION, MIN_MESH_TOLERANCE_FRACTION, MIN_SEPARATION_FRACTION,
-    THIN_SHARE,
+    check_mesh, compute_mesh, compute_mesh_with_progress, default_mesh_bounds, BoxFace, Mesh,
+    MeshCut, MeshError, MeshProgress, MeshSpec, MeshStats, PatchLabel, Surface,
+    DEFAULT_MESH_TOLERANCE_FRACTION, MAX_TETRAHEDRA, MIN_EDGE_FRACTION,
+    MIN_MESH_TOLERANCE_FRACTION, MIN_SEPARATION_FRACTION, THIN_SHARE,
 };
 pub use minors::{MinorSet, MinorsError, SubRobot, MAX_MINORS, MAX_SUB_ROBOTS};
 pub use robot::{

@@ -765,6 +765,18 @@ fn random_and_degenerate_robots_are_cad_ready() {
                 eprintln!("{name}: thinner than the tolerance: {e}");
                 thin += 1;
             }
+            Err(e @ cdpr_boundary::MeshError::ThinPieces { .. }) => {
+                // Pieces between the cut heights: the slices at many heights, over the mesh's
+                // box, show them narrow.
+                let b = cdpr_boundary::default_mesh_bounds(r, [0.0; 3]);
+                let share = narrow_share_in(r, Some(b), 64, spec.tolerance.unwrap());
+                assert!(
+                    share > cdpr_boundary::THIN_SHARE / 2.0,
+                    "{name}: {share}: {e}"
+                );
+                eprintln!("{name}: thinner than the tolerance: {e}");
+                thin += 1;
+            }
             // Past the limit on tetrahedra is a refusal of the mesher's, not of the input.
             Err(e @ cdpr_boundary::MeshError::TooManyTetrahedra { .. }) => {
                 eprintln!("{name}: refused: {e}");
@@ -816,15 +828,28 @@ fn random_and_degenerate_robots_are_cad_ready() {
 /// spaced heights of its bounds that lies in regions narrower than `tol` (width
 /// 2·area/perimeter, both measured here from the regions' polylines by the shoelace formula).
 fn narrow_share(robot: &Robot, heights: usize, tol: f64) -> f64 {
-    let z = robot
-        .bounds
-        .and_then(|b| b.z)
-        .expect("a spatial robot with bounds");
+    narrow_share_in(robot, None, heights, tol)
+}
+
+/// [`narrow_share`] over the box `[x0, x1, y0, y1, z0, z1]` (default: the robot's bounds), the
+/// slices at their default tolerance for that box.
+fn narrow_share_in(robot: &Robot, bounds: Option<[f64; 6]>, heights: usize, tol: f64) -> f64 {
+    let z = match bounds {
+        Some(b) => [b[4], b[5]],
+        None => robot
+            .bounds
+            .and_then(|b| b.z)
+            .expect("a spatial robot with bounds"),
+    };
     let (mut total, mut narrow) = (0.0, 0.0);
     for i in 0..heights {
         let z = z[0] + (z[1] - z[0]) * (i as f64 + 0.5) / heights as f64;
         // At a slice's default tolerance, which keeps regions far narrower than `tol`.
-        let s = compute_slice(robot, &SliceSpec::z(z)).unwrap();
+        let mut spec = SliceSpec::z(z);
+        if let Some(b) = bounds {
+            spec = spec.bounds([b[0], b[1], b[2], b[3]]);
+        }
+        let s = compute_slice(robot, &spec).unwrap();
         for r in &s.workspace.regions {
             let (mut area, mut perimeter) = (0.0, 0.0);
             for arc in r.outer.iter().chain(r.holes.iter().flatten()) {
@@ -941,6 +966,48 @@ fn regression_a_needle_workspace_is_refused_at_once() {
     // Independently: the slices (at a slice's default tolerance) are not empty, and their
     // regions are far narrower than either tolerance.
     assert!(narrow_share(&robot, 16, 1.05e-3) > 0.9);
+}
+
+/// Found by the long run (`degenerate4-1`): a random 8-cable robot whose workspace is some 26
+/// pieces about 0.4 mm wide, all between the evenly spaced cut heights (only a cut just above an
+/// anchor's height meets one), so the slices' thin test, which weighs those cuts, saw no area; meshed
+/// at 1e-3 of the diagonal (1.9 mm) it kept 56 % of the slices' integral, exit 0. The mesh's
+/// own pieces are now measured too (2·volume/area, the dropped specks included), and a mesh
+/// with more than THIN_SHARE of its volume in pieces narrower than the tolerance is refused
+/// (bad input, exit 2, nothing written), naming a tolerance.
+#[test]
+fn regression_thin_pieces_between_the_cut_heights_are_refused() {
+    let text = include_str!("data/mesh-thin-pieces-between-cuts.toml");
+    let robot = Robot::from_toml_str(text, "mesh-thin-pieces-between-cuts.toml").unwrap();
+    let tol = 1.91e-3;
+    let b = cdpr_boundary::default_mesh_bounds(&robot, [0.0; 3]);
+    // Independently of the mesher: the slices at 128 heights of the mesh's box are not empty,
+    // and nearly all of their area is narrower than the tolerance.
+    assert!(narrow_share_in(&robot, Some(b), 128, tol) > 0.9);
+    let e = compute_mesh(
+        &robot,
+        &MeshSpec {
+            tolerance: Some(tol),
+            ..MeshSpec::default()
+        },
+    )
+    .unwrap_err();
+    let cdpr_boundary::MeshError::ThinPieces { share, needed, .. } = e else {
+        panic!("{e}");
+    };
+    assert!(share > 0.9 && needed < tol, "{share} {needed}");
+    let d = common::temp_dir("mesh-thin-pieces");
+    std::fs::write(d.join("pieces.toml"), text).unwrap();
+    let o = bin(
+        &d,
+        &["mesh", "--robot", "pieces.toml", "--tolerance", "1.91e-3"],
+    );
+    let err = String::from_utf8_lossy(&o.stderr);
+    assert_eq!(o.status.code(), Some(2), "{err}");
+    assert!(err.contains("thinner than the tolerance"), "{err}");
+    assert!(err.contains("or finer"), "{err}");
+    assert_eq!(err.lines().count(), 1, "{err}");
+    assert!(!d.join("out").exists() || std::fs::read_dir(d.join("out")).unwrap().count() == 0);
 }
 
 /// Regression inputs kept as files mesh CAD-ready.

@@ -564,31 +564,78 @@ impl CutSlices {
                 }
             }
         }
-        let total: f64 = regions.iter().map(|r| r.1).sum();
-        let Some(share) = narrow_share(&regions, tol, total) else {
+        let Some(t) = Thin::of(regions, tol) else {
             return Ok(());
         };
+        Err(MeshError::ThinnerThanTolerance {
+            tolerance: tol,
+            share: t.share,
+            narrowest: t.narrowest,
+            needed: t.needed,
+            finest: min_tol,
+        })
+    }
+}
+
+/// Refuses a mesh whose pieces (connected components, before the specks are dropped) hold more
+/// than [`THIN_SHARE`] of its volume in pieces narrower than the tolerance (2·volume/area): the
+/// second line behind [`CutSlices::refuse_thin`], for a workspace that lies between the cut
+/// heights (a random 8-cable robot's, 0.4 mm wide at a 1.9 mm tolerance, in pieces all below
+/// the cut heights but one: meshed at 56 % of its volume, exit 0). `pieces` are (width,
+/// volume) in metres; pieces of negative volume (the walls of cavities) are left out.
+pub(super) fn refuse_thin_pieces(
+    pieces: &[(f64, f64)],
+    tol: f64,
+    min_tol: f64,
+) -> Result<(), MeshError> {
+    let solid: Vec<(f64, f64)> = pieces.iter().copied().filter(|p| p.1 > 0.0).collect();
+    let Some(t) = Thin::of(solid, tol) else {
+        return Ok(());
+    };
+    Err(MeshError::ThinPieces {
+        tolerance: tol,
+        share: t.share,
+        narrowest: t.narrowest,
+        needed: t.needed,
+        finest: min_tol,
+    })
+}
+
+/// The verdict of a thin test over (width, weight) items: more than [`THIN_SHARE`] of the
+/// weight narrower than the tolerance.
+struct Thin {
+    /// The share of the weight narrower than the tolerance.
+    share: f64,
+    /// The narrowest item's width.
+    narrowest: f64,
+    /// The coarsest tolerance that leaves at most [`THIN_SHARE`] of the weight narrower than
+    /// itself: the narrowest width above which that share begins.
+    needed: f64,
+}
+
+impl Thin {
+    /// `None` when at most [`THIN_SHARE`] of the weight is narrower than `tol` (or there is no
+    /// weight).
+    fn of(mut items: Vec<(f64, f64)>, tol: f64) -> Option<Thin> {
+        let total: f64 = items.iter().map(|r| r.1).sum();
+        let share = narrow_share(&items, tol, total)?;
         if share <= THIN_SHARE {
-            return Ok(());
+            return None;
         }
-        regions.sort_by(|a, b| a.0.total_cmp(&b.0));
-        // The coarsest tolerance that leaves at most THIN_SHARE of the area narrower than
-        // itself: the narrowest width above which that share begins.
+        items.sort_by(|a, b| a.0.total_cmp(&b.0));
         let mut below = 0.0;
-        let mut needed = regions[0].0;
-        for &(w, a) in &regions {
+        let mut needed = items[0].0;
+        for &(w, a) in &items {
             needed = w;
             if below + a > THIN_SHARE * total {
                 break;
             }
             below += a;
         }
-        Err(MeshError::ThinnerThanTolerance {
-            tolerance: tol,
+        Some(Thin {
             share,
-            narrowest: regions[0].0,
+            narrowest: items[0].0,
             needed,
-            finest: min_tol,
         })
     }
 }
@@ -700,6 +747,29 @@ fn cuts(mesh: &Mesh, slices: &CutSlices) -> Result<Vec<MeshCut>, MeshError> {
 mod tests {
     use super::*;
     use crate::poly::dot;
+
+    /// A thin piece with more than THIN_SHARE of the volume refuses the mesh, naming its width;
+    /// below that share, or as the wall of a cavity (negative volume), it does not.
+    #[test]
+    fn thin_pieces_refuse_a_mesh_above_their_share() {
+        let (thick, thin) = ((0.1, 1.0), (1e-4, 0.05));
+        match refuse_thin_pieces(&[thick, thin], 1e-3, 1e-6) {
+            Err(MeshError::ThinPieces {
+                share,
+                narrowest,
+                needed,
+                ..
+            }) => {
+                assert!((share - 0.05 / 1.05).abs() < 1e-12, "{share}");
+                assert_eq!((narrowest, needed), (1e-4, 1e-4));
+            }
+            other => panic!("{other:?}"),
+        }
+        assert!(refuse_thin_pieces(&[thick, (1e-4, 0.01)], 1e-3, 1e-6).is_ok());
+        assert!(refuse_thin_pieces(&[thick, (-1e-4, -0.5)], 1e-3, 1e-6).is_ok());
+        assert!(refuse_thin_pieces(&[thick, thin], 1e-5, 1e-6).is_ok());
+        assert!(refuse_thin_pieces(&[], 1e-3, 1e-6).is_ok());
+    }
 
     fn v() -> Vec<[f64; 3]> {
         vec![

@@ -798,45 +798,96 @@ fn move_keeps_mesh(
     !crosses
 }
 
-/// Drops every connected component whose box's diagonal is below `size` (a speck of
-/// workspace, or the detached tip of a wedge thinner than the tolerance: the mesh stays within
-/// `size` of the workspace without it); returns how many.
-pub(super) fn drop_specks(m: &mut Parts<'_>, size: f64) -> usize {
-    let n = m.vertices.len();
+/// A connected component of a closed mesh (by shared vertices).
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub(super) struct Piece {
+    /// Its enclosed volume (signed: positive when its triangles face outward).
+    pub volume: f64,
+    /// Its surface area.
+    pub area: f64,
+    /// Its bounding box, lowest and highest corner.
+    pub lo: [f64; 3],
+    /// See `lo`.
+    pub hi: [f64; 3],
+}
+
+impl Piece {
+    /// Its width, 2·volume/area: a slab's thickness, a cylinder's radius, two thirds of a
+    /// ball's radius (the 3-D counterpart of a slice region's 2·area/perimeter).
+    pub fn width(&self) -> f64 {
+        if self.area > 0.0 {
+            2.0 * self.volume / self.area
+        } else {
+            0.0
+        }
+    }
+}
+
+/// The connected components of a closed mesh, and the component of each triangle. The volume
+/// is a component's sum of `p0·(p1×p2)/6` over its triangles, taken about its own box's centre
+/// (so that a speck far from the origin keeps its digits).
+pub(super) fn pieces(vertices: &[[f64; 3]], triangles: &[[u32; 3]]) -> (Vec<Piece>, Vec<u32>) {
+    let n = vertices.len();
     let mut parent: Vec<u32> = (0..n as u32).collect();
-    for t in m.triangles.iter() {
+    for t in triangles {
         let a = root(&mut parent, t[0]);
         for &v in &t[1..] {
             let b = root(&mut parent, v);
             if a != b {
-                parent[b as usize] = a;
+                parent[b.max(a) as usize] = a.min(b);
             }
         }
     }
-    let mut boxes: FxMap<u32, ([f64; 3], [f64; 3])> = FxMap::default();
-    for (i, p) in m.vertices.iter().enumerate() {
-        let r = root(&mut parent, i as u32);
-        let b = boxes
-            .entry(r)
-            .or_insert(([f64::INFINITY; 3], [f64::NEG_INFINITY; 3]));
-        for (k, &x) in p.iter().enumerate() {
-            b.0[k] = b.0[k].min(x);
-            b.1[k] = b.1[k].max(x);
+    // Components numbered in order of their first triangle (deterministic).
+    let mut id: FxMap<u32, u32> = FxMap::default();
+    let mut of = Vec::with_capacity(triangles.len());
+    let mut out: Vec<Piece> = Vec::new();
+    for t in triangles {
+        let r = root(&mut parent, t[0]);
+        let next = id.len() as u32;
+        let c = *id.entry(r).or_insert(next);
+        if c as usize == out.len() {
+            out.push(Piece {
+                volume: 0.0,
+                area: 0.0,
+                lo: [f64::INFINITY; 3],
+                hi: [f64::NEG_INFINITY; 3],
+            });
         }
+        let b = &mut out[c as usize];
+        for &v in t {
+            for (k, &x) in vertices[v as usize].iter().enumerate() {
+                b.lo[k] = b.lo[k].min(x);
+                b.hi[k] = b.hi[k].max(x);
+            }
+        }
+        of.push(c);
     }
-    let speck: FxMap<u32, bool> = boxes
+    for (t, &c) in triangles.iter().zip(&of) {
+        let b = &mut out[c as usize];
+        let o = [0, 1, 2].map(|k| (b.lo[k] + b.hi[k]) / 2.0);
+        let [p0, p1, p2] = t.map(|v| sub(vertices[v as usize], o));
+        let n = cross(sub(p1, p0), sub(p2, p0));
+        b.area += norm(n) / 2.0;
+        b.volume += dot(p0, cross(p1, p2)) / 6.0;
+    }
+    (out, of)
+}
+
+/// Drops every connected component whose box's diagonal is below `size` (a speck of
+/// workspace, or the detached tip of a wedge thinner than the tolerance: the mesh stays within
+/// `size` of the workspace without it); returns how many.
+pub(super) fn drop_specks(m: &mut Parts<'_>, size: f64) -> usize {
+    let (pieces, of) = pieces(m.vertices, m.triangles);
+    let speck: Vec<bool> = pieces
         .iter()
-        .map(|(&r, (lo, hi))| (r, norm(sub(*hi, *lo)) < size))
+        .map(|p| norm(sub(p.hi, p.lo)) < size)
         .collect();
-    let dropped = speck.values().filter(|&&s| s).count();
+    let dropped = speck.iter().filter(|&&s| s).count();
     if dropped == 0 {
         return 0;
     }
-    let keep: Vec<bool> = m
-        .triangles
-        .iter()
-        .map(|t| !speck[&root(&mut parent, t[0])])
-        .collect();
+    let keep: Vec<bool> = of.iter().map(|&c| !speck[c as usize]).collect();
     let mut k = 0;
     m.triangles.retain(|_| {
         k += 1;
@@ -934,6 +985,48 @@ impl Buckets {
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    /// Two pieces, a unit cube far from the origin and a tetrahedron, each with its volume,
+    /// area, box and width (2·volume/area); the cube inside out has negative volume.
+    #[test]
+    fn pieces_measure_each_component() {
+        let o = 1e6;
+        let mut v: Vec<[f64; 3]> = (0..8)
+            .map(|i| [(i & 1) as f64 + o, ((i >> 1) & 1) as f64, (i >> 2) as f64])
+            .collect();
+        // The cube's faces, outward (counter-clockwise seen from outside).
+        let mut t: Vec<[u32; 3]> = vec![
+            [0, 2, 1],
+            [1, 2, 3],
+            [4, 5, 6],
+            [5, 7, 6],
+            [0, 1, 4],
+            [1, 5, 4],
+            [2, 6, 3],
+            [3, 6, 7],
+            [0, 4, 2],
+            [2, 4, 6],
+            [1, 3, 5],
+            [3, 7, 5],
+        ];
+        v.extend([
+            [0.0, 0.0, 0.0],
+            [1.0, 0.0, 0.0],
+            [0.0, 1.0, 0.0],
+            [0.0, 0.0, 1.0],
+        ]);
+        t.extend([[8, 10, 9], [8, 9, 11], [8, 11, 10], [9, 10, 11]]);
+        let (p, of) = pieces(&v, &t);
+        assert_eq!(p.len(), 2);
+        assert_eq!(of, [vec![0; 12], vec![1; 4]].concat());
+        assert!((p[0].volume - 1.0).abs() < 1e-9 && (p[0].area - 6.0).abs() < 1e-9);
+        assert!((p[0].width() - 1.0 / 3.0).abs() < 1e-9);
+        assert_eq!((p[0].lo, p[0].hi), ([o, 0.0, 0.0], [o + 1.0, 1.0, 1.0]));
+        let area = 1.5 + 3f64.sqrt() / 2.0;
+        assert!((p[1].volume - 1.0 / 6.0).abs() < 1e-15 && (p[1].area - area).abs() < 1e-15);
+        let inside_out: Vec<[u32; 3]> = t[..12].iter().map(|&[a, b, c]| [a, c, b]).collect();
+        assert!((pieces(&v, &inside_out).0[0].volume + 1.0).abs() < 1e-9);
+    }
 
     /// Closed: every directed edge's reverse is there.
     fn assert_closed(t: &[[u32; 3]]) {

@@ -64,8 +64,10 @@
 //!
 //! **Refused** (bad input, exit 2, no file): a workspace thinner than the tolerance, before
 //! any cell is made (more than [`THIN_SHARE`] of the exact cut slices' area in regions
-//! narrower than the tolerance; the error names a tolerance that resolves them), and a
-//! partition that grows past [`MAX_TETRAHEDRA`].
+//! narrower than the tolerance; the error names a tolerance that resolves them), the same after
+//! meshing when more than [`THIN_SHARE`] of the mesh's volume lies in pieces (connected
+//! components, the specks included) narrower than the tolerance (2·volume/area): a workspace
+//! between the cut heights, and a partition that grows past [`MAX_TETRAHEDRA`].
 //!
 //! **Not guaranteed**: where the cell rules fail down to the floor (a point where many minors
 //! vanish, such as an effective anchor inside the box), the floor's fallback triangulates what
@@ -226,6 +228,22 @@ pub enum MeshError {
         /// The narrowest region's width, metres.
         narrowest: f64,
         /// The coarsest tolerance that leaves at most [`THIN_SHARE`] narrower than itself.
+        needed: f64,
+        /// The finest tolerance accepted for this box.
+        finest: f64,
+    },
+    /// The mesh is thinner than the tolerance where the cut slices did not look: more than
+    /// [`THIN_SHARE`] of its volume lies in pieces (connected components) narrower than it.
+    #[error("the workspace is thinner than the tolerance ({} m): {:.0} % of the meshed volume lies in pieces narrower than that (2·volume/area, down to {} m) between the heights where the cross-sections are tested, and a mesh within the tolerance of them can miss most of their volume; {}", short3(*tolerance), 100.0 * share, short3(*narrowest), thin_advice(*needed, *finest))]
+    ThinPieces {
+        /// The tolerance asked for, metres.
+        tolerance: f64,
+        /// The share of the meshed volume in pieces narrower than the tolerance.
+        share: f64,
+        /// The narrowest piece's width, metres.
+        narrowest: f64,
+        /// The coarsest tolerance that leaves at most [`THIN_SHARE`] of the volume in pieces
+        /// narrower than itself (by the widths measured on this mesh).
         needed: f64,
         /// The finest tolerance accepted for this box.
         finest: f64,
@@ -598,6 +616,21 @@ impl Mesh {
     }
 }
 
+/// The box [`compute_mesh`] uses when [`MeshSpec::bounds`] is `None`, as
+/// `[x0, x1, y0, y1, z0, z1]`: the robot's bounds (or its anchors' box) cut to the effective
+/// anchors' bounding box at this orientation, which holds every wrench-closed position.
+///
+/// ```
+/// let robot = cdpr_boundary::builtin("point-tetra").unwrap();
+/// let b = cdpr_boundary::default_mesh_bounds(&robot, [0.0; 3]);
+/// assert!(b[0] < b[1] && b[2] < b[3] && b[4] < b[5]);
+/// ```
+pub fn default_mesh_bounds(robot: &Robot, orientation_deg: [f64; 3]) -> [f64; 6] {
+    let frame = Frame::new(robot, effective_orientation(robot.kind, orientation_deg));
+    let b = default_bounds(robot, &frame);
+    [b[0][0], b[0][1], b[1][0], b[1][1], b[2][0], b[2][1]]
+}
+
 /// The default box: the robot's bounds (or its anchors' box) cut to the effective anchors'
 /// bounding box (which holds the open convex hull of every wrench-closed position) enlarged by
 /// [`HULL_MARGIN`] of its size; a robot bound through an effective anchor is moved out by the
@@ -928,6 +961,14 @@ fn mesh_within(
         &OnSurface(&surf),
         collapse::SEPARATE_FRACTION * diag_n,
     );
+    // The second thin test: pieces of the mesh itself narrower than the tolerance (specks
+    // included), which the cut slices can pass between.
+    let widths: Vec<(f64, f64)> = collapse::pieces(parts.vertices, parts.triangles)
+        .0
+        .iter()
+        .map(|p| (p.width() * scale, p.volume * scale.powi(3)))
+        .collect();
+    check::refuse_thin_pieces(&widths, tol, tmin)?;
     let specks = collapse::drop_specks(&mut parts, tol_n);
     // The largest first-order distance from a triangle's centroid or edge midpoint to the
     // surface it lies on, after the sliver removal (the factor, not the minor: a minor's
