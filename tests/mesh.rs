@@ -5,7 +5,7 @@
 
 use cdpr_boundary::{
     builtin, check_mesh, compute_mesh, compute_slice, rotation_matrix, structure_matrix, write_stl,
-    Mesh, MeshSpec, PatchLabel, Pose, Robot, SliceSpec, Surface,
+    Axis, Mesh, MeshSpec, PatchLabel, Pose, Robot, SliceSpec, Surface,
 };
 use std::collections::HashMap;
 use std::process::Command;
@@ -769,7 +769,11 @@ fn random_and_degenerate_robots_are_cad_ready() {
                 // Pieces between the cut heights: the slices at many heights, over the mesh's
                 // box, show them narrow.
                 let b = cdpr_boundary::default_mesh_bounds(r, [0.0; 3]);
-                let share = narrow_share_in(r, Some(b), 64, spec.tolerance.unwrap());
+                // Across each axis: a slab normal to z shows wide regions in z-slices.
+                let share = Axis::ALL
+                    .map(|a| narrow_share_in(r, Some(b), a, 64, spec.tolerance.unwrap()))
+                    .into_iter()
+                    .fold(0.0, f64::max);
                 assert!(
                     share > cdpr_boundary::THIN_SHARE / 2.0,
                     "{name}: {share}: {e}"
@@ -828,14 +832,21 @@ fn random_and_degenerate_robots_are_cad_ready() {
 /// spaced heights of its bounds that lies in regions narrower than `tol` (width
 /// 2·area/perimeter, both measured here from the regions' polylines by the shoelace formula).
 fn narrow_share(robot: &Robot, heights: usize, tol: f64) -> f64 {
-    narrow_share_in(robot, None, heights, tol)
+    narrow_share_in(robot, None, Axis::Z, heights, tol)
 }
 
-/// [`narrow_share`] over the box `[x0, x1, y0, y1, z0, z1]` (default: the robot's bounds), the
-/// slices at their default tolerance for that box.
-fn narrow_share_in(robot: &Robot, bounds: Option<[f64; 6]>, heights: usize, tol: f64) -> f64 {
-    let z = match bounds {
-        Some(b) => [b[4], b[5]],
+/// [`narrow_share`] of the slices across `axis` over the box `[x0, x1, y0, y1, z0, z1]`
+/// (default: the robot's bounds, `axis` z), the slices at their default tolerance for that box.
+fn narrow_share_in(
+    robot: &Robot,
+    bounds: Option<[f64; 6]>,
+    axis: Axis,
+    heights: usize,
+    tol: f64,
+) -> f64 {
+    let k = axis as usize;
+    let range = match bounds {
+        Some(b) => [b[2 * k], b[2 * k + 1]],
         None => robot
             .bounds
             .and_then(|b| b.z)
@@ -843,11 +854,16 @@ fn narrow_share_in(robot: &Robot, bounds: Option<[f64; 6]>, heights: usize, tol:
     };
     let (mut total, mut narrow) = (0.0, 0.0);
     for i in 0..heights {
-        let z = z[0] + (z[1] - z[0]) * (i as f64 + 0.5) / heights as f64;
+        let h = range[0] + (range[1] - range[0]) * (i as f64 + 0.5) / heights as f64;
         // At a slice's default tolerance, which keeps regions far narrower than `tol`.
-        let mut spec = SliceSpec::z(z);
+        let mut spec = SliceSpec::at(axis, h);
         if let Some(b) = bounds {
-            spec = spec.bounds([b[0], b[1], b[2], b[3]]);
+            let (u, v) = match k {
+                0 => (1, 2),
+                1 => (0, 2),
+                _ => (0, 1),
+            };
+            spec = spec.bounds([b[2 * u], b[2 * u + 1], b[2 * v], b[2 * v + 1]]);
         }
         let s = compute_slice(robot, &spec).unwrap();
         for r in &s.workspace.regions {
@@ -983,7 +999,7 @@ fn regression_thin_pieces_between_the_cut_heights_are_refused() {
     let b = cdpr_boundary::default_mesh_bounds(&robot, [0.0; 3]);
     // Independently of the mesher: the slices at 128 heights of the mesh's box are not empty,
     // and nearly all of their area is narrower than the tolerance.
-    assert!(narrow_share_in(&robot, Some(b), 128, tol) > 0.9);
+    assert!(narrow_share_in(&robot, Some(b), Axis::Z, 128, tol) > 0.9);
     let e = compute_mesh(
         &robot,
         &MeshSpec {

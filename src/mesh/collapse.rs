@@ -62,6 +62,11 @@ const MIN_NORMAL_COS: f64 = 0.0;
 /// a CAD kernel rejects as a degenerate face.
 const CAP_RATIO: f64 = 0.01;
 
+/// How much (box units) the crossing tests' queries grow a triangle's box: far above the
+/// rounding of the world image (a few 1e-16 of the box, more for a box far from the origin),
+/// far below any feature.
+const NEAR_PAD: f64 = 1e-12;
+
 /// What collapsing `gone` into `keep` changes, if it is allowed: the kept and removed ends, the
 /// triangles at `gone`, the two that vanish, and both ends' neighbours.
 #[allow(clippy::type_complexity)]
@@ -157,22 +162,59 @@ fn try_collapse(
             if dead[t as usize] || tris_gone.contains(&t) {
                 return false;
             }
-            triangles_cross(m.vertices, a, m.triangles[t as usize])
+            m.cross(a, m.triangles[t as usize])
         })
     }) || (0..moved.len())
-        .any(|i| (i + 1..moved.len()).any(|j| triangles_cross(m.vertices, moved[i], moved[j])));
+        .any(|i| (i + 1..moved.len()).any(|j| m.cross(moved[i], moved[j])));
     if crosses {
         return None;
     }
     Some((keep, gone, tris_gone, shared, na, nb))
 }
 
-/// A mesh being assembled: world vertices, their surfaces, triangles and labels.
+/// The world image of a position in box units on the given surfaces.
+pub(super) type ToWorld<'a> = &'a dyn Fn([f64; 3], &[Surface]) -> [f64; 3];
+
+/// A mesh being assembled: vertices in box units, their surfaces, triangles and labels, and
+/// the vertices' images in world coordinates, kept in step: a change is kept only when it
+/// makes no crossing in either (the image's rounding can turn a pair a hair apart in box units
+/// into a crossing pair of the written mesh: a cap flip on a random 8-cable robot did).
 pub(super) struct Parts<'a> {
     pub vertices: &'a mut Vec<[f64; 3]>,
     pub surfaces: &'a mut Vec<Vec<Surface>>,
     pub triangles: &'a mut Vec<[u32; 3]>,
     pub labels: &'a mut Vec<PatchLabel>,
+    /// Each vertex in world coordinates: `to_world` of its position and surfaces.
+    pub world: &'a mut Vec<[f64; 3]>,
+    /// The world image of a position in box units on the given surfaces (a vertex on a box
+    /// face exactly on it).
+    pub to_world: ToWorld<'a>,
+}
+
+impl Parts<'_> {
+    /// The world images of every vertex, computed afresh.
+    pub fn world_of(
+        vertices: &[[f64; 3]],
+        surfaces: &[Vec<Surface>],
+        to_world: ToWorld<'_>,
+    ) -> Vec<[f64; 3]> {
+        vertices
+            .iter()
+            .zip(surfaces)
+            .map(|(&v, on)| to_world(v, on))
+            .collect()
+    }
+
+    /// Whether triangles `a` and `b` cross in box units or in the world image (exact).
+    fn cross(&self, a: [u32; 3], b: [u32; 3]) -> bool {
+        triangles_cross(self.vertices, a, b) || triangles_cross(self.world, a, b)
+    }
+
+    /// Puts vertex `v` at `p` (box units), its world image with it.
+    fn put(&mut self, v: u32, p: [f64; 3]) {
+        self.vertices[v as usize] = p;
+        self.world[v as usize] = (self.to_world)(p, &self.surfaces[v as usize]);
+    }
 }
 
 /// Removes the slivers: collapses the edges shorter than `min_len` and flips the longest edge
@@ -306,12 +348,9 @@ fn flip_round(m: &mut Parts<'_>, w: &mut Work, min_len: f64) -> usize {
         }
         let crosses = new.iter().any(|&n| {
             w.grid.near(m.vertices, n).into_iter().any(|x| {
-                x != t
-                    && x != u
-                    && !w.dead[x as usize]
-                    && triangles_cross(m.vertices, n, m.triangles[x as usize])
+                x != t && x != u && !w.dead[x as usize] && m.cross(n, m.triangles[x as usize])
             })
-        }) || triangles_cross(m.vertices, new[0], new[1]);
+        }) || m.cross(new[0], new[1]);
         if crosses {
             continue;
         }
@@ -543,25 +582,28 @@ pub(super) fn weld_clusters(m: &mut Parts<'_>, radius: f64) -> usize {
         }
         if ok {
             // Try the weld in place (the cluster's other vertices go unused if it is kept).
-            let saved: Vec<[f64; 3]> = cluster.iter().map(|&v| m.vertices[v as usize]).collect();
-            let at = m.vertices[rep as usize];
+            let saved: Vec<([f64; 3], [f64; 3])> = cluster
+                .iter()
+                .map(|&v| (m.vertices[v as usize], m.world[v as usize]))
+                .collect();
+            let at = (m.vertices[rep as usize], m.world[rep as usize]);
             for &v in &cluster {
-                m.vertices[v as usize] = at;
+                (m.vertices[v as usize], m.world[v as usize]) = at;
             }
-            let verts: &[[f64; 3]] = m.vertices;
+            let mm: &Parts<'_> = m;
             let crosses = kept.iter().any(|&(t, a)| {
-                buckets.near(verts, a).into_iter().any(|u| {
+                buckets.near(mm.vertices, a).into_iter().any(|u| {
                     if u == t || dead[u as usize] || star.contains(&u) {
                         return false;
                     }
-                    triangles_cross(verts, a, m.triangles[u as usize])
+                    mm.cross(a, mm.triangles[u as usize])
                 })
             }) || (0..kept.len())
-                .any(|i| (i + 1..kept.len()).any(|j| triangles_cross(verts, kept[i].1, kept[j].1)));
+                .any(|i| (i + 1..kept.len()).any(|j| mm.cross(kept[i].1, kept[j].1)));
             ok = !crosses;
             if !ok {
                 for (&v, &p) in cluster.iter().zip(&saved) {
-                    m.vertices[v as usize] = p;
+                    (m.vertices[v as usize], m.world[v as usize]) = p;
                 }
             }
         }
@@ -697,7 +739,7 @@ pub(super) fn separate(m: &mut Parts<'_>, slide: &dyn Slide, target: f64) -> usi
                     }
                     if move_keeps_mesh(m, &around[v as usize], &buckets, v, q) {
                         grid.moved(v, p, q);
-                        m.vertices[v as usize] = q;
+                        m.put(v, q);
                         for &t in &around[v as usize] {
                             buckets.insert(m.vertices, t, m.triangles[t as usize]);
                         }
@@ -782,19 +824,21 @@ fn move_keeps_mesh(
             return false;
         }
     }
-    m.vertices[v as usize] = q;
-    let verts: &[[f64; 3]] = m.vertices;
+    let saved = m.world[v as usize];
+    m.put(v, q);
+    let mm: &Parts<'_> = m;
     let crosses = star.iter().enumerate().any(|(i, &t)| {
-        let a = m.triangles[t as usize];
+        let a = mm.triangles[t as usize];
         buckets
-            .near(verts, a)
+            .near(mm.vertices, a)
             .into_iter()
-            .any(|u| !star.contains(&u) && triangles_cross(verts, a, m.triangles[u as usize]))
+            .any(|u| !star.contains(&u) && mm.cross(a, mm.triangles[u as usize]))
             || star[i + 1..]
                 .iter()
-                .any(|&u| triangles_cross(verts, a, m.triangles[u as usize]))
+                .any(|&u| mm.cross(a, mm.triangles[u as usize]))
     });
     m.vertices[v as usize] = p;
+    m.world[v as usize] = saved;
     !crosses
 }
 
@@ -945,6 +989,11 @@ fn drop_unused_vertices(m: &mut Parts<'_>) {
         i += 1;
         used[i - 1]
     });
+    let mut i = 0;
+    m.world.retain(|_| {
+        i += 1;
+        used[i - 1]
+    });
     for t in m.triangles.iter_mut() {
         for v in t.iter_mut() {
             *v = index[*v as usize];
@@ -969,6 +1018,12 @@ impl Buckets {
         triangle_box(t.map(|i| v[i as usize]))
     }
 
+    /// A triangle's box grown by [`NEAR_PAD`] (box units), for queries: a pair a hair apart
+    /// here can meet in the world image.
+    fn padded(v: &[[f64; 3]], t: [u32; 3]) -> Aabb {
+        Self::bbox(v, t).map(|[lo, hi]| [lo - NEAR_PAD, hi + NEAR_PAD])
+    }
+
     /// Triangle `i` is now `t`.
     fn insert(&mut self, v: &[[f64; 3]], i: u32, t: [u32; 3]) {
         self.index.insert(i, Self::bbox(v, t));
@@ -977,7 +1032,7 @@ impl Buckets {
     /// The triangles whose boxes meet triangle `t`'s box, in index order.
     fn near(&self, v: &[[f64; 3]], t: [u32; 3]) -> Vec<u32> {
         let mut out = Vec::new();
-        self.index.query(&Self::bbox(v, t), &mut out);
+        self.index.query(&Self::padded(v, t), &mut out);
         out
     }
 }
@@ -985,6 +1040,11 @@ impl Buckets {
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    /// Box units as world coordinates.
+    fn identity(v: [f64; 3], _: &[Surface]) -> [f64; 3] {
+        v
+    }
 
     /// Two pieces, a unit cube far from the origin and a tetrahedron, each with its volume,
     /// area, box and width (2·volume/area); the cube inside out has negative volume.
@@ -1070,10 +1130,13 @@ mod tests {
         let mut l = vec![PatchLabel::Minor(0); t.len()];
         let (n, _) = remove_slivers(
             &mut Parts {
+                // The image first: it copies the vertices before they are borrowed.
+                world: &mut v.clone(),
                 vertices: &mut v,
                 surfaces: &mut s,
                 triangles: &mut t,
                 labels: &mut l,
+                to_world: &identity,
             },
             1e-6,
         );
@@ -1128,10 +1191,13 @@ mod tests {
         let target = 1e-6;
         let n = separate(
             &mut Parts {
+                // The image first: it copies the vertices before they are borrowed.
+                world: &mut v.clone(),
                 vertices: &mut v,
                 surfaces: &mut s,
                 triangles: &mut t,
                 labels: &mut l,
+                to_world: &identity,
             },
             &Planes,
             target,
@@ -1174,10 +1240,13 @@ mod tests {
         let mut l = vec![PatchLabel::Minor(0); t.len()];
         let n = weld_clusters(
             &mut Parts {
+                // The image first: it copies the vertices before they are borrowed.
+                world: &mut v.clone(),
                 vertices: &mut v,
                 surfaces: &mut s,
                 triangles: &mut t,
                 labels: &mut l,
+                to_world: &identity,
             },
             1e-6,
         );

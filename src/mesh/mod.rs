@@ -946,11 +946,25 @@ fn mesh_within(
         .map(|b| (b[1] - b[0]) * (b[1] - b[0]))
         .sum::<f64>()
         .sqrt();
+    // World coordinates, box vertices exactly on the box.
+    let to_world = |v: [f64; 3], on: &[Surface]| {
+        let mut w = bp.world(v);
+        for s in on {
+            if let Surface::Box(f) = *s {
+                let (axis, hi) = f.axis();
+                w[axis] = bounds[axis][hi as usize];
+            }
+        }
+        w
+    };
+    let mut world = collapse::Parts::world_of(&vertices, &vertex_surfaces, &to_world);
     let mut parts = collapse::Parts {
         vertices: &mut vertices,
         surfaces: &mut vertex_surfaces,
         triangles: &mut triangles,
         labels: &mut labels,
+        world: &mut world,
+        to_world: &to_world,
     };
     let mut welded = collapse::weld_clusters(&mut parts, collapse::WELD_FRACTION * diag_n);
     let (collapsed, flipped) =
@@ -994,17 +1008,8 @@ fn mesh_within(
         }
     }
     let deviation = deviation * scale;
-    // World coordinates, box vertices exactly on the box.
-    for (v, on) in vertices.iter_mut().zip(&vertex_surfaces) {
-        let mut w = bp.world(*v);
-        for s in on {
-            if let Surface::Box(f) = *s {
-                let (axis, hi) = f.axis();
-                w[axis] = bounds[axis][hi as usize];
-            }
-        }
-        *v = w;
-    }
+    // World coordinates (the images the sliver removal kept crossing-free).
+    let vertices = world;
     let live: Vec<u32> = (0..m.p.tets.len() as u32)
         .filter(|&t| m.p.tets[t as usize].alive)
         .collect();
