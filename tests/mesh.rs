@@ -560,6 +560,87 @@ fn cogiro_slab_is_meshed_with_the_slices_volume() {
     assert_slice_volume(&r, &m, [0.0; 3], 512, 5e-3);
 }
 
+/// Every CASPR model of `tests/data/caspr/` and each of its cable sets that imports as a
+/// spatial robot meshes at 9.9e-3 of its box's diagonal, or is refused as bad input with a
+/// reason: never an internal inconsistency. A mesh is CAD-ready and its volume within the
+/// tolerance times its surface of the integral of 256 exact slices; a thin refusal holds by
+/// exact slices across each axis (CAROCA's `original` set, a workspace of specks narrower than
+/// the tolerance, was meshed "empty" before the pieces were measured).
+#[test]
+fn every_caspr_model_meshes_or_is_refused_with_a_reason() {
+    let dir = format!("{}/tests/data/caspr", env!("CARGO_MANIFEST_DIR"));
+    let mut files: Vec<String> = std::fs::read_dir(&dir)
+        .unwrap()
+        .filter_map(|e| {
+            let p = e.ok()?.path().to_str()?.to_string();
+            p.ends_with("_cables.xml").then_some(p)
+        })
+        .collect();
+    files.sort();
+    let (mut meshed, mut refused) = (Vec::new(), Vec::new());
+    for file in &files {
+        let text = std::fs::read_to_string(file).unwrap();
+        for set in text.split("<cable_set id=\"").skip(1) {
+            let set = set.split('"').next().unwrap().to_string();
+            let opts = cdpr_boundary::LoadOptions {
+                cable_set: Some(set.clone()),
+                ..Default::default()
+            };
+            let Ok(r) = Robot::load_with(file, &opts) else {
+                continue;
+            };
+            if r.kind.dim() != 3 {
+                continue;
+            }
+            let name = format!("{}:{set}", r.name);
+            let spec = at_fraction_coarse(&r, 9.9e-3);
+            match compute_mesh(&r, &spec) {
+                Ok(m) => {
+                    check_mesh(&m).unwrap();
+                    assert_cad_ready_edges(&m, 1e-14, 1e-6);
+                    let want = if m.is_empty() {
+                        0.0
+                    } else {
+                        slice_volume(&r, &m, [0.0; 3], 256)
+                    };
+                    let bound = m.tolerance * m.area();
+                    assert!(
+                        (m.volume() - want).abs() <= bound,
+                        "{name}: volume {} against the slices' {want} (allowed {bound})",
+                        m.volume()
+                    );
+                    meshed.push(name);
+                }
+                Err(e) => {
+                    assert_eq!(
+                        e.class(),
+                        cdpr_boundary::ErrorClass::BadInput,
+                        "{name}: {e}"
+                    );
+                    if matches!(
+                        e,
+                        cdpr_boundary::MeshError::ThinPieces { .. }
+                            | cdpr_boundary::MeshError::ThinnerThanTolerance { .. }
+                    ) {
+                        let b = cdpr_boundary::default_mesh_bounds(&r, [0.0; 3]);
+                        let share = Axis::ALL
+                            .map(|a| narrow_share_in(&r, Some(b), a, 64, spec.tolerance.unwrap()))
+                            .into_iter()
+                            .fold(0.0, f64::max);
+                        assert!(
+                            share > cdpr_boundary::THIN_SHARE / 2.0,
+                            "{name}: {share}: {e}"
+                        );
+                    }
+                    refused.push(format!("{name}: {e}"));
+                }
+            }
+        }
+    }
+    eprintln!("meshed: {meshed:?}\nrefused:\n{}", refused.join("\n"));
+    assert!(meshed.len() >= 3, "{meshed:?}");
+}
+
 /// A spec at `fraction` of the default box's diagonal, without meshing first.
 fn at_fraction_coarse(robot: &Robot, fraction: f64) -> MeshSpec {
     let m = compute_mesh(
