@@ -789,13 +789,55 @@ pub fn compute_mesh_with_progress(
 }
 
 /// [`compute_mesh_with_progress`] with at most `max_tetrahedra` tetrahedra.
-fn mesh_within(
-    robot: &Robot,
-    spec: &MeshSpec,
-    progress: &mut dyn FnMut(MeshProgress),
-    max_tetrahedra: usize,
-) -> Result<Mesh, MeshError> {
-    let t0 = Instant::now();
+/// The partition's part of the statistics: the grid, the surfaces, the live tetrahedra (with a
+/// surface, at the floor), bisections and node moves.
+fn partition_stats(
+    m: &mesher::Mesher<'_>,
+    surf: &surfaces::Surfaces,
+    cells: [usize; 3],
+) -> MeshStats {
+    let live: Vec<u32> = (0..m.p.tets.len() as u32)
+        .filter(|&t| m.p.tets[t as usize].alive)
+        .collect();
+    MeshStats {
+        cells,
+        surfaces: surf.len(),
+        planes: surf.plane.iter().filter(|&&p| p).count(),
+        tetrahedra: live.len(),
+        surface_tetrahedra: live
+            .iter()
+            .filter(|&&t| matches!(m.state[t as usize], mesher::State::Surface { .. }))
+            .count(),
+        bisections: m.counters.bisections,
+        node_moves: m.counters.moves,
+        fallback_cells: live
+            .iter()
+            .filter(|&&t| {
+                matches!(
+                    m.state[t as usize],
+                    mesher::State::Surface { fallback: true, .. }
+                )
+            })
+            .count(),
+        ..Default::default()
+    }
+}
+
+/// A mesh request checked: the orientation in effect, the frame, the minors, the box, its
+/// diagonal, the tolerance and the finest tolerance accepted for the box.
+struct Request {
+    orientation: [f64; 3],
+    frame: Frame,
+    set: MinorSet,
+    bounds: [[f64; 2]; 3],
+    diag: f64,
+    tol: f64,
+    tmin: f64,
+}
+
+/// Checks a request (a spatial robot, finite numbers, a box of some thickness, a tolerance in
+/// the accepted range, no box face through an effective anchor) before anything is computed.
+fn request(robot: &Robot, spec: &MeshSpec) -> Result<Request, MeshError> {
     if robot.kind.dim() != 3 {
         return Err(MeshError::NotSpatial {
             robot: robot.name.clone(),
@@ -855,6 +897,132 @@ fn mesh_within(
     if spec.bounds.is_some() {
         anchor_off_faces(&frame, &bounds, tol)?;
     }
+    Ok(Request {
+        orientation,
+        frame,
+        set,
+        bounds,
+        diag,
+        tol,
+        tmin,
+    })
+}
+
+/// The assembled triangles over the points they use (in order of first use, in box units, a
+/// point on a box face exactly on it), with each point's surfaces and each triangle's label.
+struct Raw {
+    vertices: Vec<[f64; 3]>,
+    vertex_surfaces: Vec<Vec<Surface>>,
+    triangles: Vec<[u32; 3]>,
+    labels: Vec<PatchLabel>,
+}
+
+/// [`Raw`] from the mesher's points and the assembled triangles.
+fn compact(
+    m: &mesher::Mesher<'_>,
+    asm: &assemble::Assembled,
+    surf: &surfaces::Surfaces,
+    bounds_n: &[[f64; 2]; 3],
+) -> Raw {
+    // Compact the points the triangles use, in order of first use.
+    let mut index = vec![u32::MAX; m.points.len()];
+    let mut vertices = Vec::new();
+    let mut vertex_surfaces = Vec::new();
+    let mut triangles = Vec::with_capacity(asm.tris.len());
+    for tri in &asm.tris {
+        triangles.push(tri.map(|p| {
+            if index[p as usize] == u32::MAX {
+                index[p as usize] = vertices.len() as u32;
+                let pt = &m.points[p as usize];
+                let mut w = pt.q;
+                let mut on: Vec<Surface> = pt
+                    .on
+                    .iter()
+                    .map(|&s| Surface::Minor(surf.label(s as usize)))
+                    .collect();
+                for bit in 0..6u8 {
+                    if pt.faces & (1 << bit) != 0 {
+                        let f = BoxFace::from_bit(bit);
+                        let (axis, hi) = f.axis();
+                        // Exactly on the face.
+                        w[axis] = bounds_n[axis][hi as usize];
+                        on.push(Surface::Box(f));
+                    }
+                }
+                vertices.push(w);
+                vertex_surfaces.push(on);
+            }
+            index[p as usize]
+        }));
+    }
+    let labels: Vec<PatchLabel> = asm
+        .labels
+        .iter()
+        .map(|l| match *l {
+            assemble::Label::Surface(s) => PatchLabel::Minor(surf.label(s as usize)),
+            assemble::Label::Box(bit) => PatchLabel::Box(BoxFace::from_bit(bit)),
+        })
+        .collect();
+    Raw {
+        vertices,
+        vertex_surfaces,
+        triangles,
+        labels,
+    }
+}
+
+/// The largest first-order distance (box units) from a triangle's centroid or edge midpoint to
+/// the surface it lies on, after the sliver removal (the factor, not the minor: a minor's
+/// gradient vanishes where two of its factors meet; of a minor's factors, the nearest).
+fn max_deviation(
+    m: &mesher::Mesher<'_>,
+    surf: &surfaces::Surfaces,
+    minors: usize,
+    triangles: &[[u32; 3]],
+    labels: &[PatchLabel],
+    vertices: &[[f64; 3]],
+) -> f64 {
+    // surface it lies on, after the sliver removal (the factor, not the minor: a minor's
+    // gradient vanishes where two of its factors meet; of a minor's factors, the nearest).
+    let mut factors: Vec<Vec<u16>> = vec![Vec::new(); minors];
+    for s in 0..surf.len() {
+        factors[surf.label(s)].push(s as u16);
+    }
+    let mut deviation = 0.0f64;
+    for (t, l) in triangles.iter().zip(labels) {
+        if let PatchLabel::Minor(k) = *l {
+            let p = t.map(|i| vertices[i as usize]);
+            let at = |x: [f64; 3]| {
+                factors[k]
+                    .iter()
+                    .map(|&s| m.deviation(s, x))
+                    .fold(f64::INFINITY, f64::min)
+            };
+            deviation = deviation.max(at(geom::centroid(&p)));
+            for i in 0..3 {
+                deviation = deviation.max(at(geom::lerp(p[i], p[(i + 1) % 3], 0.5)));
+            }
+        }
+    }
+    deviation
+}
+
+fn mesh_within(
+    robot: &Robot,
+    spec: &MeshSpec,
+    progress: &mut dyn FnMut(MeshProgress),
+    max_tetrahedra: usize,
+) -> Result<Mesh, MeshError> {
+    let t0 = Instant::now();
+    let Request {
+        orientation,
+        frame,
+        set,
+        bounds,
+        diag,
+        tol,
+        tmin,
+    } = request(robot, spec)?;
     // The exact slices the check compares the mesh's cuts with, first: a workspace thinner
     // than the tolerance is refused before any cell is made.
     let slices = check::CutSlices::new(robot, orientation, &frame, &bounds, diag, tol)?;
@@ -901,45 +1069,12 @@ fn mesh_within(
         RobotKind::Spatial => orientation.to_vec(),
         _ => Vec::new(),
     };
-    // Compact the points the triangles use, in order of first use.
-    let mut index = vec![u32::MAX; m.points.len()];
-    let mut vertices = Vec::new();
-    let mut vertex_surfaces = Vec::new();
-    let mut triangles = Vec::with_capacity(asm.tris.len());
-    for tri in &asm.tris {
-        triangles.push(tri.map(|p| {
-            if index[p as usize] == u32::MAX {
-                index[p as usize] = vertices.len() as u32;
-                let pt = &m.points[p as usize];
-                let mut w = pt.q;
-                let mut on: Vec<Surface> = pt
-                    .on
-                    .iter()
-                    .map(|&s| Surface::Minor(surf.label(s as usize)))
-                    .collect();
-                for bit in 0..6u8 {
-                    if pt.faces & (1 << bit) != 0 {
-                        let f = BoxFace::from_bit(bit);
-                        let (axis, hi) = f.axis();
-                        // Exactly on the face.
-                        w[axis] = bounds_n[axis][hi as usize];
-                        on.push(Surface::Box(f));
-                    }
-                }
-                vertices.push(w);
-                vertex_surfaces.push(on);
-            }
-            index[p as usize]
-        }));
-    }
-    let mut labels: Vec<PatchLabel> = asm
-        .labels
-        .iter()
-        .map(|l| match *l {
-            assemble::Label::Surface(s) => PatchLabel::Minor(surf.label(s as usize)),
-            assemble::Label::Box(bit) => PatchLabel::Box(BoxFace::from_bit(bit)),
-        })
-        .collect();
+    let Raw {
+        mut vertices,
+        mut vertex_surfaces,
+        mut triangles,
+        mut labels,
+    } = compact(&m, &asm, &surf, &bounds_n);
     // Slivers go in box units too (the same decisions in any unit).
     let diag_n = bounds_n
         .iter()
@@ -984,55 +1119,11 @@ fn mesh_within(
         .collect();
     check::refuse_thin_pieces(&widths, tol, tmin)?;
     let specks = collapse::drop_specks(&mut parts, tol_n);
-    // The largest first-order distance from a triangle's centroid or edge midpoint to the
-    // surface it lies on, after the sliver removal (the factor, not the minor: a minor's
-    // gradient vanishes where two of its factors meet; of a minor's factors, the nearest).
-    let mut factors: Vec<Vec<u16>> = vec![Vec::new(); set.minors.len()];
-    for s in 0..surf.len() {
-        factors[surf.label(s)].push(s as u16);
-    }
-    let mut deviation = 0.0f64;
-    for (t, l) in triangles.iter().zip(&labels) {
-        if let PatchLabel::Minor(k) = *l {
-            let p = t.map(|i| vertices[i as usize]);
-            let at = |x: [f64; 3]| {
-                factors[k]
-                    .iter()
-                    .map(|&s| m.deviation(s, x))
-                    .fold(f64::INFINITY, f64::min)
-            };
-            deviation = deviation.max(at(geom::centroid(&p)));
-            for i in 0..3 {
-                deviation = deviation.max(at(geom::lerp(p[i], p[(i + 1) % 3], 0.5)));
-            }
-        }
-    }
-    let deviation = deviation * scale;
+    let deviation =
+        max_deviation(&m, &surf, set.minors.len(), &triangles, &labels, &vertices) * scale;
     // World coordinates (the images the sliver removal kept crossing-free).
     let vertices = world;
-    let live: Vec<u32> = (0..m.p.tets.len() as u32)
-        .filter(|&t| m.p.tets[t as usize].alive)
-        .collect();
     let stats = MeshStats {
-        cells,
-        surfaces: surf.len(),
-        planes: surf.plane.iter().filter(|&&p| p).count(),
-        tetrahedra: live.len(),
-        surface_tetrahedra: live
-            .iter()
-            .filter(|&&t| matches!(m.state[t as usize], mesher::State::Surface { .. }))
-            .count(),
-        bisections: m.counters.bisections,
-        node_moves: m.counters.moves,
-        fallback_cells: live
-            .iter()
-            .filter(|&&t| {
-                matches!(
-                    m.state[t as usize],
-                    mesher::State::Surface { fallback: true, .. }
-                )
-            })
-            .count(),
         collapsed_edges: collapsed,
         flipped_edges: flipped,
         dropped_specks: specks,
@@ -1040,7 +1131,7 @@ fn mesh_within(
         separated_vertices: separated,
         creases: vertex_surfaces.iter().filter(|s| s.len() == 2).count(),
         corners: vertex_surfaces.iter().filter(|s| s.len() >= 3).count(),
-        ..Default::default()
+        ..partition_stats(&m, &surf, cells)
     };
     let mut mesh = Mesh {
         robot: robot.name.clone(),
