@@ -577,6 +577,12 @@ impl CutSlices {
     }
 }
 
+/// The tolerance a thin-pieces refusal advises, as a fraction of the width that would leave at
+/// most [`THIN_SHARE`] narrower than the tolerance: the widths are measured on the refused mesh,
+/// which can be off by a good part of the tolerance, so advising that width itself can be
+/// refused again (a sheet 1.43 mm thick, refused at 1.52 mm, was refused at the 1.4 mm advised).
+const PIECE_ADVICE: f64 = 0.5;
+
 /// Refuses a mesh whose pieces (connected components, before the specks are dropped) hold more
 /// than [`THIN_SHARE`] of its volume in pieces narrower than the tolerance (2·volume/area): the
 /// second line behind [`CutSlices::refuse_thin`], for a workspace that lies between the cut
@@ -596,7 +602,7 @@ pub(super) fn refuse_thin_pieces(
         tolerance: tol,
         share: t.share,
         narrowest: t.narrowest,
-        needed: t.needed,
+        needed: PIECE_ADVICE * t.needed,
         finest: min_tol,
     })
 }
@@ -761,7 +767,7 @@ mod tests {
                 ..
             }) => {
                 assert!((share - 0.05 / 1.05).abs() < 1e-12, "{share}");
-                assert_eq!((narrowest, needed), (1e-4, 1e-4));
+                assert_eq!((narrowest, needed), (1e-4, 0.5e-4));
             }
             other => panic!("{other:?}"),
         }

@@ -242,8 +242,9 @@ pub enum MeshError {
         share: f64,
         /// The narrowest piece's width, metres.
         narrowest: f64,
-        /// The coarsest tolerance that leaves at most [`THIN_SHARE`] of the volume in pieces
-        /// narrower than itself (by the widths measured on this mesh).
+        /// The tolerance advised: half the coarsest that leaves at most [`THIN_SHARE`] of the
+        /// volume in pieces narrower than itself (by the widths measured on this mesh, which
+        /// the refused mesh's own error blurs).
         needed: f64,
         /// The finest tolerance accepted for this box.
         finest: f64,
