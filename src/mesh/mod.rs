@@ -76,10 +76,11 @@
 //! refuses it when it is not); a crossing next to a node whose moves are used up makes a short
 //! edge (reported as `min_edge` and `min_angle_deg`) that the sliver removal may not be allowed
 //! to collapse nor to slide apart (a vertex on a crease or a box face does not slide), and
-//! then the check refuses the mesh. A workspace thin in some places, or a few tolerances
-//! across and between the cut heights, is meshed within the tolerance but its volume can be
-//! off by more than the tolerance suggests (the long run of `tests/mesh.rs` at 1e-3 of the
-//! diagonal: 5 of 26 designs more than 0.2 % off, one 44 %). Speed: the floor is the
+//! then the check refuses the mesh. A workspace a few tolerances across is meshed within the
+//! tolerance, and its volume is off by up to the tolerance times its surface (the long run of
+//! `tests/mesh.rs` at 1e-3 of the diagonal: 4 of 26 designs more than 0.2 % off, at most
+//! 0.62 %, where that bound is 31 % of the volume); a shell thinner than the tolerance
+//! around a cavity is not measured as thin (a cavity's wall is left out). Speed: the floor is the
 //! tolerance, and along singular curves (an anchor plane, near-coincident anchors) and thin
 //! wedges between two nearly tangent surfaces (whose crease the face traces do not find)
 //! many cells reach it: kntu8 at the default tolerance takes 1.5–1.9 s, not the 0.3 s
