@@ -225,10 +225,8 @@ impl Mesher<'_> {
             traces.push(tr);
         }
         let Some(active) = (if strict {
-            let edges: Vec<_> = [(0, 1), (0, 2), (0, 3), (1, 2), (1, 3), (2, 3)]
-                .iter()
-                .map(|&(i, j)| self.edge(v[i].min(v[j]), v[i].max(v[j]), local))
-                .collect();
+            let edges = [(0, 1), (0, 2), (0, 3), (1, 2), (1, 3), (2, 3)]
+                .map(|(i, j)| self.edge(v[i].min(v[j]), v[i].max(v[j]), local));
             self.active_surfaces(&pos, &v, &edges, local)
         } else {
             Some(Vec::new())
@@ -368,6 +366,8 @@ impl Mesher<'_> {
         local: &Local,
     ) -> Option<Vec<u16>> {
         let mut active = Vec::new();
+        // The other surfaces' signs at an edge root (one buffer for every root).
+        let mut signs: Vec<i8> = Vec::with_capacity(local.z.len());
         for &s in &local.relevant {
             let i = local.index(s)?;
             let b = &local.bernstein[i];
@@ -388,18 +388,14 @@ impl Mesher<'_> {
                     if !is_active {
                         let q = lerp(qa, qb, r);
                         // The other surfaces' signs there, once for both patterns.
-                        let signs: Vec<i8> = local
-                            .z
-                            .iter()
-                            .enumerate()
-                            .map(|(j, &f)| {
-                                if f == s || !local.reads(j) {
-                                    0
-                                } else {
-                                    self.sign_at(f, q, faces)
-                                }
-                            })
-                            .collect();
+                        signs.clear();
+                        signs.extend(local.z.iter().enumerate().map(|(j, &f)| {
+                            if f == s || !local.reads(j) {
+                                0
+                            } else {
+                                self.sign_at(f, q, faces)
+                            }
+                        }));
                         let flip = |sg: i8| {
                             local.member(self.s, |j| if local.z[j] == s { sg } else { signs[j] })
                         };
@@ -421,13 +417,16 @@ impl Mesher<'_> {
                 if fe.iter().any(|&n| edge_roots[n]) {
                     continue;
                 }
-                let fb: Vec<f64> = TRIPLES
-                    .iter()
-                    .zip(b)
-                    .filter(|(tr, _)| !tr.contains(&opp))
-                    .map(|(_, &x)| x)
-                    .collect();
-                if sign_of_coefficients(&fb, tensor.error()) == 0 {
+                // The face's ten coefficients (those without the opposite vertex).
+                let mut fb = [0.0f64; 20];
+                let mut k = 0;
+                for (tr, &x) in TRIPLES.iter().zip(b) {
+                    if !tr.contains(&opp) {
+                        fb[k] = x;
+                        k += 1;
+                    }
+                }
+                if sign_of_coefficients(&fb[..k], tensor.error()) == 0 {
                     return None;
                 }
             }

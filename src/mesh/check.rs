@@ -406,8 +406,14 @@ pub(super) fn cross_section(mesh: &Mesh, h: f64) -> (f64, Vec<f64>) {
         let p = t.map(|i| mesh.vertices[i as usize]);
         let up = p.map(above);
         // The edges that cross, in the triangle's order: (i, i+1).
-        let crossing: Vec<usize> = (0..3).filter(|&i| up[i] != up[(i + 1) % 3]).collect();
-        if crossing.len() != 2 {
+        let (mut crossing, mut n) = ([0usize; 3], 0);
+        for i in 0..3 {
+            if up[i] != up[(i + 1) % 3] {
+                crossing[n] = i;
+                n += 1;
+            }
+        }
+        if n != 2 {
             continue;
         }
         let key = |i: usize| {

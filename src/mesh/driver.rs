@@ -71,9 +71,7 @@ impl Mesher<'_> {
         self.counters.processed += 1;
         let pos = self.p.pos(self.p.tets[ti].v);
         let range = self.rows(t);
-        let mut signs = self.signs[range.clone()].to_vec();
-        let class = classify(self.s, &pos, &mut signs, undecided);
-        self.signs[range].copy_from_slice(&signs);
+        let class = classify(self.s, &pos, &mut self.signs[range], undecided);
         let can_refine = self.p.tets[ti].depth < MAX_DEPTH && self.p.longest_edge(t) > self.floor;
         let local = match class {
             Class::Uniform(inside) => {

@@ -190,7 +190,16 @@ pub(super) fn triangles_cross(v: &[[f64; 3]], a: [u32; 3], b: [u32; 3]) -> bool 
             return false;
         }
     }
-    let shared: Vec<u32> = a.iter().copied().filter(|x| b.contains(x)).collect();
+    // The shared vertices, without a heap vector (this runs for every pair whose boxes meet).
+    let mut shared = [0u32; 3];
+    let mut ns = 0;
+    for &x in &a {
+        if b.contains(&x) {
+            shared[ns] = x;
+            ns += 1;
+        }
+    }
+    let shared = &shared[..ns];
     match shared.len() {
         0 => {
             (0..3).any(|i| segment_meets_triangle(pa[i], pa[(i + 1) % 3], pb))
