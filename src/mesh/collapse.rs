@@ -16,7 +16,12 @@
 //! moved apart: one slides along its own surface, away from the other, and is projected back
 //! onto it.
 //!
-//! **Guaranteed**: the result is manifold and crossing-free wherever the input was, every
+//! Every change is tested for crossings (exact predicates) both in box units, where the
+//! decisions are made, and on the vertices' images in world coordinates, the coordinates the
+//! mesh is written in (their rounding can make two triangles a hair apart cross).
+//!
+//! **Guaranteed**: the result is manifold and crossing-free, in box units and in the world
+//! image, wherever the input was, every
 //! vertex keeps its surfaces and stays on them (a slid vertex is projected back to rounding),
 //! no triangle is turned over. **Not guaranteed**: that every sliver goes (one failing the
 //! tests stays; the check measures the shortest edge), nor that every close pair parts (a
@@ -178,7 +183,7 @@ pub(super) type ToWorld<'a> = &'a dyn Fn([f64; 3], &[Surface]) -> [f64; 3];
 /// A mesh being assembled: vertices in box units, their surfaces, triangles and labels, and
 /// the vertices' images in world coordinates, kept in step: a change is kept only when it
 /// makes no crossing in either (the image's rounding can turn a pair a hair apart in box units
-/// into a crossing pair of the written mesh: a cap flip on a random 8-cable robot did).
+/// into a crossing pair of the written mesh: the sliver removal on a random 8-cable robot did).
 pub(super) struct Parts<'a> {
     pub vertices: &'a mut Vec<[f64; 3]>,
     pub surfaces: &'a mut Vec<Vec<Surface>>,
