@@ -284,98 +284,69 @@ fn caspr_orientations_give_casprs_structure_matrix() {
     }
 }
 
-/// The cable-set ids of a CASPR cables file, in file order.
-fn cable_sets(file: &str) -> Vec<String> {
-    let text = std::fs::read_to_string(file).unwrap();
-    text.split("<cable_set id=\"")
-        .skip(1)
-        .filter_map(|s| s.split('"').next().map(str::to_string))
-        .collect()
-}
-
 /// Every model of `tests/data/caspr/` that imports, with each of its cable sets, sliced at ten
 /// heights (every anchor plane inside its box among them) at zero orientation and tilted, agrees
 /// with the closure LP at 2 000 points a slice: anchor planes are where minors vanish
 /// identically (CAROCA's `gazebo_sim` at z = 3.5 came back empty before).
 #[test]
 fn every_caspr_model_slices_at_its_anchor_planes_in_agreement_with_the_lp() {
-    let dir = format!("{}/tests/data/caspr", env!("CARGO_MANIFEST_DIR"));
-    let mut files: Vec<String> = std::fs::read_dir(&dir)
-        .unwrap()
-        .filter_map(|e| {
-            let p = e.ok()?.path();
-            let s = p.to_str()?.to_string();
-            s.ends_with("_cables.xml").then_some(s)
-        })
-        .collect();
-    files.sort();
     let mut sliced = 0;
     let mut models = Vec::new();
-    for file in &files {
-        for set in cable_sets(file) {
-            let opts = LoadOptions {
-                cable_set: Some(set.clone()),
-                ..LoadOptions::default()
-            };
-            let Ok(robot) = Robot::load_with(file, &opts) else {
-                continue;
-            };
-            models.push(format!("{}:{set}", robot.name));
-            let orientations = [[0.0, 0.0, 0.0], [5.0, 0.0, 30.0]];
-            let specs: Vec<SliceSpec> = if robot.kind.dim() == 2 {
-                orientations
-                    .iter()
-                    .map(|o| SliceSpec {
+    for (set, robot) in common::caspr_models() {
+        models.push(format!("{}:{set}", robot.name));
+        let orientations = [[0.0, 0.0, 0.0], [5.0, 0.0, 30.0]];
+        let specs: Vec<SliceSpec> = if robot.kind.dim() == 2 {
+            orientations
+                .iter()
+                .map(|o| SliceSpec {
+                    orientation_deg: *o,
+                    ..SliceSpec::planar()
+                })
+                .collect()
+        } else {
+            let b = robot
+                .bounds
+                .as_ref()
+                .and_then(|b| b.z)
+                .unwrap_or([0.0, 1.0]);
+            let mut heights: Vec<f64> = robot
+                .cables
+                .iter()
+                .map(|c| c.base[2])
+                .filter(|&z| z >= b[0] && z <= b[1])
+                .collect();
+            heights.sort_by(f64::total_cmp);
+            heights.dedup();
+            let extra = 10usize.saturating_sub(heights.len());
+            heights
+                .extend((1..=extra).map(|i| b[0] + (b[1] - b[0]) * i as f64 / (extra + 1) as f64));
+            heights
+                .iter()
+                .flat_map(|&z| {
+                    orientations.iter().map(move |o| SliceSpec {
                         orientation_deg: *o,
-                        ..SliceSpec::planar()
+                        ..SliceSpec::z(z)
                     })
-                    .collect()
-            } else {
-                let b = robot
-                    .bounds
-                    .as_ref()
-                    .and_then(|b| b.z)
-                    .unwrap_or([0.0, 1.0]);
-                let mut heights: Vec<f64> = robot
-                    .cables
-                    .iter()
-                    .map(|c| c.base[2])
-                    .filter(|&z| z >= b[0] && z <= b[1])
-                    .collect();
-                heights.sort_by(f64::total_cmp);
-                heights.dedup();
-                let extra = 10usize.saturating_sub(heights.len());
-                heights.extend(
-                    (1..=extra).map(|i| b[0] + (b[1] - b[0]) * i as f64 / (extra + 1) as f64),
+                })
+                .collect()
+        };
+        for spec in specs {
+            let s = compute_slice(&robot, &spec).unwrap_or_else(|e| {
+                panic!(
+                    "{} set {set} {:?} {:?}: {e}",
+                    robot.name, spec.fixed, spec.orientation_deg
+                )
+            });
+            if let Some((p, lp, d)) = common::degenerate::lp_disagreement(&robot, &s, 2000, 7) {
+                panic!(
+                    "{} set {set} {:?} {:?}: LP says {} at {p:?}, {d:e} m from the boundary",
+                    robot.name,
+                    spec.fixed,
+                    spec.orientation_deg,
+                    if lp { "inside" } else { "outside" }
                 );
-                heights
-                    .iter()
-                    .flat_map(|&z| {
-                        orientations.iter().map(move |o| SliceSpec {
-                            orientation_deg: *o,
-                            ..SliceSpec::z(z)
-                        })
-                    })
-                    .collect()
-            };
-            for spec in specs {
-                let s = compute_slice(&robot, &spec).unwrap_or_else(|e| {
-                    panic!(
-                        "{} set {set} {:?} {:?}: {e}",
-                        robot.name, spec.fixed, spec.orientation_deg
-                    )
-                });
-                if let Some((p, lp, d)) = common::degenerate::lp_disagreement(&robot, &s, 2000, 7) {
-                    panic!(
-                        "{} set {set} {:?} {:?}: LP says {} at {p:?}, {d:e} m from the boundary",
-                        robot.name,
-                        spec.fixed,
-                        spec.orientation_deg,
-                        if lp { "inside" } else { "outside" }
-                    );
-                }
-                sliced += 1;
             }
+            sliced += 1;
         }
     }
     eprintln!(

@@ -568,72 +568,48 @@ fn cogiro_slab_is_meshed_with_the_slices_volume() {
 /// the tolerance, was meshed "empty" before the pieces were measured).
 #[test]
 fn every_caspr_model_meshes_or_is_refused_with_a_reason() {
-    let dir = format!("{}/tests/data/caspr", env!("CARGO_MANIFEST_DIR"));
-    let mut files: Vec<String> = std::fs::read_dir(&dir)
-        .unwrap()
-        .filter_map(|e| {
-            let p = e.ok()?.path().to_str()?.to_string();
-            p.ends_with("_cables.xml").then_some(p)
-        })
-        .collect();
-    files.sort();
     let (mut meshed, mut refused) = (Vec::new(), Vec::new());
-    for file in &files {
-        let text = std::fs::read_to_string(file).unwrap();
-        for set in text.split("<cable_set id=\"").skip(1) {
-            let set = set.split('"').next().unwrap().to_string();
-            let opts = cdpr_boundary::LoadOptions {
-                cable_set: Some(set.clone()),
-                ..Default::default()
-            };
-            let Ok(r) = Robot::load_with(file, &opts) else {
-                continue;
-            };
-            if r.kind.dim() != 3 {
-                continue;
+    for (set, r) in common::caspr_models() {
+        if r.kind.dim() != 3 {
+            continue;
+        }
+        let name = format!("{}:{set}", r.name);
+        let spec = at_fraction_coarse(&r, 9.9e-3);
+        match compute_mesh(&r, &spec) {
+            Ok(m) => {
+                check_mesh(&m).unwrap();
+                assert_cad_ready_edges(&m, 1e-14, 1e-6);
+                let want = if m.is_empty() {
+                    0.0
+                } else {
+                    slice_volume(&r, &m, [0.0; 3], 256)
+                };
+                let bound = m.tolerance * m.area();
+                assert!(
+                    (m.volume() - want).abs() <= bound,
+                    "{name}: volume {} against the slices' {want} (allowed {bound})",
+                    m.volume()
+                );
+                meshed.push(name);
             }
-            let name = format!("{}:{set}", r.name);
-            let spec = at_fraction_coarse(&r, 9.9e-3);
-            match compute_mesh(&r, &spec) {
-                Ok(m) => {
-                    check_mesh(&m).unwrap();
-                    assert_cad_ready_edges(&m, 1e-14, 1e-6);
-                    let want = if m.is_empty() {
-                        0.0
-                    } else {
-                        slice_volume(&r, &m, [0.0; 3], 256)
-                    };
-                    let bound = m.tolerance * m.area();
+            Err(e) => {
+                assert_eq!(
+                    e.class(),
+                    cdpr_boundary::ErrorClass::BadInput,
+                    "{name}: {e}"
+                );
+                if matches!(
+                    e,
+                    cdpr_boundary::MeshError::ThinPieces { .. }
+                        | cdpr_boundary::MeshError::ThinnerThanTolerance { .. }
+                ) {
+                    let share = narrow_share_across_axes(&r, spec.tolerance.unwrap());
                     assert!(
-                        (m.volume() - want).abs() <= bound,
-                        "{name}: volume {} against the slices' {want} (allowed {bound})",
-                        m.volume()
+                        share > cdpr_boundary::THIN_SHARE / 2.0,
+                        "{name}: {share}: {e}"
                     );
-                    meshed.push(name);
                 }
-                Err(e) => {
-                    assert_eq!(
-                        e.class(),
-                        cdpr_boundary::ErrorClass::BadInput,
-                        "{name}: {e}"
-                    );
-                    if matches!(
-                        e,
-                        cdpr_boundary::MeshError::ThinPieces { .. }
-                            | cdpr_boundary::MeshError::ThinnerThanTolerance { .. }
-                    ) {
-                        let b = cdpr_boundary::default_mesh_bounds(&r, [0.0; 3]);
-                        let share = Axis::ALL
-                            .map(|a| narrow_share_in(&r, Some(b), a, 64, spec.tolerance.unwrap()))
-                            .into_iter()
-                            .fold(0.0, f64::max);
-                        assert!(
-                            share > cdpr_boundary::THIN_SHARE / 2.0,
-                            "{name}: {share}: {e}"
-                        );
-                    }
-                    refused.push(format!("{name}: {e}"));
-                }
+                refused.push(format!("{name}: {e}"));
             }
         }
     }
@@ -849,12 +825,7 @@ fn random_and_degenerate_robots_are_cad_ready() {
             Err(e @ cdpr_boundary::MeshError::ThinPieces { .. }) => {
                 // Pieces between the cut heights: the slices at many heights, over the mesh's
                 // box, show them narrow.
-                let b = cdpr_boundary::default_mesh_bounds(r, [0.0; 3]);
-                // Across each axis: a slab normal to z shows wide regions in z-slices.
-                let share = Axis::ALL
-                    .map(|a| narrow_share_in(r, Some(b), a, 64, spec.tolerance.unwrap()))
-                    .into_iter()
-                    .fold(0.0, f64::max);
+                let share = narrow_share_across_axes(r, spec.tolerance.unwrap());
                 assert!(
                     share > cdpr_boundary::THIN_SHARE / 2.0,
                     "{name}: {share}: {e}"
@@ -914,6 +885,16 @@ fn random_and_degenerate_robots_are_cad_ready() {
 /// 2·area/perimeter, both measured here from the regions' polylines by the shoelace formula).
 fn narrow_share(robot: &Robot, heights: usize, tol: f64) -> f64 {
     narrow_share_in(robot, None, Axis::Z, heights, tol)
+}
+
+/// The largest [`narrow_share_in`] over the three axes, 64 slices each, of the box the mesh
+/// uses by default: a slab normal to z shows wide regions in z-slices, narrow ones across x or y.
+fn narrow_share_across_axes(robot: &Robot, tol: f64) -> f64 {
+    let b = cdpr_boundary::default_mesh_bounds(robot, [0.0; 3]);
+    Axis::ALL
+        .map(|a| narrow_share_in(robot, Some(b), a, 64, tol))
+        .into_iter()
+        .fold(0.0, f64::max)
 }
 
 /// [`narrow_share`] of the slices across `axis` over the box `[x0, x1, y0, y1, z0, z1]`
@@ -1019,17 +1000,22 @@ fn regression_a_sliver_workspace_is_refused_not_meshed_short() {
         include_str!("data/mesh-sliver-workspace.toml"),
     )
     .unwrap();
-    for args in [
-        &["mesh", "--robot", "sliver.toml", "--tolerance", "1.73e-3"][..],
-        &["mesh", "--robot", "sliver.toml"][..],
-    ] {
-        let o = bin(&d, args);
-        let err = String::from_utf8_lossy(&o.stderr);
-        assert_eq!(o.status.code(), Some(2), "{err}");
-        assert!(err.contains("thinner than the tolerance"), "{err}");
-        assert!(err.contains("or finer"), "{err}");
-        assert_eq!(err.lines().count(), 1, "{err}");
-    }
+    assert_cli_refuses_thin(
+        &d,
+        &["mesh", "--robot", "sliver.toml", "--tolerance", "1.73e-3"],
+    );
+    assert_cli_refuses_thin(&d, &["mesh", "--robot", "sliver.toml"]);
+}
+
+/// The CLI run in `d` with `args` refuses a thin workspace: exit 2, one line naming a tolerance,
+/// nothing written.
+fn assert_cli_refuses_thin(d: &std::path::Path, args: &[&str]) {
+    let o = bin(d, args);
+    let err = String::from_utf8_lossy(&o.stderr);
+    assert_eq!(o.status.code(), Some(2), "{err}");
+    assert!(err.contains("thinner than the tolerance"), "{err}");
+    assert!(err.contains("or finer"), "{err}");
+    assert_eq!(err.lines().count(), 1, "{err}");
     assert!(!d.join("out").exists() || std::fs::read_dir(d.join("out")).unwrap().count() == 0);
 }
 
@@ -1095,16 +1081,10 @@ fn regression_thin_pieces_between_the_cut_heights_are_refused() {
     assert!(share > 0.9 && needed < tol, "{share} {needed}");
     let d = common::temp_dir("mesh-thin-pieces");
     std::fs::write(d.join("pieces.toml"), text).unwrap();
-    let o = bin(
+    assert_cli_refuses_thin(
         &d,
         &["mesh", "--robot", "pieces.toml", "--tolerance", "1.91e-3"],
     );
-    let err = String::from_utf8_lossy(&o.stderr);
-    assert_eq!(o.status.code(), Some(2), "{err}");
-    assert!(err.contains("thinner than the tolerance"), "{err}");
-    assert!(err.contains("or finer"), "{err}");
-    assert_eq!(err.lines().count(), 1, "{err}");
-    assert!(!d.join("out").exists() || std::fs::read_dir(d.join("out")).unwrap().count() == 0);
 }
 
 /// Regression inputs kept as files mesh CAD-ready.

@@ -925,9 +925,9 @@ pub(super) fn pieces(vertices: &[[f64; 3]], triangles: &[[u32; 3]]) -> (Vec<Piec
 
 /// Drops every connected component whose box's diagonal is below `size` (a speck of
 /// workspace, or the detached tip of a wedge thinner than the tolerance: the mesh stays within
-/// `size` of the workspace without it); returns how many.
-pub(super) fn drop_specks(m: &mut Parts<'_>, size: f64) -> usize {
-    let (pieces, of) = pieces(m.vertices, m.triangles);
+/// `size` of the workspace without it); returns how many. `pieces` and `of` are [`pieces`] of
+/// `m` as it is.
+pub(super) fn drop_specks(m: &mut Parts<'_>, size: f64, pieces: &[Piece], of: &[u32]) -> usize {
     let speck: Vec<bool> = pieces
         .iter()
         .map(|p| norm(sub(p.hi, p.lo)) < size)

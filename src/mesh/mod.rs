@@ -1114,13 +1114,13 @@ fn mesh_within(
     );
     // The second thin test: pieces of the mesh itself narrower than the tolerance (specks
     // included), which the cut slices can pass between.
-    let widths: Vec<(f64, f64)> = collapse::pieces(parts.vertices, parts.triangles)
-        .0
+    let (pieces, of) = collapse::pieces(parts.vertices, parts.triangles);
+    let widths: Vec<(f64, f64)> = pieces
         .iter()
         .map(|p| (p.width() * scale, p.volume * scale.powi(3)))
         .collect();
     check::refuse_thin_pieces(&widths, tol, tmin)?;
-    let specks = collapse::drop_specks(&mut parts, tol_n);
+    let specks = collapse::drop_specks(&mut parts, tol_n, &pieces, &of);
     let deviation =
         max_deviation(&m, &surf, set.minors.len(), &triangles, &labels, &vertices) * scale;
     // World coordinates (the images the sliver removal kept crossing-free).

@@ -16,6 +16,37 @@ pub fn temp_dir(name: &str) -> std::path::PathBuf {
     d
 }
 
+/// Every model of `tests/data/caspr/` that imports, with each of its cable sets (files by name,
+/// sets in file order): the set's id and the robot.
+pub fn caspr_models() -> Vec<(String, Robot)> {
+    let dir = format!("{}/tests/data/caspr", env!("CARGO_MANIFEST_DIR"));
+    let mut files: Vec<String> = std::fs::read_dir(&dir)
+        .unwrap()
+        .filter_map(|e| {
+            let p = e.ok()?.path().to_str()?.to_string();
+            p.ends_with("_cables.xml").then_some(p)
+        })
+        .collect();
+    files.sort();
+    let mut out = Vec::new();
+    for file in &files {
+        let text = std::fs::read_to_string(file).unwrap();
+        for set in text.split("<cable_set id=\"").skip(1) {
+            let Some(set) = set.split('"').next() else {
+                continue;
+            };
+            let opts = cdpr_boundary::LoadOptions {
+                cable_set: Some(set.to_string()),
+                ..Default::default()
+            };
+            if let Ok(robot) = Robot::load_with(file, &opts) {
+                out.push((set.to_string(), robot));
+            }
+        }
+    }
+    out
+}
+
 /// Reproducible random numbers for random robots: the library's SplitMix64, seeded directly.
 pub struct Rng(pub u64);
 
