@@ -2098,7 +2098,7 @@ fn main() -> ExitCode {
             }
             let code = exit_code(&e);
             eprintln!("error: {msg}");
-            if code == 3 {
+            if code == 3 && !msg.contains("this is a bug") {
                 eprintln!(
                     "this is a bug in cdpr-boundary: please report it with the robot file and the command line"
                 );

@@ -239,6 +239,14 @@ pub const SEGMENT_PARAM_SLACK: f64 = 1e-9;
 /// chained at a vertex.
 pub const ANGLE_ZERO: f64 = 1e-12;
 
+/// A refined crossing of two curves must lie within this many tracing tolerances of both
+/// branches' polylines that found it (every chord is within the tolerance of its curve, and a
+/// step over a singular point keeps the point as a vertex). Newton's method on the pair can
+/// leap from a near-tangency to another crossing of the same two curves on another branch (a
+/// degenerate 9-cable robot: 0.0069 m, 250 tolerances away, at a point where 40 minors meet),
+/// which split the branch there and put a spike into the workspace's boundary.
+pub const HIT_ON_BRANCH: f64 = 4.0;
+
 /// Loops of smaller area (normalized) are rounding debris and are dropped.
 pub const LOOP_AREA_ZERO: f64 = 1e-14;
 

@@ -779,3 +779,41 @@ fn known_limit_three_minors_along_one_line_are_caught() {
         Err(e) => assert!(matches!(e, SliceError::Inconsistent(_)), "{e}"),
     }
 }
+
+/// Regression (found by the mesh's long run, `random14`: a cut slice of its check): a random
+/// 7-cable robot at z = -0.3875 with a tolerance of 1.73e-5 m was refused with "1 hole(s) lie in
+/// no region". Four minors nearly meet there, closer than the tolerance: the chords of two of
+/// them crossed where their curves (on which the signs are read) need not, and made a triangle
+/// 3e-5 wide and 4e-7 high whose sides read as a hole with no region around it. Such a hole,
+/// narrower than the tolerance, is left out and counted; a wider one is still refused.
+#[test]
+fn regression_a_sliver_hole_in_no_region_is_left_out() {
+    let r = data("slice-sliver-hole-in-no-region.toml");
+    let z = -0.38748535730354916;
+    let fine = assert_agrees(&r, &SliceSpec::z(z), 1000).workspace.area;
+    let s = assert_agrees(&r, &SliceSpec::z(z).tolerance(1.7320508075688774e-5), 1000);
+    assert_eq!(s.stats.sliver_holes, 1);
+    assert!(
+        (s.workspace.area - fine).abs() < 1e-4 * fine,
+        "{} vs {fine}",
+        s.workspace.area
+    );
+}
+
+/// Regression (found by the mesh's long run, `degenerate9-1`: a slice of its volume integral):
+/// a degenerate 9-cable robot at z = -0.0332 was refused with "reported area 0.0020513 m² but
+/// the emitted loops enclose 0.0020630 m²" (the true area is 0.0020609 m²). Newton's method on
+/// a pair of minors that nearly touch leapt 0.0069 m (250 tolerances) to where 40 minors meet,
+/// on another branch of minor 72, and the crossing split the branch it was not on: the
+/// boundary got a spike there. A crossing must now lie on both branches that found it, else it
+/// is sought by bisection along the pair's own chord.
+#[test]
+fn regression_a_crossing_is_placed_only_on_the_branches_it_lies_on() {
+    let r = data("slice-crossing-on-another-branch.toml");
+    let z = -0.03322767783441194;
+    let a = assert_agrees(&r, &SliceSpec::z(z), 1000).workspace.area;
+    let fine = assert_agrees(&r, &SliceSpec::z(z).tolerance(1e-7), 300)
+        .workspace
+        .area;
+    assert!((a - fine).abs() < 1e-5 * fine, "{a} vs {fine}");
+}

@@ -838,7 +838,11 @@ fn random_and_degenerate_robots_are_cad_ready() {
                 eprintln!("{name}: refused: {e}");
                 refused.push(format!("{name}: {e}"));
             }
-            Err(cdpr_boundary::MeshError::Inconsistent(e)) => {
+            Err(
+                e @ (cdpr_boundary::MeshError::Inconsistent(_)
+                | cdpr_boundary::MeshError::CutSlice { .. }),
+            ) if e.class() == cdpr_boundary::ErrorClass::Inconsistent => {
+                let e = error_chain(&e);
                 if let Ok(dir) = std::env::var("MESH_DUMP") {
                     std::fs::write(format!("{dir}/{name}.toml"), r.to_toml()).unwrap();
                 }
@@ -1365,4 +1369,20 @@ fn regression_random10_mesh_is_built_and_closed() {
     let m = mesh(&robot, &MeshSpec::default());
     assert!(!m.is_empty());
     assert_cad_ready(&m);
+}
+
+/// `e` and its sources, as the CLI prints them (a source already in the message is not
+/// repeated).
+fn error_chain(e: &dyn std::error::Error) -> String {
+    let mut s = e.to_string();
+    let mut source = e.source();
+    while let Some(c) = source {
+        let c_s = c.to_string();
+        if !s.contains(&c_s) {
+            s.push_str(": ");
+            s.push_str(&c_s);
+        }
+        source = c.source();
+    }
+    s
 }

@@ -142,6 +142,7 @@ struct StatsJson {
     joined_ends: usize,
     open_chains: usize,
     short_open_chains: usize,
+    sliver_holes: usize,
     elapsed_ms: Option<f64>,
 }
 
@@ -307,6 +308,7 @@ pub fn write_slice_json(s: &SliceResult, w: impl Write, opts: JsonOptions) -> io
             joined_ends: s.stats.joined_ends,
             open_chains: s.stats.open_chains,
             short_open_chains: s.stats.short_open_chains,
+            sliver_holes: s.stats.sliver_holes,
             elapsed_ms: opts.timing.then_some(s.stats.elapsed_ms),
         },
         model: opts.robot.map(EmbeddedRobot::of),

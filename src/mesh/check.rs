@@ -536,10 +536,9 @@ impl CutSlices {
                 faces: false,
                 feasible: None,
             };
-            let slice = compute_slice(robot, &spec).map_err(|e| {
-                MeshError::Inconsistent(format!(
-                    "the exact slice at z = {h} m for the mesh's check fails: {e}"
-                ))
+            let slice = compute_slice(robot, &spec).map_err(|e| MeshError::CutSlice {
+                height: h,
+                source: Box::new(e),
             })?;
             slices.push((h, even, slice));
         }

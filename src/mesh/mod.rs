@@ -91,6 +91,7 @@ use crate::kinematics::{effective_orientation, Frame};
 use crate::minors::{BoxPolys, MinorSet, MinorsError};
 use crate::poly::{cross, dot, norm, sub};
 use crate::robot::{Robot, RobotKind};
+use crate::slice::SliceError;
 use crate::tolerance::HULL_MARGIN;
 use std::time::Instant;
 
@@ -273,6 +274,15 @@ pub enum MeshError {
     /// Too many minors.
     #[error(transparent)]
     Minors(#[from] MinorsError),
+    /// An exact slice that the mesh's cuts are checked against failed.
+    #[error("the exact slice at z = {height} m that the mesh's cuts are checked against fails")]
+    CutSlice {
+        /// The slice's height, metres.
+        height: f64,
+        /// Why it failed.
+        #[source]
+        source: Box<SliceError>,
+    },
     /// The mesh failed its own checks.
     #[error("internal inconsistency: {0}; this is a bug in cdpr-boundary, please report it with the robot file and the request")]
     Inconsistent(String),
@@ -284,6 +294,7 @@ impl MeshError {
         match self {
             MeshError::Minors(e) => e.class(),
             MeshError::Inconsistent(_) => crate::error::ErrorClass::Inconsistent,
+            MeshError::CutSlice { source, .. } => source.class(),
             _ => crate::error::ErrorClass::BadInput,
         }
     }

@@ -134,8 +134,11 @@ pub struct Anomalies {
     /// Chains shorter than the tolerance that did not close (slivers at multiple points, left
     /// out of the loops).
     pub short_open_chains: usize,
-    /// Holes that lie in no outer loop of their owner.
+    /// Holes wider than the tolerance that lie in no outer loop of their owner.
     pub orphan_holes: usize,
+    /// Holes narrower than the tolerance (2·area/perimeter) that lie in no outer loop: slivers
+    /// between curves closer than the tolerance, left out.
+    pub sliver_holes: usize,
     /// Branch ends that stopped off the box and away from every vertex, joined to the nearest
     /// vertex within ten tolerances.
     pub joined_ends: usize,
@@ -374,6 +377,66 @@ fn interior_samples(points: &[[f64; 2]], p: &Poly2, tol: f64) -> Vec<[f64; 2]> {
         .collect()
 }
 
+/// Whether `x` lies within `limit` of the polyline `points`: of its segments around `seg` first,
+/// then of any.
+fn near_branch(points: &[[f64; 2]], closed: bool, seg: usize, x: [f64; 2], limit: f64) -> bool {
+    let nseg = points.len().saturating_sub(1);
+    if nseg == 0 {
+        return false;
+    }
+    let near = |k: usize| seg_point_distance(points[k], points[k + 1], x) <= limit;
+    let lo = seg.saturating_sub(2);
+    (lo..(seg + 3).min(nseg)).any(near) || (closed && near(nseg - 1)) || (0..nseg).any(near)
+}
+
+/// The crossing of `F = 0` with `G = 0` along the chord `a0 → a1` of F's polyline, where G
+/// changes sign between its ends: bisection on the chord's points projected onto F (within two
+/// tolerances, where the tracer keeps the curve), then Newton's method on the pair within the
+/// tolerance. `None` where G does not change sign or a projection fails.
+fn crossing_on_segment(
+    f: &Poly2,
+    g: &Poly2,
+    a0: [f64; 2],
+    a1: [f64; 2],
+    tol: f64,
+) -> Option<[f64; 2]> {
+    let at = |t: f64| {
+        let m = [a0[0] + t * (a1[0] - a0[0]), a0[1] + t * (a1[1] - a0[1])];
+        project(f, m, 2.0 * tol + SLACK)
+    };
+    let (mut lo, mut hi) = (0.0, 1.0);
+    let (p0, p1) = (at(lo)?, at(hi)?);
+    let (g0, g1) = (g.eval(p0[0], p0[1]), g.eval(p1[0], p1[1]));
+    if g0 == 0.0 {
+        return Some(p0);
+    }
+    if g1 == 0.0 {
+        return Some(p1);
+    }
+    if (g0 > 0.0) == (g1 > 0.0) {
+        return None;
+    }
+    let mut best = p0;
+    for _ in 0..60 {
+        let mid = 0.5 * (lo + hi);
+        if mid <= lo || mid >= hi {
+            break;
+        }
+        let p = at(mid)?;
+        best = p;
+        let gm = g.eval(p[0], p[1]);
+        if gm == 0.0 {
+            break;
+        }
+        if (gm > 0.0) == (g0 > 0.0) {
+            lo = mid;
+        } else {
+            hi = mid;
+        }
+    }
+    Some(refine_pair(f, g, best, tol).unwrap_or(best))
+}
+
 /// Where on a branch's polyline the refined intersection `p` (found by the segment pair at
 /// `seg`) lies: the segment and the parameter on it.
 fn locate(points: &[[f64; 2]], closed: bool, seg: usize, p: [f64; 2], tol: f64) -> (usize, f64) {
@@ -560,6 +623,31 @@ fn find_hits(
                             })
                             .min_by(|x, y| dist(*x, guess).total_cmp(&dist(*y, guess)))
                     })
+                };
+                // Newton's method can leap from a near-tangency to a crossing of the same curves
+                // on another branch of one of them (a degenerate robot: 250 tolerances away, where
+                // 40 minors meet), which would split a branch the point is not on. Such a point
+                // (off one of the pair's branches, on another branch of that minor) belongs to
+                // that other branch's pairs; the crossing of these two branches is sought along
+                // the pair's own chords instead. (A point off both branches and on no other is a
+                // crossing the branches stop short of, at a singular point: kept.)
+                let limit = HIT_ON_BRANCH * tol + SLACK;
+                let elsewhere = |x: [f64; 2]| {
+                    [(sa, pa), (sb, pb)].into_iter().any(|(s, pts)| {
+                        !near_branch(pts, s.closed, s.seg, x, limit)
+                            && branches[s.minor].iter().enumerate().any(|(bi, b)| {
+                                bi != s.branch && near_branch(&b.points, b.closed, 0, x, limit)
+                            })
+                    })
+                };
+                let refined = match refined {
+                    Some(x) if elsewhere(x) && sa.minor != sb.minor => {
+                        let (fa, fb) = (&polys[sa.minor], &polys[sb.minor]);
+                        crossing_on_segment(fa, fb, a0, a1, tol)
+                            .or_else(|| crossing_on_segment(fb, fa, b0, b1, tol))
+                            .filter(|&x| !elsewhere(x))
+                    }
+                    r => r,
                 };
                 let Some(x) = refined else {
                     continue;
@@ -2060,11 +2148,18 @@ fn chain(
                 best = Some((o.area, i));
             }
         }
-        corners.extend(h.corners.iter().copied());
         if let Some((_, i)) = best {
+            corners.extend(h.corners.iter().copied());
             regions[i].area += h.area;
             regions[i].holes.push(h.arcs);
+        } else if 2.0 * -h.area < tol * loop_length(&h.arcs) {
+            // Narrower than the tolerance (width 2·area/perimeter): a sliver between curves
+            // closer than the tolerance, whose polylines cross where the curves need not (the
+            // signs are read on the curves, the crossings found on the chords). The slice does
+            // not resolve it, and a hole in no region bounds no area: left out.
+            anomalies.sliver_holes += 1;
         } else {
+            corners.extend(h.corners.iter().copied());
             anomalies.orphan_holes += 1;
         }
     }
@@ -2125,6 +2220,14 @@ fn loop_area(arcs: &[Arc], polys: &[Poly2]) -> f64 {
         }
     }
     a
+}
+
+/// Length of a loop's polylines.
+fn loop_length(arcs: &[Arc]) -> f64 {
+    arcs.iter()
+        .flat_map(|a| a.points.windows(2))
+        .map(|w| dist(w[0], w[1]))
+        .sum()
 }
 
 /// Even-odd point-in-polygon for a loop of arcs.
@@ -2404,5 +2507,37 @@ mod tests {
             .iter()
             .filter(|a| matches!(a.label, ArcLabel::Minor(_)))
             .all(|a| a.counts[0] + a.counts[1] <= 1));
+    }
+
+    /// The unit circle u² + v² − 1 and the line u − 0.5.
+    fn circle_and_line() -> (Poly2, Poly2) {
+        let mut c = [0.0; 10];
+        (c[0], c[3], c[5]) = (-1.0, 1.0, 1.0);
+        let mut l = [0.0; 10];
+        (l[0], l[1]) = (-0.5, 1.0);
+        (Poly2 { c }, Poly2 { c: l })
+    }
+
+    #[test]
+    fn a_crossing_is_found_along_a_chord_by_bisection() {
+        let (f, g) = circle_and_line();
+        let (a0, a1) = ([0.3, 0.91_f64.sqrt()], [0.7, 0.51_f64.sqrt()]);
+        let x = crossing_on_segment(&f, &g, a0, a1, 0.05).unwrap();
+        assert!(
+            (x[0] - 0.5).abs() < 1e-14 && (x[1] - 0.75_f64.sqrt()).abs() < 1e-14,
+            "{x:?}"
+        );
+        // No sign change of G along the chord: none.
+        assert_eq!(crossing_on_segment(&f, &g, a1, [0.8, 0.6], 0.05), None);
+    }
+
+    #[test]
+    fn near_branch_searches_round_the_segment_then_the_whole_polyline() {
+        let pts: Vec<[f64; 2]> = (0..40).map(|i| [i as f64 * 0.1, 0.0]).collect();
+        assert!(near_branch(&pts, false, 3, [0.35, 1e-3], 2e-3));
+        // Far along the branch from the segment that found it.
+        assert!(near_branch(&pts, false, 3, [3.55, -1e-3], 2e-3));
+        assert!(!near_branch(&pts, false, 3, [0.35, 3e-3], 2e-3));
+        assert!(!near_branch(&pts[..1], false, 0, [0.0, 0.0], 1.0));
     }
 }

@@ -484,6 +484,9 @@ pub struct SliceStats {
     pub open_chains: usize,
     /// Chains shorter than the tolerance left out (slivers at multiple points).
     pub short_open_chains: usize,
+    /// Holes narrower than the tolerance that lay in no region, left out (slivers between
+    /// curves closer than the tolerance).
+    pub sliver_holes: usize,
     /// Wall time, milliseconds.
     pub elapsed_ms: f64,
 }
@@ -1333,6 +1336,7 @@ fn slice_prepared(
         joined_ends: arr.anomalies.joined_ends,
         open_chains: arr.anomalies.open_chains,
         short_open_chains: arr.anomalies.short_open_chains,
+        sliver_holes: arr.anomalies.sliver_holes,
         elapsed_ms: 0.0,
     };
     if arr.anomalies.union_open_chains > 0 && polys.iter().any(|p| p.max_coefficient() == 0.0) {
