@@ -676,6 +676,12 @@ fn summary(r: &SliceResult) {
             );
         }
     }
+    if let Some(first) = &r.stats.retraced_after {
+        info!(
+            "note: the first trace contradicted itself ({first}); traced again at {} m, which passes every check",
+            format!("{:.3e}", r.stats.trace_tolerance)
+        );
+    }
     let (stuck, joined, open) = (r.stats.stuck_ends, r.stats.joined_ends, r.stats.open_chains);
     if stuck + joined + open > 0 {
         info!(

@@ -185,6 +185,15 @@ pub const COINCIDE_FRACTION: f64 = 1e-2;
 /// plane loses a 0.015 m² region at 1e-5 of the box and is exact at 5e-8).
 pub const NEAR_DEGENERATE_REFINE: f64 = 1.0;
 
+/// A slice that fails its self-check is traced again with the trace tolerance times each of
+/// these in turn (no finer than [`NEAR_DEGENERATE_FLOOR`] of the box), and the first retrace
+/// that passes every check is the answer. Curves a hair apart (anchors nearly shared, 1e-6 of
+/// the box) are told apart only by a finer trace: a planar design of the degenerate long run
+/// lost its whole workspace at the requested 1e-5 of the box and is exact at 1e-7. Tracing
+/// finer everywhere up front did worse (designs exact at 1e-5 contradicted themselves at the
+/// floor), so it is done only where the checks ask for it.
+pub const RETRACE: [f64; 3] = [0.1, 0.01, 0.001];
+
 /// The finest trace tolerance [`NEAR_DEGENERATE_REFINE`] goes to, as a fraction of the box:
 /// closer to the degenerate plane than this the curves are not told apart, and a slice that
 /// cannot be had is refused by the self-check rather than shipped.

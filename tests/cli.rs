@@ -526,17 +526,19 @@ fn figure_and_json_are_written_together_or_not_at_all() {
     assert!(!d.join("fig.svg").exists(), "the SVG was left behind");
 }
 
-/// A slice the tool catches contradicting itself exits 3 with a message that says so and asks
-/// for the robot file; nothing is written.
+/// A slice the tool catches contradicting itself (and no finer retrace mends) exits 3 with a
+/// message that says so and asks for the robot file; nothing is written. The input is a
+/// spatial design of the degenerate long run in millimetres (two cables share a platform
+/// point, the platform points coplanar) that no retrace resolves yet.
 #[test]
 fn self_contradiction_exits_3() {
     let d = tmpdir("caught");
     let robot = format!(
-        "{}/tests/data/caught-near-shared.toml",
+        "{}/tests/data/caught-shared-platform-point-mm.toml",
         env!("CARGO_MANIFEST_DIR")
     );
     let args: Vec<String> = std::fs::read_to_string(format!(
-        "{}/tests/data/caught-near-shared.args",
+        "{}/tests/data/caught-shared-platform-point-mm.args",
         env!("CARGO_MANIFEST_DIR")
     ))
     .unwrap()

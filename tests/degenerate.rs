@@ -8,7 +8,7 @@
 
 mod common;
 
-use cdpr_boundary::{compute_slice, Robot, SliceError, SliceSpec};
+use cdpr_boundary::{compute_slice, Inconsistency, Robot, SliceError, SliceSpec};
 use common::degenerate::{
     degenerate_case, lp_disagreement, point_mass_area, Case, FAMILIES, VARIANTS,
 };
@@ -329,20 +329,20 @@ fn regression_lp_blind_regions_are_decided_by_the_sign_test() {
     assert_agrees(&r, &planar(-2.360291530927192), 1000);
 }
 
-/// Known limit: where anchors 1e-9 apart make curves that overlap to within 1e-9 and cross,
-/// the arrangement cannot yet be resolved. The tool must say so (an inconsistency, exit code 3),
-/// never return a wrong workspace.
+/// Regression: where anchors 1e-9 apart make curves that overlap to within 1e-9 and cross,
+/// these slices were refused (exit code 3) as a known limit. `caught-near-shared` contradicts
+/// itself at the requested tolerance and, traced again finer (1e-7 m), passes every check;
+/// `near-concurrent-triple` now slices at once. Both agree with the LP.
 #[test]
-fn known_limit_nearly_shared_anchors_are_caught_not_wrong() {
-    for (file, phi) in [
-        ("caught-near-shared.toml", 21.30383956118626),
-        ("near-concurrent-triple.toml", -14.74445693986999),
+fn regression_nearly_shared_anchors_are_answered() {
+    for (file, phi, retraced) in [
+        ("caught-near-shared.toml", 21.30383956118626, true),
+        ("near-concurrent-triple.toml", -14.74445693986999, false),
     ] {
         let r = data(file);
-        match compute_slice(&r, &planar(phi)) {
-            Ok(s) => assert!(lp_disagreement(&r, &s, 2000, 5).is_none(), "{file}: wrong"),
-            Err(e) => assert!(matches!(e, SliceError::Inconsistent(_)), "{file}: {e}"),
-        }
+        let s = compute_slice(&r, &planar(phi)).unwrap_or_else(|e| panic!("{file}: {e}"));
+        assert_eq!(s.stats.retraced_after.is_some(), retraced, "{file}");
+        assert!(lp_disagreement(&r, &s, 2000, 5).is_none(), "{file}: wrong");
     }
 }
 
@@ -816,4 +816,41 @@ fn regression_a_crossing_is_placed_only_on_the_branches_it_lies_on() {
         .workspace
         .area;
     assert!((a - fine).abs() < 1e-5 * fine, "{a} vs {fine}");
+}
+
+/// Regression (the degenerate long run, designs 126 and 692): a planar robot with anchors 1e-6
+/// apart (and another pair 1e-9 apart), and a point mass in the plane scaled by 1e4 with two
+/// anchors 0.01 m apart on the box's edge, were refused: "the workspace area 0 m² is smaller
+/// than sub-robot [1, 2, 3, 4]'s 0.0222 m²". Curves a hair apart were traced as one at the
+/// requested tolerance; traced 10 (1 000) times finer they come apart. A slice that contradicts
+/// itself is now traced again finer, and the first retrace that passes every check is the
+/// answer, with the first trace's contradiction in its stats.
+#[test]
+fn regression_a_self_contradicting_slice_is_traced_again_finer() {
+    for (file, spec, fine_tol) in [
+        (
+            "retrace-nearly-shared-planar.toml",
+            planar(-6.41031896894653),
+            1e-8,
+        ),
+        (
+            "retrace-nearly-shared-point-planar.toml",
+            SliceSpec::planar(),
+            1e-5,
+        ),
+    ] {
+        let r = data(file);
+        let s = assert_agrees(&r, &spec, 1000);
+        let first = s.stats.retraced_after.as_ref();
+        assert!(
+            matches!(first, Some(Inconsistency::UnionSmallerThanPart { .. })),
+            "{file}: {first:?}"
+        );
+        let requested = s.tolerance;
+        assert!(s.stats.trace_tolerance < 0.2 * requested, "{file}");
+        let fine = assert_agrees(&r, &spec.clone().tolerance(fine_tol), 300);
+        assert_eq!(fine.stats.retraced_after, None, "{file}");
+        let (a, b) = (s.workspace.area, fine.workspace.area);
+        assert!((a - b).abs() < 1e-6 * b, "{file}: {a} vs {b}");
+    }
 }

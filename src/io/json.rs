@@ -143,6 +143,8 @@ struct StatsJson {
     open_chains: usize,
     short_open_chains: usize,
     sliver_holes: usize,
+    trace_tolerance: f64,
+    retraced_after: Option<String>,
     elapsed_ms: Option<f64>,
 }
 
@@ -309,6 +311,8 @@ pub fn write_slice_json(s: &SliceResult, w: impl Write, opts: JsonOptions) -> io
             open_chains: s.stats.open_chains,
             short_open_chains: s.stats.short_open_chains,
             sliver_holes: s.stats.sliver_holes,
+            trace_tolerance: s.stats.trace_tolerance,
+            retraced_after: s.stats.retraced_after.as_ref().map(|e| e.to_string()),
             elapsed_ms: opts.timing.then_some(s.stats.elapsed_ms),
         },
         model: opts.robot.map(EmbeddedRobot::of),

@@ -487,6 +487,12 @@ pub struct SliceStats {
     /// Holes narrower than the tolerance that lay in no region, left out (slivers between
     /// curves closer than the tolerance).
     pub sliver_holes: usize,
+    /// The tolerance the curves were traced with, metres: the requested one, or finer near a
+    /// degenerate plane or after a retrace (0 for a slice with nothing to trace).
+    pub trace_tolerance: f64,
+    /// The contradiction of a first trace that failed its self-check, where a finer retrace
+    /// (this slice) passed every check.
+    pub retraced_after: Option<Inconsistency>,
     /// Wall time, milliseconds.
     pub elapsed_ms: f64,
 }
@@ -1099,13 +1105,48 @@ pub fn compute_slice(robot: &Robot, spec: &SliceSpec) -> Result<SliceResult, Sli
     slice_prepared(robot, &frame, set, spec, true)
 }
 
-/// One slice with the frame and minors prepared.
+/// One slice with the frame and minors prepared (`set` as [`MinorSet::new`] makes it for the
+/// robot). A slice that contradicts itself is traced again, finer, at each of [`RETRACE`]
+/// times the trace tolerance (no finer than [`NEAR_DEGENERATE_FLOOR`] of the box), and the
+/// first that passes every check is the answer: the checks decide, not the retrace, and a
+/// slice no retrace makes consistent is refused with the first trace's contradiction.
 fn slice_prepared(
     robot: &Robot,
     frame: &Frame,
     set: MinorSet,
     spec: &SliceSpec,
     may_snap: bool,
+) -> Result<SliceResult, SliceError> {
+    let t0 = Instant::now();
+    let first = match slice_traced(robot, frame, set, spec, may_snap, 1.0) {
+        Err(SliceError::Inconsistent(e)) => e,
+        r => return r,
+    };
+    for refine in RETRACE {
+        let set = MinorSet::new(robot.cable_count(), robot.dof())?;
+        match slice_traced(robot, frame, set, spec, may_snap, refine) {
+            // A retrace is taken only when it is clean: every check passed and no continuation
+            // run stopped short.
+            Ok(mut r) if r.stats.stuck_ends == 0 => {
+                r.stats.retraced_after = Some(first);
+                r.stats.elapsed_ms = t0.elapsed().as_secs_f64() * 1e3;
+                return Ok(r);
+            }
+            Ok(_) | Err(SliceError::Inconsistent(_)) => {}
+            Err(e) => return Err(e),
+        }
+    }
+    Err(SliceError::Inconsistent(first))
+}
+
+/// One trace of a slice, with the trace tolerance multiplied by `refine` (≤ 1).
+fn slice_traced(
+    robot: &Robot,
+    frame: &Frame,
+    set: MinorSet,
+    spec: &SliceSpec,
+    may_snap: bool,
+    refine: f64,
 ) -> Result<SliceResult, SliceError> {
     let t0 = Instant::now();
     let plane = slice_plane(robot, spec)?;
@@ -1233,6 +1274,10 @@ fn slice_prepared(
         let fine = (NEAR_DEGENERATE_REFINE * relative[k]).max(NEAR_DEGENERATE_FLOOR) * work_diag;
         opts.tolerance = opts.tolerance.min(fine / scale);
     }
+    if refine < 1.0 {
+        let floor = NEAR_DEGENERATE_FLOOR * work_diag / scale;
+        opts.tolerance = (opts.tolerance * refine).max(floor.min(opts.tolerance));
+    }
     // Refuse before tracing when the tolerance asks for more vertices than MAX_VERTICES: a curve
     // with curvature radius about the box needs steps of sqrt(8·tol·size).
     let size = rect.size();
@@ -1337,6 +1382,8 @@ fn slice_prepared(
         open_chains: arr.anomalies.open_chains,
         short_open_chains: arr.anomalies.short_open_chains,
         sliver_holes: arr.anomalies.sliver_holes,
+        trace_tolerance: opts.tolerance * scale,
+        retraced_after: None,
         elapsed_ms: 0.0,
     };
     if arr.anomalies.union_open_chains > 0 && polys.iter().any(|p| p.max_coefficient() == 0.0) {
