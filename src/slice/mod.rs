@@ -40,9 +40,13 @@
 //! of Δ there; crossings merged at a multiple point lie within a twentieth of `tol` of every curve
 //! through them; every polyline is within `tol` of its curve; every region's membership is decided
 //! exactly from minor signs; and the result passed [`check_slice`] (otherwise the error is
-//! [`SliceError::Inconsistent`]). Not guaranteed: features smaller than `tol` (a loop of diameter
-//! below the tolerance, two intersections closer than it, a sliver between a curve and a box side)
-//! may be simplified.
+//! [`SliceError::Inconsistent`]). A slice that fails that check is traced again 10, 100 and
+//! 1 000 times finer (down to [`NEAR_DEGENERATE_FLOOR`]): curves a hair apart, as where anchors
+//! are nearly shared, come apart only in a finer trace. The first retrace that passes every check
+//! is the answer (`stats.retraced_after` keeps the first trace's contradiction); the check, not
+//! the retrace, is what makes it trustworthy. Not guaranteed: features smaller than `tol` (a loop
+//! of diameter below the tolerance, two intersections closer than it, a sliver between a curve
+//! and a box side, a hole in no region narrower than it) may be simplified.
 
 pub mod arrangement;
 mod check;
@@ -1133,7 +1137,9 @@ fn slice_prepared(
                 return Ok(r);
             }
             Ok(_) | Err(SliceError::Inconsistent(_)) => {}
-            Err(e) => return Err(e),
+            // A finer trace the limits refuse (too many vertices): the first contradiction is
+            // the answer, not a complaint about a tolerance the user did not ask for.
+            Err(_) => break,
         }
     }
     Err(SliceError::Inconsistent(first))
