@@ -378,15 +378,12 @@ fn interior_samples(points: &[[f64; 2]], p: &Poly2, tol: f64) -> Vec<[f64; 2]> {
 }
 
 /// Whether `x` lies within `limit` of the polyline `points`: of its segments around `seg` first,
-/// then of any.
-fn near_branch(points: &[[f64; 2]], closed: bool, seg: usize, x: [f64; 2], limit: f64) -> bool {
+/// then of any ([`locate_in`]).
+fn near_branch(points: &[[f64; 2]], seg: usize, x: [f64; 2], limit: f64) -> bool {
     let nseg = points.len().saturating_sub(1);
-    if nseg == 0 {
-        return false;
-    }
-    let near = |k: usize| seg_point_distance(points[k], points[k + 1], x) <= limit;
     let lo = seg.saturating_sub(2);
-    (lo..(seg + 3).min(nseg)).any(near) || (closed && near(nseg - 1)) || (0..nseg).any(near)
+    locate_in(points, lo..(seg + 3).min(nseg), x).0 <= limit
+        || locate_in(points, 0..nseg, x).0 <= limit
 }
 
 /// The crossing of `F = 0` with `G = 0` along the chord `a0 → a1` of F's polyline, where G
@@ -634,9 +631,9 @@ fn find_hits(
                 let limit = HIT_ON_BRANCH * tol + SLACK;
                 let elsewhere = |x: [f64; 2]| {
                     [(sa, pa), (sb, pb)].into_iter().any(|(s, pts)| {
-                        !near_branch(pts, s.closed, s.seg, x, limit)
+                        !near_branch(pts, s.seg, x, limit)
                             && branches[s.minor].iter().enumerate().any(|(bi, b)| {
-                                bi != s.branch && near_branch(&b.points, b.closed, 0, x, limit)
+                                bi != s.branch && near_branch(&b.points, 0, x, limit)
                             })
                     })
                 };
@@ -2222,12 +2219,16 @@ fn loop_area(arcs: &[Arc], polys: &[Poly2]) -> f64 {
     a
 }
 
-/// Length of a loop's polylines.
-fn loop_length(arcs: &[Arc]) -> f64 {
+/// The lengths of a loop's chords, in order.
+pub(crate) fn chord_lengths(arcs: &[Arc]) -> impl Iterator<Item = f64> + '_ {
     arcs.iter()
         .flat_map(|a| a.points.windows(2))
         .map(|w| dist(w[0], w[1]))
-        .sum()
+}
+
+/// Length of a loop's polylines.
+fn loop_length(arcs: &[Arc]) -> f64 {
+    chord_lengths(arcs).sum()
 }
 
 /// Even-odd point-in-polygon for a loop of arcs.
@@ -2534,10 +2535,10 @@ mod tests {
     #[test]
     fn near_branch_searches_round_the_segment_then_the_whole_polyline() {
         let pts: Vec<[f64; 2]> = (0..40).map(|i| [i as f64 * 0.1, 0.0]).collect();
-        assert!(near_branch(&pts, false, 3, [0.35, 1e-3], 2e-3));
+        assert!(near_branch(&pts, 3, [0.35, 1e-3], 2e-3));
         // Far along the branch from the segment that found it.
-        assert!(near_branch(&pts, false, 3, [3.55, -1e-3], 2e-3));
-        assert!(!near_branch(&pts, false, 3, [0.35, 3e-3], 2e-3));
-        assert!(!near_branch(&pts[..1], false, 0, [0.0, 0.0], 1.0));
+        assert!(near_branch(&pts, 3, [3.55, -1e-3], 2e-3));
+        assert!(!near_branch(&pts, 3, [0.35, 3e-3], 2e-3));
+        assert!(!near_branch(&pts[..1], 0, [0.0, 0.0], 1.0));
     }
 }

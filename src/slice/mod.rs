@@ -785,9 +785,7 @@ fn boundary_length(regions: &Regions) -> f64 {
         .regions
         .iter()
         .flat_map(|r| std::iter::once(&r.outer).chain(r.holes.iter()))
-        .flat_map(|l| l.iter())
-        .flat_map(|a| a.points.windows(2))
-        .map(|w| norm2(w[1][0] - w[0][0], w[1][1] - w[0][1]))
+        .flat_map(|l| arrangement::chord_lengths(l))
         .sum()
 }
 
