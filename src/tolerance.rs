@@ -174,7 +174,10 @@ pub const ALIAS_FRACTION: f64 = 1e-2;
 /// along its whole length is that curve (one curve with two labels): the sliver between them is
 /// below what the tolerance resolves, and tracing both would make their chords cross each other
 /// at random (slices a hair off a plane where minors coincide: anchors shared in pairs, every
-/// anchor in the plane).
+/// anchor in the plane). Where a curve runs along another only for part of a branch, each arc is
+/// cut at the other's crossings within this fraction of the tolerance, so that the two share
+/// their vertices there (anchors 1e-9 apart: ten minors through three cables nearly share a
+/// line, and crossed each other at random along it).
 pub const COINCIDE_FRACTION: f64 = 1e-2;
 
 /// Near a plane where a minor vanishes identically (its coefficients a fraction r of its Hadamard

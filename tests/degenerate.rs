@@ -737,47 +737,34 @@ fn regression_runs_on_a_repeated_factor_do_not_stop_short() {
     assert_agrees(&mm, &spec, 1000);
 }
 
-/// Known limit (degenerate long run, 4 of 10 000 cases refused): a planar robot with two anchors
-/// 1e-7 m apart, one of them on the box side. The three minors through both cables nearly share a
-/// line (where the two cables are parallel) and their curves run within 1e-7 of each other along
-/// it; one of them has its branch dropped onto another's curve, so its sign flips on that curve's
-/// arcs but is read as its own value beside them, where the third curve runs between the two: the
-/// sliver between the three has no consistent side and the union's boundary does not close ("the
-/// workspace area 0 m² is smaller than sub-robot [1, 2, 3, 4]'s"). Reading such a minor's sign as
-/// its representative's within the alias reach slices it (0.148032 m², `--method grid` at 400²
-/// points: 0.148069 m²) but turned a refusal elsewhere (design 1573 of the long run) into a wrong
-/// answer, so it did not land. Until partial coincidence is resolved the slice must be refused or
-/// right, never wrong.
+/// Regression (degenerate long run, 4 of 10 000 cases refused; once a known limit): a planar
+/// robot with two anchors 1e-7 m apart, one of them on the box side. The three minors through
+/// both cables nearly share a line (where the two cables are parallel) and their curves run
+/// within 1e-7 of each other along it; the sliver between the three had no consistent side and
+/// the union's boundary did not close ("the workspace area 0 m² is smaller than sub-robot
+/// [1, 2, 3, 4]'s"). It is answered by a retrace (0.148032 m², `--method grid` at 400² points:
+/// 0.148069 m²). Reading such a minor's sign as its representative's within the alias reach
+/// turned design 1573 of the long run into a wrong answer, so that did not land.
 #[test]
-fn known_limit_three_minors_along_one_line_are_caught() {
+fn regression_three_minors_along_one_line_are_answered() {
     let r = data("planar-nearly-shared-anchor-on-box.toml");
-    match compute_slice(&r, &planar(-2.9448411909073187)) {
-        Ok(s) => {
-            assert!(
-                lp_disagreement(&r, &s, 2000, 1).is_none(),
-                "wrong answer shipped"
-            );
-            let a = s.workspace.area;
-            assert!((a - 0.148069).abs() < 2e-3 * 0.148069, "area {a}");
-        }
-        Err(e) => assert!(matches!(e, SliceError::Inconsistent(_)), "{e}"),
-    }
+    let s = assert_agrees(&r, &planar(-2.9448411909073187), 2000);
+    let a = s.workspace.area;
+    assert!((a - 0.148069).abs() < 2e-3 * 0.148069, "area {a}");
     // Design 1573 (variant 1: millimetres of metres), anchors 1e-9 apart: refused ("1 hole(s)
-    // lie in no region"); with the alias reading above it shipped a region that misses an
-    // LP-closed point 9.6e-5 m inside it (margin 0.0048).
+    // lie in no region", later "the workspace area … is smaller than sub-robot
+    // [1, 2, 3, 4, 6, 7, 8]'s") until arcs were cut at the crossings of the curves along them
+    // (see `regression_nearly_coincident_curves_share_their_vertices`, the same design in metres).
     let r = data("nearly-shared-anchor-hole-mm.toml");
     let spec = SliceSpec {
         orientation_deg: [0.0, -17.385223858843787, 4.9629596556324245],
         tolerance: Some(1.4388586699901025e-6),
         ..SliceSpec::z(0.0005)
     };
-    match compute_slice(&r, &spec) {
-        Ok(s) => assert!(
-            lp_disagreement(&r, &s, 2000, 1).is_none(),
-            "wrong answer shipped"
-        ),
-        Err(e) => assert!(matches!(e, SliceError::Inconsistent(_)), "{e}"),
-    }
+    let s = assert_agrees(&r, &spec, 2000);
+    // The metres design's 0.0032296 m² at z = 0.5, in millimetres of metres.
+    let a = s.workspace.area;
+    assert!((a - 0.0032296e-6).abs() < 1e-3 * a, "area {a}");
 }
 
 /// Regression (found by the mesh's long run, `random14`: a cut slice of its check): a random
@@ -816,6 +803,27 @@ fn regression_a_crossing_is_placed_only_on_the_branches_it_lies_on() {
         .workspace
         .area;
     assert!((a - fine).abs() < 1e-5 * fine, "{a} vs {fine}");
+}
+
+/// Regression (the degenerate long run, design 1573): cables 2 and 4 share a frame anchor and
+/// cable 8 is anchored 1e-9 m beside it, so the ten minors through all three nearly share a
+/// linear factor. Their curves crossed each other at random points along that line and their
+/// arcs overlapped without sharing ends; the union's boundary did not close, and the slice was
+/// refused at every tolerance ("the workspace area 0 m² is smaller than sub-robot
+/// [1, 2, 3, 4, 6, 7, 8]'s 0.000334 m²"). An arc is now cut at the vertices of another curve
+/// that runs along it, so the overlapping pieces join the same vertices.
+#[test]
+fn regression_nearly_coincident_curves_share_their_vertices() {
+    let r = data("slice-nearly-coincident-curves.toml");
+    let spec = SliceSpec::z(0.5).orientation([0.0, -17.385223858843787, 4.9629596556324245]);
+    let fine = assert_agrees(&r, &spec.clone().tolerance(1e-5), 1000);
+    assert_eq!(fine.stats.retraced_after, None);
+    // CASPR's ray method (exact closure intervals along 20 000 rays) gives 0.0032295 m² here.
+    let a = fine.workspace.area;
+    assert!((a - 0.0032295).abs() < 1e-4 * a, "{a}");
+    // At the long run's tolerance (1.4e-3 m) it is answered too, after a retrace.
+    let coarse = assert_agrees(&r, &spec.tolerance(0.0014388586699901026), 1000);
+    assert!((coarse.workspace.area - a).abs() < 1e-4 * a);
 }
 
 /// Regression (the degenerate long run, designs 126 and 692): a planar robot with anchors 1e-6

@@ -758,8 +758,13 @@ fn assemble(c: &Curves, hits: &[Hit], owners: Owners) -> Assembled {
         it.vertex = rep[it.vertex];
     }
     let mut arcs = cut_arcs(c, &splits, &verts.pts, &rep);
-    // Two traced branches of one minor may overlap between two vertices (the tracer can leave a
-    // node along the other branch): keep one arc of each such pair.
+    // Curves that coincide but for rounding cross each other at random along their common
+    // piece: each arc is cut at the crossings of the others that run along it, so that the
+    // overlapping pieces join the same vertices. Then two traced branches of one minor may
+    // overlap between two vertices (the tracer can leave a node along the other branch): keep
+    // one arc of each such pair.
+    let reach = ON_EPS.max(COINCIDE_FRACTION * c.tol);
+    split_at_coincident_vertices(&mut arcs, &verts.pts, c.polys, reach, c.tol);
     let shared = dedupe_arcs(&mut arcs, c.tol, c.polys, ON_EPS);
     arcs.extend(box_arcs(c.rect, &verts.pts, &rep, corners));
     classify(c, &mut arcs, owners, &shared);
@@ -1133,6 +1138,245 @@ fn cut_arcs(
     }
     arcs
 }
+
+/// Cuts every minor arc at the crossings of curves that run along it: a vertex within `reach`
+/// of the arc's curve and within `tol` of its polyline, farther than `tol` from both its ends
+/// and not already a vertex of its minor, where the curves cross at small angles (the sine below
+/// [`BUNDLE_ANGLE`]) and one of them leaves the vertex along the arc's curve (an arc at least
+/// `tol` long within `reach` of that curve).
+///
+/// Curves that coincide but for rounding (minors sharing a factor: anchors 1e-9 apart, three
+/// cables through one anchor) cross each other at random points along their common piece, so
+/// their arcs overlap without sharing ends, and the union's boundary, which may follow any of
+/// them, does not close. Cut at each other's crossings they join the same vertices, and the
+/// loops through them close. A third curve that crosses the common piece meets each of them
+/// within the merge distance (one vertex on all of them) or at vertices of its own, which are
+/// not cut at. A cut moves no arc farther than `reach` off its curve.
+fn split_at_coincident_vertices(
+    arcs: &mut Vec<RawArc>,
+    pts: &[[f64; 2]],
+    polys: &[Poly2],
+    reach: f64,
+    tol: f64,
+) {
+    // The vertices that end minor arcs, with the minors through them.
+    let mut ends: Vec<(usize, usize)> = Vec::new();
+    for a in arcs.iter() {
+        if let ArcLabel::Minor(k) = a.label {
+            ends.push((a.from, k));
+            ends.push((a.to, k));
+        }
+    }
+    ends.sort_unstable();
+    ends.dedup();
+    if ends.is_empty() {
+        return;
+    }
+    // Only a vertex whose curves all run along one curve can be cut at: they cross there at
+    // angles below about 4 `reach`/`tol` (each stays within `reach` of that curve for `tol`),
+    // so a vertex whose curves cross at larger angles, or where one is singular, is none.
+    let mut verts: Vec<usize> = Vec::new();
+    let mut dirs: Vec<[f64; 2]> = Vec::new();
+    for group in ends.chunk_by(|a, b| a.0 == b.0) {
+        // A crossing: a branch's lone end (on the box) is merged with the others there.
+        if group.len() < 2 {
+            continue;
+        }
+        let v = group[0].0;
+        let q = pts[v];
+        dirs.clear();
+        let mut parallel = true;
+        for &(_, m) in group {
+            let (_, fu, fv) = polys[m].grad(q[0], q[1]);
+            let g = norm2(fu, fv);
+            let d = [fu / g, fv / g];
+            if !(g > 0.0)
+                || dirs
+                    .iter()
+                    .any(|e| (e[0] * d[1] - e[1] * d[0]).abs() > BUNDLE_ANGLE)
+            {
+                parallel = false;
+                break;
+            }
+            dirs.push(d);
+        }
+        if parallel {
+            verts.push(v);
+        }
+    }
+    if verts.is_empty() {
+        return;
+    }
+    let on_minor = |v: usize, k: usize| ends.binary_search(&(v, k)).is_ok();
+    // The minor arcs at each vertex.
+    let mut incident: Vec<(usize, usize)> = Vec::new();
+    for (i, a) in arcs.iter().enumerate() {
+        if matches!(a.label, ArcLabel::Minor(_)) {
+            incident.push((a.from, i));
+            incident.push((a.to, i));
+        }
+    }
+    incident.sort_unstable();
+    // Does an arc of minor `m` leave `v` along curve `k` (at least `tol` long, its interior, or
+    // for a lone chord its midpoint on its curve, within `reach` of it)?
+    let along = |v: usize, m: usize, k: usize, arcs: &[RawArc]| -> bool {
+        let lo = incident.partition_point(|x| x.0 < v);
+        incident[lo..]
+            .iter()
+            .take_while(|x| x.0 == v)
+            .any(|&(_, i)| {
+                let b = &arcs[i];
+                if b.label != ArcLabel::Minor(m) {
+                    return false;
+                }
+                // A short arc lies near every curve it crosses: only one that runs along the
+                // curve for a tolerance or more is the same curve.
+                let length: f64 = b.points.windows(2).map(|w| dist(w[0], w[1])).sum();
+                if length < tol {
+                    return false;
+                }
+                let n = b.points.len();
+                if n > 2 {
+                    b.points[1..n - 1]
+                        .iter()
+                        .all(|&q| curve_distance(&polys[k], q) <= reach)
+                } else {
+                    let (p, q) = (b.points[0], b.points[n - 1]);
+                    project(
+                        &polys[m],
+                        [(p[0] + q[0]) / 2.0, (p[1] + q[1]) / 2.0],
+                        dist(p, q),
+                    )
+                    .is_some_and(|x| curve_distance(&polys[k], x) <= reach)
+                }
+            })
+    };
+    // Does a curve through `v` run along curve `k` from it?
+    let partner = |v: usize, k: usize, arcs: &[RawArc]| -> bool {
+        let lo = ends.partition_point(|e| e.0 < v);
+        ends[lo..]
+            .iter()
+            .take_while(|e| e.0 == v)
+            .any(|&(_, m)| along(v, m, k, arcs))
+    };
+    // Each candidate against every curve through it (few candidates; a minor's value is a few
+    // nanoseconds), then against that curve's arcs.
+    let mut by_minor: Vec<Vec<usize>> = vec![Vec::new(); polys.len()];
+    for (i, a) in arcs.iter().enumerate() {
+        if let ArcLabel::Minor(k) = a.label {
+            by_minor[k].push(i);
+        }
+    }
+    // (arc, chord, parameter along it, vertex) for every cut.
+    let mut cuts: Vec<(usize, usize, f64, usize)> = Vec::new();
+    for &v in &verts {
+        let q = pts[v];
+        for (k, arcs_k) in by_minor.iter().enumerate() {
+            if arcs_k.is_empty()
+                || on_minor(v, k)
+                || curve_distance(&polys[k], q) > reach
+                || !partner(v, k, arcs)
+            {
+                continue;
+            }
+            for &ai in arcs_k {
+                let a = &arcs[ai];
+                if dist(q, pts[a.from]) <= tol || dist(q, pts[a.to]) <= tol {
+                    continue;
+                }
+                // The nearest chord within the tolerance.
+                let mut best: Option<(f64, usize)> = None;
+                for (j, w) in a.points.windows(2).enumerate() {
+                    let d = seg_point_distance(w[0], w[1], q);
+                    if d <= tol && best.is_none_or(|b| d < b.0) {
+                        best = Some((d, j));
+                    }
+                }
+                let Some((_, j)) = best else {
+                    continue;
+                };
+                let (w0, w1) = (a.points[j], a.points[j + 1]);
+                let d = [w1[0] - w0[0], w1[1] - w0[1]];
+                let l2 = d[0] * d[0] + d[1] * d[1];
+                let t = if l2 > 0.0 {
+                    (((q[0] - w0[0]) * d[0] + (q[1] - w0[1]) * d[1]) / l2).clamp(0.0, 1.0)
+                } else {
+                    0.0
+                };
+                cuts.push((ai, j, t, v));
+            }
+        }
+    }
+    if cuts.is_empty() {
+        return;
+    }
+    cuts.sort_by(|x, y| x.partial_cmp(y).unwrap_or(std::cmp::Ordering::Equal));
+    let old = std::mem::take(arcs);
+    let mut next_cut = 0;
+    for (ai, a) in old.into_iter().enumerate() {
+        let lo_c = next_cut;
+        while next_cut < cuts.len() && cuts[next_cut].0 == ai {
+            next_cut += 1;
+        }
+        if lo_c == next_cut {
+            arcs.push(a);
+            continue;
+        }
+        // The pieces between consecutive cuts, each vertex once (a vertex near two chords is
+        // cut at its first); a piece too short to be an arc leaves its cut out.
+        let mut seen: Vec<usize> = Vec::new();
+        let mut piece = vec![a.points[0]];
+        let mut from = a.from;
+        let mut next = 1;
+        for &(_, j, _, v) in &cuts[lo_c..next_cut] {
+            if seen.contains(&v) {
+                continue;
+            }
+            seen.push(v);
+            while next <= j {
+                piece.push(a.points[next]);
+                next += 1;
+            }
+            let q = pts[v];
+            let mut candidate = piece.clone();
+            if candidate.len() > 1 && dist(candidate[candidate.len() - 1], q) <= POINT_DUPLICATE {
+                candidate.pop();
+            }
+            candidate.push(q);
+            let len: f64 = candidate.windows(2).map(|w| dist(w[0], w[1])).sum();
+            if len <= ARC_MIN_LENGTH {
+                continue;
+            }
+            arcs.push(RawArc {
+                from,
+                to: v,
+                points: candidate,
+                sides: Vec::new(),
+                segs: a.segs.clone(),
+                ..a
+            });
+            piece = vec![q];
+            from = v;
+        }
+        for (i, &p) in a.points.iter().enumerate().skip(next) {
+            if i + 1 == a.points.len() || dist(piece[piece.len() - 1], p) > POINT_DUPLICATE {
+                piece.push(p);
+            }
+        }
+        arcs.push(RawArc {
+            from,
+            points: piece,
+            ..a
+        });
+    }
+}
+
+/// The sine of the largest angle at which the curves through a vertex may cross for
+/// [`split_at_coincident_vertices`] to cut at it: curves that each stay within
+/// `COINCIDE_FRACTION` (1/100) of the tolerance of one curve for a tolerance cross at below
+/// about 0.02 (each leaves it at below 1/100); a bound with room to spare, which only spares the
+/// search at ordinary crossings.
+const BUNDLE_ANGLE: f64 = 0.05;
 
 /// Phase 5: the box sides, counter-clockwise, cut at the representative vertices on them.
 fn box_arcs(rect: &Rect, pts: &[[f64; 2]], rep: &[usize], corners: [usize; 4]) -> Vec<RawArc> {
@@ -1932,6 +2176,10 @@ fn loops_of(
 /// take a crossing from the tracing tolerance down past double precision.
 const UNTANGLE_ROUNDS: usize = 24;
 
+/// [`untangle`] stops when a round finds more than this many times the crossing chords of its
+/// first: crossings that bisection resolves never multiply so.
+const UNTANGLE_GROWTH: usize = 4;
+
 /// Where two chords of the union's boundary cross although the arcs they stand for do not (two
 /// curves closer than the tracing tolerance, beside an acute crossing or a near-tangency: the
 /// chords' sagitta is larger than the gap), both chords get their midpoints projected onto
@@ -1946,9 +2194,15 @@ fn untangle(arcs: &mut [RawArc], polys: &[Poly2]) {
             matches!(arcs[i].label, ArcLabel::Minor(_)) && arcs[i].sides.iter().any(|s| s.0 == 0)
         })
         .collect();
+    let mut first = None;
     for _ in 0..UNTANGLE_ROUNDS {
         let marked = crossing_chords(arcs, &on);
-        if marked.is_empty() {
+        let count: usize = marked.iter().map(|m| m.1.len()).sum();
+        // Crossings between curves converge (a lens needs at most twice the chords of its
+        // first round); chords that keep multiplying lie along each other (curves that
+        // coincide to rounding), which no bisection separates: left to the self-check.
+        let first = *first.get_or_insert(count);
+        if marked.is_empty() || count > UNTANGLE_GROWTH * first {
             return;
         }
         let mut inserted = 0;
@@ -2540,5 +2794,91 @@ mod tests {
         assert!(near_branch(&pts, 3, [3.55, -1e-3], 2e-3));
         assert!(!near_branch(&pts, 3, [0.35, 3e-3], 2e-3));
         assert!(!near_branch(&pts[..1], 0, [0.0, 0.0], 1.0));
+    }
+
+    fn minor_arc(k: usize, from: usize, to: usize, points: Vec<[f64; 2]>) -> RawArc {
+        RawArc {
+            label: ArcLabel::Minor(k),
+            from,
+            to,
+            points,
+            sides: Vec::new(),
+            counts: [0, 0],
+            delta: 0,
+            branch: Some((k, 0)),
+            segs: vec![(0, 0)],
+        }
+    }
+
+    #[test]
+    fn arcs_are_cut_where_a_nearly_coincident_curve_runs_along_them() {
+        // Minor 0: v = 0. Minor 1: v = 1e-12 (u² − 1/4), the same line to 1e-12 between its
+        // crossings (−1/2, 0) and (1/2, 0) with minors 3 and 4, lines of slope −1e-12 through
+        // them. Minors 2 (u = 0) and 5 (u = v) cross at the origin, at a right angle.
+        let line = |c0: f64, cu: f64, cv: f64| {
+            let mut c = [0.0; 10];
+            (c[0], c[1], c[2]) = (c0, cu, cv);
+            Poly2 { c }
+        };
+        let mut p1 = line(0.25e-12, 0.0, 1.0);
+        p1.c[3] = -1e-12;
+        let polys = [
+            line(0.0, 0.0, 1.0),
+            p1,
+            line(0.0, 1.0, 0.0),
+            line(0.5e-12, 1e-12, 1.0),
+            line(-0.5e-12, 1e-12, 1.0),
+            line(0.0, 1.0, -1.0),
+        ];
+        let pts = vec![
+            [-1.0, 0.0],
+            [1.0, 0.0],
+            [-0.5, 0.0],
+            [0.5, 0.0],
+            [0.0, 0.0],
+            [0.0, 0.5],
+            [-0.9, 0.4e-12],
+            [0.9, -0.4e-12],
+            [0.5, 0.5],
+        ];
+        let mut arcs = vec![
+            // Minor 0 from u = −1 to 1, in three chords.
+            minor_arc(0, 0, 1, vec![pts[0], [-0.2, 0.0], [0.3, 0.0], pts[1]]),
+            // Minor 1 along it from u = −1/2 to 1/2: its ends cut minor 0.
+            minor_arc(1, 2, 3, vec![pts[2], pts[3]]),
+            minor_arc(3, 2, 6, vec![pts[2], pts[6]]),
+            minor_arc(4, 3, 7, vec![pts[3], pts[7]]),
+            // Crossing at the origin, on minors 0 and 1 but along neither: no cut there.
+            minor_arc(2, 4, 5, vec![pts[4], pts[5]]),
+            minor_arc(5, 4, 8, vec![pts[4], pts[8]]),
+        ];
+        split_at_coincident_vertices(&mut arcs, &pts, &polys, 1e-5, 1e-3);
+        let ends: Vec<(usize, usize, usize)> = arcs
+            .iter()
+            .map(|a| match a.label {
+                ArcLabel::Minor(k) => (k, a.from, a.to),
+                ArcLabel::Box(_) => unreachable!(),
+            })
+            .collect();
+        assert_eq!(
+            ends,
+            vec![
+                (0, 0, 2),
+                (0, 2, 3),
+                (0, 3, 1),
+                (1, 2, 3),
+                (3, 2, 6),
+                (4, 3, 7),
+                (2, 4, 5),
+                (5, 4, 8)
+            ]
+        );
+        // The pieces keep minor 0's points in order, through the cut vertices.
+        assert_eq!(arcs[0].points, vec![pts[0], pts[2]]);
+        assert_eq!(
+            arcs[1].points,
+            vec![pts[2], [-0.2, 0.0], [0.3, 0.0], pts[3]]
+        );
+        assert_eq!(arcs[2].points, vec![pts[3], pts[1]]);
     }
 }

@@ -38,7 +38,9 @@
 //! Guaranteed (with the tolerance `tol` in metres): every polyline vertex lies on its curve to
 //! `|Δ|/‖∇Δ‖ ≤ 1e-12 × scale` (scale = half the analysed box's larger side) or within the rounding
 //! of Δ there; crossings merged at a multiple point lie within a twentieth of `tol` of every curve
-//! through them; every polyline is within `tol` of its curve; every region's membership is decided
+//! through them (and where curves coincide but for rounding, an arc is cut at the crossings of
+//! the others along it, each within a hundredth of `tol` of its curve, so that they share their
+//! vertices); every polyline is within `tol` of its curve; every region's membership is decided
 //! exactly from minor signs; and the result passed [`check_slice`] (otherwise the error is
 //! [`SliceError::Inconsistent`]). A slice that fails that check is traced again 10, 100 and
 //! 1 000 times finer (down to [`NEAR_DEGENERATE_FLOOR`]): curves a hair apart, as where anchors
