@@ -1284,25 +1284,11 @@ fn split_at_coincident_vertices(
                 if dist(q, pts[a.from]) <= tol || dist(q, pts[a.to]) <= tol {
                     continue;
                 }
-                // The nearest chord within the tolerance.
-                let mut best: Option<(f64, usize)> = None;
-                for (j, w) in a.points.windows(2).enumerate() {
-                    let d = seg_point_distance(w[0], w[1], q);
-                    if d <= tol && best.is_none_or(|b| d < b.0) {
-                        best = Some((d, j));
-                    }
-                }
-                let Some((_, j)) = best else {
+                // The nearest chord, within the tolerance.
+                let (d, j, t) = locate_in(&a.points, 0..a.points.len().saturating_sub(1), q);
+                if d > tol {
                     continue;
-                };
-                let (w0, w1) = (a.points[j], a.points[j + 1]);
-                let d = [w1[0] - w0[0], w1[1] - w0[1]];
-                let l2 = d[0] * d[0] + d[1] * d[1];
-                let t = if l2 > 0.0 {
-                    (((q[0] - w0[0]) * d[0] + (q[1] - w0[1]) * d[1]) / l2).clamp(0.0, 1.0)
-                } else {
-                    0.0
-                };
+                }
                 cuts.push((ai, j, t, v));
             }
         }
