@@ -65,8 +65,10 @@ fn check(case: &Case, seed: u64) -> Result<Outcome, String> {
 }
 
 /// At most this fraction of the degenerate cases may end with the tool catching itself wrong
-/// (exit code 3; all seen so far have anchors nearly, not exactly, shared: 1e-9 to 1e-6 apart).
-const CAUGHT_FRACTION: f64 = 0.06;
+/// (exit code 3), as the slice-plane issue asks of the long run (`DEGENERATE_CASES=2500`: 17 of
+/// 10 000, all with anchors nearly, not exactly, shared, and each in only some of a design's
+/// variants). The default run (480 cases) has none.
+const CAUGHT_FRACTION: f64 = 0.002;
 
 #[test]
 fn degenerate_designs_agree_with_the_lp() {

@@ -1172,9 +1172,10 @@ fn split_at_coincident_vertices(
     if ends.is_empty() {
         return;
     }
-    // Only a vertex whose curves all run along one curve can be cut at: they cross there at
-    // angles below about 4 `reach`/`tol` (each stays within `reach` of that curve for `tol`),
-    // so a vertex whose curves cross at larger angles, or where one is singular, is none.
+    // Only a vertex whose curves run along one curve can be cut at: they cross there at angles
+    // below about 2 `reach`/`tol` (each stays within `reach` of that curve for `tol`), so a
+    // vertex whose curves cross at larger angles (sine above `BUNDLE_ANGLE`), or where one is
+    // singular, is none.
     let mut verts: Vec<usize> = Vec::new();
     let mut dirs: Vec<[f64; 2]> = Vec::new();
     for group in ends.chunk_by(|a, b| a.0 == b.0) {
