@@ -219,6 +219,11 @@ fn dist(a: [f64; 2], b: [f64; 2]) -> f64 {
     norm2(a[0] - b[0], a[1] - b[1])
 }
 
+/// Length of a polyline.
+fn polyline_length(points: &[[f64; 2]]) -> f64 {
+    points.windows(2).map(|w| dist(w[0], w[1])).sum()
+}
+
 /// Newton's method on the pair `F = G = 0` from `x`.
 fn refine_pair(f: &Poly2, g: &Poly2, x: [f64; 2], reach: f64) -> Option<[f64; 2]> {
     let mut y = x;
@@ -1101,7 +1106,7 @@ fn cut_arcs(
             };
             let add = |s0: &Split, s1: &Split, wrap: bool, arcs: &mut Vec<RawArc>| {
                 let p = piece(s0, s1, wrap);
-                let len: f64 = p.windows(2).map(|w| dist(w[0], w[1])).sum();
+                let len = polyline_length(&p);
                 if len > ARC_MIN_LENGTH {
                     let nseg = pts.len() - 1;
                     let segs = if wrap {
@@ -1232,7 +1237,7 @@ fn split_at_coincident_vertices(
                 }
                 // A short arc lies near every curve it crosses: only one that runs along the
                 // curve for a tolerance or more is the same curve.
-                let length: f64 = b.points.windows(2).map(|w| dist(w[0], w[1])).sum();
+                let length = polyline_length(&b.points);
                 if length < tol {
                     return false;
                 }
@@ -1330,7 +1335,7 @@ fn split_at_coincident_vertices(
                 candidate.pop();
             }
             candidate.push(q);
-            let len: f64 = candidate.windows(2).map(|w| dist(w[0], w[1])).sum();
+            let len = polyline_length(&candidate);
             if len <= ARC_MIN_LENGTH {
                 continue;
             }
