@@ -1137,12 +1137,15 @@ fn regression_caps_in_a_thin_wedge_are_flipped() {
 }
 
 /// Regression: where two sheets of the workspace come within a hair of each other (a random
-/// 8-cable robot in the box x, y in [0, 0.5], z in [-0.5, 0], at tolerance 3e-3 m), the cells
+/// 7-cable robot in the box x, y in [0, 0.5], z in [-0.5, 0], at tolerance 3e-3 m), the cells
 /// left two vertices 7.4e-8 m apart, each in its own fan, which no weld may join (the vertex
 /// would have two fans) and no collapse reaches (no edge joins them): the mesh was refused, "two
-/// vertices are 7.4e-8 m apart". The pair is now slid apart along its surfaces (and at
+/// vertices are 7.4e-8 m apart". The pair was then slid apart along its surfaces (and at
 /// 1.7e-3 m of the diagonal the same for nine of the 48 random and degenerate robots of the
-/// long run, random0 of the default set among them).
+/// long run, random0 of the default set among them). The sheets are two sectors of the
+/// workspace that touch along a curve, and the faces now keep such sectors apart by a gap of
+/// a fraction of the tolerance (`traces::GAP`), so no pair that close is made at all: every
+/// two vertices are at least the weld radius apart (the sliding has its own unit test).
 #[test]
 fn regression_sheets_a_hair_apart_are_slid_apart() {
     let r = Robot::load("tests/data/mesh-sheets-a-hair-apart.toml").unwrap();
@@ -1154,7 +1157,11 @@ fn regression_sheets_a_hair_apart_are_slid_apart() {
         },
     );
     assert!(!m.is_empty());
-    assert!(m.stats.separated_vertices > 0);
+    assert!(
+        m.stats.min_vertex_distance >= 1e-6 * m.diagonal(),
+        "vertices {:e} apart",
+        m.stats.min_vertex_distance
+    );
     assert_cad_ready_edges(&m, 1e-14, 1e-6);
     // A workspace about as thin as the tolerance (2 mm on average): the volume is within the
     // tolerance times the surface of the slice integral.
@@ -1164,6 +1171,56 @@ fn regression_sheets_a_hair_apart_are_slid_apart() {
         "volume {} vs slice integral {want}",
         m.volume()
     );
+}
+
+/// Regression: a thin lens of workspace (1e-4 m to 1 mm across, between two minors' surfaces
+/// meeting at a small angle; benches/data/random8.toml). Edges no longer than the floor
+/// dropped any pair of crossings, also of two different surfaces, while the longer edges of
+/// the same faces kept theirs: no face across the lens could be resolved, and every cell along
+/// it was refined to the floor (26 478 cells there, 206 750 tetrahedra, 2.3 s at the default
+/// tolerance). Only a surface leaving and re-entering across such an edge drops its pair now.
+#[test]
+fn regression_a_thin_lens_is_not_refined_to_the_floor() {
+    let r = Robot::load("tests/data/mesh-thin-lens-across-floor-edges.toml").unwrap();
+    let m = mesh(&r, &MeshSpec::default());
+    assert!(
+        m.stats.fallback_cells < 2_000,
+        "{} cells at the floor",
+        m.stats.fallback_cells
+    );
+    assert_cad_ready_edges(&m, 1e-12, 1e-6);
+    assert_slice_volume(&r, &m, [0.0; 3], 256, 2e-3);
+}
+
+/// Regression: a 7-cable robot whose one sub-robot's minors all vanish along curves through
+/// the box (the structure matrix's rank drops by two there), where two sectors of the
+/// workspace touch (random0 of the default set). A face across such a curve has four
+/// crossings on two surfaces, K, L, K, L, and the boundary does not turn at their crease:
+/// every cell along the curves was refined to the floor (357 957 cells there, 2 074 396
+/// tetrahedra, 26.8 s and 2.2 GB at 1e-3 of the diagonal). Each face now keeps the two sectors
+/// apart by a gap of a fraction of the tolerance.
+#[test]
+fn regression_sectors_touching_along_a_curve_are_kept_apart() {
+    let r = Robot::load("tests/data/mesh-sectors-touching-along-a-curve.toml").unwrap();
+    let m = mesh(
+        &r,
+        &MeshSpec {
+            tolerance: Some(1e-3 * 3f64.sqrt()),
+            ..MeshSpec::default()
+        },
+    );
+    assert!(
+        m.stats.fallback_cells < 10_000,
+        "{} cells at the floor",
+        m.stats.fallback_cells
+    );
+    assert!(
+        m.stats.min_vertex_distance >= 1e-6 * m.diagonal(),
+        "vertices {:e} apart",
+        m.stats.min_vertex_distance
+    );
+    assert_cad_ready_edges(&m, 1e-14, 1e-6);
+    assert_slice_volume(&r, &m, [0.0; 3], 256, 2e-3);
 }
 
 // ---- The binary --------------------------------------------------------------------------

@@ -255,8 +255,14 @@ impl Mesher<'_> {
             if active.iter().any(|s| !on.contains(s)) {
                 return Outcome::Refine;
             }
+            // Gap points (sectors kept apart) lie on no surface: the bound does not cover the
+            // triangles at them, so those are measured.
+            let gap = cycles
+                .iter()
+                .any(|c| c.0.iter().any(|&p| self.points[p as usize].on.is_empty()));
             for &s in &on {
                 match self.monotone_and_flat(&pos, s, local) {
+                    Flat::Bounded if gap => measure.push(s),
                     Flat::Bounded => {}
                     Flat::Measure => measure.push(s),
                     Flat::Fails => {
@@ -631,6 +637,20 @@ impl Mesher<'_> {
                 let (i1, i2) = (changes[0], changes[1]);
                 let (k, l) = (labels[i1], labels[i2]);
                 let (x1, x2) = (q(i1, self), q(i2, self));
+                let gap = |i: usize, this: &Self| this.points[pts[i % n] as usize].on.is_empty();
+                if gap(i1, self) && gap(i2, self) {
+                    // A sector kept apart from another one it touches (the faces' gap
+                    // points): fanned from the middle of its two gap points.
+                    let apex = lerp(x1, x2, 0.5);
+                    let depth = barycentric(*pos, apex)
+                        .iter()
+                        .fold(f64::INFINITY, |m, &b| m.min(b));
+                    if !(depth >= APEX_MIN) {
+                        return None;
+                    }
+                    let a = self.point(apex, Vec::new(), 0);
+                    return Some(fan(a, pts, labels));
+                }
                 // Points of each patch: the vertices of its run.
                 let run = |a: usize, b: usize, this: &Self| {
                     let mut pts = Vec::new();

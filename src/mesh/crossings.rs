@@ -91,8 +91,20 @@ impl Mesher<'_> {
         }
         // A surface leaving and re-entering across an edge below the floor bulges over it by
         // less than the tolerance: the edge keeps neither crossing (the same for every cell at
-        // the edge, so the faces stay consistent).
-        if !end_mismatch && switches.len() == 2 && norm(sub(qa, qb)) <= self.floor {
+        // the edge, so the faces stay consistent). Two different surfaces (a thin piece of the
+        // workspace crossing the edge) keep theirs down to the last levels below the floor:
+        // the longer edges of the same faces keep the piece's crossings, and a face that saw
+        // them on one edge only could not be resolved by any refinement.
+        let len = norm(sub(qa, qb));
+        let same = switches.len() == 2
+            && switches[0]
+                .surfaces
+                .iter()
+                .any(|s| switches[1].surfaces.contains(s));
+        if !end_mismatch
+            && switches.len() == 2
+            && (len <= super::driver::BELOW_FLOOR * self.floor || (same && len <= self.floor))
+        {
             switches.clear();
         }
         EdgeResult {

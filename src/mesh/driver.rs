@@ -22,7 +22,7 @@ const NODE_CLEARANCE: f64 = 0.15;
 
 /// Where the floor's fallback cannot make an embedded cell, refinement goes on to this fraction
 /// of the floor (two more halvings).
-const BELOW_FLOOR: f64 = 0.25;
+pub(super) const BELOW_FLOOR: f64 = 0.25;
 
 /// The most tetrahedra a partition may make (live and bisected; some 0.35 kB each with the
 /// rest of the mesher's state, so about 3 GB): beyond it the mesh is refused rather than the

@@ -154,6 +154,19 @@ fn coplanar_segment_meets_triangle(p: [f64; 3], q: [f64; 3], t: [[f64; 3]; 3]) -
     (0..3).any(|i| segments_meet_2d(p, q, t[i], t[(i + 1) % 3]))
 }
 
+/// Whether the closed segments `a` and `b`, lying in the plane of triangle `plane` (to
+/// rounding), meet: exact orientation tests on their projection along the plane's normal.
+pub(super) fn segments_meet_in_plane(
+    plane: [[f64; 3]; 3],
+    a: [[f64; 3]; 2],
+    b: [[f64; 3]; 2],
+) -> bool {
+    let ax = drop_axis(plane);
+    let [a0, a1] = a.map(|p| project(p, ax));
+    let [b0, b1] = b.map(|p| project(p, ax));
+    segments_meet_2d(a0, a1, b0, b1)
+}
+
 fn segments_meet_2d(a: [f64; 2], b: [f64; 2], c: [f64; 2], d: [f64; 2]) -> bool {
     let (o1, o2) = (orient2(a, b, c), orient2(a, b, d));
     let (o3, o4) = (orient2(c, d, a), orient2(c, d, b));
@@ -251,6 +264,30 @@ mod tests {
         assert!(orient([t[0], t[2], t[1], t[3]]) < 0.0);
         assert_eq!(orient([t[0], t[1], t[2], [0.5, 0.5, 0.0]]), 0.0);
         assert!(orient2([0.0, 0.0], [1.0, 0.0], [0.0, 1.0]) > 0.0);
+    }
+
+    #[test]
+    fn segments_meet_in_a_tilted_plane() {
+        // The plane z = x + y; segments given by their points in it.
+        let lift = |x: f64, y: f64| [x, y, x + y];
+        let plane = [lift(0.0, 0.0), lift(1.0, 0.0), lift(0.0, 1.0)];
+        let a = [lift(0.0, 0.0), lift(1.0, 1.0)];
+        assert!(segments_meet_in_plane(
+            plane,
+            a,
+            [lift(1.0, 0.0), lift(0.0, 1.0)]
+        ));
+        assert!(!segments_meet_in_plane(
+            plane,
+            a,
+            [lift(1.0, 0.0), lift(0.6, 0.3)]
+        ));
+        // Touching at an end counts (closed segments).
+        assert!(segments_meet_in_plane(
+            plane,
+            a,
+            [lift(0.5, 0.5), lift(1.0, 0.0)]
+        ));
     }
 
     #[test]

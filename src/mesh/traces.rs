@@ -10,17 +10,30 @@
 //! the edge and leaves it across the same edge, turning at a crease inside the face (a sharp
 //! edge of the workspace passing by the edge).
 //!
+//! Four crossings on two surfaces, `K, L, K, L` around the face, whose curves cross inside it
+//! are two sectors of the workspace touching at the crossing: a curve where the workspace
+//! meets itself (for a sub-robot of `n + 1` cables, where all its minors vanish: the null vector
+//! changes sign as a whole across each surface through the curve, so opposite sectors are both
+//! inside). The mesh keeps the sectors apart: each sector's arc turns at a gap point on its
+//! bisector, [`GAP`] of the tolerance from the crossing or less (on no surface; the cells
+//! measure their triangles' deviation there), and a tetrahedron the curve crosses fans each
+//! sector from the middle of its two gap points.
+//!
 //! **Guaranteed**: a crease point is used only when it lies strictly inside the face (every
 //! barycentric coordinate at least [`CREASE_NEAR`]), on both surfaces to rounding, and when
 //! the boundary really turns there from one surface to the other (on a small circle around it
-//! in the face, membership changes exactly twice, once across each surface); else the face is
-//! unresolved and its tetrahedra are refined. Both tetrahedra of a face use the same
-//! trace. **Not guaranteed**: that the trace has only one crease (a wiggle of a third surface
-//! along it is caught by the tetrahedron's rules, not here).
+//! in the face, membership changes exactly twice, once across each surface); two sectors are
+//! kept apart only when membership on such a circle alternates four times, across `K` and `L`
+//! in turn, and each gap point lies strictly inside the face, inside the workspace and on its
+//! sector's side of both surfaces; else the face is unresolved and its tetrahedra are refined.
+//! The arcs of one face never meet each other (exact tests in its plane; at the floor, crease
+//! points that would make them cross are given up for plain chords). Both tetrahedra of a face
+//! use the same trace. **Not guaranteed**: that the trace has only one crease (a wiggle of a
+//! third surface along it is caught by the tetrahedron's rules, not here).
 
 use super::bernstein::sign_of_coefficients;
 use super::certify::Local;
-use super::geom::{add, dot, lerp, norm, scale, solve2, sub};
+use super::geom::{add, dot, lerp, norm, scale, segments_meet_in_plane, solve2, sub};
 use super::mesher::{Arc, Graze, Mesher, Trace};
 use super::partition::face_key;
 use std::rc::Rc;
@@ -33,6 +46,23 @@ pub(super) const CREASE_NEAR: f64 = 0.01;
 /// Smallest barycentric coordinate of a crease point used where the grazing edge's nodes cannot
 /// move: strictly inside the face, far above rounding.
 const CREASE_MIN: f64 = 1e-6;
+
+/// How far into the face the floor's arc between two crossings on one edge bulges: this
+/// fraction of the way from their midpoint to the face's third node (less where other arcs
+/// pass nearer).
+const BULGE: f64 = 0.1;
+
+/// How far from the point where two sectors of the workspace touch (a curve where it meets
+/// itself) each sector's arc turns, as a fraction of the tolerance: the sectors are kept apart
+/// by about twice this, so the mesh stays a manifold within the tolerance.
+pub(super) const GAP: f64 = 0.25;
+
+/// Most halvings of [`GAP`] where a sector is narrow or curved (down to a 64th of the
+/// tolerance, still far above the vertex separation the check requires).
+const GAP_HALVINGS: u32 = 5;
+
+/// Most halvings of [`BULGE`] to keep such an arc clear of the face's other arcs.
+const BULGE_HALVINGS: usize = 40;
 
 /// Newton iterations for crease points.
 pub(super) const NEWTON_ITERS: usize = 40;
@@ -124,11 +154,14 @@ impl Mesher<'_> {
                                 let first = self.arc(f, &ends[a], &ends[b], local);
                                 let second = self.arc(f, &ends[c], &ends[d], local);
                                 if let (Ok(x), Ok(y)) = (first, second) {
-                                    found = Some(vec![x, y]);
-                                    break;
+                                    let arcs = vec![x, y];
+                                    if !self.arcs_meet(f, &arcs) {
+                                        found = Some(arcs);
+                                        break;
+                                    }
                                 }
                             }
-                            found
+                            found.or_else(|| self.bowtie(f, &ends, local))
                         }
                     }
                 }
@@ -149,10 +182,159 @@ impl Mesher<'_> {
         }
     }
 
+    /// Two sectors of the workspace touching at one point of face `f` (four crossings, on
+    /// surfaces `K, L, K, L` around the face, and `K` and `L` crossing at `X` inside it): a
+    /// curve where the workspace meets itself, as where every minor of a sub-robot of `n + 1`
+    /// cables vanishes (the columns' rank drops by two) and its null vector changes sign as a
+    /// whole across each of the surfaces through it. The two sectors are kept apart: each
+    /// arc turns at a gap point [`GAP`] of the tolerance from `X` along its sector's bisector
+    /// (on no surface), so the mesh stays a manifold; the turn at `X` is verified as
+    /// [`crease_turns`](Self::crease_turns) verifies one (probes around `X` alternate
+    /// inside, outside across `K` and `L` in turn). `None` when any of this fails.
+    fn bowtie(
+        &mut self,
+        f: [u32; 3],
+        ends: &[(u32, Vec<u16>, usize)],
+        local: &Local,
+    ) -> Option<Vec<Arc>> {
+        // Membership just after each crossing, walking the face: the inside sectors follow
+        // crossings j0 and j0 + 2.
+        let start_in = self.node_member(f[0], local);
+        let j0 = if start_in { 1 } else { 0 };
+        let e = |j: usize| &ends[j % 4];
+        let (k, l) = e(j0).1.iter().find_map(|&k| {
+            e(j0 + 1)
+                .1
+                .iter()
+                .find(|&&l| l != k && e(j0 + 2).1.contains(&k) && e(j0 + 3).1.contains(&l))
+                .map(|&l| (k, l))
+        })?;
+        let v = f.map(|n| self.p.q(n));
+        let (e1, e2) = (sub(v[1], v[0]), sub(v[2], v[0]));
+        let at = |uv: [f64; 2]| add(v[0], add(scale(e1, uv[0]), scale(e2, uv[1])));
+        let newton = |start: [f64; 2]| {
+            face_newton(
+                &self.s.polys[k as usize],
+                &self.s.polys[l as usize],
+                self.s.tensors[k as usize].error(),
+                self.s.tensors[l as usize].error(),
+                &at,
+                e1,
+                e2,
+                start,
+            )
+        };
+        let uv = [
+            [1.0 / 3.0, 1.0 / 3.0],
+            [0.25, 0.25],
+            [0.5, 0.25],
+            [0.25, 0.5],
+        ]
+        .into_iter()
+        .filter_map(newton)
+        .find(|uv| {
+            let bary = [1.0 - uv[0] - uv[1], uv[0], uv[1]];
+            bary.iter().all(|&b| b >= CREASE_NEAR) && self.on_surfaces(at(*uv), &[k, l])
+        })?;
+        let x = at(uv);
+        let n = super::geom::cross(e1, e2);
+        let nn = norm(n);
+        if !(nn > 0.0) {
+            return None;
+        }
+        let n = scale(n, 1.0 / nn);
+        // The four rays from X, each along its crossing's surface towards the crossing.
+        let rays: Vec<[f64; 3]> = (0..4)
+            .map(|j| {
+                let s = if j % 2 == j0 % 2 { k } else { l };
+                let (_, g) = self.s.polys[s as usize].grad(x);
+                let t = super::geom::cross(n, g);
+                let tn = norm(t);
+                let t = scale(t, 1.0 / tn);
+                let to = sub(self.points[ends[j].0 as usize].q, x);
+                if dot(t, to) >= 0.0 {
+                    t
+                } else {
+                    scale(t, -1.0)
+                }
+            })
+            .collect();
+        if rays.iter().flatten().any(|c| !c.is_finite()) {
+            return None;
+        }
+        // Opposite rays on one line, and the four in the crossings' order around the face
+        // (counter-clockwise about the face's normal, as the crossings are).
+        let angle = |a: [f64; 3], b: [f64; 3]| dot(super::geom::cross(a, b), n).atan2(dot(a, b));
+        let turns: Vec<f64> = (0..4).map(|j| angle(rays[j], rays[(j + 1) % 4])).collect();
+        if turns.iter().any(|&t| !(t > MIN_CREASE_ANGLE)) {
+            return None;
+        }
+        let size = norm(e1).max(norm(e2));
+        let r = PROBE * size;
+        let faces = self.p.common_faces(&f);
+        let bisector = |j: usize| {
+            let b = add(rays[j], rays[(j + 1) % 4]);
+            scale(b, 1.0 / norm(b))
+        };
+        let probe = |j: usize, d: f64| add(x, scale(bisector(j), d));
+        for j in 0..4 {
+            let inside = (j + 4 - j0) % 2 == 0;
+            if self.member_at(local, probe(j, r), faces) != inside {
+                return None;
+            }
+            // Across ray j + 1 only its own surface changes sign.
+            let (own, other) = if (j + 1) % 2 == j0 % 2 {
+                (k, l)
+            } else {
+                (l, k)
+            };
+            let (p, q) = (probe(j, r), probe((j + 1) % 4, r));
+            if self.sign_at(own, p, faces) == self.sign_at(own, q, faces)
+                || self.sign_at(other, p, faces) != self.sign_at(other, q, faces)
+            {
+                return None;
+            }
+        }
+        // The gap points, inside their sectors and strictly inside the face: GAP of the
+        // tolerance from X, or less where the sector is narrow or curved.
+        let mut arcs = Vec::with_capacity(2);
+        for j in [j0, j0 + 2] {
+            let fits = |g: [f64; 3]| {
+                let b = to_uv(&v, g);
+                let bary = [1.0 - b[0] - b[1], b[0], b[1]];
+                bary.iter().all(|&c| c >= CREASE_MIN)
+                    && self.member_at(local, g, faces)
+                    && self.sign_at(k, g, faces) == self.sign_at(k, probe(j, r), faces)
+                    && self.sign_at(l, g, faces) == self.sign_at(l, probe(j, r), faces)
+            };
+            let g = (0..GAP_HALVINGS)
+                .map(|h| probe(j, GAP * self.tol / f64::from(1u32 << h)))
+                .find(|&g| fits(g))?;
+            let gp = self.point(g, Vec::new(), faces);
+            let (a, b) = (e(j), e(j + 1));
+            arcs.push(Arc {
+                ends: [a.0, b.0],
+                mid: vec![gp],
+                labels: vec![
+                    if j % 2 == j0 % 2 { k } else { l },
+                    if j % 2 == j0 % 2 { l } else { k },
+                ],
+            });
+        }
+        (!self.arcs_meet(f, &arcs)).then_some(arcs)
+    }
+
     /// The floor's arcs for a face the rules cannot resolve: neighbouring crossings paired
     /// around the face (the first with the second, the third with the fourth, …), each pair
     /// joined at a crease point where one is found, else by a plain segment, or, when both lie
     /// on one edge, through a point just inside the face (on no surface).
+    ///
+    /// **Guaranteed**: the arcs do not meet each other (exact orientation tests in the face's
+    /// plane). Where crease points make two arcs cross, every arc is a plain segment instead
+    /// (neighbouring pairs on the face's boundary give chords that cannot cross), and a pair on
+    /// one edge bulges into the face by less than the other arcs' distance from that edge. Both
+    /// tetrahedra at the face use these arcs, so a crossing here would make triangles of
+    /// different cells cross.
     fn fallback_arcs(
         &mut self,
         f: [u32; 3],
@@ -163,14 +345,7 @@ impl Mesher<'_> {
         for pair in ends.chunks(2) {
             let [p, q] = pair else { break };
             if p.2 == q.2 {
-                // Both on edge `p.2`: through a point a tenth of the way to the third node.
-                let opposite = f[(p.2 + 2) % 3];
-                let mid = lerp(
-                    self.points[p.0 as usize].q,
-                    self.points[q.0 as usize].q,
-                    0.5,
-                );
-                let x = lerp(mid, self.p.q(opposite), 0.1);
+                let x = self.bulge_point(f, p, q, BULGE, &[]);
                 let crease = self.point(x, Vec::new(), self.p.common_faces(&f));
                 arcs.push(Arc {
                     ends: [p.0, q.0],
@@ -187,7 +362,87 @@ impl Mesher<'_> {
 
             arcs.push(arc);
         }
-        arcs
+        if !self.arcs_meet(f, &arcs) {
+            return arcs;
+        }
+        // Plain chords, and bulges kept clear of them.
+        let chords: Vec<[[f64; 3]; 2]> = ends
+            .chunks(2)
+            .filter(|pair| pair.len() == 2 && pair[0].2 != pair[1].2)
+            .map(|pair| [pair[0].0, pair[1].0].map(|e| self.points[e as usize].q))
+            .collect();
+        let mut plain = Vec::with_capacity(arcs.len());
+        for pair in ends.chunks(2) {
+            let [p, q] = pair else { break };
+            if p.2 == q.2 {
+                let x = self.bulge_point(f, p, q, BULGE, &chords);
+                let crease = self.point(x, Vec::new(), self.p.common_faces(&f));
+                plain.push(Arc {
+                    ends: [p.0, q.0],
+                    mid: vec![crease],
+                    labels: vec![p.1[0], q.1[0]],
+                });
+            } else {
+                plain.push(Arc {
+                    ends: [p.0, q.0],
+                    mid: Vec::new(),
+                    labels: vec![p.1[0]],
+                });
+            }
+        }
+        plain
+    }
+
+    /// The point through which the floor's arc joins crossings `p` and `q` on one edge of face
+    /// `f`: from their midpoint, `fraction` of the way to the face's third node, halved until
+    /// the two segments through it meet none of `avoid` (at most [`BULGE_HALVINGS`] times).
+    fn bulge_point(
+        &self,
+        f: [u32; 3],
+        p: &(u32, Vec<u16>, usize),
+        q: &(u32, Vec<u16>, usize),
+        fraction: f64,
+        avoid: &[[[f64; 3]; 2]],
+    ) -> [f64; 3] {
+        let opposite = self.p.q(f[(p.2 + 2) % 3]);
+        let (qp, qq) = (self.points[p.0 as usize].q, self.points[q.0 as usize].q);
+        let mid = lerp(qp, qq, 0.5);
+        let plane = f.map(|n| self.p.q(n));
+        let mut u = fraction;
+        let mut x = lerp(mid, opposite, u);
+        for _ in 0..BULGE_HALVINGS {
+            let clear = avoid.iter().all(|s| {
+                !segments_meet_in_plane(plane, [qp, x], *s)
+                    && !segments_meet_in_plane(plane, [x, qq], *s)
+            });
+            if clear {
+                break;
+            }
+            u /= 2.0;
+            x = lerp(mid, opposite, u);
+        }
+        x
+    }
+
+    /// Whether two of the arcs on face `f` meet (exact, in the face's plane).
+    fn arcs_meet(&self, f: [u32; 3], arcs: &[Arc]) -> bool {
+        let plane = f.map(|n| self.p.q(n));
+        let segments = |a: &Arc| -> Vec<[[f64; 3]; 2]> {
+            let mut pts = vec![a.ends[0]];
+            pts.extend(&a.mid);
+            pts.push(a.ends[1]);
+            pts.windows(2)
+                .map(|w| [w[0], w[1]].map(|i| self.points[i as usize].q))
+                .collect()
+        };
+        let all: Vec<Vec<[[f64; 3]; 2]>> = arcs.iter().map(segments).collect();
+        (0..all.len()).any(|i| {
+            (i + 1..all.len()).any(|j| {
+                all[i]
+                    .iter()
+                    .any(|a| all[j].iter().any(|b| segments_meet_in_plane(plane, *a, *b)))
+            })
+        })
     }
 
     /// The arc between two crossings of face `f`: one surface they share, or a crease; else
@@ -587,6 +842,16 @@ const SPHERE_PROBES: usize = 96;
 
 /// Two sphere probes are neighbours when their directions are this close (cosine).
 const NEIGHBOUR_COS: f64 = 0.85;
+
+/// The face coordinates of `x` (least squares in the plane of `v`).
+fn to_uv(v: &[[f64; 3]; 3], x: [f64; 3]) -> [f64; 2] {
+    let (e1, e2) = (sub(v[1], v[0]), sub(v[2], v[0]));
+    let d = sub(x, v[0]);
+    let (a11, a12, a22) = (dot(e1, e1), dot(e1, e2), dot(e2, e2));
+    let (b1, b2) = (dot(d, e1), dot(d, e2));
+    let det = a11 * a22 - a12 * a12;
+    [(b1 * a22 - b2 * a12) / det, (a11 * b2 - a12 * b1) / det]
+}
 
 /// Newton's method on two surfaces in a face's plane (`at` maps the face's coordinates to
 /// points, `e1`, `e2` its edge vectors), from `start`; converged when a step (in the box's units)
