@@ -23,6 +23,13 @@ use std::rc::Rc;
 /// accurate to about 1e-16, so only surfaces meeting on the edge come this close.
 pub(super) const BREAK_MERGE: f64 = 1e-12;
 
+/// Two crossings of different surfaces on an edge no longer than the floor are dropped when
+/// they are closer than this fraction of the box diagonal: twice the sliver removal's weld
+/// radius, so the two vertices they would make (on two sheets, which no weld may join) are
+/// never left closer than an STL reader's merge distance. A piece of the workspace that thin
+/// is far within the tolerance; thicker ones keep their crossings.
+pub(super) const THIN_PAIR: f64 = 2e-6;
+
 impl Mesher<'_> {
     /// The membership changes along edge `(a, b)`, computed once (with `local`, the table of a
     /// tetrahedron at the edge), from the lower node to the higher.
@@ -92,18 +99,23 @@ impl Mesher<'_> {
         // A surface leaving and re-entering across an edge below the floor bulges over it by
         // less than the tolerance: the edge keeps neither crossing (the same for every cell at
         // the edge, so the faces stay consistent). Two different surfaces (a thin piece of the
-        // workspace crossing the edge) keep theirs down to the last levels below the floor:
-        // the longer edges of the same faces keep the piece's crossings, and a face that saw
-        // them on one edge only could not be resolved by any refinement.
+        // workspace crossing the edge) keep theirs down to the last levels below the floor,
+        // unless they are closer than THIN_PAIR of the diagonal (two vertices that close
+        // could be neither welded nor kept): the longer edges of the same faces keep the
+        // piece's crossings, and a face that saw them on one edge only could not be resolved
+        // by any refinement.
         let len = norm(sub(qa, qb));
-        let same = switches.len() == 2
-            && switches[0]
-                .surfaces
-                .iter()
-                .any(|s| switches[1].surfaces.contains(s));
+        let (same, thin) = match &switches[..] {
+            [s1, s2] => (
+                s1.surfaces.iter().any(|s| s2.surfaces.contains(s)),
+                (s2.t - s1.t) * len < THIN_PAIR * self.diag,
+            ),
+            _ => (false, false),
+        };
         if !end_mismatch
             && switches.len() == 2
-            && (len <= super::driver::BELOW_FLOOR * self.floor || (same && len <= self.floor))
+            && (len <= super::driver::BELOW_FLOOR * self.floor
+                || ((same || thin) && len <= self.floor))
         {
             switches.clear();
         }

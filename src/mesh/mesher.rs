@@ -136,6 +136,8 @@ pub(super) struct Mesher<'a> {
     pub tol: f64,
     /// Tetrahedra whose longest edge is at most this are not bisected.
     pub floor: f64,
+    /// The box's diagonal, normalized.
+    pub diag: f64,
     /// Rows of `ns` certified signs (0: undecided), one per live tetrahedron: a bisected
     /// tetrahedron's row passes to its first child (a dead tetrahedron's signs are never read:
     /// it leaves every node's star), its second child gets a copy.
@@ -172,7 +174,13 @@ const TIE_DIRECTION: [f64; 3] = [
 
 impl<'a> Mesher<'a> {
     /// A mesher over partition `p`.
-    pub(super) fn new(s: &'a Surfaces, p: Partition, tol: f64, floor: f64) -> Mesher<'a> {
+    pub(super) fn new(
+        s: &'a Surfaces,
+        p: Partition,
+        tol: f64,
+        floor: f64,
+        diag: f64,
+    ) -> Mesher<'a> {
         let ns = s.len();
         let nt = p.tets.len();
         let mut signs = vec![0i8; nt * ns];
@@ -187,6 +195,7 @@ impl<'a> Mesher<'a> {
             p,
             tol,
             floor,
+            diag,
             signs,
             row: (0..nt as u32).collect(),
             ns,

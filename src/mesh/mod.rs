@@ -1059,7 +1059,12 @@ fn mesh_within(
     let part = partition::Partition::grid(bounds_n, cells);
     let tol_n = quantize_relative(tol / scale);
     let floor = FLOOR_FRACTION * tol_n;
-    let mut m = mesher::Mesher::new(&surf, part, tol_n, floor);
+    let diag_n = bounds_n
+        .iter()
+        .map(|b| (b[1] - b[0]) * (b[1] - b[0]))
+        .sum::<f64>()
+        .sqrt();
+    let mut m = mesher::Mesher::new(&surf, part, tol_n, floor, diag_n);
     m.run(progress, max_tetrahedra)
         .map_err(|made| MeshError::TooManyTetrahedra {
             limit: max_tetrahedra,
@@ -1088,12 +1093,7 @@ fn mesh_within(
         mut triangles,
         mut labels,
     } = compact(&m, &asm, &surf, &bounds_n);
-    // Slivers go in box units too (the same decisions in any unit).
-    let diag_n = bounds_n
-        .iter()
-        .map(|b| (b[1] - b[0]) * (b[1] - b[0]))
-        .sum::<f64>()
-        .sqrt();
+    // Slivers go in box units too (the same decisions in any unit), on `diag_n`.
     // World coordinates, box vertices exactly on the box.
     let to_world = |v: [f64; 3], on: &[Surface]| {
         let mut w = bp.world(v);
