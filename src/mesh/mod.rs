@@ -17,7 +17,10 @@
 //! 5. `crossings`: on each edge, the exact points where membership switches (roots of the
 //!    undecided cubics, membership between them).
 //! 6. `traces`: on each face, the boundary from one crossing to the other, turning at a crease
-//!    point (Newton's method on two surfaces in the face's plane) strictly inside the face.
+//!    point (Newton's method on two surfaces in the face's plane) strictly inside the face;
+//!    where two sectors of the workspace touch at a point of the face (a curve where all the
+//!    minors of a sub-robot of `n + 1` cables vanish), each sector's arc turns at a gap point
+//!    a fraction of the tolerance inside its own sector, so the two stay apart.
 //! 7. `cells`: per tetrahedron, the traces' polygon on its boundary, fanned from a point
 //!    strictly inside it (a point of the crease for two patches, the corner for three).
 //! 8. `driver`: what the rules cannot place, or places farther from the surfaces than the
@@ -78,13 +81,16 @@
 //! to collapse nor to slide apart (a vertex on a crease or a box face does not slide), and
 //! then the check refuses the mesh. A workspace a few tolerances across is meshed within the
 //! tolerance, and its volume is off by up to the tolerance times its surface (the long run of
-//! `tests/mesh.rs` at 1e-3 of the diagonal: 4 of 26 designs more than 0.2 % off, at most
-//! 0.62 %, where that bound is 31 % of the volume); a shell thinner than the tolerance
-//! around a cavity is not measured as thin (a cavity's wall is left out). Speed: the floor is the
-//! tolerance, and along singular curves (an anchor plane, near-coincident anchors) and thin
-//! wedges between two nearly tangent surfaces (whose crease the face traces do not find)
-//! many cells reach it: kntu8 at the default tolerance takes 1.5–1.9 s, not the 0.3 s
-//! wanted, and a generic 7-cable robot at 1e-3 of its diagonal up to a minute and 2 GB.
+//! `tests/mesh.rs` at 1e-3 of the diagonal, `MESH_CASES=20`: 6 of 44 designs more than 0.2 %
+//! off, at most 0.71 %); a shell thinner than the tolerance around a cavity is not measured
+//! as thin (a cavity's wall is left out). A gap point lies on no surface: the triangles at it
+//! are measured against the tolerance, not bounded. Speed: the floor is the tolerance, and
+//! along singular curves (an anchor plane, near-coincident anchors, the curves where five
+//! cables' columns are dependent) and thin wedges between two nearly tangent surfaces (whose
+//! crease the face traces do not find) many cells reach it: kntu8 at the default tolerance
+//! takes about 0.7–0.9 s, not the 0.3 s wanted; the 44 designs of that long run take 0.1 to
+//! 23 s (median 1.8 s, at most 0.44 GB), and one of them needs more than [`MAX_TETRAHEDRA`];
+//! a generic 10-cable robot at the default tolerance a minute and 2 GB.
 
 use crate::error::short;
 use crate::kinematics::{effective_orientation, Frame};
