@@ -212,18 +212,7 @@ impl Mesher<'_> {
         let v = f.map(|n| self.p.q(n));
         let (e1, e2) = (sub(v[1], v[0]), sub(v[2], v[0]));
         let at = |uv: [f64; 2]| add(v[0], add(scale(e1, uv[0]), scale(e2, uv[1])));
-        let newton = |start: [f64; 2]| {
-            face_newton(
-                &self.s.polys[k as usize],
-                &self.s.polys[l as usize],
-                self.s.tensors[k as usize].error(),
-                self.s.tensors[l as usize].error(),
-                &at,
-                e1,
-                e2,
-                start,
-            )
-        };
+        let newton = |start: [f64; 2]| self.newton_on_face(k, l, &v, start);
         let uv = [
             [1.0 / 3.0, 1.0 / 3.0],
             [0.25, 0.25],
@@ -548,34 +537,15 @@ impl Mesher<'_> {
         let mut graze = None;
         let v = f.map(|n| self.p.q(n));
         let (e1, e2) = (sub(v[1], v[0]), sub(v[2], v[0]));
-        let to_uv = |x: [f64; 3]| -> [f64; 2] {
-            // Least squares in the face's plane.
-            let d = sub(x, v[0]);
-            let (a11, a12, a22) = (dot(e1, e1), dot(e1, e2), dot(e2, e2));
-            let (b1, b2) = (dot(d, e1), dot(d, e2));
-            let det = a11 * a22 - a12 * a12;
-            [(b1 * a22 - b2 * a12) / det, (a11 * b2 - a12 * b1) / det]
-        };
         let at = |uv: [f64; 2]| add(v[0], add(scale(e1, uv[0]), scale(e2, uv[1])));
-        let (u1, u2) = (to_uv(between[0]), to_uv(between[1]));
+        let (u1, u2) = (to_uv(&v, between[0]), to_uv(&v, between[1]));
         let starts = [
             [(u1[0] + u2[0]) / 2.0, (u1[1] + u2[1]) / 2.0],
             [1.0 / 3.0, 1.0 / 3.0],
             [(2.0 * u1[0] + u2[0]) / 3.0, (2.0 * u1[1] + u2[1]) / 3.0],
             [(u1[0] + 2.0 * u2[0]) / 3.0, (u1[1] + 2.0 * u2[1]) / 3.0],
         ];
-        let newton = |start: [f64; 2]| -> Option<[f64; 2]> {
-            face_newton(
-                &self.s.polys[k as usize],
-                &self.s.polys[l as usize],
-                self.s.tensors[k as usize].error(),
-                self.s.tensors[l as usize].error(),
-                &at,
-                e1,
-                e2,
-                start,
-            )
-        };
+        let newton = |start: [f64; 2]| self.newton_on_face(k, l, &v, start);
         // Newton's method from points between the crossings; then, for surfaces meeting at a
         // shallow angle (Newton's first step overshoots), a march along each surface's curve
         // from its crossing to where the other changes sign, polished by Newton's method.
@@ -626,6 +596,29 @@ impl Mesher<'_> {
             }
         }
         Err(graze)
+    }
+
+    /// Newton's method on surfaces `k` and `l` in the plane of the face with corners `v`, from
+    /// face coordinates `start` (see [`face_newton`]).
+    fn newton_on_face(
+        &self,
+        k: u16,
+        l: u16,
+        v: &[[f64; 3]; 3],
+        start: [f64; 2],
+    ) -> Option<[f64; 2]> {
+        let (e1, e2) = (sub(v[1], v[0]), sub(v[2], v[0]));
+        let at = |uv: [f64; 2]| add(v[0], add(scale(e1, uv[0]), scale(e2, uv[1])));
+        face_newton(
+            &self.s.polys[k as usize],
+            &self.s.polys[l as usize],
+            self.s.tensors[k as usize].error(),
+            self.s.tensors[l as usize].error(),
+            &at,
+            e1,
+            e2,
+            start,
+        )
     }
 
     /// Along surface `g`'s curve in the face (`at` maps the face's coordinates to points) from
