@@ -1428,6 +1428,27 @@ fn regression_random10_mesh_is_built_and_closed() {
     assert_cad_ready(&m);
 }
 
+/// Found by the long run (`MESH_CASES=100`, random32, a 9-cable robot, at 1e-3 of the diagonal):
+/// since floor-length edges keep the crossings of two different surfaces (the thin-lens
+/// regression above), this mesh keeps a cap of 4.2e-15 m² (1.4e-15 of the diagonal squared),
+/// three vertices on the crease of minors 30 and 66 that the sliver removal may not flip; the
+/// parent's smallest triangle here was 8.5e-12 m². Dropping pairs closer than 1e-5 of the
+/// diagonal instead of 2e-6 removes it but brings back three times the tetrahedra on random8.
+/// Ignored until the cap is removed (`cargo test --release -- --ignored`).
+#[test]
+#[ignore = "mesh issue: a cap of 1.4e-15 of the diagonal squared on a crease is left"]
+fn known_limit_a_cap_on_a_crease_is_left() {
+    let r = Robot::load("tests/data/mesh-cap-on-a-crease.toml").unwrap();
+    let m = mesh(
+        &r,
+        &MeshSpec {
+            tolerance: Some(1e-3 * 3f64.sqrt()),
+            ..MeshSpec::default()
+        },
+    );
+    assert_cad_ready_edges(&m, 1e-14, 1e-6);
+}
+
 /// `e` and its sources, as the CLI prints them (a source already in the message is not
 /// repeated).
 fn error_chain(e: &dyn std::error::Error) -> String {
