@@ -232,11 +232,12 @@ impl Mesher<'_> {
             return None;
         }
         let n = scale(n, 1.0 / nn);
+        // The surface of crossing j (K after an entry into an inside sector, L after it).
+        let surface = |j: usize| if j % 2 == j0 % 2 { k } else { l };
         // The four rays from X, each along its crossing's surface towards the crossing.
         let rays: Vec<[f64; 3]> = (0..4)
             .map(|j| {
-                let s = if j % 2 == j0 % 2 { k } else { l };
-                let (_, g) = self.s.polys[s as usize].grad(x);
+                let (_, g) = self.s.polys[surface(j) as usize].grad(x);
                 let t = super::geom::cross(n, g);
                 let tn = norm(t);
                 let t = scale(t, 1.0 / tn);
@@ -272,11 +273,7 @@ impl Mesher<'_> {
                 return None;
             }
             // Across ray j + 1 only its own surface changes sign.
-            let (own, other) = if (j + 1) % 2 == j0 % 2 {
-                (k, l)
-            } else {
-                (l, k)
-            };
+            let (own, other) = (surface(j + 1), surface(j));
             let (p, q) = (probe(j, r), probe((j + 1) % 4, r));
             if self.sign_at(own, p, faces) == self.sign_at(own, q, faces)
                 || self.sign_at(other, p, faces) != self.sign_at(other, q, faces)
@@ -304,10 +301,7 @@ impl Mesher<'_> {
             arcs.push(Arc {
                 ends: [a.0, b.0],
                 mid: vec![gp],
-                labels: vec![
-                    if j % 2 == j0 % 2 { k } else { l },
-                    if j % 2 == j0 % 2 { l } else { k },
-                ],
+                labels: vec![surface(j), surface(j + 1)],
             });
         }
         (!self.arcs_meet(f, &arcs)).then_some(arcs)
@@ -334,20 +328,10 @@ impl Mesher<'_> {
         for pair in ends.chunks(2) {
             let [p, q] = pair else { break };
             if p.2 == q.2 {
-                let x = self.bulge_point(f, p, q, BULGE, &[]);
-                let crease = self.point(x, Vec::new(), self.p.common_faces(&f));
-                arcs.push(Arc {
-                    ends: [p.0, q.0],
-                    mid: vec![crease],
-                    labels: vec![p.1[0], q.1[0]],
-                });
+                arcs.push(self.bulge_arc(f, p, q, &[]));
                 continue;
             }
-            let arc = self.arc(f, p, q, local).ok().unwrap_or(Arc {
-                ends: [p.0, q.0],
-                mid: Vec::new(),
-                labels: vec![p.1[0]],
-            });
+            let arc = self.arc(f, p, q, local).ok().unwrap_or_else(|| chord(p, q));
 
             arcs.push(arc);
         }
@@ -363,41 +347,31 @@ impl Mesher<'_> {
         let mut plain = Vec::with_capacity(arcs.len());
         for pair in ends.chunks(2) {
             let [p, q] = pair else { break };
-            if p.2 == q.2 {
-                let x = self.bulge_point(f, p, q, BULGE, &chords);
-                let crease = self.point(x, Vec::new(), self.p.common_faces(&f));
-                plain.push(Arc {
-                    ends: [p.0, q.0],
-                    mid: vec![crease],
-                    labels: vec![p.1[0], q.1[0]],
-                });
+            plain.push(if p.2 == q.2 {
+                self.bulge_arc(f, p, q, &chords)
             } else {
-                plain.push(Arc {
-                    ends: [p.0, q.0],
-                    mid: Vec::new(),
-                    labels: vec![p.1[0]],
-                });
-            }
+                chord(p, q)
+            });
         }
         plain
     }
 
-    /// The point through which the floor's arc joins crossings `p` and `q` on one edge of face
-    /// `f`: from their midpoint, `fraction` of the way to the face's third node, halved until
-    /// the two segments through it meet none of `avoid` (at most [`BULGE_HALVINGS`] times).
-    fn bulge_point(
-        &self,
+    /// The floor's arc between crossings `p` and `q` on one edge of face `f`, through a point
+    /// on no surface: from their midpoint, [`BULGE`] of the way to the face's third node,
+    /// halved until the two segments through it meet none of `avoid` (at most
+    /// [`BULGE_HALVINGS`] times).
+    fn bulge_arc(
+        &mut self,
         f: [u32; 3],
         p: &(u32, Vec<u16>, usize),
         q: &(u32, Vec<u16>, usize),
-        fraction: f64,
         avoid: &[[[f64; 3]; 2]],
-    ) -> [f64; 3] {
+    ) -> Arc {
         let opposite = self.p.q(f[(p.2 + 2) % 3]);
         let (qp, qq) = (self.points[p.0 as usize].q, self.points[q.0 as usize].q);
         let mid = lerp(qp, qq, 0.5);
         let plane = f.map(|n| self.p.q(n));
-        let mut u = fraction;
+        let mut u = BULGE;
         let mut x = lerp(mid, opposite, u);
         for _ in 0..BULGE_HALVINGS {
             let clear = avoid.iter().all(|s| {
@@ -410,7 +384,12 @@ impl Mesher<'_> {
             u /= 2.0;
             x = lerp(mid, opposite, u);
         }
-        x
+        let crease = self.point(x, Vec::new(), self.p.common_faces(&f));
+        Arc {
+            ends: [p.0, q.0],
+            mid: vec![crease],
+            labels: vec![p.1[0], q.1[0]],
+        }
     }
 
     /// Whether two of the arcs on face `f` meet (exact, in the face's plane).
@@ -835,6 +814,15 @@ const SPHERE_PROBES: usize = 96;
 
 /// Two sphere probes are neighbours when their directions are this close (cosine).
 const NEIGHBOUR_COS: f64 = 0.85;
+
+/// The plain segment between crossings `p` and `q`, on `p`'s first surface.
+fn chord(p: &(u32, Vec<u16>, usize), q: &(u32, Vec<u16>, usize)) -> Arc {
+    Arc {
+        ends: [p.0, q.0],
+        mid: Vec::new(),
+        labels: vec![p.1[0]],
+    }
+}
 
 /// The face coordinates of `x` (least squares in the plane of `v`).
 fn to_uv(v: &[[f64; 3]; 3], x: [f64; 3]) -> [f64; 2] {
