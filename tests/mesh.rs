@@ -1223,6 +1223,78 @@ fn regression_sectors_touching_along_a_curve_are_kept_apart() {
     assert_slice_volume(&r, &m, [0.0; 3], 256, 2e-3);
 }
 
+/// Regression: where four cables' columns have rank three (codimension three: isolated points
+/// of any robot with eight cables or more), the six minors of the 6-subsets holding them
+/// vanish, and up to four patches of the boundary meet in one point; kntu8 has four such
+/// points on its boundary, one near (0.32, 0.28, 0.01) for cables 1, 2, 5 and 7. The cell rules
+/// placed corners of three patches only, so the cell at such a point was bisected down to the
+/// floor and fanned from a point on no surface (about 5 000 tetrahedra per point at the
+/// default tolerance; at 1e-2 of the diagonal the whole mesh took 13 518 tetrahedra, 154 cells
+/// at the floor). The point is now one corner, on all its surfaces (4 684 tetrahedra, 40).
+#[test]
+fn regression_four_patches_meeting_in_a_point_make_one_corner() {
+    let r = builtin("kntu8").unwrap();
+    let m = mesh(&r, &at_fraction(&r, [0.0; 3], 1e-2));
+    // How far columns 1, 2, 5, 7 are from rank three: the least singular value over the largest.
+    let loss = |p: [f64; 3]| {
+        let pose = Pose {
+            position: p,
+            orientation_deg: [0.0; 3],
+        };
+        let a = structure_matrix(&r, &pose)
+            .unwrap()
+            .select_columns(&[0, 1, 4, 6]);
+        let sv = a.singular_values();
+        sv.min() / sv.max()
+    };
+    let near = |v: &[f64; 3]| {
+        let d = [v[0] - 0.32, v[1] - 0.28, v[2] - 0.01];
+        (d[0] * d[0] + d[1] * d[1] + d[2] * d[2]).sqrt() < 0.03
+    };
+    let best = (0..m.vertices.len())
+        .filter(|&i| near(&m.vertices[i]))
+        .min_by(|&i, &j| loss(m.vertices[i]).total_cmp(&loss(m.vertices[j])))
+        .expect("no vertex near the point");
+    assert!(
+        loss(m.vertices[best]) < 1e-9,
+        "the nearest vertex {:?} is {:e} from rank three",
+        m.vertices[best],
+        loss(m.vertices[best])
+    );
+    let mut labels: Vec<String> = m
+        .triangles
+        .iter()
+        .zip(&m.labels)
+        .filter(|(t, _)| t.contains(&(best as u32)))
+        .map(|(_, l)| format!("{l:?}"))
+        .collect();
+    labels.sort();
+    labels.dedup();
+    assert!(labels.len() >= 4, "patches at the point: {labels:?}");
+    assert!(
+        m.stats.fallback_cells < 100,
+        "{} cells at the floor",
+        m.stats.fallback_cells
+    );
+}
+
+/// Regression: two cones of a generic 8-cable robot's workspace touch at one corner where
+/// four patches meet (random7 of the long run). Once such corners were placed by the cell
+/// rules, the tetrahedron holding it fanned both cones from the same point: two vertices at one
+/// position, and the mesh refused (exit 3). The later cone is fanned from a point a quarter
+/// of the tolerance inside it.
+#[test]
+fn regression_cones_touching_at_a_corner_are_kept_apart() {
+    let r = Robot::load("tests/data/mesh-cones-touching-at-a-corner.toml").unwrap();
+    let m = mesh(&r, &at_fraction(&r, [0.0; 3], 1e-3));
+    assert!(
+        m.stats.min_vertex_distance >= 1e-6 * m.diagonal(),
+        "vertices {:e} apart",
+        m.stats.min_vertex_distance
+    );
+    assert_cad_ready_edges(&m, 1e-14, 1e-6);
+}
+
 // ---- The binary --------------------------------------------------------------------------
 
 #[test]

@@ -25,10 +25,10 @@
 use super::bernstein::{flatness, sign_of_coefficients, TRIPLES};
 use super::certify::Local;
 use super::geom::{
-    barycentric, centroid, cross, dot, lerp, norm, scale, solve3, sub, triangles_cross,
+    add, barycentric, centroid, cross, dot, lerp, norm, scale, solve3, sub, triangles_cross,
 };
 use super::mesher::{Cell, Mesher, Trace};
-use super::traces::{NEWTON_ITERS, NEWTON_STEP};
+use super::traces::{GAP, NEWTON_ITERS, NEWTON_STEP};
 
 /// A crossing closer than this fraction of its edge to a node moves the node (slivers).
 pub(super) const NEAR_NODE: f64 = 0.06;
@@ -272,14 +272,21 @@ impl Mesher<'_> {
             }
         }
         let mut cell = Cell::default();
+        let mut corners = Vec::new();
         for (pts, labels) in &cycles {
-            match self.triangulate(&pos, pts, labels, local, strict) {
+            match self.triangulate(&pos, pts, labels, local, strict, &mut corners) {
                 Some(c) => cell.tris.extend(c.tris),
                 None if strict => {
                     return Outcome::Refine;
                 }
                 None => cell.tris.extend(self.free_fan(&pos, pts, labels).tris),
             }
+        }
+        if corners.iter().any(|c: &([f64; 3], bool)| c.1) {
+            // A corner kept apart from another polygon's lies on no surface: measured.
+            measure = cycles.iter().flat_map(|c| c.1.iter().copied()).collect();
+            measure.sort_unstable();
+            measure.dedup();
         }
         if strict && !measure.is_empty() && !self.close_enough(&cell, &measure) {
             return Outcome::Refine;
@@ -603,7 +610,13 @@ impl Mesher<'_> {
     }
 
     /// The fan of the polygon: marching tetrahedra's split for one surface, from a crease point
-    /// for two, from the corner for three.
+    /// for two, from the corner for three or more (each once), two crease points for K, L, M, L.
+    ///
+    /// `corners` are the corners the cell's other polygons were fanned from (and whether each
+    /// was kept apart): where two polygons meet at one corner (two cones of the workspace
+    /// touching at their common apex, as where four cables' columns have rank three), the
+    /// later one is fanned from a point [`GAP`] of the tolerance inside its own cone instead,
+    /// on no surface, so that the mesh stays a manifold.
     fn triangulate(
         &mut self,
         pos: &[[f64; 3]; 4],
@@ -611,6 +624,7 @@ impl Mesher<'_> {
         labels: &[u16],
         local: &Local,
         strict: bool,
+        corners: &mut Vec<([f64; 3], bool)>,
     ) -> Option<Cell> {
         let n = pts.len();
         let changes: Vec<usize> = (0..n)
@@ -675,11 +689,11 @@ impl Mesher<'_> {
                 let a = self.point(apex, vec![k, l], 0);
                 Some(fan(a, pts, labels))
             }
-            3 => {
+            c if c >= 3 && all_different(changes.iter().map(|&i| labels[i])) => {
+                // A corner of three patches, or of more where as many surfaces meet in one
+                // point (four cables' columns of rank three make six minors vanish there, an
+                // isolated point of any 8-cable robot).
                 let on: Vec<u16> = changes.iter().map(|&i| labels[i]).collect();
-                if on[0] == on[1] || on[1] == on[2] || on[0] == on[2] {
-                    return None;
-                }
                 let xs: Vec<[f64; 3]> = changes.iter().map(|&i| q(i, self)).collect();
                 let corner = self.corner(pos, &on, centroid(&xs), local)?;
                 if strict {
@@ -691,6 +705,29 @@ impl Mesher<'_> {
                         return None;
                     }
                 }
+                let shared = corners
+                    .iter()
+                    .any(|c| norm(sub(c.0, corner)) <= GAP * self.tol);
+                if shared {
+                    // Into this polygon's own cone, towards the middle of its vertices.
+                    let all: Vec<[f64; 3]> = (0..n).map(|i| q(i, self)).collect();
+                    let d = sub(centroid(&all), corner);
+                    let dn = norm(d);
+                    if !(dn > 0.0) {
+                        return None;
+                    }
+                    let x = add(corner, scale(d, (GAP * self.tol).min(0.5 * dn) / dn));
+                    let depth = barycentric(*pos, x)
+                        .iter()
+                        .fold(f64::INFINITY, |m, &b| m.min(b));
+                    if !(depth >= APEX_MIN) {
+                        return None;
+                    }
+                    corners.push((x, true));
+                    let a = self.point(x, Vec::new(), 0);
+                    return Some(fan(a, pts, labels));
+                }
+                corners.push((corner, false));
                 let a = self.point(corner, on, 0);
                 Some(fan(a, pts, labels))
             }
@@ -814,7 +851,9 @@ impl Mesher<'_> {
         best.map(|b| b.0)
     }
 
-    /// The corner of three surfaces strictly inside the tetrahedron, where the boundary turns.
+    /// The corner of the surfaces `on` (three or more) strictly inside the tetrahedron, where
+    /// the boundary turns: Newton's method on three of them (each three in turn, for more),
+    /// the others vanishing there to rounding.
     fn corner(
         &self,
         pos: &[[f64; 3]; 4],
@@ -822,8 +861,22 @@ impl Mesher<'_> {
         start: [f64; 3],
         local: &Local,
     ) -> Option<[f64; 3]> {
+        let mut triples = Vec::new();
+        for i in 0..on.len() {
+            for j in i + 1..on.len() {
+                for k in j + 1..on.len() {
+                    triples.push([on[i], on[j], on[k]]);
+                }
+            }
+        }
         for s in [start, centroid(pos)] {
-            if let Some(x) = self.newton3(on, None, s) {
+            for triple in &triples {
+                let Some(x) = self.newton3(triple, None, s) else {
+                    continue;
+                };
+                if on.len() > 3 && !self.on_surfaces(x, on) {
+                    continue;
+                }
                 let depth = barycentric(*pos, x)
                     .iter()
                     .fold(f64::INFINITY, |m, &b| m.min(b));
@@ -925,6 +978,12 @@ fn size(pos: &[[f64; 3]; 4]) -> f64 {
         }
     }
     m
+}
+
+/// Whether no two of the labels are equal.
+fn all_different(labels: impl Iterator<Item = u16>) -> bool {
+    let v: Vec<u16> = labels.collect();
+    (0..v.len()).all(|i| !v[i + 1..].contains(&v[i]))
 }
 
 /// The fan from `apex` over the polygon `pts`.

@@ -22,7 +22,10 @@
 //!    minors of a sub-robot of `n + 1` cables vanish), each sector's arc turns at a gap point
 //!    a fraction of the tolerance inside its own sector, so the two stay apart.
 //! 7. `cells`: per tetrahedron, the traces' polygon on its boundary, fanned from a point
-//!    strictly inside it (a point of the crease for two patches, the corner for three).
+//!    strictly inside it (a point of the crease for two patches, the corner for three or more:
+//!    where four cables' columns have rank three, six minors vanish in one isolated point);
+//!    where two cones of the workspace touch at such a corner, the second cone's fan starts a
+//!    quarter of the tolerance inside it, on no surface.
 //! 8. `driver`: what the rules cannot place, or places farther from the surfaces than the
 //!    tolerance (a Bernstein bound on each surface's flatness), is bisected, down to a floor; a
 //!    node that a crossing comes too close to is moved away from the surface within its star.
@@ -88,7 +91,7 @@
 //! along singular curves (an anchor plane, near-coincident anchors, the curves where five
 //! cables' columns are dependent) and thin wedges between two nearly tangent surfaces (whose
 //! crease the face traces do not find) many cells reach it: kntu8 at the default tolerance
-//! takes about 0.7–0.9 s, not the 0.3 s wanted; the 44 designs of that long run take 0.1 to
+//! takes about 0.8–0.9 s, not the 0.3 s wanted; the 44 designs of that long run take 0.1 to
 //! 23 s (median 1.8 s, at most 0.44 GB), and one of them needs more than [`MAX_TETRAHEDRA`];
 //! a generic 10-cable robot at the default tolerance a minute and 2 GB.
 

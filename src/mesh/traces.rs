@@ -54,7 +54,8 @@ const BULGE: f64 = 0.1;
 
 /// How far from the point where two sectors of the workspace touch (a curve where it meets
 /// itself) each sector's arc turns, as a fraction of the tolerance: the sectors are kept apart
-/// by about twice this, so the mesh stays a manifold within the tolerance.
+/// by about twice this, so the mesh stays a manifold within the tolerance. The cells keep two
+/// cones that touch at one corner apart by as much.
 pub(super) const GAP: f64 = 0.25;
 
 /// Most halvings of [`GAP`] where a sector is narrow or curved (down to a 64th of the
@@ -773,7 +774,7 @@ impl Mesher<'_> {
             && sign(k, la) == sign(k, lb)
     }
 
-    /// Whether three patches meet at `x` (surfaces `on`): on a small sphere around it (radius
+    /// Whether three or more patches meet at `x` (surfaces `on`): on a small sphere around it (radius
     /// [`PROBE`] of `size`) membership is mixed, and each surface changes sign between two
     /// neighbouring probes where membership changes.
     pub(super) fn corner_turns(&self, x: [f64; 3], on: &[u16], size: f64, local: &Local) -> bool {
