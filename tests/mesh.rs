@@ -1498,6 +1498,34 @@ fn regression_random10_mesh_is_built_and_closed() {
     let m = mesh(&robot, &MeshSpec::default());
     assert!(!m.is_empty());
     assert_cad_ready(&m);
+    // Nearly tangent surfaces (below) had put 103 502 cells at the floor here.
+    assert!(
+        m.stats.fallback_cells < 10_000,
+        "{} cells at the floor",
+        m.stats.fallback_cells
+    );
+}
+
+/// Regression: two surfaces meeting at a small angle on a face (a thin wedge of the workspace
+/// between nearly tangent minors: kntu8's tongues at the ends of the line x = y, z = −0.45,
+/// where cables 5 and 8 pull against each other, and many creases of a generic 10-cable
+/// robot) failed the crease test by rounding: the probes beside each ray sat
+/// `PROBE·size·sin(angle/4)` from the rays' lines, where the minors' values are within their
+/// rounding (in small cells too), so those
+/// faces were left unresolved and every cell along the crease was bisected down to the floor
+/// (kntu8 at the default tolerance: 989 cells at the floor, 59 188 tetrahedra; the 10-cable
+/// robot above: 103 502, 1.6 million, a minute and 2 GB). The probes now sit where both
+/// surfaces' values are a hundred times their rounding bound.
+#[test]
+fn regression_nearly_tangent_surfaces_are_not_refined_to_the_floor() {
+    let r = builtin("kntu8").unwrap();
+    let m = mesh(&r, &MeshSpec::default());
+    assert!(
+        m.stats.fallback_cells < 300,
+        "{} cells at the floor",
+        m.stats.fallback_cells
+    );
+    assert_cad_ready_edges(&m, 1e-12, 1e-6);
 }
 
 /// Found by the long run (`MESH_CASES=100`, random32, a 9-cable robot, at 1e-3 of the diagonal):

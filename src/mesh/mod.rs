@@ -89,11 +89,10 @@
 //! as thin (a cavity's wall is left out). A gap point lies on no surface: the triangles at it
 //! are measured against the tolerance, not bounded. Speed: the floor is the tolerance, and
 //! along singular curves (an anchor plane, near-coincident anchors, the curves where five
-//! cables' columns are dependent) and thin wedges between two nearly tangent surfaces (whose
-//! crease the face traces do not find) many cells reach it: kntu8 at the default tolerance
-//! takes about 0.8–0.9 s, not the 0.3 s wanted; the 44 designs of that long run take 0.1 to
-//! 23 s (median 1.8 s, at most 0.44 GB), and one of them needs more than [`MAX_TETRAHEDRA`];
-//! a generic 10-cable robot at the default tolerance a minute and 2 GB.
+//! cables' columns are dependent) many cells reach it: kntu8 at the default tolerance takes
+//! about 0.7 s, not the 0.3 s wanted; the 44 designs of that long run take 0.1 to 23 s (median
+//! about 1.5 s, at most 0.44 GB), and one of them needs more than [`MAX_TETRAHEDRA`]; a generic
+//! 10-cable robot at the default tolerance 26 s and 0.55 GB.
 
 use crate::error::short;
 use crate::kinematics::{effective_orientation, Frame};

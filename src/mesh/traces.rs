@@ -709,7 +709,7 @@ impl Mesher<'_> {
     /// Whether the boundary turns at `x` from surface `k` to surface `l` in the plane through
     /// `x` with normal `n`: near `x` each surface's trace in the plane is a ray (the one
     /// pointing towards `hint_k`, `hint_l`), and probes at a small distance ([`PROBE`] of
-    /// `size`) show membership constant in each of the two sectors the rays bound, different
+    /// `size`, more where the rays meet at a small angle) show membership constant in each of the two sectors the rays bound, different
     /// between them, and `k` (`l`) changing sign across its own ray only.
     #[allow(clippy::too_many_arguments)]
     pub(super) fn crease_turns(
@@ -754,7 +754,19 @@ impl Mesher<'_> {
         }
         let d = gap / 4.0;
         let sg = phi.signum();
-        let r = PROBE * size;
+        // The probes beside a ray sit r·sin(d) from the lines: far enough that both surfaces'
+        // values there are PROBE_ROUNDING times their rounding (else a tie is broken by a fixed
+        // direction, and the test fails by rounding: in small cells and between nearly tangent
+        // surfaces every face along such a crease was left unresolved and its cells bisected
+        // to the floor), up to PROBE_MAX of the size.
+        let off = [k, l]
+            .iter()
+            .map(|&s| {
+                let gn = norm(self.s.polys[s as usize].grad(x).1);
+                PROBE_ROUNDING * self.s.tensors[s as usize].error() / gn
+            })
+            .fold(0.0, f64::max);
+        let r = (PROBE * size).max(off / d.sin()).min(PROBE_MAX * size);
         let at = |a: f64| add(x, add(scale(tk, r * a.cos()), scale(e2, r * a.sin())));
         let member = |a: f64| self.member_at(local, at(a), faces);
         let sign = |s: u16, a: f64| self.sign_at(s, at(a), faces);
@@ -805,6 +817,16 @@ impl Mesher<'_> {
 /// rounding (the surfaces' values there are about 1e-6 of the cell's scale), far below any
 /// other feature the cell rules accept.
 pub(super) const PROBE: f64 = 1e-6;
+
+/// The probes beside a crease's rays keep the surfaces' values this many times their rounding
+/// bound (a first-order distance from the rays' lines), moving out from [`PROBE`] of the
+/// cell's size as far as [`PROBE_MAX`] of it.
+const PROBE_ROUNDING: f64 = 100.0;
+
+/// The farthest a crease's probes move out (fraction of the cell's size): a surface that bends
+/// away from its tangent ray there by more than the probes' distance from it fails the test
+/// (and the face is refined), never passes it wrongly.
+const PROBE_MAX: f64 = 1e-2;
 
 /// Two surfaces meeting at a smaller angle (radians) in a plane give no crease point there:
 /// the probes could not tell the sectors apart.
