@@ -413,6 +413,16 @@ fn assert_cad_ready_edges(m: &Mesh, min_area: f64, min_edge: f64) {
 }
 
 /// The volume within `rel` of the integral of `levels` exact slices.
+/// Fewer than `limit` cells reached the floor (where the cell rules could not place the
+/// surface and refinement stopped).
+fn assert_floor_cells_below(m: &Mesh, limit: usize) {
+    assert!(
+        m.stats.fallback_cells < limit,
+        "{} cells at the floor",
+        m.stats.fallback_cells
+    );
+}
+
 fn assert_slice_volume(robot: &Robot, m: &Mesh, orientation: [f64; 3], levels: usize, rel: f64) {
     let want = slice_volume(robot, m, orientation, levels);
     let got = m.volume();
@@ -1183,11 +1193,7 @@ fn regression_sheets_a_hair_apart_are_slid_apart() {
 fn regression_a_thin_lens_is_not_refined_to_the_floor() {
     let r = Robot::load("tests/data/mesh-thin-lens-across-floor-edges.toml").unwrap();
     let m = mesh(&r, &MeshSpec::default());
-    assert!(
-        m.stats.fallback_cells < 2_000,
-        "{} cells at the floor",
-        m.stats.fallback_cells
-    );
+    assert_floor_cells_below(&m, 2_000);
     assert_cad_ready_edges(&m, 1e-12, 1e-6);
     assert_slice_volume(&r, &m, [0.0; 3], 256, 2e-3);
 }
@@ -1209,11 +1215,7 @@ fn regression_sectors_touching_along_a_curve_are_kept_apart() {
             ..MeshSpec::default()
         },
     );
-    assert!(
-        m.stats.fallback_cells < 10_000,
-        "{} cells at the floor",
-        m.stats.fallback_cells
-    );
+    assert_floor_cells_below(&m, 10_000);
     assert!(
         m.stats.min_vertex_distance >= 1e-6 * m.diagonal(),
         "vertices {:e} apart",
@@ -1271,11 +1273,7 @@ fn regression_four_patches_meeting_in_a_point_make_one_corner() {
     labels.sort();
     labels.dedup();
     assert!(labels.len() >= 4, "patches at the point: {labels:?}");
-    assert!(
-        m.stats.fallback_cells < 100,
-        "{} cells at the floor",
-        m.stats.fallback_cells
-    );
+    assert_floor_cells_below(&m, 100);
 }
 
 /// Regression: two cones of a generic 8-cable robot's workspace touch at one corner where
@@ -1499,11 +1497,7 @@ fn regression_random10_mesh_is_built_and_closed() {
     assert!(!m.is_empty());
     assert_cad_ready(&m);
     // Nearly tangent surfaces (below) had put 103 502 cells at the floor here.
-    assert!(
-        m.stats.fallback_cells < 10_000,
-        "{} cells at the floor",
-        m.stats.fallback_cells
-    );
+    assert_floor_cells_below(&m, 10_000);
 }
 
 /// Regression: two surfaces meeting at a small angle on a face (a thin wedge of the workspace
@@ -1520,11 +1514,7 @@ fn regression_random10_mesh_is_built_and_closed() {
 fn regression_nearly_tangent_surfaces_are_not_refined_to_the_floor() {
     let r = builtin("kntu8").unwrap();
     let m = mesh(&r, &MeshSpec::default());
-    assert!(
-        m.stats.fallback_cells < 300,
-        "{} cells at the floor",
-        m.stats.fallback_cells
-    );
+    assert_floor_cells_below(&m, 300);
     assert_cad_ready_edges(&m, 1e-12, 1e-6);
 }
 

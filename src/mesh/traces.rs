@@ -709,8 +709,9 @@ impl Mesher<'_> {
     /// Whether the boundary turns at `x` from surface `k` to surface `l` in the plane through
     /// `x` with normal `n`: near `x` each surface's trace in the plane is a ray (the one
     /// pointing towards `hint_k`, `hint_l`), and probes at a small distance ([`PROBE`] of
-    /// `size`, more where the rays meet at a small angle) show membership constant in each of the two sectors the rays bound, different
-    /// between them, and `k` (`l`) changing sign across its own ray only.
+    /// `size`, more where the rays meet at a small angle) show membership constant in each of
+    /// the two sectors the rays bound, different between them, and `k` (`l`) changing sign
+    /// across its own ray only.
     #[allow(clippy::too_many_arguments)]
     pub(super) fn crease_turns(
         &self,
@@ -728,8 +729,11 @@ impl Mesher<'_> {
             return false;
         }
         let n = scale(n, 1.0 / nn);
-        let ray = |s: u16, hint: [f64; 3]| -> Option<[f64; 3]> {
-            let (_, g) = self.s.polys[s as usize].grad(x);
+        let (gk, gl) = (
+            self.s.polys[k as usize].grad(x).1,
+            self.s.polys[l as usize].grad(x).1,
+        );
+        let ray = |g: [f64; 3], hint: [f64; 3]| -> Option<[f64; 3]> {
             let t = super::geom::cross(n, g);
             let tn = norm(t);
             if !(tn > 0.0) {
@@ -742,7 +746,7 @@ impl Mesher<'_> {
                 scale(t, -1.0)
             })
         };
-        let (Some(tk), Some(tl)) = (ray(k, hints[0]), ray(l, hints[1])) else {
+        let (Some(tk), Some(tl)) = (ray(gk, hints[0]), ray(gl, hints[1])) else {
             return false;
         };
         let e2 = super::geom::cross(n, tk);
@@ -759,12 +763,9 @@ impl Mesher<'_> {
         // direction, and the test fails by rounding: in small cells and between nearly tangent
         // surfaces every face along such a crease was left unresolved and its cells bisected
         // to the floor), up to PROBE_MAX of the size.
-        let off = [k, l]
+        let off = [(k, gk), (l, gl)]
             .iter()
-            .map(|&s| {
-                let gn = norm(self.s.polys[s as usize].grad(x).1);
-                PROBE_ROUNDING * self.s.tensors[s as usize].error() / gn
-            })
+            .map(|&(s, g)| PROBE_ROUNDING * self.s.tensors[s as usize].error() / norm(g))
             .fold(0.0, f64::max);
         let r = (PROBE * size).max(off / d.sin()).min(PROBE_MAX * size);
         let at = |a: f64| add(x, add(scale(tk, r * a.cos()), scale(e2, r * a.sin())));
@@ -786,9 +787,9 @@ impl Mesher<'_> {
             && sign(k, la) == sign(k, lb)
     }
 
-    /// Whether three or more patches meet at `x` (surfaces `on`): on a small sphere around it (radius
-    /// [`PROBE`] of `size`) membership is mixed, and each surface changes sign between two
-    /// neighbouring probes where membership changes.
+    /// Whether three or more patches meet at `x` (surfaces `on`): on a small sphere around it
+    /// (radius [`PROBE`] of `size`) membership is mixed, and each surface changes sign between
+    /// two neighbouring probes where membership changes.
     pub(super) fn corner_turns(&self, x: [f64; 3], on: &[u16], size: f64, local: &Local) -> bool {
         let r = PROBE * size;
         let dirs = sphere_directions();
