@@ -46,8 +46,8 @@ impl Mesher<'_> {
             }
             let (v, orient) = (tet.v, tet.orient);
             let inside_all = match &self.state[t as usize] {
-                State::Uniform(false) => continue,
-                State::Uniform(true) => true,
+                State::Uniform { inside: false, .. } | State::Inherited(false) => continue,
+                State::Uniform { inside: true, .. } | State::Inherited(true) => true,
                 State::Surface { cell, .. } => {
                     for &(tri, s) in &cell.tris {
                         out.tris.push(tri);

@@ -1,24 +1,28 @@
 //! The refinement loop: every tetrahedron is certified uniform, meshed by the cell rules, or
 //! bisected (its neighbours with it) until one of the two holds or it reaches the floor; a node
 //! a crossing comes too close to is moved away and its star processed afresh.
+//!
+//! The closure bisects neighbours already settled; the children of one proved uniform by
+//! certification (every sign pattern its Bernstein bounds allow gives one membership) lie
+//! inside it, so they are uniform without being certified again (a 10-cable robot: about a
+//! quarter of the time). A verdict of the cell rules (no crossing, no active surface) holds
+//! for the tetrahedron it was made on only, and its children are processed afresh.
 
+use super::bernstein::sign_of_coefficients;
 use super::cells::Outcome;
 use super::certify::{classify, Class, Local};
-use super::geom::{lerp, norm, scale};
+use super::geom::{norm, scale};
 use super::mesher::{Mesher, State};
 use super::MeshProgress;
 
 /// Most bisections of a grid tetrahedron (a guard; the floor stops refinement well before).
 const MAX_DEPTH: u8 = 90;
 
-/// Edge parameters tried for a new node, the midpoint first: the one farthest (relative to the
-/// edge) from the surfaces of the tetrahedron being refined is used, if any is at least
-/// [`NODE_CLEARANCE`] away.
-const PLACEMENTS: [f64; 1] = [0.5];
-
-/// A new node this far (fraction of its edge) from every surface stays at the first placement
-/// that reaches it.
-const NODE_CLEARANCE: f64 = 0.15;
+/// Where on its edge a new node goes: the midpoint (a node a crossing comes too close to is
+/// moved away afterwards, by `move_node`; choosing among other placements by the
+/// surfaces' clearance cost a gradient of every undecided surface per new node and was never
+/// used).
+const MIDPOINT: f64 = 0.5;
 
 /// Where the floor's fallback cannot make an embedded cell, refinement goes on to this fraction
 /// of the floor (two more halvings).
@@ -75,13 +79,16 @@ impl Mesher<'_> {
         let can_refine = self.p.tets[ti].depth < MAX_DEPTH && self.p.longest_edge(t) > self.floor;
         let local = match class {
             Class::Uniform(inside) => {
-                self.state[ti] = State::Uniform(inside);
+                self.state[ti] = State::Uniform {
+                    inside,
+                    proved: true,
+                };
                 return;
             }
             Class::Unknown(local) => {
                 self.counters.unknown += 1;
                 if can_refine {
-                    self.refine(t, &local.z);
+                    self.refine(t);
                     return;
                 }
                 local
@@ -96,12 +103,17 @@ impl Mesher<'_> {
                     fallback: !strict,
                 }
             }
-            Outcome::Empty(inside) => self.state[ti] = State::Uniform(inside),
+            Outcome::Empty(inside) => {
+                self.state[ti] = State::Uniform {
+                    inside,
+                    proved: false,
+                }
+            }
             Outcome::Beyond => {
                 if self.p.tets[ti].depth < MAX_DEPTH
                     && self.p.longest_edge(t) > BELOW_FLOOR * self.floor
                 {
-                    self.refine(t, &local.z);
+                    self.refine(t);
                 } else {
                     self.counters.fallbacks += 1;
                     self.state[ti] = State::Surface {
@@ -110,7 +122,7 @@ impl Mesher<'_> {
                     }
                 }
             }
-            Outcome::Refine => self.refine(t, &local.z),
+            Outcome::Refine => self.refine(t),
             Outcome::Move {
                 node,
                 dir,
@@ -126,33 +138,10 @@ impl Mesher<'_> {
         }
     }
 
-    /// Bisects `t` (and whatever the closure needs), placing new nodes away from surfaces `z`.
-    fn refine(&mut self, t: u32, z: &[u16]) {
+    /// Bisects `t` (and whatever the closure needs), new nodes at their edges' midpoints.
+    fn refine(&mut self, t: u32) {
         let (mut dead, mut born) = (Vec::new(), Vec::new());
-        let s = self.s;
-        let mut place = |p: &super::partition::Partition, a: u32, b: u32| -> f64 {
-            let (qa, qb) = (p.q(a), p.q(b));
-            let len = norm(super::geom::sub(qb, qa));
-            let mut best = (f64::NEG_INFINITY, 0.5);
-            for &u in &PLACEMENTS {
-                let q = lerp(qa, qb, u);
-                let clear = z
-                    .iter()
-                    .map(|&f| {
-                        let (v, g) = s.polys[f as usize].grad(q);
-                        v.abs() / norm(g).max(f64::MIN_POSITIVE)
-                    })
-                    .fold(f64::INFINITY, f64::min)
-                    / len;
-                if clear >= NODE_CLEARANCE {
-                    return u;
-                }
-                if clear > best.0 {
-                    best = (clear, u);
-                }
-            }
-            best.1
-        };
+        let mut place = |_: &super::partition::Partition, _: u32, _: u32| MIDPOINT;
         let ok = self.p.bisect(t, &mut place, &mut dead, &mut born);
         if !ok {
             // The closure's guard: leave the tetrahedron to the floor's fallback.
@@ -163,6 +152,15 @@ impl Mesher<'_> {
         self.counters.bisections += dead.len();
         let ns = self.ns;
         for (i, &d) in dead.iter().enumerate() {
+            // The parts of a tetrahedron proved uniform are uniform: not certified again.
+            let proved = match self.state[d as usize] {
+                State::Uniform {
+                    inside,
+                    proved: true,
+                }
+                | State::Inherited(inside) => Some(inside),
+                _ => None,
+            };
             self.state[d as usize] = State::Pending;
             // The first child takes the parent's row, the second a copy of it.
             debug_assert_eq!(born[2 * i] as usize, self.row.len());
@@ -171,8 +169,13 @@ impl Mesher<'_> {
             self.row.push((self.signs.len() / ns) as u32);
             self.signs.extend_from_within(copy);
             for &c in &born[2 * i..2 * i + 2] {
-                self.state.push(State::Pending);
-                self.queue.push_back(c);
+                match proved {
+                    Some(inside) => self.state.push(State::Inherited(inside)),
+                    None => {
+                        self.state.push(State::Pending);
+                        self.queue.push_back(c);
+                    }
+                }
             }
         }
         if self.node_in.len() < self.p.nodes.len() {
@@ -190,6 +193,16 @@ impl Mesher<'_> {
     fn move_node(&mut self, n: u32, dir: [f64; 3], step: f64, graze: bool) -> bool {
         let node = self.p.nodes[n as usize].clone();
         let star: Vec<u32> = self.p.tets_at(n).to_vec();
+        // Which surfaces are near is read from the star's own signs: certify those it inherited.
+        for &t in &star {
+            if let State::Inherited(inside) = self.state[t as usize] {
+                self.certify_row(t);
+                self.state[t as usize] = State::Uniform {
+                    inside,
+                    proved: true,
+                };
+            }
+        }
         let mut near: Vec<u16> = Vec::new();
         for &t in &star {
             for (i, &sg) in self.signs_of(t).iter().enumerate() {
@@ -262,6 +275,19 @@ impl Mesher<'_> {
         self.counters.moves += 1;
         self.invalidate(&star);
         true
+    }
+
+    /// Certifies on tetrahedron `t` the surfaces its row leaves undecided (as [`classify`] does
+    /// first).
+    fn certify_row(&mut self, t: u32) {
+        let pos = self.p.pos(self.p.tets[t as usize].v);
+        let r = self.rows(t);
+        for (i, sign) in self.signs[r].iter_mut().enumerate() {
+            if *sign == 0 && self.s.fixed[i] == 0 {
+                let tensor = &self.s.tensors[i];
+                *sign = sign_of_coefficients(&tensor.cubic(&pos), tensor.error());
+            }
+        }
     }
 
     /// Resets the tetrahedra of a moved node's star: every surface undecided in any of them is

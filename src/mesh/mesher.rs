@@ -99,8 +99,20 @@ pub(super) struct Cell {
 pub(super) enum State {
     /// Not yet processed.
     Pending,
-    /// No boundary inside: every point inside (`true`) or outside.
-    Uniform(bool),
+    /// No boundary inside: every point inside or outside.
+    Uniform {
+        /// Every point inside (`true`) or every point outside.
+        inside: bool,
+        /// Proved by certification (every sign pattern the surfaces' Bernstein coefficients
+        /// allow gives the same membership), so it holds on every part of the tetrahedron:
+        /// its children by bisection inherit it without being certified again. (A verdict of
+        /// the cell rules holds for the tetrahedron it was made on and is not inherited.)
+        proved: bool,
+    },
+    /// Part of a tetrahedron proved uniform, every point inside (`true`) or outside, not
+    /// certified itself: its row holds its parent's signs until a move of one of its nodes
+    /// needs its own (then it is certified, as `Uniform`, before the move).
+    Inherited(bool),
     /// The boundary inside it, placed by the cell rules (or, `fallback`, by the floor's
     /// fallback).
     Surface {
