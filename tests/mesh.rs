@@ -1481,12 +1481,11 @@ fn the_crossing_test_sees_a_crossing() {
 /// diagonal" (exit 3, nothing written): ends of an edge on one patch (minor 14) that with a
 /// third vertex 3.5e-7 m away made a 3-cycle of edges that is no triangle, a neck of the
 /// surface no collapse or weld may take. Close pairs are now slid apart along their surfaces
-/// (67 vertices here) and the mesh is built and checked (96 s, 2.7 GB), but it keeps a cap of
-/// 6.8e-15 of the diagonal squared, below the 1e-12 asked of CAD-ready meshes; and 10-cable
-/// meshes are slow (the speed issue). Until both are met the test is ignored
-/// (`cargo test --release -- --ignored`).
+/// and the mesh is built and checked; it kept a cap of 6.8e-15 of the diagonal squared (below
+/// the 1e-12 asked of CAD-ready meshes) and took 96 s and 2.7 GB, so the test was ignored.
+/// Now its smallest triangle is 1.5e-11 of the diagonal squared and it takes about 25 s in a
+/// release build (still far from the speed issue's 2 s), so it runs with the suite.
 #[test]
-#[ignore = "mesh issue: 10-cable meshes take 96 s and this one keeps a 6.8e-15 d² cap"]
 fn regression_random10_mesh_is_built_and_closed() {
     let robot = Robot::from_toml_str(
         include_str!("data/mesh-random10-close-vertices.toml"),
@@ -1518,16 +1517,15 @@ fn regression_nearly_tangent_surfaces_are_not_refined_to_the_floor() {
     assert_cad_ready_edges(&m, 1e-12, 1e-6);
 }
 
-/// Found by the long run (`MESH_CASES=100`, random32, a 9-cable robot, at 1e-3 of the diagonal):
-/// since floor-length edges keep the crossings of two different surfaces (the thin-lens
-/// regression above), this mesh keeps a cap of 4.2e-15 m² (1.4e-15 of the diagonal squared),
-/// three vertices on the crease of minors 30 and 66 that the sliver removal may not flip; the
-/// parent's smallest triangle here was 8.5e-12 m². Dropping pairs closer than 1e-5 of the
-/// diagonal instead of 2e-6 removes it but brings back three times the tetrahedra on random8.
-/// Ignored until the cap is removed (`cargo test --release -- --ignored`).
+/// Regression, found by the long run (`MESH_CASES=100`, random32, a 9-cable robot, at 1e-3 of
+/// the diagonal): since floor-length edges keep the crossings of two different surfaces (the
+/// thin-lens regression above), this mesh kept a cap of 4.2e-15 m² (1.4e-15 of the diagonal
+/// squared): three vertices on the crease of minors 30 and 66, the apex 2e-10 m from the long
+/// edge, whose flip would make an edge that is there already (the long edge's end had only
+/// three triangles). Such an end is now removed, its three triangles replaced by one; the
+/// smallest triangle here is 1.4e-10 m² (4.7e-11 of the diagonal squared).
 #[test]
-#[ignore = "mesh issue: a cap of 1.4e-15 of the diagonal squared on a crease is left"]
-fn known_limit_a_cap_on_a_crease_is_left() {
+fn regression_a_cap_on_a_crease_is_removed() {
     let r = Robot::load("tests/data/mesh-cap-on-a-crease.toml").unwrap();
     let m = mesh(
         &r,
@@ -1536,7 +1534,12 @@ fn known_limit_a_cap_on_a_crease_is_left() {
             ..MeshSpec::default()
         },
     );
-    assert_cad_ready_edges(&m, 1e-14, 1e-6);
+    assert_cad_ready_edges(&m, 1e-12, 1e-6);
+    assert!(
+        m.stats.max_deviation <= m.tolerance,
+        "{}",
+        m.stats.max_deviation
+    );
 }
 
 /// `e` and its sources, as the CLI prints them (a source already in the message is not

@@ -9,8 +9,12 @@
 //! a manifold (the link condition: the ends' common neighbours are exactly the two triangles'
 //! opposite vertices), turns no triangle over or flat and makes no crossing (exact
 //! predicates). A cap (a triangle lower than that length over its longest edge) has the edge
-//! flipped when the triangle across lies on the same patch. Rounds alternate until nothing
-//! changes. The surface moves by less than that length; the deviation is measured after.
+//! flipped when the triangle across lies on the same patch; where the flip's new edge is there
+//! already and an end of the long edge has only three triangles (three vertices of a crease a
+//! hair from one line), that end is removed instead, its three triangles replaced by one that
+//! stays within half the tolerance of its patch. Rounds alternate until nothing changes. A
+//! collapse or a flip moves the surface by less than that length, a removal by less than
+//! [`DROP_REACH`] times it; the deviation is measured after.
 //! Last, two vertices closer than [`SEPARATE_FRACTION`] that no weld could join (two sheets
 //! of the workspace a hair apart: joined, they would pinch the surface at one vertex) are
 //! moved apart: one slides along its own surface, away from the other, and is projected back
@@ -28,7 +32,7 @@
 //! vertex on a crease, a corner or a box face does not slide).
 
 use super::boxes::{triangle_box, Aabb, BoxIndex};
-use super::geom::{centroid, cross, dot, norm, scale, sub, triangles_cross};
+use super::geom::{centroid, cross, dot, lerp, norm, scale, sub, triangles_cross};
 use super::partition::FxMap;
 use super::{PatchLabel, Surface};
 
@@ -222,10 +226,21 @@ impl Parts<'_> {
     }
 }
 
+/// Whether a triangle (box units) is within the tolerance's share allowed to the sliver
+/// removal of the patch it is labelled with: what a cap's removal must keep (see
+/// [`drop_degree_three`]).
+pub(super) type Fits<'a> = &'a dyn Fn(PatchLabel, [[f64; 3]; 3]) -> bool;
+
+/// How far (in collapse lengths) a removed degree-three vertex may lie from the triangle that
+/// replaces its three: the change stays local, a few times a collapse's reach.
+const DROP_REACH: f64 = 4.0;
+
 /// Removes the slivers: collapses the edges shorter than `min_len` and flips the longest edge
 /// of every triangle lower than `min_len` (a cap: one vertex a hair from the opposite edge),
-/// round after round until nothing changes; returns how many collapses and flips.
-pub(super) fn remove_slivers(m: &mut Parts<'_>, min_len: f64) -> (usize, usize) {
+/// or, where the flip's edge is there already, removes a degree-three end of the cap's long
+/// edge (the new triangle must satisfy `fits`), round after round until nothing changes;
+/// returns how many collapses and flips (removals counted as flips).
+pub(super) fn remove_slivers(m: &mut Parts<'_>, min_len: f64, fits: Fits<'_>) -> (usize, usize) {
     let (mut collapsed, mut flipped) = (0, 0);
     let mut w = Work {
         grid: Buckets::new(m.vertices, m.triangles),
@@ -240,7 +255,7 @@ pub(super) fn remove_slivers(m: &mut Parts<'_>, min_len: f64) -> (usize, usize) 
         let f = if flips_only > FLIP_ONLY_ROUNDS {
             0
         } else {
-            flip_round(m, &mut w, min_len)
+            flip_round(m, &mut w, min_len, fits)
         };
         collapsed += c;
         flipped += f;
@@ -286,7 +301,7 @@ fn height_over_longest(p: [[f64; 3]; 3]) -> (f64, usize) {
 /// of its shortest edge: a collapse the rounds before refused) has that edge flipped when the
 /// triangle across is on the same patch, the new edge is not already there, both new
 /// triangles are higher than the cap, keep the orientation and cross nothing (exact).
-fn flip_round(m: &mut Parts<'_>, w: &mut Work, min_len: f64) -> usize {
+fn flip_round(m: &mut Parts<'_>, w: &mut Work, min_len: f64, fits: Fits<'_>) -> usize {
     let mut caps: Vec<(f64, u32, usize)> = Vec::new();
     for (i, t) in m.triangles.iter().enumerate() {
         if w.dead[i] {
@@ -331,7 +346,32 @@ fn flip_round(m: &mut Parts<'_>, w: &mut Work, min_len: f64) -> usize {
         let Some(d) = other.into_iter().find(|&x| x != a && x != b) else {
             continue;
         };
-        if d == c || edge.contains_key(&(c, d)) || edge.contains_key(&(d, c)) {
+        if d == c {
+            continue;
+        }
+        if edge.contains_key(&(c, d)) || edge.contains_key(&(d, c)) {
+            // The new edge is there already: where an end of the long edge has only three
+            // triangles (the third on `c` and `d`), that end goes instead.
+            if let Some(changed) = drop_degree_three(
+                m,
+                w,
+                &edge,
+                &touched,
+                [a, b, c, d],
+                [t, u],
+                h,
+                min_len,
+                fits,
+            ) {
+                for n in changed {
+                    touched[n as usize] = true;
+                    let tri = m.triangles[n as usize];
+                    for x in w.grid.near(m.vertices, tri) {
+                        touched[x as usize] = true;
+                    }
+                }
+                done += 1;
+            }
             continue;
         }
         let new = [[c, a, d], [c, d, b]];
@@ -372,6 +412,118 @@ fn flip_round(m: &mut Parts<'_>, w: &mut Work, min_len: f64) -> usize {
         done += 1;
     }
     done
+}
+
+/// A cap `t = (a, b, c)` on its longest edge `a → b`, with `u = (b, a, d)` across it on the
+/// same patch, whose flip would make the edge `c`–`d` that is there already: an end of the long
+/// edge whose only triangles are `t`, `u` and a third on `c` and `d` (three vertices of a crease
+/// a hair from one line make this: the cap lies between the crease's two short edges and its
+/// chord) is removed, its three triangles replaced by the one over its link, on the patch of
+/// `t` and `u` (each of its vertices is one of theirs). Only when that triangle is not there
+/// already, the removed vertex lies on no more than two surfaces (no corner goes) and within
+/// [`DROP_REACH`] collapse lengths of the new triangle, the new triangle `fits` its patch (it
+/// stays within the tolerance's share), is higher than the cap, faces the way `u` does and
+/// crosses nothing (exact, in box units and the world image). Returns the triangles changed
+/// (the new one and the two removed).
+#[allow(clippy::too_many_arguments)]
+fn drop_degree_three(
+    m: &mut Parts<'_>,
+    w: &mut Work,
+    edge: &FxMap<(u32, u32), u32>,
+    touched: &[bool],
+    [a, b, c, d]: [u32; 4],
+    [t, u]: [u32; 2],
+    h: f64,
+    min_len: f64,
+    fits: Fits<'_>,
+) -> Option<[u32; 3]> {
+    let third_with = |from: u32, to: u32| -> Option<u32> {
+        let x = *edge.get(&(from, to))?;
+        let tri = m.triangles[x as usize];
+        (!touched[x as usize] && !w.dead[x as usize] && tri.contains(&a) != tri.contains(&b))
+            .then_some(x)
+    };
+    // End a: its fan is t = (a, b, c), x = (a, c, d), u = (a, d, b); its link b → c → d.
+    // End b: t = (b, c, a), u = (b, a, d), y = (b, d, c); its link c → a → d.
+    let (gone, x, new) = if let Some(x) = third_with(a, c).filter(|&x| {
+        let tri = m.triangles[x as usize];
+        tri.contains(&d) && tri.contains(&a)
+    }) {
+        (a, x, [b, c, d])
+    } else if let Some(y) = third_with(c, b).filter(|&y| {
+        let tri = m.triangles[y as usize];
+        tri.contains(&d) && tri.contains(&b)
+    }) {
+        (b, y, [c, a, d])
+    } else {
+        return None;
+    };
+    if m.surfaces[gone as usize].len() > 2 {
+        return None;
+    }
+    // Not the reverse of a triangle there already (the three would close a pocket).
+    let reverse = [(new[1], new[0]), (new[2], new[1]), (new[0], new[2])].map(|e| edge.get(&e));
+    if reverse[0].is_some() && reverse[0] == reverse[1] && reverse[1] == reverse[2] {
+        return None;
+    }
+    let pos = |t: [u32; 3]| t.map(|x| m.vertices[x as usize]);
+    let p = pos(new);
+    let nn = cross(sub(p[1], p[0]), sub(p[2], p[0]));
+    let n_old = {
+        let q = pos(m.triangles[u as usize]);
+        cross(sub(q[1], q[0]), sub(q[2], q[0]))
+    };
+    if !(height_over_longest(p).0 > h) || !(dot(nn, n_old) > 0.0) {
+        return None;
+    }
+    if !(point_triangle_distance(m.vertices[gone as usize], p) <= DROP_REACH * min_len)
+        || !fits(m.labels[t as usize], p)
+    {
+        return None;
+    }
+    let crosses = w.grid.near(m.vertices, new).into_iter().any(|y| {
+        y != t && y != u && y != x && !w.dead[y as usize] && m.cross(new, m.triangles[y as usize])
+    });
+    if crosses {
+        return None;
+    }
+    m.triangles[t as usize] = new;
+    w.grid.insert(m.vertices, t, new);
+    w.dead[u as usize] = true;
+    w.dead[x as usize] = true;
+    Some([t, u, x])
+}
+
+/// The distance from point `q` to the closed triangle `p`.
+fn point_triangle_distance(q: [f64; 3], p: [[f64; 3]; 3]) -> f64 {
+    let n = cross(sub(p[1], p[0]), sub(p[2], p[0]));
+    let nn = norm(n);
+    let segment = |a: [f64; 3], b: [f64; 3]| {
+        let ab = sub(b, a);
+        let l2 = dot(ab, ab);
+        let s = if l2 > 0.0 {
+            (dot(sub(q, a), ab) / l2).clamp(0.0, 1.0)
+        } else {
+            0.0
+        };
+        norm(sub(q, lerp(a, b, s)))
+    };
+    let edges = segment(p[0], p[1])
+        .min(segment(p[1], p[2]))
+        .min(segment(p[2], p[0]));
+    if !(nn > 0.0) {
+        return edges;
+    }
+    // Inside the prism over the triangle: the distance to its plane.
+    let inside = (0..3).all(|k| {
+        let e = sub(p[(k + 1) % 3], p[k]);
+        dot(cross(e, sub(q, p[k])), n) >= 0.0
+    });
+    if inside {
+        (dot(sub(q, p[0]), n) / nn).abs()
+    } else {
+        edges
+    }
 }
 
 /// One round of collapses of the edges shorter than `min_len`, shortest first; returns how
@@ -811,6 +963,93 @@ impl VertexGrid {
 
 /// Whether moving vertex `v` (whose triangles are `star`) to `q` turns none of its triangles
 /// over or flat and makes none of them cross another triangle (exact predicates).
+/// How far a cap's apex is lifted, in turn (times the target height): the target first, then
+/// less (a small triangle of its star would turn over), then more.
+const LIFT_STEPS: [f64; 6] = [1.0, 0.5, 0.25, 0.125, 2.0, 4.0];
+
+/// Caps left by the rounds (a triangle lower than `target` over its longest edge, which no flip
+/// or removal could take: the edge a crease, the apex a patch vertex whose collapse the link
+/// condition refuses) have their apex lifted off the edge: slid on its own surface, at right
+/// angles to the edge, `target` away from it (then less, then more: [`LIFT_STEPS`]), when the
+/// move turns none of its triangles over, makes none of its edges shorter than `target` (or
+/// than it was) and makes no crossing (exact, box units and world image).
+/// Only an apex on one surface moves (`slide`); returns how many moved.
+pub(super) fn lift_caps(m: &mut Parts<'_>, slide: &dyn Slide, target: f64) -> usize {
+    if !(target > 0.0) {
+        return 0;
+    }
+    let mut caps: Vec<(f64, u32, usize)> = Vec::new();
+    for (i, t) in m.triangles.iter().enumerate() {
+        let (h, k) = height_over_longest(t.map(|v| m.vertices[v as usize]));
+        if h < target {
+            caps.push((h, i as u32, k));
+        }
+    }
+    if caps.is_empty() {
+        return 0;
+    }
+    caps.sort_by(|a, b| a.0.total_cmp(&b.0).then(a.1.cmp(&b.1)));
+    let mut around: Vec<Vec<u32>> = vec![Vec::new(); m.vertices.len()];
+    for (i, t) in m.triangles.iter().enumerate() {
+        for &v in t {
+            around[v as usize].push(i as u32);
+        }
+    }
+    let mut buckets = Buckets::new(m.vertices, m.triangles);
+    let mut lifted = 0;
+    for (_, t, k) in caps {
+        let tri = m.triangles[t as usize];
+        let (a, b, c) = (tri[k], tri[(k + 1) % 3], tri[(k + 2) % 3]);
+        let p = m.vertices[c as usize];
+        if height_over_longest(tri.map(|v| m.vertices[v as usize])).0 >= target {
+            continue;
+        }
+        let on = m.surfaces[c as usize].clone();
+        let Some(nrm) = slide.normal(&on, p) else {
+            continue;
+        };
+        // At right angles to the edge in the tangent plane, on the apex's side of it.
+        let (pa, pb) = (m.vertices[a as usize], m.vertices[b as usize]);
+        let e = cross(nrm, sub(pb, pa));
+        let l = norm(e);
+        if !(l > 0.0) {
+            continue;
+        }
+        let e = scale(e, 1.0 / l);
+        let side = if dot(e, sub(p, pa)) >= 0.0 { 1.0 } else { -1.0 };
+        for step in LIFT_STEPS {
+            let goal = [0, 1, 2].map(|i| p[i] + side * step * target * e[i]);
+            let Some(q) = slide.project(&on, goal) else {
+                continue;
+            };
+            if norm(sub(q, p)) > 8.0 * target {
+                continue;
+            }
+            // No edge at the apex made shorter than `target` (or than it was).
+            let shortens = around[c as usize]
+                .iter()
+                .flat_map(|&u| m.triangles[u as usize])
+                .filter(|&x| x != c)
+                .any(|x| {
+                    let w = m.vertices[x as usize];
+                    norm(sub(q, w)) < target.min(norm(sub(p, w)))
+                });
+            if shortens {
+                continue;
+            }
+            if move_keeps_mesh(m, &around[c as usize], &buckets, c, q) {
+                m.put(c, q);
+                for &u in &around[c as usize] {
+                    buckets.insert(m.vertices, u, m.triangles[u as usize]);
+                }
+                lifted += 1;
+                break;
+            }
+        }
+    }
+    lifted
+}
+
 fn move_keeps_mesh(
     m: &mut Parts<'_>,
     star: &[u32],
@@ -1144,6 +1383,7 @@ mod tests {
                 to_world: &identity,
             },
             1e-6,
+            &|_, _| true,
         );
         assert_eq!(n, 1);
         assert_eq!((v.len(), t.len(), l.len()), (6, 8, 8));
@@ -1154,6 +1394,67 @@ mod tests {
     /// vertex would have two fans), on surfaces that are the planes x = const: one tip slides
     /// up its own plane, away from the other, to the separation asked; the mesh stays closed
     /// and crossing-free, every vertex on its plane.
+    #[test]
+    fn a_caps_apex_is_lifted_off_its_edge_on_its_surface() {
+        struct Floor;
+        impl Slide for Floor {
+            fn normal(&self, _: &[Surface], _: [f64; 3]) -> Option<[f64; 3]> {
+                Some([0.0, 0.0, 1.0])
+            }
+            fn project(&self, _: &[Surface], p: [f64; 3]) -> Option<[f64; 3]> {
+                Some([p[0], p[1], 0.0])
+            }
+        }
+        // A cap (0, 1, 2) in the plane z = 0: its apex 1e-12 from the edge (0, 1), with a
+        // triangle on each side.
+        let mut v = vec![
+            [0.0, 0.0, 0.0],
+            [1.0, 0.0, 0.0],
+            [0.5, 1e-12, 0.0],
+            [0.5, 1.0, 0.0],
+            [0.5, -1.0, 0.0],
+        ];
+        let mut t: Vec<[u32; 3]> = vec![[0, 1, 2], [0, 2, 3], [2, 1, 3], [1, 0, 4]];
+        let mut s = vec![vec![Surface::Minor(0)]; v.len()];
+        let mut l = vec![PatchLabel::Minor(0); t.len()];
+        let target = 1e-6;
+        let n = lift_caps(
+            &mut Parts {
+                world: &mut v.clone(),
+                vertices: &mut v,
+                surfaces: &mut s,
+                triangles: &mut t,
+                labels: &mut l,
+                to_world: &identity,
+            },
+            &Floor,
+            target,
+        );
+        assert_eq!(n, 1);
+        // Lifted on its side of the edge, at right angles to it, and kept on its plane.
+        assert_eq!(v[2][0], 0.5);
+        assert_eq!(v[2][2], 0.0);
+        assert!((v[2][1] - 1e-12 - target).abs() < 1e-15, "{:?}", v[2]);
+        for (k, tri) in t.iter().enumerate() {
+            let p = tri.map(|x| v[x as usize]);
+            assert!(
+                cross(sub(p[1], p[0]), sub(p[2], p[0]))[2] > 0.0,
+                "triangle {k} turned"
+            );
+        }
+    }
+
+    #[test]
+    fn distance_to_a_triangle_is_to_its_plane_inside_and_to_an_edge_outside() {
+        let p = [[0.0, 0.0, 0.0], [1.0, 0.0, 0.0], [0.0, 1.0, 0.0]];
+        assert_eq!(point_triangle_distance([0.25, 0.25, 0.5], p), 0.5);
+        assert_eq!(point_triangle_distance([0.5, -2.0, 0.0], p), 2.0);
+        assert_eq!(point_triangle_distance([2.0, 0.0, 0.0], p), 1.0);
+        // A degenerate triangle: the distance to its edges.
+        let flat = [[0.0, 0.0, 0.0], [1.0, 0.0, 0.0], [2.0, 0.0, 0.0]];
+        assert_eq!(point_triangle_distance([1.0, 3.0, 0.0], flat), 3.0);
+    }
+
     #[test]
     fn tips_a_hair_apart_are_slid_apart_on_their_surfaces() {
         struct Planes;

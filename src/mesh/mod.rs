@@ -31,11 +31,13 @@
 //!    node that a crossing comes too close to is moved away from the surface within its star.
 //! 9. `assemble`: the triangles, and the box faces clipped to the workspace (ear clipping).
 //! 10. `collapse`: clusters of vertices closer than `WELD_FRACTION` of the diagonal welded,
-//!     edges shorter than [`MIN_EDGE_FRACTION`] collapsed and caps flipped, each change kept
-//!     only if it keeps the mesh manifold and crossing-free (exact predicates); pairs of
-//!     vertices still closer than `SEPARATE_FRACTION` (two sheets a hair apart, where a weld
-//!     would pinch the surface into two fans at one vertex) slid apart along their own
-//!     surfaces; components smaller than the tolerance dropped.
+//!     edges shorter than [`MIN_EDGE_FRACTION`] collapsed and caps flipped (or, where the
+//!     flip's edge is there already, the cap's end with only three triangles removed), each
+//!     change kept only if it keeps the mesh manifold and crossing-free (exact predicates);
+//!     pairs of vertices still closer than `SEPARATE_FRACTION` (two sheets a hair apart, where
+//!     a weld would pinch the surface into two fans at one vertex) slid apart along their own
+//!     surfaces, and the apex of a cap still lower than that slid off its edge; components
+//!     smaller than the tolerance dropped.
 //! 11. `check`: the second line (below); the STL/JSON writers are in `io`.
 //!
 //! Beside them, `geom` (vectors and exact predicates) and `boxes` (a bounding-volume hierarchy
@@ -482,7 +484,8 @@ pub struct MeshStats {
     /// Vertices welded into a neighbour closer than `WELD_FRACTION` of the box diagonal.
     pub welded_vertices: usize,
     /// Vertices moved apart along their surfaces from one closer than `SEPARATE_FRACTION` of
-    /// the box diagonal that no weld could join (two sheets a hair apart).
+    /// the box diagonal that no weld could join (two sheets a hair apart), and apexes of caps
+    /// lower than that slid off their edge.
     pub separated_vertices: usize,
     /// Crease vertices (on two surfaces).
     pub creases: usize,
@@ -715,6 +718,12 @@ fn anchor_off_faces(frame: &Frame, bounds: &[[f64; 2]; 3], tol: f64) -> Result<(
     }
     Ok(())
 }
+
+/// The share of the tolerance a triangle that the sliver removal makes anew (in place of a
+/// cap's three, [`collapse`]) may deviate from its surface: the cells' triangles are within
+/// the tolerance by the flatness bound, and a change below the collapse length that kept
+/// them there keeps this triangle there too; half leaves room for the measure's first order.
+const DROP_DEVIATION: f64 = 0.5;
 
 /// The grid the normalized problem is rounded to (box units; the box's half-side is 1): far
 /// below every tolerance (at least [`MIN_MESH_TOLERANCE_FRACTION`] of the diagonal, about
@@ -1003,27 +1012,38 @@ fn max_deviation(
     labels: &[PatchLabel],
     vertices: &[[f64; 3]],
 ) -> f64 {
-    // surface it lies on, after the sliver removal (the factor, not the minor: a minor's
-    // gradient vanishes where two of its factors meet; of a minor's factors, the nearest).
-    let mut factors: Vec<Vec<u16>> = vec![Vec::new(); minors];
-    for s in 0..surf.len() {
-        factors[surf.label(s)].push(s as u16);
-    }
+    let factors = label_factors(surf, minors);
     let mut deviation = 0.0f64;
     for (t, l) in triangles.iter().zip(labels) {
         if let PatchLabel::Minor(k) = *l {
             let p = t.map(|i| vertices[i as usize]);
-            let at = |x: [f64; 3]| {
-                factors[k]
-                    .iter()
-                    .map(|&s| m.deviation(s, x))
-                    .fold(f64::INFINITY, f64::min)
-            };
-            deviation = deviation.max(at(geom::centroid(&p)));
-            for i in 0..3 {
-                deviation = deviation.max(at(geom::lerp(p[i], p[(i + 1) % 3], 0.5)));
-            }
+            deviation = deviation.max(triangle_deviation(m, &factors[k], &p));
         }
+    }
+    deviation
+}
+
+/// Each minor's factors (the surfaces it labels).
+fn label_factors(surf: &surfaces::Surfaces, minors: usize) -> Vec<Vec<u16>> {
+    let mut factors: Vec<Vec<u16>> = vec![Vec::new(); minors];
+    for s in 0..surf.len() {
+        factors[surf.label(s)].push(s as u16);
+    }
+    factors
+}
+
+/// The largest first-order distance (box units) from triangle `p`'s centroid or an edge
+/// midpoint to the nearest of `factors` (the surfaces of its minor).
+fn triangle_deviation(m: &mesher::Mesher<'_>, factors: &[u16], p: &[[f64; 3]; 3]) -> f64 {
+    let at = |x: [f64; 3]| {
+        factors
+            .iter()
+            .map(|&s| m.deviation(s, x))
+            .fold(f64::INFINITY, f64::min)
+    };
+    let mut deviation = at(geom::centroid(p));
+    for i in 0..3 {
+        deviation = deviation.max(at(geom::lerp(p[i], p[(i + 1) % 3], 0.5)));
     }
     deviation
 }
@@ -1123,10 +1143,24 @@ fn mesh_within(
         to_world: &to_world,
     };
     let mut welded = collapse::weld_clusters(&mut parts, collapse::WELD_FRACTION * diag_n);
+    // A triangle the sliver removal makes anew stays within DROP_DEVIATION of the tolerance
+    // of its patch (a box face: exactly on it).
+    let factors = label_factors(&surf, set.minors.len());
+    let fits = |label: PatchLabel, p: [[f64; 3]; 3]| match label {
+        PatchLabel::Minor(k) => triangle_deviation(&m, &factors[k], &p) <= DROP_DEVIATION * tol_n,
+        PatchLabel::Box(f) => {
+            let (axis, hi) = f.axis();
+            p.iter().all(|q| q[axis] == bounds_n[axis][hi as usize])
+        }
+    };
     let (collapsed, flipped) =
-        collapse::remove_slivers(&mut parts, collapse::MIN_EDGE_FRACTION * diag_n);
+        collapse::remove_slivers(&mut parts, collapse::MIN_EDGE_FRACTION * diag_n, &fits);
     welded += collapse::weld_clusters(&mut parts, collapse::WELD_FRACTION * diag_n);
     let separated = collapse::separate(
+        &mut parts,
+        &OnSurface(&surf),
+        collapse::SEPARATE_FRACTION * diag_n,
+    ) + collapse::lift_caps(
         &mut parts,
         &OnSurface(&surf),
         collapse::SEPARATE_FRACTION * diag_n,
