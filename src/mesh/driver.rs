@@ -4,9 +4,10 @@
 //!
 //! The closure bisects neighbours already settled; the children of one proved uniform by
 //! certification (every sign pattern its Bernstein bounds allow gives one membership) lie
-//! inside it, so they are uniform without being certified again (a 10-cable robot: about a
-//! quarter of the time). A verdict of the cell rules (no crossing, no active surface) holds
-//! for the tetrahedron it was made on only, and its children are processed afresh.
+//! inside it, so they are uniform without being certified again; their rows of signs are
+//! certified only when a move of one of their nodes reads them (so every decision is what it
+//! would have been). A verdict of the cell rules (no crossing, no active surface) holds for
+//! the tetrahedron it was made on only, and its children are processed afresh.
 
 use super::bernstein::sign_of_coefficients;
 use super::cells::Outcome;

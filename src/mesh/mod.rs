@@ -94,7 +94,7 @@
 //! cables' columns are dependent) many cells reach it: kntu8 at the default tolerance takes
 //! about 0.7 s, not the 0.3 s wanted; the 44 designs of that long run take 0.1 to 23 s (median
 //! about 1.5 s, at most 0.44 GB), and one of them needs more than [`MAX_TETRAHEDRA`]; a generic
-//! 10-cable robot at the default tolerance 26 s and 0.55 GB.
+//! 10-cable robot at the default tolerance 17.5 s and 0.55 GB.
 
 use crate::error::short;
 use crate::kinematics::{effective_orientation, Frame};
