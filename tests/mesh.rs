@@ -895,10 +895,12 @@ fn random_and_degenerate_robots_are_cad_ready() {
 }
 
 /// The share of the area of `robot`'s exact slices (default tolerance) at `heights` evenly
-/// spaced heights of its bounds that lies in regions narrower than `tol` (width
+/// spaced heights of the box the mesh uses by default that lies in regions narrower than `tol` (width
 /// 2·area/perimeter, both measured here from the regions' polylines by the shoelace formula).
 fn narrow_share(robot: &Robot, heights: usize, tol: f64) -> f64 {
-    narrow_share_in(robot, None, Axis::Z, heights, tol)
+    // Over the box the mesh uses (a robot's bounds can be a hundred times the workspace).
+    let b = cdpr_boundary::default_mesh_bounds(robot, [0.0; 3]);
+    narrow_share_in(robot, Some(b), Axis::Z, heights, tol)
 }
 
 /// The largest [`narrow_share_in`] over the three axes, 64 slices each, of the box the mesh
@@ -1540,6 +1542,57 @@ fn regression_a_cap_on_a_crease_is_removed() {
         "{}",
         m.stats.max_deviation
     );
+}
+
+/// Regression, found by the long run (`MESH_CASES=100`, degenerate12-1: coplanar platform points,
+/// a shared anchor and a shared platform point): at 1e-3 of the diagonal the mesh reported a
+/// deviation of 1.22 of the tolerance. The triangles were in floor cells 0.94 of the tolerance
+/// across, every vertex on the surface; near a singular point of the surface the first-order
+/// distance overestimates, and the measure now takes the distance to the nearest vertex on the
+/// surface where that is less.
+#[test]
+fn regression_deviation_near_a_singular_point_is_within_the_tolerance() {
+    let r = Robot::load("tests/data/mesh-deviation-near-a-singular-point.toml").unwrap();
+    let probe = compute_mesh(
+        &r,
+        &MeshSpec {
+            tolerance: Some(1e9),
+            ..MeshSpec::default()
+        },
+    );
+    let Err(cdpr_boundary::MeshError::Tolerance { max, .. }) = probe else {
+        panic!("the coarsest tolerance is refused with its range");
+    };
+    let m = mesh(
+        &r,
+        &MeshSpec {
+            tolerance: Some(1e-3 * max / 1e-2),
+            ..MeshSpec::default()
+        },
+    );
+    assert!(
+        m.stats.max_deviation <= m.tolerance,
+        "{}",
+        m.stats.max_deviation
+    );
+    assert_cad_ready_edges(&m, 1e-14, 1e-6);
+}
+
+/// Found by the long run (`MESH_CASES=100`, degenerate14-1): at 1e-3 of the diagonal the mesh
+/// refuses itself (exit 3, nothing written): two triangles of minor 19 cross near
+/// (−0.439, −0.005, −0.432) m. Ignored until it is fixed (`cargo test --release -- --ignored`).
+#[test]
+#[ignore = "mesh issue: two triangles of one patch cross on this degenerate design"]
+fn known_limit_a_crossing_on_a_degenerate_design() {
+    let r = Robot::load("tests/data/mesh-crossing-known-limit.toml").unwrap();
+    let m = mesh(
+        &r,
+        &MeshSpec {
+            tolerance: Some(0.00181),
+            ..MeshSpec::default()
+        },
+    );
+    assert_cad_ready_edges(&m, 1e-14, 1e-6);
 }
 
 /// `e` and its sources, as the CLI prints them (a source already in the message is not

@@ -493,8 +493,10 @@ pub struct MeshStats {
     pub corners: usize,
     /// Pairs of crossing triangles: always 0 in a returned mesh (the check refuses any).
     pub crossing_pairs: usize,
-    /// Largest first-order distance from a triangle's centroid or edge midpoint to its
-    /// surface, metres.
+    /// Largest distance from a triangle's centroid or edge midpoint to its surface, metres:
+    /// the first-order distance, or where it is larger the distance to the nearest of the
+    /// triangle's vertices on that surface (an upper bound; the first order overestimates
+    /// near a singular point of the surface).
     pub max_deviation: f64,
     /// Smallest angle of any triangle, degrees.
     pub min_angle_deg: f64,
@@ -1001,9 +1003,9 @@ fn compact(
     }
 }
 
-/// The largest first-order distance (box units) from a triangle's centroid or edge midpoint to
-/// the surface it lies on, after the sliver removal (the factor, not the minor: a minor's
-/// gradient vanishes where two of its factors meet; of a minor's factors, the nearest).
+/// The largest distance (box units, [`triangle_deviation`]) from a triangle's centroid or edge
+/// midpoint to the surface it lies on, after the sliver removal (the factor, not the minor: a
+/// minor's gradient vanishes where two of its factors meet; of a minor's factors, the nearest).
 fn max_deviation(
     m: &mesher::Mesher<'_>,
     surf: &surfaces::Surfaces,
@@ -1011,13 +1013,15 @@ fn max_deviation(
     triangles: &[[u32; 3]],
     labels: &[PatchLabel],
     vertices: &[[f64; 3]],
+    vertex_surfaces: &[Vec<Surface>],
 ) -> f64 {
     let factors = label_factors(surf, minors);
     let mut deviation = 0.0f64;
     for (t, l) in triangles.iter().zip(labels) {
         if let PatchLabel::Minor(k) = *l {
             let p = t.map(|i| vertices[i as usize]);
-            deviation = deviation.max(triangle_deviation(m, &factors[k], &p));
+            let on = t.map(|i| vertex_surfaces[i as usize].contains(&Surface::Minor(k)));
+            deviation = deviation.max(triangle_deviation(m, &factors[k], &p, on));
         }
     }
     deviation
@@ -1032,14 +1036,28 @@ fn label_factors(surf: &surfaces::Surfaces, minors: usize) -> Vec<Vec<u16>> {
     factors
 }
 
-/// The largest first-order distance (box units) from triangle `p`'s centroid or an edge
-/// midpoint to the nearest of `factors` (the surfaces of its minor).
-fn triangle_deviation(m: &mesher::Mesher<'_>, factors: &[u16], p: &[[f64; 3]; 3]) -> f64 {
+/// The largest distance (box units) from triangle `p`'s centroid or an edge midpoint to the
+/// nearest of `factors` (the surfaces of its minor): the first-order distance, or, where it is
+/// larger, the distance to the nearest of the triangle's vertices that lie on the surface (`on`),
+/// an upper bound. (Near a singular point of a surface, where its gradient nearly vanishes, the
+/// first order can exceed the true distance many times: a generic 8-cable design with coplanar
+/// platform points had triangles a cell of 0.94 of the tolerance across, every vertex on the
+/// surface, measured at 1.22 of the tolerance.)
+fn triangle_deviation(
+    m: &mesher::Mesher<'_>,
+    factors: &[u16],
+    p: &[[f64; 3]; 3],
+    on: [bool; 3],
+) -> f64 {
     let at = |x: [f64; 3]| {
-        factors
+        let first = factors
             .iter()
             .map(|&s| m.deviation(s, x))
-            .fold(f64::INFINITY, f64::min)
+            .fold(f64::INFINITY, f64::min);
+        (0..3)
+            .filter(|&i| on[i])
+            .map(|i| geom::norm(geom::sub(x, p[i])))
+            .fold(first, f64::min)
     };
     let mut deviation = at(geom::centroid(p));
     for i in 0..3 {
@@ -1147,7 +1165,9 @@ fn mesh_within(
     // of its patch (a box face: exactly on it).
     let factors = label_factors(&surf, set.minors.len());
     let fits = |label: PatchLabel, p: [[f64; 3]; 3]| match label {
-        PatchLabel::Minor(k) => triangle_deviation(&m, &factors[k], &p) <= DROP_DEVIATION * tol_n,
+        PatchLabel::Minor(k) => {
+            triangle_deviation(&m, &factors[k], &p, [false; 3]) <= DROP_DEVIATION * tol_n
+        }
         PatchLabel::Box(f) => {
             let (axis, hi) = f.axis();
             p.iter().all(|q| q[axis] == bounds_n[axis][hi as usize])
@@ -1174,8 +1194,15 @@ fn mesh_within(
         .collect();
     check::refuse_thin_pieces(&widths, tol, tmin)?;
     let specks = collapse::drop_specks(&mut parts, tol_n, &pieces, &of);
-    let deviation =
-        max_deviation(&m, &surf, set.minors.len(), &triangles, &labels, &vertices) * scale;
+    let deviation = max_deviation(
+        &m,
+        &surf,
+        set.minors.len(),
+        &triangles,
+        &labels,
+        &vertices,
+        &vertex_surfaces,
+    ) * scale;
     // World coordinates (the images the sliver removal kept crossing-free).
     let vertices = world;
     let stats = MeshStats {
