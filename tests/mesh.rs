@@ -1578,13 +1578,14 @@ fn regression_deviation_near_a_singular_point_is_within_the_tolerance() {
     assert_cad_ready_edges(&m, 1e-14, 1e-6);
 }
 
-/// Found by the long run (`MESH_CASES=100`, degenerate14-1): at 1e-3 of the diagonal the mesh
-/// refuses itself (exit 3, nothing written): two triangles of minor 19 cross near
-/// (−0.439, −0.005, −0.432) m. Ignored until it is fixed (`cargo test --release -- --ignored`).
+/// Regression, found by the long run (`MESH_CASES=100`, degenerate14-1): at 1e-3 of the diagonal
+/// the mesh refused itself (exit 3, nothing written): two triangles of minor 19 crossed near
+/// (−0.439, −0.005, −0.432) m, both of one cell at the floor whose polygon, fanned from a point
+/// on no surface, folded (a fan at the floor is not proved embedded). Such a cell is now tested
+/// for crossing pieces as a cell of two polygons is, and refined below the floor.
 #[test]
-#[ignore = "mesh issue: two triangles of one patch cross on this degenerate design"]
-fn known_limit_a_crossing_on_a_degenerate_design() {
-    let r = Robot::load("tests/data/mesh-crossing-known-limit.toml").unwrap();
+fn regression_a_folded_fan_at_the_floor_is_refined() {
+    let r = Robot::load("tests/data/mesh-folded-fan-at-the-floor.toml").unwrap();
     let m = mesh(
         &r,
         &MeshSpec {

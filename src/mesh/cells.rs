@@ -291,7 +291,9 @@ impl Mesher<'_> {
         if strict && !measure.is_empty() && !self.close_enough(&cell, &measure) {
             return Outcome::Refine;
         }
-        if cycles.len() > 1 && self.pieces_cross(&cell) {
+        // Pieces of different polygons can cross; at the floor one polygon's fan can fold too
+        // (it is not proved embedded there).
+        if (cycles.len() > 1 || !strict) && self.pieces_cross(&cell) {
             return if strict {
                 Outcome::Refine
             } else {
@@ -301,7 +303,8 @@ impl Mesher<'_> {
         Outcome::Accept(cell)
     }
 
-    /// Whether two triangles of a cell cross (exact; only pieces of different polygons can).
+    /// Whether two triangles of a cell cross (exact; with the rules, only pieces of different
+    /// polygons can; at the floor also one polygon's fan).
     fn pieces_cross(&self, cell: &Cell) -> bool {
         let mut ids: Vec<u32> = cell.tris.iter().flat_map(|t| t.0).collect();
         ids.sort_unstable();

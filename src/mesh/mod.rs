@@ -80,8 +80,9 @@
 //! **Not guaranteed**: where the cell rules fail down to the floor (a point where many minors
 //! vanish, such as an effective anchor inside the box), the floor's fallback triangulates what
 //! the crossings give (counted, `fallback_cells`; such a cell is smaller than the tolerance, so
-//! the mesh stays within it; the fan of such a cell is not proved embedded, and the check
-//! refuses it when it is not); a crossing next to a node whose moves are used up makes a short
+//! the mesh stays within it; the fan of such a cell is not proved embedded: a cell whose pieces
+//! cross is refined below the floor, two more halvings, and the check refuses what is left); a
+//! crossing next to a node whose moves are used up makes a short
 //! edge (reported as `min_edge` and `min_angle_deg`) that the sliver removal may not be allowed
 //! to collapse nor to slide apart (a vertex on a crease or a box face does not slide), and
 //! then the check refuses the mesh. A workspace a few tolerances across is meshed within the
