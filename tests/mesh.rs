@@ -823,8 +823,13 @@ fn random_and_degenerate_robots_are_cad_ready() {
             }
             Err(e @ cdpr_boundary::MeshError::ThinnerThanTolerance { .. }) => {
                 // A refusal with a reason, which must hold by the slices measured here: much
-                // of the workspace is narrower than the tolerance.
-                let share = narrow_share(r, 16, spec.tolerance.unwrap());
+                // of the workspace is narrower than the tolerance (across some axis: a slab
+                // lying in a z-plane is wide in the z-slices through it, as degenerate28-1's).
+                let tol = spec.tolerance.unwrap();
+                let mut share = narrow_share(r, 16, tol);
+                if share <= cdpr_boundary::THIN_SHARE / 2.0 {
+                    share = share.max(narrow_share_across_axes(r, tol));
+                }
                 assert!(
                     share > cdpr_boundary::THIN_SHARE / 2.0,
                     "{name}: {share}: {e}"
