@@ -5,7 +5,7 @@
 //! vertex (a random point's ray meets none but with probability zero). Not guaranteed: the f32
 //! rounding of STL moves the surface by about 1e-7 of the coordinates.
 
-use crate::poly::{cross, dot, sub};
+use crate::poly::point_triangle_distance;
 use crate::robot::RobotKind;
 use crate::verify::{orientation_triple, Classifier};
 use serde::Deserialize;
@@ -170,38 +170,9 @@ impl MeshFile {
     pub fn surface_distance(&self, p: [f64; 3]) -> f64 {
         self.triangles
             .iter()
-            .map(|t| point_triangle(p, t))
+            .map(|t| point_triangle_distance(p, t))
             .fold(f64::INFINITY, f64::min)
     }
-}
-
-fn point_triangle(p: [f64; 3], t: &[[f64; 3]; 3]) -> f64 {
-    let seg = |a: [f64; 3], b: [f64; 3]| {
-        let d = sub(b, a);
-        let l2 = dot(d, d);
-        let s = if l2 > 0.0 {
-            (dot(sub(p, a), d) / l2).clamp(0.0, 1.0)
-        } else {
-            0.0
-        };
-        let q = [a[0] + s * d[0], a[1] + s * d[1], a[2] + s * d[2]];
-        dot(sub(p, q), sub(p, q)).sqrt()
-    };
-    let [a, b, c] = *t;
-    let n = cross(sub(b, a), sub(c, a));
-    let nn = dot(n, n);
-    if nn > 0.0 {
-        let h = dot(sub(p, a), n) / nn;
-        let q = [p[0] - h * n[0], p[1] - h * n[1], p[2] - h * n[2]];
-        // Inside the triangle: the distance to the plane.
-        let inside = [(a, b), (b, c), (c, a)]
-            .iter()
-            .all(|&(x, y)| dot(cross(sub(y, x), sub(q, x)), n) >= 0.0);
-        if inside {
-            return h.abs() * nn.sqrt();
-        }
-    }
-    seg(a, b).min(seg(b, c)).min(seg(c, a))
 }
 
 impl Classifier for MeshFile {

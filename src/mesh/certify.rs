@@ -51,6 +51,14 @@ pub(super) enum Class {
     Surface(Local),
 }
 
+/// The sign surface `i` keeps on the tetrahedron `v` as its Bernstein coefficients prove it
+/// (0: undecided), with those coefficients.
+pub(super) fn certified_sign(s: &Surfaces, i: usize, v: &[[f64; 3]; 4]) -> (i8, [f64; 20]) {
+    let t: &Tensor = &s.tensors[i];
+    let b = t.cubic(v);
+    (sign_of_coefficients(&b, t.error()), b)
+}
+
 /// Membership in one tetrahedron as a function of its undecided surfaces: a pattern (bit i set
 /// when `z[i]` is negative) is inside when it solves one of `systems`, each a sub-robot closed
 /// with one sign of its terms, reduced to parity equations over GF(2).
@@ -130,9 +138,7 @@ pub(super) fn classify(
             *sign = s.fixed[i];
             continue;
         }
-        let t: &Tensor = &s.tensors[i];
-        let b = t.cubic(v);
-        let sg = sign_of_coefficients(&b, t.error());
+        let (sg, b) = certified_sign(s, i, v);
         *sign = sg;
         if sg == 0 {
             undecided.push(i as u16);

@@ -32,9 +32,10 @@
 //! vertex on a crease, a corner or a box face does not slide).
 
 use super::boxes::{triangle_box, Aabb, BoxIndex};
-use super::geom::{centroid, cross, dot, lerp, norm, scale, sub, triangles_cross};
+use super::geom::{centroid, cross, dot, norm, scale, sub, triangles_cross};
 use super::partition::FxMap;
 use super::{PatchLabel, Surface};
+use crate::poly::point_triangle_distance;
 
 /// Edges shorter than this fraction of the box diagonal are collapsed, and caps lower than it
 /// flipped: 1e-5 keeps vertices apart by more than OpenSCAD's merge distance (about 2e-6
@@ -476,7 +477,7 @@ fn drop_degree_three(
     if !(height_over_longest(p).0 > h) || !(dot(nn, n_old) > 0.0) {
         return None;
     }
-    if !(point_triangle_distance(m.vertices[gone as usize], p) <= DROP_REACH * min_len)
+    if !(point_triangle_distance(m.vertices[gone as usize], &p) <= DROP_REACH * min_len)
         || !fits(m.labels[t as usize], p)
     {
         return None;
@@ -492,38 +493,6 @@ fn drop_degree_three(
     w.dead[u as usize] = true;
     w.dead[x as usize] = true;
     Some([t, u, x])
-}
-
-/// The distance from point `q` to the closed triangle `p`.
-fn point_triangle_distance(q: [f64; 3], p: [[f64; 3]; 3]) -> f64 {
-    let n = cross(sub(p[1], p[0]), sub(p[2], p[0]));
-    let nn = norm(n);
-    let segment = |a: [f64; 3], b: [f64; 3]| {
-        let ab = sub(b, a);
-        let l2 = dot(ab, ab);
-        let s = if l2 > 0.0 {
-            (dot(sub(q, a), ab) / l2).clamp(0.0, 1.0)
-        } else {
-            0.0
-        };
-        norm(sub(q, lerp(a, b, s)))
-    };
-    let edges = segment(p[0], p[1])
-        .min(segment(p[1], p[2]))
-        .min(segment(p[2], p[0]));
-    if !(nn > 0.0) {
-        return edges;
-    }
-    // Inside the prism over the triangle: the distance to its plane.
-    let inside = (0..3).all(|k| {
-        let e = sub(p[(k + 1) % 3], p[k]);
-        dot(cross(e, sub(q, p[k])), n) >= 0.0
-    });
-    if inside {
-        (dot(sub(q, p[0]), n) / nn).abs()
-    } else {
-        edges
-    }
 }
 
 /// One round of collapses of the edges shorter than `min_len`, shortest first; returns how
@@ -841,12 +810,7 @@ pub(super) fn separate(m: &mut Parts<'_>, slide: &dyn Slide, target: f64) -> usi
         return 0;
     }
     pairs.sort_unstable();
-    let mut around: Vec<Vec<u32>> = vec![Vec::new(); n];
-    for (i, t) in m.triangles.iter().enumerate() {
-        for &v in t {
-            around[v as usize].push(i as u32);
-        }
-    }
+    let around = triangles_at(n, m.triangles);
     let mut buckets = Buckets::new(m.vertices, m.triangles);
     let mut moved = 0;
     for (a, b) in pairs {
@@ -989,12 +953,7 @@ pub(super) fn lift_caps(m: &mut Parts<'_>, slide: &dyn Slide, target: f64) -> us
         return 0;
     }
     caps.sort_by(|a, b| a.0.total_cmp(&b.0).then(a.1.cmp(&b.1)));
-    let mut around: Vec<Vec<u32>> = vec![Vec::new(); m.vertices.len()];
-    for (i, t) in m.triangles.iter().enumerate() {
-        for &v in t {
-            around[v as usize].push(i as u32);
-        }
-    }
+    let around = triangles_at(m.vertices.len(), m.triangles);
     let mut buckets = Buckets::new(m.vertices, m.triangles);
     let mut lifted = 0;
     for (_, t, k) in caps {
@@ -1048,6 +1007,17 @@ pub(super) fn lift_caps(m: &mut Parts<'_>, slide: &dyn Slide, target: f64) -> us
         }
     }
     lifted
+}
+
+/// Per vertex (of `nv`), the triangles at it.
+fn triangles_at(nv: usize, triangles: &[[u32; 3]]) -> Vec<Vec<u32>> {
+    let mut around: Vec<Vec<u32>> = vec![Vec::new(); nv];
+    for (i, t) in triangles.iter().enumerate() {
+        for &v in t {
+            around[v as usize].push(i as u32);
+        }
+    }
+    around
 }
 
 fn move_keeps_mesh(
@@ -1447,12 +1417,12 @@ mod tests {
     #[test]
     fn distance_to_a_triangle_is_to_its_plane_inside_and_to_an_edge_outside() {
         let p = [[0.0, 0.0, 0.0], [1.0, 0.0, 0.0], [0.0, 1.0, 0.0]];
-        assert_eq!(point_triangle_distance([0.25, 0.25, 0.5], p), 0.5);
-        assert_eq!(point_triangle_distance([0.5, -2.0, 0.0], p), 2.0);
-        assert_eq!(point_triangle_distance([2.0, 0.0, 0.0], p), 1.0);
+        assert_eq!(point_triangle_distance([0.25, 0.25, 0.5], &p), 0.5);
+        assert_eq!(point_triangle_distance([0.5, -2.0, 0.0], &p), 2.0);
+        assert_eq!(point_triangle_distance([2.0, 0.0, 0.0], &p), 1.0);
         // A degenerate triangle: the distance to its edges.
         let flat = [[0.0, 0.0, 0.0], [1.0, 0.0, 0.0], [2.0, 0.0, 0.0]];
-        assert_eq!(point_triangle_distance([1.0, 3.0, 0.0], flat), 3.0);
+        assert_eq!(point_triangle_distance([1.0, 3.0, 0.0], &flat), 3.0);
     }
 
     #[test]

@@ -9,9 +9,8 @@
 //! would have been). A verdict of the cell rules (no crossing, no active surface) holds for
 //! the tetrahedron it was made on only, and its children are processed afresh.
 
-use super::bernstein::sign_of_coefficients;
 use super::cells::Outcome;
-use super::certify::{classify, Class, Local};
+use super::certify::{certified_sign, classify, Class, Local};
 use super::geom::{norm, scale};
 use super::mesher::{Mesher, State};
 use super::MeshProgress;
@@ -285,8 +284,7 @@ impl Mesher<'_> {
         let r = self.rows(t);
         for (i, sign) in self.signs[r].iter_mut().enumerate() {
             if *sign == 0 && self.s.fixed[i] == 0 {
-                let tensor = &self.s.tensors[i];
-                *sign = sign_of_coefficients(&tensor.cubic(&pos), tensor.error());
+                *sign = certified_sign(self.s, i, &pos).0;
             }
         }
     }

@@ -24,4 +24,4 @@ pub use newton::{
 pub use poly2::{coefficient_count, norm2, sign_of, Jet, Poly2, MONOMIALS};
 pub use poly3::{chebyshev_nodes, Poly3, MONOMIALS3};
 pub use roots::real_roots_in;
-pub use vec3::{cross, dot, lerp, norm, sub};
+pub use vec3::{cross, dot, lerp, norm, point_triangle_distance, sub};
