@@ -217,11 +217,19 @@ pub fn equilibrated(a: &DMatrix<f64>) -> DMatrix<f64> {
 
 /// LP verdict: rank n and margin above [`MARGIN_TOL`], on the row-equilibrated matrix.
 pub fn lp_closed(a: &DMatrix<f64>) -> Result<bool, ClosureError> {
+    Ok(lp_closed_with_margin(a)?.0)
+}
+
+/// [`lp_closed`] and the LP's optimal margin on the row-equilibrated matrix (`None` where the
+/// matrix is rank-deficient or no balanced f exists): a margin within [`LP_RESOLUTION`] of zero
+/// is a verdict the solver's tolerances cannot back.
+pub fn lp_closed_with_margin(a: &DMatrix<f64>) -> Result<(bool, Option<f64>), ClosureError> {
     let a = equilibrated(a);
     if rank(&a) < a.nrows() {
-        return Ok(false);
+        return Ok((false, None));
     }
-    Ok(closure_margin(&a)?.is_some_and(|(t, _)| t > MARGIN_TOL))
+    let margin = closure_margin(&a)?.map(|(t, _)| t);
+    Ok((margin.is_some_and(|t| t > MARGIN_TOL), margin))
 }
 
 /// The closure LP's verdict where it is certain: `Some(true)` when it found tensions

@@ -106,8 +106,9 @@ pub use batch::{
     class_name, run_batch, BatchOptions, BatchSummary, RequestError, BATCH_CHUNK_PER_JOB,
 };
 pub use closure::{
-    analyze_pose, closure_margin, equilibrated, fundamental_analysis, lp_closed, rank, sign_test,
-    tension_distribution, ClosureError, Fundamental, PoseReport, SignTest, Tension,
+    analyze_pose, closure_margin, equilibrated, fundamental_analysis, lp_closed,
+    lp_closed_with_margin, rank, sign_test, tension_distribution, ClosureError, Fundamental,
+    PoseReport, SignTest, Tension,
 };
 pub use compare::{
     boundary_hausdorff, compare_slices, default_compare_tolerance, CompareSide, Comparison,

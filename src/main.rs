@@ -67,7 +67,8 @@ cdpr-boundary slice --robot kntu-planar --feasible --force-max 100 --wrench-box=
     /// Checks a slice against the closure LP at random points.
     #[command(
         after_help = "Exit status: 0 when every disagreement lies within 2x the tolerance of the \
-traced boundary, 1 otherwise, 2 on bad input.\n\nExamples:\n  cdpr-boundary verify --z -0.05\n  \
+traced boundary (or where the LP's margin is within its resolution of zero and the sign test on \
+the exact minors agrees with the traced result), 1 otherwise, 2 on bad input.\n\nExamples:\n  cdpr-boundary verify --z -0.05\n  \
 cdpr-boundary verify --robot ipanema1 --z 1 --samples 100000 --seed 7\n  \
 cdpr-boundary verify --slice out/kntu8-z-0.05.json"
     )]
@@ -1288,6 +1289,8 @@ fn report_verify(rep: &VerifyReport, seed: u64, dim: usize, json: bool) -> bool 
             d.distance,
             if d.distance <= rep.accept_distance {
                 ""
+            } else if d.lp_blind {
+                "  (the LP's margin is within its resolution of zero; the exact sign test agrees with the traced result)"
             } else {
                 "  <-- beyond 2x tolerance"
             }
@@ -1312,10 +1315,23 @@ fn report_verify(rep: &VerifyReport, seed: u64, dim: usize, json: bool) -> bool 
     );
     let ok = rep.passed();
     if ok {
-        info!(
-            "PASS: every disagreement lies within {:.3e} m (2x tolerance) of the boundary",
-            rep.accept_distance
-        );
+        let blind = rep
+            .disagreements
+            .iter()
+            .filter(|d| d.distance > rep.accept_distance)
+            .count();
+        if blind > 0 {
+            info!(
+                "PASS: every disagreement lies within {:.3e} m (2x tolerance) of the boundary, or where the LP cannot decide ({blind} point(s): its margin within {:e} of zero, and the sign test on the exact minors agrees with the traced result)",
+                rep.accept_distance,
+                cdpr_boundary::tolerance::LP_RESOLUTION
+            );
+        } else {
+            info!(
+                "PASS: every disagreement lies within {:.3e} m (2x tolerance) of the boundary",
+                rep.accept_distance
+            );
+        }
     } else {
         info!("FAIL: some disagreement lies farther than 2x tolerance from the boundary");
     }

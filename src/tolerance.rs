@@ -194,8 +194,11 @@ pub const NEAR_DEGENERATE_REFINE: f64 = 1.0;
 /// the box) are told apart only by a finer trace: a planar design of the degenerate long run
 /// lost its whole workspace at the requested 1e-5 of the box and is exact at 1e-7. Tracing
 /// finer everywhere up front did worse (designs exact at 1e-5 contradicted themselves at the
-/// floor), so it is done only where the checks ask for it.
-pub const RETRACE: [f64; 3] = [0.1, 0.01, 0.001];
+/// floor), so it is done only where the checks ask for it. The last entry (0) is the floor
+/// itself: anchors 1e-8 of the box apart make curves about that far apart, which a trace at a
+/// thousandth of 2e-5 of the box (2e-8) still merges and one at the floor tells apart (a
+/// 9-cable design of the mesh long run, `tests/data/slice-curves-at-the-floor.toml`).
+pub const RETRACE: [f64; 4] = [0.1, 0.01, 0.001, 0.0];
 
 /// The finest trace tolerance [`NEAR_DEGENERATE_REFINE`] goes to, as a fraction of the box:
 /// closer to the degenerate plane than this the curves are not told apart, and a slice that

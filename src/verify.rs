@@ -2,17 +2,23 @@
 //! program (which never looks at minors) and by the traced result (point in polygon).
 //!
 //! A disagreement is acceptable when the point lies within 2× the tolerance of the traced
-//! boundary (the polyline is only within the tolerance of the true curve). The report also
-//! estimates the area by Monte Carlo, with its standard error, beside the traced area.
+//! boundary (the polyline is only within the tolerance of the true curve), or where the LP
+//! cannot decide: its optimal margin within [`LP_RESOLUTION`] of zero (closure that needs a
+//! tension ratio below about 1e-6, as where anchors are 1e-8 apart, is inside in exact
+//! arithmetic and beyond the solver's tolerances), and the direct sign test on the exact minors
+//! of the structure matrix agrees with the traced result. Such points are reported, marked, and
+//! not counted against the result. The report also estimates the area by Monte Carlo, with its
+//! standard error, beside the traced area.
 //!
 //! The classifier is a trait, so that a 3-D mesh can later be verified the same way.
 
-use crate::closure::{lp_closed, ClosureError};
+use crate::closure::{lp_closed_with_margin, sign_test, ClosureError};
 use crate::feasible::{lp_feasible, FeasibleSlice, Required};
 use crate::kinematics::{Frame, KinematicsError};
+use crate::minors::MinorSet;
 use crate::robot::Robot;
 use crate::slice::SliceResult;
-use crate::tolerance::ACCEPT_TOLERANCES;
+use crate::tolerance::{ACCEPT_TOLERANCES, LP_RESOLUTION};
 
 /// Default number of random points.
 pub const DEFAULT_SAMPLES: usize = 10_000;
@@ -132,6 +138,9 @@ pub struct Disagreement {
     pub traced: bool,
     /// Distance to the traced boundary.
     pub distance: f64,
+    /// The LP cannot decide this point: its margin is within [`LP_RESOLUTION`] of zero, and the
+    /// direct sign test on the structure matrix's minors agrees with the traced result.
+    pub lp_blind: bool,
 }
 
 /// The outcome of [`verify`].
@@ -156,11 +165,12 @@ pub struct VerifyReport {
 }
 
 impl VerifyReport {
-    /// Every disagreement lies within the accepted distance of the boundary.
+    /// Every disagreement lies within the accepted distance of the boundary, or where the LP
+    /// cannot decide ([`Disagreement::lp_blind`]).
     pub fn passed(&self) -> bool {
         self.disagreements
             .iter()
-            .all(|d| d.distance <= self.accept_distance)
+            .all(|d| d.distance <= self.accept_distance || d.lp_blind)
     }
 }
 
@@ -251,6 +261,7 @@ pub fn verify_with_progress(
     let mut skipped = 0;
     let mut inside_lp = 0usize;
     let mut disagreements = Vec::new();
+    let mut sets = None;
     let mut p = vec![0.0; traced.dim()];
     for i in 0..samples {
         if i % VERIFY_PROGRESS_STRIDE == 0 {
@@ -268,9 +279,10 @@ pub fn verify_with_progress(
             }
             Err(e) => return Err(ClosureError::from(e).into()),
         };
-        let lp = match traced.required() {
-            Some(req) => lp_feasible(&a, req)?,
-            None => lp_closed(&a)?,
+        // The closure LP's verdict, and its margin for the controllable workspace.
+        let (lp, margin) = match traced.required() {
+            Some(req) => (lp_feasible(&a, req)?, None),
+            None => lp_closed_with_margin(&a)?,
         };
         let tr = traced.inside(&p);
         if lp {
@@ -279,11 +291,16 @@ pub fn verify_with_progress(
         if lp == tr {
             agree += 1;
         } else {
+            let lp_blind = margin.is_some_and(|t| t.abs() <= LP_RESOLUTION) && {
+                let set = sets.get_or_insert_with(|| MinorSet::new(a.ncols(), a.nrows()));
+                matches!(set, Ok(set) if sign_test(&a, set).closed == tr)
+            };
             disagreements.push(Disagreement {
                 point: p.clone(),
                 lp,
                 traced: tr,
                 distance: traced.boundary_distance(&p),
+                lp_blind,
             });
         }
     }

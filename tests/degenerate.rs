@@ -828,6 +828,35 @@ fn regression_nearly_coincident_curves_share_their_vertices() {
     assert!((coarse.workspace.area - a).abs() < 1e-4 * a);
 }
 
+/// Regression (the mesh long run, design degenerate46-1): anchors 1e-8 m apart make the curves
+/// of minors that nearly share a factor run within 1e-8 of the box of each other. At a requested
+/// tolerance of 1.7e-5 m or coarser the slice contradicted itself at every retrace down to a
+/// thousandth of it (2e-8 m still merges the curves), and the mesh refused the design with
+/// exit 3. The last retrace is now at the floor (1e-8 of the box), where they come apart.
+#[test]
+fn regression_curves_apart_only_at_the_floor_are_retraced_there() {
+    let r = data("slice-curves-at-the-floor.toml");
+    let mut first = None;
+    for tol in [1.7320508e-5, 2e-5, 1e-4] {
+        let s = assert_agrees(&r, &SliceSpec::z(0.4375).tolerance(tol), 1000);
+        assert!(s.stats.retraced_after.is_some(), "tolerance {tol}");
+        let a = s.workspace.area;
+        let a0 = *first.get_or_insert(a);
+        assert!((a - a0).abs() < 1e-6 * a0, "tolerance {tol}: {a} vs {a0}");
+        assert!((a - 0.0440537).abs() < 1e-6, "tolerance {tol}: {a}");
+    }
+    // The region closed only by sub-robot [1, 2, 3, 5, 7, 8, 9] needs cable 2's tension at 1e-8
+    // of the others (its minor without cable 2 is that faint): inside in exact arithmetic, but
+    // the LP's margin there is below its resolution. `verify` reports such points as ones the
+    // LP cannot decide (the exact sign test agrees with the slice) and passes.
+    let s = compute_slice(&r, &SliceSpec::z(0.4375)).unwrap();
+    let rep = cdpr_boundary::verify(&r, &s, 40_000, 1).unwrap();
+    assert!(rep.passed(), "{:?}", rep.disagreements);
+    let blind: Vec<_> = rep.disagreements.iter().filter(|d| d.lp_blind).collect();
+    assert_eq!(blind.len(), 1, "{:?}", rep.disagreements);
+    assert!(blind[0].distance > 2.0 * s.tolerance && blind[0].traced && !blind[0].lp);
+}
+
 /// Regression (the degenerate long run, designs 126 and 692): a planar robot with anchors 1e-6
 /// apart (and another pair 1e-9 apart), and a point mass in the plane scaled by 1e4 with two
 /// anchors 0.01 m apart on the box's edge, were refused: "the workspace area 0 m² is smaller

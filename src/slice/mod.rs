@@ -43,12 +43,13 @@
 //! vertices); every polyline is within `tol` of its curve; every region's membership is decided
 //! exactly from minor signs; and the result passed [`check_slice`] (otherwise the error is
 //! [`SliceError::Inconsistent`]). A slice that fails that check is traced again 10, 100 and
-//! 1 000 times finer (down to [`NEAR_DEGENERATE_FLOOR`]): curves a hair apart, as where anchors
-//! are nearly shared, come apart only in a finer trace. The first retrace that passes every check
-//! is the answer (`stats.retraced_after` keeps the first trace's contradiction); the check, not
-//! the retrace, is what makes it trustworthy. Not guaranteed: features smaller than `tol` (a loop
-//! of diameter below the tolerance, two intersections closer than it, a sliver between a curve
-//! and a box side, a hole in no region narrower than it) may be simplified.
+//! 1 000 times finer, then at [`NEAR_DEGENERATE_FLOOR`] of the box (no retrace goes below it):
+//! curves a hair apart, as where anchors are nearly shared, come apart only in a finer trace.
+//! The first retrace that passes every check is the answer (`stats.retraced_after` keeps the
+//! first trace's contradiction); the check, not the retrace, is what makes it trustworthy. Not
+//! guaranteed: features smaller than `tol` (a loop of diameter below the tolerance, two
+//! intersections closer than it, a sliver between a curve and a box side, a hole in no region
+//! narrower than it) may be simplified.
 
 pub mod arrangement;
 mod check;
@@ -1111,9 +1112,10 @@ pub fn compute_slice(robot: &Robot, spec: &SliceSpec) -> Result<SliceResult, Sli
 
 /// One slice with the frame and minors prepared (`set` as [`MinorSet::new`] makes it for the
 /// robot). A slice that contradicts itself is traced again, finer, at each of [`RETRACE`]
-/// times the trace tolerance (no finer than [`NEAR_DEGENERATE_FLOOR`] of the box), and the
-/// first that passes every check is the answer: the checks decide, not the retrace, and a
-/// slice no retrace makes consistent is refused with the first trace's contradiction.
+/// times the trace tolerance (no finer than [`NEAR_DEGENERATE_FLOOR`] of the box, and 0 is that
+/// floor), and the first that passes every check is the answer: the checks decide, not the
+/// retrace, and a slice no retrace makes consistent is refused with the first trace's
+/// contradiction.
 fn slice_prepared(
     robot: &Robot,
     frame: &Frame,
