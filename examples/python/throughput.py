@@ -3,8 +3,9 @@ Dask at chunks of 1, 10 and 50, on kntu8 slices (z = -0.05) and kntu8 volumes.
 
     python examples/python/throughput.py [--designs N] [--volumes N] [--binary PATH]
 
-Each figure is the median of 3 runs (this machine is noisy); per core divides by the processes
-used (1 in-process, 2 for batch --jobs 2 and for the two Dask workers).
+Each figure is the median of 3 rounds, each round running every path once in turn (this machine is
+noisy, and drift then falls on all paths alike); per core divides by the processes used (1
+in-process, 2 for batch --jobs 2 and for the two Dask workers).
 """
 
 import argparse
@@ -28,13 +29,17 @@ def designs(k, seed=3):
         for cable in d["cables"]]) for i in range(k)]
 
 
-def median_rate(n, run, repeats=3):
-    times = []
+def median_rates(jobs, repeats=3):
+    """Designs a second of each (n, run) in `jobs`, the median of `repeats` rounds; each round
+    runs every job once, in turn, so that the machine's drift (this one varies by 10 % from one
+    minute to the next) falls on all of them alike."""
+    times = [[] for _ in jobs]
     for _ in range(repeats):
-        t = time.perf_counter()
-        run()
-        times.append(time.perf_counter() - t)
-    return n / statistics.median(times)
+        for k, (_, run) in enumerate(jobs):
+            t = time.perf_counter()
+            run()
+            times[k].append(time.perf_counter() - t)
+    return [n / statistics.median(ts) for (n, _), ts in zip(jobs, times)]
 
 
 def main(argv=None):
@@ -55,18 +60,18 @@ def main(argv=None):
                 continue
             ds = designs(n)
             lines = "".join(json.dumps({"id": i, "robot": d, **request}) + "\n" for i, d in enumerate(ds))
-            serial = median_rate(n, lambda: c.run_requests(ds, request))
-            rows.append((what, "in-process, 1 thread", serial, 1))
+            paths = [("in-process, 1 thread", 1, lambda: c.run_requests(ds, request))]
             if os.path.exists(args.binary):
-                rate = median_rate(n, lambda: subprocess.run(
+                paths.append(("batch --jobs 2", 2, lambda: subprocess.run(
                     [args.binary, "batch", "--jobs", "2", "-q"], input=lines, text=True,
-                    capture_output=True, check=False))
-                rows.append((what, "batch --jobs 2", rate, 2))
+                    capture_output=True, check=False)))
             for chunk in (1, 10, 50):
                 if chunk > n and chunk != 1:
                     continue
-                rate = median_rate(n, lambda: c.sweep(ds, request, client=client, chunk=chunk))
-                rows.append((what, f"Dask, 2 workers, chunk {chunk}", rate, 2))
+                paths.append((f"Dask, 2 workers, chunk {chunk}", 2,
+                              lambda chunk=chunk: c.sweep(ds, request, client=client, chunk=chunk)))
+            rates = median_rates([(n, run) for _, _, run in paths])
+            rows.extend((what, path, rate, cores) for (path, cores, _), rate in zip(paths, rates))
     print("| job | path | designs/s | designs/s per core | per core vs in-process |")
     print("| --- | --- | --- | --- | --- |")
     base = {}

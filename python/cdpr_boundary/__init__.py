@@ -228,9 +228,18 @@ def _robot_dict(design: Union[Robot, str, Dict[str, Any]]) -> Union[str, Dict[st
     return design
 
 
-def _answer(lines: List[str]) -> List[Dict[str, Any]]:
-    text = _native.batch("\n".join(lines) + "\n", 1)
+def _answer_text(lines: List[str]) -> str:
+    # What a worker returns: the answers' JSON lines as one string, which pickles several times
+    # faster than the parsed dictionaries; the client parses them.
+    return _native.batch("\n".join(lines) + "\n", 1)
+
+
+def _parse(text: str) -> List[Dict[str, Any]]:
     return [json.loads(line) for line in text.splitlines()]
+
+
+def _answer(lines: List[str]) -> List[Dict[str, Any]]:
+    return _parse(_answer_text(lines))
 
 
 def _request_lines(designs: Sequence[Any], request: Dict[str, Any]) -> List[str]:
@@ -268,13 +277,13 @@ def sweep(designs: Sequence[Any], request: Dict[str, Any], client: Any = None,
         own = (cluster, Client(cluster))
         client = own[1]
     try:
-        futures = client.map(_answer, chunks, pure=False)
+        futures = client.map(_answer_text, chunks, pure=False)
         parts = client.gather(futures)
     finally:
         if own is not None:
             own[1].close()
             own[0].close()
-    answers = [a for part in parts for a in part]
+    answers = [a for part in parts for a in _parse(part)]
     # Line numbers are per chunk in the workers: renumber as one run.
     for i, a in enumerate(answers):
         a["line"] = i + 1
