@@ -1616,3 +1616,56 @@ fn error_chain(e: &dyn std::error::Error) -> String {
     }
     s
 }
+
+/// Regression, found by the long run (`MESH_CASES=100`, degenerate58-3 and degenerate6-3): a
+/// point mass whose anchors nearly coincide (1e-7 to 1e-9 m apart) has an open hull thinner than
+/// any tolerance, between planes a hair apart. The partition cannot tell such planes apart
+/// above its floor, refined every tetrahedron along them down to it, and refused the design
+/// after more than 8 million. Planes within a hundredth of the tolerance of each other over the
+/// box are now one surface (also when their canonical forms differ in sign), and the
+/// workspace, thinner than that, comes out empty at once.
+#[test]
+fn regression_planes_a_hair_apart_are_one_surface() {
+    for file in [
+        "tests/data/mesh-planes-a-hair-apart.toml",
+        "tests/data/mesh-planes-a-hair-apart-signs.toml",
+    ] {
+        let r = Robot::load(file).unwrap();
+        // Independent of the mesher: the hull's volume is at most the sum of the volumes of the
+        // tetrahedra on every four anchors.
+        let b: Vec<[f64; 3]> = r.cables.iter().map(|c| c.base).collect();
+        let mut hull = 0.0;
+        for i in 0..b.len() {
+            for j in i + 1..b.len() {
+                for k in j + 1..b.len() {
+                    for l in k + 1..b.len() {
+                        let d = |p: [f64; 3]| [0, 1, 2].map(|a| p[a] - b[i][a]);
+                        let (u, v, w) = (d(b[j]), d(b[k]), d(b[l]));
+                        let det = u[0] * (v[1] * w[2] - v[2] * w[1])
+                            - u[1] * (v[0] * w[2] - v[2] * w[0])
+                            + u[2] * (v[0] * w[1] - v[1] * w[0]);
+                        hull += det.abs() / 6.0;
+                    }
+                }
+            }
+        }
+        for fraction in [1e-4, 1e-3] {
+            let m = mesh(&r, &at_fraction_coarse(&r, fraction));
+            assert!(
+                m.is_empty(),
+                "{file} at {fraction}: {} triangles",
+                m.triangles.len()
+            );
+            assert!(
+                m.stats.tetrahedra < 10_000,
+                "{file}: {}",
+                m.stats.tetrahedra
+            );
+            // Empty is right to within the tolerance: the hull holds less than a hundredth of
+            // the tolerance times the box's surface.
+            let [x, y, z] = m.bounds.map(|b| b[1] - b[0]);
+            let area = 2.0 * (x * y + y * z + z * x);
+            assert!(hull < 1e-2 * m.tolerance * area, "{file}: hull {hull:e} m³");
+        }
+    }
+}

@@ -160,6 +160,13 @@ pub const MAX_MESH_TOLERANCE_FRACTION: f64 = 1e-2;
 /// Cells of the initial grid along the box's longest axis (the others in proportion): coarse,
 /// since certification prunes what needs no refinement and refinement goes where it is needed.
 pub const INITIAL_CELLS: usize = 4;
+/// Two planes whose zero sets lie within this fraction of the tolerance of each other over the
+/// whole box are one surface (see `surfaces`): the partition cannot tell them apart above its
+/// floor (the tolerance), and every tetrahedron along them refined down to it (a point mass on
+/// four anchors, two of them 1e-8 apart: a flat tetrahedron of a workspace between two planes
+/// a hair apart took more than [`MAX_TETRAHEDRA`] and was refused). The sliver between them,
+/// narrower than this, is dropped.
+pub const PLANE_MERGE_FRACTION: f64 = 1e-2;
 /// The floor: a tetrahedron whose longest edge is at most this fraction of the tolerance is
 /// not bisected (what the cell rules cannot place there is within the tolerance anyway).
 pub const FLOOR_FRACTION: f64 = 1.0;
@@ -1100,11 +1107,11 @@ fn mesh_within(
         let h = quantize(half[k] / scale);
         [-h, h]
     });
-    let surf = surfaces::Surfaces::new(&bp, &set, &bounds_n);
+    let tol_n = quantize_relative(tol / scale);
+    let surf = surfaces::Surfaces::new(&bp, &set, &bounds_n, PLANE_MERGE_FRACTION * tol_n);
     let longest = half.iter().fold(0.0f64, |m, &x| m.max(x));
     let cells = half.map(|h| ((INITIAL_CELLS as f64 * h / longest).round() as usize).max(1));
     let part = partition::Partition::grid(bounds_n, cells);
-    let tol_n = quantize_relative(tol / scale);
     let floor = FLOOR_FRACTION * tol_n;
     let diag_n = bounds_n
         .iter()

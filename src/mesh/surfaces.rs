@@ -15,7 +15,10 @@
 //! it to that accuracy (and then its quotient is recovered by least squares and checked at
 //! points of the box). **Not guaranteed**: that every linear factor is found (a plane met by
 //! the probe lines only where the quotient also vanishes is missed, and the minor stays one
-//! surface); nearly shared factors (1e-9 apart) stay distinct surfaces.
+//! surface). Two planes whose zero sets lie within the `merge` distance of each other over the
+//! whole box (the mesher's [`PLANE_MERGE_FRACTION`](super::PLANE_MERGE_FRACTION) of its
+//! tolerance), neither of them a box face, are one surface, so a sliver of the workspace between
+//! them is dropped; nearly shared factors of higher degree stay distinct surfaces.
 
 use super::bernstein::Tensor;
 use crate::minors::{one_strict_sign, BoxPolys, MinorSet};
@@ -72,8 +75,14 @@ pub(super) struct Surfaces {
 }
 
 impl Surfaces {
-    /// Factors every minor of `bp` (over the box `bounds`, normalized) and merges equal factors.
-    pub(super) fn new(bp: &BoxPolys, set: &MinorSet, bounds_n: &[[f64; 2]; 3]) -> Surfaces {
+    /// Factors every minor of `bp` (over the box `bounds`, normalized) and merges equal factors,
+    /// and planes within `merge` (normalized distance) of each other over the box.
+    pub(super) fn new(
+        bp: &BoxPolys,
+        set: &MinorSet,
+        bounds_n: &[[f64; 2]; 3],
+        merge: f64,
+    ) -> Surfaces {
         let mut s = Surfaces {
             polys: Vec::new(),
             tensors: Vec::new(),
@@ -95,7 +104,7 @@ impl Surfaces {
             let factors = factor(&f);
             let mut ids = Vec::with_capacity(factors.len());
             for g in &factors {
-                let id = s.intern(g, k, bounds_n);
+                let id = s.intern(g, k, bounds_n, merge);
                 ids.push(id);
             }
             let sign = constant_sign(
@@ -103,7 +112,19 @@ impl Surfaces {
                 &ids.iter().map(|&i| s.polys[i as usize]).collect::<Vec<_>>(),
             );
             s.minor_factors.push(ids.clone());
-            minor_model.push(Some((sign, ids)));
+            // A surface that divides the minor twice (two planes a hair apart merged into one)
+            // does not change its sign: the sign model keeps each surface once, and only those
+            // of odd multiplicity.
+            let mut odd: Vec<u16> = Vec::with_capacity(ids.len());
+            for &id in &ids {
+                match odd.iter().position(|&x| x == id) {
+                    Some(at) => {
+                        odd.remove(at);
+                    }
+                    None => odd.push(id),
+                }
+            }
+            minor_model.push(Some((sign, odd)));
         }
         for sub in &set.sub_robots {
             let terms: Option<Vec<Term>> = sub
@@ -128,27 +149,35 @@ impl Surfaces {
         self.polys.len()
     }
 
-    /// The index of surface `g` (normalized), adding it if new; `k` is a minor it divides.
-    fn intern(&mut self, g: &Poly3, k: usize, bounds_n: &[[f64; 2]; 3]) -> u16 {
+    /// The index of surface `g` (normalized), adding it if new; `k` is a minor it divides. A
+    /// plane within `merge` of an earlier plane over the box is that plane.
+    fn intern(&mut self, g: &Poly3, k: usize, bounds_n: &[[f64; 2]; 3], merge: f64) -> u16 {
         let canon = canonical(g);
-        for (i, p) in self.polys.iter().enumerate() {
-            if p.c
-                .iter()
-                .zip(&canon.c)
-                .all(|(a, b)| (a - b).abs() <= SAME_SURFACE)
-            {
-                if !self.minors[i].contains(&k) {
-                    self.minors[i].push(k);
-                }
-                return i as u16;
-            }
-        }
         let plane = degree(&canon) <= 1;
         let fixed = if plane {
             box_face_sign(&canon, bounds_n)
         } else {
             0
         };
+        for (i, p) in self.polys.iter().enumerate() {
+            let same =
+                p.c.iter()
+                    .zip(&canon.c)
+                    .all(|(a, b)| (a - b).abs() <= SAME_SURFACE);
+            // A box face keeps its own surface: its sign is fixed in the box, and the box
+            // faces are clipped by it (a plane a hair inside the box is not a face).
+            let near = plane
+                && self.plane[i]
+                && fixed == 0
+                && self.fixed[i] == 0
+                && plane_separation(p, &canon, bounds_n) <= merge;
+            if same || near {
+                if !self.minors[i].contains(&k) {
+                    self.minors[i].push(k);
+                }
+                return i as u16;
+            }
+        }
         self.tensors.push(Tensor::new(&canon));
         self.polys.push(canon);
         self.plane.push(plane);
@@ -233,6 +262,27 @@ fn box_face_sign(p: &Poly3, bounds_n: &[[f64; 2]; 3]) -> i8 {
         }
     }
     0
+}
+
+/// The largest distance from a point of plane `p`'s zero set in the box (`bounds_n`, symmetric
+/// about the origin) to plane `g`'s. With `g` scaled by ±1 (canonical forms of one plane can
+/// differ in sign where two coefficients nearly tie for the largest), `|g(q)| = |(g ∓ p)(q)|`
+/// there, at most the difference's largest value over the box (at a corner), divided by `|∇g|`.
+fn plane_separation(p: &Poly3, g: &Poly3, bounds_n: &[[f64; 2]; 3]) -> f64 {
+    let ((np, cp), (ng, cg)) = (linear_part(p), linear_part(g));
+    let grad = crate::poly::norm(ng);
+    if !(grad > 0.0) {
+        return f64::INFINITY;
+    }
+    let most = |sign: f64| {
+        (cg - sign * cp).abs()
+            + (0..3)
+                .map(|k| {
+                    (ng[k] - sign * np[k]).abs() * bounds_n[k][0].abs().max(bounds_n[k][1].abs())
+                })
+                .sum::<f64>()
+    };
+    most(1.0).min(most(-1.0)) / grad
 }
 
 /// The gradient and constant of a polynomial of degree ≤ 1.
@@ -463,7 +513,7 @@ mod tests {
         let set = MinorSet::new(r.cable_count(), r.dof()).unwrap();
         let bp = BoxPolys::new(&frame, &set, [0.0, 0.0, 0.0], 0.5);
         let b = [[-1.0, 1.0]; 3];
-        (Surfaces::new(&bp, &set, &b), bp, set)
+        (Surfaces::new(&bp, &set, &b, 0.0), bp, set)
     }
 
     /// Minors' signs are their factors' product signs wherever the factors are clear of zero.
