@@ -558,22 +558,31 @@ fn find_hits(
     let mut hits: Vec<Hit> = Vec::new();
     type BranchPair = (usize, usize, usize, usize);
     let mut found: std::collections::HashMap<BranchPair, Vec<[f64; 2]>> = Default::default();
+    // A cell's members' boxes and minors side by side: the pair loop reads them in order, not
+    // the segments scattered over memory (at 12 cables 168 000 segments, 8 million pairs).
+    let mut local: Vec<([f64; 4], usize, usize)> = Vec::new();
     for cell in 0..start.len() - 1 {
-        let members = &flat[start[cell]..start[cell + 1]];
-        for (x, &i) in members.iter().enumerate() {
-            for &j in &members[x + 1..] {
+        local.clear();
+        local.extend(flat[start[cell]..start[cell + 1]].iter().map(|&i| {
+            let s = &segs[i];
+            ([s.lo[0], s.lo[1], s.hi[0], s.hi[1]], s.minor, i)
+        }));
+        for (x, &(bi, mi, i)) in local.iter().enumerate() {
+            for &(bj, mj, j) in &local[x + 1..] {
+                if bi[0] > bj[2]
+                    || bj[0] > bi[2]
+                    || bi[1] > bj[3]
+                    || bj[1] > bi[3]
+                    || !pair_ok(mi, mj)
+                {
+                    continue;
+                }
                 let (si, sj) = (&segs[i], &segs[j]);
                 let adjacent = si.minor == sj.minor
                     && si.branch == sj.branch
                     && (si.seg.abs_diff(sj.seg) <= 1
                         || (si.closed && si.seg.abs_diff(sj.seg) + 1 == si.nseg));
-                if si.lo[0] > sj.hi[0]
-                    || sj.lo[0] > si.hi[0]
-                    || si.lo[1] > sj.hi[1]
-                    || sj.lo[1] > si.hi[1]
-                    || adjacent
-                    || !pair_ok(si.minor, sj.minor)
-                {
+                if adjacent {
                     continue;
                 }
                 let corner = [si.lo[0].max(sj.lo[0]), si.lo[1].max(sj.lo[1])];
