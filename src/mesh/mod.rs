@@ -5,8 +5,10 @@
 //! **Method**, in the order of the modules (each a stage with its own tests):
 //! 1. `surfaces`: every minor, recovered as a trivariate cubic over the box, is split into its
 //!    linear factors and the rest, and equal factors of different minors merged (a plane
-//!    through several effective anchors divides many minors); membership (some sub-robot's
-//!    Cramer null vector of one strict sign) is a function of these surfaces' signs.
+//!    through several effective anchors divides many minors), as are planes within
+//!    [`PLANE_MERGE_FRACTION`] of the tolerance of each other over the box (anchors a hair
+//!    apart); membership (some sub-robot's Cramer null vector of one strict sign) is a function
+//!    of these surfaces' signs.
 //! 2. `bernstein`: each surface's Bernstein coefficients on any simplex, from its polar form,
 //!    with a rounding bound: coefficients of one strict sign prove the surface has no zero there.
 //! 3. `partition`: the box as the Kuhn split of a coarse grid, refined by Maubach bisection
@@ -93,9 +95,11 @@
 //! are measured against the tolerance, not bounded. Speed: the floor is the tolerance, and
 //! along singular curves (an anchor plane, near-coincident anchors, the curves where five
 //! cables' columns are dependent) many cells reach it: kntu8 at the default tolerance takes
-//! about 0.7 s, not the 0.3 s wanted; the 44 designs of that long run take 0.1 to 23 s (median
-//! about 1.5 s, at most 0.44 GB), and one of them needs more than [`MAX_TETRAHEDRA`]; a generic
-//! 10-cable robot at the default tolerance 17.5 s and 0.55 GB.
+//! about 0.7 s, not the 0.3 s wanted; the 220 designs of the `MESH_CASES=100` long run at 1e-3 of
+//! the diagonal take up to 257 s (median 1.7 s), and one of them needs more than
+//! [`MAX_TETRAHEDRA`] (a cubic minor within 1e-8 of a plane that divides other minors: planes are
+//! merged with planes only); a generic 10-cable robot at the default tolerance 17.5 s and
+//! 0.55 GB.
 
 use crate::error::short;
 use crate::kinematics::{effective_orientation, Frame};
