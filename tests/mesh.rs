@@ -1669,3 +1669,16 @@ fn regression_planes_a_hair_apart_are_one_surface() {
         }
     }
 }
+
+/// Regression, found by the long run (`MESH_CASES=100`, degenerate26-1): a 9-cable robot whose
+/// anchors 1e-7 m apart tilt planes through them by 1e-7 was refused past 8 million tetrahedra.
+/// With those planes one surface it meshes CAD-ready, its volume within 0.2 % of the slice
+/// integral (0.03 % measured).
+#[test]
+fn regression_anchor_planes_a_hair_apart_mesh() {
+    let r = Robot::load("tests/data/mesh-anchor-planes-a-hair-apart.toml").unwrap();
+    let m = mesh(&r, &at_fraction_coarse(&r, 1e-3));
+    assert!(!m.is_empty());
+    assert_cad_ready_edges(&m, 1e-12, 1e-6);
+    assert_slice_volume(&r, &m, [0.0; 3], 257, 2e-3);
+}
