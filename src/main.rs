@@ -1318,7 +1318,7 @@ fn report_verify(rep: &VerifyReport, seed: u64, dim: usize, json: bool) -> bool 
         let blind = rep
             .disagreements
             .iter()
-            .filter(|d| d.distance > rep.accept_distance)
+            .filter(|d| d.lp_blind && d.distance > rep.accept_distance)
             .count();
         if blind > 0 {
             info!(

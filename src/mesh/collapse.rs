@@ -860,10 +860,7 @@ pub(super) fn separate(m: &mut Parts<'_>, slide: &dyn Slide, target: f64) -> usi
                     }
                     if move_keeps_mesh(m, &around[v as usize], &buckets, v, q) {
                         grid.moved(v, p, q);
-                        m.put(v, q);
-                        for &t in &around[v as usize] {
-                            buckets.insert(m.vertices, t, m.triangles[t as usize]);
-                        }
+                        put_vertex(m, &mut buckets, &around[v as usize], v, q);
                         moved += 1;
                         done = true;
                         break 'search;
@@ -925,8 +922,6 @@ impl VertexGrid {
     }
 }
 
-/// Whether moving vertex `v` (whose triangles are `star`) to `q` turns none of its triangles
-/// over or flat and makes none of them cross another triangle (exact predicates).
 /// How far a cap's apex is lifted, in turn (times the target height): the target first, then
 /// less (a small triangle of its star would turn over), then more.
 const LIFT_STEPS: [f64; 6] = [1.0, 0.5, 0.25, 0.125, 2.0, 4.0];
@@ -997,16 +992,21 @@ pub(super) fn lift_caps(m: &mut Parts<'_>, slide: &dyn Slide, target: f64) -> us
                 continue;
             }
             if move_keeps_mesh(m, &around[c as usize], &buckets, c, q) {
-                m.put(c, q);
-                for &u in &around[c as usize] {
-                    buckets.insert(m.vertices, u, m.triangles[u as usize]);
-                }
+                put_vertex(m, &mut buckets, &around[c as usize], c, q);
                 lifted += 1;
                 break;
             }
         }
     }
     lifted
+}
+
+/// Moves vertex `v` (whose triangles are `star`) to `q`, and its triangles' boxes with it.
+fn put_vertex(m: &mut Parts<'_>, buckets: &mut Buckets, star: &[u32], v: u32, q: [f64; 3]) {
+    m.put(v, q);
+    for &t in star {
+        buckets.insert(m.vertices, t, m.triangles[t as usize]);
+    }
 }
 
 /// Per vertex (of `nv`), the triangles at it.
@@ -1020,6 +1020,8 @@ fn triangles_at(nv: usize, triangles: &[[u32; 3]]) -> Vec<Vec<u32>> {
     around
 }
 
+/// Whether moving vertex `v` (whose triangles are `star`) to `q` turns none of its triangles
+/// over or flat and makes none of them cross another triangle (exact predicates).
 fn move_keeps_mesh(
     m: &mut Parts<'_>,
     star: &[u32],
@@ -1360,10 +1362,8 @@ mod tests {
         assert_closed(&t);
     }
 
-    /// Two octahedra touching tip to tip, a hair apart (a pinch no weld may join: the welded
-    /// vertex would have two fans), on surfaces that are the planes x = const: one tip slides
-    /// up its own plane, away from the other, to the separation asked; the mesh stays closed
-    /// and crossing-free, every vertex on its plane.
+    /// A cap in the plane z = 0, its apex 1e-12 from its long edge: the apex is lifted at right
+    /// angles to the edge, on its plane, to the target height, and no triangle turns over.
     #[test]
     fn a_caps_apex_is_lifted_off_its_edge_on_its_surface() {
         struct Floor;
@@ -1425,6 +1425,10 @@ mod tests {
         assert_eq!(point_triangle_distance([1.0, 3.0, 0.0], &flat), 3.0);
     }
 
+    /// Two octahedra touching tip to tip, a hair apart (a pinch no weld may join: the welded
+    /// vertex would have two fans), on surfaces that are the planes x = const: one tip slides
+    /// up its own plane, away from the other, to the separation asked; the mesh stays closed
+    /// and crossing-free, every vertex on its plane.
     #[test]
     fn tips_a_hair_apart_are_slid_apart_on_their_surfaces() {
         struct Planes;

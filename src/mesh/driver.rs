@@ -141,8 +141,7 @@ impl Mesher<'_> {
     /// Bisects `t` (and whatever the closure needs), new nodes at their edges' midpoints.
     fn refine(&mut self, t: u32) {
         let (mut dead, mut born) = (Vec::new(), Vec::new());
-        let mut place = |_: &super::partition::Partition, _: u32, _: u32| MIDPOINT;
-        let ok = self.p.bisect(t, &mut place, &mut dead, &mut born);
+        let ok = self.p.bisect(t, MIDPOINT, &mut dead, &mut born);
         if !ok {
             // The closure's guard: leave the tetrahedron to the floor's fallback.
             self.p.tets[t as usize].depth = MAX_DEPTH;

@@ -1018,16 +1018,15 @@ fn compact(
 /// The largest distance (box units, [`triangle_deviation`]) from a triangle's centroid or edge
 /// midpoint to the surface it lies on, after the sliver removal (the factor, not the minor: a
 /// minor's gradient vanishes where two of its factors meet; of a minor's factors, the nearest).
+/// `factors` as [`label_factors`] gives them.
 fn max_deviation(
     m: &mesher::Mesher<'_>,
-    surf: &surfaces::Surfaces,
-    minors: usize,
+    factors: &[Vec<u16>],
     triangles: &[[u32; 3]],
     labels: &[PatchLabel],
     vertices: &[[f64; 3]],
     vertex_surfaces: &[Vec<Surface>],
 ) -> f64 {
-    let factors = label_factors(surf, minors);
     let mut deviation = 0.0f64;
     for (t, l) in triangles.iter().zip(labels) {
         if let PatchLabel::Minor(k) = *l {
@@ -1208,8 +1207,7 @@ fn mesh_within(
     let specks = collapse::drop_specks(&mut parts, tol_n, &pieces, &of);
     let deviation = max_deviation(
         &m,
-        &surf,
-        set.minors.len(),
+        &factors,
         &triangles,
         &labels,
         &vertices,

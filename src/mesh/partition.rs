@@ -11,8 +11,9 @@
 //! unit test refines at random and checks all three).
 //!
 //! Nodes may be placed off the midpoint along the refinement edge (the children then still
-//! tile their parent) and an existing node may be moved within its star (every tetrahedron
-//! around it keeps its orientation): the mesher uses both to keep nodes away from the surface.
+//! tile their parent; the mesher places them at the midpoint) and an existing node may be
+//! moved within its star (every tetrahedron around it keeps its orientation): the mesher moves
+//! nodes to keep them away from the surface.
 //! Nodes on a box face stay on it (bisection points of box edges are on the box by
 //! construction; moves are restricted to the node's faces).
 
@@ -282,14 +283,14 @@ impl Partition {
     }
 
     /// Bisects tetrahedron `t`, with the tetrahedra around its refinement edge (those first
-    /// refined whose own refinement edge differs). `place(a, b)` gives the edge parameter of the
-    /// new node on each edge split. Every tetrahedron bisected is appended to `dead` and every
+    /// refined whose own refinement edge differs). `place` is the edge parameter of the new
+    /// node on each edge split (0.5: the midpoint). Every tetrahedron bisected is appended to `dead` and every
     /// new one to `born`. `false` when the closure's guard is exhausted (the partition is then
     /// still conforming, `t` not bisected).
     pub(super) fn bisect(
         &mut self,
         t: u32,
-        place: &mut dyn FnMut(&Partition, u32, u32) -> f64,
+        place: f64,
         dead: &mut Vec<u32>,
         born: &mut Vec<u32>,
     ) -> bool {
@@ -300,7 +301,7 @@ impl Partition {
         &mut self,
         t: u32,
         guard: usize,
-        place: &mut dyn FnMut(&Partition, u32, u32) -> f64,
+        place: f64,
         dead: &mut Vec<u32>,
         born: &mut Vec<u32>,
     ) -> bool {
@@ -319,7 +320,7 @@ impl Partition {
                 }
                 continue;
             }
-            let s = place(self, e.0, e.1).clamp(0.0, 1.0);
+            let s = place.clamp(0.0, 1.0);
             let (qa, qb) = (self.q(e.0), self.q(e.1));
             let z = self.push_node(super::geom::lerp(qa, qb, s), self.common_faces(&[e.0, e.1]));
             for u in around {
@@ -445,7 +446,7 @@ mod tests {
             let t = live[(next() % live.len() as u64) as usize];
             let s = 0.35 + 0.3 * (next() % 1000) as f64 / 1000.0;
             let (mut dead, mut born) = (Vec::new(), Vec::new());
-            assert!(p.bisect(t, &mut |_, _, _| s, &mut dead, &mut born));
+            assert!(p.bisect(t, s, &mut dead, &mut born));
             assert!(!born.is_empty());
         }
         let live: Vec<u32> = (0..p.tets.len() as u32)
