@@ -541,16 +541,48 @@ fn segments(
 /// An intersection found: (minor a, minor b, point, (branch a, seg a), (branch b, seg b)).
 type Hit = (usize, usize, [f64; 2], (usize, usize), (usize, usize));
 
-/// Intersections of the segments' curves, for the pairs of minors `pair_ok` accepts: segments are
-/// hashed into a uniform grid; each pair whose padded boxes overlap is tested once, in the cell
-/// holding the lower-left corner of the boxes' overlap, and refined by Newton's method.
+/// Which minors' segments a minor's segments are tested against: one row of bits per minor
+/// (bit `b` of row `a`: the pair `(a, b)` is intersected). Symmetric.
+struct Partners {
+    /// Words per row.
+    words: usize,
+    bits: Vec<u64>,
+}
+
+impl Partners {
+    /// The pairs `accept` takes, over `nm` minors.
+    fn new(nm: usize, accept: impl Fn(usize, usize) -> bool) -> Partners {
+        let words = nm.div_ceil(64);
+        let mut bits = vec![0u64; nm * words];
+        for a in 0..nm {
+            for b in 0..nm {
+                if accept(a, b) {
+                    bits[a * words + b / 64] |= 1 << (b % 64);
+                }
+            }
+        }
+        Partners { words, bits }
+    }
+
+    fn row(&self, a: usize) -> &[u64] {
+        &self.bits[a * self.words..(a + 1) * self.words]
+    }
+}
+
+/// Intersections of the segments' curves, for the pairs of minors `partners` accepts (every pair
+/// when `None`): segments are hashed into a uniform grid; each pair whose padded boxes overlap is
+/// tested once, in the cell holding the lower-left corner of the boxes' overlap, and refined by
+/// Newton's method. With `partners`, a cell's segments (in segment order, so grouped by minor)
+/// are paired only between groups whose minors are partners, found by one AND of bit rows per
+/// group, and the pairs are then tested in the order of the loop over all pairs (the same
+/// intersections, kept in the same order).
 fn find_hits(
     segs: &[Seg],
     branches: &[Vec<Branch>],
     polys: &[Poly2],
     rect: &Rect,
     tol: f64,
-    pair_ok: impl Fn(usize, usize) -> bool,
+    partners: Option<&Partners>,
 ) -> Vec<Hit> {
     let pad = 2.0 * tol;
     let grid = Grid::new(rect, segs.len());
@@ -561,127 +593,191 @@ fn find_hits(
     // A cell's members' boxes and minors side by side: the pair loop reads them in order, not
     // the segments scattered over memory (at 12 cables 168 000 segments, 8 million pairs).
     let mut local: Vec<([f64; 4], usize, usize)> = Vec::new();
+    let overlap = |bi: &[f64; 4], bj: &[f64; 4]| {
+        !(bi[0] > bj[2] || bj[0] > bi[2] || bi[1] > bj[3] || bj[1] > bi[3])
+    };
+    // Per cell with partners: the minors present (bits), each one's group of `local`, and the
+    // candidate pairs.
+    let nm = polys.len();
+    let words = nm.div_ceil(64);
+    let mut present = vec![0u64; words];
+    // The nonzero words of `present`, in increasing order (groups come in minor order).
+    let mut present_words: Vec<usize> = Vec::new();
+    let mut group_of = vec![0usize; nm];
+    let mut groups: Vec<(usize, usize, usize)> = Vec::new();
+    // Pairs of `local` positions as `x << 32 | y` (a cell holds far fewer than 2^32).
+    let mut pairs: Vec<u64> = Vec::new();
     for cell in 0..start.len() - 1 {
         local.clear();
         local.extend(flat[start[cell]..start[cell + 1]].iter().map(|&i| {
             let s = &segs[i];
             ([s.lo[0], s.lo[1], s.hi[0], s.hi[1]], s.minor, i)
         }));
-        for (x, &(bi, mi, i)) in local.iter().enumerate() {
-            for &(bj, mj, j) in &local[x + 1..] {
-                if bi[0] > bj[2]
-                    || bj[0] > bi[2]
-                    || bi[1] > bj[3]
-                    || bj[1] > bi[3]
-                    || !pair_ok(mi, mj)
-                {
-                    continue;
-                }
-                let (si, sj) = (&segs[i], &segs[j]);
-                let adjacent = si.minor == sj.minor
-                    && si.branch == sj.branch
-                    && (si.seg.abs_diff(sj.seg) <= 1
-                        || (si.closed && si.seg.abs_diff(sj.seg) + 1 == si.nseg));
-                if adjacent {
-                    continue;
-                }
-                let corner = [si.lo[0].max(sj.lo[0]), si.lo[1].max(sj.lo[1])];
-                if grid.cell_of(corner) != cell {
-                    continue;
-                }
-                let (sa, sb) = if (si.minor, si.branch, si.seg) < (sj.minor, sj.branch, sj.seg) {
-                    (si, sj)
-                } else {
-                    (sj, si)
-                };
-                let pa = &branches[sa.minor][sa.branch].points;
-                let pb = &branches[sb.minor][sb.branch].points;
-                let (a0, a1, b0, b1) = (pa[sa.seg], pa[sa.seg + 1], pb[sb.seg], pb[sb.seg + 1]);
-                let crossing = seg_intersect(a0, a1, b0, b1);
-                let reach = 4.0 * (dist(a0, a1) + dist(b0, b1)) + pad;
-                // Per pair of branches: two branches of one minor may cross another curve at
-                // the same point (a node), and each needs its split.
-                let known = found
-                    .entry((sa.minor, sa.branch, sb.minor, sb.branch))
-                    .or_default();
-                let guess = match crossing {
-                    Some(x) => x,
-                    None => {
-                        if seg_seg_distance(a0, a1, b0, b1) > pad {
-                            continue;
+        pairs.clear();
+        match partners {
+            None => {
+                for (x, (bi, _, _)) in local.iter().enumerate() {
+                    for (y, (bj, _, _)) in local.iter().enumerate().skip(x + 1) {
+                        if overlap(bi, bj) {
+                            pairs.push(((x as u64) << 32) | y as u64);
                         }
-                        [
-                            (a0[0] + a1[0] + b0[0] + b1[0]) / 4.0,
-                            (a0[1] + a1[1] + b0[1] + b1[1]) / 4.0,
-                        ]
                     }
-                };
-                let refined = if sa.minor == sb.minor {
-                    find_node(&polys[sa.minor], guess, reach)
-                } else {
-                    let (fa, fb) = (&polys[sa.minor], &polys[sb.minor]);
-                    refine_pair(fa, fb, guess, reach).or_else(|| {
-                        // At a singular point of one curve the pair's Jacobian is singular:
-                        // find the node and check that the other curve passes through it. When
-                        // the two minors share a factor, each may have a node on it: take the
-                        // one nearest the segments that found the pair.
-                        [(fa, fb), (fb, fa)]
-                            .into_iter()
-                            .filter_map(|(f, g)| {
-                                find_node(f, guess, reach).filter(|&x| {
-                                    g.eval(x[0], x[1]).abs() <= NODE_VALUE || on_curve(g, x)
-                                })
-                            })
-                            .min_by(|x, y| dist(*x, guess).total_cmp(&dist(*y, guess)))
-                    })
-                };
-                // Newton's method can leap from a near-tangency to a crossing of the same curves
-                // on another branch of one of them (a degenerate robot: 250 tolerances away, where
-                // 40 minors meet), which would split a branch the point is not on. Such a point
-                // (off one of the pair's branches, on another branch of that minor) belongs to
-                // that other branch's pairs; the crossing of these two branches is sought along
-                // the pair's own chords instead. (A point off both branches and on no other is a
-                // crossing the branches stop short of, at a singular point: kept.)
-                let limit = HIT_ON_BRANCH * tol + SLACK;
-                let elsewhere = |x: [f64; 2]| {
-                    [(sa, pa), (sb, pb)].into_iter().any(|(s, pts)| {
-                        !near_branch(pts, s.seg, x, limit)
-                            && branches[s.minor].iter().enumerate().any(|(bi, b)| {
-                                bi != s.branch && near_branch(&b.points, 0, x, limit)
-                            })
-                    })
-                };
-                let refined = match refined {
-                    Some(x) if elsewhere(x) && sa.minor != sb.minor => {
-                        let (fa, fb) = (&polys[sa.minor], &polys[sb.minor]);
-                        crossing_on_segment(fa, fb, a0, a1, tol)
-                            .or_else(|| crossing_on_segment(fb, fa, b0, b1, tol))
-                            .filter(|&x| !elsewhere(x))
-                    }
-                    r => r,
-                };
-                let Some(x) = refined else {
-                    continue;
-                };
-                // Two curves that both contain a box edge "meet" all along it; their true
-                // crossings there are nodes of one of them (where branches end).
-                let x = match shared_edge_node(rect, &polys[sa.minor], &polys[sb.minor], x) {
-                    Some(Some(n)) => n,
-                    Some(None) => continue,
-                    None => x,
-                };
-                if !rect.contains(x, ON_BOX) || known.iter().any(|&p| dist(p, x) <= MERGE_EPS) {
-                    continue;
                 }
-                known.push(x);
-                hits.push((
-                    sa.minor,
-                    sb.minor,
-                    x,
-                    (sa.branch, sa.seg),
-                    (sb.branch, sb.seg),
-                ));
             }
+            Some(p) => {
+                groups.clear();
+                for (x, &(_, m, _)) in local.iter().enumerate() {
+                    match groups.last_mut() {
+                        Some(g) if g.0 == m => g.2 = x + 1,
+                        _ => {
+                            group_of[m] = groups.len();
+                            groups.push((m, x, x + 1));
+                            if present[m / 64] == 0 {
+                                present_words.push(m / 64);
+                            }
+                            present[m / 64] |= 1 << (m % 64);
+                        }
+                    }
+                }
+                for &(ma, sa, ea) in &groups {
+                    let row = p.row(ma);
+                    for &w in present_words.iter().filter(|&&w| w >= ma / 64) {
+                        let mut bits = row[w] & present[w];
+                        if w == ma / 64 {
+                            bits &= !0u64 << (ma % 64);
+                        }
+                        while bits != 0 {
+                            let mb = w * 64 + bits.trailing_zeros() as usize;
+                            bits &= bits - 1;
+                            let (_, sb, eb) = groups[group_of[mb]];
+                            for x in sa..ea {
+                                for y in sb.max(x + 1)..eb {
+                                    if overlap(&local[x].0, &local[y].0) {
+                                        pairs.push(((x as u64) << 32) | y as u64);
+                                    }
+                                }
+                            }
+                        }
+                    }
+                }
+                for w in present_words.drain(..) {
+                    present[w] = 0;
+                }
+                // The order of the loop over all pairs.
+                pairs.sort_unstable();
+            }
+        }
+        for &xy in &pairs {
+            let (i, j) = (
+                local[(xy >> 32) as usize].2,
+                local[(xy & 0xffff_ffff) as usize].2,
+            );
+            let (si, sj) = (&segs[i], &segs[j]);
+            let adjacent = si.minor == sj.minor
+                && si.branch == sj.branch
+                && (si.seg.abs_diff(sj.seg) <= 1
+                    || (si.closed && si.seg.abs_diff(sj.seg) + 1 == si.nseg));
+            if adjacent {
+                continue;
+            }
+            let corner = [si.lo[0].max(sj.lo[0]), si.lo[1].max(sj.lo[1])];
+            if grid.cell_of(corner) != cell {
+                continue;
+            }
+            let (sa, sb) = if (si.minor, si.branch, si.seg) < (sj.minor, sj.branch, sj.seg) {
+                (si, sj)
+            } else {
+                (sj, si)
+            };
+            let pa = &branches[sa.minor][sa.branch].points;
+            let pb = &branches[sb.minor][sb.branch].points;
+            let (a0, a1, b0, b1) = (pa[sa.seg], pa[sa.seg + 1], pb[sb.seg], pb[sb.seg + 1]);
+            let crossing = seg_intersect(a0, a1, b0, b1);
+            let reach = 4.0 * (dist(a0, a1) + dist(b0, b1)) + pad;
+            let guess = match crossing {
+                Some(x) => x,
+                None => {
+                    if seg_seg_distance(a0, a1, b0, b1) > pad {
+                        continue;
+                    }
+                    [
+                        (a0[0] + a1[0] + b0[0] + b1[0]) / 4.0,
+                        (a0[1] + a1[1] + b0[1] + b1[1]) / 4.0,
+                    ]
+                }
+            };
+            let refined = if sa.minor == sb.minor {
+                find_node(&polys[sa.minor], guess, reach)
+            } else {
+                let (fa, fb) = (&polys[sa.minor], &polys[sb.minor]);
+                refine_pair(fa, fb, guess, reach).or_else(|| {
+                    // At a singular point of one curve the pair's Jacobian is singular:
+                    // find the node and check that the other curve passes through it. When
+                    // the two minors share a factor, each may have a node on it: take the
+                    // one nearest the segments that found the pair.
+                    [(fa, fb), (fb, fa)]
+                        .into_iter()
+                        .filter_map(|(f, g)| {
+                            find_node(f, guess, reach).filter(|&x| {
+                                g.eval(x[0], x[1]).abs() <= NODE_VALUE || on_curve(g, x)
+                            })
+                        })
+                        .min_by(|x, y| dist(*x, guess).total_cmp(&dist(*y, guess)))
+                })
+            };
+            // Newton's method can leap from a near-tangency to a crossing of the same curves
+            // on another branch of one of them (a degenerate robot: 250 tolerances away, where
+            // 40 minors meet), which would split a branch the point is not on. Such a point
+            // (off one of the pair's branches, on another branch of that minor) belongs to
+            // that other branch's pairs; the crossing of these two branches is sought along
+            // the pair's own chords instead. (A point off both branches and on no other is a
+            // crossing the branches stop short of, at a singular point: kept.)
+            let limit = HIT_ON_BRANCH * tol + SLACK;
+            let elsewhere = |x: [f64; 2]| {
+                [(sa, pa), (sb, pb)].into_iter().any(|(s, pts)| {
+                    !near_branch(pts, s.seg, x, limit)
+                        && branches[s.minor]
+                            .iter()
+                            .enumerate()
+                            .any(|(bi, b)| bi != s.branch && near_branch(&b.points, 0, x, limit))
+                })
+            };
+            let refined = match refined {
+                Some(x) if elsewhere(x) && sa.minor != sb.minor => {
+                    let (fa, fb) = (&polys[sa.minor], &polys[sb.minor]);
+                    crossing_on_segment(fa, fb, a0, a1, tol)
+                        .or_else(|| crossing_on_segment(fb, fa, b0, b1, tol))
+                        .filter(|&x| !elsewhere(x))
+                }
+                r => r,
+            };
+            let Some(x) = refined else {
+                continue;
+            };
+            // Two curves that both contain a box edge "meet" all along it; their true
+            // crossings there are nodes of one of them (where branches end).
+            let x = match shared_edge_node(rect, &polys[sa.minor], &polys[sb.minor], x) {
+                Some(Some(n)) => n,
+                Some(None) => continue,
+                None => x,
+            };
+            // Per pair of branches: two branches of one minor may cross another curve at
+            // the same point (a node), and each needs its split. (Looked up only here: most
+            // pairs tested have no crossing.)
+            let known = found
+                .entry((sa.minor, sa.branch, sb.minor, sb.branch))
+                .or_default();
+            if !rect.contains(x, ON_BOX) || known.iter().any(|&p| dist(p, x) <= MERGE_EPS) {
+                continue;
+            }
+            known.push(x);
+            hits.push((
+                sa.minor,
+                sb.minor,
+                x,
+                (sa.branch, sa.seg),
+                (sb.branch, sb.seg),
+            ));
         }
     }
     // Deterministic order, independent of hashing: by minors, then position.
@@ -1438,6 +1534,9 @@ fn classify(c: &Curves, arcs: &mut [RawArc], owners: Owners, shared: &[(usize, u
     let mut samples: Vec<[f64; 2]> = Vec::new();
     let mut mark = vec![0usize; nsub];
     let mut stamp = 0usize;
+    // The last box arc's signs and which sub-robots were closed there (empty before the first).
+    let mut box_signs = vec![0i8; nm];
+    let mut box_closed: Vec<bool> = Vec::new();
     for arc in arcs.iter_mut() {
         let n = arc.points.len();
         let mut inward = [0.0, 0.0];
@@ -1623,7 +1722,23 @@ fn classify(c: &Curves, arcs: &mut [RawArc], owners: Owners, shared: &[(usize, u
                 }
             }
             None => {
-                let inside: Vec<usize> = (0..nsub).filter(|&sr| closed(sr, &signs_p)).collect();
+                // A box arc reads every minor's sign at its probe; the sub-robots holding it are
+                // those of the last box arc, tested again only where one of their minors changed
+                // sign between the two probes (the same answer as testing every sub-robot, at a
+                // fraction of the cost with thousands of sub-robots and box arcs).
+                if box_closed.is_empty() {
+                    box_closed = (0..nsub).map(|sr| closed(sr, &signs_p)).collect();
+                } else {
+                    for (j, (was, now)) in box_signs.iter().zip(&signs_p).enumerate() {
+                        if was != now {
+                            for &sr in &set.minor_sub_robots[j] {
+                                box_closed[sr] = closed(sr, &signs_p);
+                            }
+                        }
+                    }
+                }
+                box_signs.copy_from_slice(&signs_p);
+                let inside: Vec<usize> = (0..nsub).filter(|&sr| box_closed[sr]).collect();
                 let closed =
                     !inside.is_empty() || (c.facets && set.closed_by_facets(|k| signs_p[k]));
                 if union && closed {
@@ -1745,9 +1860,8 @@ pub fn build(
         facets,
     };
     let all = segments(branches, &kept.keep, None, tol);
-    let mut hits = find_hits(&all, branches, &polys, rect, tol, |a, b| {
-        full || neighbour(a, b)
-    });
+    let partners = (!full).then(|| Partners::new(nm, neighbour));
+    let mut hits = find_hits(&all, branches, &polys, rect, tol, partners.as_ref());
     if !full {
         let first = assemble(&curves, &hits, Owners::SubRobots);
         let mut ranges: std::collections::HashMap<(usize, usize), Vec<(usize, usize)>> =
@@ -1761,13 +1875,14 @@ pub fn build(
             }
         }
         let on_boundaries = segments(branches, &kept.keep, Some(&ranges), tol);
+        let others = Partners::new(nm, |a, b| !neighbour(a, b));
         hits.extend(find_hits(
             &on_boundaries,
             branches,
             &polys,
             rect,
             tol,
-            |a, b| !neighbour(a, b),
+            Some(&others),
         ));
     }
     let Assembled {
@@ -2609,6 +2724,59 @@ mod tests {
             aliases: (0..branches.len()).map(|k| vec![k]).collect(),
             alias_reach: ON_EPS,
         }
+    }
+
+    /// The pair loop over partner groups finds exactly the intersections of the loop over all
+    /// pairs for the partner pairs, in the same order: for six point-mass anchors (15 lines
+    /// crossing in the box), with the partners of the slice's first pass (cable sets differing
+    /// in one cable) and their complement, which together give every intersection.
+    #[test]
+    fn partner_groups_find_the_all_pairs_intersections_of_their_pairs() {
+        let a = [
+            [-0.9, -0.7],
+            [0.8, -0.85],
+            [0.95, 0.6],
+            [-0.2, 0.9],
+            [-0.8, 0.3],
+            [0.1, -0.2],
+        ];
+        let set = MinorSet::new(6, 2).unwrap();
+        let polys: Vec<Poly2> = set
+            .minors
+            .iter()
+            .map(|k| point_minor(a[k[0]], a[k[1]]))
+            .collect();
+        let opts = TraceOptions {
+            tolerance: 1e-6,
+            max_points: MAX_POINTS,
+        };
+        let rect = unit_rect();
+        let branches: Vec<Vec<Branch>> = polys
+            .iter()
+            .map(|p| trace_curve(p, &rect, &opts).unwrap().0)
+            .collect();
+        let kept = kept_all(&branches);
+        let segs = segments(&branches, &kept.keep, None, 1e-6);
+        let all = find_hits(&segs, &branches, &polys, &rect, 1e-6, None);
+        assert!(all.len() > 20, "{} intersections", all.len());
+        let shares = |x: usize, y: usize| {
+            let (kx, ky) = (&set.minors[x], &set.minors[y]);
+            x == y || kx.iter().filter(|c| ky.contains(c)).count() + 1 == kx.len()
+        };
+        let nm = polys.len();
+        let near = Partners::new(nm, shares);
+        let far = Partners::new(nm, |x, y| !shares(x, y));
+        let with = find_hits(&segs, &branches, &polys, &rect, 1e-6, Some(&near));
+        let without = find_hits(&segs, &branches, &polys, &rect, 1e-6, Some(&far));
+        let pick = |keep: bool| -> Vec<Hit> {
+            all.iter()
+                .filter(|h| shares(h.0, h.1) == keep)
+                .cloned()
+                .collect()
+        };
+        assert!(!with.is_empty() && !without.is_empty());
+        assert_eq!(with, pick(true));
+        assert_eq!(without, pick(false));
     }
 
     #[test]
