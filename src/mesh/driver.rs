@@ -210,13 +210,18 @@ impl Mesher<'_> {
                 }
             }
         }
-        let clear = |q: [f64; 3]| -> f64 {
-            near.iter()
-                .map(|&s| {
-                    let (f, g) = self.s.polys[s as usize].grad(q);
-                    f.abs() / norm(g).max(f64::MIN_POSITIVE)
-                })
-                .fold(f64::INFINITY, f64::min)
+        // The first-order distance from q to the nearest of those surfaces, when it exceeds
+        // `above` (else `None`, as soon as one surface is that near: the candidate loses).
+        let clear = |q: [f64; 3], above: f64| -> Option<f64> {
+            let mut least = f64::INFINITY;
+            for &s in &near {
+                let (f, g) = self.s.polys[s as usize].grad(q);
+                least = least.min(f.abs() / norm(g).max(f64::MIN_POSITIVE));
+                if least <= above {
+                    return None;
+                }
+            }
+            (least > above).then_some(least)
         };
         let project = |d: [f64; 3]| -> Option<[f64; 3]> {
             let mut d = d;
@@ -254,13 +259,16 @@ impl Mesher<'_> {
         // Away from one surface at a time: away from two at once would seek their bisector,
         // where edges through the node cross their crease.
         dirs.extend(away.iter().copied());
-        let now = clear(node.q);
+        let now = clear(node.q, f64::NEG_INFINITY).unwrap_or(f64::INFINITY);
         let mut best: Option<([f64; 3], f64)> = None;
         for &d in &dirs {
             for f in [1.0, 0.5, 0.25] {
                 let q = [0, 1, 2].map(|k| node.q[k] + f * step * d[k]);
-                let c = clear(q);
-                if c > now && best.is_none_or(|b| c > b.1) && self.p.can_move(n, q) {
+                // Farther than where the node is and than the best candidate so far.
+                let Some(c) = clear(q, best.map_or(now, |b| b.1)) else {
+                    continue;
+                };
+                if self.p.can_move(n, q) {
                     best = Some((q, c));
                 }
             }
