@@ -11,7 +11,8 @@
 //!
 //! The source follows the data flow, each module using only those before it (modules are private;
 //! everything a user needs is re-exported here):
-//! `error` (error classes) → [`tolerance`] (every numerical tolerance, with its reason) → `poly`
+//! `error` (error classes) → [`tolerance`] (every numerical tolerance, with its reason) →
+//! `parallel` (work on threads with one thread's results) → `poly`
 //! (polynomials, roots, Newton) → `robot` (model, files, CASPR import) → `kinematics` (structure
 //! matrix) → `minors` (minors, sub-robots, slice polynomials) → `closure` (pose tests, LP) →
 //! `slice` (trace, arrangement, union, self-check) → `sampled` (grid and ray methods) → `feasible`
@@ -75,6 +76,8 @@
 
 mod error;
 pub mod tolerance;
+
+mod parallel;
 
 mod poly;
 
@@ -150,9 +153,10 @@ pub use sampled::{
 pub use slice::arrangement::{Arc, ArcLabel, BoxSide, Region, Regions};
 pub use slice::trace::{Branch, TraceError};
 pub use slice::{
-    check_slice, compute_slice, orientation_label, plane_label, Axis, Face, Inconsistency,
-    MinorCurve, SliceContext, SliceError, SliceIntersection, SliceResult, SliceSpec, SliceStats,
-    SubRobotRegion, MAX_VERTICES,
+    check_slice, compute_slice, compute_slice_jobs, default_slice_jobs, orientation_label,
+    plane_label, Axis, Face, Inconsistency, MinorCurve, SliceContext, SliceError,
+    SliceIntersection, SliceResult, SliceSpec, SliceStats, SubRobotRegion, MAX_VERTICES,
+    PARALLEL_CABLES,
 };
 pub use tolerance::DEFAULT_TOLERANCE_FRACTION;
 pub use verify::{

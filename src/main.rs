@@ -57,6 +57,7 @@ cdpr-boundary pose --at 0,0,0 --feasible --force-min 10 --force-max 500 --payloa
 cdpr-boundary slice --robot ipanema1 --z 1 -o figs/ipanema.svg\n  \
 cdpr-boundary slice --robot kntu-planar --orientation 15 --count\n  \
 cdpr-boundary slice --robot my_robot.toml --x 0.1 --bounds -1,1,0,2 --tolerance 1e-6\n  \
+cdpr-boundary slice --robot big14.toml --z 0 --jobs 2\n  \
 cdpr-boundary slice --z -0.05 --method grid --resolution 300\n  \
 cdpr-boundary slice --z -0.05 --method rays --rays 2000
   \
@@ -295,6 +296,10 @@ struct SliceArgs {
     /// Colour each face by how many sub-robots contain it (the paper's Fig. 4).
     #[arg(long)]
     count: bool,
+    /// Threads for the traced slice (the same bytes for any number). Default: 1 below 12 cables,
+    /// every core from 12 cables up, where a slice takes hundreds of milliseconds.
+    #[arg(long, value_parser = clap::value_parser!(u16).range(1..))]
+    jobs: Option<u16>,
     #[command(flatten)]
     feasible: FeasibleArgs,
     /// With --feasible: an external wrench the robot must balance, fx,fy,fz,mx,my,mz (planar
@@ -1161,7 +1166,11 @@ fn run_slice(a: &SliceArgs) -> Result<()> {
     let stem = default_stem(&robot_stem(&a.common.robot), &robot, &sp, a.count, None);
     let (svg_path, json_path) = output_paths(&a.output, &stem);
     check_output(&a.output, &[&svg_path, &json_path])?;
-    let r = compute_slice(&robot, &sp)?;
+    let jobs = a.jobs.map_or_else(
+        || cdpr_boundary::default_slice_jobs(robot.cable_count()),
+        usize::from,
+    );
+    let r = cdpr_boundary::compute_slice_jobs(&robot, &sp, jobs)?;
     summary(&r);
     let opts = JsonOptions {
         robot: Some(&robot),

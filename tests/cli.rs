@@ -93,6 +93,41 @@ fn output_is_deterministic() {
     }
 }
 
+/// Threads do not change the answer: a 10-cable robot (210 minors, 120 sub-robots) sliced on one,
+/// two and three threads, with the count map too, writes the same SVG and JSON bytes.
+#[test]
+fn any_number_of_threads_writes_the_same_bytes() {
+    let d = tmpdir("jobs");
+    let robot = concat!(env!("CARGO_MANIFEST_DIR"), "/benches/data/random10.toml");
+    for jobs in ["1", "2", "3"] {
+        for count in [false, true] {
+            let out = format!("{}{jobs}.svg", if count { "jc" } else { "j" });
+            let mut args = vec![
+                "slice", "--robot", robot, "--z", "0", "--jobs", jobs, "-o", &out,
+            ];
+            if count {
+                args.push("--count");
+            }
+            let r = run(&d, &args);
+            assert!(r.status.success(), "{}", stderr(&r));
+        }
+    }
+    for stem in ["j", "jc"] {
+        for ext in ["svg", "json"] {
+            let one = std::fs::read(d.join(format!("{stem}1.{ext}"))).unwrap();
+            for jobs in ["2", "3"] {
+                let other = std::fs::read(d.join(format!("{stem}{jobs}.{ext}"))).unwrap();
+                assert!(
+                    one == other,
+                    "{stem} {ext}: --jobs {jobs} differs from --jobs 1"
+                );
+            }
+        }
+    }
+    let o = run(&d, &["slice", "--z", "0", "--jobs", "0"]);
+    assert_eq!(o.status.code(), Some(2), "{}", stderr(&o));
+}
+
 #[test]
 fn count_mode_and_output_path() {
     let d = tmpdir("count");

@@ -3,8 +3,8 @@
 mod common;
 
 use cdpr_boundary::{
-    builtin, compute_slice, fundamental_analysis, lp_closed, rank, sign_test, structure_matrix,
-    verify, MinorSet, Pose, Robot, SliceSpec, BUILTIN_NAMES,
+    builtin, compute_slice, compute_slice_jobs, fundamental_analysis, lp_closed, rank, sign_test,
+    structure_matrix, verify, MinorSet, Pose, Robot, SliceSpec, BUILTIN_NAMES,
 };
 use common::{assert_residuals, assert_sub_robots_agree, random_planar, random_spatial, Rng};
 use proptest::prelude::*;
@@ -205,6 +205,9 @@ proptest! {
     fn random_slices_agree_with_lp(seed in any::<u64>(), config in 0usize..5) {
         let (r, spec) = random_slice_case(seed, config);
         let s = compute_slice(&r, &spec).unwrap();
+        // Threads change nothing (the same regions to the last bit).
+        let threaded = compute_slice_jobs(&r, &spec, 2).unwrap();
+        prop_assert!(threaded.workspace == s.workspace, "--jobs 2 differs (seed {})", seed);
         let rep = verify(&r, &s, 300, seed).unwrap();
         prop_assert!(rep.passed(), "{} disagreements; worst {:e} m (seed {})",
             rep.disagreements.len(),

@@ -541,6 +541,13 @@ fn segments(
 /// An intersection found: (minor a, minor b, point, (branch a, seg a), (branch b, seg b)).
 type Hit = (usize, usize, [f64; 2], (usize, usize), (usize, usize));
 
+/// Two branches, `(minor, branch, minor, branch)`.
+type BranchPair = (usize, usize, usize, usize);
+
+/// Grid cells of the intersection search per block of work (a thread takes one block at a
+/// time): some hundreds of pairs each on average, so that a thread's share is balanced.
+const CELL_BLOCK: usize = 64;
+
 /// Which minors' segments a minor's segments are tested against: one row of bits per minor
 /// (bit `b` of row `a`: the pair `(a, b)` is intersected). Symmetric.
 struct Partners {
@@ -583,202 +590,217 @@ fn find_hits(
     rect: &Rect,
     tol: f64,
     partners: Option<&Partners>,
+    jobs: usize,
 ) -> Vec<Hit> {
     let pad = 2.0 * tol;
     let grid = Grid::new(rect, segs.len());
     let (start, flat) = grid.bucket(segs);
-    let mut hits: Vec<Hit> = Vec::new();
-    type BranchPair = (usize, usize, usize, usize);
-    let mut found: std::collections::HashMap<BranchPair, Vec<[f64; 2]>> = Default::default();
-    // A cell's members' boxes and minors side by side: the pair loop reads them in order, not
-    // the segments scattered over memory (at 12 cables 168 000 segments, 8 million pairs).
-    let mut local: Vec<([f64; 4], usize, usize)> = Vec::new();
     let overlap = |bi: &[f64; 4], bj: &[f64; 4]| {
         !(bi[0] > bj[2] || bj[0] > bi[2] || bi[1] > bj[3] || bj[1] > bi[3])
     };
-    // Per cell with partners: the minors present (bits), each one's group of `local`, and the
-    // candidate pairs.
     let nm = polys.len();
     let words = nm.div_ceil(64);
-    let mut present = vec![0u64; words];
-    // The nonzero words of `present`, in increasing order (groups come in minor order).
-    let mut present_words: Vec<usize> = Vec::new();
-    let mut group_of = vec![0usize; nm];
-    let mut groups: Vec<(usize, usize, usize)> = Vec::new();
-    // Pairs of `local` positions as `x << 32 | y` (a cell holds far fewer than 2^32).
-    let mut pairs: Vec<u64> = Vec::new();
-    for cell in 0..start.len() - 1 {
-        local.clear();
-        local.extend(flat[start[cell]..start[cell + 1]].iter().map(|&i| {
-            let s = &segs[i];
-            ([s.lo[0], s.lo[1], s.hi[0], s.hi[1]], s.minor, i)
-        }));
-        pairs.clear();
-        match partners {
-            None => {
-                for (x, (bi, _, _)) in local.iter().enumerate() {
-                    for (y, (bj, _, _)) in local.iter().enumerate().skip(x + 1) {
-                        if overlap(bi, bj) {
-                            pairs.push(((x as u64) << 32) | y as u64);
-                        }
-                    }
-                }
-            }
-            Some(p) => {
-                groups.clear();
-                for (x, &(_, m, _)) in local.iter().enumerate() {
-                    match groups.last_mut() {
-                        Some(g) if g.0 == m => g.2 = x + 1,
-                        _ => {
-                            group_of[m] = groups.len();
-                            groups.push((m, x, x + 1));
-                            if present[m / 64] == 0 {
-                                present_words.push(m / 64);
+    let ncell = start.len() - 1;
+    // The refined crossings of each block of cells (in parallel with `jobs`), in the order of
+    // one loop over the cells; then kept unless a crossing of the same two branches is already
+    // there (below).
+    let blocks = crate::parallel::map_indexed(ncell.div_ceil(CELL_BLOCK), jobs, 1, |blk| {
+        let mut out: Vec<(BranchPair, [f64; 2], Hit)> = Vec::new();
+        // A cell's members' boxes and minors side by side: the pair loop reads them in order, not
+        // the segments scattered over memory (at 12 cables 168 000 segments, 8 million pairs).
+        let mut local: Vec<([f64; 4], usize, usize)> = Vec::new();
+        // Per cell with partners: the minors present (bits), each one's group of `local`, and the
+        // candidate pairs.
+        let mut present = vec![0u64; words];
+        // The nonzero words of `present`, in increasing order (groups come in minor order).
+        let mut present_words: Vec<usize> = Vec::new();
+        let mut group_of = vec![0usize; nm];
+        let mut groups: Vec<(usize, usize, usize)> = Vec::new();
+        // Pairs of `local` positions as `x << 32 | y` (a cell holds far fewer than 2^32).
+        let mut pairs: Vec<u64> = Vec::new();
+        for cell in blk * CELL_BLOCK..((blk + 1) * CELL_BLOCK).min(ncell) {
+            local.clear();
+            local.extend(flat[start[cell]..start[cell + 1]].iter().map(|&i| {
+                let s = &segs[i];
+                ([s.lo[0], s.lo[1], s.hi[0], s.hi[1]], s.minor, i)
+            }));
+            pairs.clear();
+            match partners {
+                None => {
+                    for (x, (bi, _, _)) in local.iter().enumerate() {
+                        for (y, (bj, _, _)) in local.iter().enumerate().skip(x + 1) {
+                            if overlap(bi, bj) {
+                                pairs.push(((x as u64) << 32) | y as u64);
                             }
-                            present[m / 64] |= 1 << (m % 64);
                         }
                     }
                 }
-                for &(ma, sa, ea) in &groups {
-                    let row = p.row(ma);
-                    for &w in present_words.iter().filter(|&&w| w >= ma / 64) {
-                        let mut bits = row[w] & present[w];
-                        if w == ma / 64 {
-                            bits &= !0u64 << (ma % 64);
+                Some(p) => {
+                    groups.clear();
+                    for (x, &(_, m, _)) in local.iter().enumerate() {
+                        match groups.last_mut() {
+                            Some(g) if g.0 == m => g.2 = x + 1,
+                            _ => {
+                                group_of[m] = groups.len();
+                                groups.push((m, x, x + 1));
+                                if present[m / 64] == 0 {
+                                    present_words.push(m / 64);
+                                }
+                                present[m / 64] |= 1 << (m % 64);
+                            }
                         }
-                        while bits != 0 {
-                            let mb = w * 64 + bits.trailing_zeros() as usize;
-                            bits &= bits - 1;
-                            let (_, sb, eb) = groups[group_of[mb]];
-                            for x in sa..ea {
-                                for y in sb.max(x + 1)..eb {
-                                    if overlap(&local[x].0, &local[y].0) {
-                                        pairs.push(((x as u64) << 32) | y as u64);
+                    }
+                    for &(ma, sa, ea) in &groups {
+                        let row = p.row(ma);
+                        for &w in present_words.iter().filter(|&&w| w >= ma / 64) {
+                            let mut bits = row[w] & present[w];
+                            if w == ma / 64 {
+                                bits &= !0u64 << (ma % 64);
+                            }
+                            while bits != 0 {
+                                let mb = w * 64 + bits.trailing_zeros() as usize;
+                                bits &= bits - 1;
+                                let (_, sb, eb) = groups[group_of[mb]];
+                                for x in sa..ea {
+                                    for y in sb.max(x + 1)..eb {
+                                        if overlap(&local[x].0, &local[y].0) {
+                                            pairs.push(((x as u64) << 32) | y as u64);
+                                        }
                                     }
                                 }
                             }
                         }
                     }
-                }
-                for w in present_words.drain(..) {
-                    present[w] = 0;
-                }
-                // The order of the loop over all pairs.
-                pairs.sort_unstable();
-            }
-        }
-        for &xy in &pairs {
-            let (i, j) = (
-                local[(xy >> 32) as usize].2,
-                local[(xy & 0xffff_ffff) as usize].2,
-            );
-            let (si, sj) = (&segs[i], &segs[j]);
-            let adjacent = si.minor == sj.minor
-                && si.branch == sj.branch
-                && (si.seg.abs_diff(sj.seg) <= 1
-                    || (si.closed && si.seg.abs_diff(sj.seg) + 1 == si.nseg));
-            if adjacent {
-                continue;
-            }
-            let corner = [si.lo[0].max(sj.lo[0]), si.lo[1].max(sj.lo[1])];
-            if grid.cell_of(corner) != cell {
-                continue;
-            }
-            let (sa, sb) = if (si.minor, si.branch, si.seg) < (sj.minor, sj.branch, sj.seg) {
-                (si, sj)
-            } else {
-                (sj, si)
-            };
-            let pa = &branches[sa.minor][sa.branch].points;
-            let pb = &branches[sb.minor][sb.branch].points;
-            let (a0, a1, b0, b1) = (pa[sa.seg], pa[sa.seg + 1], pb[sb.seg], pb[sb.seg + 1]);
-            let crossing = seg_intersect(a0, a1, b0, b1);
-            let reach = 4.0 * (dist(a0, a1) + dist(b0, b1)) + pad;
-            let guess = match crossing {
-                Some(x) => x,
-                None => {
-                    if seg_seg_distance(a0, a1, b0, b1) > pad {
-                        continue;
+                    for w in present_words.drain(..) {
+                        present[w] = 0;
                     }
-                    [
-                        (a0[0] + a1[0] + b0[0] + b1[0]) / 4.0,
-                        (a0[1] + a1[1] + b0[1] + b1[1]) / 4.0,
-                    ]
+                    // The order of the loop over all pairs.
+                    pairs.sort_unstable();
                 }
-            };
-            let refined = if sa.minor == sb.minor {
-                find_node(&polys[sa.minor], guess, reach)
-            } else {
-                let (fa, fb) = (&polys[sa.minor], &polys[sb.minor]);
-                refine_pair(fa, fb, guess, reach).or_else(|| {
-                    // At a singular point of one curve the pair's Jacobian is singular:
-                    // find the node and check that the other curve passes through it. When
-                    // the two minors share a factor, each may have a node on it: take the
-                    // one nearest the segments that found the pair.
-                    [(fa, fb), (fb, fa)]
-                        .into_iter()
-                        .filter_map(|(f, g)| {
-                            find_node(f, guess, reach).filter(|&x| {
-                                g.eval(x[0], x[1]).abs() <= NODE_VALUE || on_curve(g, x)
-                            })
-                        })
-                        .min_by(|x, y| dist(*x, guess).total_cmp(&dist(*y, guess)))
-                })
-            };
-            // Newton's method can leap from a near-tangency to a crossing of the same curves
-            // on another branch of one of them (a degenerate robot: 250 tolerances away, where
-            // 40 minors meet), which would split a branch the point is not on. Such a point
-            // (off one of the pair's branches, on another branch of that minor) belongs to
-            // that other branch's pairs; the crossing of these two branches is sought along
-            // the pair's own chords instead. (A point off both branches and on no other is a
-            // crossing the branches stop short of, at a singular point: kept.)
-            let limit = HIT_ON_BRANCH * tol + SLACK;
-            let elsewhere = |x: [f64; 2]| {
-                [(sa, pa), (sb, pb)].into_iter().any(|(s, pts)| {
-                    !near_branch(pts, s.seg, x, limit)
-                        && branches[s.minor]
-                            .iter()
-                            .enumerate()
-                            .any(|(bi, b)| bi != s.branch && near_branch(&b.points, 0, x, limit))
-                })
-            };
-            let refined = match refined {
-                Some(x) if elsewhere(x) && sa.minor != sb.minor => {
-                    let (fa, fb) = (&polys[sa.minor], &polys[sb.minor]);
-                    crossing_on_segment(fa, fb, a0, a1, tol)
-                        .or_else(|| crossing_on_segment(fb, fa, b0, b1, tol))
-                        .filter(|&x| !elsewhere(x))
-                }
-                r => r,
-            };
-            let Some(x) = refined else {
-                continue;
-            };
-            // Two curves that both contain a box edge "meet" all along it; their true
-            // crossings there are nodes of one of them (where branches end).
-            let x = match shared_edge_node(rect, &polys[sa.minor], &polys[sb.minor], x) {
-                Some(Some(n)) => n,
-                Some(None) => continue,
-                None => x,
-            };
-            // Per pair of branches: two branches of one minor may cross another curve at
-            // the same point (a node), and each needs its split. (Looked up only here: most
-            // pairs tested have no crossing.)
-            let known = found
-                .entry((sa.minor, sa.branch, sb.minor, sb.branch))
-                .or_default();
-            if !rect.contains(x, ON_BOX) || known.iter().any(|&p| dist(p, x) <= MERGE_EPS) {
-                continue;
             }
-            known.push(x);
-            hits.push((
-                sa.minor,
-                sb.minor,
-                x,
-                (sa.branch, sa.seg),
-                (sb.branch, sb.seg),
-            ));
+            for &xy in &pairs {
+                let (i, j) = (
+                    local[(xy >> 32) as usize].2,
+                    local[(xy & 0xffff_ffff) as usize].2,
+                );
+                let (si, sj) = (&segs[i], &segs[j]);
+                let adjacent = si.minor == sj.minor
+                    && si.branch == sj.branch
+                    && (si.seg.abs_diff(sj.seg) <= 1
+                        || (si.closed && si.seg.abs_diff(sj.seg) + 1 == si.nseg));
+                if adjacent {
+                    continue;
+                }
+                let corner = [si.lo[0].max(sj.lo[0]), si.lo[1].max(sj.lo[1])];
+                if grid.cell_of(corner) != cell {
+                    continue;
+                }
+                let (sa, sb) = if (si.minor, si.branch, si.seg) < (sj.minor, sj.branch, sj.seg) {
+                    (si, sj)
+                } else {
+                    (sj, si)
+                };
+                let pa = &branches[sa.minor][sa.branch].points;
+                let pb = &branches[sb.minor][sb.branch].points;
+                let (a0, a1, b0, b1) = (pa[sa.seg], pa[sa.seg + 1], pb[sb.seg], pb[sb.seg + 1]);
+                let crossing = seg_intersect(a0, a1, b0, b1);
+                let reach = 4.0 * (dist(a0, a1) + dist(b0, b1)) + pad;
+                let guess = match crossing {
+                    Some(x) => x,
+                    None => {
+                        if seg_seg_distance(a0, a1, b0, b1) > pad {
+                            continue;
+                        }
+                        [
+                            (a0[0] + a1[0] + b0[0] + b1[0]) / 4.0,
+                            (a0[1] + a1[1] + b0[1] + b1[1]) / 4.0,
+                        ]
+                    }
+                };
+                let refined = if sa.minor == sb.minor {
+                    find_node(&polys[sa.minor], guess, reach)
+                } else {
+                    let (fa, fb) = (&polys[sa.minor], &polys[sb.minor]);
+                    refine_pair(fa, fb, guess, reach).or_else(|| {
+                        // At a singular point of one curve the pair's Jacobian is singular:
+                        // find the node and check that the other curve passes through it. When
+                        // the two minors share a factor, each may have a node on it: take the
+                        // one nearest the segments that found the pair.
+                        [(fa, fb), (fb, fa)]
+                            .into_iter()
+                            .filter_map(|(f, g)| {
+                                find_node(f, guess, reach).filter(|&x| {
+                                    g.eval(x[0], x[1]).abs() <= NODE_VALUE || on_curve(g, x)
+                                })
+                            })
+                            .min_by(|x, y| dist(*x, guess).total_cmp(&dist(*y, guess)))
+                    })
+                };
+                // Newton's method can leap from a near-tangency to a crossing of the same curves
+                // on another branch of one of them (a degenerate robot: 250 tolerances away, where
+                // 40 minors meet), which would split a branch the point is not on. Such a point
+                // (off one of the pair's branches, on another branch of that minor) belongs to
+                // that other branch's pairs; the crossing of these two branches is sought along
+                // the pair's own chords instead. (A point off both branches and on no other is a
+                // crossing the branches stop short of, at a singular point: kept.)
+                let limit = HIT_ON_BRANCH * tol + SLACK;
+                let elsewhere = |x: [f64; 2]| {
+                    [(sa, pa), (sb, pb)].into_iter().any(|(s, pts)| {
+                        !near_branch(pts, s.seg, x, limit)
+                            && branches[s.minor].iter().enumerate().any(|(bi, b)| {
+                                bi != s.branch && near_branch(&b.points, 0, x, limit)
+                            })
+                    })
+                };
+                let refined = match refined {
+                    Some(x) if elsewhere(x) && sa.minor != sb.minor => {
+                        let (fa, fb) = (&polys[sa.minor], &polys[sb.minor]);
+                        crossing_on_segment(fa, fb, a0, a1, tol)
+                            .or_else(|| crossing_on_segment(fb, fa, b0, b1, tol))
+                            .filter(|&x| !elsewhere(x))
+                    }
+                    r => r,
+                };
+                let Some(x) = refined else {
+                    continue;
+                };
+                // Two curves that both contain a box edge "meet" all along it; their true
+                // crossings there are nodes of one of them (where branches end).
+                let x = match shared_edge_node(rect, &polys[sa.minor], &polys[sb.minor], x) {
+                    Some(Some(n)) => n,
+                    Some(None) => continue,
+                    None => x,
+                };
+                if !rect.contains(x, ON_BOX) {
+                    continue;
+                }
+                out.push((
+                    (sa.minor, sa.branch, sb.minor, sb.branch),
+                    x,
+                    (
+                        sa.minor,
+                        sb.minor,
+                        x,
+                        (sa.branch, sa.seg),
+                        (sb.branch, sb.seg),
+                    ),
+                ));
+            }
         }
+        out
+    });
+    // Per pair of branches: two branches of one minor may cross another curve at the same point
+    // (a node), and each needs its split; a crossing found again (from a neighbouring cell's
+    // pair of segments) is kept once.
+    let mut hits: Vec<Hit> = Vec::new();
+    let mut found: std::collections::HashMap<BranchPair, Vec<[f64; 2]>> = Default::default();
+    for (key, x, hit) in blocks.into_iter().flatten() {
+        let known = found.entry(key).or_default();
+        if known.iter().any(|&p| dist(p, x) <= MERGE_EPS) {
+            continue;
+        }
+        known.push(x);
+        hits.push(hit);
     }
     // Deterministic order, independent of hashing: by minors, then position.
     hits.sort_by(|a, b| {
@@ -810,6 +832,8 @@ struct Curves<'a> {
     /// Some minor vanishes on the whole slice: the union is then decided by
     /// [`MinorSet::closed_by_facets`], not as the union of the sub-robots.
     facets: bool,
+    /// Threads for the phases that run in parallel (the same result for any number).
+    jobs: usize,
 }
 
 /// Whose regions an assembly classifies arcs for.
@@ -1515,6 +1539,18 @@ fn box_arcs(rect: &Rect, pts: &[[f64; 2]], rep: &[usize], corners: [usize; 4]) -
 /// sub-robot s, index 1 + s) have it on their boundary and on which side, and with
 /// `Owners::All { counts }` the faces' counts (see [`Counting`]).
 fn classify(c: &Curves, arcs: &mut [RawArc], owners: Owners, shared: &[(usize, usize)]) {
+    // Each arc's classification is its own (the scratch below only remembers signs already read
+    // at the same probe, and the last box arc's answer): blocks of arcs in parallel.
+    crate::parallel::for_each_chunk(arcs, c.jobs, ARC_BLOCK, |chunk| {
+        classify_arcs(c, chunk, owners, shared)
+    });
+}
+
+/// Arcs per block of [`classify`]'s parallel work.
+const ARC_BLOCK: usize = 256;
+
+/// [`classify`] on one block of arcs.
+fn classify_arcs(c: &Curves, arcs: &mut [RawArc], owners: Owners, shared: &[(usize, usize)]) {
     let (set, polys, kept) = (c.set, c.polys, c.kept);
     let nm = polys.len();
     let union = matches!(owners, Owners::All { .. });
@@ -1764,6 +1800,7 @@ pub fn build(
     rect: &Rect,
     tol: f64,
     want_faces: bool,
+    jobs: usize,
 ) -> Arrangement {
     let nm = polys.len();
     // Normalize for thresholds that compare values.
@@ -1858,10 +1895,11 @@ pub fn build(
         rect,
         tol,
         facets,
+        jobs,
     };
     let all = segments(branches, &kept.keep, None, tol);
     let partners = (!full).then(|| Partners::new(nm, neighbour));
-    let mut hits = find_hits(&all, branches, &polys, rect, tol, partners.as_ref());
+    let mut hits = find_hits(&all, branches, &polys, rect, tol, partners.as_ref(), jobs);
     if !full {
         let first = assemble(&curves, &hits, Owners::SubRobots);
         let mut ranges: std::collections::HashMap<(usize, usize), Vec<(usize, usize)>> =
@@ -1883,6 +1921,7 @@ pub fn build(
             rect,
             tol,
             Some(&others),
+            jobs,
         ));
     }
     let Assembled {
@@ -2714,6 +2753,7 @@ mod tests {
                 rect: &self.rect,
                 tol: 1e-6,
                 facets: false,
+                jobs: 1,
             }
         }
     }
@@ -2757,7 +2797,7 @@ mod tests {
             .collect();
         let kept = kept_all(&branches);
         let segs = segments(&branches, &kept.keep, None, 1e-6);
-        let all = find_hits(&segs, &branches, &polys, &rect, 1e-6, None);
+        let all = find_hits(&segs, &branches, &polys, &rect, 1e-6, None, 1);
         assert!(all.len() > 20, "{} intersections", all.len());
         let shares = |x: usize, y: usize| {
             let (kx, ky) = (&set.minors[x], &set.minors[y]);
@@ -2766,8 +2806,8 @@ mod tests {
         let nm = polys.len();
         let near = Partners::new(nm, shares);
         let far = Partners::new(nm, |x, y| !shares(x, y));
-        let with = find_hits(&segs, &branches, &polys, &rect, 1e-6, Some(&near));
-        let without = find_hits(&segs, &branches, &polys, &rect, 1e-6, Some(&far));
+        let with = find_hits(&segs, &branches, &polys, &rect, 1e-6, Some(&near), 2);
+        let without = find_hits(&segs, &branches, &polys, &rect, 1e-6, Some(&far), 3);
         let pick = |keep: bool| -> Vec<Hit> {
             all.iter()
                 .filter(|h| shares(h.0, h.1) == keep)
@@ -2884,7 +2924,7 @@ mod tests {
     #[test]
     fn classification_puts_the_triangle_on_the_inner_side_of_each_edge() {
         let (set, polys, branches) = triangle();
-        let arr = build(&set, &polys, &branches, &unit_rect(), 1e-6, false);
+        let arr = build(&set, &polys, &branches, &unit_rect(), 1e-6, false, 1);
         assert_eq!(arr.anomalies, Anomalies::default());
         assert_eq!(arr.workspace.regions.len(), 1);
         assert!(

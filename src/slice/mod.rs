@@ -5,6 +5,12 @@
 //! is its (x, y) plane (planar robots at the orientation phi). The result keeps every label the 3-D
 //! mesher will need: arcs carry the minor they lie on, corners the pair of minors that meet there.
 //!
+//! **Threads.** [`compute_slice_jobs`] traces the minors' curves, searches the intersections
+//! (blocks of grid cells) and classifies the arcs (blocks of arcs) on several threads; each piece
+//! is a function of its own input and the pieces are put back in one thread's order, so the
+//! result is the same to the last bit for any number of threads (`tests/cli.rs` and the property
+//! tests compare them). The rest of the assembly is serial.
+//!
 //! The slice is analysed in the requested box cut to the effective anchors' bounding box (see
 //! [`analysis_bounds`]); box sides that are factors of a minor are divided out of it
 //! ([`strip_box_sides`]).
@@ -1086,7 +1092,7 @@ impl SliceContext {
                 requested: reported_orientation(kind, want),
             });
         }
-        slice_prepared(&self.robot, &self.frame, self.set.clone(), spec, true)
+        slice_prepared(&self.robot, &self.frame, self.set.clone(), spec, true, 1)
     }
 }
 
@@ -1103,12 +1109,47 @@ impl SliceContext {
 /// assert!((slice.workspace.area - 0.75 * 0.75 / 2.0).abs() < 1e-12);
 /// ```
 pub fn compute_slice(robot: &Robot, spec: &SliceSpec) -> Result<SliceResult, SliceError> {
+    compute_slice_jobs(robot, spec, 1)
+}
+
+/// [`compute_slice`] on up to `jobs` threads: the minors' curves are traced, their intersections
+/// found and the arcs classified in parallel (see [`default_slice_jobs`] for when that pays).
+/// The result is the same for any `jobs`, to the last bit.
+///
+/// ```
+/// use cdpr_boundary::{builtin, compute_slice, compute_slice_jobs, SliceSpec};
+///
+/// let robot = builtin("kntu8").unwrap();
+/// let one = compute_slice(&robot, &SliceSpec::z(-0.05)).unwrap();
+/// let two = compute_slice_jobs(&robot, &SliceSpec::z(-0.05), 2).unwrap();
+/// assert_eq!(one.workspace, two.workspace);
+/// ```
+pub fn compute_slice_jobs(
+    robot: &Robot,
+    spec: &SliceSpec,
+    jobs: usize,
+) -> Result<SliceResult, SliceError> {
     // As SliceContext::new then slice, without copying the robot and the minors.
     let plane = slice_plane(robot, spec)?;
     let frame = Frame::new(robot, plane.orientation);
     let set = MinorSet::new(robot.cable_count(), robot.dof())?;
-    slice_prepared(robot, &frame, set, spec, true)
+    slice_prepared(robot, &frame, set, spec, true, jobs.max(1))
 }
+
+/// Threads a slice uses by default: one below [`PARALLEL_CABLES`] cables (the work of a slice
+/// of 8 cables, a few milliseconds, gains nothing from threads that cost tens of microseconds to
+/// start for each phase), else the machine's cores.
+pub fn default_slice_jobs(cables: usize) -> usize {
+    if cables < PARALLEL_CABLES {
+        1
+    } else {
+        std::thread::available_parallelism().map_or(1, |n| n.get())
+    }
+}
+
+/// From this many cables up a slice uses every core by default ([`default_slice_jobs`]): at 12
+/// cables a slice takes some hundreds of milliseconds, most of it in the parallel phases.
+pub const PARALLEL_CABLES: usize = 12;
 
 /// One slice with the frame and minors prepared (`set` as [`MinorSet::new`] makes it for the
 /// robot). A slice that contradicts itself is traced again, finer, at each of [`RETRACE`]
@@ -1122,15 +1163,16 @@ fn slice_prepared(
     set: MinorSet,
     spec: &SliceSpec,
     may_snap: bool,
+    jobs: usize,
 ) -> Result<SliceResult, SliceError> {
     let t0 = Instant::now();
-    let first = match slice_traced(robot, frame, set, spec, may_snap, 1.0) {
+    let first = match slice_traced(robot, frame, set, spec, may_snap, 1.0, jobs) {
         Err(SliceError::Inconsistent(e)) => e,
         r => return r,
     };
     for refine in RETRACE {
         let set = MinorSet::new(robot.cable_count(), robot.dof())?;
-        match slice_traced(robot, frame, set, spec, may_snap, refine) {
+        match slice_traced(robot, frame, set, spec, may_snap, refine, jobs) {
             // A retrace is taken only when it is clean: every check passed and no continuation
             // run stopped short.
             Ok(mut r) if r.stats.stuck_ends == 0 => {
@@ -1155,6 +1197,7 @@ fn slice_traced(
     spec: &SliceSpec,
     may_snap: bool,
     refine: f64,
+    jobs: usize,
 ) -> Result<SliceResult, SliceError> {
     let t0 = Instant::now();
     let plane = slice_plane(robot, spec)?;
@@ -1249,9 +1292,16 @@ fn slice_traced(
             };
             let side = if value >= plane { 1.0 } else { -1.0 };
             let probe_value = plane + side * NEAR_DEGENERATE_PROBE * work_diag;
-            let mut r = slice_prepared(robot, frame, set.clone(), &at(plane), false)?;
-            let probe = slice_prepared(robot, frame, set.clone(), &at(probe_value), false)?;
-            let far = slice_prepared(robot, frame, set, &at(2.0 * probe_value - plane), false)?;
+            let mut r = slice_prepared(robot, frame, set.clone(), &at(plane), false, jobs)?;
+            let probe = slice_prepared(robot, frame, set.clone(), &at(probe_value), false, jobs)?;
+            let far = slice_prepared(
+                robot,
+                frame,
+                set,
+                &at(2.0 * probe_value - plane),
+                false,
+                jobs,
+            )?;
             let perimeter = boundary_length(&r.workspace).max(boundary_length(&probe.workspace));
             let slack = 2.0 * tol * perimeter + AREA_SLACK * work_diag * work_diag;
             // Continuous: the change from the plane to the probe is no jump (no larger than the
@@ -1303,23 +1353,23 @@ fn slice_traced(
     let mut minors = Vec::with_capacity(set.minors.len());
     let mut nbranches = Vec::with_capacity(set.minors.len());
     let mut polys: Vec<Poly2> = Vec::with_capacity(set.minors.len());
-    for (k, cols) in set.minors.iter().enumerate() {
+    // Each minor's curve on its own (in parallel with `jobs`), then taken in order: the first
+    // failure, and the vertex limit, are met where one thread meets them.
+    let traced = crate::parallel::map_indexed(set.minors.len(), jobs, 4, |k| {
         let noise = IDENTICALLY_ZERO * sp.magnitude[k];
         let zero = sp.polys[k].max_coefficient() <= noise;
-        let p = if zero {
-            Poly2 { c: [0.0; 10] }
-        } else {
-            // A side is divided out when the minor vanishes on it to rounding, or its curve
-            // lies within a sliver of SIDE_SNAP tolerances of it along the whole side.
-            strip_box_sides(&sp.polys[k], &rect, noise, SIDE_SNAP * opts.tolerance).0
-        };
-        let branches = if zero {
-            Vec::new()
-        } else {
-            let (b, stuck) = trace_curve(&p, &rect, &opts)?;
-            stuck_ends += stuck;
-            b
-        };
+        if zero {
+            return (zero, Poly2 { c: [0.0; 10] }, Ok((Vec::new(), 0)));
+        }
+        // A side is divided out when the minor vanishes on it to rounding, or its curve lies
+        // within a sliver of SIDE_SNAP tolerances of it along the whole side.
+        let p = strip_box_sides(&sp.polys[k], &rect, noise, SIDE_SNAP * opts.tolerance).0;
+        let branches = trace_curve(&p, &rect, &opts);
+        (zero, p, branches)
+    });
+    for ((k, cols), (zero, p, branches)) in set.minors.iter().enumerate().zip(traced) {
+        let (branches, stuck) = branches?;
+        stuck_ends += stuck;
         total_points += branches.iter().map(|b| b.points.len()).sum::<usize>();
         if total_points > MAX_VERTICES {
             return Err(SliceError::TooManyVertices {
@@ -1342,7 +1392,15 @@ fn slice_traced(
         nbranches.push(branches);
         polys.push(p);
     }
-    let arr = arrangement::build(&set, &polys, &nbranches, &rect, opts.tolerance, spec.faces);
+    let arr = arrangement::build(
+        &set,
+        &polys,
+        &nbranches,
+        &rect,
+        opts.tolerance,
+        spec.faces,
+        jobs,
+    );
     for (m, bs) in minors.iter_mut().zip(nbranches) {
         m.branches = bs
             .into_iter()
