@@ -1454,7 +1454,8 @@ fn run_verify(a: &VerifyArgs) -> Result<bool> {
         let rep = verify_with_bar(&robot, &s, a.samples, a.seed)?;
         return Ok(report_verify(&rep, a.seed, 2, a.json));
     }
-    let r = compute_slice(&robot, &sp)?;
+    let jobs = cdpr_boundary::default_slice_jobs(robot.cable_count());
+    let r = cdpr_boundary::compute_slice_jobs(&robot, &sp, jobs)?;
     summary(&r);
     let rep = verify_with_bar(&robot, &r, a.samples, a.seed)?;
     Ok(report_verify(&rep, a.seed, 2, a.json))
