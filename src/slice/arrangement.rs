@@ -576,13 +576,103 @@ impl Partners {
     }
 }
 
+/// Whether two boxes `[x0, y0, x1, y1]` overlap (touching counts).
+fn boxes_overlap(a: &[f64; 4], b: &[f64; 4]) -> bool {
+    !(a[0] > b[2] || b[0] > a[2] || a[1] > b[3] || b[1] > a[3])
+}
+
+/// The pair search of one grid cell, with its scratch kept from cell to cell: the minors present
+/// (bits, and the nonzero words), and each one's group of the cell's segments.
+struct CellPairs {
+    present: Vec<u64>,
+    /// The nonzero words of `present`, in increasing order (groups come in minor order).
+    present_words: Vec<usize>,
+    group_of: Vec<usize>,
+    /// `(minor, first, end)`: the cell's segments `first..end` lie on the minor.
+    groups: Vec<(usize, usize, usize)>,
+}
+
+impl CellPairs {
+    fn new(nm: usize) -> CellPairs {
+        CellPairs {
+            present: vec![0; nm.div_ceil(64)],
+            present_words: Vec::new(),
+            group_of: vec![0; nm],
+            groups: Vec::new(),
+        }
+    }
+
+    /// Into `out`, the pairs of a cell's segments `local` (box, minor, index; in segment order,
+    /// so grouped by minor) whose boxes overlap, on partner minors (every pair when `partners`
+    /// is `None`), as positions `x << 32 | y` with `x < y`, in increasing order: the order of
+    /// the loop over all pairs. With partners, the groups are paired by one AND of bit rows per
+    /// group.
+    fn pairs(
+        &mut self,
+        local: &[([f64; 4], usize, usize)],
+        partners: Option<&Partners>,
+        out: &mut Vec<u64>,
+    ) {
+        out.clear();
+        let Some(p) = partners else {
+            for (x, (bi, _, _)) in local.iter().enumerate() {
+                for (y, (bj, _, _)) in local.iter().enumerate().skip(x + 1) {
+                    if boxes_overlap(bi, bj) {
+                        out.push(((x as u64) << 32) | y as u64);
+                    }
+                }
+            }
+            return;
+        };
+        self.groups.clear();
+        for (x, &(_, m, _)) in local.iter().enumerate() {
+            match self.groups.last_mut() {
+                Some(g) if g.0 == m => g.2 = x + 1,
+                _ => {
+                    self.group_of[m] = self.groups.len();
+                    self.groups.push((m, x, x + 1));
+                    if self.present[m / 64] == 0 {
+                        self.present_words.push(m / 64);
+                    }
+                    self.present[m / 64] |= 1 << (m % 64);
+                }
+            }
+        }
+        for &(ma, sa, ea) in &self.groups {
+            let row = p.row(ma);
+            for &w in self.present_words.iter().filter(|&&w| w >= ma / 64) {
+                let mut bits = row[w] & self.present[w];
+                if w == ma / 64 {
+                    bits &= !0u64 << (ma % 64);
+                }
+                while bits != 0 {
+                    let mb = w * 64 + bits.trailing_zeros() as usize;
+                    bits &= bits - 1;
+                    let (_, sb, eb) = self.groups[self.group_of[mb]];
+                    for x in sa..ea {
+                        for y in sb.max(x + 1)..eb {
+                            if boxes_overlap(&local[x].0, &local[y].0) {
+                                out.push(((x as u64) << 32) | y as u64);
+                            }
+                        }
+                    }
+                }
+            }
+        }
+        for w in self.present_words.drain(..) {
+            self.present[w] = 0;
+        }
+        out.sort_unstable();
+    }
+}
+
 /// Intersections of the segments' curves, for the pairs of minors `partners` accepts (every pair
 /// when `None`): segments are hashed into a uniform grid; each pair whose padded boxes overlap is
 /// tested once, in the cell holding the lower-left corner of the boxes' overlap, and refined by
-/// Newton's method. With `partners`, a cell's segments (in segment order, so grouped by minor)
-/// are paired only between groups whose minors are partners, found by one AND of bit rows per
-/// group, and the pairs are then tested in the order of the loop over all pairs (the same
-/// intersections, kept in the same order).
+/// Newton's method (the pairs of a cell from [`CellPairs::pairs`], in the order of the loop over
+/// all pairs). Blocks of cells run on up to `jobs` threads; a crossing of two branches found
+/// again from a neighbouring pair of segments is then kept once, in cell order, so the result is
+/// the same for any `jobs`.
 fn find_hits(
     segs: &[Seg],
     branches: &[Vec<Branch>],
@@ -595,11 +685,6 @@ fn find_hits(
     let pad = 2.0 * tol;
     let grid = Grid::new(rect, segs.len());
     let (start, flat) = grid.bucket(segs);
-    let overlap = |bi: &[f64; 4], bj: &[f64; 4]| {
-        !(bi[0] > bj[2] || bj[0] > bi[2] || bi[1] > bj[3] || bj[1] > bi[3])
-    };
-    let nm = polys.len();
-    let words = nm.div_ceil(64);
     let ncell = start.len() - 1;
     // The refined crossings of each block of cells (in parallel with `jobs`), in the order of
     // one loop over the cells; then kept unless a crossing of the same two branches is already
@@ -609,14 +694,7 @@ fn find_hits(
         // A cell's members' boxes and minors side by side: the pair loop reads them in order, not
         // the segments scattered over memory (at 12 cables 168 000 segments, 8 million pairs).
         let mut local: Vec<([f64; 4], usize, usize)> = Vec::new();
-        // Per cell with partners: the minors present (bits), each one's group of `local`, and the
-        // candidate pairs.
-        let mut present = vec![0u64; words];
-        // The nonzero words of `present`, in increasing order (groups come in minor order).
-        let mut present_words: Vec<usize> = Vec::new();
-        let mut group_of = vec![0usize; nm];
-        let mut groups: Vec<(usize, usize, usize)> = Vec::new();
-        // Pairs of `local` positions as `x << 32 | y` (a cell holds far fewer than 2^32).
+        let mut search = CellPairs::new(polys.len());
         let mut pairs: Vec<u64> = Vec::new();
         for cell in blk * CELL_BLOCK..((blk + 1) * CELL_BLOCK).min(ncell) {
             local.clear();
@@ -624,60 +702,7 @@ fn find_hits(
                 let s = &segs[i];
                 ([s.lo[0], s.lo[1], s.hi[0], s.hi[1]], s.minor, i)
             }));
-            pairs.clear();
-            match partners {
-                None => {
-                    for (x, (bi, _, _)) in local.iter().enumerate() {
-                        for (y, (bj, _, _)) in local.iter().enumerate().skip(x + 1) {
-                            if overlap(bi, bj) {
-                                pairs.push(((x as u64) << 32) | y as u64);
-                            }
-                        }
-                    }
-                }
-                Some(p) => {
-                    groups.clear();
-                    for (x, &(_, m, _)) in local.iter().enumerate() {
-                        match groups.last_mut() {
-                            Some(g) if g.0 == m => g.2 = x + 1,
-                            _ => {
-                                group_of[m] = groups.len();
-                                groups.push((m, x, x + 1));
-                                if present[m / 64] == 0 {
-                                    present_words.push(m / 64);
-                                }
-                                present[m / 64] |= 1 << (m % 64);
-                            }
-                        }
-                    }
-                    for &(ma, sa, ea) in &groups {
-                        let row = p.row(ma);
-                        for &w in present_words.iter().filter(|&&w| w >= ma / 64) {
-                            let mut bits = row[w] & present[w];
-                            if w == ma / 64 {
-                                bits &= !0u64 << (ma % 64);
-                            }
-                            while bits != 0 {
-                                let mb = w * 64 + bits.trailing_zeros() as usize;
-                                bits &= bits - 1;
-                                let (_, sb, eb) = groups[group_of[mb]];
-                                for x in sa..ea {
-                                    for y in sb.max(x + 1)..eb {
-                                        if overlap(&local[x].0, &local[y].0) {
-                                            pairs.push(((x as u64) << 32) | y as u64);
-                                        }
-                                    }
-                                }
-                            }
-                        }
-                    }
-                    for w in present_words.drain(..) {
-                        present[w] = 0;
-                    }
-                    // The order of the loop over all pairs.
-                    pairs.sort_unstable();
-                }
-            }
+            search.pairs(&local, partners, &mut pairs);
             for &xy in &pairs {
                 let (i, j) = (
                     local[(xy >> 32) as usize].2,

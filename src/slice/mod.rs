@@ -1147,6 +1147,10 @@ pub fn default_slice_jobs(cables: usize) -> usize {
     }
 }
 
+/// Minors traced per round of a slice's parallel tracing: the vertex limit and a failed trace
+/// are seen after each round, so a slice that exceeds the limit stops within a round.
+const TRACE_ROUND: usize = 128;
+
 /// From this many cables up a slice uses every core by default ([`default_slice_jobs`]): at 12
 /// cables a slice takes some hundreds of milliseconds, most of it in the parallel phases.
 pub const PARALLEL_CABLES: usize = 12;
@@ -1353,9 +1357,10 @@ fn slice_traced(
     let mut minors = Vec::with_capacity(set.minors.len());
     let mut nbranches = Vec::with_capacity(set.minors.len());
     let mut polys: Vec<Poly2> = Vec::with_capacity(set.minors.len());
-    // Each minor's curve on its own (in parallel with `jobs`), then taken in order: the first
-    // failure, and the vertex limit, are met where one thread meets them.
-    let traced = crate::parallel::map_indexed(set.minors.len(), jobs, 4, |k| {
+    // Each minor's curve on its own (in parallel with `jobs`), a round of TRACE_ROUND minors at a
+    // time, then taken in order: the first failure, and the vertex limit, are met where one
+    // thread meets them, at most a round's work later.
+    let trace_one = |k: usize| {
         let noise = IDENTICALLY_ZERO * sp.magnitude[k];
         let zero = sp.polys[k].max_coefficient() <= noise;
         if zero {
@@ -1366,31 +1371,36 @@ fn slice_traced(
         let p = strip_box_sides(&sp.polys[k], &rect, noise, SIDE_SNAP * opts.tolerance).0;
         let branches = trace_curve(&p, &rect, &opts);
         (zero, p, branches)
-    });
-    for ((k, cols), (zero, p, branches)) in set.minors.iter().enumerate().zip(traced) {
-        let (branches, stuck) = branches?;
-        stuck_ends += stuck;
-        total_points += branches.iter().map(|b| b.points.len()).sum::<usize>();
-        if total_points > MAX_VERTICES {
-            return Err(SliceError::TooManyVertices {
-                tolerance: tol,
-                estimate: total_points as f64,
-                minors: set.minors.len(),
+    };
+    let nm = set.minors.len();
+    for round in (0..nm).step_by(TRACE_ROUND) {
+        let len = TRACE_ROUND.min(nm - round);
+        let traced = crate::parallel::map_indexed(len, jobs, 4, |i| trace_one(round + i));
+        for (k, (zero, p, branches)) in (round..).zip(traced) {
+            let (branches, stuck) = branches?;
+            stuck_ends += stuck;
+            total_points += branches.iter().map(|b| b.points.len()).sum::<usize>();
+            if total_points > MAX_VERTICES {
+                return Err(SliceError::TooManyVertices {
+                    tolerance: tol,
+                    estimate: total_points as f64,
+                    minors: set.minors.len(),
+                });
+            }
+            minors.push(MinorCurve {
+                id: k,
+                cables: set.minors[k].iter().map(|c| c + 1).collect(),
+                degree: if zero {
+                    0
+                } else {
+                    sp.polys[k].degree(DEGREE_ZERO)
+                },
+                identically_zero: zero,
+                branches: Vec::new(),
             });
+            nbranches.push(branches);
+            polys.push(p);
         }
-        minors.push(MinorCurve {
-            id: k,
-            cables: cols.iter().map(|c| c + 1).collect(),
-            degree: if zero {
-                0
-            } else {
-                sp.polys[k].degree(DEGREE_ZERO)
-            },
-            identically_zero: zero,
-            branches: Vec::new(),
-        });
-        nbranches.push(branches);
-        polys.push(p);
     }
     let arr = arrangement::build(
         &set,
