@@ -2726,11 +2726,10 @@ mod tests {
         Poly2 { c }
     }
 
-    /// A point mass with three anchors, the triangle (-0.5, -0.5), (0.5, -0.5), (-0.5, 0.5)
-    /// inside the unit box: minors, polynomials and traced branches.
-    fn triangle() -> (MinorSet, Vec<Poly2>, Vec<Vec<Branch>>) {
-        let a = [[-0.5, -0.5], [0.5, -0.5], [-0.5, 0.5]];
-        let set = MinorSet::new(3, 2).unwrap();
+    /// A planar point mass with anchors `a` in the unit box: its minors, their polynomials and
+    /// their branches traced at 1e-6.
+    fn point_mass_curves(a: &[[f64; 2]]) -> (MinorSet, Vec<Poly2>, Vec<Vec<Branch>>) {
+        let set = MinorSet::new(a.len(), 2).unwrap();
         let polys: Vec<Poly2> = set
             .minors
             .iter()
@@ -2745,6 +2744,12 @@ mod tests {
             .map(|p| trace_curve(p, &unit_rect(), &opts).unwrap().0)
             .collect();
         (set, polys, branches)
+    }
+
+    /// A point mass with three anchors, the triangle (-0.5, -0.5), (0.5, -0.5), (-0.5, 0.5)
+    /// inside the unit box: minors, polynomials and traced branches.
+    fn triangle() -> (MinorSet, Vec<Poly2>, Vec<Vec<Branch>>) {
+        point_mass_curves(&[[-0.5, -0.5], [0.5, -0.5], [-0.5, 0.5]])
     }
 
     /// The triangle's curves with every branch kept, in the unit box.
@@ -2805,21 +2810,8 @@ mod tests {
             [-0.8, 0.3],
             [0.1, -0.2],
         ];
-        let set = MinorSet::new(6, 2).unwrap();
-        let polys: Vec<Poly2> = set
-            .minors
-            .iter()
-            .map(|k| point_minor(a[k[0]], a[k[1]]))
-            .collect();
-        let opts = TraceOptions {
-            tolerance: 1e-6,
-            max_points: MAX_POINTS,
-        };
+        let (set, polys, branches) = point_mass_curves(&a);
         let rect = unit_rect();
-        let branches: Vec<Vec<Branch>> = polys
-            .iter()
-            .map(|p| trace_curve(p, &rect, &opts).unwrap().0)
-            .collect();
         let kept = kept_all(&branches);
         let segs = segments(&branches, &kept.keep, None, 1e-6);
         let all = find_hits(&segs, &branches, &polys, &rect, 1e-6, None, 1);
