@@ -49,7 +49,7 @@ impl Mesher<'_> {
                 State::Uniform { inside: false, .. } | State::Inherited(false) => continue,
                 State::Uniform { inside: true, .. } | State::Inherited(true) => true,
                 State::Surface { cell, .. } => {
-                    for &(tri, s) in &cell.tris {
+                    for &(tri, s) in &self.cells[*cell as usize].tris {
                         out.tris.push(tri);
                         out.labels.push(Label::Surface(s));
                         out.source.push(t);

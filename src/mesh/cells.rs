@@ -950,13 +950,7 @@ impl Mesher<'_> {
 
     /// The first-order distance from `x` to surface `s` (normalized).
     pub(super) fn deviation(&self, s: u16, x: [f64; 3]) -> f64 {
-        let (f, g) = self.s.polys[s as usize].grad(x);
-        let gn = norm(g);
-        if gn > 0.0 {
-            f.abs() / gn
-        } else {
-            f64::INFINITY
-        }
+        self.s.deviation(s, x)
     }
 
     /// At the floor: the polygon fanned from a point just inside it (on no surface), when the

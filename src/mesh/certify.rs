@@ -5,6 +5,7 @@
 //! the others are certified afresh. Membership depends only on the signs of the surfaces that
 //! appear in some still-possible sub-robot (one whose certified terms do not already disagree),
 //! the set `Z`; it is tabulated over all `2^|Z|` sign patterns (for `|Z|` ≤ [`MAX_UNDECIDED`]).
+//! A sub-robot impossible on a tetrahedron is impossible on its children: they skip it.
 //!
 //! A sub-robot closed with one sign is left out of the table where two of its terms (one
 //! undecided surface each) can never have their needed signs together in the tetrahedron: some
@@ -35,8 +36,23 @@ pub(super) const MAX_UNDECIDED: usize = 20;
 struct Reduced {
     /// The terms whose factors are all certified all have this sign (0: no such term).
     fixed: i8,
-    /// The other terms: constant sign and the bits (in `Z`) of their undecided factors.
+    /// The other terms, in [`Scratch::open`]: constant sign and the bits (in `Z`) of their
+    /// undecided factors.
+    open: std::ops::Range<usize>,
+}
+
+/// Buffers [`classify`] reuses from one tetrahedron to the next (their contents are only
+/// meaningful during a call).
+#[derive(Debug, Clone, Default)]
+pub(super) struct Scratch {
+    /// The Bernstein coefficients of each surface left undecided.
+    bern: Vec<(u16, [f64; 20])>,
+    /// Per surface, its position in `Z` (`u16::MAX`: not in it); reset after each call.
+    slot: Vec<u16>,
+    /// The open terms of every reduced sub-robot, one after another.
     open: Vec<(i8, u64)>,
+    /// The sub-robots still possible.
+    reduced: Vec<Reduced>,
 }
 
 /// What certification found in a tetrahedron.
@@ -122,14 +138,29 @@ impl Local {
 /// Certifies the surfaces left undecided in `signs` (those with sign 0) on the tetrahedron `v`,
 /// updating `signs`, and classifies it. `undecided` receives every surface still undecided
 /// (also those membership does not depend on).
+///
+/// `cannot_close` has a bit per sub-robot: set, it is skipped; a sub-robot two of whose
+/// certified terms disagree gets its bit set. Certified signs hold on every part of the
+/// tetrahedron, so its children by bisection (which inherit its signs and these bits) skip it
+/// rightly; where signs are reset (a node moved), the bits must be cleared with them.
 pub(super) fn classify(
     s: &Surfaces,
     v: &[[f64; 3]; 4],
     signs: &mut [i8],
     undecided: &mut Vec<u16>,
+    scratch: &mut Scratch,
+    cannot_close: &mut [u64],
 ) -> Class {
     undecided.clear();
-    let mut bern: Vec<(u16, [f64; 20])> = Vec::new();
+    let Scratch {
+        bern,
+        slot,
+        open,
+        reduced,
+    } = scratch;
+    bern.clear();
+    open.clear();
+    reduced.clear();
     for (i, sign) in signs.iter_mut().enumerate() {
         if *sign != 0 {
             continue;
@@ -146,11 +177,18 @@ pub(super) fn classify(
         }
     }
     // The sub-robots reduced by the certified signs.
+    if slot.len() < signs.len() {
+        slot.resize(signs.len(), u16::MAX);
+    }
     let mut z: Vec<u16> = Vec::new();
-    let mut reduced: Vec<Reduced> = Vec::new();
-    for terms in &s.subs {
+    let mut closed = false;
+    for (k, terms) in s.subs.iter().enumerate() {
+        let bit = 1u64 << (k % 64);
+        if cannot_close[k / 64] & bit != 0 {
+            continue;
+        }
         let mut fixed = 0i8;
-        let mut open = Vec::new();
+        let (start, z_start) = (open.len(), z.len());
         let mut possible = true;
         for t in terms {
             let mut c = t.sign;
@@ -158,12 +196,13 @@ pub(super) fn classify(
             for &f in &t.factors {
                 let sg = signs[f as usize];
                 if sg == 0 {
-                    let bit = match z.iter().position(|&x| x == f) {
-                        Some(b) => b,
-                        None => {
+                    let bit = match slot[f as usize] {
+                        u16::MAX => {
                             z.push(f);
+                            slot[f as usize] = (z.len() - 1) as u16;
                             z.len() - 1
                         }
+                        b => b as usize,
                     };
                     mask |= 1 << bit.min(63);
                 } else {
@@ -182,24 +221,35 @@ pub(super) fn classify(
             }
         }
         if !possible {
+            // Its surfaces leave `Z` again (unless an earlier sub-robot brought them).
+            open.truncate(start);
+            for &f in &z[z_start..] {
+                slot[f as usize] = u16::MAX;
+            }
+            z.truncate(z_start);
+            cannot_close[k / 64] |= bit;
             continue;
         }
-        if open.is_empty() {
+        if open.len() == start {
             // Every term certified, all of one sign: closed throughout.
-            return Class::Uniform(true);
+            closed = true;
+            break;
         }
-        reduced.push(Reduced { fixed, open });
+        reduced.push(Reduced {
+            fixed,
+            open: start..open.len(),
+        });
+    }
+    for &f in &z {
+        slot[f as usize] = u16::MAX;
+    }
+    if closed {
+        return Class::Uniform(true);
     }
     if reduced.is_empty() {
         return Class::Uniform(false);
     }
-    // Only the surfaces of possible sub-robots count (z was grown by impossible ones too).
-    let mut used = 0u64;
-    for r in &reduced {
-        for &(_, m) in &r.open {
-            used |= m;
-        }
-    }
+    // `Z`: the undecided surfaces of the possible sub-robots, in order of first appearance.
     if z.len() > 63 {
         // Direct evaluation over every undecided surface.
         let bernstein = bern.iter().map(|(_, b)| *b).collect();
@@ -214,52 +264,22 @@ pub(super) fn classify(
             undecided: undecided.clone(),
         });
     }
-    // Renumber the used bits densely.
-    let old = z.clone();
-    let map: Vec<Option<usize>> = (0..old.len())
-        .scan(0usize, |n, b| {
-            Some(if used >> b & 1 == 1 {
-                *n += 1;
-                Some(*n - 1)
-            } else {
-                None
-            })
-        })
-        .collect();
-    z = old
-        .iter()
-        .enumerate()
-        .filter(|(b, _)| map[*b].is_some())
-        .map(|(_, &f)| f)
-        .collect();
-    let remap = |m: u64| -> u64 {
-        let mut out = 0u64;
-        for (b, nb) in map.iter().enumerate() {
-            if let Some(nb) = nb {
-                if m >> b & 1 == 1 {
-                    out |= 1 << nb;
-                }
-            }
-        }
-        out
-    };
     let n = z.len();
     // Each sub-robot closed with one sign: parity equations, reduced.
     let mut systems: Vec<Vec<(u64, bool)>> = Vec::new();
-    for r in &reduced {
+    for r in reduced.iter() {
         let targets: &[i8] = if r.fixed != 0 {
             &[r.fixed][..]
         } else {
             &[1, -1][..]
         };
         for &sigma in targets {
-            if excluded_by_a_pair(s, r, sigma, &old, &bern) {
+            if excluded_by_a_pair(s, &open[r.open.clone()], sigma, &z, bern) {
                 continue;
             }
-            let rows: Vec<(u64, bool)> = r
-                .open
+            let rows: Vec<(u64, bool)> = open[r.open.clone()]
                 .iter()
-                .map(|&(c, m)| (remap(m), c != sigma))
+                .map(|&(c, m)| (m, c != sigma))
                 .collect();
             if let Some(red) = reduce(&rows) {
                 if red.is_empty() {
@@ -329,13 +349,13 @@ pub(super) fn classify(
 /// an anchor, are not, and without this their tetrahedra refine to the floor.)
 fn excluded_by_a_pair(
     s: &Surfaces,
-    r: &Reduced,
+    open: &[(i8, u64)],
     sigma: i8,
     z: &[u16],
     bern: &[(u16, [f64; 20])],
 ) -> bool {
     let mut terms: Vec<([f64; 20], f64)> = Vec::new();
-    for &(c, mask) in &r.open {
+    for &(c, mask) in open {
         if mask.count_ones() != 1 {
             continue;
         }

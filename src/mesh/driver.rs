@@ -10,7 +10,7 @@
 //! the tetrahedron it was made on only, and its children are processed afresh.
 
 use super::cells::Outcome;
-use super::certify::{certified_sign, classify, Class, Local};
+use super::certify::{certified_sign, classify, Class, Local, Scratch};
 use super::geom::{norm, scale};
 use super::mesher::{Mesher, State};
 use super::MeshProgress;
@@ -39,6 +39,17 @@ pub const MAX_TETRAHEDRA: usize = 8_000_000;
 /// Tetrahedra between two progress reports.
 const PROGRESS_EVERY: usize = 4096;
 
+/// Buffers reused from one tetrahedron to the next.
+#[derive(Debug, Default)]
+struct Buffers {
+    /// The surfaces left undecided.
+    undecided: Vec<u16>,
+    /// A row of signs, unpacked.
+    signs: Vec<i8>,
+    /// Certification's.
+    classify: Scratch,
+}
+
 impl Mesher<'_> {
     /// Processes the queue to the end; `Err(count)` when the partition has grown past `max`
     /// tetrahedra (made: live or bisected).
@@ -47,7 +58,7 @@ impl Mesher<'_> {
         progress: &mut dyn FnMut(MeshProgress),
         max: usize,
     ) -> Result<(), usize> {
-        let mut undecided = Vec::new();
+        let mut buffers = Buffers::default();
         let mut done = 0usize;
         while let Some(t) = self.queue.pop_front() {
             if done % PROGRESS_EVERY == 0 {
@@ -59,7 +70,7 @@ impl Mesher<'_> {
                 });
             }
             done += 1;
-            self.process(t, &mut undecided);
+            self.process(t, &mut buffers);
             if self.p.tets.len() > max {
                 return Err(self.p.tets.len());
             }
@@ -67,15 +78,29 @@ impl Mesher<'_> {
         Ok(())
     }
 
-    fn process(&mut self, t: u32, undecided: &mut Vec<u16>) {
+    /// Processes tetrahedron `t`.
+    fn process(&mut self, t: u32, buffers: &mut Buffers) {
+        let Buffers {
+            undecided,
+            signs,
+            classify: scratch,
+        } = buffers;
         let ti = t as usize;
         if !self.p.tets[ti].alive || !matches!(self.state[ti], State::Pending) {
             return;
         }
         self.counters.processed += 1;
         let pos = self.p.pos(self.p.tets[ti].v);
-        let range = self.rows(t);
-        let class = classify(self.s, &pos, &mut self.signs[range], undecided);
+        self.signs.read(self.row[ti], signs);
+        let class = classify(
+            self.s,
+            &pos,
+            signs,
+            undecided,
+            scratch,
+            self.signs.flags_mut(self.row[ti]),
+        );
+        self.signs.write(self.row[ti], signs);
         let can_refine = self.p.tets[ti].depth < MAX_DEPTH && self.p.longest_edge(t) > self.floor;
         let local = match class {
             Class::Uniform(inside) => {
@@ -97,12 +122,7 @@ impl Mesher<'_> {
         };
         let strict = can_refine;
         match self.build(t, &local, strict) {
-            Outcome::Accept(cell) => {
-                self.state[ti] = State::Surface {
-                    cell,
-                    fallback: !strict,
-                }
-            }
+            Outcome::Accept(cell) => self.settle_surface(t, cell, !strict),
             Outcome::Empty(inside) => {
                 self.state[ti] = State::Uniform {
                     inside,
@@ -116,10 +136,7 @@ impl Mesher<'_> {
                     self.refine(t);
                 } else {
                     self.counters.fallbacks += 1;
-                    self.state[ti] = State::Surface {
-                        cell: Default::default(),
-                        fallback: true,
-                    }
+                    self.settle_surface(t, Default::default(), true);
                 }
             }
             Outcome::Refine => self.refine(t),
@@ -149,7 +166,6 @@ impl Mesher<'_> {
             return;
         }
         self.counters.bisections += dead.len();
-        let ns = self.ns;
         for (i, &d) in dead.iter().enumerate() {
             // The parts of a tetrahedron proved uniform are uniform: not certified again.
             let proved = match self.state[d as usize] {
@@ -160,13 +176,13 @@ impl Mesher<'_> {
                 | State::Inherited(inside) => Some(inside),
                 _ => None,
             };
-            self.state[d as usize] = State::Pending;
+            self.reopen(d);
             // The first child takes the parent's row, the second a copy of it.
             debug_assert_eq!(born[2 * i] as usize, self.row.len());
-            let copy = self.rows(d);
-            self.row.push(self.row[d as usize]);
-            self.row.push((self.signs.len() / ns) as u32);
-            self.signs.extend_from_within(copy);
+            let r = self.row[d as usize];
+            self.row.push(r);
+            let copy = self.signs.push_copy(r);
+            self.row.push(copy);
             for &c in &born[2 * i..2 * i + 2] {
                 match proved {
                     Some(inside) => self.state.push(State::Inherited(inside)),
@@ -204,8 +220,8 @@ impl Mesher<'_> {
         }
         let mut near: Vec<u16> = Vec::new();
         for &t in &star {
-            for (i, &sg) in self.signs_of(t).iter().enumerate() {
-                if sg == 0 && !near.contains(&(i as u16)) {
+            for i in self.undecided_in(t) {
+                if !near.contains(&(i as u16)) {
                     near.push(i as u16);
                 }
             }
@@ -288,10 +304,11 @@ impl Mesher<'_> {
     /// first).
     fn certify_row(&mut self, t: u32) {
         let pos = self.p.pos(self.p.tets[t as usize].v);
-        let r = self.rows(t);
-        for (i, sign) in self.signs[r].iter_mut().enumerate() {
-            if *sign == 0 && self.s.fixed[i] == 0 {
-                *sign = certified_sign(self.s, i, &pos).0;
+        let r = self.row[t as usize];
+        let open: Vec<usize> = self.signs.undecided(r).collect();
+        for i in open {
+            if self.s.fixed[i] == 0 {
+                self.signs.set(r, i, certified_sign(self.s, i, &pos).0);
             }
         }
     }
@@ -303,21 +320,21 @@ impl Mesher<'_> {
         let ns = self.ns;
         let mut reset = vec![false; ns];
         for &t in star {
-            for (i, &sg) in self.signs_of(t).iter().enumerate() {
-                if sg == 0 {
-                    reset[i] = true;
-                }
+            for i in self.undecided_in(t) {
+                reset[i] = true;
             }
         }
+        let reset: Vec<usize> = (0..ns)
+            .filter(|&i| reset[i] && self.s.fixed[i] == 0)
+            .collect();
         for &t in star {
-            let r = self.rows(t);
-            let row = &mut self.signs[r];
-            for i in 0..ns {
-                if reset[i] && self.s.fixed[i] == 0 {
-                    row[i] = 0;
-                }
+            let r = self.row[t as usize];
+            for &i in &reset {
+                self.signs.set(r, i, 0);
             }
-            self.state[t as usize] = State::Pending;
+            // Sub-robots found unable to close may close with fewer signs known.
+            self.signs.flags_mut(r).fill(0);
+            self.reopen(t);
             self.queue.push_back(t);
         }
     }
@@ -327,9 +344,18 @@ impl Mesher<'_> {
 #[allow(dead_code)]
 pub(super) fn local_of(m: &Mesher<'_>, t: u32) -> Option<Local> {
     let pos = m.p.pos(m.p.tets[t as usize].v);
-    let mut signs = m.signs_of(t).to_vec();
+    let mut signs = Vec::new();
+    m.signs.read(m.row[t as usize], &mut signs);
     let mut und = Vec::new();
-    match classify(m.s, &pos, &mut signs, &mut und) {
+    let mut none = vec![0u64; m.s.subs.len().div_ceil(64)];
+    match classify(
+        m.s,
+        &pos,
+        &mut signs,
+        &mut und,
+        &mut Scratch::default(),
+        &mut none,
+    ) {
         Class::Surface(l) | Class::Unknown(l) => Some(l),
         Class::Uniform(_) => None,
     }

@@ -116,8 +116,9 @@ pub(super) enum State {
     /// The boundary inside it, placed by the cell rules (or, `fallback`, by the floor's
     /// fallback).
     Surface {
-        /// Its triangles.
-        cell: Cell,
+        /// Its triangles: their index in [`Mesher::cells`] (so that a state is 8 bytes, not
+        /// 32: there is one per tetrahedron ever made, some 830 000 at 10 cables).
+        cell: u32,
         /// Whether the floor's fallback made them.
         fallback: bool,
     },
@@ -138,6 +139,180 @@ pub(super) struct Counters {
     pub unknown: usize,
 }
 
+/// Rows of signs (−1, 0 or 1) of one width, two bits a sign, each with a row of flags (one bit
+/// per sub-robot: [`classify`](super::certify::classify) found it cannot close there), kept in
+/// blocks of [`SignRows::BLOCK`] rows: growing never copies the rows already made, and never
+/// holds more than one block beyond them. (One byte a sign in a `Vec` doubling its capacity held at its
+/// peak six times what two bits do: at 10 cables, 165 MB for 27 MB.)
+#[derive(Debug, Clone)]
+pub(super) struct SignRows {
+    /// Signs per row.
+    width: usize,
+    /// Words per bit plane of a row.
+    words: usize,
+    /// Words of flags per row.
+    flag_words: usize,
+    /// Rows made.
+    len: usize,
+    /// The blocks, each `BLOCK` rows of `2 · words + flag_words` words: the plane of decided
+    /// signs (bit set: the sign is ±1), the plane of negative ones, the flags.
+    blocks: Vec<Box<[u64]>>,
+}
+
+impl SignRows {
+    /// Rows per block.
+    const BLOCK: usize = 4096;
+
+    /// No rows, `width` signs and `flags` flags each.
+    pub(super) fn new(width: usize, flags: usize) -> SignRows {
+        SignRows {
+            width,
+            words: width.div_ceil(64),
+            flag_words: flags.div_ceil(64),
+            len: 0,
+            blocks: Vec::new(),
+        }
+    }
+
+    /// Words a row takes.
+    #[inline]
+    fn size(&self) -> usize {
+        2 * self.words + self.flag_words
+    }
+
+    /// Row `r`'s words.
+    #[inline]
+    fn words_of(&self, r: u32) -> &[u64] {
+        let r = r as usize;
+        debug_assert!(r < self.len);
+        let i = (r % Self::BLOCK) * self.size();
+        &self.blocks[r / Self::BLOCK][i..i + self.size()]
+    }
+
+    /// Row `r`'s words, to update.
+    #[inline]
+    fn words_of_mut(&mut self, r: u32) -> &mut [u64] {
+        let r = r as usize;
+        debug_assert!(r < self.len);
+        let size = self.size();
+        let i = (r % Self::BLOCK) * size;
+        &mut self.blocks[r / Self::BLOCK][i..i + size]
+    }
+
+    /// Row `r`'s two planes.
+    #[inline]
+    fn planes(&self, r: u32) -> (&[u64], &[u64]) {
+        let w = self.words;
+        let (d, rest) = self.words_of(r).split_at(w);
+        (d, &rest[..w])
+    }
+
+    /// Row `r`'s two planes, to update.
+    #[inline]
+    fn planes_mut(&mut self, r: u32) -> (&mut [u64], &mut [u64]) {
+        let w = self.words;
+        let (d, rest) = self.words_of_mut(r).split_at_mut(w);
+        (d, &mut rest[..w])
+    }
+
+    /// Row `r`'s flags, to read and update.
+    #[inline]
+    pub(super) fn flags_mut(&mut self, r: u32) -> &mut [u64] {
+        let w = self.words;
+        &mut self.words_of_mut(r)[2 * w..]
+    }
+
+    /// Row `r` into `out` (cleared first).
+    pub(super) fn read(&self, r: u32, out: &mut Vec<i8>) {
+        let (decided, negative) = self.planes(r);
+        out.clear();
+        for (w, (&d, &n)) in decided.iter().zip(negative).enumerate() {
+            let bits = (self.width - 64 * w).min(64);
+            // 1 where decided, times 1 − 2·negative.
+            out.extend((0..bits).map(|b| ((d >> b) & 1) as i8 * (1 - 2 * ((n >> b) & 1) as i8)));
+        }
+    }
+
+    /// Sets row `r` to `signs` (of the width).
+    pub(super) fn write(&mut self, r: u32, signs: &[i8]) {
+        debug_assert_eq!(signs.len(), self.width);
+        let (decided, negative) = self.planes_mut(r);
+        for (w, chunk) in signs.chunks(64).enumerate() {
+            let (mut d, mut n) = (0u64, 0u64);
+            for (b, &sg) in chunk.iter().enumerate() {
+                d |= u64::from(sg != 0) << b;
+                n |= u64::from(sg < 0) << b;
+            }
+            decided[w] = d;
+            negative[w] = n;
+        }
+    }
+
+    /// Sets sign `i` of row `r` to `sg`.
+    pub(super) fn set(&mut self, r: u32, i: usize, sg: i8) {
+        let (decided, negative) = self.planes_mut(r);
+        let bit = 1u64 << (i % 64);
+        decided[i / 64] &= !bit;
+        negative[i / 64] &= !bit;
+        if sg != 0 {
+            decided[i / 64] |= bit;
+        }
+        if sg < 0 {
+            negative[i / 64] |= bit;
+        }
+    }
+
+    /// The signs of row `r` that are 0, in increasing order.
+    pub(super) fn undecided(&self, r: u32) -> impl Iterator<Item = usize> + '_ {
+        let (decided, _) = self.planes(r);
+        let width = self.width;
+        decided.iter().enumerate().flat_map(move |(w, &d)| {
+            let mut open = !d;
+            std::iter::from_fn(move || {
+                if open == 0 {
+                    return None;
+                }
+                let b = open.trailing_zeros() as usize;
+                open &= open - 1;
+                Some(64 * w + b)
+            })
+            .take_while(move |&i| i < width)
+        })
+    }
+
+    /// Appends a row of zeros and returns its index.
+    fn grow(&mut self) -> u32 {
+        if self.len % Self::BLOCK == 0 {
+            self.blocks
+                .push(vec![0u64; Self::BLOCK * self.size()].into_boxed_slice());
+        }
+        self.len += 1;
+        (self.len - 1) as u32
+    }
+
+    /// Appends `row` (of the width, no flag set) and returns its index.
+    pub(super) fn push(&mut self, row: &[i8]) -> u32 {
+        let r = self.grow();
+        self.write(r, row);
+        r
+    }
+
+    /// Appends a copy of row `r` (its flags too) and returns its index.
+    pub(super) fn push_copy(&mut self, r: u32) -> u32 {
+        let n = self.grow();
+        let size = self.size();
+        let (b, i) = (r as usize / Self::BLOCK, (r as usize % Self::BLOCK) * size);
+        let (nb, ni) = (n as usize / Self::BLOCK, (n as usize % Self::BLOCK) * size);
+        if b == nb {
+            self.blocks[b].copy_within(i..i + size, ni);
+        } else {
+            let (lo, hi) = self.blocks.split_at_mut(nb);
+            hi[0][ni..ni + size].copy_from_slice(&lo[b][i..i + size]);
+        }
+        n
+    }
+}
+
 /// The mesher.
 pub(super) struct Mesher<'a> {
     /// The surfaces.
@@ -153,13 +328,16 @@ pub(super) struct Mesher<'a> {
     /// Rows of `ns` certified signs (0: undecided), one per live tetrahedron: a bisected
     /// tetrahedron's row passes to its first child (a dead tetrahedron's signs are never read:
     /// it leaves every node's star), its second child gets a copy.
-    pub signs: Vec<i8>,
+    pub signs: SignRows,
     /// Per tetrahedron, its row in `signs`.
     pub row: Vec<u32>,
     /// Surfaces per tetrahedron in `signs`.
     pub ns: usize,
     /// Per tetrahedron, its verdict.
     pub state: Vec<State>,
+    /// The triangles of the tetrahedra in [`State::Surface`] (a cell whose tetrahedron is
+    /// processed again is emptied, its slot left).
+    pub cells: Vec<Cell>,
     /// Per node: its generation and membership, once computed.
     pub node_in: Vec<Option<(u32, bool)>>,
     /// Per edge: its nodes' generations and result.
@@ -195,14 +373,15 @@ impl<'a> Mesher<'a> {
     ) -> Mesher<'a> {
         let ns = s.len();
         let nt = p.tets.len();
-        let mut signs = vec![0i8; nt * ns];
-        for t in 0..nt {
-            signs[t * ns..(t + 1) * ns].copy_from_slice(&s.fixed);
+        let mut signs = SignRows::new(ns, s.subs.len());
+        for _ in 0..nt {
+            signs.push(&s.fixed);
         }
         Mesher {
             s,
             node_in: vec![None; p.nodes.len()],
             state: vec![State::Pending; nt],
+            cells: Vec::new(),
             queue: (0..nt as u32).collect(),
             p,
             tol,
@@ -219,16 +398,28 @@ impl<'a> Mesher<'a> {
         }
     }
 
-    /// The certified signs of tetrahedron `t`.
-    pub(super) fn signs_of(&self, t: u32) -> &[i8] {
-        &self.signs[self.rows(t)]
+    /// The surfaces tetrahedron `t`'s certified signs leave undecided, in increasing order.
+    pub(super) fn undecided_in(&self, t: u32) -> impl Iterator<Item = usize> + '_ {
+        self.signs.undecided(self.row[t as usize])
     }
 
-    /// Where tetrahedron `t`'s signs are in `signs`.
-    #[inline]
-    pub(super) fn rows(&self, t: u32) -> std::ops::Range<usize> {
-        let i = self.row[t as usize] as usize * self.ns;
-        i..i + self.ns
+    /// Tetrahedron `t` holds the boundary: `cell` (made by the floor's fallback when
+    /// `fallback`).
+    pub(super) fn settle_surface(&mut self, t: u32, cell: Cell, fallback: bool) {
+        self.cells.push(cell);
+        self.state[t as usize] = State::Surface {
+            cell: (self.cells.len() - 1) as u32,
+            fallback,
+        };
+    }
+
+    /// Tetrahedron `t` is to be processed again (or is bisected): its state is pending, and
+    /// the triangles it held, if any, are dropped.
+    pub(super) fn reopen(&mut self, t: u32) {
+        if let State::Surface { cell, .. } = self.state[t as usize] {
+            self.cells[cell as usize] = Cell::default();
+        }
+        self.state[t as usize] = State::Pending;
     }
 
     /// Adds a vertex.
@@ -326,5 +517,58 @@ impl<'a> Mesher<'a> {
     /// The generations of some nodes.
     pub(super) fn generations<const N: usize>(&self, nodes: [u32; N]) -> [u32; N] {
         nodes.map(|n| self.p.nodes[n as usize].generation)
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::SignRows;
+
+    /// A row of `width` signs from a seed, every value −1, 0 and 1 occurring.
+    fn row(width: usize, seed: usize) -> Vec<i8> {
+        (0..width)
+            .map(|i| ((i * 7 + seed * 3) % 3) as i8 - 1)
+            .collect()
+    }
+
+    /// Rows read back as written, across a block's end and across words (widths 1, 64, 65,
+    /// 210), and a copy is the row it copies, independent of it afterwards.
+    #[test]
+    fn sign_rows_read_back_what_was_written() {
+        for width in [1, 63, 64, 65, 210] {
+            let mut rows = SignRows::new(width, 70);
+            let n = SignRows::BLOCK + 3;
+            for k in 0..n {
+                assert_eq!(rows.push(&row(width, k)), k as u32);
+            }
+            let mut out = Vec::new();
+            for k in [0, 1, SignRows::BLOCK - 1, SignRows::BLOCK, n - 1] {
+                rows.read(k as u32, &mut out);
+                assert_eq!(out, row(width, k), "width {width}, row {k}");
+                let open: Vec<usize> = rows.undecided(k as u32).collect();
+                let zeros: Vec<usize> = (0..width).filter(|&i| out[i] == 0).collect();
+                assert_eq!(open, zeros);
+            }
+            // A copy from the first block into the second, flags too, then changed alone.
+            rows.flags_mut(2)[1] = 1 << 5;
+            let c = rows.push_copy(2);
+            assert_eq!(rows.flags_mut(c), &[0, 1 << 5]);
+            rows.flags_mut(c)[0] = 3;
+            rows.read(c, &mut out);
+            assert_eq!(out, row(width, 2));
+            rows.set(c, width - 1, -1);
+            rows.set(c, 0, 0);
+            rows.read(c, &mut out);
+            let mut want = row(width, 2);
+            want[width - 1] = -1;
+            want[0] = 0;
+            assert_eq!(out, want);
+            rows.read(2, &mut out);
+            assert_eq!(out, row(width, 2));
+            assert_eq!(rows.flags_mut(2), &[0, 1 << 5]);
+            rows.write(2, &want);
+            rows.read(2, &mut out);
+            assert_eq!(out, want);
+        }
     }
 }

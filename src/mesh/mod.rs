@@ -1020,7 +1020,7 @@ fn compact(
 /// minor's gradient vanishes where two of its factors meet; of a minor's factors, the nearest).
 /// `factors` as [`label_factors`] gives them.
 fn max_deviation(
-    m: &mesher::Mesher<'_>,
+    surf: &surfaces::Surfaces,
     factors: &[Vec<u16>],
     triangles: &[[u32; 3]],
     labels: &[PatchLabel],
@@ -1032,7 +1032,7 @@ fn max_deviation(
         if let PatchLabel::Minor(k) = *l {
             let p = t.map(|i| vertices[i as usize]);
             let on = t.map(|i| vertex_surfaces[i as usize].contains(&Surface::Minor(k)));
-            deviation = deviation.max(triangle_deviation(m, &factors[k], &p, on));
+            deviation = deviation.max(triangle_deviation(surf, &factors[k], &p, on));
         }
     }
     deviation
@@ -1055,7 +1055,7 @@ fn label_factors(surf: &surfaces::Surfaces, minors: usize) -> Vec<Vec<u16>> {
 /// platform points had triangles a cell of 0.94 of the tolerance across, every vertex on the
 /// surface, measured at 1.22 of the tolerance.)
 fn triangle_deviation(
-    m: &mesher::Mesher<'_>,
+    surf: &surfaces::Surfaces,
     factors: &[u16],
     p: &[[f64; 3]; 3],
     on: [bool; 3],
@@ -1063,7 +1063,7 @@ fn triangle_deviation(
     let at = |x: [f64; 3]| {
         let first = factors
             .iter()
-            .map(|&s| m.deviation(s, x))
+            .map(|&s| surf.deviation(s, x))
             .fold(f64::INFINITY, f64::min);
         (0..3)
             .filter(|&i| on[i])
@@ -1150,6 +1150,11 @@ fn mesh_within(
         mut triangles,
         mut labels,
     } = compact(&m, &asm, &surf, &bounds_n);
+    // The partition's counts, then its memory back before the clean-up and the check (at 10
+    // cables the sign rows alone are some 90 MB).
+    let partition = partition_stats(&m, &surf, cells);
+    drop(asm);
+    drop(m);
     // Slivers go in box units too (the same decisions in any unit), on `diag_n`.
     // World coordinates, box vertices exactly on the box.
     let to_world = |v: [f64; 3], on: &[Surface]| {
@@ -1177,7 +1182,7 @@ fn mesh_within(
     let factors = label_factors(&surf, set.minors.len());
     let fits = |label: PatchLabel, p: [[f64; 3]; 3]| match label {
         PatchLabel::Minor(k) => {
-            triangle_deviation(&m, &factors[k], &p, [false; 3]) <= DROP_DEVIATION * tol_n
+            triangle_deviation(&surf, &factors[k], &p, [false; 3]) <= DROP_DEVIATION * tol_n
         }
         PatchLabel::Box(f) => {
             let (axis, hi) = f.axis();
@@ -1206,7 +1211,7 @@ fn mesh_within(
     check::refuse_thin_pieces(&widths, tol, tmin)?;
     let specks = collapse::drop_specks(&mut parts, tol_n, &pieces, &of);
     let deviation = max_deviation(
-        &m,
+        &surf,
         &factors,
         &triangles,
         &labels,
@@ -1223,7 +1228,7 @@ fn mesh_within(
         separated_vertices: separated,
         creases: vertex_surfaces.iter().filter(|s| s.len() == 2).count(),
         corners: vertex_surfaces.iter().filter(|s| s.len() >= 3).count(),
-        ..partition_stats(&m, &surf, cells)
+        ..partition
     };
     let mut mesh = Mesh {
         robot: robot.name.clone(),

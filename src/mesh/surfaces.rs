@@ -191,6 +191,18 @@ impl Surfaces {
         self.minors[s][0]
     }
 
+    /// The first-order distance from `x` to surface `s` (its value over its gradient's norm;
+    /// infinite where the gradient vanishes).
+    pub(super) fn deviation(&self, s: u16, x: [f64; 3]) -> f64 {
+        let (f, g) = self.polys[s as usize].grad(x);
+        let gn = crate::poly::norm(g);
+        if gn > 0.0 {
+            f.abs() / gn
+        } else {
+            f64::INFINITY
+        }
+    }
+
     /// Whether some sub-robot is closed, given every surface's sign (−1, 0, 1).
     pub(super) fn closed(&self, signs: &[i8]) -> bool {
         self.subs.iter().any(|terms| closed_by(terms, signs))
