@@ -875,8 +875,9 @@ pub(super) fn separate(m: &mut Parts<'_>, slide: &dyn Slide, target: f64) -> usi
     moved
 }
 
-/// Vertices bucketed in cubes of side `radius`, for the ones within `radius` of a point (the
-/// weld's clusters and the pairs [`separate`] parts).
+/// Vertices bucketed in cubes of side `2 · radius`, for the ones within `radius` of a point (the
+/// weld's clusters and the pairs [`separate`] parts): at most two cubes an axis, eight in all,
+/// hold them. (The callers' results do not depend on the order the vertices are found in.)
 struct VertexGrid {
     radius: f64,
     cells: FxMap<[i64; 3], Vec<u32>>,
@@ -894,19 +895,31 @@ impl VertexGrid {
         g
     }
 
+    /// The cube of a coordinate.
+    #[inline]
+    fn index(&self, x: f64) -> i64 {
+        (x / (2.0 * self.radius)).floor() as i64
+    }
+
     fn cell(&self, p: [f64; 3]) -> [i64; 3] {
-        p.map(|x| (x / self.radius).floor() as i64)
+        p.map(|x| self.index(x))
     }
 
     /// The vertices closer than `radius` to `p`, other than `skip`, cube by cube.
     fn within(&self, v: &[[f64; 3]], p: [f64; 3], skip: u32) -> Vec<u32> {
-        let c = self.cell(p);
+        // The cubes the box p ± radius (a hair wider, for rounding) meets.
+        let reach = self.radius * (1.0 + 1e-9);
+        let lo = p.map(|x| self.index(x - reach));
+        let hi = p.map(|x| self.index(x + reach));
         let mut out = Vec::new();
-        for d in 0..27i64 {
-            let key = [c[0] + d % 3 - 1, c[1] + (d / 3) % 3 - 1, c[2] + d / 9 - 1];
-            for &j in self.cells.get(&key).map(|x| &x[..]).unwrap_or(&[]) {
-                if j != skip && norm(sub(p, v[j as usize])) < self.radius {
-                    out.push(j);
+        for i in lo[0]..=hi[0] {
+            for j in lo[1]..=hi[1] {
+                for k in lo[2]..=hi[2] {
+                    for &n in self.cells.get(&[i, j, k]).map(|x| &x[..]).unwrap_or(&[]) {
+                        if n != skip && norm(sub(p, v[n as usize])) < self.radius {
+                            out.push(n);
+                        }
+                    }
                 }
             }
         }

@@ -13,6 +13,7 @@ use super::cells::Outcome;
 use super::certify::{certified_sign, classify, Class, Local, Scratch};
 use super::geom::{norm, scale};
 use super::mesher::{Mesher, State};
+use super::partition::face_key;
 use super::MeshProgress;
 
 /// Most bisections of a grid tetrahedron (a guard; the floor stops refinement well before).
@@ -166,6 +167,17 @@ impl Mesher<'_> {
             return;
         }
         self.counters.bisections += dead.len();
+        for &d in &dead {
+            // The edge it was split on, and its two faces at that edge, are gone from the
+            // partition for good: their crossings and traces are never asked for again.
+            let (a, b) = self.p.refinement_edge(d);
+            self.edges.remove(&(a, b));
+            for c in self.p.tets[d as usize].v {
+                if c != a && c != b {
+                    self.faces.remove(&face_key([a, b, c]));
+                }
+            }
+        }
         for (i, &d) in dead.iter().enumerate() {
             // The parts of a tetrahedron proved uniform are uniform: not certified again.
             let proved = match self.state[d as usize] {
