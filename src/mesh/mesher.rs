@@ -143,7 +143,7 @@ pub(super) struct Counters {
 /// per sub-robot: [`classify`](super::certify::classify) found it cannot close there), kept in
 /// blocks of [`SignRows::BLOCK`] rows: growing never copies the rows already made, and never
 /// holds more than one block beyond them. (One byte a sign in a `Vec` doubling its capacity held at its
-/// peak six times what two bits do: at 10 cables, 165 MB for 27 MB.)
+/// peak five times what two bits and the flags do: at 10 cables, 165 MB against 33 MB.)
 #[derive(Debug, Clone)]
 pub(super) struct SignRows {
     /// Signs per row.

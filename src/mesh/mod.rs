@@ -98,8 +98,8 @@
 //! about 0.7 s, not the 0.3 s wanted; the 220 designs of the `MESH_CASES=100` long run at 1e-3 of
 //! the diagonal take up to 257 s (median 1.7 s), and one of them needs more than
 //! [`MAX_TETRAHEDRA`] (a cubic minor within 1e-8 of a plane that divides other minors: planes are
-//! merged with planes only); a generic 10-cable robot at the default tolerance 15.0 s and
-//! 0.54 GB.
+//! merged with planes only); a generic 10-cable robot at the default tolerance 11.8 s and
+//! 283 MB (`tests/data/mesh-random10-close-vertices.toml`).
 
 use crate::error::short;
 use crate::kinematics::{effective_orientation, Frame};
@@ -1151,7 +1151,7 @@ fn mesh_within(
         mut labels,
     } = compact(&m, &asm, &surf, &bounds_n);
     // The partition's counts, then its memory back before the clean-up and the check (at 10
-    // cables the sign rows alone are some 90 MB).
+    // cables the rows of signs, the states, the cached crossings and traces are most of it).
     let partition = partition_stats(&m, &surf, cells);
     drop(asm);
     drop(m);
