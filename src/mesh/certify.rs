@@ -10,7 +10,7 @@
 //! A sub-robot closed with one sign is left out of the table where two of its terms (one
 //! undecided surface each) can never have their needed signs together in the tetrahedron: some
 //! convex combination of the two, each times its needed sign, has every Bernstein coefficient
-//! negative beyond the rounding bounds ([`never_together`]). The patterns treat the surfaces as
+//! negative beyond the rounding bounds ([`never_together_signed`]). The patterns treat the surfaces as
 //! independent, and two that run close together (as where cables nearly share an anchor) are
 //! not: without this their tetrahedra refine further (kntu8 at 1e-3 of the diagonal: 25 880
 //! tetrahedra instead of 29 998).
@@ -53,6 +53,8 @@ pub(super) struct Scratch {
     open: Vec<(i8, u64)>,
     /// The sub-robots still possible.
     reduced: Vec<Reduced>,
+    /// The one-surface terms [`excluded_by_a_pair`] compares.
+    pairs: Vec<(usize, f64, f64)>,
 }
 
 /// What certification found in a tetrahedron.
@@ -157,6 +159,7 @@ pub(super) fn classify(
         slot,
         open,
         reduced,
+        pairs,
     } = scratch;
     bern.clear();
     open.clear();
@@ -274,7 +277,7 @@ pub(super) fn classify(
             &[1, -1][..]
         };
         for &sigma in targets {
-            if excluded_by_a_pair(s, &open[r.open.clone()], sigma, &z, bern) {
+            if excluded_by_a_pair(s, &open[r.open.clone()], sigma, &z, bern, pairs) {
                 continue;
             }
             let rows: Vec<(u64, bool)> = open[r.open.clone()]
@@ -344,7 +347,7 @@ pub(super) fn classify(
 
 /// Whether the sub-robot `r` cannot be closed with sign `sigma` anywhere in the tetrahedron
 /// because two of its open terms, each one undecided surface (`z[bit]`) times a certified
-/// sign, never take their needed signs together: see [`never_together`]. (The sign patterns
+/// sign, never take their needed signs together: see [`never_together_signed`]. (The sign patterns
 /// treat the surfaces as independent; two surfaces a hair apart, as where cables nearly share
 /// an anchor, are not, and without this their tetrahedra refine to the floor.)
 fn excluded_by_a_pair(
@@ -353,38 +356,48 @@ fn excluded_by_a_pair(
     sigma: i8,
     z: &[u16],
     bern: &[(u16, [f64; 20])],
+    terms: &mut Vec<(usize, f64, f64)>,
 ) -> bool {
-    let mut terms: Vec<([f64; 20], f64)> = Vec::new();
+    // Each term as its surface's coefficients (by index in `bern`), the sign it must have
+    // (c·sigma) and its rounding bound.
+    terms.clear();
     for &(c, mask) in open {
         if mask.count_ones() != 1 {
             continue;
         }
         let f = z[mask.trailing_zeros() as usize];
-        let Some((_, b)) = bern.iter().find(|(g, _)| *g == f) else {
+        let Some(i) = bern.iter().position(|(g, _)| *g == f) else {
             continue;
         };
-        // The surface must have the sign c·sigma: its coefficients times that sign.
-        let need = f64::from(c * sigma);
-        terms.push((b.map(|x| need * x), s.tensors[f as usize].error()));
+        terms.push((i, f64::from(c * sigma), s.tensors[f as usize].error()));
     }
     (0..terms.len()).any(|i| {
-        (i + 1..terms.len())
-            .any(|j| never_together(&terms[i].0, terms[i].1, &terms[j].0, terms[j].1))
+        (i + 1..terms.len()).any(|j| {
+            let ((a, sa, ea), (b, sb, eb)) = (terms[i], terms[j]);
+            never_together_signed(&bern[a].1, sa, ea, &bern[b].1, sb, eb)
+        })
     })
 }
 
-/// Whether `A` and `B` (cubics by their Bernstein coefficients on a tetrahedron, each within
-/// `ea`, `eb` of the exact ones) are never both positive there: some `λ` in [0, 1] makes every
-/// coefficient of `λA + (1 − λ)B` negative by more than twice the rounding bounds (as in
-/// [`sign_of_coefficients`]) and the rounding of the sum. The Bernstein basis is nonnegative
+/// [`never_together_signed`] of `A` and `B` themselves.
+#[cfg(test)]
+fn never_together(a: &[f64; 20], ea: f64, b: &[f64; 20], eb: f64) -> bool {
+    never_together_signed(a, 1.0, ea, b, 1.0, eb)
+}
+
+/// Whether `sa · A` and `sb · B` (`sa`, `sb` = ±1, so the products are exact; `A`, `B` cubics
+/// by their Bernstein coefficients on a tetrahedron, each within `ea`, `eb` of the exact ones)
+/// are never both positive there: writing `A`, `B` for the signed ones, some `λ` in [0, 1]
+/// makes every coefficient of `λA + (1 − λ)B` negative by more than twice the rounding bounds
+/// (as in [`sign_of_coefficients`]) and the rounding of the sum. The Bernstein basis is nonnegative
 /// and sums to one, so `λA + (1 − λ)B < 0` on the whole tetrahedron, and wherever one of them
 /// is positive the other is not.
-fn never_together(a: &[f64; 20], ea: f64, b: &[f64; 20], eb: f64) -> bool {
+fn never_together_signed(a: &[f64; 20], sa: f64, ea: f64, b: &[f64; 20], sb: f64, eb: f64) -> bool {
     let (ea, eb) = (2.0 * ea, 2.0 * eb);
     // λ·x_c + (1 − λ)·y_c < 0 for every c, with x = a + ea, y = b + eb: an interval of λ.
     let (mut lo, mut hi) = (0.0f64, 1.0f64);
     for c in 0..20 {
-        let (x, y) = (a[c] + ea, b[c] + eb);
+        let (x, y) = (sa * a[c] + ea, sb * b[c] + eb);
         let d = x - y;
         if d > 0.0 {
             hi = hi.min(-y / d);
@@ -400,7 +413,7 @@ fn never_together(a: &[f64; 20], ea: f64, b: &[f64; 20], eb: f64) -> bool {
     // The midpoint, checked directly with the rounding of the sum accounted for.
     let l = 0.5 * (lo + hi);
     (0..20).all(|c| {
-        let (x, y) = (a[c] + ea, b[c] + eb);
+        let (x, y) = (sa * a[c] + ea, sb * b[c] + eb);
         let v = l * x + (1.0 - l) * y;
         let round = 4.0 * f64::EPSILON * (l * x.abs() + (1.0 - l) * y.abs() + ea + eb);
         v + round < 0.0
