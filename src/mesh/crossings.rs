@@ -41,7 +41,13 @@ impl Mesher<'_> {
                 return r.clone();
             }
         }
-        let r = Rc::new(self.compute_edge(key.0, key.1, local));
+        let r = self.compute_edge(key.0, key.1, local);
+        // Most edges have no root at all: they share one empty result.
+        let r = if r.switches.is_empty() && r.roots.is_empty() && !r.end_mismatch {
+            self.empty_edge.clone()
+        } else {
+            Rc::new(r)
+        };
         self.edges.insert(key, (gens, r.clone()));
         r
     }

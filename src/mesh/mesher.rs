@@ -344,6 +344,10 @@ pub(super) struct Mesher<'a> {
     pub edges: FxMap<(u32, u32), ([u32; 2], Rc<EdgeResult>)>,
     /// Per face: its nodes' generations and trace.
     pub faces: FxMap<[u32; 3], ([u32; 3], Rc<Trace>)>,
+    /// The result of every edge without a root (shared).
+    pub empty_edge: Rc<EdgeResult>,
+    /// The trace of every face crossed by nothing (shared).
+    pub empty_trace: Rc<Trace>,
     /// Every vertex made.
     pub points: Vec<Point>,
     /// Per node, its vertex (for box patches), with the generation it was made at.
@@ -392,6 +396,16 @@ impl<'a> Mesher<'a> {
             ns,
             edges: FxMap::default(),
             faces: FxMap::default(),
+            empty_edge: Rc::new(EdgeResult {
+                switches: Vec::new(),
+                end_mismatch: false,
+                roots: Vec::new(),
+            }),
+            empty_trace: Rc::new(Trace {
+                arcs: Vec::new(),
+                resolved: true,
+                graze: None,
+            }),
             points: Vec::new(),
             node_points: FxMap::default(),
             counters: Counters::default(),

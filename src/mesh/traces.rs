@@ -88,7 +88,13 @@ impl Mesher<'_> {
                 return t.clone();
             }
         }
-        let t = Rc::new(self.compute_trace(key, local));
+        let t = self.compute_trace(key, local);
+        // Most faces are crossed by nothing: they share one empty trace.
+        let t = if t.arcs.is_empty() && t.resolved && t.graze.is_none() {
+            self.empty_trace.clone()
+        } else {
+            Rc::new(t)
+        };
         self.faces.insert(key, (gens, t.clone()));
         t
     }
