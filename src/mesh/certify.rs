@@ -389,9 +389,9 @@ fn never_together(a: &[f64; 20], ea: f64, b: &[f64; 20], eb: f64) -> bool {
 /// by their Bernstein coefficients on a tetrahedron, each within `ea`, `eb` of the exact ones)
 /// are never both positive there: writing `A`, `B` for the signed ones, some `λ` in [0, 1]
 /// makes every coefficient of `λA + (1 − λ)B` negative by more than twice the rounding bounds
-/// (as in [`sign_of_coefficients`]) and the rounding of the sum. The Bernstein basis is nonnegative
-/// and sums to one, so `λA + (1 − λ)B < 0` on the whole tetrahedron, and wherever one of them
-/// is positive the other is not.
+/// (as in [`sign_of_coefficients`]) and the rounding of the sum. The Bernstein basis is
+/// nonnegative and sums to one, so `λA + (1 − λ)B < 0` on the whole tetrahedron, and wherever
+/// one of them is positive the other is not.
 fn never_together_signed(a: &[f64; 20], sa: f64, ea: f64, b: &[f64; 20], sb: f64, eb: f64) -> bool {
     let (ea, eb) = (2.0 * ea, 2.0 * eb);
     // λ·x_c + (1 − λ)·y_c < 0 for every c, with x = a + ea, y = b + eb: an interval of λ.
@@ -499,6 +499,76 @@ const LOW_PARITY: [u64; 64] = {
 #[cfg(test)]
 mod tests {
     use super::*;
+    use crate::kinematics::Frame;
+    use crate::minors::{BoxPolys, MinorSet};
+    use crate::robot::builtin;
+
+    /// What a classification decides, to compare two of them.
+    fn verdict(c: &Class) -> String {
+        match c {
+            Class::Uniform(inside) => format!("uniform {inside}"),
+            Class::Unknown(l) | Class::Surface(l) => {
+                let kind = if matches!(c, Class::Unknown(_)) {
+                    "unknown"
+                } else {
+                    "surface"
+                };
+                format!(
+                    "{kind} z {:?} relevant {:?} systems {:?} undecided {:?}",
+                    l.z, l.relevant, l.systems, l.undecided
+                )
+            }
+        }
+    }
+
+    /// A child tetrahedron that skips the sub-robots its parent found unable to close decides
+    /// exactly as one that looks at them all (kntu8 at a generic orientation, random parents
+    /// across the box and children by halving an edge, twice).
+    #[test]
+    fn children_skipping_what_cannot_close_decide_the_same() {
+        let r = builtin("kntu8").unwrap();
+        let frame = Frame::new(&r, [0.1, -0.05, 0.2]);
+        let set = MinorSet::new(r.cable_count(), r.dof()).unwrap();
+        let bp = BoxPolys::new(&frame, &set, [0.0, 0.0, 0.0], 0.5);
+        let s = Surfaces::new(&bp, &set, &[[-1.0, 1.0]; 3], 0.0);
+        let words = s.subs.len().div_ceil(64);
+        let mut state = 0x853c49e6748fea9bu64;
+        let mut next = move || {
+            state ^= state << 13;
+            state ^= state >> 7;
+            state ^= state << 17;
+            (state >> 11) as f64 / (1u64 << 53) as f64
+        };
+        let (mut scratch, mut und) = (Scratch::default(), Vec::new());
+        let (mut skipped, mut compared) = (0, 0);
+        for _ in 0..400 {
+            let c = [0, 1, 2].map(|_| 1.6 * next() - 0.8);
+            let h = 0.05 + 0.3 * next();
+            let mut v: [[f64; 3]; 4] =
+                std::array::from_fn(|_| [0, 1, 2].map(|k| c[k] + h * (next() - 0.5)));
+            let mut signs = vec![0i8; s.len()];
+            let mut flags = vec![0u64; words];
+            classify(&s, &v, &mut signs, &mut und, &mut scratch, &mut flags);
+            for level in 0..2 {
+                // Halve edge (0, 1 + level): the child keeps vertex 0's side.
+                let e = 1 + level;
+                v[e] = [0, 1, 2].map(|k| 0.5 * (v[0][k] + v[e][k]));
+                let (mut a, mut fa) = (signs.clone(), flags.clone());
+                let (mut b, mut fb) = (signs.clone(), vec![0u64; words]);
+                let ca = classify(&s, &v, &mut a, &mut und, &mut scratch, &mut fa);
+                let cb = classify(&s, &v, &mut b, &mut und, &mut scratch, &mut fb);
+                assert_eq!(verdict(&ca), verdict(&cb));
+                assert_eq!(a, b);
+                skipped += flags.iter().map(|w| w.count_ones()).sum::<u32>();
+                compared += 1;
+                (signs, flags) = (a, fa);
+            }
+        }
+        assert!(
+            compared == 800 && skipped > 800,
+            "{skipped} sub-robots skipped"
+        );
+    }
 
     fn solves(rows: &[(u64, bool)], x: u64) -> bool {
         rows.iter()
