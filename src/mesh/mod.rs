@@ -99,7 +99,7 @@
 //! the diagonal take up to 257 s (median 1.7 s), and one of them needs more than
 //! [`MAX_TETRAHEDRA`] (a cubic minor within 1e-8 of a plane that divides other minors: planes are
 //! merged with planes only); a generic 10-cable robot at the default tolerance 11.8 s and
-//! 283 MB (`tests/data/mesh-random10-close-vertices.toml`).
+//! 268 MB (`tests/data/mesh-random10-close-vertices.toml`).
 
 use crate::error::short;
 use crate::kinematics::{effective_orientation, Frame};
