@@ -124,6 +124,9 @@ pub(super) enum State {
     },
 }
 
+// A state per tetrahedron ever made: kept to 8 bytes (the cell by index).
+const _: () = assert!(std::mem::size_of::<State>() <= 8);
+
 /// Counts of a run.
 #[derive(Debug, Clone, Copy, Default, PartialEq)]
 pub(super) struct Counters {
@@ -142,8 +145,9 @@ pub(super) struct Counters {
 /// Rows of signs (−1, 0 or 1) of one width, two bits a sign, each with a row of flags (one bit
 /// per sub-robot: [`classify`](super::certify::classify) found it cannot close there), kept in
 /// blocks of [`SignRows::BLOCK`] rows: growing never copies the rows already made, and never
-/// holds more than one block beyond them. (One byte a sign in a `Vec` doubling its capacity held at its
-/// peak five times what two bits and the flags do: at 10 cables, 165 MB against 33 MB.)
+/// holds more than one block beyond them. (One byte a sign in a `Vec` doubling its capacity
+/// held at its peak five times what two bits and the flags do: at 10 cables, 165 MB against
+/// 33 MB.)
 #[derive(Debug, Clone)]
 pub(super) struct SignRows {
     /// Signs per row.
