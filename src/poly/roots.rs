@@ -6,16 +6,18 @@ use crate::tolerance::{LEADING_ZERO, ROOT_DUPLICATE};
 /// where |p| is within rounding of zero). Identically zero polynomials give no roots.
 ///
 /// Polynomials of degree up to [`SMALL_DEGREE`] are solved on the stack (the mesher asks for
-/// the roots of millions of cubics on edges, most with none: no allocation then); the
-/// arithmetic is the same either way, so the roots are bit for bit the same.
+/// the roots of millions of cubics on edges, most with none: no allocation then); it is one
+/// algorithm over either list, so the roots are bit for bit the same.
 pub fn real_roots_in(c: &[f64], a: f64, b: f64) -> Vec<f64> {
     if c.len() <= SMALL_DEGREE + 1 {
         let mut out = Stack::default();
-        if roots_on_stack(c, a, b, &mut out) {
-            return out.as_slice().to_vec();
+        if roots_into(c, a, b, &mut out) {
+            return out.roots().to_vec();
         }
     }
-    roots_on_heap(c, a, b)
+    let mut out = Vec::new();
+    roots_into(c, a, b, &mut out);
+    out
 }
 
 /// The highest degree [`real_roots_in`] solves without the heap.
@@ -24,6 +26,29 @@ pub const SMALL_DEGREE: usize = 8;
 /// Room for the roots of one call before duplicates go (never more than twice the critical
 /// points and three more: at most 2 · SMALL_DEGREE + 1 at the top level, fewer below).
 const STACK_ROOTS: usize = 4 * SMALL_DEGREE;
+
+/// Where [`roots_into`] collects roots: a `Vec`, or a [`Stack`] of fixed room.
+trait RootList: Default {
+    /// Appends `x`; `false` when there is no room.
+    fn push_root(&mut self, x: f64) -> bool;
+    /// The roots so far.
+    fn roots(&mut self) -> &mut [f64];
+    /// Keeps the first `n`.
+    fn keep(&mut self, n: usize);
+}
+
+impl RootList for Vec<f64> {
+    fn push_root(&mut self, x: f64) -> bool {
+        self.push(x);
+        true
+    }
+    fn roots(&mut self) -> &mut [f64] {
+        self
+    }
+    fn keep(&mut self, n: usize) {
+        self.truncate(n);
+    }
+}
 
 /// A fixed-capacity list of roots.
 struct Stack {
@@ -40,10 +65,9 @@ impl Default for Stack {
     }
 }
 
-impl Stack {
-    /// Appends `x`; `false` when full.
+impl RootList for Stack {
     #[inline]
-    fn push(&mut self, x: f64) -> bool {
+    fn push_root(&mut self, x: f64) -> bool {
         if self.n == STACK_ROOTS {
             return false;
         }
@@ -51,15 +75,18 @@ impl Stack {
         self.n += 1;
         true
     }
-
-    fn as_slice(&self) -> &[f64] {
-        &self.x[..self.n]
+    fn roots(&mut self) -> &mut [f64] {
+        &mut self.x[..self.n]
+    }
+    fn keep(&mut self, n: usize) {
+        self.n = n;
     }
 }
 
-/// [`roots_on_heap`] for `c.len() ≤ SMALL_DEGREE + 1`, into `out`; `false` if `out` ran out
-/// of room (never seen; the caller then solves on the heap).
-fn roots_on_stack(c: &[f64], a: f64, b: f64, out: &mut Stack) -> bool {
+/// The roots of [`real_roots_in`] into `out` (the critical points, recursively, into a list of
+/// the same kind); `false` if `out` ran out of room (a [`Stack`]; never seen: the caller then
+/// solves on the heap).
+fn roots_into<L: RootList>(c: &[f64], a: f64, b: f64, out: &mut L) -> bool {
     let scale = c.iter().fold(0.0f64, |m, x| m.max(x.abs()));
     if scale == 0.0 {
         return true;
@@ -71,70 +98,71 @@ fn roots_on_stack(c: &[f64], a: f64, b: f64, out: &mut Stack) -> bool {
     let c = &c[..=deg];
     let eval = |x: f64| c.iter().rev().fold(0.0, |acc, &k| acc * x + k);
     let bound = |x: f64| c.iter().rev().fold(0.0, |acc, &k| acc * x.abs() + k.abs());
+    let near_zero = |x: f64| eval(x).abs() <= 64.0 * f64::EPSILON * bound(x);
     if deg == 0 {
         return true;
     }
     if deg == 1 {
         let r = -c[0] / c[1];
         if (a..=b).contains(&r) {
-            return out.push(r);
+            return out.push_root(r);
         }
-        if let Some(x) = [a, b]
-            .into_iter()
-            .find(|&x| eval(x).abs() <= 64.0 * f64::EPSILON * bound(x))
-        {
-            return out.push(x);
+        // A root just outside by rounding (a line through a box corner): the end it rounds to.
+        return match [a, b].into_iter().find(|&x| near_zero(x)) {
+            Some(x) => out.push_root(x),
+            None => true,
+        };
+    }
+    // The derivative's coefficients (on the stack when they fit).
+    let (mut small, large): ([f64; SMALL_DEGREE], Vec<f64>);
+    let dc: &[f64] = if deg <= SMALL_DEGREE {
+        small = [0.0; SMALL_DEGREE];
+        for k in 1..=deg {
+            small[k - 1] = k as f64 * c[k];
         }
-        return true;
-    }
-    let mut dc = [0.0f64; SMALL_DEGREE];
-    for k in 1..=deg {
-        dc[k - 1] = k as f64 * c[k];
-    }
-    let mut crit = Stack::default();
-    if !roots_on_stack(&dc[..deg], a, b, &mut crit) {
+        &small[..deg]
+    } else {
+        large = (1..=deg).map(|k| k as f64 * c[k]).collect();
+        &large
+    };
+    let mut crit = L::default();
+    if !roots_into(dc, a, b, &mut crit) {
         return false;
     }
-    let crit = crit.as_slice();
-    let mut pts = [0.0f64; STACK_ROOTS + 2];
-    let mut np = 0;
-    pts[np] = a;
-    np += 1;
-    for &x in crit.iter().filter(|&&x| x > a && x < b) {
-        pts[np] = x;
-        np += 1;
-    }
-    pts[np] = b;
-    np += 1;
+    let crit = crit.roots();
+    // Sign changes between consecutive points of a, the critical points inside, b.
     let mut ok = true;
-    for w in pts[..np].windows(2) {
-        let (x0, x1) = (w[0], w[1]);
+    let mut x0 = a;
+    for x1 in crit.iter().copied().filter(|&x| x > a && x < b).chain([b]) {
         let (f0, f1) = (eval(x0), eval(x1));
         if f0 == 0.0 {
-            ok &= out.push(x0);
+            ok &= out.push_root(x0);
         } else if f0 * f1 < 0.0 {
             let mut conv = Converge;
             if let Ok(r) = roots::find_root_brent(x0, x1, eval, &mut conv) {
-                ok &= out.push(r);
+                ok &= out.push_root(r);
             }
         }
+        x0 = x1;
     }
+    // Roots at the interval's ends (box corners) within rounding: a sign test cannot see them.
     for x in [a, b] {
-        if eval(x).abs() <= 64.0 * f64::EPSILON * bound(x) {
-            ok &= out.push(x);
+        if near_zero(x) {
+            ok &= out.push_root(x);
         }
     }
-    for &x in crit {
-        if eval(x).abs() <= 64.0 * f64::EPSILON * bound(x) {
-            ok &= out.push(x);
+    // Double roots: critical points where the value is within rounding of zero.
+    for &x in crit.iter() {
+        if near_zero(x) {
+            ok &= out.push_root(x);
         }
     }
     if !ok {
         return false;
     }
-    // Sorted in the total order (equal only when bit for bit equal, so any sort gives the
-    // same list), then duplicates dropped against the last kept, as `Vec::dedup_by` does.
-    let x = &mut out.x[..out.n];
+    // Sorted in the total order (equal only when bit for bit equal, so any sort gives the same
+    // list), then duplicates dropped against the last kept.
+    let x = out.roots();
     x.sort_unstable_by(f64::total_cmp);
     let mut kept = 0;
     for i in 0..x.len() {
@@ -145,72 +173,8 @@ fn roots_on_stack(c: &[f64], a: f64, b: f64, out: &mut Stack) -> bool {
             kept += 1;
         }
     }
-    out.n = kept;
+    out.keep(kept);
     true
-}
-
-/// [`real_roots_in`] with its lists on the heap (any degree).
-fn roots_on_heap(c: &[f64], a: f64, b: f64) -> Vec<f64> {
-    let scale = c.iter().fold(0.0f64, |m, x| m.max(x.abs()));
-    if scale == 0.0 {
-        return Vec::new();
-    }
-    let mut deg = c.len() - 1;
-    while deg > 0 && c[deg].abs() <= LEADING_ZERO * scale {
-        deg -= 1;
-    }
-    let c = &c[..=deg];
-    let eval = |x: f64| c.iter().rev().fold(0.0, |acc, &k| acc * x + k);
-    let bound = |x: f64| c.iter().rev().fold(0.0, |acc, &k| acc * x.abs() + k.abs());
-    if deg == 0 {
-        return Vec::new();
-    }
-    if deg == 1 {
-        let r = -c[0] / c[1];
-        if (a..=b).contains(&r) {
-            return vec![r];
-        }
-        // A root just outside by rounding (a line through a box corner): the end it rounds to.
-        return [a, b]
-            .into_iter()
-            .filter(|&x| eval(x).abs() <= 64.0 * f64::EPSILON * bound(x))
-            .take(1)
-            .collect();
-    }
-    let dc: Vec<f64> = (1..=deg).map(|k| k as f64 * c[k]).collect();
-    let crit = real_roots_in(&dc, a, b);
-    let mut pts = Vec::with_capacity(crit.len() + 2);
-    pts.push(a);
-    pts.extend(crit.iter().copied().filter(|&x| x > a && x < b));
-    pts.push(b);
-    let mut roots = Vec::new();
-    for w in pts.windows(2) {
-        let (x0, x1) = (w[0], w[1]);
-        let (f0, f1) = (eval(x0), eval(x1));
-        if f0 == 0.0 {
-            roots.push(x0);
-        } else if f0 * f1 < 0.0 {
-            let mut conv = Converge;
-            if let Ok(r) = roots::find_root_brent(x0, x1, eval, &mut conv) {
-                roots.push(r);
-            }
-        }
-    }
-    // Roots at the interval's ends (box corners) within rounding: a sign test cannot see them.
-    for x in [a, b] {
-        if eval(x).abs() <= 64.0 * f64::EPSILON * bound(x) {
-            roots.push(x);
-        }
-    }
-    // Double roots: critical points where the value is within rounding of zero.
-    for &x in &crit {
-        if eval(x).abs() <= 64.0 * f64::EPSILON * bound(x) {
-            roots.push(x);
-        }
-    }
-    roots.sort_by(f64::total_cmp);
-    roots.dedup_by(|p, q| (*p - *q).abs() <= ROOT_DUPLICATE * (1.0 + q.abs()));
-    roots
 }
 
 struct Converge;
@@ -274,13 +238,11 @@ mod tests {
             let (a, b) = (-1.0, 1.0);
             let mut out = Stack::default();
             if c.len() <= SMALL_DEGREE + 1 {
-                assert!(roots_on_stack(&c, a, b, &mut out), "room, case {case}");
-                let heap = roots_on_heap(&c, a, b);
+                assert!(roots_into(&c, a, b, &mut out), "room, case {case}");
+                let mut heap = Vec::new();
+                assert!(roots_into(&c, a, b, &mut heap));
                 assert_eq!(
-                    out.as_slice()
-                        .iter()
-                        .map(|x| x.to_bits())
-                        .collect::<Vec<_>>(),
+                    out.roots().iter().map(|x| x.to_bits()).collect::<Vec<_>>(),
                     heap.iter().map(|x| x.to_bits()).collect::<Vec<_>>(),
                     "case {case}: {c:?}"
                 );
