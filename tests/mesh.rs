@@ -231,45 +231,24 @@ fn assert_stl_closed_in_f32(m: &Mesh) {
     }
 }
 
-/// The volume by Simpson's rule over `levels` (even) exact slices over the mesh's box.
+/// The volume from exact slices over the mesh's box: Simpson's rule over `levels` (even)
+/// intervals, each pair of them refined adaptively where Simpson's own error estimate (the
+/// panel against its two halves) exceeds [`VOLUME_PANEL_ERROR`] of the volume. A horizontal
+/// face of the workspace (a box face, an anchor plane) makes the area jump, and the uniform
+/// rule alone is then off by the jump times the spacing: 1.2 % on degenerate13-1 at 256 intervals,
+/// whose top face lies between two of them. Refinement closes in on each jump or kink.
 fn slice_volume(robot: &Robot, m: &Mesh, orientation: [f64; 3], levels: usize) -> f64 {
     let [z0, z1] = m.bounds[2];
-    let (coarse, span) = simpson_of_slices(robot, m, orientation, z0, z1, levels);
-    // A thin workspace (CoGiRo's slab, 0.15 m of a 2.5 m box) gets few of the heights, and
-    // Simpson's rule is then off by the kinks at its faces (0.15 % there): the heights where
-    // the coarse pass saw area (one level of margin each side) are integrated again with as many
-    // levels. Area outside that span would have shown in the coarse pass.
-    match span {
-        Some((lo, hi)) if hi - lo < 0.25 * (z1 - z0) => {
-            let h = (z1 - z0) / levels as f64;
-            simpson_of_slices(
-                robot,
-                m,
-                orientation,
-                (lo - h).max(z0),
-                (hi + h).min(z1),
-                levels,
-            )
-            .0
-        }
-        _ => coarse,
-    }
-}
-
-/// Simpson's rule over `levels` (even) intervals of exact slice areas from `z0` to `z1`, and the
-/// lowest and highest heights with a nonzero area.
-fn simpson_of_slices(
-    robot: &Robot,
-    m: &Mesh,
-    orientation: [f64; 3],
-    z0: f64,
-    z1: f64,
-    levels: usize,
-) -> (f64, Option<(f64, f64)>) {
-    let h = (z1 - z0) / levels as f64;
-    let (mut s, mut span) = (0.0, None::<(f64, f64)>);
-    for i in 0..=levels {
-        let z = z0 + i as f64 * h;
+    let levels = levels + levels % 2;
+    // Refinement's slices, bounded: a panel that never settles fails the test, not hangs it.
+    let slices = std::cell::Cell::new(0usize);
+    let area = |z: f64| {
+        slices.set(slices.get() + 1);
+        assert!(
+            slices.get() <= 20 * levels,
+            "{}: the slice integral does not settle",
+            m.robot
+        );
         let mut spec = SliceSpec::z(z);
         spec.orientation_deg = orientation;
         spec.bounds = Some([
@@ -278,21 +257,83 @@ fn simpson_of_slices(
             m.bounds[1][0],
             m.bounds[1][1],
         ]);
-        let a = compute_slice(robot, &spec).unwrap().workspace.area;
-        if a > 0.0 {
-            span = Some(span.map_or((z, z), |(lo, _)| (lo, z)));
+        match compute_slice(robot, &spec) {
+            Ok(s) => Some(s.workspace.area),
+            // Nearer a plane where the workspace ends than double precision resolves.
+            Err(cdpr_boundary::SliceError::NearDegenerate { .. }) => None,
+            Err(e) => panic!("{}: the slice at z = {z:?}: {e}", m.robot),
         }
-        let w = if i == 0 || i == levels {
-            1.0
-        } else if i % 2 == 1 {
-            4.0
-        } else {
-            2.0
-        };
-        s += w * a;
+    };
+    let grid = |lo: f64, hi: f64| -> Vec<(f64, f64)> {
+        let h = (hi - lo) / levels as f64;
+        (0..=levels)
+            .map(|i| {
+                let z = lo + i as f64 * h;
+                let a = area(z).unwrap_or_else(|| {
+                    panic!("{}: z = {z:?} too near a degenerate plane", m.robot)
+                });
+                (z, a)
+            })
+            .collect()
+    };
+    let mut samples = grid(z0, z1);
+    // A thin workspace (CoGiRo's slab, 0.15 m of a 2.5 m box) gets few of the heights: the
+    // heights where the coarse pass saw area (one level of margin each side) are sampled again
+    // with as many levels. Area outside that span would have shown in the coarse pass.
+    let seen: Vec<f64> = samples.iter().filter(|s| s.1 > 0.0).map(|s| s.0).collect();
+    if let (Some(&lo), Some(&hi)) = (seen.first(), seen.last()) {
+        if hi - lo < 0.25 * (z1 - z0) {
+            let h = (z1 - z0) / levels as f64;
+            samples = grid((lo - h).max(z0), (hi + h).min(z1));
+        }
     }
-    (s * h / 3.0, span)
+    /// Simpson's rule on one panel: its ends and middle as (height, area).
+    fn simpson(a: (f64, f64), m: (f64, f64), b: (f64, f64)) -> f64 {
+        (b.0 - a.0) / 6.0 * (a.1 + 4.0 * m.1 + b.1)
+    }
+    let coarse: f64 = samples
+        .windows(3)
+        .step_by(2)
+        .map(|w| simpson(w[0], w[1], w[2]))
+        .sum();
+    let box_volume: f64 = m.bounds.iter().map(|b| b[1] - b[0]).product();
+    let eps = VOLUME_PANEL_ERROR * coarse.abs().max(1e-9 * box_volume);
+    fn refine(
+        area: &dyn Fn(f64) -> Option<f64>,
+        [a, m, b]: [(f64, f64); 3],
+        whole: f64,
+        eps: f64,
+        depth: usize,
+    ) -> f64 {
+        // A height the slice refuses (a hair from a degenerate plane) ends the refinement.
+        let (zl, zr) = ((a.0 + m.0) / 2.0, (m.0 + b.0) / 2.0);
+        let (Some(al), Some(ar)) = (area(zl), area(zr)) else {
+            return whole;
+        };
+        let (l, r) = ((zl, al), (zr, ar));
+        let (left, right) = (simpson(a, l, m), simpson(m, r, b));
+        let diff = left + right - whole;
+        if depth == 0 || diff.abs() <= 15.0 * eps {
+            return left + right + diff / 15.0;
+        }
+        refine(area, [a, l, m], left, eps, depth - 1)
+            + refine(area, [m, r, b], right, eps, depth - 1)
+    }
+    samples
+        .windows(3)
+        .step_by(2)
+        .map(|w| {
+            let whole = simpson(w[0], w[1], w[2]);
+            refine(&area, [w[0], w[1], w[2]], whole, eps, 40)
+        })
+        .sum()
 }
+
+/// Largest error estimate, as a fraction of the volume, that [`slice_volume`] accepts on a
+/// panel without halving it: the error is not halved with the panel (a jump's error shrinks only
+/// with the panel's width), so refinement stops where jump × width is below it; a few jumps and
+/// kinks then leave an error near 1e-5 of the volume, far below the 0.2 % compared against.
+const VOLUME_PANEL_ERROR: f64 = 1e-6;
 
 /// Vertices on minors, checked with the structure matrix's own determinants (scaled columns):
 /// the first-order distance |Δ|/‖∇Δ‖ (central differences) at most 1e-9 of the box diagonal,
@@ -752,7 +793,8 @@ fn a_paper_thin_box_is_not_an_internal_error() {
 // ---- Random and degenerate robots --------------------------------------------------------
 
 /// Random spatial robots with 7 to 9 cables, and degenerate designs (shared anchors, anchors on
-/// the box, symmetric frames), meshed at 1e-3 of the diagonal (MESH_CASES for a long run, at
+/// the box, symmetric frames), meshed at 1e-3 of the diagonal (MESH_CASES for a long run, MESH_ONLY
+/// for some of its cases by name, at
 /// the default tolerance with MESH_DEFAULT_TOLERANCE): every mesh CAD-ready, the volume within
 /// 0.2 % of the slice integral; refusals (exit 3, never a mesh with holes) none in the default
 /// set, at most 1 in 340 in a long run.
@@ -771,7 +813,15 @@ fn random_and_degenerate_robots_are_cad_ready() {
     };
     let (mut total, mut refused, mut thin) = (0, Vec::new(), 0);
     let mut volume_off: Vec<String> = Vec::new();
+    let mut failed: Vec<String> = Vec::new();
+    // MESH_ONLY=random55,degenerate15-1 runs just those cases (of the MESH_CASES set).
+    let only: Option<Vec<String>> = std::env::var("MESH_ONLY")
+        .ok()
+        .map(|v| v.split(',').map(str::to_string).collect());
     let mut run = |r: &Robot, name: String| {
+        if only.as_ref().is_some_and(|o| !o.contains(&name)) {
+            return;
+        }
         total += 1;
         let probe = compute_mesh(
             r,
@@ -799,8 +849,23 @@ fn random_and_degenerate_robots_are_cad_ready() {
         let t0 = std::time::Instant::now();
         match compute_mesh(r, &spec) {
             Ok(m) => {
-                check_mesh(&m).unwrap();
-                assert_cad_ready_edges(&m, 1e-14, 1e-6);
+                let ready = || {
+                    check_mesh(&m).unwrap();
+                    assert_cad_ready_edges(&m, 1e-14, 1e-6);
+                };
+                if long {
+                    // A long run goes on past a failed case and lists them all at its end.
+                    if let Err(e) = std::panic::catch_unwind(std::panic::AssertUnwindSafe(ready)) {
+                        let why = e
+                            .downcast_ref::<String>()
+                            .cloned()
+                            .or_else(|| e.downcast_ref::<&str>().map(|s| s.to_string()))
+                            .unwrap_or_default();
+                        failed.push(format!("{name}: {why}"));
+                    }
+                } else {
+                    ready();
+                }
                 if !m.is_empty() && long {
                     // A long run reports every volume off by more than 0.2 % at its end.
                     let want = slice_volume(r, &m, [0.0; 3], 256);
@@ -883,10 +948,13 @@ fn random_and_degenerate_robots_are_cad_ready() {
         }
     }
     eprintln!(
-        "{} of {total} refused, {thin} thinner than the tolerance, {} volumes off by more than 0.2 %",
+        "{} of {total} refused, {thin} thinner than the tolerance, {} volumes off by more than 0.2 %, \
+         {} failed",
         refused.len(),
-        volume_off.len()
+        volume_off.len(),
+        failed.len()
     );
+    assert!(failed.is_empty(), "{}", failed.join("\n"));
     assert!(volume_off.is_empty(), "{}", volume_off.join("\n"));
     // random0 (seed 20261213, 7 cables) was refused (two vertices 2.8e-8 m apart that no weld
     // may join) until such pairs were slid apart: none is allowed in the default set.
