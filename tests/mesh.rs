@@ -1574,6 +1574,22 @@ fn regression_random10_mesh_is_built_and_closed() {
     assert_floor_cells_below(&m, 10_000);
 }
 
+/// Regression: two points on no surface (the apexes of two floor cells' fans) 5.3e-7 of the
+/// diagonal apart at a corner of the box (`degenerate52-3` of the long run, at the default
+/// tolerance), below the 1e-6 CAD-ready meshes promise: the separation slid only vertices on
+/// one minor along it, so these stayed. A point on no surface now moves in any direction.
+#[test]
+fn regression_gap_points_a_hair_apart_are_separated() {
+    let robot = Robot::from_toml_str(
+        include_str!("data/mesh-gap-points-a-hair-apart.toml"),
+        "mesh-gap-points-a-hair-apart.toml",
+    )
+    .unwrap();
+    let m = mesh(&robot, &MeshSpec::default());
+    assert!(!m.is_empty());
+    assert_cad_ready(&m);
+}
+
 /// Regression: two surfaces meeting at a small angle on a face (a thin wedge of the workspace
 /// between nearly tangent minors: kntu8's tongues at the ends of the line x = y, z = −0.45,
 /// where cables 5 and 8 pull against each other, and many creases of a generic 10-cable

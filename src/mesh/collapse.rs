@@ -789,7 +789,8 @@ pub(super) trait Slide {
 /// workspace a hair apart: a pinch, a neck thinner than the partition can resolve) are moved
 /// apart along their own surfaces: one of the two slides away from the other by at most four
 /// times `target` in its tangent plane and is projected back onto its surface, so it stays on
-/// it to rounding. A move is kept only when it leaves the vertex at least `target` from
+/// it to rounding; a vertex on no surface (a gap point, the apex of a floor cell's fan) moves
+/// as far in any direction. A move is kept only when it leaves the vertex at least `target` from
 /// every other, turns none of its triangles over or flat and makes no crossing (exact).
 /// Returns how many vertices moved.
 pub(super) fn separate(m: &mut Parts<'_>, slide: &dyn Slide, target: f64) -> usize {
@@ -825,7 +826,13 @@ pub(super) fn separate(m: &mut Parts<'_>, slide: &dyn Slide, target: f64) -> usi
         for (v, w) in order {
             let p = m.vertices[v as usize];
             let on = m.surfaces[v as usize].clone();
-            let Some(nrm) = slide.normal(&on, p) else {
+            // A point on no surface (a gap point, a floor cell's apex) moves freely.
+            let free = on.is_empty();
+            let Some(nrm) = (if free {
+                Some([0.0; 3])
+            } else {
+                slide.normal(&on, p)
+            }) else {
                 continue;
             };
             let tangent = |d: [f64; 3]| {
@@ -852,7 +859,11 @@ pub(super) fn separate(m: &mut Parts<'_>, slide: &dyn Slide, target: f64) -> usi
             'search: for dir in dirs {
                 for step in [1.0, 2.0, 4.0] {
                     let goal = [0, 1, 2].map(|k| p[k] + step * target * dir[k]);
-                    let Some(q) = slide.project(&on, goal) else {
+                    let Some(q) = (if free {
+                        Some(goal)
+                    } else {
+                        slide.project(&on, goal)
+                    }) else {
                         continue;
                     };
                     if norm(sub(q, p)) > 8.0 * target || !grid.within(m.vertices, q, v).is_empty() {
