@@ -488,6 +488,41 @@ fn regression_slices_in_and_near_an_anchor_plane() {
     }
 }
 
+/// Regression (found by the mesh tests' refined slice integral, `degenerate19-1` of their long
+/// run): four anchors on the plane z = −0.5, where minors vanish identically and the workspace
+/// ends (0.099 m² just above it, none in it). Between 1e-8 and about 5e-7 m above it, and just
+/// below it, no trace passed its checks (exit 3: boundary chains that did not close, a vertex
+/// 8e-9 m off its curve): minors that vanish there to second order are below rounding. A slice
+/// nearer the plane than the probes (1e-6 of the box) is now taken in the plane when the
+/// workspace is continuous through it (below: empty), else refused with the reason, exit 2.
+#[test]
+fn regression_slices_beside_a_face_on_an_anchor_plane() {
+    let r = data("near-anchor-plane-face.toml");
+    for z in [-0.4999995, -0.4999998725117464, -0.49999995] {
+        match compute_slice(&r, &SliceSpec::z(z)) {
+            Err(e @ cdpr_boundary::SliceError::NearDegenerate { .. }) => {
+                assert_eq!(e.class(), cdpr_boundary::ErrorClass::BadInput, "z = {z}");
+            }
+            other => panic!("z = {z}: {:?}", other.map(|s| s.workspace.area)),
+        }
+    }
+    // Just below, in the plane and farther above: answered, and the LP agrees.
+    let below = assert_agrees(&r, &SliceSpec::z(-0.5000001), 500);
+    assert_eq!(below.workspace.area, 0.0);
+    let d = below.degenerate.as_ref().unwrap();
+    assert_eq!(d.snapped_from, Some(-0.5000001));
+    assert_eq!(
+        assert_agrees(&r, &SliceSpec::z(-0.5), 500).workspace.area,
+        0.0
+    );
+    let above = assert_agrees(&r, &SliceSpec::z(-0.499999), 500);
+    assert!(
+        (above.workspace.area - 0.09938).abs() < 1e-4,
+        "{}",
+        above.workspace.area
+    );
+}
+
 /// Regression (found by the plane family of the generator): in a plane where minors vanish
 /// identically, two minors share a factor whose branches were traced through a node onto their
 /// other factors, so the branch-level test kept both; their arcs between the same two vertices

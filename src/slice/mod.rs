@@ -1160,7 +1160,9 @@ pub const PARALLEL_CABLES: usize = 12;
 /// times the trace tolerance (no finer than [`NEAR_DEGENERATE_FLOOR`] of the box, and 0 is that
 /// floor), and the first that passes every check is the answer: the checks decide, not the
 /// retrace, and a slice no retrace makes consistent is refused with the first trace's
-/// contradiction.
+/// contradiction, unless it lies nearer a degenerate plane than [`NEAR_DEGENERATE_PROBE`] of the
+/// box: then it is the slice in that plane when the workspace is continuous through it (as for
+/// a faint minor, below), else refused as [`SliceError::NearDegenerate`].
 fn slice_prepared(
     robot: &Robot,
     frame: &Frame,
@@ -1170,13 +1172,14 @@ fn slice_prepared(
     jobs: usize,
 ) -> Result<SliceResult, SliceError> {
     let t0 = Instant::now();
-    let first = match slice_traced(robot, frame, set, spec, may_snap, 1.0, jobs) {
+    let snap = if may_snap { Snap::Faint } else { Snap::No };
+    let first = match slice_traced(robot, frame, set, spec, snap, 1.0, jobs) {
         Err(SliceError::Inconsistent(e)) => e,
         r => return r,
     };
     for refine in RETRACE {
         let set = MinorSet::new(robot.cable_count(), robot.dof())?;
-        match slice_traced(robot, frame, set, spec, may_snap, refine, jobs) {
+        match slice_traced(robot, frame, set, spec, snap, refine, jobs) {
             // A retrace is taken only when it is clean: every check passed and no continuation
             // run stopped short.
             Ok(mut r) if r.stats.stuck_ends == 0 => {
@@ -1190,7 +1193,40 @@ fn slice_prepared(
             Err(_) => break,
         }
     }
+    if may_snap {
+        // Nearer a degenerate plane than the probes, where no trace passed its checks: the
+        // slice in the plane if the workspace is continuous through it, else a refusal that
+        // says so (`SliceError::NearDegenerate`); with no such plane, the contradiction.
+        let set = MinorSet::new(robot.cable_count(), robot.dof())?;
+        match slice_traced(robot, frame, set, spec, Snap::Near, 1.0, jobs) {
+            Ok(mut r)
+                if r.degenerate
+                    .as_ref()
+                    .is_some_and(|d| d.snapped_from.is_some()) =>
+            {
+                r.stats.retraced_after = Some(first);
+                r.stats.elapsed_ms = t0.elapsed().as_secs_f64() * 1e3;
+                return Ok(r);
+            }
+            Err(e @ SliceError::NearDegenerate { .. }) => return Err(e),
+            _ => {}
+        }
+    }
     Err(SliceError::Inconsistent(first))
+}
+
+/// When a slice near a plane where minors vanish identically is taken in that plane instead.
+#[derive(Debug, Clone, Copy, PartialEq)]
+enum Snap {
+    /// Never: the slices in and beside the plane that decide a snap.
+    No,
+    /// When a minor too faint to trace apart shows the plane much closer than the probes
+    /// ([`NEAR_DEGENERATE_PROBE`]).
+    Faint,
+    /// Whenever the plane is nearer than the probes: after every trace of the slice asked for
+    /// failed its checks there (curves a hair apart, minors that vanish there to second order
+    /// below rounding).
+    Near,
 }
 
 /// One trace of a slice, with the trace tolerance multiplied by `refine` (≤ 1).
@@ -1199,7 +1235,7 @@ fn slice_traced(
     frame: &Frame,
     set: MinorSet,
     spec: &SliceSpec,
-    may_snap: bool,
+    snap: Snap,
     refine: f64,
     jobs: usize,
 ) -> Result<SliceResult, SliceError> {
@@ -1268,7 +1304,12 @@ fn slice_traced(
             .is_some_and(|(_, v)| analysis_bounds(frame, axes, bounds, v + off).is_some())
     });
     let near = near.filter(|_| offset.is_some());
-    if let (Some(_), Some(off), Some((axis, value)), true) = (faint, offset, spec.fixed, may_snap) {
+    let snap_here = match snap {
+        Snap::No => false,
+        Snap::Faint => faint.is_some(),
+        Snap::Near => true,
+    };
+    if let (Some(off), Some((axis, value)), true) = (offset, spec.fixed, snap_here) {
         // The plane through anchors, when the estimate is that close to one.
         let mut plane = value + off;
         let a = axis.index();
@@ -1288,7 +1329,11 @@ fn slice_traced(
         // is guessed.
         // Only a plane much closer than the probes is taken in the degenerate one; farther,
         // the slice is traced as asked at the finest trace tolerance.
-        let close = (value - plane).abs() <= 1e-2 * NEAR_DEGENERATE_PROBE * work_diag;
+        let snap_reach = match snap {
+            Snap::Near => NEAR_DEGENERATE_PROBE,
+            _ => 1e-2 * NEAR_DEGENERATE_PROBE,
+        };
+        let close = (value - plane).abs() < snap_reach * work_diag;
         if close && analysis_bounds(frame, axes, bounds, plane).is_some() {
             let at = |v: f64| SliceSpec {
                 fixed: Some((axis, v)),
