@@ -663,6 +663,78 @@ fn narrow_share(regions: &[(f64, f64)], tol: f64, total: f64) -> Option<f64> {
     })
 }
 
+/// How many groups `regions` make when those whose boundaries come within `reach` of each
+/// other are joined.
+fn touching_groups(regions: &[&crate::slice::arrangement::Region], reach: f64) -> usize {
+    let segments: Vec<Vec<[[f64; 2]; 2]>> = regions
+        .iter()
+        .map(|r| {
+            r.outer
+                .iter()
+                .chain(r.holes.iter().flatten())
+                .flat_map(|a| a.points.windows(2).map(|w| [w[0], w[1]]))
+                .collect()
+        })
+        .collect();
+    let bbox = |s: &[[[f64; 2]; 2]]| {
+        let mut b = [
+            f64::INFINITY,
+            f64::INFINITY,
+            f64::NEG_INFINITY,
+            f64::NEG_INFINITY,
+        ];
+        for p in s.iter().flatten() {
+            b = [
+                b[0].min(p[0]),
+                b[1].min(p[1]),
+                b[2].max(p[0]),
+                b[3].max(p[1]),
+            ];
+        }
+        b
+    };
+    let boxes: Vec<[f64; 4]> = segments.iter().map(|s| bbox(s)).collect();
+    let mut parent: Vec<usize> = (0..regions.len()).collect();
+    fn root(p: &mut [usize], mut i: usize) -> usize {
+        while p[i] != i {
+            i = p[i];
+        }
+        i
+    }
+    for i in 0..regions.len() {
+        for j in i + 1..regions.len() {
+            let (a, b) = (boxes[i], boxes[j]);
+            if a[0] - reach > b[2]
+                || b[0] - reach > a[2]
+                || a[1] - reach > b[3]
+                || b[1] - reach > a[3]
+            {
+                continue;
+            }
+            let near = segments[i]
+                .iter()
+                .any(|s| segments[j].iter().any(|t| segment_distance(s, t) <= reach));
+            if near {
+                let (ri, rj) = (root(&mut parent, i), root(&mut parent, j));
+                parent[ri.max(rj)] = ri.min(rj);
+            }
+        }
+    }
+    (0..regions.len())
+        .filter(|&i| root(&mut parent, i) == i)
+        .count()
+}
+
+/// The distance between two segments that do not cross (region boundaries): the least from an
+/// end of one to the other.
+fn segment_distance(s: &[[f64; 2]; 2], t: &[[f64; 2]; 2]) -> f64 {
+    let d = crate::poly::seg_point_distance;
+    d(t[0], t[1], s[0])
+        .min(d(t[0], t[1], s[1]))
+        .min(d(s[0], s[1], t[0]))
+        .min(d(s[0], s[1], t[1]))
+}
+
 fn polyline_length(p: &[[f64; 2]]) -> f64 {
     p.windows(2)
         .map(|w| (w[1][0] - w[0][0]).hypot(w[1][1] - w[0][1]))
@@ -671,7 +743,8 @@ fn polyline_length(p: &[[f64; 2]]) -> f64 {
 
 /// Compares the mesh's cross-sections with exact slices: the areas must agree within the
 /// allowance (twice the tolerance over the steepness per metre of slice boundary, plus the
-/// slice's own tolerance) and the regions larger than their own allowance must be as many.
+/// slice's own tolerance) and the regions larger than their own allowance must be as many, but
+/// that regions of the slice within twice the tolerance of each other may be one in the mesh.
 fn cuts(mesh: &Mesh, slices: &CutSlices) -> Result<Vec<MeshCut>, MeshError> {
     let tol = mesh.tolerance;
     let mut out = Vec::new();
@@ -721,7 +794,7 @@ fn cuts(mesh: &Mesh, slices: &CutSlices) -> Result<Vec<MeshCut>, MeshError> {
             .filter(|&&a| !region(a))
             .map(|a| a.abs())
             .sum::<f64>();
-        let slice_regions_loose = slice
+        let counted: Vec<&crate::slice::arrangement::Region> = slice
             .workspace
             .regions
             .iter()
@@ -729,7 +802,11 @@ fn cuts(mesh: &Mesh, slices: &CutSlices) -> Result<Vec<MeshCut>, MeshError> {
                 let perimeter = 2.0 * (std::f64::consts::PI * r.area.abs()).sqrt();
                 r.area > perimeter * CUT_ALLOWANCE * tol / MIN_STEEPNESS
             })
-            .count();
+            .collect();
+        let slice_regions_loose = counted.len();
+        // Regions closer than twice the tolerance (two sectors of the workspace touching at a
+        // point, where the curves of a sub-robot's minors all meet) may be one in the mesh.
+        let joined = touching_groups(&counted, 2.0 * tol);
         let cut = MeshCut {
             z: h,
             mesh_area: area,
@@ -744,7 +821,7 @@ fn cuts(mesh: &Mesh, slices: &CutSlices) -> Result<Vec<MeshCut>, MeshError> {
                 slice.workspace.area
             )));
         }
-        if mesh_regions != slice_regions_loose {
+        if !(joined..=slice_regions_loose).contains(&mesh_regions) {
             return Err(MeshError::Inconsistent(format!(
                 "the mesh cut at z = {h} m has {mesh_regions} region(s) where the exact slice has {slice_regions_loose}"
             )));
@@ -758,6 +835,39 @@ fn cuts(mesh: &Mesh, slices: &CutSlices) -> Result<Vec<MeshCut>, MeshError> {
 mod tests {
     use super::*;
     use crate::poly::dot;
+
+    /// Regions touching at a point, or closer than the reach, are one group; farther, apart
+    /// (random57 of the mesh long run at the default tolerance: two sectors of its slice at
+    /// z = 0.0625 touch at one vertex, and the mesh's cut joined them, exit 3).
+    #[test]
+    fn regions_within_the_reach_are_one_group() {
+        use crate::slice::arrangement::{Arc, ArcLabel, Region};
+        let square = |x: f64, y: f64| Region {
+            outer: vec![Arc {
+                label: ArcLabel::Minor(0),
+                points: vec![
+                    [x, y],
+                    [x + 1.0, y],
+                    [x + 1.0, y + 1.0],
+                    [x, y + 1.0],
+                    [x, y],
+                ],
+            }],
+            holes: Vec::new(),
+            area: 1.0,
+        };
+        let (a, corner, near, far) = (
+            square(0.0, 0.0),
+            square(1.0, 1.0),
+            square(0.0, 1.0 + 1e-4),
+            square(3.0, 0.0),
+        );
+        assert_eq!(touching_groups(&[&a, &corner], 1e-6), 1);
+        assert_eq!(touching_groups(&[&a, &near], 2e-4), 1);
+        assert_eq!(touching_groups(&[&a, &near], 5e-5), 2);
+        assert_eq!(touching_groups(&[&a, &far, &corner], 1e-6), 2);
+        assert_eq!(touching_groups(&[], 1.0), 0);
+    }
 
     /// A thin piece with more than THIN_SHARE of the volume refuses the mesh, naming its width;
     /// below that share, or as the wall of a cavity (negative volume), it does not.
