@@ -58,6 +58,31 @@ fn main() {
                     }
                 }
             }
+            if std::env::var_os("SHORT").is_some() {
+                // The shortest edges, with their ends' surfaces (box faces are labelled apart).
+                let mut edges: Vec<(f64, u32, u32)> = Vec::new();
+                for t in &m.triangles {
+                    for k in 0..3 {
+                        let (a, b) = (t[k], t[(k + 1) % 3]);
+                        if a < b {
+                            let (p, q) = (m.vertices[a as usize], m.vertices[b as usize]);
+                            let d = (0..3).map(|i| (p[i] - q[i]).powi(2)).sum::<f64>().sqrt();
+                            edges.push((d, a, b));
+                        }
+                    }
+                }
+                edges.sort_by(|x, y| x.0.total_cmp(&y.0));
+                for &(d, a, b) in edges.iter().take(4) {
+                    println!("short {d:.3e}");
+                    for v in [a, b] {
+                        let deg = m.triangles.iter().filter(|t| t.contains(&v)).count();
+                        println!(
+                            "    {:?} {:?} ({deg} triangles)",
+                            m.vertices[v as usize], m.vertex_surfaces[v as usize]
+                        );
+                    }
+                }
+            }
             for c in &s.cuts {
                 println!(
                     "  cut z {:.5}: mesh {:.6} slice {:.6} diff {:.2e} allow {:.2e} regions {} {}",
