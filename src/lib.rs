@@ -137,7 +137,7 @@ pub use kinematics::{
 };
 pub use mesh::{
     check_mesh, compute_mesh, compute_mesh_with_progress, default_mesh_bounds, BoxFace, Mesh,
-    MeshCut, MeshError, MeshProgress, MeshSpec, MeshStats, PatchLabel, Surface,
+    MeshCut, MeshError, MeshInconsistency, MeshProgress, MeshSpec, MeshStats, PatchLabel, Surface,
     DEFAULT_MESH_TOLERANCE_FRACTION, MAX_TETRAHEDRA, MIN_EDGE_FRACTION,
     MIN_MESH_TOLERANCE_FRACTION, MIN_SEPARATION_FRACTION, THIN_SHARE,
 };

@@ -13,6 +13,7 @@ use super::cells::outward_faces;
 use super::geom::orient2;
 use super::mesher::{Mesher, State};
 use super::partition::{edge_key, face_key};
+use super::MeshInconsistency;
 
 /// What a triangle lies on.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
@@ -37,7 +38,7 @@ pub(super) struct Assembled {
 impl Mesher<'_> {
     /// Collects every live tetrahedron's triangles and its box patches. `Err` names a patch
     /// that could not be triangulated.
-    pub(super) fn assemble(&mut self) -> Result<Assembled, String> {
+    pub(super) fn assemble(&mut self) -> Result<Assembled, MeshInconsistency> {
         let mut out = Assembled::default();
         for t in 0..self.p.tets.len() as u32 {
             let tet = &self.p.tets[t as usize];
@@ -56,7 +57,7 @@ impl Mesher<'_> {
                     }
                     false
                 }
-                State::Pending => return Err(format!("tetrahedron {t} was never processed")),
+                State::Pending => return Err(MeshInconsistency::Unprocessed(t)),
             };
             for f in outward_faces(v, orient) {
                 let on = self.p.common_faces(&f);
@@ -80,7 +81,7 @@ impl Mesher<'_> {
         bit: u8,
         inside_all: bool,
         out: &mut Assembled,
-    ) -> Result<(), String> {
+    ) -> Result<(), MeshInconsistency> {
         let m: [bool; 3] = if inside_all {
             [true; 3]
         } else {
@@ -88,7 +89,7 @@ impl Mesher<'_> {
             for (k, &n) in f.iter().enumerate() {
                 m[k] = self
                     .known_member(n)
-                    .ok_or_else(|| format!("node {n} of a box face has no membership"))?;
+                    .ok_or(MeshInconsistency::NodeWithoutMembership(n))?;
             }
             m
         };
@@ -99,19 +100,17 @@ impl Mesher<'_> {
                 self.faces
                     .get(&face_key(f))
                     .map(|(_, t)| t.clone())
-                    .ok_or("a box face of a surface cell has no trace")?,
+                    .ok_or(MeshInconsistency::BoxFaceWithoutTrace)?,
             )
         };
-        let crossed = trace.as_ref().is_some_and(|t| !t.arcs.is_empty());
-        if !crossed {
+        let Some(trace) = trace.filter(|t| !t.arcs.is_empty()) else {
             if m.iter().all(|&x| x) {
                 let p = f.map(|n| self.node_point(n));
                 out.tris.push(p);
                 out.labels.push(Label::Box(bit));
             }
             return Ok(());
-        }
-        let trace = trace.ok_or("unreachable")?;
+        };
         // The face's boundary in walking order: nodes (inside or not) and crossings.
         let mut items: Vec<(u32, Option<bool>)> = Vec::with_capacity(7);
         let mut inside = m[0];
@@ -158,15 +157,15 @@ impl Mesher<'_> {
                     j = (j + 1) % n;
                 }
                 if items[j].1 != Some(false) {
-                    return Err("a box face's crossings do not alternate".into());
+                    return Err(MeshInconsistency::BoxCrossingsDoNotAlternate);
                 }
                 poly.push(items[j].0);
-                let (crease, x) = back(items[j].0).ok_or("a box face's exit has no arc")?;
+                let (crease, x) = back(items[j].0).ok_or(MeshInconsistency::BoxExitWithoutArc)?;
                 poly.extend(crease);
                 k = items
                     .iter()
                     .position(|it| it.0 == x)
-                    .ok_or("a box face's arc ends off the face")?;
+                    .ok_or(MeshInconsistency::BoxArcOffFace)?;
                 if k == s0 {
                     break;
                 }
@@ -183,8 +182,7 @@ impl Mesher<'_> {
         for poly in polys {
             let pts: Vec<[f64; 2]> = poly.iter().map(|&p| uv(p, self)).collect();
             for tri in ear_clip(&pts, sign).ok_or_else(|| {
-                let q = self.points[poly[0] as usize].q;
-                format!("the box patch at {q:?} (normalized) cannot be triangulated")
+                MeshInconsistency::BoxPatchNotTriangulable(self.points[poly[0] as usize].q)
             })? {
                 out.tris.push(tri.map(|i| poly[i]));
                 out.labels.push(Label::Box(bit));
@@ -195,13 +193,13 @@ impl Mesher<'_> {
 
     /// The crossings of edge `(a, b)` from the cache, from `a` to `b` (at the floor, an edge
     /// with more than its nodes allow uses its middle crossing, or none, by parity).
-    fn cached_switches(&self, a: u32, b: u32, differ: bool) -> Result<Vec<u32>, String> {
+    fn cached_switches(&self, a: u32, b: u32, differ: bool) -> Result<Vec<u32>, MeshInconsistency> {
         let key = edge_key(a, b);
         let gens = self.generations([key.0, key.1]);
         let r = match self.edges.get(&key) {
             Some((g, r)) if *g == gens => r,
             _ if !differ => return Ok(Vec::new()),
-            _ => return Err(format!("edge ({a}, {b}) of a box face has no crossing")),
+            _ => return Err(MeshInconsistency::BoxEdgeWithoutCrossing(a, b)),
         };
         let n = r.switches.len();
         let mut pts: Vec<u32> = if n <= 2 && (n % 2 == 1) == differ {

@@ -20,7 +20,9 @@
 use super::boxes::{triangle_box, BoxIndex};
 use super::geom::{min_angle, triangles_cross};
 use super::partition::FxMap;
-use super::{Mesh, MeshCut, MeshError, Surface, CUT_HEIGHTS, MESH_ON_SURFACE, THIN_SHARE};
+use super::{
+    Mesh, MeshCut, MeshError, MeshInconsistency, Surface, CUT_HEIGHTS, MESH_ON_SURFACE, THIN_SHARE,
+};
 use crate::kinematics::Frame;
 use crate::poly::{cross, lerp, norm, sub};
 use crate::robot::Robot;
@@ -57,11 +59,8 @@ const CUT_ALLOWANCE: f64 = 2.0;
 /// vertex on its labelled surfaces, every vertex distinct and every triangle with an area in
 /// f32, and a positive volume when not empty. An error names the first violation.
 pub fn check_mesh(mesh: &Mesh) -> Result<(), MeshError> {
-    let bad = |s: String| Err(MeshError::Inconsistent(s));
-    let at = |v: u32| {
-        let p = mesh.vertices[v as usize];
-        format!("({:.6}, {:.6}, {:.6}) m", p[0], p[1], p[2])
-    };
+    let bad = |e: MeshInconsistency| Err(MeshError::Inconsistent(e));
+    let at = |v: u32| mesh.vertices[v as usize];
     for (i, t) in mesh.triangles.iter().enumerate() {
         let [a, b, c] = t.map(|v| mesh.vertices[v as usize]);
         if t[0] == t[1]
@@ -69,11 +68,11 @@ pub fn check_mesh(mesh: &Mesh) -> Result<(), MeshError> {
             || t[0] == t[2]
             || !(norm(cross(sub(b, a), sub(c, a))) > 0.0)
         {
-            return bad(format!(
-                "triangle {i} at {} on {:?} is degenerate (no area)",
-                at(t[0]),
-                mesh.labels[i]
-            ));
+            return bad(MeshInconsistency::DegenerateTriangle {
+                index: i,
+                at: at(t[0]),
+                label: mesh.labels[i],
+            });
         }
     }
     if mesh.triangles.is_empty() {
@@ -84,23 +83,21 @@ pub fn check_mesh(mesh: &Mesh) -> Result<(), MeshError> {
     f32_safe(mesh)?;
     let separation = min_vertex_distance(&mesh.vertices);
     if separation < MIN_SEPARATION_FRACTION * mesh.diagonal() {
-        return bad(format!(
-            "two vertices are {separation:e} m apart, below {MIN_SEPARATION_FRACTION:e} of the box diagonal: an STL reader could merge them"
-        ));
+        return bad(MeshInconsistency::VerticesTooClose { separation });
     }
     if let Some((i, j)) = first_crossing(&mesh.vertices, &mesh.triangles) {
-        return bad(format!(
-            "triangles {i} ({:?}) and {j} ({:?}) cross near {}",
-            mesh.labels[i],
-            mesh.labels[j],
-            at(mesh.triangles[i][0])
-        ));
+        return bad(MeshInconsistency::Crossing {
+            first: i,
+            first_label: mesh.labels[i],
+            second: j,
+            second_label: mesh.labels[j],
+            near: at(mesh.triangles[i][0]),
+        });
     }
     if !(mesh.volume() > 0.0) {
-        return bad(format!(
-            "the mesh encloses a volume of {:e} m³: not oriented outward",
-            mesh.volume()
-        ));
+        return bad(MeshInconsistency::NotOutward {
+            volume: mesh.volume(),
+        });
     }
     Ok(())
 }
@@ -114,20 +111,20 @@ fn f32_safe(mesh: &Mesh) -> Result<(), MeshError> {
     for (i, &p) in mesh.vertices.iter().enumerate() {
         if let Some(&j) = seen.get(&key(p)) {
             let q = mesh.vertices[j as usize];
-            return Err(MeshError::Inconsistent(format!(
-                "vertices ({:.9}, {:.9}, {:.9}) m and ({:.9}, {:.9}, {:.9}) m round to the same f32 point: the STL would not be closed",
-                p[0], p[1], p[2], q[0], q[1], q[2]
-            )));
+            return Err(MeshError::Inconsistent(MeshInconsistency::SameInF32 {
+                first: p,
+                second: q,
+            }));
         }
         seen.insert(key(p), i as u32);
     }
     for (i, t) in mesh.triangles.iter().enumerate() {
         let [a, b, c] = t.map(|v| mesh.vertices[v as usize].map(|x| x as f32 as f64));
         if !(norm(cross(sub(b, a), sub(c, a))) > 0.0) {
-            return Err(MeshError::Inconsistent(format!(
-                "triangle {i} on {:?} has no area once rounded to f32",
-                mesh.labels[i]
-            )));
+            return Err(MeshError::Inconsistent(MeshInconsistency::NoAreaInF32 {
+                index: i,
+                label: mesh.labels[i],
+            }));
         }
     }
     Ok(())
@@ -135,18 +132,15 @@ fn f32_safe(mesh: &Mesh) -> Result<(), MeshError> {
 
 /// Topology by parry and our own fan test.
 fn topology(mesh: &Mesh) -> Result<(), MeshError> {
-    let bad = |s: String| Err(MeshError::Inconsistent(s));
-    let at = |v: u32| {
-        let p = mesh.vertices[v as usize];
-        format!("({:.6}, {:.6}, {:.6}) m", p[0], p[1], p[2])
-    };
+    let bad = |e: MeshInconsistency| Err(MeshError::Inconsistent(e));
+    let at = |v: u32| mesh.vertices[v as usize];
     let vertices = mesh
         .vertices
         .iter()
         .map(|p| parry3d_f64::math::Vector::new(p[0], p[1], p[2]))
         .collect();
     let mut trimesh = parry3d_f64::shape::TriMesh::new(vertices, mesh.triangles.clone())
-        .map_err(|e| MeshError::Inconsistent(format!("parry refuses the mesh: {e}")))?;
+        .map_err(|e| MeshError::Inconsistent(MeshInconsistency::Parry(e)))?;
     use parry3d_f64::shape::{TopologyError, TriMeshFlags};
     if let Err(e) = trimesh.set_flags(TriMeshFlags::HALF_EDGE_TOPOLOGY | TriMeshFlags::ORIENTED) {
         return bad(match e {
@@ -154,26 +148,29 @@ fn topology(mesh: &Mesh) -> Result<(), MeshError> {
                 edge,
                 triangle1,
                 triangle2,
-            } => format!(
-                "edge {edge:?} at {} is used twice in the same direction (triangles {triangle1} on {:?} and {triangle2} on {:?}): not manifold or not oriented",
-                at(edge.0),
-                mesh.labels[triangle1 as usize],
-                mesh.labels[triangle2 as usize]
-            ),
-            e => format!("parry's topology check fails: {e}"),
+            } => MeshInconsistency::SameDirection {
+                edge,
+                at: at(edge.0),
+                triangles: [triangle1, triangle2],
+                labels: [
+                    mesh.labels[triangle1 as usize],
+                    mesh.labels[triangle2 as usize],
+                ],
+            },
+            e => MeshInconsistency::Topology(e),
         });
     }
     let Some(topology) = trimesh.topology() else {
-        return bad("parry computed no topology".into());
+        return bad(MeshInconsistency::NoTopology);
     };
     let half_edges = &topology.half_edges;
     if let Some(h) = half_edges.iter().find(|h| h.twin == u32::MAX) {
         let next = half_edges[h.next as usize].vertex;
-        return bad(format!(
-            "edge ({}, {next}) at {} has no twin: the mesh has a hole",
-            h.vertex,
-            at(h.vertex)
-        ));
+        return bad(MeshInconsistency::NoTwin {
+            from: h.vertex,
+            to: next,
+            at: at(h.vertex),
+        });
     }
     let mut degree = vec![0u32; mesh.vertices.len()];
     for h in half_edges {
@@ -192,10 +189,10 @@ fn topology(mesh: &Mesh) -> Result<(), MeshError> {
             }
         }
         if turns != degree[v] {
-            return bad(format!(
-                "vertex {v} at {} is shared by separate fans of triangles: not manifold",
-                at(v as u32)
-            ));
+            return bad(MeshInconsistency::SeparateFans {
+                vertex: v,
+                at: at(v as u32),
+            });
         }
     }
     Ok(())
@@ -211,19 +208,20 @@ fn surfaces(mesh: &Mesh) -> Result<(), MeshError> {
                     let d = mesh.minor_distance(k, *v);
                     let value = mesh.polys.polys[k].eval(mesh.polys.normalized(*v)).abs();
                     if d > limit && value > ON_MINOR_VALUE * mesh.polys.magnitude[k] {
-                        return Err(MeshError::Inconsistent(format!(
-                            "vertex ({:.6}, {:.6}, {:.6}) m (on {on:?}) is {d:e} m from minor {k}",
-                            v[0], v[1], v[2]
-                        )));
+                        return Err(MeshError::Inconsistent(MeshInconsistency::OffMinor {
+                            at: *v,
+                            on: on.clone(),
+                            distance: d,
+                            minor: k,
+                        }));
                     }
                 }
                 Surface::Box(f) => {
                     let (axis, hi) = f.axis();
                     if v[axis] != mesh.bounds[axis][hi as usize] {
-                        return Err(MeshError::Inconsistent(format!(
-                            "a vertex labelled {} is off that face",
-                            f.as_str()
-                        )));
+                        return Err(MeshError::Inconsistent(MeshInconsistency::OffBoxFace {
+                            face: f,
+                        }));
                     }
                 }
             }
@@ -816,15 +814,19 @@ fn cuts(mesh: &Mesh, slices: &CutSlices) -> Result<Vec<MeshCut>, MeshError> {
             slice_regions: slice_regions_loose,
         };
         if (area - slice.workspace.area).abs() > allowance + 1e-12 * mesh.diagonal().powi(2) {
-            return Err(MeshError::Inconsistent(format!(
-                "the mesh cut at z = {h} m has area {area:.9} m² where the exact slice has {:.9} m² (allowed difference {allowance:.3e} m²)",
-                slice.workspace.area
-            )));
+            return Err(MeshError::Inconsistent(MeshInconsistency::CutArea {
+                z: h,
+                mesh_area: area,
+                slice_area: slice.workspace.area,
+                allowed: allowance,
+            }));
         }
         if !(joined..=slice_regions_loose).contains(&mesh_regions) {
-            return Err(MeshError::Inconsistent(format!(
-                "the mesh cut at z = {h} m has {mesh_regions} region(s) where the exact slice has {slice_regions_loose}"
-            )));
+            return Err(MeshError::Inconsistent(MeshInconsistency::CutRegions {
+                z: h,
+                mesh_regions,
+                slice_regions: slice_regions_loose,
+            }));
         }
         out.push(cut);
     }

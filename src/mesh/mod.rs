@@ -307,7 +307,178 @@ pub enum MeshError {
     },
     /// The mesh failed its own checks.
     #[error("internal inconsistency: {0}; this is a bug in cdpr-boundary, please report it with the robot file and the request")]
-    Inconsistent(String),
+    Inconsistent(MeshInconsistency),
+}
+
+/// A point as the check's messages print it, to the micrometre.
+fn point_mm(p: &[f64; 3]) -> String {
+    format!("({:.6}, {:.6}, {:.6}) m", p[0], p[1], p[2])
+}
+
+/// A point as the f32 check prints it, to the nanometre.
+fn point_nm(p: &[f64; 3]) -> String {
+    format!("({:.9}, {:.9}, {:.9}) m", p[0], p[1], p[2])
+}
+
+/// What the mesh's own checks ([`check_mesh`], the assembly and the cuts) found wrong: the first
+/// violation, with where it is.
+#[derive(Debug, Clone, PartialEq, thiserror::Error)]
+pub enum MeshInconsistency {
+    /// A triangle repeats a vertex or has no area.
+    #[error("triangle {index} at {} on {label:?} is degenerate (no area)", point_mm(.at))]
+    DegenerateTriangle {
+        /// The triangle.
+        index: usize,
+        /// Its first vertex.
+        at: [f64; 3],
+        /// Its patch.
+        label: PatchLabel,
+    },
+    /// Two vertices closer than [`MIN_SEPARATION_FRACTION`] of the box diagonal.
+    #[error("two vertices are {separation:e} m apart, below {:e} of the box diagonal: an STL reader could merge them", MIN_SEPARATION_FRACTION)]
+    VerticesTooClose {
+        /// Their distance, metres.
+        separation: f64,
+    },
+    /// Two triangles cross.
+    #[error("triangles {first} ({first_label:?}) and {second} ({second_label:?}) cross near {}", point_mm(.near))]
+    Crossing {
+        /// One triangle.
+        first: usize,
+        /// Its patch.
+        first_label: PatchLabel,
+        /// The other.
+        second: usize,
+        /// Its patch.
+        second_label: PatchLabel,
+        /// The first triangle's first vertex.
+        near: [f64; 3],
+    },
+    /// The enclosed volume is not positive.
+    #[error("the mesh encloses a volume of {volume:e} m³: not oriented outward")]
+    NotOutward {
+        /// The volume, m³.
+        volume: f64,
+    },
+    /// Two vertices round to one f32 point.
+    #[error("vertices {} and {} round to the same f32 point: the STL would not be closed", point_nm(.first), point_nm(.second))]
+    SameInF32 {
+        /// One vertex.
+        first: [f64; 3],
+        /// The other.
+        second: [f64; 3],
+    },
+    /// A triangle loses its area in f32.
+    #[error("triangle {index} on {label:?} has no area once rounded to f32")]
+    NoAreaInF32 {
+        /// The triangle.
+        index: usize,
+        /// Its patch.
+        label: PatchLabel,
+    },
+    /// parry's triangle mesh refuses the triangles.
+    #[error("parry refuses the mesh: {0}")]
+    Parry(parry3d_f64::shape::TriMeshBuilderError),
+    /// An edge is used twice in one direction.
+    #[error("edge {edge:?} at {} is used twice in the same direction (triangles {} on {:?} and {} on {:?}): not manifold or not oriented", point_mm(.at), .triangles[0], .labels[0], .triangles[1], .labels[1])]
+    SameDirection {
+        /// The edge's vertices.
+        edge: (u32, u32),
+        /// Its first vertex.
+        at: [f64; 3],
+        /// The two triangles.
+        triangles: [u32; 2],
+        /// Their patches.
+        labels: [PatchLabel; 2],
+    },
+    /// parry's topology check fails otherwise.
+    #[error("parry's topology check fails: {0}")]
+    Topology(parry3d_f64::shape::TopologyError),
+    /// parry computed no topology.
+    #[error("parry computed no topology")]
+    NoTopology,
+    /// A half-edge without its twin.
+    #[error("edge ({from}, {to}) at {} has no twin: the mesh has a hole", point_mm(.at))]
+    NoTwin {
+        /// Its first vertex.
+        from: u32,
+        /// Its second.
+        to: u32,
+        /// Where the first is.
+        at: [f64; 3],
+    },
+    /// A vertex whose triangles make more than one fan.
+    #[error("vertex {vertex} at {} is shared by separate fans of triangles: not manifold", point_mm(.at))]
+    SeparateFans {
+        /// The vertex.
+        vertex: usize,
+        /// Where it is.
+        at: [f64; 3],
+    },
+    /// A vertex off a minor it is labelled with.
+    #[error("vertex {} (on {on:?}) is {distance:e} m from minor {minor}", point_mm(.at))]
+    OffMinor {
+        /// Where it is.
+        at: [f64; 3],
+        /// Its surfaces.
+        on: Vec<Surface>,
+        /// The first-order distance, metres.
+        distance: f64,
+        /// The minor.
+        minor: usize,
+    },
+    /// A vertex off a box face it is labelled with.
+    #[error("a vertex labelled {} is off that face", .face.as_str())]
+    OffBoxFace {
+        /// The face.
+        face: BoxFace,
+    },
+    /// A cut's area differs from the exact slice's by more than the allowance.
+    #[error("the mesh cut at z = {z} m has area {mesh_area:.9} m² where the exact slice has {slice_area:.9} m² (allowed difference {allowed:.3e} m²)")]
+    CutArea {
+        /// The height, metres.
+        z: f64,
+        /// The cut's area, m².
+        mesh_area: f64,
+        /// The slice's, m².
+        slice_area: f64,
+        /// The allowance, m².
+        allowed: f64,
+    },
+    /// A cut's regions are not those of the exact slice.
+    #[error("the mesh cut at z = {z} m has {mesh_regions} region(s) where the exact slice has {slice_regions}")]
+    CutRegions {
+        /// The height, metres.
+        z: f64,
+        /// The cut's regions.
+        mesh_regions: usize,
+        /// The slice's.
+        slice_regions: usize,
+    },
+    /// A tetrahedron of the partition was left unprocessed.
+    #[error("tetrahedron {0} was never processed")]
+    Unprocessed(u32),
+    /// An edge of a box face between nodes that differ has no crossing.
+    #[error("edge ({0}, {1}) of a box face has no crossing")]
+    BoxEdgeWithoutCrossing(u32, u32),
+    /// A node of a box face whose membership was never decided.
+    #[error("node {0} of a box face has no membership")]
+    NodeWithoutMembership(u32),
+    /// A box face of a surface cell without its trace.
+    #[error("a box face of a surface cell has no trace")]
+    BoxFaceWithoutTrace,
+    /// Entries and exits of a box face's boundary do not alternate.
+    #[error("a box face's crossings do not alternate")]
+    BoxCrossingsDoNotAlternate,
+    /// An exit of a box face without its arc.
+    #[error("a box face's exit has no arc")]
+    BoxExitWithoutArc,
+    /// An arc of a box face that ends off it.
+    #[error("a box face's arc ends off the face")]
+    BoxArcOffFace,
+    /// A box face's patch that ear clipping cannot triangulate (at this point, normalized).
+    #[error("the box patch at {0:?} (normalized) cannot be triangulated")]
+    BoxPatchNotTriangulable([f64; 3]),
 }
 
 impl MeshError {
