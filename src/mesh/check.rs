@@ -802,9 +802,6 @@ fn cuts(mesh: &Mesh, slices: &CutSlices) -> Result<Vec<MeshCut>, MeshError> {
             })
             .collect();
         let slice_regions_loose = counted.len();
-        // Regions closer than twice the tolerance (two sectors of the workspace touching at a
-        // point, where the curves of a sub-robot's minors all meet) may be one in the mesh.
-        let joined = touching_groups(&counted, 2.0 * tol);
         let cut = MeshCut {
             z: h,
             mesh_area: area,
@@ -821,7 +818,11 @@ fn cuts(mesh: &Mesh, slices: &CutSlices) -> Result<Vec<MeshCut>, MeshError> {
                 allowed: allowance,
             }));
         }
-        if !(joined..=slice_regions_loose).contains(&mesh_regions) {
+        // Regions closer than twice the tolerance (two sectors of the workspace touching at a
+        // point, where the curves of a sub-robot's minors all meet) may be one in the mesh.
+        if mesh_regions != slice_regions_loose
+            && !(touching_groups(&counted, 2.0 * tol)..slice_regions_loose).contains(&mesh_regions)
+        {
             return Err(MeshError::Inconsistent(MeshInconsistency::CutRegions {
                 z: h,
                 mesh_regions,
