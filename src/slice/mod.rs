@@ -531,8 +531,9 @@ pub struct Degeneracy {
     /// tolerance and must be told apart.
     pub trace_tolerance: f64,
     /// The fixed value asked for, when the slice was closer to a degenerate plane than
-    /// [`NEAR_DEGENERATE_FLOOR`] of the box and was taken in that plane instead (`distance`
-    /// away); the result's plane is the one sliced.
+    /// [`NEAR_DEGENERATE_FLOOR`] of the box (or than [`NEAR_DEGENERATE_PROBE`] where no finer
+    /// trace passed the self-checks) and was taken in that plane instead (`distance` away); the
+    /// result's plane is the one sliced.
     pub snapped_from: Option<f64>,
 }
 
