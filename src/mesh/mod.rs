@@ -89,8 +89,9 @@
 //! to collapse nor to slide apart (a vertex on a crease or a box face does not slide), and
 //! then the check refuses the mesh. A workspace a few tolerances across is meshed within the
 //! tolerance, and its volume is off by up to the tolerance times its surface (the long run of
-//! `tests/mesh.rs` at 1e-3 of the diagonal, `MESH_CASES=20`: 6 of 44 designs more than 0.2 %
-//! off, at most 0.71 %); a shell thinner than the tolerance around a cavity is not measured
+//! `tests/mesh.rs` at 1e-3 of the diagonal, `MESH_CASES=100`: 29 of 158 meshed designs more than
+//! 0.2 % off, at most 1.72 %; those and 7 more, again at the default tolerance: at most 0.24 %,
+//! 5 of them refused past [`MAX_TETRAHEDRA`]); a shell thinner than the tolerance around a cavity is not measured
 //! as thin (a cavity's wall is left out). A gap point lies on no surface: the triangles at it
 //! are measured against the tolerance, not bounded. Speed: the floor is the tolerance, and
 //! along singular curves (an anchor plane, near-coincident anchors, the curves where five
