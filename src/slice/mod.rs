@@ -1329,12 +1329,13 @@ fn slice_traced(
         // tolerance. Where they differ (the plane is part of the workspace's boundary) no answer
         // is guessed.
         // Only a plane much closer than the probes is taken in the degenerate one; farther,
-        // the slice is traced as asked at the finest trace tolerance.
-        let snap_reach = match snap {
-            Snap::Near => NEAR_DEGENERATE_PROBE,
-            _ => 1e-2 * NEAR_DEGENERATE_PROBE,
+        // the slice is traced as asked at the finest trace tolerance (and when no such trace
+        // passes its checks, any plane nearer than the probes: `Snap::Near`).
+        let distance = (value - plane).abs();
+        let close = match snap {
+            Snap::Near => distance < NEAR_DEGENERATE_PROBE * work_diag,
+            _ => distance <= 1e-2 * NEAR_DEGENERATE_PROBE * work_diag,
         };
-        let close = (value - plane).abs() < snap_reach * work_diag;
         if close && analysis_bounds(frame, axes, bounds, plane).is_some() {
             let at = |v: f64| SliceSpec {
                 fixed: Some((axis, v)),
