@@ -532,13 +532,7 @@ mod tests {
         let bp = BoxPolys::new(&frame, &set, [0.0, 0.0, 0.0], 0.5);
         let s = Surfaces::new(&bp, &set, &[[-1.0, 1.0]; 3], 0.0);
         let words = s.subs.len().div_ceil(64);
-        let mut state = 0x853c49e6748fea9bu64;
-        let mut next = move || {
-            state ^= state << 13;
-            state ^= state >> 7;
-            state ^= state << 17;
-            (state >> 11) as f64 / (1u64 << 53) as f64
-        };
+        let mut next = crate::poly::test_uniform(0x853c49e6748fea9bu64);
         let (mut scratch, mut und) = (Scratch::default(), Vec::new());
         let (mut skipped, mut compared) = (0, 0);
         for _ in 0..400 {

@@ -25,3 +25,15 @@ pub use poly2::{coefficient_count, norm2, sign_of, Jet, Poly2, MONOMIALS};
 pub use poly3::{chebyshev_nodes, Poly3, MONOMIALS3};
 pub use roots::real_roots_in;
 pub use vec3::{cross, dot, lerp, norm, point_triangle_distance, sub};
+
+/// For unit tests: a xorshift generator from `seed`, uniform in [0, 1) with 53 bits, so that a
+/// test's random inputs are the same on every run and machine.
+#[cfg(test)]
+pub(crate) fn test_uniform(mut state: u64) -> impl FnMut() -> f64 {
+    move || {
+        state ^= state << 13;
+        state ^= state >> 7;
+        state ^= state << 17;
+        (state >> 11) as f64 / (1u64 << 53) as f64
+    }
+}

@@ -179,13 +179,8 @@ mod tests {
 
     #[test]
     fn the_unrolled_evaluation_has_the_table_s_bits() {
-        let mut state = 0x9e3779b97f4a7c15u64;
-        let mut next = || {
-            state ^= state << 13;
-            state ^= state >> 7;
-            state ^= state << 17;
-            (state >> 11) as f64 / (1u64 << 53) as f64 * 4.0 - 2.0
-        };
+        let mut uniform = crate::poly::test_uniform(0x9e3779b97f4a7c15);
+        let mut next = || uniform() * 4.0 - 2.0;
         for _ in 0..1000 {
             let p = Poly3 {
                 c: std::array::from_fn(|_| next()),

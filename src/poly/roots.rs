@@ -200,13 +200,7 @@ mod tests {
     /// ends, leading coefficients at the zero threshold, the zero polynomial.
     #[test]
     fn the_stack_and_the_heap_find_the_same_roots() {
-        let mut state = 0x2545f4914f6cdd1du64;
-        let mut next = move || {
-            state ^= state << 13;
-            state ^= state >> 7;
-            state ^= state << 17;
-            (state >> 11) as f64 / (1u64 << 53) as f64
-        };
+        let mut next = crate::poly::test_uniform(0x2545f4914f6cdd1du64);
         let mut found = 0;
         for case in 0..20_000 {
             // Roots chosen in [-1.5, 1.5] (some repeated, some at ±1), then the product.
