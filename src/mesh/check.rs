@@ -18,6 +18,7 @@
 //!   effective anchor's height in the box agrees with the exact slice (see [`MeshCut`]).
 
 use super::boxes::{triangle_box, BoxIndex};
+use super::collapse::root;
 use super::geom::{min_angle, triangles_cross};
 use super::partition::FxMap;
 use super::{
@@ -692,13 +693,7 @@ fn touching_groups(regions: &[&crate::slice::arrangement::Region], reach: f64) -
         b
     };
     let boxes: Vec<[f64; 4]> = segments.iter().map(|s| bbox(s)).collect();
-    let mut parent: Vec<usize> = (0..regions.len()).collect();
-    fn root(p: &mut [usize], mut i: usize) -> usize {
-        while p[i] != i {
-            i = p[i];
-        }
-        i
-    }
+    let mut parent: Vec<u32> = (0..regions.len() as u32).collect();
     for i in 0..regions.len() {
         for j in i + 1..regions.len() {
             let (a, b) = (boxes[i], boxes[j]);
@@ -713,12 +708,12 @@ fn touching_groups(regions: &[&crate::slice::arrangement::Region], reach: f64) -
                 .iter()
                 .any(|s| segments[j].iter().any(|t| segment_distance(s, t) <= reach));
             if near {
-                let (ri, rj) = (root(&mut parent, i), root(&mut parent, j));
-                parent[ri.max(rj)] = ri.min(rj);
+                let (ri, rj) = (root(&mut parent, i as u32), root(&mut parent, j as u32));
+                parent[ri.max(rj) as usize] = ri.min(rj);
             }
         }
     }
-    (0..regions.len())
+    (0..regions.len() as u32)
         .filter(|&i| root(&mut parent, i) == i)
         .count()
 }

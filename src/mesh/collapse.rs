@@ -1187,7 +1187,7 @@ pub(super) fn drop_specks(m: &mut Parts<'_>, size: f64, pieces: &[Piece], of: &[
 }
 
 /// The root of `i` in the union-find forest `p` (halving the path on the way).
-fn root(p: &mut [u32], mut i: u32) -> u32 {
+pub(super) fn root(p: &mut [u32], mut i: u32) -> u32 {
     while p[i as usize] != i {
         p[i as usize] = p[p[i as usize] as usize];
         i = p[i as usize];

@@ -788,27 +788,20 @@ impl Mesh {
     /// Connected components (by shared vertices) with their Euler characteristic V − E + F.
     pub fn components(&self) -> Vec<(usize, i64)> {
         let n = self.vertices.len();
-        let mut parent: Vec<usize> = (0..n).collect();
-        fn find(p: &mut [usize], mut i: usize) -> usize {
-            while p[i] != i {
-                p[i] = p[p[i]];
-                i = p[i];
-            }
-            i
-        }
+        let mut parent: Vec<u32> = (0..n as u32).collect();
         for t in &self.triangles {
-            let r0 = find(&mut parent, t[0] as usize);
+            let r0 = collapse::root(&mut parent, t[0]);
             for &v in &t[1..] {
-                let r = find(&mut parent, v as usize);
+                let r = collapse::root(&mut parent, v);
                 if r != r0 {
-                    parent[r.max(r0)] = r.min(r0);
+                    parent[r.max(r0) as usize] = r.min(r0);
                 }
             }
         }
-        let mut comps: std::collections::BTreeMap<usize, (usize, i64)> = Default::default();
+        let mut comps: std::collections::BTreeMap<u32, (usize, i64)> = Default::default();
         let mut seen = vec![false; n];
         for t in &self.triangles {
-            let r = find(&mut parent, t[0] as usize);
+            let r = collapse::root(&mut parent, t[0]);
             let e = comps.entry(r).or_default();
             e.0 += 1;
             for &v in t {
