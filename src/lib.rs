@@ -121,8 +121,9 @@ pub use error::ErrorClass;
 pub use feasible::{
     analyze_feasible_pose, compute_feasible_slice, facet_normal, lp_feasible, FacetId, Facets,
     FeasibleArcLabel, FeasibleError, FeasibleReport, FeasibleSlice, FeasibleSliceError,
-    FeasibleSpec, FeasibleStats, Margin, Required, DEFAULT_FEASIBLE_CELLS, FACET_RANK_FRACTION,
-    FEASIBLE_CHECK_POINTS, GRAVITY, MAX_FEASIBLE_CELLS, MAX_REQUIRED_VERTICES, VERTEX_ON_FACET,
+    FeasibleSpec, FeasibleStats, Margin, Required, CERTIFY_DEPTH, CERTIFY_ROUNDING,
+    DEFAULT_FEASIBLE_CELLS, FACET_POLY_ROUNDING, FACET_RANK_FRACTION, FEASIBLE_CHECK_POINTS,
+    GRAVITY, MAX_FEASIBLE_CELLS, MAX_REQUIRED_VERTICES, VERTEX_ON_FACET,
 };
 pub use io::{
     needs_faces, palette, safe_file_stem, write_atomic, write_atomic_pair, write_feasible_json,

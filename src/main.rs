@@ -287,7 +287,8 @@ struct SliceArgs {
     #[arg(long, value_enum, default_value = "trace")]
     method: Method,
     /// Grid points per side for --method grid (default 200); with --feasible, grid cells along
-    /// the box's longer side (default 64): features narrower than a cell can be missed.
+    /// the box's longer side (default 64): cells farther than one from the boundary are proved
+    /// uniform; within a cell of it, features too thin for the quadtree's nodes can be missed.
     #[arg(long)]
     resolution: Option<usize>,
     /// Number of rays for --method rays.
@@ -1116,6 +1117,29 @@ fn run_feasible_slice(a: &SliceArgs, robot: &Robot, sp: &SliceSpec) -> Result<()
     );
     if s.workspace.regions.is_empty() {
         info!("workspace: empty in this slice (no pose of it balances the required wrenches within the limits)");
+    }
+    let cell = s.cell_size();
+    if s.stats.missed {
+        // The regions disagree with the margin at a node: nothing is claimed.
+        info!("note: the largest grid still has a node on the wrong side of the regions (stats.missed): the feasible set has features finer than its cells; a larger --resolution sees more of them");
+    } else if s.stats.unresolved_cells == 0 {
+        info!(
+            "proved: every pose farther than a grid cell ({:.3e} m) from the boundary{} is on its side (bounds on the facet functions; {:.3e} m^2 beside it left to the grid and the LP check)",
+            cell,
+            if s.stats.anchor_cells > 0 {
+                " and from the effective anchors (zero cable length)"
+            } else {
+                ""
+            },
+            s.stats.unproved_area
+        );
+    } else {
+        info!(
+            "note: {} cell(s) away from the boundary could not be proved uniform (stats.unresolved_cells): a feature between their nodes, a near tangency (margins near zero) or a pose with dependent facet cables could hide there (the proof cuts a grid cell ({:.3e} m) down to 1/{} within a budget of one sub-cell per grid cell); a larger --resolution proves more",
+            s.stats.unresolved_cells,
+            cell,
+            1u32 << cdpr_boundary::CERTIFY_DEPTH
+        );
     }
     if s.stats.unrefined > 0 {
         info!(

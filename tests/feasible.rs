@@ -262,6 +262,19 @@ fn the_command_line_slices_verifies_and_reports_poses() {
         serde_json::from_str(&std::fs::read_to_string(dir.join("kp.json")).unwrap()).unwrap();
     assert_eq!(json["method"], "feasible");
     assert_eq!(json["feasible"]["required_vertices"], 8);
+    // What was proved, said on the command line and kept in the file.
+    let stats = &json["stats"];
+    assert!(stats["certified_cells"].as_u64().unwrap() > 0, "{stats}");
+    assert_eq!(stats["missed"], false);
+    if stats["unresolved_cells"] == 0 {
+        assert!(
+            text.contains("proved: every pose farther than a grid cell"),
+            "{text}"
+        );
+    } else {
+        assert!(text.contains("could not be proved uniform"), "{text}");
+    }
+    assert!(stats["unproved_area"].as_f64().unwrap() > 0.0, "{stats}");
     assert!(json["facets"].as_array().unwrap().len() >= 2);
     let svg = std::fs::read_to_string(dir.join("kp.svg")).unwrap();
     assert!(svg.contains("wrench-feasible workspace") && svg.contains("facet {"));
@@ -465,6 +478,15 @@ proptest! {
                 let rep = verify(&robot, &s, 300, seed).unwrap();
                 prop_assert!(rep.passed(), "seed {} kind {}: {} disagreements, first {:?}",
                     seed, kind, rep.disagreements.len(), rep.disagreements.first());
+                // The box-wide points rarely land in a region far smaller than the box (a horn
+                // missed beside one did): the LP around the regions too, unless the slice says
+                // that the largest grid still saw features finer than its cells.
+                let flagged = s.stats.missed || s.stats.unrefined > 0;
+                if !s.workspace.regions.is_empty() && !flagged {
+                    let (wrong, _) = lp_around_regions(&robot, &spec, &fs, &s, 200);
+                    prop_assert!(wrong.is_empty(), "seed {} kind {}: the LP disagrees around the regions at {:?}",
+                        seed, kind, wrong.first());
+                }
             }
             Err(e) => {
                 let class = cdpr_boundary::error_class(&e);
@@ -637,4 +659,139 @@ fn regression_roots_at_a_kink_with_slopes_1e12_apart_reach_the_last_bits() {
     let c = compute_slice(&robot, &SliceSpec::z(-0.05)).unwrap();
     let diff = (s.workspace.area - c.workspace.area).abs();
     assert!(diff < 1e-4, "{} vs {}", s.workspace.area, c.workspace.area);
+}
+
+/// The tension LP's verdict at `n` random points of the slice's regions' bounding box (grown by a
+/// half, within the slice's box), compared with the slice's, points within twice the tolerance of its boundary skipped:
+/// the disagreements, and how many points the LP found feasible.
+fn lp_around_regions(
+    robot: &Robot,
+    spec: &SliceSpec,
+    fs: &FeasibleSpec,
+    s: &cdpr_boundary::FeasibleSlice,
+    n: usize,
+) -> (Vec<[f64; 2]>, usize) {
+    let req = Required::new(robot, spec.orientation_deg, fs).unwrap();
+    let (mut lo, mut hi) = ([f64::INFINITY; 2], [f64::NEG_INFINITY; 2]);
+    for p in s
+        .workspace
+        .regions
+        .iter()
+        .flat_map(|r| r.outer.iter().flat_map(|a| a.points.iter()))
+    {
+        for k in 0..2 {
+            lo[k] = lo[k].min(p[k]);
+            hi[k] = hi[k].max(p[k]);
+        }
+    }
+    // Grown, but not beyond the slice's box.
+    for k in 0..2 {
+        let grow = (hi[k] - lo[k]) / 4.0;
+        lo[k] = (lo[k] - grow).max(s.bounds[k][0]);
+        hi[k] = (hi[k] + grow).min(s.bounds[k][1]);
+    }
+    let axis = |a: cdpr_boundary::Axis| {
+        cdpr_boundary::Axis::ALL
+            .iter()
+            .position(|x| *x == a)
+            .unwrap()
+    };
+    let mut rng = Rng(7);
+    let (mut wrong, mut feasible) = (Vec::new(), 0);
+    for _ in 0..n {
+        let q = [rng.range(lo[0], hi[0]), rng.range(lo[1], hi[1])];
+        if s.workspace.boundary_distance(q) < 2.0 * s.tolerance {
+            continue;
+        }
+        let mut position = [0.0; 3];
+        position[axis(s.axes[0])] = q[0];
+        position[axis(s.axes[1])] = q[1];
+        if let Some((ax, v)) = s.fixed {
+            position[axis(ax)] = v;
+        }
+        let pose = Pose {
+            position,
+            orientation_deg: spec.orientation_deg,
+        };
+        let lp =
+            cdpr_boundary::lp_feasible(&structure_matrix(robot, &pose).unwrap(), &req).unwrap();
+        feasible += usize::from(lp);
+        if lp != s.contains(q) {
+            wrong.push(q);
+        }
+    }
+    (wrong, feasible)
+}
+
+/// Wrench-feasible regions far smaller than the grid's coarse cells, which the old rule (a cell
+/// is uniform when its corners' margins are large for the slope between them) settled as
+/// outside: three slices came out empty with exit 0 (`tests/data/feasible-missed-*.toml`, found
+/// when cells were first proved). Now a cell is settled only when a bound proves it uniform.
+/// Each region is checked with the tension LP at random points around it.
+#[test]
+fn regression_feasible_regions_smaller_than_a_coarse_cell_are_found() {
+    let cases = [
+        (
+            "feasible-missed-in-a-large-box.toml",
+            SliceSpec::planar(),
+            FeasibleSpec {
+                force_min: Some(51.68471211202461),
+                force_max: Some(905.507105852145),
+                payload: Some(4.6059726488481845),
+                wrench_box: Some(vec![
+                    [-1.908713303557644, 1.908713303557644],
+                    [-18.545446484622676, 18.545446484622676],
+                    [0.0, 0.0],
+                ]),
+                ..FeasibleSpec::default()
+            },
+            [-0.3594844531938214, -0.11182415760704847],
+            0.15,
+            true,
+        ),
+        (
+            "feasible-missed-in-a-101m-box.toml",
+            SliceSpec::planar().phi(24.045549775639522),
+            FeasibleSpec {
+                force_min: Some(5.5792806767943),
+                force_max: Some(99.02910127205516),
+                payload: Some(0.022234988736221276),
+                ..FeasibleSpec::default()
+            },
+            [0.042838274264178605, -0.28638899938208434],
+            0.04,
+            // A valley of margins within 0.1 N of zero (of 99 N) beside the region stays
+            // unresolved down to a 256th of a cell.
+            false,
+        ),
+        (
+            "feasible-missed-small-island.toml",
+            SliceSpec::z(-0.16590875192057097),
+            FeasibleSpec {
+                force_min: Some(12.39632393311874),
+                force_max: Some(729.012369330645),
+                payload: Some(3.379888138748568),
+                ..FeasibleSpec::default()
+            },
+            [-0.47605749985020285, -0.4095514751799334],
+            1.2e-4,
+            true,
+        ),
+    ];
+    for (file, spec, fs, deep, area, proved) in cases {
+        let robot = data_robot(file);
+        let s = compute_feasible_slice(&robot, &spec.clone().feasible(fs.clone())).unwrap();
+        assert!(s.contains(deep), "{file}: area {}", s.workspace.area);
+        assert!(s.workspace.area > area, "{file}: area {}", s.workspace.area);
+        if proved {
+            assert_eq!(s.stats.unresolved_cells, 0, "{file}");
+        }
+        let (wrong, feasible) = lp_around_regions(&robot, &spec, &fs, &s, 300);
+        assert!(feasible > 10, "{file}: {feasible}");
+        assert!(
+            wrong.is_empty(),
+            "{file}: the LP disagrees at {:?}",
+            wrong.first()
+        );
+    }
 }

@@ -36,11 +36,14 @@ use crate::minors::combinations;
 use crate::robot::{Robot, RobotKind};
 use nalgebra::DMatrix;
 
+mod certify;
 mod slice;
 
+pub use certify::FACET_POLY_ROUNDING;
 pub use slice::{
     compute_feasible_slice, FeasibleArcLabel, FeasibleSlice, FeasibleSliceError, FeasibleStats,
-    DEFAULT_FEASIBLE_CELLS, FEASIBLE_CHECK_POINTS, MAX_FEASIBLE_CELLS, VERTEX_ON_FACET,
+    CERTIFY_DEPTH, CERTIFY_ROUNDING, DEFAULT_FEASIBLE_CELLS, FEASIBLE_CHECK_POINTS,
+    MAX_FEASIBLE_CELLS, VERTEX_ON_FACET,
 };
 
 /// Standard gravity, m/s² (the payload's weight is its mass times this).
@@ -454,7 +457,7 @@ impl Facets {
     /// [`Facets::subsets`]: the normals of [`facet_normal`], computed the same way (bit for bit)
     /// with the Householder steps of a common prefix of n−2 columns shared by the subsets that
     /// start with it, each completed by its last column in the prefix's two-dimensional
-    /// orthogonal complement (see [`Prefix`]). A subset is dependent when a column's part
+    /// orthogonal complement (see `Prefix`). A subset is dependent when a column's part
     /// orthogonal to the ones before it is below [`FACET_RANK_FRACTION`] of the largest entry of
     /// the columns so far.
     pub fn each_normal(&self, a: &[f64], mut f: impl FnMut(usize, &[f64; 6])) {
@@ -1173,7 +1176,7 @@ impl<const N: usize, const L: usize> Prefix<N, L> {
 
 /// The unit normal `c` of the hyperplane spanned by the columns `s` (n−1 of them) of the
 /// column-major n×m matrix `a`, oriented so that `det[A_S | c] > 0`: the Householder QR of the
-/// first n−2 columns, completed in its orthogonal complement by the last (see [`Prefix`]).
+/// first n−2 columns, completed in its orthogonal complement by the last (see `Prefix`).
 /// `false` when the columns are dependent (a column's part orthogonal to the ones before it
 /// below [`FACET_RANK_FRACTION`] of the largest entry).
 pub fn facet_normal(a: &[f64], n: usize, s: &[usize], c: &mut [f64; 6]) -> bool {

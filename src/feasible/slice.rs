@@ -5,10 +5,10 @@
 //! box is cut into a grid of square-ish cells ([`DEFAULT_FEASIBLE_CELLS`] along the longer side,
 //! or as asked); M's sign at the nodes gives each cell's pattern (a node with M = 0 counts as
 //! inside: the feasible set is closed), saddles are decided by M at the cell's centre. The nodes
-//! are evaluated coarse to fine (a cell whose margin is large for its slope at its corners, or
-//! at its corners and centre, is settled, see `grid_values`), four poses at a time
-//! ([`Facets::margin_values`], compiled for AVX2 where the processor has it, with the same
-//! bits). On every cell edge whose
+//! are evaluated coarse to fine: a cell of [`COARSE`]² grid cells, or any of its quarters, is
+//! *settled* without evaluating the nodes inside it when a bound **proves** it uniform (see
+//! *Proved cells* below), four poses at a time ([`Facets::margin_values`], compiled for AVX2
+//! where the processor has it, with the same bits). On every cell edge whose
 //! ends differ the boundary point is found by bracketed root finding to the last bits (Illinois
 //! steps, bisection when they stall), on one facet function at a time and M checked at the
 //! bracket's inside end (see `Field::bracket`): **every vertex is on the boundary to
@@ -19,11 +19,52 @@
 //! grid, the projection marches on beyond it, and when such reaches make the boundary cross itself
 //! the slice is traced again without them); where the two ends bind different facets, the crease
 //! point (both facet functions zero, Newton's method on the two, kept only between the chord's
-//! ends) is inserted first. Cells whose
-//! corners agree but whose margin is small for its slope are probed, and a probe that disagrees
-//! with the regions (farther than twice the tolerance from their boundary) doubles the grid, as
-//! does a piece that could not be refined to the tolerance (it crosses a feature thinner than its
-//! cell), up to [`MAX_FEASIBLE_CELLS`]. Pieces along the box sides are straight.
+//! ends) is inserted first. Pieces along the box sides are straight.
+//!
+//! **Proved cells.** Behind the grid every cell not settled is proved uniform, or cut into
+//! quarters that are proved or cut again (see `certify`), down to [`CERTIFY_DEPTH`] levels (a
+//! 256th of a cell); the cells the boundary crosses are traced. Beside the boundary (within a
+//! cell's diagonal) the quadtree has a budget of its own and claims nothing: it looks for parts
+//! of a cell proved of the other side (a horn or an island the trace did not reach), and the
+//! cell's edge midpoints and centre are compared with the regions. Every node this quadtree
+//! evaluates is compared with the regions, and one on the other side
+//! (farther than twice the tolerance from their boundary) is a feature the grid missed: the grid
+//! is doubled, as it is for a piece that could not be refined to the tolerance (it crosses a
+//! feature thinner than its cell), up to [`MAX_FEASIBLE_CELLS`]. A rectangle is proved
+//!
+//! - by the facet functions as polynomials ([`certify`](super::certify)): with scaled columns
+//!   every `m_{S,σ}` has the sign of `F_{S,σ} = Σ_{j∉S} g_j(σD_{S,j}) / L_j + min_W σE_{S,w}`,
+//!   `D` and `E` cubic polynomials of the position and `L_j` the cable lengths; interval bounds
+//!   over the rectangle (each cubic's Taylor expansion at its centre, the lengths' exact nearest
+//!   and farthest values) prove every F positive (feasible throughout) or one negative
+//!   (infeasible throughout);
+//! - or, where that fails (beside a pose where a facet's cables are dependent, so F = 0 there),
+//!   by the margin's change bound: the available set's support function moves by at most
+//!   `Σ_j f_max,j |Δa_j|` when the columns move by `Δa_j`, and a unit column turns by at most
+//!   the chord of `asin(r / L_j)` within `r` of a pose, so M keeps its sign within `r` of a
+//!   corner whose |M| exceeds `Σ_j f_max,j √(1 + ρ²) · chord` (ρ the attachment radius; for a
+//!   feasible corner M is the distance to the boundary of the available set, 1-Lipschitz in
+//!   it; for an infeasible one the facet value bounds that distance from below). Each corner
+//!   covers its own quarter of the rectangle.
+//!
+//! Both are rigorous up to a stated rounding allowance
+//! ([`FACET_POLY_ROUNDING`](super::certify::FACET_POLY_ROUNDING), [`CERTIFY_ROUNDING`]). **So every pose farther than a grid cell's diagonal from the boundary
+//! and from the effective anchors lies in a proved cell**, on the side the regions give it
+//! (its cell's corners are nodes of the grid or of the quadtree, each compared with the
+//! regions), unless the slice reports unresolved cells ([`FeasibleStats::unresolved_cells`],
+//! and a note on the command line): cells of the floor (a 256th of a grid cell, or where the
+//! quadtree's budget of one sub-cell per grid cell ran out) away from the boundary that neither
+//! bound could decide: a near tangency (margins within a small fraction of the force scale
+//! over a valley), a feature thinner than the floor, a small margin beside dependent facet
+//! cables. At an effective anchor `a_j − R b_j` cable j has zero length and the margin is
+//! undefined; the cells around one are counted apart ([`FeasibleStats::anchor_cells`]). Where
+//! the largest grid still has a node on the wrong side, nothing is claimed
+//! ([`FeasibleStats::missed`]). In 400 random designs of the property test (`PROPTEST_CASES=400
+//! cargo test --release --test feasible random_feasible`), 258 slices were proved with neither
+//! unresolved nor anchor cells, 56 had only anchor cells, 29 had unresolved cells (24 of them
+//! degenerate designs, in boxes up to 100 times the robot) and 58 were flagged as missed, 53
+//! of those with pieces that could not be refined (horns and cusps thinner than the finest
+//! grid, see below).
 //!
 //! **Self-checks on every run** (a failure is an error of class "inconsistent", exit 3):
 //! every boundary vertex within [`VERTEX_ON_FACET`] of the box diagonal of its facet's zero
@@ -31,13 +72,15 @@
 //! and at [`FEASIBLE_CHECK_POINTS`] points of the box away from the boundary, the region's
 //! verdict equals the tension LP's (clarabel, one problem per vertex of the required set).
 //!
-//! **Not guaranteed:** a piece of the feasible set that fits between the grid's nodes (narrower
-//! than a cell, or a hole smaller than one) and that no probe lands in is not seen, and a horn
-//! the grid cuts into pieces whose reaches overlap is cut off where it is thinner than the finest
-//! grid (`tests/data/feasible-thin-cusp.toml`, `tests/data/feasible-corner-horn.toml`: about 2
-//! in 1 000 random designs of the property test): raise the resolution to see finer features. Unlike the controllable slice, the facet functions are not polynomials (cable
-//! lengths no longer cancel), so there is no resultant to prove every branch found.
+//! **Not guaranteed:** within a grid cell's diagonal of the boundary, a feature of the feasible
+//! set (or a hole) too thin to hold a proved sub-cell of the quadtree, that none of its nodes
+//! lands in, is not seen, and a horn the grid cuts
+//! into pieces whose reaches overlap is cut off where it is thinner than the finest grid
+//! (`tests/data/feasible-thin-cusp.toml`, `tests/data/feasible-corner-horn.toml`: about 2 in
+//! 1 000 random designs of the property test): raise the resolution to see finer features. The
+//! chords are within the tolerance of the curve by their midpoints' distance, not by a bound.
 
+use super::certify::{FacetPolys, Goal};
 use super::{unit_matrix_into, FacetId, Facets, FeasibleError, FeasibleSpec, Required};
 use crate::closure::ClosureError;
 use crate::error::ErrorClass;
@@ -50,6 +93,7 @@ use crate::tolerance::{
 };
 use std::collections::HashMap;
 use std::hash::{BuildHasherDefault, Hasher};
+use std::rc::Rc;
 use std::time::Instant;
 
 /// Grid cells along the box's longer side by default: features down to 1/64 of the box are
@@ -73,6 +117,18 @@ pub const VERTEX_ON_FACET: f64 = 1e-9;
 /// `f_max = 1e12 N` and `f_min = 1 N` that leaves out the points just outside the controllable
 /// workspace, whose margins are fractions of a newton.
 pub const LP_DECISIVE: f64 = 1e-6;
+
+/// The rounding allowance of the margin's change bound, a fraction of the force scale: the
+/// margin's facet normals come from Householder steps on unit columns, accurate to some 1e-15
+/// for subsets far from dependent; 1e-9 leaves room for subsets a millionth from dependent.
+pub const CERTIFY_ROUNDING: f64 = 1e-9;
+
+/// Levels of the quadtree below a grid cell away from the boundary that the certification may
+/// descend (a cell's 256th), budget permitting (as many sub-cells in all as the grid has
+/// cells): a sub-cell that small still not proved is counted as unresolved
+/// ([`FeasibleStats::unresolved_cells`]). Deep enough for the crease of two facets whose margins
+/// are a thousandth of their slope times the cell.
+pub const CERTIFY_DEPTH: u32 = 8;
 
 /// Deepest chord refinement of one grid piece (a piece is halved at most this often).
 const MAX_REFINE_DEPTH: u32 = 30;
@@ -105,6 +161,26 @@ pub struct FeasibleStats {
     /// Pieces whose refinement stopped before the tolerance was met (no bracket along the chord's
     /// normal, or the depth limit).
     pub unrefined: usize,
+    /// Cells proved uniform by the facet bound (grid cells, counting those under a proved coarser
+    /// cell, and the certification's sub-cells).
+    pub certified_cells: usize,
+    /// Cells of the certification's floor whose corners agree but that the bound could not
+    /// prove uniform, or that its budget cut off (their centres compared with the regions),
+    /// farther than a grid cell's diagonal from the boundary and from the effective anchors:
+    /// where a feature between the nodes could still hide (a near tangency, a feature too thin for the finest
+    /// level, a pose where a facet's cables are dependent and the margin is small). 0 means
+    /// every pose farther than a grid cell from the boundary is proved on its side.
+    pub unresolved_cells: usize,
+    /// Cells like the unresolved ones but within a grid cell's diagonal of an effective anchor
+    /// (`a_j − R b_j`, where cable j has zero length and the margin is undefined): around such a
+    /// point no bound holds, and the cells shrink towards it until the floor.
+    pub anchor_cells: usize,
+    /// The total area of the cells left unproved, square metres: those the boundary crosses
+    /// (their quarters, where not proved), those beside it and the unresolved ones.
+    pub unproved_area: f64,
+    /// Whether the certification still found a node on the wrong side of the regions on the
+    /// largest grid ([`MAX_FEASIBLE_CELLS`]): a feature too fine for it.
+    pub missed: bool,
     /// The largest first-order distance of a vertex from its facet's zero set, metres.
     pub max_vertex_distance: f64,
     /// Points compared with the LP by the self-check.
@@ -146,6 +222,13 @@ impl FeasibleSlice {
     /// Whether the free-axis point `p` is in the feasible region (point in polygon).
     pub fn contains(&self, p: [f64; 2]) -> bool {
         self.workspace.contains(p)
+    }
+
+    /// The grid's cell size, metres: the longer side of a cell of the final grid.
+    pub fn cell_size(&self) -> f64 {
+        let b = self.bounds;
+        ((b[0][1] - b[0][0]) / self.stats.cells[0].max(1) as f64)
+            .max((b[1][1] - b[1][0]) / self.stats.cells[1].max(1) as f64)
     }
 
     /// The box diagonal, metres.
@@ -244,6 +327,14 @@ struct Field<'a> {
     /// M and the binding facet where [`Field::binding_value`] has been evaluated (a root's
     /// bracket ends with it at the root, which is then labelled).
     bound: FastMap<[u64; 2], (f64, Option<FacetId>)>,
+    /// The facet functions as polynomials, for proving cells uniform.
+    polys: FacetPolys,
+    /// Per cable, `f_max · √(1 + ρ²)` (ρ the largest attachment radius), for
+    /// [`Field::change_bound`].
+    weight: Vec<f64>,
+    /// The rounding allowance of [`Field::change_bound`], newtons: [`CERTIFY_ROUNDING`] of the
+    /// force scale.
+    rounding: f64,
 }
 
 /// A hash map with [`PointHasher`].
@@ -282,6 +373,28 @@ impl Hasher for PointHasher {
 }
 
 impl Field<'_> {
+    /// A bound on how much the margin can change from `q` to any pose of the plane within `r`
+    /// of it, newtons: `Σ_j f_max,j √(1 + ρ²) · 2 sin(asin(r / L_j) / 2)`, plus the rounding
+    /// allowance (see the [certification's docs](super::certify), *The fallback*). Infinite
+    /// once a cable could reach zero length.
+    fn change_bound(&self, q: [f64; 2], r: f64) -> f64 {
+        let p = self.point(q);
+        let mut col = [0.0; 6];
+        let mut sum = 0.0;
+        for (i, w) in self.weight.iter().enumerate() {
+            let l = self
+                .frame
+                .scaled_column(i, &p, &mut col[..self.frame.dof()]);
+            if !(r < l) {
+                return f64::INFINITY;
+            }
+            // The chord of the angle asin(x), free of cancellation for small x.
+            let x = r / l;
+            sum += w * x * (2.0 / (1.0 + (1.0 - x * x).sqrt())).sqrt();
+        }
+        sum * (1.0 + 1e-12) + self.rounding
+    }
+
     fn point(&self, q: [f64; 2]) -> [f64; 3] {
         let mut p = [0.0; 3];
         p[self.free[0]] = q[0];
@@ -334,6 +447,21 @@ impl Field<'_> {
         out
     }
 
+    /// M at every point of `qs`: remembered values where known, the others evaluated together
+    /// ([`Field::m_many`], each once).
+    fn values(&mut self, qs: &[[f64; 2]]) -> Vec<f64> {
+        let key = |q: &[f64; 2]| [q[0].to_bits(), q[1].to_bits()];
+        let mut fresh: Vec<[f64; 2]> = Vec::new();
+        let mut seen: FastMap<[u64; 2], ()> = FastMap::default();
+        for q in qs {
+            if !self.bound.contains_key(&key(q)) && seen.insert(key(q), ()).is_none() {
+                fresh.push(*q);
+            }
+        }
+        self.m_many(&fresh);
+        qs.iter().map(|q| self.bound[&key(q)].0).collect()
+    }
+
     /// M and the facet binding at q.
     fn binding_value(&mut self, q: [f64; 2]) -> (f64, Option<FacetId>) {
         let key = [q[0].to_bits(), q[1].to_bits()];
@@ -348,6 +476,20 @@ impl Field<'_> {
         };
         self.bound.insert(key, v);
         v
+    }
+
+    /// The binding facets already known at the points `qs`, as [`FacetPolys::open_facets`]'s
+    /// codes `2 k + (σ < 0)`.
+    fn binding_codes(&self, qs: &[[f64; 2]]) -> Vec<u32> {
+        let mut codes: Vec<u32> = qs
+            .iter()
+            .filter_map(|q| self.bound.get(&[q[0].to_bits(), q[1].to_bits()]))
+            .filter_map(|(_, f)| *f)
+            .map(|f| 2 * f.subset + u32::from(f.sign < 0))
+            .collect();
+        codes.sort_unstable();
+        codes.dedup();
+        codes
     }
 
     /// The binding facet at q.
@@ -580,6 +722,20 @@ pub fn compute_feasible_slice(
         cell: diag,
         reach: true,
         bound: HashMap::default(),
+        weight: {
+            let rho = Frame::new(robot, plane.orientation).attachment_radius();
+            let s = (1.0 + rho * rho).sqrt();
+            required.limits.iter().map(|l| l[1] * s).collect()
+        },
+        rounding: CERTIFY_ROUNDING * required.force_scale(),
+        polys: FacetPolys::new(
+            &Frame::new(robot, plane.orientation),
+            &required,
+            plane.map.free,
+            plane.map.fixed,
+            plane.map.fixed_value,
+            b,
+        ),
     };
     // First with pieces allowed to reach beyond their cells (horns narrower than the grid); if
     // that makes the boundary cross itself (a horn cut into pieces by the grid, whose reaches
@@ -590,14 +746,28 @@ pub fn compute_feasible_slice(
         field.reach = reach;
         let mut cells = first_cells;
         let traced = loop {
-            let c = contour(&mut field, &facets, b, cells, tol, diag)?;
+            let mut c = contour(&mut field, &facets, b, cells, tol, diag)?;
             // A piece that could not be refined to the tolerance crosses a feature thinner than
-            // its cell, like a probe on the wrong side: both double the grid.
-            if cells * 2 > MAX_FEASIBLE_CELLS
-                || (c.stats.unrefined == 0
-                    && !missed_feature(&mut field, &c.regions, &c.val, c.nc, b, tol))
-            {
-                break c;
+            // its cell, like a node on the wrong side: both double the grid.
+            let last = cells * 2 > MAX_FEASIBLE_CELLS;
+            if c.stats.unrefined == 0 || last {
+                let cert = certify(
+                    &mut field,
+                    &c.regions,
+                    &c.val,
+                    (&c.proven, &c.lists),
+                    c.nc,
+                    b,
+                    tol,
+                );
+                c.stats.certified_cells = cert.certified + c.proven.iter().filter(|&&p| p).count();
+                c.stats.unresolved_cells = cert.unresolved;
+                c.stats.anchor_cells = cert.anchor_cells;
+                c.stats.unproved_area = cert.unproved_area;
+                c.stats.missed = cert.missed;
+                if !cert.missed || last {
+                    break c;
+                }
             }
             cells *= 2;
         };
@@ -625,6 +795,19 @@ pub fn compute_feasible_slice(
     slice.stats.facet_evaluations = field.facet_evaluations;
     slice.stats.elapsed_ms = t0.elapsed().as_secs_f64() * 1e3;
     Ok(slice)
+}
+
+/// The grid's node (i, j) of `nc` cells over the box `b`: the same bits wherever it is asked
+/// for (the remembered margins are keyed by them), the box's own sides at the last.
+fn grid_node(b: [[f64; 2]; 2], nc: [usize; 2], i: usize, j: usize) -> [f64; 2] {
+    let at = |k: usize, i: usize| {
+        if i == nc[k] {
+            b[k][1]
+        } else {
+            b[k][0] + (b[k][1] - b[k][0]) * i as f64 / nc[k] as f64
+        }
+    };
+    [at(0, i), at(1, j)]
 }
 
 /// The slice from its parts.
@@ -678,6 +861,10 @@ struct Contour {
     /// The margin at the grid's nodes (row-major, `nc[0] + 1` a row; ±∞ for a settled cell's
     /// nodes that were not evaluated).
     val: Vec<f64>,
+    /// Per grid cell (row-major), whether a certified coarser cell covers it.
+    proven: Vec<bool>,
+    /// Per grid cell not proved, the facets its last proof attempt left open (`None`: all).
+    lists: Vec<Open>,
     /// The grid's cells along x and y.
     nc: [usize; 2],
 }
@@ -698,23 +885,10 @@ fn contour(
         ((cells as f64 * span[0] / longer).ceil() as usize).max(1),
         ((cells as f64 * span[1] / longer).ceil() as usize).max(1),
     ];
-    let node = |i: usize, j: usize| -> [f64; 2] {
-        [
-            if i == nc[0] {
-                b[0][1]
-            } else {
-                b[0][0] + span[0] * i as f64 / nc[0] as f64
-            },
-            if j == nc[1] {
-                b[1][1]
-            } else {
-                b[1][0] + span[1] * j as f64 / nc[1] as f64
-            },
-        ]
-    };
+    let node = |i: usize, j: usize| grid_node(b, nc, i, j);
     let nx = nc[0] + 1;
     field.cell = (span[0] / nc[0] as f64).max(span[1] / nc[1] as f64);
-    let val = grid_values(field, nc, &node);
+    let (val, proven, lists) = grid_values(field, nc, &node);
     let inside = |i: usize, j: usize| val[j * nx + i] >= 0.0;
     let width = ROOT_WIDTH * diag;
     let b_box = [[b[0][0], b[1][0]], [b[0][1], b[1][1]]];
@@ -933,36 +1107,40 @@ fn contour(
         ids,
         stats,
         val,
+        proven,
+        lists,
         nc,
     })
 }
 
 /// Grid cells per coarse cell along each axis: the margin is evaluated first at the coarse
-/// nodes, and finer nodes only inside cells that are not settled (see [`grid_values`]).
+/// nodes, and finer nodes only inside cells that are not settled (proved uniform).
 const COARSE: usize = 4;
 
-/// The margin at the fine grid's nodes (row-major), where it can matter, coarse to fine: first
-/// at every [`COARSE`]-th node; a cell is *settled* when its corners agree in sign and its
-/// smallest |M| exceeds [`SLOPE_SAFETY`] × (the largest difference quotient along the edges of
-/// it and its evaluated neighbours at its level, and its parent's) × half its diagonal (the
-/// disks of radius |M| / (safety × slope) around its corners cover it). A cell whose corners
-/// agree but fall short is looked at in its centre first: it is settled when the centre has the
-/// same sign and the five values (the slope now also over the centre's quotients) exceed the
-/// safety × slope × half the cell's longer side (each quarter cell is covered by the disks of
-/// its outer corner and of the centre). An unsettled cell is halved (its edge midpoints and
-/// centre evaluated) down to the fine cells.
-/// A settled cell's fine nodes that no unsettled cell evaluated take its sign (±∞, "not
-/// evaluated"). Where a node on a settled cell's side, evaluated for a finer neighbour, has the
-/// other sign, the fine edge between them is a crossing like any other: its root is found on M
-/// itself (a filled value stands only for its sign), and a wrong sign there would fail the
-/// vertex check, never pass silently.
+/// The facets a cell's proof left open, for its parts (codes of
+/// [`FacetPolys::open_facets`]); `None`: all of them.
+type Open = Option<Rc<[u32]>>;
+
+/// The margin at the fine grid's nodes (row-major), where it can matter, coarse to fine; per
+/// fine cell (row-major) whether a proved coarser cell covers it; and per fine cell the facets
+/// its last proof attempt left open (for [`certify`]). First at every [`COARSE`]-th node; a
+/// cell is *settled* when [`proved_among`] proves it uniform (its corners agree in sign, and
+/// the change bound or the facet polynomials prove their side throughout). An unsettled cell
+/// is halved (its edge midpoints and centre evaluated), its parts given the facets it left
+/// open, down to the fine cells. A settled cell's fine nodes that no unsettled cell evaluated
+/// take its sign (±∞, "not evaluated"). Where a node on a settled cell's side, evaluated for a
+/// finer neighbour, has the other sign, the fine edge between them is a crossing like any
+/// other: its root is found on M itself (a filled value stands only for its sign), and a wrong
+/// sign there would fail the vertex check, never pass silently (it cannot happen: the settled
+/// cell's sign is proved).
 fn grid_values(
     field: &mut Field,
     nc: [usize; 2],
     node: &dyn Fn(usize, usize) -> [f64; 2],
-) -> Vec<f64> {
+) -> (Vec<f64>, Vec<bool>, Vec<Open>) {
     let nx = nc[0] + 1;
     let mut val = vec![f64::NAN; nx * (nc[1] + 1)];
+    let mut proven = vec![false; nc[0] * nc[1]];
     // The margin at the nodes `ks` (row-major indices) not yet known, evaluated together.
     let evaluate = |field: &mut Field, val: &mut [f64], ks: &mut Vec<usize>| {
         ks.sort_unstable();
@@ -979,11 +1157,10 @@ fn grid_values(
     if cc[0] < 3 || cc[1] < 3 {
         todo.extend(0..val.len());
         evaluate(field, &mut val, &mut todo);
-        return val;
+        return (val, proven, vec![None; nc[0] * nc[1]]);
     }
-    // A cell: fine index ranges [i0, i1] × [j0, j1], and the slope bound it inherits.
-    type Cell = ([usize; 4], f64);
-    let mut cells: Vec<Cell> = Vec::new();
+    // A cell: fine index ranges [i0, i1] × [j0, j1].
+    let mut cells: Vec<[usize; 4]> = Vec::new();
     for cj in 0..cc[1] {
         for ci in 0..cc[0] {
             let c = [
@@ -998,105 +1175,64 @@ fn grid_values(
                 c[3] * nx + c[0],
                 c[3] * nx + c[1],
             ]);
-            cells.push((c, 0.0));
+            cells.push(c);
         }
     }
     evaluate(field, &mut val, &mut todo);
     let mut settled: Vec<([usize; 4], bool)> = Vec::new();
     let mut step = COARSE;
+    let corners = |val: &[f64], c: &[usize; 4]| {
+        [
+            val[c[2] * nx + c[0]],
+            val[c[2] * nx + c[1]],
+            val[c[3] * nx + c[1]],
+            val[c[3] * nx + c[0]],
+        ]
+    };
+    let corner_points = |c: &[usize; 4]| {
+        [
+            node(c[0], c[2]),
+            node(c[1], c[2]),
+            node(c[1], c[3]),
+            node(c[0], c[3]),
+        ]
+    };
+    // The facets each cell's ancestors left open (`None`: all of them), and per fine cell the
+    // ones its last proof attempt left, for `certify`.
+    let mut cells: Vec<([usize; 4], Open)> = cells.into_iter().map(|c| (c, None)).collect();
+    let mut lists: Vec<Open> = vec![None; nc[0] * nc[1]];
     while !cells.is_empty() {
-        let corners = |val: &[f64], c: &[usize; 4]| {
-            [
-                val[c[2] * nx + c[0]],
-                val[c[2] * nx + c[1]],
-                val[c[3] * nx + c[1]],
-                val[c[3] * nx + c[0]],
-            ]
-        };
-        let size = |c: &[usize; 4]| {
-            let (p, q) = (node(c[0], c[2]), node(c[1], c[3]));
-            [q[0] - p[0], q[1] - p[1]]
-        };
-        // Each cell's own largest difference quotient, keyed by its position at this level.
-        let mut own: FastMap<(usize, usize), f64> = FastMap::default();
-        own.reserve(cells.len());
-        for (c, _) in &cells {
-            let v = corners(&val, c);
-            let h = size(c);
-            let q = if v.iter().all(|x| x.is_finite()) {
-                ((v[1] - v[0]).abs() / h[0])
-                    .max((v[2] - v[3]).abs() / h[0])
-                    .max((v[3] - v[0]).abs() / h[1])
-                    .max((v[2] - v[1]).abs() / h[1])
-            } else {
-                f64::INFINITY
-            };
-            own.insert((c[0] / step, c[2] / step), q);
-        }
-        let mut next: Vec<Cell> = Vec::new();
+        let mut next: Vec<([usize; 4], Open)> = Vec::new();
         // Halve: the children's corners.
-        let mut halve = |c: &[usize; 4], slope: f64, todo: &mut Vec<usize>| {
+        let mut halve = |c: &[usize; 4], open: &Open, todo: &mut Vec<usize>| {
             let mi = (c[0] + step / 2).min(c[1]);
             let mj = (c[2] + step / 2).min(c[3]);
             for (a0, a1) in [(c[0], mi), (mi, c[1])] {
                 for (b0, b1) in [(c[2], mj), (mj, c[3])] {
                     if a0 < a1 && b0 < b1 {
                         todo.extend([b0 * nx + a0, b0 * nx + a1, b1 * nx + a0, b1 * nx + a1]);
-                        next.push(([a0, a1, b0, b1], slope));
+                        next.push(([a0, a1, b0, b1], open.clone()));
                     }
                 }
             }
         };
-        // Cells whose corners agree but do not settle them: their centres are looked at first.
-        let centre = |c: &[usize; 4]| (c[2] + step / 2) * nx + c[0] + step / 2;
-        let mut centred: Vec<([usize; 4], f64, bool)> = Vec::new();
-        for (c, inherited) in &cells {
+        for (c, among) in &cells {
             let v = corners(&val, c);
-            let (ci, cj) = (c[0] / step, c[2] / step);
-            let mut slope = *inherited;
-            for nj in cj.saturating_sub(1)..=cj + 1 {
-                for ni in ci.saturating_sub(1)..=ci + 1 {
-                    if let Some(q) = own.get(&(ni, nj)) {
-                        slope = slope.max(*q);
-                    }
-                }
-            }
             let inside = v[0] >= 0.0;
-            let agree = v.iter().all(|&x| (x >= 0.0) == inside && x.is_finite());
-            let h = size(c);
-            let least = v.iter().map(|x| x.abs()).fold(f64::INFINITY, f64::min);
-            if agree && least > SLOPE_SAFETY * slope * h[0].hypot(h[1]) / 2.0 {
-                settled.push((*c, inside));
-                continue;
-            }
-            if step == 1 {
-                continue;
-            }
-            if agree && c[1] - c[0] == step && c[3] - c[2] == step {
-                todo.push(centre(c));
-                centred.push((*c, slope, inside));
+            let pts = corner_points(c);
+            let open = match proved_among(field, &v, pts[0], pts[2], among.as_deref()) {
+                Ok(()) => {
+                    settled.push((*c, inside));
+                    continue;
+                }
+                // Where the corners disagree no facets were looked at: the ancestors' stand.
+                Err(Some(open)) if v.iter().all(|&x| (x >= 0.0) == inside) => Some(Rc::from(open)),
+                Err(_) => among.clone(),
+            };
+            if step > 1 {
+                halve(c, &open, &mut todo);
             } else {
-                halve(c, slope, &mut todo);
-            }
-        }
-        // A centre of the corners' sign settles its cell when the five disks of radius
-        // |M| / (safety × slope) cover it: each quarter cell is covered by the disks of its
-        // outer corner and the centre once both radii reach the larger half side.
-        evaluate(field, &mut val, &mut todo);
-        for (c, slope, inside) in centred {
-            let v = corners(&val, &c);
-            let mc = val[centre(&c)];
-            let h = size(&c);
-            let half = h[0].hypot(h[1]) / 2.0;
-            let slope = v.iter().fold(slope, |q, &x| q.max((mc - x).abs() / half));
-            let least = v.iter().fold(mc.abs(), |a, x| a.min(x.abs()));
-            if mc.is_finite()
-                && (mc >= 0.0) == inside
-                && least > SLOPE_SAFETY * slope * h[0].max(h[1]) / 2.0
-            {
-                settled.push((c, inside));
-            } else {
-                halve(&c, slope, &mut todo);
+                lists[c[2] * nc[0] + c[0]] = open;
             }
         }
         evaluate(field, &mut val, &mut todo);
@@ -1116,30 +1252,131 @@ fn grid_values(
                 }
             }
         }
+        for j in c[2]..c[3] {
+            for i in c[0]..c[1] {
+                proven[j * nc[0] + i] = true;
+            }
+        }
     }
-    val
+    (val, proven, lists)
 }
 
-/// How far beyond the grid's local slope a cell's corner values are trusted: a cell whose
-/// corners agree in sign, but whose smallest |M| is within this many times (local slope × half
-/// its diagonal), is probed inside. The local slope is the largest difference quotient along the
-/// grid edges of the cell and its eight neighbours.
-const SLOPE_SAFETY: f64 = 2.0;
+/// Whether the bound proves the rectangle with corners `lo`, `hi` uniform, of the sign of the
+/// margins `v` at its corners (all finite and of one sign), given the facets an enclosing cell
+/// left open (`among`; `None`: all): by the change bound ([`fallback`]) or the facet
+/// polynomials ([`FacetPolys::open_facets`]). `Ok` when proved, else the facets this cell
+/// leaves open, for its parts (`None`: all of them, or the corners disagree).
+fn proved_among(
+    field: &Field,
+    v: &[f64; 4],
+    lo: [f64; 2],
+    hi: [f64; 2],
+    among: Option<&[u32]>,
+) -> Result<(), Option<Vec<u32>>> {
+    let inside = v[0] >= 0.0;
+    let agree = v.iter().all(|&x| x.is_finite() && (x >= 0.0) == inside);
+    if !agree {
+        return Err(None);
+    }
+    if fallback(field, v, lo, hi) {
+        return Ok(());
+    }
+    let hint = if inside {
+        Vec::new()
+    } else {
+        field.binding_codes(&[lo, [hi[0], lo[1]], hi, [lo[0], hi[1]]])
+    };
+    let goal = if inside {
+        Goal::Open
+    } else {
+        Goal::Outside { hint: &hint }
+    };
+    match field.polys.open_facets([lo, hi], among, goal) {
+        Some((open, negative)) => {
+            if agree && (if inside { open.is_empty() } else { negative }) {
+                Ok(())
+            } else {
+                Err(Some(open))
+            }
+        }
+        None => Err(None),
+    }
+}
 
-/// Whether the grid may have missed a feature between its nodes: every cell whose corners agree
-/// in sign, but whose margin could change sign inside it by the local slope estimate, is probed
-/// at its centre and its four quarter points; a probe on the other side of the regions' verdict,
-/// farther than twice the tolerance `tol` from their boundary, means a feature the grid did not
-/// see (the caller then doubles the grid). Nearer the boundary the regions' chords may rightly
-/// disagree with M (they are within `tol` of the curve, not on it), as they may with `verify`.
-fn missed_feature(
+/// The change-bound proof of [`proved_among`]: each corner's margin exceeds the change bound over half
+/// the diagonal (the farthest its own quarter of the rectangle gets from it).
+fn fallback(field: &Field, v: &[f64; 4], lo: [f64; 2], hi: [f64; 2]) -> bool {
+    let r = (hi[0] - lo[0]).hypot(hi[1] - lo[1]) / 2.0;
+    let corners = [lo, [hi[0], lo[1]], hi, [lo[0], hi[1]]];
+    v.iter()
+        .zip(corners)
+        .all(|(m, q)| m.abs() > field.change_bound(q, r))
+}
+
+/// What [`certify`] found on one grid.
+#[derive(Debug, Clone, Copy, Default)]
+struct Certification {
+    /// A node of the quadtree on the other side of the regions' verdict, farther than twice the
+    /// tolerance from their boundary: a feature the grid did not see.
+    missed: bool,
+    /// Cells (grid cells and quadtree sub-cells) the bound proved uniform.
+    certified: usize,
+    /// Floor cells whose corners agree but that no bound proved uniform, farther than a grid
+    /// cell's diagonal from the regions' boundary and from the effective anchors.
+    unresolved: usize,
+    /// Such cells within a grid cell's diagonal of an effective anchor.
+    anchor_cells: usize,
+    /// The floor cells' total area, square metres.
+    unproved_area: f64,
+}
+
+/// [`Certification`] while it is counted, with what sorts the floor's cells.
+struct Tally {
+    c: Certification,
+    beside: f64,
+    /// The effective anchors: plane coordinates and distance from the plane.
+    anchors: Vec<[f64; 3]>,
+}
+
+impl Tally {
+    /// Counts a floor cell of size `s` centred at `q`: `claimed` when it is away from the
+    /// boundary (its grid cell's centre farther than a cell's diagonal) and its corners agree.
+    fn unresolved(&mut self, q: [f64; 2], claimed: bool, s: &[f64; 2]) {
+        self.c.unproved_area += s[0] * s[1];
+        if !claimed {
+            return;
+        }
+        let near = self
+            .anchors
+            .iter()
+            .any(|g| (g[0] - q[0]).hypot(g[1] - q[1]).hypot(g[2]) <= self.beside);
+        if near {
+            self.c.anchor_cells += 1;
+        } else {
+            self.c.unresolved += 1;
+        }
+    }
+}
+
+/// The second line behind the grid: every grid cell not covered by a cell [`grid_values`]
+/// settled and whose corners agree is proved uniform ([`proved_among`]) or cut into quarters, each
+/// proved or cut again: down to [`CERTIFY_DEPTH`] levels away from the boundary (budget
+/// permitting), one level beside it. The cells the boundary crosses are traced, not
+/// checked. Every new node of that quadtree is compared with the regions: a node on the other
+/// side of their verdict, farther than twice the tolerance `tol` from their boundary, means a
+/// feature the grid did not see (the caller then doubles the grid). Nearer the boundary the
+/// regions' chords may rightly disagree with M (they are within `tol` of the curve, not on it),
+/// as they may with `verify`. The cells left at the floor are counted.
+#[allow(clippy::too_many_arguments)]
+fn certify(
     field: &mut Field,
     regions: &Regions,
     val: &[f64],
+    (proven, lists): (&[bool], &[Open]),
     nc: [usize; 2],
     b: [[f64; 2]; 2],
     tol: f64,
-) -> bool {
+) -> Certification {
     let wrong = |q: [f64; 2], m: f64| {
         (m >= 0.0) != regions.contains(q) && regions.boundary_distance(q) > 2.0 * tol
     };
@@ -1148,70 +1385,232 @@ fn missed_feature(
         (b[0][1] - b[0][0]) / nc[0] as f64,
         (b[1][1] - b[1][0]) / nc[1] as f64,
     ];
-    let v = |i: usize, j: usize| val[j * nx + i];
-    // Per cell, the largest difference quotient of its own four edges.
-    let mut own = vec![0.0f64; nc[0] * nc[1]];
+    // Floor cells nearer the boundary than this (a grid cell's diagonal) are its neighbourhood,
+    // and so are those that near an effective anchor (a cable of zero length, where the
+    // margin is undefined and no bound holds).
+    let beside = h[0].hypot(h[1]);
+    let spatial = field.frame.kind().dim() == 3;
+    let mut out = Tally {
+        c: Certification::default(),
+        beside,
+        anchors: field
+            .frame
+            .effective_anchors()
+            .iter()
+            .map(|g| {
+                // Planar kinds measure lengths in the plane.
+                let off = if spatial {
+                    g[field.fixed] - field.value
+                } else {
+                    0.0
+                };
+                [g[field.free[0]], g[field.free[1]], off]
+            })
+            .collect(),
+    };
+    let agree = |v: &[f64; 4]| v.iter().all(|&x| (x >= 0.0) == (v[0] >= 0.0));
+    let corners = |x0: [f64; 2], s: [f64; 2]| {
+        [
+            x0,
+            [x0[0] + s[0], x0[1]],
+            [x0[0] + s[0], x0[1] + s[1]],
+            [x0[0], x0[1] + s[1]],
+        ]
+    };
+    // Cells beside the boundary, to be checked: lower-left corner, size, corners' margins.
+    let mut check: Vec<([f64; 2], [f64; 2], [f64; 4])> = Vec::new();
+    // Cells away from it, to be proved: lower-left corner, size, the side to prove (inside)
+    // and the facets the parent left open (`None`: all).
+    let mut away: Vec<Away> = Vec::new();
+    let mut beside_tree: Vec<Away> = Vec::new();
     for j in 0..nc[1] {
         for i in 0..nc[0] {
-            let c = [v(i, j), v(i + 1, j), v(i + 1, j + 1), v(i, j + 1)];
-            if c.iter().all(|x| x.is_finite()) {
-                own[j * nc[0] + i] = ((c[1] - c[0]).abs() / h[0])
-                    .max((c[2] - c[3]).abs() / h[0])
-                    .max((c[3] - c[0]).abs() / h[1])
-                    .max((c[2] - c[1]).abs() / h[1]);
-            } else {
-                own[j * nc[0] + i] = 0.0; // settled on the coarse grid: no slope seen
-            }
-        }
-    }
-    let half = h[0].hypot(h[1]) / 2.0;
-    let mut probes: Vec<([f64; 2], f64)> = Vec::new();
-    for j in 0..nc[1] {
-        for i in 0..nc[0] {
-            let c = [v(i, j), v(i + 1, j), v(i + 1, j + 1), v(i, j + 1)];
-            let inside = c[0] >= 0.0;
-            if c.iter().any(|&x| (x >= 0.0) != inside) {
-                continue; // the cell's crossings are traced
-            }
-            if c.iter().any(|x| !x.is_finite()) {
-                continue; // settled on the coarse grid (see grid_values)
-            }
-            let mut slope = 0.0f64;
-            for dj in -1i64..=1 {
-                for di in -1i64..=1 {
-                    let (ii, jj) = (i as i64 + di, j as i64 + dj);
-                    if ii >= 0 && jj >= 0 && (ii as usize) < nc[0] && (jj as usize) < nc[1] {
-                        slope = slope.max(own[jj as usize * nc[0] + ii as usize]);
-                    }
-                }
-            }
-            let least = c.iter().map(|x| x.abs()).fold(f64::INFINITY, f64::min);
-            if !(least <= SLOPE_SAFETY * slope * half) {
+            if proven[j * nc[0] + i] {
                 continue;
             }
-            let x0 = [b[0][0] + i as f64 * h[0], b[1][0] + j as f64 * h[1]];
-            probes.push((x0, slope));
-        }
-    }
-    // The centres (evaluated together), then the quarter points only where the centre's value
-    // could still hide a sign change in a quarter cell.
-    let centres: Vec<[f64; 2]> = probes
-        .iter()
-        .map(|(x0, _)| [x0[0] + 0.5 * h[0], x0[1] + 0.5 * h[1]])
-        .collect();
-    let mut quarters = Vec::new();
-    for (((x0, slope), c), mc) in probes.iter().zip(&centres).zip(field.m_many(&centres)) {
-        if wrong(*c, mc) {
-            return true;
-        }
-        if mc.abs() <= SLOPE_SAFETY * slope * half / 2.0 {
-            for (fx, fy) in [(0.25, 0.25), (0.75, 0.25), (0.75, 0.75), (0.25, 0.75)] {
-                quarters.push([x0[0] + fx * h[0], x0[1] + fy * h[1]]);
+            let v = |i: usize, j: usize| val[j * nx + i];
+            let c = [v(i, j), v(i + 1, j), v(i + 1, j + 1), v(i, j + 1)];
+            let x0 = grid_node(b, nc, i, j);
+            let hi = grid_node(b, nc, i + 1, j + 1);
+            let h = [hi[0] - x0[0], hi[1] - x0[1]];
+            if !agree(&c) {
+                // The boundary's own cells are traced, not checked.
+                out.c.unproved_area += h[0] * h[1];
+                continue;
+            }
+            // Beside the boundary nothing is claimed: a cell there the bound does not prove has
+            // its quarters' nodes compared with the regions. Away from it the cell is proved,
+            // or its quadtree goes as deep as the budget allows.
+            let centre = [x0[0] + h[0] / 2.0, x0[1] + h[1] / 2.0];
+            let among = lists[j * nc[0] + i].as_deref();
+            if regions.boundary_distance(centre) <= beside {
+                match proved_among(field, &c, x0, hi, among) {
+                    Ok(()) => out.c.certified += 1,
+                    Err(open) => {
+                        check.push((x0, h, c));
+                        let hint = field
+                            .binding_codes(&[x0, [hi[0], x0[1]], hi, [x0[0], hi[1]]])
+                            .into();
+                        beside_tree.push((x0, h, c[0] >= 0.0, open.map(Rc::from), hint));
+                    }
+                }
+                continue;
+            }
+            match proved_among(field, &c, x0, hi, among) {
+                Ok(()) => out.c.certified += 1,
+                Err(open) => {
+                    let hint = field
+                        .binding_codes(&[x0, [hi[0], x0[1]], hi, [x0[0], hi[1]]])
+                        .into();
+                    away.push((x0, h, c[0] >= 0.0, open.map(Rc::from), hint));
+                }
             }
         }
     }
-    let values = field.m_many(&quarters);
-    quarters.iter().zip(values).any(|(q, m)| wrong(*q, m))
+    // The checks beside the boundary: each cell's edge midpoints and centre.
+    let mut qs: Vec<[f64; 2]> = Vec::with_capacity(5 * check.len());
+    for (x0, s, _) in &check {
+        let (hx, hy) = (s[0] / 2.0, s[1] / 2.0);
+        qs.extend([
+            [x0[0] + hx, x0[1]],
+            [x0[0] + s[0], x0[1] + hy],
+            [x0[0] + hx, x0[1] + s[1]],
+            [x0[0], x0[1] + hy],
+            [x0[0] + hx, x0[1] + hy],
+        ]);
+        out.c.unproved_area += s[0] * s[1];
+    }
+    let ms = field.values(&qs);
+    if qs.iter().zip(&ms).any(|(q, m)| wrong(*q, *m)) {
+        out.c.missed = true;
+        return out.c;
+    }
+    // The quadtree away from the boundary, by the bound alone: a part of a cell whose corners
+    // agree and that the bound proves of their side needs no margins (the regions there, away
+    // from their boundary, are of that side too). Its budget: as many sub-cells as the grid has
+    // cells, so that a slice where little can be proved (a box far larger than the robot,
+    // dependent facets everywhere) costs at most a few bounds a cell more. A cell still not
+    // proved at the floor has its corners and centre evaluated and compared with the regions,
+    // is tried by the change bound, and is otherwise counted as unresolved; one left when the
+    // budget runs out has its centre compared and is counted.
+    let away = descend(field, away, nc[0] * nc[1], true);
+    out.c.certified += away.certified;
+    // Beside the boundary the same quadtree, with a budget of its own, looks for parts of a
+    // cell proved of the other side (a horn or an island the trace did not reach, wider than a
+    // few floor cells); what it cannot prove is left to the trace, as the cell was.
+    let beside_tree = descend(field, beside_tree, nc[0] * nc[1], false);
+    out.c.certified += beside_tree.certified;
+    let mut floor = away.floor;
+    let claimed = floor.len();
+    floor.extend(beside_tree.floor);
+    let mut qs: Vec<[f64; 2]> = Vec::with_capacity(5 * floor.len() + away.cut.len());
+    for (x0, s) in &floor {
+        qs.extend(corners(*x0, *s));
+        qs.push([x0[0] + s[0] / 2.0, x0[1] + s[1] / 2.0]);
+    }
+    // A cell the budget cut off is unresolved whatever its corners (the change bound rarely
+    // proves a cell the facet bound could not): its centre alone is compared.
+    let centres = qs.len();
+    qs.extend(
+        away.cut
+            .iter()
+            .map(|(x0, s)| [x0[0] + s[0] / 2.0, x0[1] + s[1] / 2.0]),
+    );
+    let ms = field.values(&qs);
+    if qs.iter().zip(&ms).any(|(q, m)| wrong(*q, *m)) {
+        out.c.missed = true;
+        return out.c;
+    }
+    for (k, (x0, s)) in floor.iter().enumerate() {
+        let v = [ms[5 * k], ms[5 * k + 1], ms[5 * k + 2], ms[5 * k + 3]];
+        let hi = [x0[0] + s[0], x0[1] + s[1]];
+        if agree(&v) && v.iter().all(|x| x.is_finite()) && fallback(field, &v, *x0, hi) {
+            out.c.certified += 1;
+        } else {
+            let q = [x0[0] + s[0] / 2.0, x0[1] + s[1] / 2.0];
+            out.unresolved(q, k < claimed, s);
+        }
+    }
+    for (q, (_, s)) in qs[centres..].iter().zip(&away.cut) {
+        out.unresolved(*q, true, s);
+    }
+    out.c
+}
+
+/// A cell for [`descend`]: lower-left corner, size, the side to prove (inside), the facets
+/// its parent left open (`None`: all) and those binding at its grid cell's corners (tried
+/// first to prove it infeasible).
+type Away = ([f64; 2], [f64; 2], bool, Open, Rc<[u32]>);
+
+/// The quadtree by the bound alone, breadth first: each cell is cut into quarters, each proved
+/// of its side (counted), proved of the other side (a feature inside the cell: returned, for
+/// its nodes to show it), or cut again, down to [`CERTIFY_DEPTH`] levels or until `budget`
+/// sub-cells have been bounded. The cells left then are returned too when `keep_floor`.
+fn descend(field: &Field, mut cells: Vec<Away>, mut budget: usize, keep_floor: bool) -> Descent {
+    let mut floor: Vec<([f64; 2], [f64; 2])> = Vec::new();
+    let mut cut: Vec<([f64; 2], [f64; 2])> = Vec::new();
+    let mut certified = 0;
+    let mut depth = 1;
+    while !cells.is_empty() {
+        if depth > CERTIFY_DEPTH || 4 * cells.len() > budget {
+            if keep_floor {
+                let to = if depth > CERTIFY_DEPTH {
+                    &mut floor
+                } else {
+                    &mut cut
+                };
+                to.extend(cells.iter().map(|(x0, s, ..)| (*x0, *s)));
+            }
+            break;
+        }
+        budget -= 4 * cells.len();
+        let mut next: Vec<Away> = Vec::with_capacity(2 * cells.len());
+        for (x0, s, inside, among, hint) in &cells {
+            let half = [s[0] / 2.0, s[1] / 2.0];
+            for y0 in [
+                *x0,
+                [x0[0] + half[0], x0[1]],
+                [x0[0] + half[0], x0[1] + half[1]],
+                [x0[0], x0[1] + half[1]],
+            ] {
+                let hi = [y0[0] + half[0], y0[1] + half[1]];
+                let goal = if *inside {
+                    Goal::Open
+                } else {
+                    Goal::Outside { hint }
+                };
+                match field.polys.open_facets([y0, hi], among.as_deref(), goal) {
+                    Some((open, negative)) => {
+                        if (*inside && open.is_empty()) || (!*inside && negative) {
+                            certified += 1;
+                        } else if (*inside && negative) || (!*inside && open.is_empty()) {
+                            floor.push((y0, half));
+                        } else {
+                            next.push((y0, half, *inside, Some(Rc::from(open)), hint.clone()));
+                        }
+                    }
+                    None => next.push((y0, half, *inside, None, hint.clone())),
+                }
+            }
+        }
+        cells = next;
+        depth += 1;
+    }
+    Descent {
+        floor,
+        cut,
+        certified,
+    }
+}
+
+/// What [`descend`] left: lower-left corners and sizes.
+struct Descent {
+    /// Cells at the floor, and cells proved of the other side.
+    floor: Vec<([f64; 2], [f64; 2])>,
+    /// Cells left when the budget ran out.
+    cut: Vec<([f64; 2], [f64; 2])>,
+    /// Sub-cells proved of their side.
+    certified: usize,
 }
 
 /// Appends a piece to the loop's arcs, joining it to the last arc when they share a label.

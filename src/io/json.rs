@@ -454,6 +454,11 @@ struct FeasibleStatsJson {
     unrefined: usize,
     max_vertex_distance: f64,
     checked_points: usize,
+    certified_cells: usize,
+    unresolved_cells: usize,
+    anchor_cells: usize,
+    unproved_area: f64,
+    missed: bool,
     elapsed_ms: Option<f64>,
 }
 
@@ -537,6 +542,11 @@ pub fn write_feasible_json(
             unrefined: s.stats.unrefined,
             max_vertex_distance: s.stats.max_vertex_distance,
             checked_points: s.stats.checked_points,
+            certified_cells: s.stats.certified_cells,
+            unresolved_cells: s.stats.unresolved_cells,
+            missed: s.stats.missed,
+            anchor_cells: s.stats.anchor_cells,
+            unproved_area: s.stats.unproved_area,
             elapsed_ms: opts.timing.then_some(s.stats.elapsed_ms),
         },
         model: opts.robot.map(EmbeddedRobot::of),

@@ -22,7 +22,7 @@ pub use newton::{
     vertex_distance,
 };
 pub use poly2::{coefficient_count, norm2, sign_of, Jet, Poly2, MONOMIALS};
-pub use poly3::{chebyshev_nodes, Poly3, MONOMIALS3};
+pub use poly3::{chebyshev_nodes, inverse_vandermonde, Poly3, MONOMIALS3};
 pub use roots::real_roots_in;
 pub use vec3::{cross, dot, lerp, norm, point_triangle_distance, sub};
 
