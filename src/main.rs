@@ -1122,6 +1122,18 @@ fn run_feasible_slice(a: &SliceArgs, robot: &Robot, sp: &SliceSpec) -> Result<()
     if s.stats.missed {
         // The regions disagree with the margin at a node: nothing is claimed.
         info!("note: the largest grid still has a node on the wrong side of the regions (stats.missed): the feasible set has features finer than its cells; a larger --resolution sees more of them");
+    } else if s.stats.unresolved_cells == 0
+        && s.workspace.regions.is_empty()
+        && s.stats.unproved_area == 0.0
+    {
+        info!(
+            "proved: no pose of the box{} is feasible (bounds on the facet functions)",
+            if s.stats.anchor_cells > 0 {
+                " farther than a grid cell from the effective anchors (zero cable length)"
+            } else {
+                ""
+            }
+        );
     } else if s.stats.unresolved_cells == 0 {
         info!(
             "proved: every pose farther than a grid cell ({:.3e} m) from the boundary{} is on its side (bounds on the facet functions; {:.3e} m^2 beside it left to the grid and the LP check)",

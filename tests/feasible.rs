@@ -795,3 +795,49 @@ fn regression_feasible_regions_smaller_than_a_coarse_cell_are_found() {
         );
     }
 }
+
+/// An empty feasible slice had area −0 (an empty sum), printed "-0.000000000 m^2" and written
+/// `"area":-0.0`; it is 0, and the command line says the box was proved infeasible.
+#[test]
+fn regression_an_empty_feasible_slice_has_area_zero_and_says_it_was_proved() {
+    let fs = FeasibleSpec {
+        force_max: Some(10.0),
+        payload: Some(100.0),
+        ..FeasibleSpec::default()
+    };
+    let kntu8 = cdpr_boundary::builtin("kntu8").unwrap();
+    let s = compute_feasible_slice(&kntu8, &SliceSpec::z(-0.05).feasible(fs)).unwrap();
+    assert!(s.workspace.regions.is_empty());
+    assert_eq!(s.workspace.area.to_bits(), 0.0f64.to_bits());
+    assert_eq!(s.stats.unresolved_cells, 0);
+    let dir = std::env::temp_dir().join(format!("cdpr-feasible-empty-{}", std::process::id()));
+    let _ = std::fs::remove_dir_all(&dir);
+    std::fs::create_dir_all(&dir).unwrap();
+    let out = bin()
+        .current_dir(&dir)
+        .args([
+            "slice",
+            "--z",
+            "-0.05",
+            "--feasible",
+            "--force-max",
+            "10",
+            "--payload",
+            "100",
+            "-o",
+            "e.svg",
+        ])
+        .output()
+        .unwrap();
+    let text =
+        String::from_utf8_lossy(&out.stdout).to_string() + &String::from_utf8_lossy(&out.stderr);
+    assert!(out.status.success(), "{text}");
+    assert!(text.contains("area 0.000000000 m^2"), "{text}");
+    assert!(
+        text.contains("proved: no pose of the box is feasible"),
+        "{text}"
+    );
+    let json = std::fs::read_to_string(dir.join("e.json")).unwrap();
+    assert!(json.contains(r#""workspace":{"area":0.0,"#), "{json}");
+    let _ = std::fs::remove_dir_all(&dir);
+}

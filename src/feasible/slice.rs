@@ -1889,7 +1889,8 @@ fn assemble(loops: Vec<Vec<Arc>>) -> Regions {
         }
     }
     regions.sort_by(|x, y| y.area.total_cmp(&x.area));
-    let total = regions.iter().map(|r| r.area).sum();
+    // `+ 0.0`: an empty sum is −0, and an empty slice's area is 0.
+    let total = regions.iter().map(|r| r.area).sum::<f64>() + 0.0;
     Regions {
         regions,
         area: total,
