@@ -1129,15 +1129,15 @@ fn run_feasible_slice(a: &SliceArgs, robot: &Robot, sp: &SliceSpec) -> Result<()
         info!(
             "proved: no pose of the box{} is feasible (bounds on the facet functions)",
             if s.stats.anchor_cells > 0 {
-                " farther than a grid cell from the effective anchors (zero cable length)"
+                " farther than 1.5 grid-cell diagonals from the effective anchors (zero cable length)"
             } else {
                 ""
             }
         );
     } else if s.stats.unresolved_cells == 0 {
         info!(
-            "proved: every pose farther than a grid cell ({:.3e} m) from the boundary{} is on its side (bounds on the facet functions; {:.3e} m^2 beside it left to the grid and the LP check)",
-            cell,
+            "proved: every pose farther than {:.3e} m (1.5 grid-cell diagonals) from the boundary{} is on its side (bounds on the facet functions; {:.3e} m^2 beside it left to the grid and the LP check)",
+            s.proved_distance(),
             if s.stats.anchor_cells > 0 {
                 " and from the effective anchors (zero cable length)"
             } else {

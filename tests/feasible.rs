@@ -268,7 +268,7 @@ fn the_command_line_slices_verifies_and_reports_poses() {
     assert_eq!(stats["missed"], false);
     if stats["unresolved_cells"] == 0 {
         assert!(
-            text.contains("proved: every pose farther than a grid cell"),
+            text.contains("(1.5 grid-cell diagonals) from the boundary"),
             "{text}"
         );
     } else {

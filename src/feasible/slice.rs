@@ -48,8 +48,9 @@
 //!   covers its own quarter of the rectangle.
 //!
 //! Both are rigorous up to a stated rounding allowance
-//! ([`FACET_POLY_ROUNDING`](super::certify::FACET_POLY_ROUNDING), [`CERTIFY_ROUNDING`]). **So every pose farther than a grid cell's diagonal from the boundary
-//! and from the effective anchors lies in a proved cell**, on the side the regions give it
+//! ([`FACET_POLY_ROUNDING`](super::certify::FACET_POLY_ROUNDING), [`CERTIFY_ROUNDING`]). **So every pose farther than 1.5 grid-cell diagonals
+//! ([`FeasibleSlice::proved_distance`]) from the boundary and from the effective anchors lies
+//! in a proved cell**, on the side the regions give it
 //! (its cell's corners are nodes of the grid or of the quadtree, each compared with the
 //! regions), unless the slice reports unresolved cells ([`FeasibleStats::unresolved_cells`],
 //! and a note on the command line): cells of the floor (a 256th of a grid cell, or where the
@@ -72,7 +73,7 @@
 //! and at [`FEASIBLE_CHECK_POINTS`] points of the box away from the boundary, the region's
 //! verdict equals the tension LP's (clarabel, one problem per vertex of the required set).
 //!
-//! **Not guaranteed:** within a grid cell's diagonal of the boundary, a feature of the feasible
+//! **Not guaranteed:** within [`FeasibleSlice::proved_distance`] of the boundary, a feature of the feasible
 //! set (or a hole) too thin to hold a proved sub-cell of the quadtree, that none of its nodes
 //! lands in, is not seen, and a horn the grid cuts
 //! into pieces whose reaches overlap is cut off where it is thinner than the finest grid
@@ -169,7 +170,8 @@ pub struct FeasibleStats {
     /// farther than a grid cell's diagonal from the boundary and from the effective anchors:
     /// where a feature between the nodes could still hide (a near tangency, a feature too thin for the finest
     /// level, a pose where a facet's cables are dependent and the margin is small). 0 means
-    /// every pose farther than a grid cell from the boundary is proved on its side.
+    /// every pose farther than [`FeasibleSlice::proved_distance`] from the boundary is proved on
+    /// its side.
     pub unresolved_cells: usize,
     /// Cells like the unresolved ones but within a grid cell's diagonal of an effective anchor
     /// (`a_j − R b_j`, where cable j has zero length and the margin is undefined): around such a
@@ -229,6 +231,20 @@ impl FeasibleSlice {
         let b = self.bounds;
         ((b[0][1] - b[0][0]) / self.stats.cells[0].max(1) as f64)
             .max((b[1][1] - b[1][0]) / self.stats.cells[1].max(1) as f64)
+    }
+
+    /// How far from the boundary (and from the effective anchors) the proof reaches, metres:
+    /// 1.5 diagonals of a cell of the final grid. A pose farther than this from the regions'
+    /// boundary lies in a grid cell whose centre is farther than a cell's diagonal from it,
+    /// which the certification proves uniform or counts ([`FeasibleStats::unresolved_cells`],
+    /// [`FeasibleStats::anchor_cells`]).
+    pub fn proved_distance(&self) -> f64 {
+        let b = self.bounds;
+        let h = [
+            (b[0][1] - b[0][0]) / self.stats.cells[0].max(1) as f64,
+            (b[1][1] - b[1][0]) / self.stats.cells[1].max(1) as f64,
+        ];
+        1.5 * h[0].hypot(h[1])
     }
 
     /// The box diagonal, metres.
