@@ -841,3 +841,82 @@ fn regression_an_empty_feasible_slice_has_area_zero_and_says_it_was_proved() {
     assert!(json.contains(r#""workspace":{"area":0.0,"#), "{json}");
     let _ = std::fs::remove_dir_all(&dir);
 }
+
+/// Every CASPR model kept in `tests/data/caspr/` (copies of `../shared/caspr-models/`) with a
+/// 10 kg payload, its own tension limits (or [1, 1000] N where the file has none), at three
+/// heights of its box (or between its anchors; planar models in their plane): a model the tool refuses is
+/// refused as bad input with one line; every slice agrees with the tension LP box-wide and
+/// around its regions, and says what it proved.
+#[test]
+fn every_caspr_model_slices_feasibly_and_agrees_with_the_lp() {
+    let dir = std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("tests/data/caspr");
+    let mut files: Vec<_> = std::fs::read_dir(&dir)
+        .unwrap()
+        .map(|e| e.unwrap().path())
+        .filter(|p| p.to_string_lossy().ends_with("_cables.xml"))
+        .collect();
+    files.sort();
+    assert!(files.len() >= 6, "{files:?}");
+    let (mut sliced, mut nonempty) = (0, 0);
+    for path in &files {
+        let robot = match Robot::load(&path.to_string_lossy()) {
+            Ok(r) => r,
+            Err(e) => {
+                let text = e.to_string();
+                assert!(!text.contains('\n'), "{}: {text}", path.display());
+                assert_eq!(
+                    cdpr_boundary::error_class(&e),
+                    Some(cdpr_boundary::ErrorClass::BadInput),
+                    "{}: {text}",
+                    path.display()
+                );
+                continue;
+            }
+        };
+        let own = robot.cables.iter().all(|c| c.force_max.is_some());
+        let fs = FeasibleSpec {
+            force_min: (!own).then_some(1.0),
+            force_max: (!own).then_some(1000.0),
+            payload: Some(10.0),
+            ..FeasibleSpec::default()
+        };
+        let specs: Vec<SliceSpec> = if robot.kind.dim() == 2 {
+            vec![SliceSpec::planar()]
+        } else {
+            // The file's box, else the anchors' heights.
+            let z = robot.cables.iter().map(|c| c.base[2]);
+            let anchors = z.fold((f64::INFINITY, f64::NEG_INFINITY), |(a, b), z| {
+                (a.min(z), b.max(z))
+            });
+            let (lo, hi) = robot
+                .bounds
+                .as_ref()
+                .and_then(|b| b.z)
+                .map_or(anchors, |z| (z[0], z[1]));
+            [0.3, 0.5, 0.7]
+                .iter()
+                .map(|t| SliceSpec::z(lo + t * (hi - lo)))
+                .collect()
+        };
+        for spec in specs {
+            let name = format!("{} {:?}", robot.name, spec.fixed);
+            let s = compute_feasible_slice(&robot, &spec.clone().feasible(fs.clone()))
+                .unwrap_or_else(|e| panic!("{name}: {e}"));
+            sliced += 1;
+            let rep = verify(&robot, &s, 400, 11).unwrap();
+            assert!(rep.passed(), "{name}: {:?}", rep.disagreements.first());
+            assert!(s.stats.certified_cells > 0, "{name}: {:?}", s.stats);
+            if !s.workspace.regions.is_empty() {
+                nonempty += 1;
+                if !(s.stats.missed || s.stats.unrefined > 0) {
+                    let (wrong, _) = lp_around_regions(&robot, &spec, &fs, &s, 200);
+                    assert!(wrong.is_empty(), "{name}: {:?}", wrong.first());
+                }
+            }
+        }
+    }
+    assert!(
+        sliced >= 8 && nonempty >= 3,
+        "sliced {sliced}, nonempty {nonempty}"
+    );
+}
