@@ -61,8 +61,8 @@
 //! undefined; the cells around one are counted apart ([`FeasibleStats::anchor_cells`]). Where
 //! the largest grid still has a node on the wrong side, nothing is claimed
 //! ([`FeasibleStats::missed`]). In 400 random designs of the property test (`PROPTEST_CASES=400
-//! cargo test --release --test feasible random_feasible`), 258 slices were proved with neither
-//! unresolved nor anchor cells, 56 had only anchor cells, 29 had unresolved cells (24 of them
+//! cargo test --release --test feasible random_feasible`), 261 slices were proved with neither
+//! unresolved nor anchor cells, 59 had only anchor cells, 23 had unresolved cells (all of them
 //! degenerate designs, in boxes up to 100 times the robot) and 58 were flagged as missed, 53
 //! of those with pieces that could not be refined (horns and cusps thinner than the finest
 //! grid, see below).
@@ -1524,8 +1524,8 @@ fn certify(
         qs.extend(corners(*x0, *s));
         qs.push([x0[0] + s[0] / 2.0, x0[1] + s[1] / 2.0]);
     }
-    // A cell the budget cut off is unresolved whatever its corners (the change bound rarely
-    // proves a cell the facet bound could not): its centre alone is compared.
+    // A cell the budget cut off has its centre alone compared, and is proved by the change
+    // bound from there or counted as unresolved.
     let centres = qs.len();
     qs.extend(
         away.cut
@@ -1547,8 +1547,15 @@ fn certify(
             out.unresolved(q, k < claimed, s);
         }
     }
-    for (q, (_, s)) in qs[centres..].iter().zip(&away.cut) {
-        out.unresolved(*q, true, s);
+    // A cut cell is still proved when its centre's margin exceeds the change bound over half
+    // its diagonal (the margin keeps its sign over the cell; the sign is the regions', checked
+    // above).
+    for ((q, m), (_, s)) in qs[centres..].iter().zip(&ms[centres..]).zip(&away.cut) {
+        if m.is_finite() && m.abs() > field.change_bound(*q, s[0].hypot(s[1]) / 2.0) {
+            out.c.certified += 1;
+        } else {
+            out.unresolved(*q, true, s);
+        }
     }
     out.c
 }
@@ -1561,22 +1568,27 @@ type Away = ([f64; 2], [f64; 2], bool, Open, Rc<[u32]>);
 /// The quadtree by the bound alone, breadth first: each cell is cut into quarters, each proved
 /// of its side (counted), proved of the other side (a feature inside the cell: returned, for
 /// its nodes to show it), or cut again, down to [`CERTIFY_DEPTH`] levels or until `budget`
-/// sub-cells have been bounded. The cells left then are returned too when `keep_floor`.
+/// sub-cells have been bounded (a level that does not fit is cut in order as far as it goes).
+/// The cells left then are returned too when `keep_floor`.
 fn descend(field: &Field, mut cells: Vec<Away>, mut budget: usize, keep_floor: bool) -> Descent {
     let mut floor: Vec<([f64; 2], [f64; 2])> = Vec::new();
     let mut cut: Vec<([f64; 2], [f64; 2])> = Vec::new();
     let mut certified = 0;
     let mut depth = 1;
     while !cells.is_empty() {
-        if depth > CERTIFY_DEPTH || 4 * cells.len() > budget {
+        if depth > CERTIFY_DEPTH {
             if keep_floor {
-                let to = if depth > CERTIFY_DEPTH {
-                    &mut floor
-                } else {
-                    &mut cut
-                };
-                to.extend(cells.iter().map(|(x0, s, ..)| (*x0, *s)));
+                floor.extend(cells.iter().map(|(x0, s, ..)| (*x0, *s)));
             }
+            break;
+        }
+        // As many cells as the budget allows are cut into quarters (in order), the rest left.
+        let fit = (budget / 4).min(cells.len());
+        if fit < cells.len() && keep_floor {
+            cut.extend(cells[fit..].iter().map(|(x0, s, ..)| (*x0, *s)));
+        }
+        cells.truncate(fit);
+        if cells.is_empty() {
             break;
         }
         budget -= 4 * cells.len();
