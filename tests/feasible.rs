@@ -497,9 +497,9 @@ proptest! {
     }
 }
 
-/// A thin region between the grid's nodes (found by the property test): found by the probes of
-/// cells whose margins are small for their slope (which refine the grid) or by pieces reaching
-/// beyond their cells.
+/// A thin region between the grid's nodes (found by the property test, when cells whose margins
+/// were small for their slope were probed): found now because no cell is settled unless a bound
+/// proves it, or by pieces reaching beyond their cells.
 #[test]
 fn regression_a_thin_feasible_region_between_grid_nodes_is_found() {
     let robot = data_robot("feasible-thin-region.toml");
