@@ -26,7 +26,10 @@
 //! [`FACET_RANK_FRACTION`] is skipped, which can overestimate the margin of a pose where such a
 //! thin facet binds (the slice's LP self-check is the second line).
 //!
-//! The slice of the feasible workspace is in [`slice`](crate::feasible::compute_feasible_slice).
+//! The slice of the feasible workspace is in [`slice`](crate::feasible::compute_feasible_slice);
+//! the cells it does not trace are proved feasible or infeasible throughout by interval bounds on
+//! the facet functions as polynomials of the position (module `certify`), away from the boundary
+//! and the effective anchors.
 
 pub use crate::closure::FeasibleSpec;
 use crate::closure::{tension_distribution, ClosureError};
