@@ -228,9 +228,14 @@ impl FeasibleSlice {
 
     /// The grid's cell size, metres: the longer side of a cell of the final grid.
     pub fn cell_size(&self) -> f64 {
+        let h = self.cell_sides();
+        h[0].max(h[1])
+    }
+
+    /// The sides of a cell of the final grid, metres.
+    fn cell_sides(&self) -> [f64; 2] {
         let b = self.bounds;
-        ((b[0][1] - b[0][0]) / self.stats.cells[0].max(1) as f64)
-            .max((b[1][1] - b[1][0]) / self.stats.cells[1].max(1) as f64)
+        [0, 1].map(|k| (b[k][1] - b[k][0]) / self.stats.cells[k].max(1) as f64)
     }
 
     /// How far from the boundary (and from the effective anchors) the proof reaches, metres:
@@ -239,11 +244,7 @@ impl FeasibleSlice {
     /// which the certification proves uniform or counts ([`FeasibleStats::unresolved_cells`],
     /// [`FeasibleStats::anchor_cells`]).
     pub fn proved_distance(&self) -> f64 {
-        let b = self.bounds;
-        let h = [
-            (b[0][1] - b[0][0]) / self.stats.cells[0].max(1) as f64,
-            (b[1][1] - b[1][0]) / self.stats.cells[1].max(1) as f64,
-        ];
+        let h = self.cell_sides();
         1.5 * h[0].hypot(h[1])
     }
 
@@ -723,8 +724,22 @@ pub fn compute_feasible_slice(
         }
         .into());
     }
+    let frame = Frame::new(robot, plane.orientation);
+    let weight = {
+        let rho = frame.attachment_radius();
+        let s = (1.0 + rho * rho).sqrt();
+        required.limits.iter().map(|l| l[1] * s).collect()
+    };
+    let polys = FacetPolys::new(
+        &frame,
+        &required,
+        plane.map.free,
+        plane.map.fixed,
+        plane.map.fixed_value,
+        b,
+    );
     let mut field = Field {
-        frame: Frame::new(robot, plane.orientation),
+        frame,
         facets: &facets,
         req: &required,
         free: plane.map.free,
@@ -738,20 +753,9 @@ pub fn compute_feasible_slice(
         cell: diag,
         reach: true,
         bound: HashMap::default(),
-        weight: {
-            let rho = Frame::new(robot, plane.orientation).attachment_radius();
-            let s = (1.0 + rho * rho).sqrt();
-            required.limits.iter().map(|l| l[1] * s).collect()
-        },
+        weight,
         rounding: CERTIFY_ROUNDING * required.force_scale(),
-        polys: FacetPolys::new(
-            &Frame::new(robot, plane.orientation),
-            &required,
-            plane.map.free,
-            plane.map.fixed,
-            plane.map.fixed_value,
-            b,
-        ),
+        polys,
     };
     // First with pieces allowed to reach beyond their cells (horns narrower than the grid); if
     // that makes the boundary cross itself (a horn cut into pieces by the grid, whose reaches
@@ -824,6 +828,11 @@ fn grid_node(b: [[f64; 2]; 2], nc: [usize; 2], i: usize, j: usize) -> [f64; 2] {
         }
     };
     [at(0, i), at(1, j)]
+}
+
+/// The corners of the rectangle from `lo` to `hi`, counter-clockwise from `lo`.
+fn rect_corners(lo: [f64; 2], hi: [f64; 2]) -> [[f64; 2]; 4] {
+    [lo, [hi[0], lo[1]], hi, [lo[0], hi[1]]]
 }
 
 /// The slice from its parts.
@@ -1300,7 +1309,7 @@ fn proved_among(
     let hint = if inside {
         Vec::new()
     } else {
-        field.binding_codes(&[lo, [hi[0], lo[1]], hi, [lo[0], hi[1]]])
+        field.binding_codes(&rect_corners(lo, hi))
     };
     let goal = if inside {
         Goal::Open
@@ -1309,7 +1318,7 @@ fn proved_among(
     };
     match field.polys.open_facets([lo, hi], among, goal) {
         Some((open, negative)) => {
-            if agree && (if inside { open.is_empty() } else { negative }) {
+            if (inside && open.is_empty()) || (!inside && negative) {
                 Ok(())
             } else {
                 Err(Some(open))
@@ -1323,9 +1332,8 @@ fn proved_among(
 /// the diagonal (the farthest its own quarter of the rectangle gets from it).
 fn fallback(field: &Field, v: &[f64; 4], lo: [f64; 2], hi: [f64; 2]) -> bool {
     let r = (hi[0] - lo[0]).hypot(hi[1] - lo[1]) / 2.0;
-    let corners = [lo, [hi[0], lo[1]], hi, [lo[0], hi[1]]];
     v.iter()
-        .zip(corners)
+        .zip(rect_corners(lo, hi))
         .all(|(m, q)| m.abs() > field.change_bound(q, r))
 }
 
@@ -1337,8 +1345,9 @@ struct Certification {
     missed: bool,
     /// Cells (grid cells and quadtree sub-cells) the bound proved uniform.
     certified: usize,
-    /// Floor cells whose corners agree but that no bound proved uniform, farther than a grid
-    /// cell's diagonal from the regions' boundary and from the effective anchors.
+    /// Floor cells whose corners agree, and cells the budget cut off, that no bound proved
+    /// uniform, farther than a grid cell's diagonal from the regions' boundary and from the
+    /// effective anchors.
     unresolved: usize,
     /// Such cells within a grid cell's diagonal of an effective anchor.
     anchor_cells: usize,
@@ -1376,9 +1385,10 @@ impl Tally {
 
 /// The second line behind the grid: every grid cell not covered by a cell [`grid_values`]
 /// settled and whose corners agree is proved uniform ([`proved_among`]) or cut into quarters, each
-/// proved or cut again: down to [`CERTIFY_DEPTH`] levels away from the boundary (budget
-/// permitting), one level beside it. The cells the boundary crosses are traced, not
-/// checked. Every new node of that quadtree is compared with the regions: a node on the other
+/// proved or cut again ([`descend`]): down to [`CERTIFY_DEPTH`] levels away from the boundary
+/// (budget permitting); beside it, where nothing is claimed, the same quadtree on a budget of
+/// its own looks for parts proved of the other side, and the cell's edge midpoints and centre
+/// are compared with the regions. The cells the boundary crosses are traced, not checked. Every new node of that quadtree is compared with the regions: a node on the other
 /// side of their verdict, farther than twice the tolerance `tol` from their boundary, means a
 /// feature the grid did not see (the caller then doubles the grid). Nearer the boundary the
 /// regions' chords may rightly disagree with M (they are within `tol` of the curve, not on it),
@@ -1425,14 +1435,6 @@ fn certify(
             .collect(),
     };
     let agree = |v: &[f64; 4]| v.iter().all(|&x| (x >= 0.0) == (v[0] >= 0.0));
-    let corners = |x0: [f64; 2], s: [f64; 2]| {
-        [
-            x0,
-            [x0[0] + s[0], x0[1]],
-            [x0[0] + s[0], x0[1] + s[1]],
-            [x0[0], x0[1] + s[1]],
-        ]
-    };
     // Cells beside the boundary, to be checked: lower-left corner, size, corners' margins.
     let mut check: Vec<([f64; 2], [f64; 2], [f64; 4])> = Vec::new();
     // Cells away from it, to be proved: lower-left corner, size, the side to prove (inside)
@@ -1454,32 +1456,22 @@ fn certify(
                 out.c.unproved_area += h[0] * h[1];
                 continue;
             }
-            // Beside the boundary nothing is claimed: a cell there the bound does not prove has
-            // its quarters' nodes compared with the regions. Away from it the cell is proved,
-            // or its quadtree goes as deep as the budget allows.
+            // Beside the boundary nothing is claimed: a cell there the bound does not prove is
+            // checked (see above). Away from it the cell is proved, or its quadtree goes as deep
+            // as the budget allows.
             let centre = [x0[0] + h[0] / 2.0, x0[1] + h[1] / 2.0];
             let among = lists[j * nc[0] + i].as_deref();
-            if regions.boundary_distance(centre) <= beside {
-                match proved_among(field, &c, x0, hi, among) {
-                    Ok(()) => out.c.certified += 1,
-                    Err(open) => {
-                        check.push((x0, h, c));
-                        let hint = field
-                            .binding_codes(&[x0, [hi[0], x0[1]], hi, [x0[0], hi[1]]])
-                            .into();
-                        beside_tree.push((x0, h, c[0] >= 0.0, open.map(Rc::from), hint));
-                    }
-                }
+            let Err(open) = proved_among(field, &c, x0, hi, among) else {
+                out.c.certified += 1;
                 continue;
-            }
-            match proved_among(field, &c, x0, hi, among) {
-                Ok(()) => out.c.certified += 1,
-                Err(open) => {
-                    let hint = field
-                        .binding_codes(&[x0, [hi[0], x0[1]], hi, [x0[0], hi[1]]])
-                        .into();
-                    away.push((x0, h, c[0] >= 0.0, open.map(Rc::from), hint));
-                }
+            };
+            let hint = field.binding_codes(&rect_corners(x0, hi)).into();
+            let cell = (x0, h, c[0] >= 0.0, open.map(Rc::from), hint);
+            if regions.boundary_distance(centre) <= beside {
+                check.push((x0, h, c));
+                beside_tree.push(cell);
+            } else {
+                away.push(cell);
             }
         }
     }
@@ -1521,7 +1513,7 @@ fn certify(
     floor.extend(beside_tree.floor);
     let mut qs: Vec<[f64; 2]> = Vec::with_capacity(5 * floor.len() + away.cut.len());
     for (x0, s) in &floor {
-        qs.extend(corners(*x0, *s));
+        qs.extend(rect_corners(*x0, [x0[0] + s[0], x0[1] + s[1]]));
         qs.push([x0[0] + s[0] / 2.0, x0[1] + s[1] / 2.0]);
     }
     // A cell the budget cut off has its centre alone compared, and is proved by the change
