@@ -613,6 +613,18 @@ fn spec(robot: &Robot, c: &SliceCommon, faces: bool) -> Result<SliceSpec> {
     })
 }
 
+/// Why a robot of exactly n cables has an empty controllable workspace, and what to ask instead.
+fn note_cannot_be_closed(robot: &Robot) {
+    if !robot.can_be_wrench_closed() {
+        info!(
+            "note: {} cables cannot wrench-close {} DOF (that takes at least {}); for a suspended robot, --feasible with --payload KG gives its wrench-feasible workspace",
+            robot.cable_count(),
+            robot.dof(),
+            robot.dof() + 1
+        );
+    }
+}
+
 fn summary(r: &SliceResult) {
     let plane = plane_label(r.fixed, "(x, y) plane");
     let orient = orientation_label(&r.orientation_deg, "", " deg");
@@ -1208,6 +1220,7 @@ fn run_slice(a: &SliceArgs) -> Result<()> {
     );
     let r = cdpr_boundary::compute_slice_jobs(&robot, &sp, jobs)?;
     summary(&r);
+    note_cannot_be_closed(&robot);
     let opts = JsonOptions {
         robot: Some(&robot),
         timing: a.timing,
@@ -1493,6 +1506,7 @@ fn run_verify(a: &VerifyArgs) -> Result<bool> {
     let jobs = cdpr_boundary::default_slice_jobs(robot.cable_count());
     let r = cdpr_boundary::compute_slice_jobs(&robot, &sp, jobs)?;
     summary(&r);
+    note_cannot_be_closed(&robot);
     let rep = verify_with_bar(&robot, &r, a.samples, a.seed)?;
     Ok(report_verify(&rep, a.seed, 2, a.json))
 }
@@ -1724,6 +1738,7 @@ fn run_mesh(a: &MeshArgs) -> Result<()> {
     let s = &m.stats;
     if m.is_empty() {
         eprintln!("workspace: empty in this box");
+        note_cannot_be_closed(&robot);
     } else {
         info!(
             "volume {:.9} m^3, surface {:.6} m^2; {} vertices, {} triangles, {} creases, {} corners; {} tetrahedra ({} bisections, {} node moves); {:.1} ms",
@@ -1939,6 +1954,7 @@ fn run_pose(a: &PoseArgs) -> Result<()> {
             rep.fundamental.unbalanced
         );
     }
+    note_cannot_be_closed(&robot);
     if let Some(t) = &rep.tension {
         let f: Vec<String> = t.forces.iter().map(|v| format!("{v:.4}")).collect();
         if t.feasible {

@@ -102,14 +102,17 @@ fn cogiro_imports_and_its_workspace_is_a_thin_slab() {
     assert!(s.workspace.area > 100.0, "{}", s.workspace.area);
 }
 
+/// NIST RoboCrane has as many cables as DOF: it loads (a crane), and no pose of it is
+/// wrench-closed; its wrench-feasible workspace is tested in `tests/feasible.rs`.
 #[test]
-fn robocrane_has_too_few_cables() {
-    let e = load("NIST_RoboCrane_cables.xml").unwrap_err();
-    let msg = e.to_string();
-    assert!(
-        msg.contains("6 cables") && msg.contains("at least 7"),
-        "{msg}"
-    );
+fn robocrane_loads_as_a_crane_that_is_never_wrench_closed() {
+    let r = load("NIST_RoboCrane_cables.xml").unwrap();
+    assert_eq!((r.cable_count(), r.dof()), (6, 6));
+    assert!(!r.can_be_wrench_closed());
+    for z in [0.0, 1.5, 2.9] {
+        let s = compute_slice(&r, &SliceSpec::z(z)).unwrap();
+        assert!(s.workspace.regions.is_empty(), "z = {z}");
+    }
 }
 
 #[test]

@@ -330,12 +330,13 @@ fn bad_robot_files() {
         &["pose", "--robot", "r.toml", "--at", "0,0"],
         &["cables[1].base", "inf"],
     );
-    let few = "name = \"a\"\nkind = \"point-planar\"\n[[cables]]\nbase = [0.0, 0.0]\n[[cables]]\nbase = [1.0, 0.0]\n";
+    // One cable for two DOF (two load, as a crane that only a payload makes useful).
+    let few = "name = \"a\"\nkind = \"point-planar\"\n[[cables]]\nbase = [0.0, 0.0]\n";
     bad(
         "few",
         Some(("r.toml", few)),
         &["slice", "--robot", "r.toml"],
-        &["r.toml", "cables", "at least 3 cables"],
+        &["r.toml", "cables", "1 cables", "at least 2 cables"],
     );
     let same = "name = \"a\"\nkind = \"point-planar\"\n[[cables]]\nbase = [0.0, 0.0]\n[[cables]]\nbase = [1.0, 0.0]\n[[cables]]\nbase = [1.0, 0.0]\n";
     bad(

@@ -11,7 +11,7 @@ use cdpr_boundary::{
     FeasibleSpec, JsonOptions, Pose, Required, Robot, SliceFile, SliceSpec,
 };
 use common::degenerate::degenerate_case;
-use common::{random_planar, random_spatial, Rng};
+use common::{random_crane, random_planar, random_spatial, Rng};
 use proptest::prelude::*;
 use std::process::Command;
 
@@ -225,6 +225,60 @@ fn bin() -> Command {
     Command::new(env!("CARGO_BIN_EXE_cdpr-boundary"))
 }
 
+/// A crane of n cables on the command line: the controllable slice is empty and says why (one
+/// note naming `--feasible --payload`), exit 0; the wrench-feasible slice is the analytic
+/// triangle; a pose reports its capacity margin.
+#[test]
+fn the_command_line_answers_a_crane_and_says_why_it_is_never_closed() {
+    let dir = std::env::temp_dir().join(format!("cdpr-crane-{}", std::process::id()));
+    let _ = std::fs::remove_dir_all(&dir);
+    std::fs::create_dir_all(&dir).unwrap();
+    let file = format!(
+        "{}/tests/data/feasible-point-crane.toml",
+        env!("CARGO_MANIFEST_DIR")
+    );
+    let run = |args: &[&str]| {
+        let out = bin().current_dir(&dir).args(args).output().unwrap();
+        let text = format!(
+            "{}{}",
+            String::from_utf8_lossy(&out.stdout),
+            String::from_utf8_lossy(&out.stderr)
+        );
+        (out.status.code(), text)
+    };
+    let (code, text) = run(&["slice", "--robot", &file, "--z", "0", "-o", "c.svg"]);
+    assert_eq!(code, Some(0), "{text}");
+    assert!(text.contains("workspace: empty"), "{text}");
+    assert!(
+        text.contains("note: 3 cables cannot wrench-close 3 DOF (that takes at least 4)")
+            && text.contains("--feasible with --payload"),
+        "{text}"
+    );
+    let feasible = [
+        "--feasible",
+        "--payload",
+        "10",
+        "--force-min",
+        "0",
+        "--force-max",
+        "1e9",
+    ];
+    let mut args = vec!["slice", "--robot", &file, "--z", "0", "-o", "f.svg"];
+    args.extend(feasible);
+    let (code, text) = run(&args);
+    assert_eq!(code, Some(0), "{text}");
+    assert!(
+        text.contains("wrench-feasible workspace area 1.500000000 m^2 in 1 region(s)"),
+        "{text}"
+    );
+    let mut args = vec!["pose", "--robot", &file, "--at", "0.5,0.5,0"];
+    args.extend(feasible);
+    let (code, text) = run(&args);
+    assert_eq!(code, Some(0), "{text}");
+    assert!(text.contains("FEASIBLE"), "{text}");
+    let _ = std::fs::remove_dir_all(&dir);
+}
+
 #[test]
 fn the_command_line_slices_verifies_and_reports_poses() {
     let dir = std::env::temp_dir().join(format!("cdpr-feasible-{}", std::process::id()));
@@ -420,7 +474,8 @@ fn bad_feasibility_requests_are_one_line_and_exit_2() {
 }
 
 /// Random robots (spatial and planar, generic and degenerate: shared anchors, anchors on the box,
-/// symmetric frames, other units), random limits, payloads and wrench boxes: the slice agrees with
+/// symmetric frames, other units; and suspended cranes of exactly n cables, which are never
+/// wrench-closed), random limits, payloads and wrench boxes: the slice agrees with
 /// the tension LP at 300 points (within 2x tolerance of the boundary excepted), or it refuses
 /// itself as bad input; never a wrong region, never a self-check failure.
 fn random_feasible_case(seed: u64, kind: usize) -> (Robot, SliceSpec, FeasibleSpec) {
@@ -434,17 +489,34 @@ fn random_feasible_case(seed: u64, kind: usize) -> (Robot, SliceSpec, FeasibleSp
             random_planar(&mut rng, 4 + (seed % 3) as usize),
             SliceSpec::planar().phi(rng.range(-20.0, 20.0)),
         ),
-        _ => {
+        2 => {
             let c = degenerate_case(seed, (seed % 2) as usize, 0);
             (c.robot(), c.spec.clone())
+        }
+        _ => {
+            let robot = random_crane(&mut rng, (seed % 3) as usize);
+            let spec = if robot.kind.dim() == 2 {
+                SliceSpec::planar().phi(rng.range(-20.0, 20.0))
+            } else {
+                SliceSpec::z(rng.range(-0.4, 0.3))
+            };
+            (robot, spec)
         }
     };
     let n = robot.dof();
     let hi = rng.range(50.0, 1000.0);
+    // A crane (m = n) holds its payload against gravity: without one its only feasible poses
+    // are those where the limits allow zero tension, so it always gets one, of a useful weight.
+    let crane = !robot.can_be_wrench_closed();
+    let weight = if crane {
+        Some(rng.range(0.05, 0.5) * hi)
+    } else {
+        (rng.next() < 0.7).then(|| rng.range(0.0, 0.05) * hi)
+    };
     let fs = FeasibleSpec {
         force_min: Some(rng.range(0.0, 0.2) * hi),
         force_max: Some(hi),
-        payload: (rng.next() < 0.7).then(|| rng.range(0.0, 0.05) * hi / 9.80665),
+        payload: weight.map(|w| w / 9.80665),
         wrench_box: (rng.next() < 0.5).then(|| {
             (0..n)
                 .map(|k| {
@@ -471,7 +543,7 @@ proptest! {
         ..ProptestConfig::default()
     })]
     #[test]
-    fn random_feasible_slices_agree_with_the_lp(seed in 0u64..1_000_000, kind in 0usize..3) {
+    fn random_feasible_slices_agree_with_the_lp(seed in 0u64..1_000_000, kind in 0usize..4) {
         let (robot, spec, fs) = random_feasible_case(seed, kind);
         match compute_feasible_slice(&robot, &spec.clone().feasible(fs.clone())) {
             Ok(s) => {
@@ -888,6 +960,17 @@ fn every_caspr_model_slices_feasibly_and_agrees_with_the_lp() {
             let anchors = z.fold((f64::INFINITY, f64::NEG_INFINITY), |(a, b), z| {
                 (a.min(z), b.max(z))
             });
+            // Anchors all at one height (a crane such as NIST RoboCrane) span no heights: then
+            // the heights below them, as far down as the anchors reach sideways.
+            let spread = robot
+                .cables
+                .iter()
+                .fold(0.0f64, |d, c| d.max(c.base[0].abs()).max(c.base[1].abs()));
+            let anchors = if anchors.1 - anchors.0 > 1e-9 * spread {
+                anchors
+            } else {
+                (anchors.0 - spread, anchors.0)
+            };
             let (lo, hi) = robot
                 .bounds
                 .as_ref()
@@ -916,7 +999,155 @@ fn every_caspr_model_slices_feasibly_and_agrees_with_the_lp() {
         }
     }
     assert!(
-        sliced >= 8 && nonempty >= 3,
+        sliced >= 13 && nonempty >= 9,
         "sliced {sliced}, nonempty {nonempty}"
     );
+}
+
+/// The feasible slice's regions as polygons of their arcs' points (outer boundaries only).
+fn outer_points(s: &cdpr_boundary::FeasibleSlice) -> Vec<[f64; 2]> {
+    s.workspace
+        .regions
+        .iter()
+        .flat_map(|r| r.outer.iter().flat_map(|a| a.points.iter().copied()))
+        .collect()
+}
+
+/// Analytic: a point mass hung from three anchors at z = 2 (m = n = 3, never wrench-closed).
+/// With a payload the tensions t_i = s_i L_i solve Σ s_i (a_i − p) = (0, 0, m g), so s ≥ 0
+/// exactly when p's projection lies in the anchors' triangle, at every height below them: with
+/// limits [0, 1e9] N the wrench-feasible slice is the triangle (1.5 m²), every boundary vertex on
+/// one of its edges. With limits [1, 1e4] N the region is strictly inside it and agrees with the
+/// LP.
+#[test]
+fn a_point_mass_crane_is_feasible_over_its_anchors_triangle() {
+    let robot = data_robot("feasible-point-crane.toml");
+    assert!(!robot.can_be_wrench_closed());
+    let free = FeasibleSpec {
+        force_min: Some(0.0),
+        force_max: Some(1e9),
+        payload: Some(10.0),
+        ..FeasibleSpec::default()
+    };
+    let tri = [[0.0, 0.0], [2.0, 0.0], [0.0, 1.5]];
+    let edge_distance = |p: [f64; 2]| {
+        (0..3)
+            .map(|k| {
+                let (a, b) = (tri[k], tri[(k + 1) % 3]);
+                let (dx, dy) = (b[0] - a[0], b[1] - a[1]);
+                ((p[0] - a[0]) * dy - (p[1] - a[1]) * dx).abs() / dx.hypot(dy)
+            })
+            .fold(f64::INFINITY, f64::min)
+    };
+    for z in [-0.8, 0.0, 1.0, 1.8] {
+        let spec = SliceSpec::z(z);
+        let ctrl = compute_slice(&robot, &spec).unwrap();
+        assert!(ctrl.workspace.regions.is_empty(), "z = {z}");
+        let s = compute_feasible_slice(&robot, &spec.clone().feasible(free.clone())).unwrap();
+        let b = s.bounds;
+        let diag = (b[0][1] - b[0][0]).hypot(b[1][1] - b[1][0]);
+        assert_eq!(s.workspace.regions.len(), 1, "z = {z}");
+        assert!(
+            (s.workspace.area - 1.5).abs() < 1e-9,
+            "z = {z}: area {}",
+            s.workspace.area
+        );
+        let worst = outer_points(&s)
+            .into_iter()
+            .map(edge_distance)
+            .fold(0.0, f64::max);
+        assert!(
+            worst < 1e-9 * diag,
+            "z = {z}: a vertex {worst:.3e} m off the triangle"
+        );
+        // Limits the LP can decide at a newton's resolution (not 1e9 N).
+        let tight = FeasibleSpec {
+            force_min: Some(1.0),
+            force_max: Some(1e4),
+            ..free.clone()
+        };
+        let s = compute_feasible_slice(&robot, &spec.clone().feasible(tight.clone())).unwrap();
+        assert!(
+            s.workspace.area > 1.0 && s.workspace.area < 1.5,
+            "z = {z}: {}",
+            s.workspace.area
+        );
+        let rep = verify(&robot, &s, 500, 5).unwrap();
+        assert!(rep.passed(), "z = {z}: {:?}", rep.disagreements.first());
+        let (wrong, _) = lp_around_regions(&robot, &spec, &tight, &s, 200);
+        assert!(wrong.is_empty(), "z = {z}: {:?}", wrong.first());
+    }
+}
+
+/// Analytic: a point mass in the plane hung from two anchors at y = 2 (m = n = 2): feasible with
+/// limits [0, 1e9] N exactly on the strip 0 ≤ x ≤ 3 below them, 8.7 m² of the file's box.
+#[test]
+fn a_planar_crane_is_feasible_on_the_strip_between_its_anchors() {
+    let robot = data_robot("feasible-planar-crane.toml");
+    assert!(!robot.can_be_wrench_closed());
+    let fs = FeasibleSpec {
+        force_min: Some(0.0),
+        force_max: Some(1e9),
+        payload: Some(3.0),
+        ..FeasibleSpec::default()
+    };
+    let s = compute_feasible_slice(&robot, &SliceSpec::planar().feasible(fs)).unwrap();
+    assert!(
+        (s.workspace.area - 8.7).abs() < 1e-9,
+        "area {}",
+        s.workspace.area
+    );
+    for p in outer_points(&s) {
+        let off = [
+            p[0].abs(),
+            (p[0] - 3.0).abs(),
+            (p[1] + 1.0).abs(),
+            (p[1] - 1.9).abs(),
+        ];
+        assert!(
+            off.iter().fold(f64::INFINITY, |a, &b| a.min(b)) < 1e-12,
+            "{p:?} is on neither the strip's sides nor the box"
+        );
+    }
+}
+
+/// NIST RoboCrane (CASPR: six cables from three shared anchors at z = 3, six DOF) loads as a
+/// crane: its controllable workspace is empty at every height, its wrench-feasible one with a
+/// payload is not. Its platform points lie in the plane z = 0 of its frame, so (at rest) the
+/// weight's facet functions are the anchors' height above the platform squared times a function
+/// of x and y alone: the slice is the same at every height below the anchors while no tension
+/// limit binds, to the last digits.
+#[test]
+fn robocrane_is_a_crane_whose_feasible_slice_does_not_depend_on_height() {
+    let robot = caspr("NIST_RoboCrane");
+    assert_eq!((robot.cable_count(), robot.dof()), (6, 6));
+    assert!(!robot.can_be_wrench_closed());
+    let fs = FeasibleSpec {
+        payload: Some(10.0),
+        ..FeasibleSpec::default()
+    };
+    let mut areas = Vec::new();
+    for z in [-1.0, 0.5, 2.0] {
+        let spec = SliceSpec::z(z);
+        assert!(compute_slice(&robot, &spec)
+            .unwrap()
+            .workspace
+            .regions
+            .is_empty());
+        let s = compute_feasible_slice(&robot, &spec.clone().feasible(fs.clone())).unwrap();
+        assert!(
+            !s.stats.missed && s.stats.unrefined == 0,
+            "z = {z}: {:?}",
+            s.stats
+        );
+        let rep = verify(&robot, &s, 500, 3).unwrap();
+        assert!(rep.passed(), "z = {z}: {:?}", rep.disagreements.first());
+        let (wrong, _) = lp_around_regions(&robot, &spec, &fs, &s, 200);
+        assert!(wrong.is_empty(), "z = {z}: {:?}", wrong.first());
+        areas.push(s.workspace.area);
+    }
+    assert!(areas[0] > 5.0, "{areas:?}");
+    for a in &areas[1..] {
+        assert!((a - areas[0]).abs() < 1e-9 * areas[0], "{areas:?}");
+    }
 }

@@ -4,10 +4,12 @@
 //! platforms, an attachment point (`platform`, platform frame). Cables are numbered 1..m in file
 //! order in every output; internally they are indexed from 0.
 //!
-//! Guaranteed: a [`Robot`] that this module returns has finite coordinates, at least n+1 cables
+//! Guaranteed: a [`Robot`] that this module returns has finite coordinates, at least n cables
 //! (n the degrees of freedom), no two identical cables, consistent force limits and a non-empty
 //! box if `[bounds]` is given. Not checked: that the robot can reach wrench closure anywhere
 //! (a suspended robot whose cables all pull upward is a valid model with an empty workspace).
+//! Exactly n cables load too (a crane, [`Robot::can_be_wrench_closed`] false): its
+//! controllable workspace is empty, its wrench-feasible workspace is what it is for.
 
 use crate::error::ErrorClass;
 
@@ -388,12 +390,12 @@ impl RobotFile {
             });
         }
         let n = kind.dof();
-        if cables.len() < n + 1 {
+        if cables.len() < n {
             return Err(invalid(
                 "cables".into(),
                 format!("{} cables", cables.len()),
                 format!(
-                    "a {kind} robot has {n} DOF and needs at least {} cables: with m <= n cables no pose can be wrench-closed",
+                    "a {kind} robot has {n} DOF and needs at least {n} cables: {n} for a suspended robot (its wrench-feasible workspace, gravity acting as one more cable), {} for a wrench-closed pose",
                     n + 1
                 ),
             ));
@@ -562,6 +564,15 @@ impl Robot {
     /// Number of cables m.
     pub fn cable_count(&self) -> usize {
         self.cables.len()
+    }
+
+    /// Whether any pose can be wrench-closed: that takes m ≥ n + 1 cables. A robot with exactly
+    /// n cables (a suspended crane such as NIST RoboCrane, or a point mass hung from three
+    /// anchors) loads, and its controllable workspace is empty: n columns have no strictly
+    /// positive null vector. Its wrench-feasible workspace (a payload's weight, tension limits)
+    /// is not empty, and [`crate::compute_feasible_slice`] answers it.
+    pub fn can_be_wrench_closed(&self) -> bool {
+        self.cable_count() > self.dof()
     }
 
     /// A fingerprint of the robot's geometry and limits: FNV-1a (64 bits, as 16 hex digits) over
@@ -828,9 +839,23 @@ mod tests {
 
     #[test]
     fn too_few_cables() {
-        let t = "name='a'\nkind='point-planar'\n[[cables]]\nbase=[0,0]\n[[cables]]\nbase=[1,0]\n";
+        let t = "name='a'\nkind='point-planar'\n[[cables]]\nbase=[0,0]\n";
         let e = Robot::from_toml_str(t, "f.toml").unwrap_err().to_string();
-        assert!(e.contains("at least 3 cables"), "{e}");
+        assert!(
+            e.contains("f.toml") && e.contains("1 cables") && e.contains("at least 2 cables"),
+            "{e}"
+        );
+    }
+
+    #[test]
+    fn n_cables_load_as_a_suspended_robot_that_cannot_be_closed() {
+        let t = "name='a'\nkind='point-planar'\n[[cables]]\nbase=[0,0]\n[[cables]]\nbase=[1,0]\n";
+        let r = Robot::from_toml_str(t, "f.toml").unwrap();
+        assert!(!r.can_be_wrench_closed());
+        let t3 = format!("{t}[[cables]]\nbase=[0,1]\n");
+        assert!(Robot::from_toml_str(&t3, "f.toml")
+            .unwrap()
+            .can_be_wrench_closed());
     }
 
     #[test]

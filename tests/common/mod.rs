@@ -67,6 +67,50 @@ fn fmt(v: &[f64]) -> String {
     format!("[{}]", s.join(", "))
 }
 
+/// A random suspended robot with exactly as many cables as degrees of freedom (m = n: no pose is
+/// wrench-closed; it holds a payload against gravity): `kind` 0 a spatial platform on six
+/// cables (half the time from three shared anchors, as NIST RoboCrane), 1 a planar platform on
+/// three, 2 a point mass on three. Anchors on a ring above the box's top (z or y = 0.5), platform
+/// points within ±0.15; the box is the unit-half cube (square) below them.
+pub fn random_crane(rng: &mut Rng, kind: usize) -> Robot {
+    let (name, n, dim) = match kind {
+        0 => ("spatial", 6, 3),
+        1 => ("planar", 3, 2),
+        _ => ("point-spatial", 3, 3),
+    };
+    let mut text = format!(
+        "name = \"crane\"\nkind = \"{name}\"\n[bounds]\nx = [-0.5, 0.5]\ny = [-0.5, 0.5]\n"
+    );
+    if dim == 3 {
+        text.push_str("z = [-0.5, 0.5]\n");
+    }
+    let shared = kind == 0 && rng.next() < 0.5;
+    let mut anchors: Vec<Vec<f64>> = Vec::new();
+    for i in 0..n {
+        if shared && i % 2 == 1 {
+            let a = anchors[i - 1].clone();
+            anchors.push(a);
+            continue;
+        }
+        let t = std::f64::consts::TAU * (i as f64 + rng.range(-0.2, 0.2)) / n as f64;
+        let r = rng.range(0.4, 0.7);
+        let top = 0.5 + rng.range(0.0, 0.3);
+        anchors.push(if dim == 3 {
+            vec![r * t.cos(), r * t.sin(), top]
+        } else {
+            vec![rng.range(-0.6, 0.6), top]
+        });
+    }
+    for base in &anchors {
+        text.push_str(&format!("[[cables]]\nbase = {}\n", fmt(base)));
+        if kind < 2 {
+            let plat: Vec<f64> = (0..dim).map(|_| rng.range(-0.15, 0.15)).collect();
+            text.push_str(&format!("platform = {}\n", fmt(&plat)));
+        }
+    }
+    Robot::from_toml_str(&text, "crane").expect("valid random crane")
+}
+
 /// A random spatial robot: anchors near the corners of a unit-half cube (plus extra anchors on the
 /// faces), platform points within ±0.15.
 pub fn random_spatial(rng: &mut Rng, m: usize) -> Robot {
