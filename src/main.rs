@@ -1165,7 +1165,18 @@ fn run_feasible_slice(a: &SliceArgs, robot: &Robot, sp: &SliceSpec) -> Result<()
             1u32 << cdpr_boundary::CERTIFY_DEPTH
         );
     }
-    if s.stats.unrefined > 0 {
+    if s.stats.followed_loops > 0 {
+        info!(
+            "followed: the boundary has features thinner than the finest grid's cells (horns, slivers); its {} loop(s) were followed by continuation from the grid's vertices (stats.followed_loops)",
+            s.stats.followed_loops
+        );
+    }
+    if s.stats.unrefined > 0 && s.stats.followed_loops > 0 {
+        info!(
+            "note: {} horn tip(s) thinner than the tolerance were cut off where they narrow below its samples (stats.unrefined); a smaller --tolerance follows them further",
+            s.stats.unrefined
+        );
+    } else if s.stats.unrefined > 0 {
         info!(
             "note: {} boundary piece(s) could not be refined to the tolerance (stats.unrefined): the boundary has features thinner than the grid's cells (a cusp?); a larger --resolution sees more of them",
             s.stats.unrefined

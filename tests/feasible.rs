@@ -508,13 +508,15 @@ fn random_feasible_case(seed: u64, kind: usize) -> (Robot, SliceSpec, FeasibleSp
     // A crane (m = n) holds its payload against gravity: without one its only feasible poses
     // are those where the limits allow zero tension, so it always gets one, of a useful weight.
     let crane = !robot.can_be_wrench_closed();
+    // Drawn in the order the other kinds always drew them (their cases stay as they were).
+    let force_min = Some(rng.range(0.0, 0.2) * hi);
     let weight = if crane {
         Some(rng.range(0.05, 0.5) * hi)
     } else {
         (rng.next() < 0.7).then(|| rng.range(0.0, 0.05) * hi)
     };
     let fs = FeasibleSpec {
-        force_min: Some(rng.range(0.0, 0.2) * hi),
+        force_min,
         force_max: Some(hi),
         payload: weight.map(|w| w / 9.80665),
         wrench_box: (rng.next() < 0.5).then(|| {
@@ -543,30 +545,60 @@ proptest! {
         ..ProptestConfig::default()
     })]
     #[test]
-    fn random_feasible_slices_agree_with_the_lp(seed in 0u64..1_000_000, kind in 0usize..4) {
-        let (robot, spec, fs) = random_feasible_case(seed, kind);
-        match compute_feasible_slice(&robot, &spec.clone().feasible(fs.clone())) {
-            Ok(s) => {
-                let rep = verify(&robot, &s, 300, seed).unwrap();
-                prop_assert!(rep.passed(), "seed {} kind {}: {} disagreements, first {:?}",
-                    seed, kind, rep.disagreements.len(), rep.disagreements.first());
-                // The box-wide points rarely land in a region far smaller than the box (a horn
-                // missed beside one did): the LP around the regions too, unless the slice says
-                // that the largest grid still saw features finer than its cells.
-                let flagged = s.stats.missed || s.stats.unrefined > 0;
-                if !s.workspace.regions.is_empty() && !flagged {
-                    let (wrong, _) = lp_around_regions(&robot, &spec, &fs, &s, 200);
-                    prop_assert!(wrong.is_empty(), "seed {} kind {}: the LP disagrees around the regions at {:?}",
-                        seed, kind, wrong.first());
-                }
-            }
-            Err(e) => {
-                let class = cdpr_boundary::error_class(&e);
-                prop_assert_eq!(class, Some(cdpr_boundary::ErrorClass::BadInput),
-                    "seed {} kind {}: {}", seed, kind, e);
+    fn random_feasible_slices_agree_with_the_lp(seed in 0u64..1_000_000, kind in 0usize..3) {
+        check_random_feasible_case(seed, kind)?;
+    }
+
+    /// Cranes (m = n, never wrench-closed, always a payload): a stream of their own, so that
+    /// adding them left the other kinds' cases as they were.
+    #[test]
+    fn random_crane_feasible_slices_agree_with_the_lp(seed in 0u64..1_000_000) {
+        check_random_feasible_case(seed, 3)?;
+    }
+}
+
+/// The property test's check of one random case (see `random_feasible_case`).
+fn check_random_feasible_case(seed: u64, kind: usize) -> Result<(), TestCaseError> {
+    let (robot, spec, fs) = random_feasible_case(seed, kind);
+    match compute_feasible_slice(&robot, &spec.clone().feasible(fs.clone())) {
+        Ok(s) => {
+            let rep = verify(&robot, &s, 300, seed).unwrap();
+            prop_assert!(
+                rep.passed(),
+                "seed {} kind {}: {} disagreements, first {:?}",
+                seed,
+                kind,
+                rep.disagreements.len(),
+                rep.disagreements.first()
+            );
+            // The box-wide points rarely land in a region far smaller than the box (a horn
+            // missed beside one did): the LP around the regions too, unless the slice says
+            // that the largest grid still saw features finer than its cells.
+            let flagged = s.stats.missed || s.stats.unrefined > 0;
+            if !s.workspace.regions.is_empty() && !flagged {
+                let (wrong, _) = lp_around_regions(&robot, &spec, &fs, &s, 200);
+                prop_assert!(
+                    wrong.is_empty(),
+                    "seed {} kind {}: the LP disagrees around the regions at {:?}",
+                    seed,
+                    kind,
+                    wrong.first()
+                );
             }
         }
+        Err(e) => {
+            let class = cdpr_boundary::error_class(&e);
+            prop_assert_eq!(
+                class,
+                Some(cdpr_boundary::ErrorClass::BadInput),
+                "seed {} kind {}: {}",
+                seed,
+                kind,
+                e
+            );
+        }
     }
+    Ok(())
 }
 
 /// A thin region between the grid's nodes (found by the property test, when cells whose margins
@@ -589,10 +621,12 @@ fn regression_a_thin_feasible_region_between_grid_nodes_is_found() {
     assert!(rep.passed(), "{:?}", rep.disagreements.first());
 }
 
-/// KNOWN FAILURE, kept for the tracer that follows the boundary: two horns of this workspace
-/// taper to cusps thinner than the finest grid, which cuts them into pieces (35 regions); the LP
-/// finds feasible points 0.6 mm from the traced boundary (`cargo test --release --test feasible --
-/// --ignored`).
+/// KNOWN FAILURE: two horns of this workspace taper to cusps thinner than the finest grid, which
+/// cuts them into pieces (35 regions); the LP finds feasible points 0.6 mm from the traced
+/// boundary (`cargo test --release --test feasible -- --ignored`). The boundary follower gets
+/// round both cusps (one tip cut off below the tolerance), but another loop runs along a ridge
+/// where the margin's maximum is about 1e-13 N (a sliver of no measurable width, along
+/// (0.98, 0.20) through (−0.45, −0.86)) and it gives up there, so the grid's loops stand.
 #[test]
 #[ignore]
 fn regression_cusps_thinner_than_the_grid_are_traced_to_their_tips() {
@@ -649,11 +683,40 @@ fn regression_a_region_thinner_than_its_cells_doubles_the_grid() {
     assert!(compared > 2000 && inside > 20, "{compared} {inside}");
 }
 
-/// Like `feasible-thin-cusp.toml`: a horn runs into the box corner at (−0.86, 0.86) and tapers
-/// to a tip thinner than the finest grid (512 cells); the LP finds a feasible point 5.9 mm from
-/// the traced boundary (`cargo test --release --test feasible -- --ignored`).
+/// A crane's horn towards an anchor beyond the box corner, narrower than the finest grid's
+/// cells (the crane stream of the property test): the grid flagged it and the LP found feasible
+/// points 4 mm from its boundary; followed by continuation now, and the LP agrees box-wide and
+/// around the region.
 #[test]
-#[ignore]
+fn regression_a_cranes_horn_towards_an_anchor_is_followed() {
+    let robot = data_robot("feasible-crane-horn.toml");
+    assert!(!robot.can_be_wrench_closed());
+    let fs = FeasibleSpec {
+        force_min: Some(107.62654284108301),
+        force_max: Some(683.3875174368652),
+        payload: Some(23.02261547124601),
+        wrench_box: Some(vec![
+            [-31.4581786730396, 31.4581786730396],
+            [-8.253929499203062, 8.253929499203062],
+            [0.0, 0.0],
+        ]),
+        ..FeasibleSpec::default()
+    };
+    let spec = SliceSpec::planar().phi(-19.329509767140735);
+    let s = compute_feasible_slice(&robot, &spec.clone().feasible(fs.clone())).unwrap();
+    assert!(s.stats.followed_loops > 0, "{:?}", s.stats);
+    assert!(!s.stats.missed && s.stats.unrefined == 0, "{:?}", s.stats);
+    assert!(s.contains([0.4608662497408039, 0.4913034580009127]));
+    let rep = verify(&robot, &s, 2000, 115138).unwrap();
+    assert!(rep.passed(), "{:?}", rep.disagreements.first());
+    let (wrong, _) = lp_around_regions(&robot, &spec, &fs, &s, 400);
+    assert!(wrong.is_empty(), "{:?}", wrong.first());
+}
+
+/// Like `feasible-thin-cusp.toml`: a horn runs into the box corner at (−0.86, 0.86) and tapers
+/// to a tip thinner than the finest grid (512 cells); the LP found a feasible point 5.9 mm from
+/// the grid's boundary. Followed by continuation now, to its tip.
+#[test]
 fn regression_a_horn_into_a_corner_is_traced_to_its_tip() {
     let robot = data_robot("feasible-corner-horn.toml");
     let fs = FeasibleSpec {
@@ -664,7 +727,33 @@ fn regression_a_horn_into_a_corner_is_traced_to_its_tip() {
     };
     let spec = SliceSpec::planar().phi(-5.19121556387427).feasible(fs);
     let s = compute_feasible_slice(&robot, &spec).unwrap();
+    assert!(s.stats.followed_loops > 0, "{:?}", s.stats);
     assert!(s.contains([-0.8624916159350926, 0.8554887198023151]));
+    let rep = verify(&robot, &s, 4000, 7).unwrap();
+    assert!(rep.passed(), "{:?}", rep.disagreements.first());
+}
+
+/// A straight sliver narrower than the finest grid's cells (found by the property test once its
+/// stream changed): the grid cut it into fragments, flagged it (`missed`, 20 unrefined pieces),
+/// and the LP found feasible points 0.7 mm from the traced boundary. The boundary is now
+/// followed by continuation from the grid's vertices, to the sliver's tip.
+#[test]
+fn regression_a_sliver_narrower_than_the_finest_grid_is_followed_whole() {
+    let robot = data_robot("feasible-diagonal-sliver.toml");
+    let fs = FeasibleSpec {
+        force_min: Some(113.1964301675718),
+        force_max: Some(878.4656436404778),
+        ..FeasibleSpec::default()
+    };
+    let spec = SliceSpec::planar().phi(12.434022192922221);
+    let s = compute_feasible_slice(&robot, &spec.clone().feasible(fs.clone())).unwrap();
+    assert!(s.stats.followed_loops > 0, "{:?}", s.stats);
+    assert!(!s.stats.missed && s.stats.unrefined == 0, "{:?}", s.stats);
+    assert!(s.contains([-0.061253408711648305, 0.9343447716198032]));
+    let rep = verify(&robot, &s, 2000, 735425).unwrap();
+    assert!(rep.passed(), "{:?}", rep.disagreements.first());
+    let (wrong, _) = lp_around_regions(&robot, &spec, &fs, &s, 400);
+    assert!(wrong.is_empty(), "{:?}", wrong.first());
 }
 
 /// IPAnema 1 at z = 1 with a box of ±20 N in x, y, z and ±1 N m: along the region's top-right bend

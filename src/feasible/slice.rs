@@ -21,6 +21,15 @@
 //! point (both facet functions zero, Newton's method on the two, kept only between the chord's
 //! ends) is inserted first. Pieces along the box sides are straight.
 //!
+//! **Following.** Where the finest grid still has pieces it could not refine or nodes on the
+//! wrong side (a horn or a sliver narrower than its cells, which it cuts into fragments), the
+//! boundary is followed by continuation instead ([`follow`]): from the grid's vertices, a step
+//! along the binding facet's tangent and back onto its zero set, creases found along it where
+//! another facet crosses, tips and kinks by where the boundary leaves a small circle, the box
+//! walked by the grid's nodes on its sides. The followed loops replace the grid's when every
+//! grid vertex lies on one and they pass the certification and the self-checks below
+//! ([`FeasibleStats::followed_loops`]); else the grid's loops stand, flagged.
+//!
 //! **Proved cells.** Behind the grid every cell not settled is proved uniform, or cut into
 //! quarters that are proved or cut again (see `certify`), down to [`CERTIFY_DEPTH`] levels (a
 //! 256th of a cell); the cells the boundary crosses are traced. Beside the boundary (within a
@@ -61,11 +70,11 @@
 //! undefined; the cells around one are counted apart ([`FeasibleStats::anchor_cells`]). Where
 //! the largest grid still has a node on the wrong side, nothing is claimed
 //! ([`FeasibleStats::missed`]). In 400 random designs of the property test (`PROPTEST_CASES=400
-//! cargo test --release --test feasible random_feasible`), 261 slices were proved with neither
-//! unresolved nor anchor cells, 59 had only anchor cells, 23 had unresolved cells (all of them
-//! degenerate designs, in boxes up to 100 times the robot) and 58 were flagged as missed, 53
-//! of those with pieces that could not be refined (horns and cusps thinner than the finest
-//! grid, see below).
+//! cargo test --release --test feasible random_feasible`), 52 slices were followed by
+//! continuation, and 11 end flagged (missed, or pieces not refined to the tolerance), 58 before
+//! the follower: 3 followed with a horn's tip cut off below the tolerance, 8 where the follower
+//! gave up (a ridge of zero margin, a cusp); 26 had unresolved cells (degenerate designs, in
+//! boxes up to 100 times the robot) and 71 anchor cells.
 //!
 //! **Self-checks on every run** (a failure is an error of class "inconsistent", exit 3):
 //! every boundary vertex within [`VERTEX_ON_FACET`] of the box diagonal of its facet's zero
@@ -75,10 +84,9 @@
 //!
 //! **Not guaranteed:** within [`FeasibleSlice::proved_distance`] of the boundary, a feature of the feasible
 //! set (or a hole) too thin to hold a proved sub-cell of the quadtree, that none of its nodes
-//! lands in, is not seen, and a horn the grid cuts
-//! into pieces whose reaches overlap is cut off where it is thinner than the finest grid
-//! (`tests/data/feasible-thin-cusp.toml`, `tests/data/feasible-corner-horn.toml`: about 2 in
-//! 1 000 random designs of the property test): raise the resolution to see finer features. The
+//! lands in, is not seen; where the follower gives up, a horn the grid cuts into pieces is cut
+//! off where it is thinner than the finest grid (`tests/data/feasible-thin-cusp.toml`), and
+//! the slice says so (`missed`, `unrefined`): raise the resolution to see finer features. The
 //! chords are within the tolerance of the curve by their midpoints' distance, not by a bound.
 
 use super::certify::{FacetPolys, Goal};
@@ -137,6 +145,19 @@ const MAX_REFINE_DEPTH: u32 = 30;
 /// Root finding stops when the bracket is this fraction of the box diagonal.
 const ROOT_WIDTH: f64 = 1e-15;
 
+/// The shortest step of the boundary follower ([`follow`]), as a fraction of the tolerance: a
+/// step that finds no boundary ahead is halved down to this before the point is taken as a
+/// horn's tip (the crease with the facet binding beyond), so the tip is searched for within a
+/// few times this of the last point.
+const FOLLOW_STEP_FLOOR: f64 = 1.0 / 64.0;
+
+/// The most steps the boundary follower takes over all loops of a slice before it gives up
+/// (the grid's loops then stand, flagged): about 25 steps a finest-grid cell of the box's
+/// perimeter (a step is at most a cell; halvings at creases and tips count as steps).
+const FOLLOW_MAX_STEPS: usize = 50_000;
+
+mod follow;
+
 /// The label of a boundary arc of a feasible slice: which facet binds along it.
 #[derive(Debug, Clone, PartialEq, Eq, serde::Serialize)]
 pub struct FeasibleArcLabel {
@@ -160,8 +181,13 @@ pub struct FeasibleStats {
     /// Crease points (two facets binding) inserted.
     pub creases: usize,
     /// Pieces whose refinement stopped before the tolerance was met (no bracket along the chord's
-    /// normal, or the depth limit).
+    /// normal, or the depth limit); in a followed slice, horn tips cut off where they are
+    /// thinner than the tolerance's samples.
     pub unrefined: usize,
+    /// Loops followed by continuation (see the module docs, *Following*): the finest grid left
+    /// pieces it could not refine or nodes on the wrong side, and the boundary was followed
+    /// from the grid's vertices instead (0: the grid's loops stand).
+    pub followed_loops: usize,
     /// Cells proved uniform by the facet bound (grid cells, counting those under a proved coarser
     /// cell, and the certification's sub-cells).
     pub certified_cells: usize,
@@ -791,6 +817,33 @@ pub fn compute_feasible_slice(
             }
             cells *= 2;
         };
+        // The finest grid left features finer than its cells: the boundary followed by
+        // continuation instead, where it can be and passes the same checks.
+        if traced.stats.unrefined > 0 || traced.stats.missed {
+            if let Some(mut f) = followed(&mut field, &facets, &traced, b, tol) {
+                let cert = certify(
+                    &mut field,
+                    &f.regions,
+                    &f.val,
+                    (&f.proven, &f.lists),
+                    f.nc,
+                    b,
+                    tol,
+                );
+                f.stats.certified_cells = cert.certified + f.proven.iter().filter(|&&p| p).count();
+                f.stats.unresolved_cells = cert.unresolved;
+                f.stats.anchor_cells = cert.anchor_cells;
+                f.stats.unproved_area = cert.unproved_area;
+                f.stats.missed = cert.missed;
+                let slice = assembled(
+                    robot, spec, &plane, tol, &required, f.labels, f.regions, f.stats,
+                );
+                if let Ok(done) = check_slice(&mut field, slice, &f.ids, diag) {
+                    outcome = Some(Ok(done));
+                    break;
+                }
+            }
+        }
         let ids = traced.ids;
         let slice = assembled(
             robot,
@@ -1135,6 +1188,86 @@ fn contour(
         proven,
         lists,
         nc,
+    })
+}
+
+/// The grid's loops followed by continuation ([`follow`]) from their vertices on facet arcs
+/// (loops along the box alone kept as they are), as a contour on the same grid; `None` when a
+/// loop cannot be followed.
+fn followed(
+    field: &mut Field,
+    facets: &Facets,
+    c: &Contour,
+    b: [[f64; 2]; 2],
+    tol: f64,
+) -> Option<Contour> {
+    let nx = c.nc[0] + 1;
+    let ring = follow::Ring::new(
+        c.nc,
+        |i, j| grid_node(b, c.nc, i, j),
+        |i, j| c.val[j * nx + i] >= 0.0,
+    );
+    let mut seeds: Vec<[f64; 2]> = Vec::new();
+    let mut loops: Vec<Vec<Arc>> = Vec::new();
+    for r in &c.regions.regions {
+        for arcs in std::iter::once(&r.outer).chain(&r.holes) {
+            if !arcs.iter().any(|a| matches!(a.label, ArcLabel::Minor(_))) {
+                loops.push(arcs.clone());
+                continue;
+            }
+            for a in arcs {
+                if matches!(a.label, ArcLabel::Minor(_)) {
+                    seeds.extend(a.points.iter().copied());
+                }
+            }
+        }
+    }
+    let cap = field.cell;
+    let (traced, cut) = follow::follow_all(field, &ring, &seeds, tol, cap)?;
+    let mut labels: Vec<FeasibleArcLabel> = Vec::new();
+    let mut ids: Vec<Option<FacetId>> = Vec::new();
+    let mut label_of: FastMap<FacetId, usize> = FastMap::default();
+    let followed = traced.len();
+    for l in traced {
+        let mut arcs: Vec<Arc> = Vec::new();
+        for k in 0..l.len() {
+            let (p, (q, along)) = (l[k].0, l[(k + 1) % l.len()]);
+            let label = match along {
+                follow::Along::Box(side) => ArcLabel::Box(side),
+                follow::Along::Facet(f) => {
+                    let next_id = labels.len();
+                    ArcLabel::Minor(*label_of.entry(f).or_insert_with(|| {
+                        labels.push(FeasibleArcLabel {
+                            cables: facets.cables(f),
+                            sign: f.sign,
+                        });
+                        ids.push(Some(f));
+                        next_id
+                    }))
+                }
+            };
+            push_arc(&mut arcs, label, vec![p, q]);
+        }
+        if arcs.len() > 1 && arcs[0].label == arcs[arcs.len() - 1].label {
+            let first = arcs.remove(0);
+            let last = arcs.last_mut().expect("more than one arc");
+            last.points.extend_from_slice(&first.points[1..]);
+        }
+        loops.push(arcs);
+    }
+    Some(Contour {
+        regions: assemble(loops),
+        labels,
+        ids,
+        stats: FeasibleStats {
+            unrefined: cut,
+            followed_loops: followed,
+            ..c.stats.clone()
+        },
+        val: c.val.clone(),
+        proven: c.proven.clone(),
+        lists: c.lists.clone(),
+        nc: c.nc,
     })
 }
 
