@@ -146,9 +146,9 @@ const MAX_REFINE_DEPTH: u32 = 30;
 const ROOT_WIDTH: f64 = 1e-15;
 
 /// The shortest step of the boundary follower ([`follow`]), as a fraction of the tolerance: a
-/// step that finds no boundary ahead is halved down to this before the point is taken as a
-/// horn's tip (the crease with the facet binding beyond), so the tip is searched for within a
-/// few times this of the last point.
+/// step that finds no boundary ahead, or no crease, is halved down to this before the point is
+/// taken as a kink or a tip (left by where the boundary crosses a circle of four times this
+/// around it), so such a turn is within a small fraction of the tolerance of its point.
 const FOLLOW_STEP_FLOOR: f64 = 1.0 / 64.0;
 
 /// The most steps the boundary follower takes over all loops of a slice before it gives up
