@@ -2,6 +2,7 @@
 
 import json
 import math
+import pathlib
 import pickle
 
 import numpy as np
@@ -180,3 +181,15 @@ def test_a_feasible_pose_has_its_margin_and_its_lp_verdict():
         c.Robot.builtin("kntu8").pose([0, 0, 0], feasible={"payload": 10})
     with pytest.raises(c.BadInputError, match="unknown field"):
         c.Robot.builtin("kntu8").slice(z=0, feasible={"force_max": 100, "bogus": 1})
+
+
+def test_a_crane_of_n_cables_loads_and_its_feasible_slice_is_the_anchors_triangle():
+    # tests/data/feasible-point-crane.toml: a point mass under three anchors at z = 2 (m = n = 3).
+    root = pathlib.Path(__file__).resolve().parents[2]
+    crane = c.Robot.load(root / "tests" / "data" / "feasible-point-crane.toml")
+    assert (crane.cable_count, crane.dof) == (3, 3)
+    assert crane.slice(z=0).area == 0.0
+    s = crane.slice(z=0, feasible={"force_min": 0, "force_max": 1e9, "payload": 10})
+    assert abs(s.area - 1.5) < 1e-9
+    stats = json.loads(s.json())["stats"]
+    assert stats["followed_loops"] == 0 and not stats["missed"]
