@@ -791,27 +791,14 @@ pub fn compute_feasible_slice(
     for reach in [true, false] {
         field.reach = reach;
         let mut cells = first_cells;
-        let traced = loop {
+        let mut traced = loop {
             let mut c = contour(&mut field, &facets, b, cells, tol, diag)?;
             // A piece that could not be refined to the tolerance crosses a feature thinner than
             // its cell, like a node on the wrong side: both double the grid.
             let last = cells * 2 > MAX_FEASIBLE_CELLS;
             if c.stats.unrefined == 0 || last {
-                let cert = certify(
-                    &mut field,
-                    &c.regions,
-                    &c.val,
-                    (&c.proven, &c.lists),
-                    c.nc,
-                    b,
-                    tol,
-                );
-                c.stats.certified_cells = cert.certified + c.proven.iter().filter(|&&p| p).count();
-                c.stats.unresolved_cells = cert.unresolved;
-                c.stats.anchor_cells = cert.anchor_cells;
-                c.stats.unproved_area = cert.unproved_area;
-                c.stats.missed = cert.missed;
-                if !cert.missed || last {
+                certify_contour(&mut field, &mut c, b, tol);
+                if !c.stats.missed || last {
                     break c;
                 }
             }
@@ -820,21 +807,8 @@ pub fn compute_feasible_slice(
         // The finest grid left features finer than its cells: the boundary followed by
         // continuation instead, where it can be and passes the same checks.
         if traced.stats.unrefined > 0 || traced.stats.missed {
-            if let Some(mut f) = followed(&mut field, &facets, &traced, b, tol) {
-                let cert = certify(
-                    &mut field,
-                    &f.regions,
-                    &f.val,
-                    (&f.proven, &f.lists),
-                    f.nc,
-                    b,
-                    tol,
-                );
-                f.stats.certified_cells = cert.certified + f.proven.iter().filter(|&&p| p).count();
-                f.stats.unresolved_cells = cert.unresolved;
-                f.stats.anchor_cells = cert.anchor_cells;
-                f.stats.unproved_area = cert.unproved_area;
-                f.stats.missed = cert.missed;
+            if let Some(mut f) = followed(&mut field, &facets, &mut traced, b, tol) {
+                certify_contour(&mut field, &mut f, b, tol);
                 let slice = assembled(
                     robot, spec, &plane, tol, &required, f.labels, f.regions, f.stats,
                 );
@@ -1191,13 +1165,32 @@ fn contour(
     })
 }
 
+/// Runs [`certify`] on a contour's regions and records what it proved in the contour's stats.
+fn certify_contour(field: &mut Field, c: &mut Contour, b: [[f64; 2]; 2], tol: f64) {
+    let cert = certify(
+        field,
+        &c.regions,
+        &c.val,
+        (&c.proven, &c.lists),
+        c.nc,
+        b,
+        tol,
+    );
+    c.stats.certified_cells = cert.certified + c.proven.iter().filter(|&&p| p).count();
+    c.stats.unresolved_cells = cert.unresolved;
+    c.stats.anchor_cells = cert.anchor_cells;
+    c.stats.unproved_area = cert.unproved_area;
+    c.stats.missed = cert.missed;
+}
+
 /// The grid's loops followed by continuation ([`follow`]) from their vertices on facet arcs
-/// (loops along the box alone kept as they are), as a contour on the same grid; `None` when a
-/// loop cannot be followed.
+/// (loops along the box alone kept as they are), as a contour on the same grid (which takes the
+/// grid's node values and proofs from `c`: its loops, labels and stats stay for the fallback);
+/// `None` when a loop cannot be followed.
 fn followed(
     field: &mut Field,
     facets: &Facets,
-    c: &Contour,
+    c: &mut Contour,
     b: [[f64; 2]; 2],
     tol: f64,
 ) -> Option<Contour> {
@@ -1264,9 +1257,9 @@ fn followed(
             followed_loops: followed,
             ..c.stats.clone()
         },
-        val: c.val.clone(),
-        proven: c.proven.clone(),
-        lists: c.lists.clone(),
+        val: std::mem::take(&mut c.val),
+        proven: std::mem::take(&mut c.proven),
+        lists: std::mem::take(&mut c.lists),
         nc: c.nc,
     })
 }

@@ -39,6 +39,7 @@
 
 use super::{FastMap, Field, FOLLOW_MAX_STEPS, FOLLOW_STEP_FLOOR, ROOT_WIDTH};
 use crate::feasible::FacetId;
+use crate::poly::seg_point_distance;
 use crate::slice::arrangement::BoxSide;
 
 /// What the segment that ends at a followed point runs along.
@@ -149,18 +150,7 @@ pub(super) fn follow_all(
 /// Whether `p` lies within `d` of the closed polyline `l`.
 fn near_loop(l: &Followed, p: [f64; 2], d: f64) -> bool {
     let n = l.len();
-    (0..n).any(|k| segment_distance(l[k].0, l[(k + 1) % n].0, p) <= d)
-}
-
-fn segment_distance(a: [f64; 2], b: [f64; 2], p: [f64; 2]) -> f64 {
-    let d = [b[0] - a[0], b[1] - a[1]];
-    let l2 = d[0] * d[0] + d[1] * d[1];
-    let t = if l2 > 0.0 {
-        (((p[0] - a[0]) * d[0] + (p[1] - a[1]) * d[1]) / l2).clamp(0.0, 1.0)
-    } else {
-        0.0
-    };
-    (p[0] - a[0] - t * d[0]).hypot(p[1] - a[1] - t * d[1])
+    (0..n).any(|k| seg_point_distance(l[k].0, l[(k + 1) % n].0, p) <= d)
 }
 
 /// The unit tangent of facet `f`'s zero set at `x` with the inside (f > 0) on the left, and
@@ -283,7 +273,7 @@ fn circle_exit(
     let at = |angle: f64| [x[0] + r * angle.cos(), x[1] + r * angle.sin()];
     let base = t[1].atan2(t[0]);
     let step = std::f64::consts::TAU / SAMPLES as f64;
-    // Angles measured from t, in both directions alternately, so the nearest exit comes first.
+    // Of the exits, the one whose angle is nearest t's.
     let mut best: Option<(f64, f64, f64)> = None;
     let m: Vec<f64> = (0..=SAMPLES)
         .map(|k| field.m(at(base - std::f64::consts::PI + k as f64 * step)))
@@ -389,7 +379,7 @@ impl Path {
                     }
                     let p = self.out[k].0;
                     let along = ((p[0] - x[0]) * dir[0] + (p[1] - x[1]) * dir[1]) / l2;
-                    if !(0.0..=1.0).contains(&along) || segment_distance(x, z, p) > d {
+                    if !(0.0..=1.0).contains(&along) || seg_point_distance(x, z, p) > d {
                         continue;
                     }
                     // The way the loop ran at p: towards its next point.
@@ -721,12 +711,5 @@ mod tests {
         assert_eq!(r.edge_of([0.0, 0.5]), Some(9));
         assert_eq!(r.edge_of([1.0, 1.0]), None);
         assert!(r.nodes[0].1 && !r.nodes[1].1);
-    }
-
-    #[test]
-    fn segment_distance_is_to_the_nearest_point_of_the_segment() {
-        assert_eq!(segment_distance([0.0, 0.0], [2.0, 0.0], [1.0, 1.0]), 1.0);
-        assert_eq!(segment_distance([0.0, 0.0], [2.0, 0.0], [3.0, 0.0]), 1.0);
-        assert_eq!(segment_distance([0.0, 0.0], [0.0, 0.0], [0.0, 2.0]), 2.0);
     }
 }
