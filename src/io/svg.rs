@@ -1196,9 +1196,12 @@ pub fn write_feasible_svg(
         .fold((f64::INFINITY, 0.0f64), |(a, b), l| {
             (a.min(l[0]), b.max(l[1]))
         });
+    // A caption is read, not parsed: six significant digits (a limit or payload of a generated
+    // design, 107.62654284108301 N, ran off the figure's sides).
+    let fig = |x: f64| crate::error::short(format!("{x:.5e}").parse().unwrap_or(x));
     let mut wrench = Vec::new();
     if let Some(m) = s.spec.payload {
-        wrench.push(format!("payload {} kg", crate::error::short(m)));
+        wrench.push(format!("payload {} kg", fig(m)));
     }
     if !s.spec.wrenches.is_empty() {
         wrench.push(format!("hull of {} wrench(es)", s.spec.wrenches.len()));
@@ -1217,8 +1220,8 @@ pub fn write_feasible_svg(
         .add(caption(
             format!(
                 "wrench-feasible workspace: tensions in [{}, {}] N; {}",
-                crate::error::short(lo),
-                crate::error::short(hi),
+                fig(lo),
+                fig(hi),
                 wrench.join(", ")
             ),
             width / 2.0,
